@@ -1,0 +1,29 @@
+#pragma once
+/// @file Subcommand registration for the msvio CLI. Each cmd_<name>.cpp defines one
+/// register function; main.cpp calls them in the order they appear in `--help`.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace msvio::cli {
+
+/// A registered subcommand: its CLI11 node and the action run when it is selected.
+/// The action returns the process exit code (0 success, 1 runtime failure, 2 bad input).
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+/// A registrar adds one subcommand to the root app and returns it.
+using Registrar = Command (*)(CLI::App& root);
+
+/// All registrars, in help order (defined in main.cpp).
+const std::vector<Registrar>& registrars();
+
+// One declaration per cmd_<name>.cpp (add yours here and to the list in main.cpp).
+
+}  // namespace msvio::cli

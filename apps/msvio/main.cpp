@@ -1,0 +1,50 @@
+// msvio: multi-sensor visual-inertial odometry — command-line entry point.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+
+namespace msvio::cli {
+
+const std::vector<Registrar>& registrars() {
+  static const std::vector<Registrar> kRegistrars = {
+      // Subcommands, in --help order.
+  };
+  return kRegistrars;
+}
+
+}  // namespace msvio::cli
+
+int main(int argc, char** argv) {
+  CLI::App root{"msvio — multi-sensor visual-inertial odometry.\n"
+                "Run `msvio <command> --help` for the options of each command."};
+  root.set_version_flag("--version", "msvio 0.1.0");
+  root.require_subcommand(1);
+  std::string log_level = "info";
+  root.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
+      ->capture_default_str();
+
+  std::vector<msvio::cli::Command> commands;
+  for (auto reg : msvio::cli::registrars()) commands.push_back(reg(root));
+
+  try {
+    root.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return root.exit(e);
+  }
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  try {
+    for (const auto& c : commands) {
+      if (c.app->parsed()) return c.run();
+    }
+  } catch (const std::exception& e) {
+    // Library code reports bad input through Status; this is the last line of defence.
+    std::fprintf(stderr, "msvio: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
