@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.20)
+project(msvio_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(msvio REQUIRED)
+add_executable(msvio_consumer main.cpp)
+target_link_libraries(msvio_consumer PRIVATE msvio::msvio)
