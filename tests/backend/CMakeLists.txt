@@ -1,1 +1,1 @@
-msvio_add_module_tests(MODULE backend)
+msvio_add_module_tests(MODULE backend DEPS msvio::eval)

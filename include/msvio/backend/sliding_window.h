@@ -1,0 +1,187 @@
+#pragma once
+/// @file The tightly-coupled sliding-window estimator (thesis 3.5-3.6, 4.1-4.2).
+///
+/// State (3.165)-(3.166): per keyframe a pose block [p (3), q (4: x y z w)] (PoseManifold, right
+/// perturbation) and a speed/bias block [v, b_a, b_ω] (9); per feature trail one inverse depth in
+/// the camera of its first (anchor) keyframe. Cost (3.168)-(3.173):
+///   marginalization prior + Σ IMU factors + Σ Cauchy(reprojection factors) [+ gauge prior, 4.2]
+/// solved by Ceres' trust-region method (dogleg by default, C.2) with the Schur-complement
+/// linear solver (C.3), inverse depths eliminated first.
+/// After each optimization one keyframe leaves the window (two-way marginalization, 3.6.3):
+///  - the oldest, when the two newest keyframes have enough parallax: its pose, speed/bias and the
+///    inverse depths anchored in it are marginalized into the prior (3.6.4); trails that continue
+///    are re-anchored in their next keyframe with the depth the estimate implies;
+///  - otherwise the second newest: its visual observations are dropped, the IMU preintegrations on
+///    either side are merged into one, and its blocks are marginalized out of the prior if there.
+/// The gauge prior is used until the first marginalization, whose prior then carries the gauge.
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "msvio/backend/factors/gauge_prior.h"
+#include "msvio/backend/marginalization.h"
+#include "msvio/core/params.h"
+#include "msvio/core/pose.h"
+#include "msvio/core/status.h"
+#include "msvio/core/time.h"
+#include "msvio/imu/imu_options.h"
+#include "msvio/imu/preintegrator.h"
+#include "msvio/imu/propagator.h"
+#include "msvio/sensors/calibration.h"
+
+namespace msvio {
+
+struct SlidingWindowOptions {
+  int window_size = 10;              ///< keyframes kept after marginalization [-]
+  int max_features = 150;            ///< feature trails in one optimization [-]
+  int min_feature_keyframes = 2;     ///< keyframes that must observe a trail before it enters (3.5.2) [-]
+  double pixel_noise_px = 1.0;       ///< isotropic observation noise σ [px] (3.4.3)
+  double cauchy_scale = 1.0;         ///< Cauchy loss scale on the whitened residual (3.171) [-]
+  double min_depth_m = 0.1;          ///< triangulated depths outside are not used [m]
+  double max_depth_m = 200.0;        ///< [m]
+  double max_imu_factor_dt_s = 10.0; ///< IMU factors spanning longer are left out (3.5.3) [s]
+  double keyframe_parallax_px = 10.0;///< two-way marginalization threshold (3.6.3) [px]
+  double outlier_threshold_px = 3.0; ///< observations reprojecting farther are removed after a solve [px]
+  /// Triangulation drops observations reprojecting farther [px]; looser than the post-solve
+  /// threshold because the poses it uses are not yet optimized (IMU-propagated guesses).
+  double triangulation_threshold_px = 10.0;
+  std::string trust_region = "dogleg";  ///< "dogleg" (C.2) or "lm"
+  int max_iterations = 8;            ///< solver iterations per optimization [-]
+  /// Solver time limit [s]; 0 = none. A limit makes results depend on machine load, so offline
+  /// (deterministic) runs keep 0.
+  double max_solver_time_s = 0.0;
+  bool use_marginalization = true;   ///< false: the oldest keyframe's information is discarded
+  MarginalizationOptions marginalization;
+  GaugePriorOptions gauge;
+
+  template <class V>
+  void visitFields(V& v) {
+    v("window_size", window_size, "[-] keyframes in the window", Constraint::range(3, 100));
+    v("max_features", max_features, "[-] feature trails per optimization", Constraint::range(1, 10000));
+    v("min_feature_keyframes", min_feature_keyframes, "[-] observing keyframes before a trail is used",
+      Constraint::range(2, 100));
+    v("pixel_noise_px", pixel_noise_px, "[px] observation noise standard deviation", Constraint::positive());
+    v("cauchy_scale", cauchy_scale, "[-] Cauchy loss scale on whitened residuals", Constraint::positive());
+    v("min_depth_m", min_depth_m, "[m] smallest usable feature depth", Constraint::positive());
+    v("max_depth_m", max_depth_m, "[m] largest usable feature depth", Constraint::positive());
+    v("max_imu_factor_dt_s", max_imu_factor_dt_s, "[s] IMU factors spanning longer are dropped",
+      Constraint::positive());
+    v("keyframe_parallax_px", keyframe_parallax_px, "[px] parallax to marginalize the oldest keyframe",
+      Constraint::nonNegative());
+    v("outlier_threshold_px", outlier_threshold_px, "[px] reprojection error that removes an observation",
+      Constraint::positive());
+    v("triangulation_threshold_px", triangulation_threshold_px,
+      "[px] reprojection error that excludes an observation from triangulation", Constraint::positive());
+    v("trust_region", trust_region, "trust-region strategy", Constraint::oneOf({"dogleg", "lm"}));
+    v("max_iterations", max_iterations, "[-] solver iterations", Constraint::range(1, 1000));
+    v("max_solver_time_s", max_solver_time_s, "[s] solver time limit, 0 = none (deterministic)",
+      Constraint::nonNegative());
+    v("use_marginalization", use_marginalization, "marginalize instead of discarding old keyframes");
+    v.section("marginalization", marginalization, "marginalization (3.6)");
+    v.section("gauge", gauge, "gauge prior (4.2)");
+  }
+  Status validate() const {
+    if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");
+    return Status::Ok();
+  }
+};
+
+/// One normalized-plane observation handed to the window.
+struct WindowObservation {
+  int cam_id = 0;
+  int64_t feature_id = 0;
+  Eigen::Vector2d xn = Eigen::Vector2d::Zero();  ///< undistorted normalized-plane point
+};
+
+/// Per-optimization diagnostics.
+struct WindowSolveSummary {
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  int num_features = 0;          ///< trails in the problem
+  int num_reprojection = 0;      ///< reprojection residuals
+  double reprojection_rms_px = 0.0;  ///< RMS of the inlier reprojection residuals [px]
+  int num_outliers = 0;          ///< trails that lost observations (or were removed) as outliers
+  double solve_time_s = 0.0;     ///< Ceres-reported time (diagnostic only)
+  double marginalization_time_s = 0.0;
+  bool marginalized_oldest = false;
+};
+
+class SlidingWindow {
+ public:
+  /// cameras: calibration of each camera of the rig (extrinsics T_bc and focal lengths are used).
+  SlidingWindow(const SlidingWindowOptions& options, const ImuOptions& imu_options,
+                std::vector<CameraCalibration> cameras);
+  ~SlidingWindow();
+  SlidingWindow(const SlidingWindow&) = delete;
+  SlidingWindow& operator=(const SlidingWindow&) = delete;
+
+  /// Starts the window from initialized states (e.g. visual-inertial initialization): one state,
+  /// observation list and (from the second on) the preintegration from the previous keyframe.
+  /// Landmarks (world frame) seed the inverse depths; missing ones are triangulated.
+  Status initialize(const std::vector<NavState>& states, const std::vector<std::vector<WindowObservation>>& obs,
+                    std::vector<Preintegrator> imu_between, const std::map<int64_t, Eigen::Vector3d>& landmarks_w);
+
+  /// Appends a keyframe: its observations, the preintegration from the previous keyframe, and an
+  /// initial guess (e.g. IMU-propagated). Then the caller runs optimize() and marginalize().
+  Status addKeyframe(const NavState& guess, const std::vector<WindowObservation>& obs,
+                     std::optional<Preintegrator> imu_from_prev);
+
+  /// One optimization of the whole window.
+  Result<WindowSolveSummary> optimize();
+
+  /// Two-way marginalization (3.6.3) once the window holds more than window_size keyframes.
+  /// Returns whether the oldest keyframe was marginalized (false: the second newest was dropped,
+  /// or nothing had to leave).
+  Result<bool> marginalize();
+
+  size_t size() const { return keyframes_.size(); }
+  bool empty() const { return keyframes_.empty(); }
+  /// State of keyframe k (0 = oldest).
+  NavState state(size_t k) const;
+  NavState latest() const { return state(keyframes_.size() - 1); }
+  /// Covariance of the newest keyframe's [δp, δθ, δv, δb_a, δb_ω] (15×15) from the last
+  /// optimization's Hessian (4.1), in the manifold's tangent coordinates.
+  Result<Eigen::MatrixXd> latestCovariance() const;
+  /// Number of trails with an inverse-depth estimate.
+  int numTrackedFeatures() const;
+  /// World-frame landmark positions of the trails in the last optimization (for diagnostics).
+  std::map<int64_t, Eigen::Vector3d> landmarks() const;
+  const SlidingWindowOptions& options() const { return options_; }
+  /// True while the gauge prior is in use (before the first marginalization).
+  bool usesGaugePrior() const { return priors_.empty(); }
+
+ private:
+  struct Keyframe;
+  struct Trail;
+  struct Problem;
+
+  bool triangulate(Trail& trail) const;
+  void reanchor(Trail& trail, const Keyframe* leaving);
+  double parallaxPx(const Keyframe& a, const Keyframe& b) const;
+  Status marginalizeOldest();
+  Status dropSecondNewest();
+  std::vector<Trail*> selectTrails();
+  void buildProblem(Problem& p, const std::vector<Trail*>& trails);
+
+  SlidingWindowOptions options_;
+  ImuOptions imu_options_;
+  std::vector<CameraCalibration> cameras_;
+  std::deque<std::unique_ptr<Keyframe>> keyframes_;
+  std::map<std::pair<int, int64_t>, Trail> trails_;
+  /// Marginalization priors (normally one; a prior that shares no block with what is being
+  /// marginalized is carried over unchanged).
+  std::vector<std::shared_ptr<const MarginalizationPrior>> priors_;
+  /// Value of the gauge prior in the last optimization that used it.
+  std::optional<Pose> gauge_pose_;
+  Eigen::MatrixXd last_hessian_latest_cov_;
+  bool has_latest_cov_ = false;
+};
+
+}  // namespace msvio

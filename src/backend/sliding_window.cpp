@@ -1,0 +1,550 @@
+#include "msvio/backend/sliding_window.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/SparseCore>
+#include <ceres/ceres.h>
+
+#include "msvio/backend/covariance.h"
+#include "msvio/backend/factors/imu_factor.h"
+#include "msvio/backend/factors/reprojection_factor.h"
+#include "msvio/backend/manifold.h"
+#include "msvio/core/so3.h"
+
+namespace msvio {
+
+using TrailKey = std::pair<int, int64_t>;  // (camera, feature id)
+
+struct SlidingWindow::Keyframe {
+  Timestamp t_ns = 0;
+  double pose[7] = {0, 0, 0, 0, 0, 0, 1};  // p (3), q (x y z w)
+  double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // v, b_a, b_ω
+  std::optional<Preintegrator> imu_from_prev;
+  std::map<TrailKey, Eigen::Vector2d> obs;
+
+  Pose T_wb() const {
+    return Pose(Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]).normalized(),
+                Eigen::Vector3d(pose[0], pose[1], pose[2]));
+  }
+  void setState(const NavState& x) {
+    t_ns = x.t_ns;
+    Eigen::Map<Eigen::Vector3d>{pose} = x.p;
+    Eigen::Map<Eigen::Quaterniond>{pose + 3} = x.q.normalized();
+    Eigen::Map<Eigen::Vector3d>{sb} = x.v;
+    Eigen::Map<Eigen::Vector3d>{sb + 3} = x.b_a;
+    Eigen::Map<Eigen::Vector3d>{sb + 6} = x.b_w;
+  }
+};
+
+struct SlidingWindow::Trail {
+  int cam_id = 0;
+  int64_t id = 0;
+  std::vector<Keyframe*> observers;  // window order; observers.front() is the anchor
+  double inv_depth = 0.0;
+  bool has_depth = false;
+};
+
+struct SlidingWindow::Problem {
+  Problem() : problem(makeOptions()) {}
+  static ceres::Problem::Options makeOptions() {
+    ceres::Problem::Options o;
+    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    return o;
+  }
+  PoseManifold pose_manifold;
+  ceres::Problem problem;
+  std::vector<double*> depth_blocks;
+  int num_reprojection = 0;
+};
+
+SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptions& imu_options,
+                             std::vector<CameraCalibration> cameras)
+    : options_(options), imu_options_(imu_options), cameras_(std::move(cameras)) {}
+
+SlidingWindow::~SlidingWindow() = default;
+
+NavState SlidingWindow::state(size_t k) const {
+  const Keyframe& kf = *keyframes_.at(k);
+  NavState x;
+  x.t_ns = kf.t_ns;
+  const Pose T = kf.T_wb();
+  x.p = T.p;
+  x.q = T.q;
+  x.v = Eigen::Map<const Eigen::Vector3d>(kf.sb);
+  x.b_a = Eigen::Map<const Eigen::Vector3d>(kf.sb + 3);
+  x.b_w = Eigen::Map<const Eigen::Vector3d>(kf.sb + 6);
+  return x;
+}
+
+int SlidingWindow::numTrackedFeatures() const {
+  int n = 0;
+  for (const auto& [key, t] : trails_) n += t.has_depth ? 1 : 0;
+  return n;
+}
+
+std::map<int64_t, Eigen::Vector3d> SlidingWindow::landmarks() const {
+  std::map<int64_t, Eigen::Vector3d> out;
+  for (const auto& [key, t] : trails_) {
+    if (!t.has_depth || t.observers.empty()) continue;
+    const Keyframe* a = t.observers.front();
+    const Pose T_wc = a->T_wb() * cameras_[t.cam_id].T_bc;
+    const Eigen::Vector2d& h = a->obs.at(key);
+    out[key.second] = T_wc * (Eigen::Vector3d(h.x(), h.y(), 1.0) / t.inv_depth);
+  }
+  return out;
+}
+
+Status SlidingWindow::initialize(const std::vector<NavState>& states,
+                                 const std::vector<std::vector<WindowObservation>>& obs,
+                                 std::vector<Preintegrator> imu_between,
+                                 const std::map<int64_t, Eigen::Vector3d>& landmarks_w) {
+  if (Status s = validateOptions(options_); !s.ok()) return s;
+  if (states.size() < 2 || obs.size() != states.size() || imu_between.size() + 1 != states.size()) {
+    return Status::Errorf("SlidingWindow::initialize: {} states, {} observation sets, {} preintegrations",
+                          states.size(), obs.size(), imu_between.size());
+  }
+  keyframes_.clear();
+  trails_.clear();
+  priors_.clear();
+  for (size_t k = 0; k < states.size(); ++k) {
+    std::optional<Preintegrator> pre;
+    if (k > 0) pre = std::move(imu_between[k - 1]);
+    if (Status s = addKeyframe(states[k], obs[k], std::move(pre)); !s.ok()) return s;
+  }
+  for (auto& [key, trail] : trails_) {
+    auto it = landmarks_w.find(key.second);
+    const Keyframe* a = trail.observers.front();
+    if (it != landmarks_w.end()) {
+      const Pose T_cw = (a->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
+      const double z = (T_cw * it->second).z();
+      if (z > options_.min_depth_m && z < options_.max_depth_m) {
+        trail.inv_depth = 1.0 / z;
+        trail.has_depth = true;
+        continue;
+      }
+    }
+    triangulate(trail);
+  }
+  return Status::Ok();
+}
+
+Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<WindowObservation>& obs,
+                                  std::optional<Preintegrator> imu_from_prev) {
+  if (!keyframes_.empty() && guess.t_ns <= keyframes_.back()->t_ns) {
+    return Status::Errorf("SlidingWindow: keyframe at {} ns is not after the newest ({} ns)", guess.t_ns,
+                          keyframes_.back()->t_ns);
+  }
+  if (!keyframes_.empty() && !imu_from_prev) {
+    return Status::Error("SlidingWindow: a keyframe after the first needs its preintegration");
+  }
+  auto kf = std::make_unique<Keyframe>();
+  kf->setState(guess);
+  kf->imu_from_prev = std::move(imu_from_prev);
+  for (const auto& o : obs) {
+    if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size())) {
+      return Status::Errorf("SlidingWindow: observation of unknown camera {}", o.cam_id);
+    }
+    if (!o.xn.allFinite()) continue;
+    const TrailKey key(o.cam_id, o.feature_id);
+    kf->obs[key] = o.xn;
+    Trail& t = trails_[key];
+    t.cam_id = o.cam_id;
+    t.id = o.feature_id;
+    t.observers.push_back(kf.get());
+  }
+  keyframes_.push_back(std::move(kf));
+  return Status::Ok();
+}
+
+bool SlidingWindow::triangulate(Trail& trail) const {
+  // Multi-view DLT in the anchor camera's frame: each observation x_j of camera pose T_{c_j c_a}
+  // gives two rows of x (P_3 X) − P_1 X = 0, y (P_3 X) − P_2 X = 0 (X in the anchor camera).
+  // A second pass without the observations that reproject beyond triangulation_threshold_px keeps
+  // gross outliers from corrupting the initial depth; an outlying anchor rejects the trail.
+  trail.has_depth = false;
+  const size_t n = trail.observers.size();
+  if (n < 2) return false;
+  const TrailKey key(trail.cam_id, trail.id);
+  const CameraCalibration& cam = cameras_[trail.cam_id];
+  const Pose T_wa = trail.observers.front()->T_wb() * cam.T_bc;
+  std::vector<Pose> T_ja(n);
+  for (size_t j = 0; j < n; ++j) T_ja[j] = (trail.observers[j]->T_wb() * cam.T_bc).inverse() * T_wa;
+  std::vector<char> use(n, 1);
+  Eigen::Vector3d p_a = Eigen::Vector3d::Zero();
+  for (int pass = 0; pass < 2; ++pass) {
+    int rows = 0;
+    Eigen::MatrixXd A(2 * n, 4);
+    for (size_t j = 0; j < n; ++j) {
+      if (!use[j]) continue;
+      Eigen::Matrix<double, 3, 4> P;
+      P.leftCols<3>() = T_ja[j].R();
+      P.col(3) = T_ja[j].p;
+      const Eigen::Vector2d& x = trail.observers[j]->obs.at(key);
+      A.row(rows++) = x.x() * P.row(2) - P.row(0);
+      A.row(rows++) = x.y() * P.row(2) - P.row(1);
+    }
+    if (rows < 4) return false;
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A.topRows(rows), Eigen::ComputeFullV);
+    const Eigen::Vector4d X = svd.matrixV().col(3);
+    if (std::abs(X(3)) < 1e-12) return false;
+    p_a = X.head<3>() / X(3);
+    if (!(p_a.z() > options_.min_depth_m && p_a.z() < options_.max_depth_m)) return false;
+    bool all_good = true;
+    for (size_t j = 0; j < n; ++j) {
+      const Eigen::Vector3d pj = T_ja[j] * p_a;
+      const double err_px = pj.z() > 0 ? (pj.head<2>() / pj.z() - trail.observers[j]->obs.at(key)).norm() * cam.fx
+                                       : std::numeric_limits<double>::infinity();
+      const bool good = err_px <= options_.triangulation_threshold_px;
+      if (!good && j == 0) return false;
+      if (!good && use[j]) all_good = false;
+      use[j] = good;
+    }
+    if (all_good) break;
+    if (pass == 1) return false;
+  }
+  for (size_t j = 0; j < n; ++j) {
+    if (use[j] && (T_ja[j] * p_a).z() < options_.min_depth_m) return false;
+  }
+  // Depth along the anchor bearing (the anchor observation is exact in the inverse-depth model).
+  trail.inv_depth = 1.0 / p_a.z();
+  trail.has_depth = true;
+  return true;
+}
+
+std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
+  std::vector<Trail*> candidates;
+  for (auto& [key, t] : trails_) {
+    if (static_cast<int>(t.observers.size()) < options_.min_feature_keyframes) continue;
+    if (!t.has_depth && !triangulate(t)) continue;
+    candidates.push_back(&t);
+  }
+  // Longest trails first (most constraints), ties by camera and id: deterministic.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Trail* a, const Trail* b) { return a->observers.size() > b->observers.size(); });
+  if (static_cast<int>(candidates.size()) > options_.max_features) candidates.resize(options_.max_features);
+  return candidates;
+}
+
+void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails) {
+  ceres::Problem& problem = p.problem;
+  const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
+  for (auto& kf : keyframes_) {
+    problem.AddParameterBlock(kf->pose, 7, &p.pose_manifold);
+    problem.AddParameterBlock(kf->sb, 9);
+  }
+  for (size_t k = 1; k < keyframes_.size(); ++k) {
+    Keyframe& kj = *keyframes_[k];
+    Keyframe& ki = *keyframes_[k - 1];
+    if (!kj.imu_from_prev || kj.imu_from_prev->deltaT() > options_.max_imu_factor_dt_s) continue;
+    kj.imu_from_prev->repropagateIfNeeded(Eigen::Map<const Eigen::Vector3d>(ki.sb + 3),
+                                          Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
+    auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
+    if (!factor.ok()) continue;
+    problem.AddResidualBlock(factor->release(), nullptr, ki.pose, ki.sb, kj.pose, kj.sb);
+  }
+  for (Trail* t : trails) {
+    const TrailKey key(t->cam_id, t->id);
+    const CameraCalibration& cam = cameras_[t->cam_id];
+    const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
+    Keyframe* anchor = t->observers.front();
+    const Eigen::Vector2d& h = anchor->obs.at(key);
+    problem.AddParameterBlock(&t->inv_depth, 1);
+    p.depth_blocks.push_back(&t->inv_depth);
+    for (size_t j = 1; j < t->observers.size(); ++j) {
+      auto* cost = new ReprojectionFactor(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info);
+      problem.AddResidualBlock(cost, makeReprojectionLoss(options_.cauchy_scale), anchor->pose,
+                               t->observers[j]->pose, &t->inv_depth);
+      ++p.num_reprojection;
+    }
+  }
+  for (const auto& prior : priors_) {
+    std::vector<double*> blocks;
+    for (const auto& b : prior->blocks) blocks.push_back(const_cast<double*>(b.address));
+    problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks);
+  }
+  if (priors_.empty()) {
+    // Gauge prior on the first window pose at its value before this optimization (4.2.3).
+    gauge_pose_ = keyframes_.front()->T_wb();
+    problem.AddResidualBlock(new GaugePriorFactor(*gauge_pose_, options_.gauge), nullptr, keyframes_.front()->pose);
+  }
+}
+
+Result<WindowSolveSummary> SlidingWindow::optimize() {
+  if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
+  const std::vector<Trail*> trails = selectTrails();
+  Problem p;
+  buildProblem(p, trails);
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.trust_region_strategy_type = options_.trust_region == "lm" ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
+  so.max_num_iterations = options_.max_iterations;
+  if (options_.max_solver_time_s > 0) so.max_solver_time_in_seconds = options_.max_solver_time_s;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (double* d : p.depth_blocks) ordering->AddElementToGroup(d, 0);
+  for (auto& kf : keyframes_) {
+    ordering->AddElementToGroup(kf->pose, 1);
+    ordering->AddElementToGroup(kf->sb, 1);
+  }
+  so.linear_solver_ordering = ordering;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &p.problem, &summary);
+  if (!summary.IsSolutionUsable()) return Status::Error("SlidingWindow: solver failed: " + summary.message);
+
+  WindowSolveSummary out;
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.num_features = static_cast<int>(trails.size());
+  out.num_reprojection = p.num_reprojection;
+  out.solve_time_s = summary.total_time_in_seconds;
+
+  // Reprojection RMS [px] without the robust loss; trails whose depth left the valid range lose
+  // it; observations far off their trail are removed (the Cauchy loss bounds their influence on
+  // this solve, removal keeps them out of triangulation, marginalization and later solves).
+  double sq = 0.0;
+  int kept_residuals = 0;
+  std::vector<TrailKey> rejected_trails;
+  for (Trail* t : trails) {
+    const double d = 1.0 / t->inv_depth;
+    if (!(t->inv_depth > 0) || d < options_.min_depth_m || d > options_.max_depth_m) {
+      t->has_depth = false;
+      continue;
+    }
+    const TrailKey key(t->cam_id, t->id);
+    const CameraCalibration& cam = cameras_[t->cam_id];
+    const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
+    Keyframe* anchor = t->observers.front();
+    std::vector<Keyframe*> bad;
+    for (size_t j = 1; j < t->observers.size(); ++j) {
+      ReprojectionFactor g(anchor->obs.at(key), t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S);
+      const double* params[3] = {anchor->pose, t->observers[j]->pose, &t->inv_depth};
+      Eigen::Vector2d r;
+      g.Evaluate(params, r.data(), nullptr);
+      const double err_px = options_.pixel_noise_px * r.norm();
+      if (err_px > options_.outlier_threshold_px) {
+        bad.push_back(t->observers[j]);
+      } else {
+        sq += r.squaredNorm();
+        ++kept_residuals;
+      }
+    }
+    if (bad.empty()) continue;
+    ++out.num_outliers;
+    if (2 * bad.size() >= t->observers.size() - 1) {
+      rejected_trails.push_back(key);  // most observations disagree with the anchor: the anchor is suspect
+      continue;
+    }
+    for (Keyframe* kf : bad) {
+      kf->obs.erase(key);
+      t->observers.erase(std::find(t->observers.begin(), t->observers.end(), kf));
+    }
+  }
+  for (const TrailKey& key : rejected_trails) {
+    for (Keyframe* kf : trails_.at(key).observers) kf->obs.erase(key);
+    trails_.erase(key);
+  }
+  out.reprojection_rms_px =
+      kept_residuals > 0 ? options_.pixel_noise_px * std::sqrt(sq / (2.0 * kept_residuals)) : 0.0;
+
+  // Latest-state covariance (4.1) from the final Jacobian: inverse depths first (eliminated in
+  // O(n) because their mutual block is diagonal), the newest keyframe's 15 states last.
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = p.depth_blocks;
+  for (auto& kf : keyframes_) {
+    eo.parameter_blocks.push_back(kf->pose);
+    eo.parameter_blocks.push_back(kf->sb);
+  }
+  ceres::CRSMatrix crs;
+  has_latest_cov_ = false;
+  if (p.problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs)) {
+    // H = JᵀJ from the sparse Jacobian (dense would cost O(rows · cols²)).
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(crs.values.size());
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) triplets.emplace_back(r, crs.cols[i], crs.values[i]);
+    }
+    Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
+    J.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::MatrixXd H = Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
+    auto cov = blockCovariance(H, crs.num_cols - 15, 15, static_cast<int>(p.depth_blocks.size()));
+    if (cov.ok()) {
+      last_hessian_latest_cov_ = *cov;
+      has_latest_cov_ = true;
+    }
+  }
+  return out;
+}
+
+Result<Eigen::MatrixXd> SlidingWindow::latestCovariance() const {
+  if (!has_latest_cov_) return Status::Error("SlidingWindow: no covariance (not optimized, or singular Hessian)");
+  return last_hessian_latest_cov_;
+}
+
+double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& [key, xa] : a.obs) {
+    auto it = b.obs.find(key);
+    if (it == b.obs.end()) continue;
+    sum += (xa - it->second).norm() * cameras_[key.first].fx;
+    ++n;
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
+  const TrailKey key(trail.cam_id, trail.id);
+  const bool was_anchor = !trail.observers.empty() && trail.observers.front() == leaving;
+  std::optional<Eigen::Vector3d> p_w;
+  if (was_anchor && trail.has_depth) {
+    const Pose T_wc = leaving->T_wb() * cameras_[trail.cam_id].T_bc;
+    const Eigen::Vector2d& h = leaving->obs.at(key);
+    p_w = T_wc * (Eigen::Vector3d(h.x(), h.y(), 1.0) / trail.inv_depth);
+  }
+  trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving), trail.observers.end());
+  if (!was_anchor || trail.observers.empty()) return;
+  trail.has_depth = false;
+  if (p_w) {
+    const Pose T_cw = (trail.observers.front()->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
+    const double z = (T_cw * *p_w).z();
+    if (z > options_.min_depth_m && z < options_.max_depth_m) {
+      trail.inv_depth = 1.0 / z;
+      trail.has_depth = true;
+    }
+  }
+}
+
+Result<bool> SlidingWindow::marginalize() {
+  if (static_cast<int>(keyframes_.size()) <= options_.window_size) return false;
+  const size_t n = keyframes_.size();
+  const bool oldest = parallaxPx(*keyframes_[n - 2], *keyframes_[n - 1]) >= options_.keyframe_parallax_px;
+  const Status s = oldest ? marginalizeOldest() : dropSecondNewest();
+  if (!s.ok()) return s;
+  return oldest;
+}
+
+Status SlidingWindow::marginalizeOldest() {
+  Keyframe* k0 = keyframes_.front().get();
+  if (options_.use_marginalization) {
+    MarginalizationBuilder builder;
+    const auto pose_info = [](double* a) { return makeBlockInfo(a, BlockManifold::kPose); };
+    const auto vec_info = [](double* a, int n) { return makeBlockInfo(a, BlockManifold::kEuclidean, n); };
+    builder.addParameterBlock(pose_info(k0->pose));
+    builder.addParameterBlock(vec_info(k0->sb, 9));
+    std::vector<const double*> marginalized = {k0->pose, k0->sb};
+    std::vector<std::shared_ptr<const MarginalizationPrior>> untouched;
+    for (const auto& prior : priors_) {
+      bool touches = false;
+      for (const auto& b : prior->blocks) touches = touches || b.address == k0->pose || b.address == k0->sb;
+      if (!touches) {
+        untouched.push_back(prior);
+        continue;
+      }
+      std::vector<const double*> blocks;
+      for (const auto& b : prior->blocks) {
+        builder.addParameterBlock(b);
+        blocks.push_back(b.address);
+      }
+      MarginalizationFactor f(prior);
+      if (Status s = builder.addResidualBlock(&f, nullptr, blocks); !s.ok()) return s;
+    }
+    if (priors_.empty() && gauge_pose_) {
+      // The first marginalization carries the gauge prior into the marginalization prior
+      // (4.2.3, footnote 2): afterwards the prior alone fixes position and yaw.
+      GaugePriorFactor gauge(*gauge_pose_, options_.gauge);
+      if (Status s = builder.addResidualBlock(&gauge, nullptr, {k0->pose}); !s.ok()) return s;
+    }
+    const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
+    Keyframe* k1 = keyframes_[1].get();
+    if (k1->imu_from_prev && k1->imu_from_prev->deltaT() <= options_.max_imu_factor_dt_s) {
+      auto factor = ImuFactor::create(*k1->imu_from_prev, g_w);
+      if (factor.ok()) {
+        builder.addParameterBlock(pose_info(k1->pose));
+        builder.addParameterBlock(vec_info(k1->sb, 9));
+        if (Status s = builder.addResidualBlock(factor->get(), nullptr, {k0->pose, k0->sb, k1->pose, k1->sb});
+            !s.ok()) {
+          return s;
+        }
+      }
+    }
+    std::unique_ptr<ceres::LossFunction> loss(makeReprojectionLoss(options_.cauchy_scale));
+    for (auto& [key, t] : trails_) {
+      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_depth) continue;
+      const CameraCalibration& cam = cameras_[t.cam_id];
+      const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
+      builder.addParameterBlock(vec_info(&t.inv_depth, 1));
+      marginalized.push_back(&t.inv_depth);
+      for (size_t j = 1; j < t.observers.size(); ++j) {
+        builder.addParameterBlock(pose_info(t.observers[j]->pose));
+        ReprojectionFactor f(k0->obs.at(key), t.observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S);
+        if (Status s = builder.addResidualBlock(&f, loss.get(), {k0->pose, t.observers[j]->pose, &t.inv_depth});
+            !s.ok()) {
+          return s;
+        }
+      }
+    }
+    auto prior = builder.marginalize(marginalized, options_.marginalization);
+    if (!prior.ok()) return prior.status();
+    untouched.push_back(std::make_shared<const MarginalizationPrior>(std::move(*prior)));
+    priors_ = std::move(untouched);
+  }
+  for (auto it = trails_.begin(); it != trails_.end();) {
+    reanchor(it->second, k0);
+    it = it->second.observers.empty() ? trails_.erase(it) : std::next(it);
+  }
+  keyframes_.pop_front();
+  keyframes_.front()->imu_from_prev.reset();
+  return Status::Ok();
+}
+
+Status SlidingWindow::dropSecondNewest() {
+  const size_t n = keyframes_.size();
+  Keyframe* drop = keyframes_[n - 2].get();
+  Keyframe* newest = keyframes_[n - 1].get();
+  // Marginalize the dropped keyframe's blocks out of any prior that holds them.
+  for (auto& prior : priors_) {
+    bool touches = false;
+    for (const auto& b : prior->blocks) touches = touches || b.address == drop->pose || b.address == drop->sb;
+    if (!touches) continue;
+    MarginalizationBuilder builder;
+    std::vector<const double*> blocks, marginalized;
+    for (const auto& b : prior->blocks) {
+      builder.addParameterBlock(b);
+      blocks.push_back(b.address);
+      if (b.address == drop->pose || b.address == drop->sb) marginalized.push_back(b.address);
+    }
+    MarginalizationFactor f(prior);
+    if (Status s = builder.addResidualBlock(&f, nullptr, blocks); !s.ok()) return s;
+    auto reduced = builder.marginalize(marginalized, options_.marginalization);
+    if (!reduced.ok()) return reduced.status();
+    prior = std::make_shared<const MarginalizationPrior>(std::move(*reduced));
+  }
+  // Merge the preintegrations on either side of the dropped keyframe (same raw samples).
+  if (drop->imu_from_prev && newest->imu_from_prev) {
+    const Preintegrator& a = *drop->imu_from_prev;
+    Preintegrator merged(imu_options_, a.linearizationAccBias(), a.linearizationGyroBias());
+    merged.start(a.samples().front());
+    for (size_t i = 1; i < a.samples().size(); ++i) {
+      if (Status s = merged.addSample(a.samples()[i]); !s.ok()) return s;
+    }
+    for (const ImuSample& s : newest->imu_from_prev->samples()) {
+      if (Status st = merged.addSample(s); !st.ok()) return st;
+    }
+    newest->imu_from_prev = std::move(merged);
+  } else {
+    newest->imu_from_prev.reset();
+  }
+  for (auto it = trails_.begin(); it != trails_.end();) {
+    reanchor(it->second, drop);
+    it = it->second.observers.empty() ? trails_.erase(it) : std::next(it);
+  }
+  keyframes_.erase(keyframes_.begin() + static_cast<long>(n - 2));
+  return Status::Ok();
+}
+
+}  // namespace msvio
