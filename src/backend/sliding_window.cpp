@@ -227,7 +227,7 @@ std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
   return candidates;
 }
 
-void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails) {
+void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior) {
   ceres::Problem& problem = p.problem;
   const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
   for (auto& kf : keyframes_) {
@@ -264,7 +264,7 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails) 
     for (const auto& b : prior->blocks) blocks.push_back(const_cast<double*>(b.address));
     problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks);
   }
-  if (priors_.empty()) {
+  if (priors_.empty() && gauge_prior) {
     // Gauge prior on the first window pose at its value before this optimization (4.2.3).
     gauge_pose_ = keyframes_.front()->T_wb();
     problem.AddResidualBlock(new GaugePriorFactor(*gauge_pose_, options_.gauge), nullptr, keyframes_.front()->pose);
@@ -275,7 +275,7 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
   const std::vector<Trail*> trails = selectTrails();
   Problem p;
-  buildProblem(p, trails);
+  buildProblem(p, trails, true);
 
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -353,30 +353,47 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
 
   // Latest-state covariance (4.1) from the final Jacobian: inverse depths first (eliminated in
   // O(n) because their mutual block is diagonal), the newest keyframe's 15 states last.
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = p.depth_blocks;
-  for (auto& kf : keyframes_) {
-    eo.parameter_blocks.push_back(kf->pose);
-    eo.parameter_blocks.push_back(kf->sb);
-  }
-  ceres::CRSMatrix crs;
   has_latest_cov_ = false;
-  if (p.problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs)) {
-    // H = JᵀJ from the sparse Jacobian (dense would cost O(rows · cols²)).
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(crs.values.size());
-    for (int r = 0; r < crs.num_rows; ++r) {
-      for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) triplets.emplace_back(r, crs.cols[i], crs.values[i]);
-    }
-    Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
-    J.setFromTriplets(triplets.begin(), triplets.end());
-    const Eigen::MatrixXd H = Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
-    auto cov = blockCovariance(H, crs.num_cols - 15, 15, static_cast<int>(p.depth_blocks.size()));
+  if (auto H = hessian(p); H.ok()) {
+    auto cov = blockCovariance(*H, static_cast<int>(H->cols()) - 15, 15, static_cast<int>(p.depth_blocks.size()));
     if (cov.ok()) {
       last_hessian_latest_cov_ = *cov;
       has_latest_cov_ = true;
     }
   }
+  return out;
+}
+
+Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = p.depth_blocks;
+  for (const auto& kf : keyframes_) {
+    eo.parameter_blocks.push_back(kf->pose);
+    eo.parameter_blocks.push_back(kf->sb);
+  }
+  ceres::CRSMatrix crs;
+  if (!p.problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs)) {
+    return Status::Error("SlidingWindow: Jacobian evaluation failed");
+  }
+  // H = JᵀJ from the sparse Jacobian (dense would cost O(rows · cols²)).
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(crs.values.size());
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) triplets.emplace_back(r, crs.cols[i], crs.values[i]);
+  }
+  Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
+  J.setFromTriplets(triplets.begin(), triplets.end());
+  return Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
+}
+
+Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {
+  Problem p;
+  buildProblem(p, selectTrails(), with_gauge_prior);
+  auto H = hessian(p);
+  if (!H.ok()) return H.status();
+  WindowInformation out;
+  out.H = std::move(*H);
+  out.num_depths = static_cast<int>(p.depth_blocks.size());
   return out;
 }
 

@@ -196,3 +196,92 @@ TEST(SlidingWindow, CauchyLossAbsorbsOutliers) {
 
 }  // namespace
 }  // namespace msvio
+
+namespace msvio {
+namespace {
+
+// Thesis 4.2, Figs. 4.1-4.2: without the gauge prior the window's information matrix has exactly
+// four (numerically) zero singular values, whose singular vectors span global translation and
+// rotation about gravity; with the prior it has none.
+TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
+  test::AnalyticTrajectory traj;
+  CameraCalibration cam;
+  Eigen::Matrix3d R_bc;
+  R_bc.col(0) = Eigen::Vector3d(0, -1, 0);
+  R_bc.col(1) = Eigen::Vector3d(0, 0, -1);
+  R_bc.col(2) = Eigen::Vector3d(1, 0, 0);
+  cam.T_bc = Pose(Eigen::Quaterniond(R_bc), Eigen::Vector3d(0.05, 0.01, -0.02));
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), r(3.0, 8.0);
+  std::vector<Eigen::Vector3d> landmarks;
+  for (int i = 0; i < 800; ++i) landmarks.push_back(Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized() * r(rng));
+  ImuOptions imu_opts;
+  const auto samples = traj.samples(0.0, 1.2, 200.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  SlidingWindowOptions wo;
+  wo.max_features = 60;
+  SlidingWindow window(wo, imu_opts, {cam});
+  std::vector<NavState> states;
+  std::vector<std::vector<WindowObservation>> obs;
+  std::vector<Preintegrator> pre;
+  std::map<int64_t, Eigen::Vector3d> lm;
+  for (int k = 0; k < 8; ++k) {
+    const double t = 0.1 * k;
+    NavState x;
+    x.t_ns = fromSec(t);
+    x.p = traj.p(t);
+    x.q = traj.q(t);
+    x.v = traj.v(t);
+    states.push_back(x);
+    std::vector<WindowObservation> o;
+    const Pose T_cw = (Pose(x.q, x.p) * cam.T_bc).inverse();
+    for (size_t id = 0; id < landmarks.size(); ++id) {
+      const Eigen::Vector3d pc = T_cw * landmarks[id];
+      if (pc.z() < 0.5 || std::abs(pc.x() / pc.z()) > 0.7 || std::abs(pc.y() / pc.z()) > 0.45) continue;
+      o.push_back({0, static_cast<int64_t>(id), pc.head<2>() / pc.z()});
+      lm[static_cast<int64_t>(id)] = landmarks[id];
+    }
+    obs.push_back(o);
+    if (k > 0) {
+      pre.push_back(*Preintegrator::fromBuffer(imu_opts, samples, fromSec(0.1 * (k - 1)), fromSec(t),
+                                               Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
+    }
+  }
+  ASSERT_TRUE(window.initialize(states, obs, std::move(pre), lm).ok());
+
+  double fifth_without = 0.0;
+  for (bool with_prior : {false, true}) {
+    auto info = window.information(with_prior);
+    ASSERT_TRUE(info.ok()) << info.status().message();
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(info->H, Eigen::ComputeFullV);
+    const Eigen::VectorXd sv = svd.singularValues();
+    const int n = static_cast<int>(sv.size());
+    const double rel4 = sv(n - 4) / sv(0), rel5 = sv(n - 5) / sv(0);
+    std::printf("%s gauge prior: smallest singular values / largest: %.2e %.2e %.2e %.2e | next %.2e\n",
+                with_prior ? "with" : "without", sv(n - 1) / sv(0), sv(n - 2) / sv(0), sv(n - 3) / sv(0), rel4, rel5);
+    if (!with_prior) {
+      // Four values at round-off level, separated by orders of magnitude from the fifth (the
+      // weakest observable direction).
+      EXPECT_LT(rel4, 1e-15);
+      EXPECT_LT(sv(n - 4) / sv(n - 5), 1e-3);
+      fifth_without = sv(n - 5);
+      // The null space contains global translation and yaw about world z.
+      Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n, 4);
+      for (size_t k = 0; k < window.size(); ++k) {
+        const NavState x = window.state(k);
+        const int o = info->num_depths + 15 * static_cast<int>(k);
+        G.block<3, 3>(o, 0).setIdentity();                              // δp = t
+        G.block<3, 1>(o, 3) = Eigen::Vector3d::UnitZ().cross(x.p);       // δp = e_z × p δψ
+        G.block<3, 1>(o + 3, 3) = x.q.conjugate() * Eigen::Vector3d::UnitZ();  // δθ = R^T e_z δψ
+        G.block<3, 1>(o + 6, 3) = Eigen::Vector3d::UnitZ().cross(x.v);   // δv = e_z × v δψ
+      }
+      // H G = 0: translation and yaw change no residual.
+      EXPECT_LT((info->H * G).norm() / (info->H.norm() * G.norm()), 1e-12);
+    } else {
+      // The prior lifts the four zero directions above the weakest observable one's level.
+      EXPECT_GT(sv(n - 1), 0.1 * fifth_without);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace msvio

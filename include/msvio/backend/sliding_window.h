@@ -113,6 +113,14 @@ struct WindowSolveSummary {
   bool marginalized_oldest = false;
 };
 
+/// Information matrix H = JᵀJ of the window cost at the current estimate, in tangent
+/// coordinates ordered [inverse depths (num_depths), then per keyframe oldest first:
+/// δp (3), δθ (3), δv (3), δb_a (3), δb_ω (3)].
+struct WindowInformation {
+  Eigen::MatrixXd H;
+  int num_depths = 0;
+};
+
 class SlidingWindow {
  public:
   /// cameras: calibration of each camera of the rig (extrinsics T_bc and focal lengths are used).
@@ -149,6 +157,9 @@ class SlidingWindow {
   /// Covariance of the newest keyframe's [δp, δθ, δv, δb_a, δb_ω] (15×15) from the last
   /// optimization's Hessian (4.1), in the manifold's tangent coordinates.
   Result<Eigen::MatrixXd> latestCovariance() const;
+  /// The window's information matrix at the current estimate, with or without the gauge
+  /// prior (used to show the 4-DOF gauge freedom of 4.2, Figs. 4.1-4.2).
+  Result<WindowInformation> information(bool with_gauge_prior);
   /// Number of trails with an inverse-depth estimate.
   int numTrackedFeatures() const;
   /// World-frame landmark positions of the trails in the last optimization (for diagnostics).
@@ -168,7 +179,8 @@ class SlidingWindow {
   Status marginalizeOldest();
   Status dropSecondNewest();
   std::vector<Trail*> selectTrails();
-  void buildProblem(Problem& p, const std::vector<Trail*>& trails);
+  void buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior);
+  Result<Eigen::MatrixXd> hessian(Problem& p) const;
 
   SlidingWindowOptions options_;
   ImuOptions imu_options_;
