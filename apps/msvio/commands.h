@@ -9,7 +9,19 @@
 
 #include <CLI/CLI.hpp>
 
+namespace msvio {
+struct DatasetRunResult;
+}  // namespace msvio
+
 namespace msvio::cli {
+
+struct AppConfig;
+
+/// Runs the estimator on `dataset` with `config` and writes the outputs of `msvio run` into
+/// `out_dir`; fills `result` (optional). Returns the exit code (cmd_run.cpp).
+int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir, bool quiet,
+                      DatasetRunResult* result);
+
 
 /// A registered subcommand: its CLI11 node and the action run when it is selected.
 /// The action returns the process exit code (0 success, 1 runtime failure, 2 bad input).
@@ -25,5 +37,10 @@ using Registrar = Command (*)(CLI::App& root);
 const std::vector<Registrar>& registrars();
 
 // One declaration per cmd_<name>.cpp (add yours here and to the list in main.cpp).
+Command registerConfigCommand(CLI::App& root);
+Command registerEvalCommand(CLI::App& root);
+Command registerDemoCommand(CLI::App& root);
+Command registerSimCommand(CLI::App& root);
+Command registerRunCommand(CLI::App& root);
 
 }  // namespace msvio::cli

@@ -12,6 +12,11 @@ namespace msvio::cli {
 const std::vector<Registrar>& registrars() {
   static const std::vector<Registrar> kRegistrars = {
       // Subcommands, in --help order.
+      &registerDemoCommand,
+      &registerRunCommand,
+      &registerConfigCommand,
+      &registerEvalCommand,
+      &registerSimCommand,
   };
   return kRegistrars;
 }

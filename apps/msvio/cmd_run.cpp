@@ -1,0 +1,143 @@
+// `msvio run`: the estimator on a dataset, offline (timestamp order, deterministic).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "app_config.h"
+#include "commands.h"
+#include "msvio/io/config.h"
+#include "msvio/io/trajectory_io.h"
+#include "msvio/io/tum_rgbd_reader.h"
+#include "msvio/pipeline/dataset_runner.h"
+
+namespace msvio::cli {
+namespace {
+
+struct RunArgs {
+  std::string dataset;
+  std::string config_file;
+  std::string out_dir = "msvio_out";
+  bool quiet = false;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir, bool quiet,
+                      DatasetRunResult* result_out) {
+  auto reader = openDataset(dataset, config.dataset);
+  if (!reader.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", reader.status().message().c_str());
+    return 2;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "msvio run: cannot create '%s': %s\n", out_dir.c_str(), ec.message().c_str());
+    return 1;
+  }
+  auto progress = [quiet](double f) {
+    if (quiet) return;
+    const int width = 40, filled = static_cast<int>(f * width);
+    std::fprintf(stderr, "\r[%s%s] %3d %%", std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+                 static_cast<int>(100 * f));
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  auto run = runEstimatorOnDataset(*reader, config.estimator, progress);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!quiet) std::fprintf(stderr, "\n");
+  if (!run.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", run.status().message().c_str());
+    return 2;
+  }
+  const std::string kf_path = out_dir + "/trajectory_keyframes.tum";
+  const std::string imu_path = out_dir + "/trajectory_imu.tum";
+  const std::string cov_path = out_dir + "/covariance_keyframes.txt";
+  io::CovarianceSeries covs;
+  for (size_t i = 0; i < run->keyframes.size(); ++i) {
+    if (run->covariances[i].rows() >= 6) covs.push_back({run->keyframes[i].t_ns, run->covariances[i].topLeftCorner<6, 6>()});
+  }
+  for (const Status& s : {io::writeTumTrajectory(kf_path, run->keyframes, "msvio keyframe trajectory (T_world_body)"),
+                          io::writeTumTrajectory(imu_path, run->imu_rate, "msvio IMU-rate trajectory (T_world_body)"),
+                          io::writeCovariance(cov_path, covs, "msvio latest-state covariance [dp, dtheta]")}) {
+    if (!s.ok()) {
+      std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
+      return 1;
+    }
+  }
+  std::ofstream timing(out_dir + "/timing.csv");
+  timing << "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px]\n";
+  std::vector<double> fe, opt, marg, total;
+  for (const auto& t : run->timings) {
+    timing << t.t_ns << ',' << t.frontend_ms << ',' << t.optimize_ms << ',' << t.marginalize_ms << ',' << t.total_ms
+           << ',' << t.features << ',' << t.reprojection_rms_px << '\n';
+    fe.push_back(t.frontend_ms);
+    opt.push_back(t.optimize_ms);
+    marg.push_back(t.marginalize_ms);
+    total.push_back(t.total_ms);
+  }
+  const double duration_s =
+      reader->imuSamples().empty() ? 0.0 : toSec(reader->imuSamples().back().t_ns - reader->imuSamples().front().t_ns);
+  nlohmann::json summary = {
+      {"dataset", dataset},
+      {"images", run->images},
+      {"imu_samples", run->imu_samples},
+      {"keyframes_published", run->keyframes.size()},
+      {"imu_rate_poses", run->imu_rate.size()},
+      {"resets", run->resets},
+      {"input_errors", run->input_errors},
+      {"final_status", toString(run->final_status)},
+      {"dataset_duration_s", duration_s},
+      {"wall_time_s", wall_s},
+      {"real_time_factor", wall_s > 0 ? duration_s / wall_s : 0.0},
+      {"median_ms", {{"frontend", median(fe)}, {"optimize", median(opt)}, {"marginalize", median(marg)},
+                     {"total", median(total)}}},
+      {"events", run->events},
+      {"reader_warnings", reader->warnings().size()},
+  };
+  std::ofstream(out_dir + "/summary.json") << summary.dump(2) << '\n';
+  if (!quiet) {
+    std::printf("msvio run: %d images, %zu keyframe states, %d resets, final status %s\n", run->images,
+                run->keyframes.size(), run->resets, toString(run->final_status));
+    std::printf("  %.1f s of data in %.1f s (%.1fx real time); median per keyframe: front-end %.2f ms, "
+                "optimize %.2f ms, marginalize %.2f ms\n",
+                duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, median(fe), median(opt), median(marg));
+    for (const auto& e : run->events) std::printf("  event %s\n", e.c_str());
+    std::printf("  wrote %s, %s, %s, %s/timing.csv, %s/summary.json\n", kf_path.c_str(), imu_path.c_str(),
+                cov_path.c_str(), out_dir.c_str(), out_dir.c_str());
+  }
+  if (result_out) *result_out = std::move(*run);
+  return 0;
+}
+
+Command registerRunCommand(CLI::App& root) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* app = root.add_subcommand("run", "Run the estimator on a dataset (EuRoC/ASL or TUM RGB-D folder)");
+  app->add_option("--dataset", args->dataset, "dataset folder (EuRoC/ASL mav0 or its parent, or TUM RGB-D)")
+      ->required();
+  app->add_option("--config", args->config_file, "YAML configuration overlaid on the defaults (msvio config --dump)");
+  app->add_option("--out", args->out_dir, "output folder: trajectories (TUM), covariances, timing.csv, summary.json")
+      ->capture_default_str();
+  app->add_flag("--quiet", args->quiet, "no progress bar or summary on the terminal");
+  return {app, [args]() {
+            AppConfig config;
+            if (!args->config_file.empty()) {
+              if (Status s = loadOptionsFile(args->config_file, config); !s.ok()) {
+                std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
+                return 2;
+              }
+            }
+            return runDatasetCommand(args->dataset, config, args->out_dir, args->quiet, nullptr);
+          }};
+}
+
+}  // namespace msvio::cli

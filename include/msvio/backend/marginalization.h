@@ -1,0 +1,132 @@
+#pragma once
+/// @file Marginalization as pure functions over a linear system (thesis 3.6, 3.182-3.209).
+///
+/// Steps (3.6.4):
+///  1. Stack the Jacobian J and residual r of every factor touching a marginalized block, in tangent
+///     coordinates and with robust losses applied (MarginalizationBuilder), marginalized blocks first.
+///  2. H = J^T J, b = J^T r (3.205)-(3.206).
+///  3. Schur complement (3.188)-(3.189): Ã = H_rr − H_rm H_mm^+ H_mr, b̃ = b_r − H_rm H_mm^+ b_m, with
+///     H_mm^+ the eigenvalue-thresholded pseudo-inverse (an unconstrained inverse depth does not break it).
+///  4. Ã = V D V^T (3.191)-(3.194); keep the eigenvalues λ > ε (3.207)-(3.208):
+///     J_p = D^½ V^T, r_0 = D^-½ V^T b̃, so that ½|r_0 + J_p δx|² = ½ δx^T Ã δx + b̃^T δx + const
+///     (3.198)-(3.202; note 3.200's sign: with b̃ the gradient, r_0 = +D^-½ V^T b̃).
+///  5. The prior r(x) = r_0 + J_p (x ⊟ x̂) over the kept blocks at their linearization points x̂
+///     (3.202, 3.209), evaluated by MarginalizationFactor.
+/// All matrices are dense; the systems involved are a few hundred tangent dimensions at most.
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+#include "msvio/core/params.h"
+#include "msvio/core/status.h"
+
+namespace msvio {
+
+/// Parameters of marginalization.
+struct MarginalizationOptions {
+  /// ε of (3.207)-(3.208): eigenvalues of Ã (and of H_mm) at or below it are treated as zero.
+  double eigenvalue_threshold = 1e-8;
+
+  template <class V>
+  void visitFields(V& v) {
+    v("eigenvalue_threshold", eigenvalue_threshold, "[-] eigenvalues <= this are dropped (thesis 3.207)",
+      Constraint::positive());
+  }
+};
+
+/// How a parameter block is perturbed (manifold.h).
+enum class BlockManifold { kEuclidean, kQuaternion, kPose };
+
+/// One parameter block of a linear system.
+struct ParameterBlockInfo {
+  const double* address = nullptr;  ///< identity of the block (its Ceres parameter block)
+  int ambient_size = 0;
+  int tangent_size = 0;
+  BlockManifold manifold = BlockManifold::kEuclidean;
+};
+
+/// Block info for a manifold: sizes follow from the kind (Euclidean needs its size).
+ParameterBlockInfo makeBlockInfo(const double* address, BlockManifold manifold, int euclidean_size = 0);
+
+/// Dense normal equations of ½|r + J δx|²: H = J^T J, b = J^T r (the gradient at δx = 0).
+struct LinearSystem {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd b;
+};
+
+/// H = J^T J, b = J^T r (3.205)-(3.206).
+LinearSystem linearSystemFromJacobian(const Eigen::MatrixXd& J, const Eigen::VectorXd& r);
+
+/// Marginalizes the first m coordinates (3.188)-(3.189). H_mm is inverted by eigendecomposition,
+/// eigenvalues <= eps (relative to nothing: absolute, like 3.207) treated as zero.
+LinearSystem schurComplement(const LinearSystem& sys, int m, double eps);
+
+/// Square-root form of a linear system: ½|r0 + J δx|² equals ½ δx^T H δx + b^T δx up to a constant
+/// on the range of H (3.191-3.208). J has one row per kept eigenvalue.
+struct LinearPrior {
+  Eigen::MatrixXd J;
+  Eigen::VectorXd r0;
+  int rank = 0;
+  double min_kept_eigenvalue = 0.0;
+};
+
+LinearPrior priorFromLinearSystem(const LinearSystem& sys, double eps);
+
+/// The marginalization prior r(x) = r0 + J (x ⊟ x̂) over the kept blocks (3.202).
+struct MarginalizationPrior {
+  std::vector<ParameterBlockInfo> blocks;   ///< kept blocks, in the column order of J
+  std::vector<Eigen::VectorXd> x0;          ///< linearization points x̂ (ambient), one per block
+  Eigen::MatrixXd J;                        ///< rank × Σ tangent sizes
+  Eigen::VectorXd r0;                       ///< rank
+  int tangentDim() const { return static_cast<int>(J.cols()); }
+};
+
+/// x ⊟ x0 in the block's tangent space (3.209, exact Log), and optionally D = ∂(x ⊞ δ ⊟ x0)/∂δ at δ = 0.
+void blockMinus(const ParameterBlockInfo& info, const double* x, const double* x0, double* dx,
+                Eigen::MatrixXd* D);
+
+/// Evaluates a MarginalizationPrior. Parameter blocks: prior.blocks in order (ambient sizes).
+class MarginalizationFactor : public ceres::CostFunction {
+ public:
+  explicit MarginalizationFactor(std::shared_ptr<const MarginalizationPrior> prior);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  const MarginalizationPrior& prior() const { return *prior_; }
+
+ private:
+  std::shared_ptr<const MarginalizationPrior> prior_;
+};
+
+/// Collects the factors that touch the blocks to be marginalized and builds the prior (3.6.4).
+class MarginalizationBuilder {
+ public:
+  /// Declares a parameter block (needed once for every block a residual uses). Its current value
+  /// is copied as the linearization point x̂; keep the blocks unchanged until marginalize().
+  void addParameterBlock(const ParameterBlockInfo& info);
+
+  /// Adds a residual block evaluated at the blocks' current values. `loss` may be null; a robust
+  /// loss is applied by scaling r and J by sqrt(ρ′(|r|²)), which keeps the gradient ρ′ J^T r exact.
+  /// The cost function is evaluated immediately and not kept.
+  Status addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                          const std::vector<const double*>& blocks);
+
+  /// Marginalizes `marginalized`; every residual added must touch at least one of them (3.182).
+  Result<MarginalizationPrior> marginalize(const std::vector<const double*>& marginalized,
+                                           const MarginalizationOptions& options) const;
+
+ private:
+  struct Residual {
+    std::vector<int> block_ids;
+    Eigen::VectorXd r;
+    std::vector<Eigen::MatrixXd> J;  // tangent Jacobians, one per block
+  };
+  int findBlock(const double* address) const;
+  std::vector<ParameterBlockInfo> blocks_;
+  std::vector<Eigen::VectorXd> values_;  // values at addResidualBlock time (linearization points)
+  std::vector<Residual> residuals_;
+};
+
+}  // namespace msvio

@@ -1,0 +1,33 @@
+#pragma once
+/// @file Output of an evaluation: a plain-text table, a JSON document with every number, and
+/// one self-contained HTML report (inline SVG plots drawn here, no scripts, no network).
+
+#include <string>
+
+#include "msvio/core/status.h"
+#include "msvio/eval/evaluate.h"
+
+namespace msvio::eval {
+
+/// Where the inputs came from (shown in the report and the JSON).
+struct ReportInputs {
+  std::string est_path;
+  std::string gt_path;
+  std::string cov_path;  ///< empty when no covariance was given
+  std::string title = "msvio trajectory evaluation";
+};
+
+/// Human-readable summary table (monospace).
+std::string formatTable(const EvaluationResult& result);
+
+/// JSON text: inputs, options, time offset, association counts, alignment, ATE, drift, RPE,
+/// NEES, and (when include_series) the per-pose error series.
+std::string toJson(const EvaluationResult& result, const ReportInputs& inputs, bool include_series = true);
+
+/// The HTML report as a string.
+std::string toHtml(const EvaluationResult& result, const ReportInputs& inputs);
+
+/// Writes `text` to `path`; error Status naming the file on failure.
+Status writeTextFile(const std::string& path, const std::string& text);
+
+}  // namespace msvio::eval

@@ -1,0 +1,90 @@
+#pragma once
+/// @file Trajectory files: TUM trajectories, the msvio pose-covariance side file, and EuRoC /
+/// ASL ground truth (state_groundtruth_estimate0, vicon0, leica0). See docs/eval.md.
+///
+/// Bad input policy (same for every reader here):
+///  - missing or unreadable file → error Status naming the file;
+///  - malformed line, wrong column count, NaN/inf value, degenerate quaternion → warning
+///    "file:line: why", the line is skipped;
+///  - time stamp not strictly after the previous accepted one (unsorted or duplicate) →
+///    warning, the line is dropped;
+///  - a file with no valid row at all → error Status.
+/// Warnings are logged through the "io" logger (the first few per file) and all of them are
+/// returned in the optional ReadReport.
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "msvio/core/pose.h"
+#include "msvio/core/status.h"
+#include "msvio/core/time.h"
+
+namespace msvio::io {
+
+/// What a reader skipped or dropped, and why (one message per affected line).
+struct ReadReport {
+  std::size_t rows_accepted = 0;      ///< data rows returned
+  std::size_t rows_malformed = 0;     ///< skipped: wrong column count, parse error, NaN/inf
+  std::size_t rows_unsorted = 0;      ///< dropped: stamp earlier than the previous row
+  std::size_t rows_duplicate = 0;     ///< dropped: stamp equal to the previous row
+  std::vector<std::string> warnings;  ///< "file:line: message"
+};
+
+/// A 6x6 pose covariance at a time stamp, ordered [δp, δθ]: δp is the world-frame position
+/// perturbation [m] (p = p̂ + δp) and δθ the body-frame right rotation perturbation [rad]
+/// (R = R̂ Exp(δθ), thesis 3.5.3). Units [m^2], [m rad], [rad^2].
+struct StampedCovariance {
+  Timestamp t_ns = 0;
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+};
+using CovarianceSeries = std::vector<StampedCovariance>;
+
+/// Ground truth as read from a file: poses, plus velocities when the format has them.
+struct GroundTruth {
+  Trajectory poses;                       ///< T_world_body; q = identity when !has_rotation
+  bool has_rotation = true;               ///< false for position-only data (leica0)
+  std::vector<Eigen::Vector3d> velocity;  ///< v_world [m/s], parallel to poses, or empty
+  std::string format;                     ///< "euroc-state", "euroc-vicon", "euroc-leica", "tum"
+};
+
+/// Parses a decimal time in seconds ("1403715273.262142976", "12.5", "1e3") to nanoseconds
+/// exactly (digits beyond 1 ns are rounded). Returns false on a malformed or non-finite string.
+bool parseSecondsToNs(const std::string& text, Timestamp* t_ns);
+
+/// Formats a time stamp [ns] as seconds with nine decimals, exactly ("12.000000005").
+std::string formatNsAsSeconds(Timestamp t_ns);
+
+/// Reads a TUM trajectory: one pose per line, `t x y z qx qy qz qw` separated by blanks
+/// (commas are accepted too), t in seconds, `#` starts a comment line.
+Result<Trajectory> readTumTrajectory(const std::string& path, ReadReport* report = nullptr);
+
+/// Writes a TUM trajectory with exact nanosecond stamps and round-trip double precision.
+Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
+                          const std::string& header_comment = "");
+
+/// Reads a covariance side file: per line `t c00 c01 c02 c03 c04 c05 c11 c12 ... c55`, i.e. the
+/// time [s] followed by the 21 upper-triangle entries of the 6x6 covariance, row by row, in the
+/// [δp, δθ] order of StampedCovariance. Non-symmetric-positive-semidefinite (negative
+/// diagonal) rows are skipped with a warning.
+Result<CovarianceSeries> readCovariance(const std::string& path, ReadReport* report = nullptr);
+
+/// Writes a covariance side file in the format readCovariance() reads (upper triangle is used).
+Status writeCovariance(const std::string& path, const CovarianceSeries& covariances,
+                       const std::string& header_comment = "");
+
+/// Reads an EuRoC / ASL ground-truth data.csv: state_groundtruth_estimate0 (17 columns:
+/// t [ns], p, q_wxyz, v, b_w, b_a), vicon0 (8 columns: t, p, q_wxyz) or leica0 (4 columns:
+/// t, p). The kind is taken from the header line, else from the first row's column count.
+/// Note the quaternion is stored w first.
+Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* report = nullptr);
+
+/// Reads ground truth of any supported kind, detected from the content: a directory (an
+/// EuRoC dataset root, its mav0/, or a sensor folder) is searched for
+/// state_groundtruth_estimate0, vicon0 then leica0 data.csv; a file whose first data line has
+/// commas and an integer nanosecond stamp is EuRoC CSV; anything else is read as TUM.
+Result<GroundTruth> readGroundTruth(const std::string& path, ReadReport* report = nullptr);
+
+}  // namespace msvio::io

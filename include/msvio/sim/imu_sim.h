@@ -1,0 +1,77 @@
+#pragma once
+/// @file IMU simulation from a twice-differentiable trajectory (thesis 3.2.1, eq. 3.6-3.10).
+///
+/// Measurement model (3.6)-(3.7) with L_a = (diag(s_a) M_a)^-1, L_ω = (diag(s_ω) M_ω)^-1 (3.8-3.9):
+///   â = L_a^-1 f_i + b_a + n_a,   f_i = R_bi^T (R_wb^T (a_w − g_w) + α_b × p_bi + ω_b × (ω_b × p_bi))
+///   ω̂ = L_ω^-1 ω_i + b_ω + n_ω,   ω_i = R_bi^T ω_b
+/// where (R_bi, p_bi) is the IMU pose in the body frame (identity by default: IMU = body).
+/// Discrete noise (EuRoC/Kalibr convention): white noise σ_d = density / sqrt(Δt) per sample,
+/// bias random walk b_{k+1} = b_k + rw · sqrt(Δt) · ξ, ξ ~ N(0, I).
+/// Defaults: EuRoC's ADIS16448 values (../shared/data/euroc_v101_static/mav0/imu0/sensor.yaml).
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "msvio/core/measurements.h"
+#include "msvio/core/params.h"
+#include "msvio/sensors/calibration.h"
+#include "msvio/sim/trajectory.h"
+
+namespace msvio::sim {
+
+struct ImuSimOptions {
+  double rate_hz = 200.0;                      ///< [Hz]
+  double gyro_noise_density = 1.6968e-04;      ///< [rad/s/sqrt(Hz)]
+  double gyro_random_walk = 1.9393e-05;        ///< [rad/s^2/sqrt(Hz)]
+  double acc_noise_density = 2.0000e-3;        ///< [m/s^2/sqrt(Hz)]
+  double acc_random_walk = 3.0000e-3;          ///< [m/s^3/sqrt(Hz)]
+  bool noise = true;                           ///< false: exact (noise- and drift-free) samples
+  Eigen::Vector3d initial_gyro_bias = Eigen::Vector3d::Zero();  ///< [rad/s]
+  Eigen::Vector3d initial_acc_bias = Eigen::Vector3d::Zero();   ///< [m/s^2]
+  Eigen::Matrix3d L_a = Eigen::Matrix3d::Identity();  ///< accel scale/misalignment (3.8), lower triangular
+  Eigen::Matrix3d L_w = Eigen::Matrix3d::Identity();  ///< gyro scale/misalignment (3.9), full
+  Eigen::Vector3d p_bi = Eigen::Vector3d::Zero();     ///< IMU position in the body frame [m]
+  Eigen::Vector3d rpy_bi = Eigen::Vector3d::Zero();   ///< IMU orientation in body, ZYX roll/pitch/yaw [rad]
+
+  template <class V>
+  void visitFields(V& v) {
+    v("rate_hz", rate_hz, "[Hz] IMU sample rate", Constraint::positive());
+    v("gyro_noise_density", gyro_noise_density, "[rad/s/sqrt(Hz)] gyro white noise", Constraint::nonNegative());
+    v("gyro_random_walk", gyro_random_walk, "[rad/s^2/sqrt(Hz)] gyro bias random walk", Constraint::nonNegative());
+    v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] accelerometer white noise", Constraint::nonNegative());
+    v("acc_random_walk", acc_random_walk, "[m/s^3/sqrt(Hz)] accelerometer bias random walk", Constraint::nonNegative());
+    v("noise", noise, "[bool] add white noise and bias random walk");
+    v("initial_gyro_bias", initial_gyro_bias, "[rad/s] gyro bias at the first sample");
+    v("initial_acc_bias", initial_acc_bias, "[m/s^2] accelerometer bias at the first sample");
+    v("L_a", L_a, "[-] accelerometer scale/misalignment L_a (thesis 3.8, lower triangular)");
+    v("L_w", L_w, "[-] gyroscope scale/misalignment L_w (thesis 3.9)");
+    v("p_bi", p_bi, "[m] IMU position in the body frame");
+    v("rpy_bi", rpy_bi, "[rad] IMU orientation in the body frame (roll, pitch, yaw; ZYX)");
+  }
+  Status validate() const;
+
+  /// The EuRoC sensor.yaml view of these options.
+  ImuCalibration calibration() const;
+};
+
+/// One simulated sample with its truth.
+struct ImuSimSample {
+  ImuSample meas;                                   ///< what the IMU reports (IMU frame)
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();  ///< true b_ω at this sample [rad/s]
+  Eigen::Vector3d acc_bias = Eigen::Vector3d::Zero();   ///< true b_a at this sample [m/s^2]
+  KinematicState truth;                             ///< body state at the sample time
+};
+
+/// Simulates IMU samples at t_k = t0_ns + k·round(1e9/rate_hz) for t_k <= t1_ns.
+/// Deterministic for a given seed (sim/random.h).
+std::vector<ImuSimSample> simulateImu(const SimTrajectory& traj, const ImuSimOptions& opts,
+                                      Timestamp t0_ns, Timestamp t1_ns, uint64_t seed);
+
+/// Noise-free specific force and angular velocity at the IMU (the bracketed terms above,
+/// before L^-1, bias and noise).
+void idealImu(const KinematicState& s, const ImuSimOptions& opts, Eigen::Vector3d* f_i,
+              Eigen::Vector3d* omega_i);
+
+}  // namespace msvio::sim

@@ -1,0 +1,302 @@
+#include "msvio/backend/marginalization.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "msvio/backend/manifold.h"
+#include "msvio/core/so3.h"
+
+namespace msvio {
+
+ParameterBlockInfo makeBlockInfo(const double* address, BlockManifold manifold, int euclidean_size) {
+  ParameterBlockInfo info;
+  info.address = address;
+  info.manifold = manifold;
+  switch (manifold) {
+    case BlockManifold::kQuaternion:
+      info.ambient_size = 4;
+      info.tangent_size = 3;
+      break;
+    case BlockManifold::kPose:
+      info.ambient_size = 7;
+      info.tangent_size = 6;
+      break;
+    case BlockManifold::kEuclidean:
+      info.ambient_size = euclidean_size;
+      info.tangent_size = euclidean_size;
+      break;
+  }
+  return info;
+}
+
+LinearSystem linearSystemFromJacobian(const Eigen::MatrixXd& J, const Eigen::VectorXd& r) {
+  LinearSystem sys;
+  sys.H = J.transpose() * J;  // (3.205)
+  sys.b = J.transpose() * r;  // (3.206)
+  return sys;
+}
+
+LinearSystem schurComplement(const LinearSystem& sys, int m, double eps) {
+  const int n = static_cast<int>(sys.H.rows());
+  const int k = n - m;
+  LinearSystem out;
+  if (m == 0) return sys;
+  const Eigen::MatrixXd H_mm = 0.5 * (sys.H.topLeftCorner(m, m) + sys.H.topLeftCorner(m, m).transpose());
+  // Fast path: a well-conditioned H_mm (every Cholesky pivot far above ε; a pivot bounds the
+  // smallest eigenvalue from above, the 1e6 margin covers the usual gap) is inverted by LLT, which
+  // equals the pseudo-inverse below whenever no eigenvalue is at or under ε.
+  Eigen::LLT<Eigen::MatrixXd> llt(H_mm);
+  if (llt.info() == Eigen::Success && llt.matrixLLT().diagonal().array().square().minCoeff() > 1e6 * eps) {
+    const Eigen::MatrixXd X = llt.solve(sys.H.topRightCorner(m, k));  // H_mm^-1 H_mr
+    out.H = sys.H.bottomRightCorner(k, k) - sys.H.bottomLeftCorner(k, m) * X;  // (3.188)
+    out.H = 0.5 * (out.H + out.H.transpose());
+    out.b = sys.b.tail(k) - X.transpose() * sys.b.head(m);  // (3.189)
+    return out;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H_mm);
+  const Eigen::VectorXd& lam = es.eigenvalues();
+  Eigen::VectorXd inv_lam(m);
+  for (int i = 0; i < m; ++i) inv_lam[i] = lam[i] > eps ? 1.0 / lam[i] : 0.0;
+  // H_rm H_mm^+ = (H_rm V) D^+ V^T.
+  const Eigen::MatrixXd HrmV = sys.H.bottomLeftCorner(k, m) * es.eigenvectors();
+  const Eigen::MatrixXd K = (HrmV * inv_lam.asDiagonal()) * es.eigenvectors().transpose();
+  out.H = sys.H.bottomRightCorner(k, k) - K * sys.H.topRightCorner(m, k);  // (3.188)
+  out.H = 0.5 * (out.H + out.H.transpose());
+  out.b = sys.b.tail(k) - K * sys.b.head(m);                                // (3.189)
+  return out;
+}
+
+LinearPrior priorFromLinearSystem(const LinearSystem& sys, double eps) {
+  const Eigen::MatrixXd H = 0.5 * (sys.H + sys.H.transpose());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);  // (3.191)-(3.194)
+  const Eigen::VectorXd& lam = es.eigenvalues();        // ascending
+  const int n = static_cast<int>(lam.size());
+  int first = 0;
+  while (first < n && !(lam[first] > eps)) ++first;  // (3.207)-(3.208)
+  LinearPrior p;
+  p.rank = n - first;
+  const Eigen::MatrixXd Vk = es.eigenvectors().rightCols(p.rank);
+  const Eigen::ArrayXd s = lam.tail(p.rank).array().sqrt();
+  p.J = s.matrix().asDiagonal() * Vk.transpose();                  // D^½ V^T
+  p.r0 = (1.0 / s).matrix().asDiagonal() * (Vk.transpose() * sys.b);  // D^-½ V^T b̃
+  p.min_kept_eigenvalue = p.rank > 0 ? lam[first] : 0.0;
+  return p;
+}
+
+void blockMinus(const ParameterBlockInfo& info, const double* x, const double* x0, double* dx, Eigen::MatrixXd* D) {
+  auto rotMinus = [](const double* q, const double* q0, double* d, Eigen::Ref<Eigen::MatrixXd> Dq) {
+    const Eigen::Quaterniond e = Eigen::Map<const Eigen::Quaterniond>(q0).normalized().conjugate() *
+                                 Eigen::Map<const Eigen::Quaterniond>(q).normalized();
+    const Eigen::Vector3d th = logQuat(e);  // (3.209), exact
+    Eigen::Map<Eigen::Vector3d> d_map(d);
+    d_map = th;
+    if (Dq.size() > 0) Dq = rightJacobianInverse(th);
+  };
+  if (D != nullptr) D->setIdentity(info.tangent_size, info.tangent_size);
+  Eigen::MatrixXd none;
+  switch (info.manifold) {
+    case BlockManifold::kEuclidean:
+      for (int i = 0; i < info.ambient_size; ++i) dx[i] = x[i] - x0[i];
+      break;
+    case BlockManifold::kQuaternion:
+      if (D != nullptr) {
+        rotMinus(x, x0, dx, *D);
+      } else {
+        rotMinus(x, x0, dx, none);
+      }
+      break;
+    case BlockManifold::kPose:
+      for (int i = 0; i < 3; ++i) dx[i] = x[i] - x0[i];
+      if (D != nullptr) {
+        rotMinus(x + 3, x0 + 3, dx + 3, D->bottomRightCorner(3, 3));
+      } else {
+        rotMinus(x + 3, x0 + 3, dx + 3, none);
+      }
+      break;
+  }
+}
+
+MarginalizationFactor::MarginalizationFactor(std::shared_ptr<const MarginalizationPrior> prior)
+    : prior_(std::move(prior)) {
+  set_num_residuals(static_cast<int>(prior_->r0.size()));
+  for (const auto& b : prior_->blocks) mutable_parameter_block_sizes()->push_back(b.ambient_size);
+}
+
+bool MarginalizationFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const MarginalizationPrior& p = *prior_;
+  const int nr = static_cast<int>(p.r0.size());
+  Eigen::VectorXd dx(p.tangentDim());
+  std::vector<Eigen::MatrixXd> D(p.blocks.size());
+  int off = 0;
+  for (size_t k = 0; k < p.blocks.size(); ++k) {
+    blockMinus(p.blocks[k], parameters[k], p.x0[k].data(), dx.data() + off, jacobians ? &D[k] : nullptr);
+    off += p.blocks[k].tangent_size;
+  }
+  Eigen::Map<Eigen::VectorXd> r(residuals, nr);
+  r = p.r0 + p.J * dx;  // (3.202)
+  if (jacobians == nullptr) return true;
+  off = 0;
+  for (size_t k = 0; k < p.blocks.size(); ++k) {
+    const ParameterBlockInfo& b = p.blocks[k];
+    if (jacobians[k] != nullptr) {
+      const Eigen::MatrixXd Jt = p.J.middleCols(off, b.tangent_size) * D[k];  // (3.203) through ⊟
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Ja(jacobians[k], nr,
+                                                                                             b.ambient_size);
+      switch (b.manifold) {
+        case BlockManifold::kEuclidean:
+          Ja = Jt;
+          break;
+        case BlockManifold::kQuaternion: {
+          const Eigen::Quaterniond q = Eigen::Map<const Eigen::Quaterniond>(parameters[k]).normalized();
+          Ja = Jt * (4.0 * quaternionPlusJacobian(q).transpose());
+          break;
+        }
+        case BlockManifold::kPose: {
+          const Eigen::Quaterniond q = Eigen::Map<const Eigen::Quaterniond>(parameters[k] + 3).normalized();
+          Ja.leftCols(3) = Jt.leftCols(3);
+          Ja.rightCols(4) = Jt.rightCols(3) * (4.0 * quaternionPlusJacobian(q).transpose());
+          break;
+        }
+      }
+    }
+    off += b.tangent_size;
+  }
+  return true;
+}
+
+int MarginalizationBuilder::findBlock(const double* address) const {
+  for (size_t i = 0; i < blocks_.size(); ++i) {
+    if (blocks_[i].address == address) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void MarginalizationBuilder::addParameterBlock(const ParameterBlockInfo& info) {
+  if (findBlock(info.address) >= 0) return;
+  blocks_.push_back(info);
+  values_.push_back(Eigen::Map<const Eigen::VectorXd>(info.address, info.ambient_size));
+}
+
+Status MarginalizationBuilder::addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                                                const std::vector<const double*>& blocks) {
+  const auto& sizes = cost->parameter_block_sizes();
+  if (sizes.size() != blocks.size()) {
+    return Status::Errorf("MarginalizationBuilder: cost function has {} parameter blocks, {} given", sizes.size(),
+                          blocks.size());
+  }
+  Residual res;
+  const int nr = cost->num_residuals();
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J_amb(blocks.size());
+  std::vector<double*> jac_ptrs(blocks.size());
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const int id = findBlock(blocks[k]);
+    if (id < 0) return Status::Error("MarginalizationBuilder: residual uses an undeclared parameter block");
+    if (blocks_[id].ambient_size != sizes[k]) {
+      return Status::Errorf("MarginalizationBuilder: block size {} does not match the cost function's {}",
+                            blocks_[id].ambient_size, sizes[k]);
+    }
+    res.block_ids.push_back(id);
+    J_amb[k].resize(nr, sizes[k]);
+    jac_ptrs[k] = J_amb[k].data();
+  }
+  res.r.resize(nr);
+  if (!cost->Evaluate(blocks.data(), res.r.data(), jac_ptrs.data())) {
+    return Status::Error("MarginalizationBuilder: residual evaluation failed");
+  }
+  double scale = 1.0;
+  if (loss != nullptr) {
+    double rho[3];
+    loss->Evaluate(res.r.squaredNorm(), rho);
+    scale = std::sqrt(std::max(rho[1], 0.0));
+  }
+  res.r *= scale;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const ParameterBlockInfo& info = blocks_[res.block_ids[k]];
+    Eigen::MatrixXd Jt;
+    if (info.manifold == BlockManifold::kEuclidean) {
+      Jt = J_amb[k];
+    } else {
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> P(info.ambient_size, info.tangent_size);
+      if (info.manifold == BlockManifold::kPose) {
+        PoseManifold().PlusJacobian(blocks[k], P.data());
+      } else {
+        QuaternionManifold().PlusJacobian(blocks[k], P.data());
+      }
+      Jt = J_amb[k] * P;
+    }
+    res.J.push_back(scale * Jt);
+  }
+  residuals_.push_back(std::move(res));
+  return Status::Ok();
+}
+
+Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vector<const double*>& marginalized,
+                                                                 const MarginalizationOptions& options) const {
+  const int nb = static_cast<int>(blocks_.size());
+  std::vector<int> is_marg(nb, 0);
+  for (const double* a : marginalized) {
+    const int id = findBlock(a);
+    if (id < 0) return Status::Error("MarginalizationBuilder::marginalize: unknown block to marginalize");
+    is_marg[id] = 1;
+  }
+  std::vector<int> used(nb, 0);
+  for (const auto& res : residuals_) {
+    bool touches = false;
+    for (int id : res.block_ids) {
+      used[id] = 1;
+      touches = touches || is_marg[id];
+    }
+    if (!touches) {
+      return Status::Error("MarginalizationBuilder::marginalize: a residual touches no marginalized block (3.182)");
+    }
+  }
+  // Column order: marginalized blocks first, then the kept ones, both in declaration order.
+  std::vector<int> order;
+  for (int i = 0; i < nb; ++i) {
+    if (is_marg[i]) order.push_back(i);
+  }
+  const size_t num_marg_blocks = order.size();
+  for (int i = 0; i < nb; ++i) {
+    if (!is_marg[i] && used[i]) order.push_back(i);
+  }
+  std::vector<int> offset(nb, -1);
+  int n = 0, m = 0;
+  for (size_t k = 0; k < order.size(); ++k) {
+    offset[order[k]] = n;
+    n += blocks_[order[k]].tangent_size;
+    if (k + 1 == num_marg_blocks) m = n;
+  }
+  LinearSystem sys;
+  sys.H = Eigen::MatrixXd::Zero(n, n);
+  sys.b = Eigen::VectorXd::Zero(n);
+  for (const auto& res : residuals_) {
+    for (size_t a = 0; a < res.block_ids.size(); ++a) {
+      const int oa = offset[res.block_ids[a]];
+      const int ta = blocks_[res.block_ids[a]].tangent_size;
+      sys.b.segment(oa, ta).noalias() += res.J[a].transpose() * res.r;
+      for (size_t c = 0; c < res.block_ids.size(); ++c) {
+        const int oc = offset[res.block_ids[c]];
+        const int tc = blocks_[res.block_ids[c]].tangent_size;
+        sys.H.block(oa, oc, ta, tc).noalias() += res.J[a].transpose() * res.J[c];
+      }
+    }
+  }
+  const double eps = options.eigenvalue_threshold;
+  const LinearPrior lp = priorFromLinearSystem(schurComplement(sys, m, eps), eps);
+  MarginalizationPrior prior;
+  for (size_t k = num_marg_blocks; k < order.size(); ++k) {
+    prior.blocks.push_back(blocks_[order[k]]);
+    prior.x0.push_back(values_[order[k]]);
+  }
+  prior.J = lp.J;
+  prior.r0 = lp.r0;
+  if (prior.blocks.empty() || lp.rank == 0) {
+    return Status::Error("MarginalizationBuilder::marginalize: nothing left to constrain");
+  }
+  return prior;
+}
+
+}  // namespace msvio

@@ -1,0 +1,69 @@
+#include "msvio/eval/eval_files.h"
+
+#include <filesystem>
+
+#include "msvio/io/trajectory_io.h"
+
+namespace msvio::eval {
+namespace {
+
+Status makeParent(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (parent.empty()) return Status::Ok();
+  std::error_code ec;
+  std::filesystem::create_directories(parent, ec);
+  if (ec) return Status::Errorf("{}: cannot create folder: {}", parent.string(), ec.message());
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<FileEvaluation> evaluateFiles(const ReportInputs& inputs, const EvalOptions& options) {
+  FileEvaluation fe;
+  fe.inputs = inputs;
+  io::ReadReport est_report, gt_report, cov_report;
+  Result<Trajectory> est = io::readTumTrajectory(inputs.est_path, &est_report);
+  if (!est.ok()) return est.status().withContext("reading the estimate");
+  Result<io::GroundTruth> gt = io::readGroundTruth(inputs.gt_path, &gt_report);
+  if (!gt.ok()) return gt.status().withContext("reading the ground truth");
+  std::optional<io::CovarianceSeries> cov;
+  if (!inputs.cov_path.empty()) {
+    Result<io::CovarianceSeries> c = io::readCovariance(inputs.cov_path, &cov_report);
+    if (!c.ok()) return c.status().withContext("reading the covariance");
+    cov = std::move(c).value();
+  }
+  for (const auto* r : {&est_report, &gt_report, &cov_report}) {
+    fe.read_warnings.insert(fe.read_warnings.end(), r->warnings.begin(), r->warnings.end());
+  }
+  Result<EvaluationResult> res = evaluateTrajectory(*est, *gt, cov ? &*cov : nullptr, options);
+  if (!res.ok()) return res.status();
+  fe.result = std::move(res).value();
+  if (!fe.read_warnings.empty()) {
+    fe.result.notes.push_back(std::to_string(fe.read_warnings.size()) +
+                              " input rows were skipped or dropped (malformed, NaN, unsorted or duplicate); first: " +
+                              fe.read_warnings.front());
+  }
+  return fe;
+}
+
+Status writeEvalOutputs(const FileEvaluation& fe, const EvalOutputs& out) {
+  if (!out.json_path.empty()) {
+    if (Status s = makeParent(out.json_path); !s.ok()) return s;
+    if (Status s = writeTextFile(out.json_path, toJson(fe.result, fe.inputs, out.json_series)); !s.ok()) return s;
+  }
+  if (!out.html_path.empty()) {
+    if (Status s = makeParent(out.html_path); !s.ok()) return s;
+    if (Status s = writeTextFile(out.html_path, toHtml(fe.result, fe.inputs)); !s.ok()) return s;
+  }
+  if (!out.aligned_path.empty()) {
+    if (Status s = makeParent(out.aligned_path); !s.ok()) return s;
+    if (Status s = io::writeTumTrajectory(out.aligned_path, fe.result.aligned,
+                                          "aligned estimate (" + fe.result.alignment.method + "), ground-truth clock");
+        !s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace msvio::eval

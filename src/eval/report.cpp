@@ -1,0 +1,206 @@
+#include "msvio/eval/report.h"
+
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "msvio/core/so3.h"
+#include "svg_plot.h"
+
+namespace msvio::eval {
+namespace {
+
+using Json = nlohmann::ordered_json;
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+Json statsJson(const ErrorStats& s) {
+  return Json{{"count", s.count}, {"rmse", s.rmse},     {"mean", s.mean}, {"median", s.median}, {"std", s.std},
+              {"min", s.min},     {"max", s.max},       {"q1", s.q1},     {"q3", s.q3}};
+}
+
+Json vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Json neesJson(const NeesResult& n, bool include_series) {
+  Json j{{"dof", n.dof},
+         {"count", n.count},
+         {"mean", n.mean},
+         {"median", n.median},
+         {"bound", n.bound},
+         {"fraction_inside", n.fraction_inside},
+         {"mean_interval", Json::array({n.mean_lower, n.mean_upper})}};
+  if (include_series) {
+    Json v = Json::array();
+    for (double x : n.values) v.push_back(std::isfinite(x) ? Json(x) : Json(nullptr));
+    j["values"] = std::move(v);
+  }
+  return j;
+}
+
+std::string alignmentText(const Alignment& a) {
+  return fmt::format("{} (yaw {:+.4f} deg, t [{:.4f}, {:.4f}, {:.4f}] m{}, from {} pose pairs)", a.method,
+                     a.yaw * kRadToDeg, a.t.x(), a.t.y(), a.t.z(),
+                     a.method == "sim3" ? fmt::format(", scale {:.6f}", a.scale) : "", a.num_used);
+}
+
+std::string offsetText(const EvaluationResult& r) {
+  if (r.time_offset_estimate) {
+    return fmt::format("{:+.6f} s (estimated from {}, correlation {:.3f})", r.time_offset,
+                       r.time_offset_estimate->signal, r.time_offset_estimate->correlation);
+  }
+  return fmt::format("{:+.6f} s (given)", r.time_offset);
+}
+
+std::string overlapText(const EvaluationResult& r) {
+  const Association& a = r.association;
+  return fmt::format("{} of {} estimate poses used, over {:.3f} s (dropped: {} before, {} after the ground truth, {} "
+                     "in gaps)",
+                     a.est.size(), r.est_poses, toSec(a.gt.back().t_ns - a.gt.front().t_ns), a.dropped_before,
+                     a.dropped_after, a.dropped_gap);
+}
+
+}  // namespace
+
+std::string formatTable(const EvaluationResult& r) {
+  std::string o;
+  o += fmt::format("time offset   : {}\n", offsetText(r));
+  o += fmt::format("association   : {}\n", overlapText(r));
+  o += fmt::format("alignment     : {}\n", alignmentText(r.alignment));
+  o += fmt::format("\n{:<16}{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}\n", "ATE", "rmse", "mean", "median", "std", "min",
+                   "max");
+  auto row = [&](const char* name, const ErrorStats& s) {
+    o += fmt::format("{:<16}{:>11.5f}{:>11.5f}{:>11.5f}{:>11.5f}{:>11.5f}{:>11.5f}\n", name, s.rmse, s.mean, s.median,
+                     s.std, s.min, s.max);
+  };
+  row("position [m]", r.ate.translation);
+  if (r.ate.has_rotation) row("rotation [deg]", r.ate.rotation);
+  o += fmt::format("\nfinal drift   : {:.4f} m over a {:.3f} m ground-truth path = {:.3f} % (estimate path {:.3f} m)\n",
+                   r.drift.final_drift, r.drift.gt_path_length, r.drift.drift_percent, r.drift.est_path_length);
+  o += fmt::format("\nRPE (E = (T_gt,i^-1 T_gt,j)^-1 (T_al,i^-1 T_al,j) over sub-trajectories of length d)\n");
+  o += fmt::format("{:<10}{:>8}{:>15}{:>15}{:>15}{:>15}{:>17}\n", "d [m]", "pairs", "trans rmse[m]", "trans med[%]",
+                   "trans mean[%]", "rot med[deg]", "rot mean[deg/m]");
+  for (const auto& s : r.rpe) {
+    o += fmt::format("{:<10.3f}{:>8}{:>15.5f}{:>15.4f}{:>15.4f}{:>15.4f}{:>17.5f}\n", s.length, s.pairs,
+                     s.translation.rmse, s.translation_percent.median, s.translation_percent.mean, s.rotation.median,
+                     s.rotation_per_m.mean);
+  }
+  if (r.consistency) {
+    const ConsistencyResult& c = *r.consistency;
+    o += fmt::format("\nNEES ({} poses with covariance, {} without)\n", c.matched, c.unmatched);
+    o += fmt::format("{:<12}{:>5}{:>10}{:>10}{:>10}{:>10}{:>24}\n", "block", "dof", "mean", "median", "bound",
+                     "inside", "mean interval");
+    auto nees = [&](const char* name, const NeesResult& n) {
+      if (n.count == 0) return;
+      o += fmt::format("{:<12}{:>5}{:>10.3f}{:>10.3f}{:>10.3f}{:>9.1f}%{:>11.3f} .. {:<10.3f}\n", name, n.dof, n.mean,
+                       n.median, n.bound, 100.0 * n.fraction_inside, n.mean_lower, n.mean_upper);
+    };
+    nees("position", c.position);
+    nees("yaw", c.yaw);
+    nees("rotation", c.rotation);
+    nees("pose", c.pose);
+  }
+  for (const auto& n : r.notes) o += "note: " + n + "\n";
+  return o;
+}
+
+std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool include_series) {
+  Json j;
+  j["inputs"] = {{"estimate", in.est_path}, {"ground_truth", in.gt_path}, {"covariance", in.cov_path},
+                 {"ground_truth_format", r.gt_format}, {"estimate_poses", r.est_poses},
+                 {"ground_truth_poses", r.gt_poses}};
+  const EvalOptions& op = r.options;
+  j["options"] = {
+      {"time_offset", {{"mode", op.time_offset.mode}, {"offset", op.time_offset.offset},
+                       {"search_range", op.time_offset.search_range}, {"resample_rate", op.time_offset.resample_rate},
+                       {"smoothing_sigma", op.time_offset.smoothing_sigma},
+                       {"derivative_interval", op.time_offset.derivative_interval}, {"signal", op.time_offset.signal}}},
+      {"association", {{"interpolation", op.association.interpolation}, {"max_gt_gap", op.association.max_gt_gap}}},
+      {"alignment", {{"method", op.alignment.method}, {"subset", op.alignment.subset},
+                     {"first_duration", op.alignment.first_duration}, {"even_count", op.alignment.even_count}}},
+      {"rpe", {{"lengths", op.rpe.lengths}, {"length_fractions", op.rpe.length_fractions}, {"stride", op.rpe.stride}}},
+      {"consistency", {{"confidence", op.consistency.confidence},
+                       {"stamp_tolerance", op.consistency.stamp_tolerance}}}};
+  Json to{{"offset", r.time_offset}, {"estimated", r.time_offset_estimate.has_value()}};
+  if (r.time_offset_estimate) {
+    to["cost"] = r.time_offset_estimate->cost;
+    to["correlation"] = r.time_offset_estimate->correlation;
+    to["overlap_samples"] = r.time_offset_estimate->overlap_samples;
+    to["signal"] = r.time_offset_estimate->signal;
+  }
+  j["time_offset"] = to;
+  const Association& a = r.association;
+  j["association"] = {{"pairs", a.est.size()},
+                      {"overlap_begin", toSec(a.overlap_begin_ns)},
+                      {"overlap_end", toSec(a.overlap_end_ns)},
+                      {"dropped_before", a.dropped_before},
+                      {"dropped_after", a.dropped_after},
+                      {"dropped_gap", a.dropped_gap},
+                      {"gt_has_rotation", a.gt_has_rotation}};
+  Json R = Json::array();
+  for (int i = 0; i < 3; ++i) R.push_back(Json::array({r.alignment.R(i, 0), r.alignment.R(i, 1), r.alignment.R(i, 2)}));
+  j["alignment"] = {{"method", r.alignment.method}, {"scale", r.alignment.scale}, {"yaw_deg", r.alignment.yaw * kRadToDeg},
+                    {"rotation", R}, {"translation", vec3Json(r.alignment.t)}, {"pairs_used", r.alignment.num_used}};
+  j["ate"] = {{"position_m", statsJson(r.ate.translation)}};
+  if (r.ate.has_rotation) j["ate"]["rotation_deg"] = statsJson(r.ate.rotation);
+  j["drift"] = {{"final_error_m", vec3Json(r.drift.final_error)}, {"final_drift_m", r.drift.final_drift},
+                {"gt_path_length_m", r.drift.gt_path_length}, {"est_path_length_m", r.drift.est_path_length},
+                {"drift_percent", r.drift.drift_percent}};
+  Json rpe = Json::array();
+  for (const auto& s : r.rpe) {
+    rpe.push_back({{"length_m", s.length}, {"fraction", s.fraction}, {"pairs", s.pairs},
+                   {"translation_m", statsJson(s.translation)}, {"translation_percent", statsJson(s.translation_percent)},
+                   {"rotation_deg", statsJson(s.rotation)}, {"rotation_deg_per_m", statsJson(s.rotation_per_m)}});
+  }
+  j["rpe"] = rpe;
+  if (r.consistency) {
+    const ConsistencyResult& c = *r.consistency;
+    Json cj{{"matched", c.matched}, {"unmatched", c.unmatched}, {"position", neesJson(c.position, include_series)}};
+    if (c.yaw.dof > 0) {
+      cj["yaw"] = neesJson(c.yaw, include_series);
+      cj["rotation"] = neesJson(c.rotation, include_series);
+      cj["pose"] = neesJson(c.pose, include_series);
+    }
+    if (include_series) {
+      Json sp = Json::array(), se = Json::array(), idx = Json::array();
+      for (std::size_t i = 0; i < c.matched; ++i) {
+        idx.push_back(c.pose_index[i]);
+        sp.push_back(vec3Json(c.sigma_position[i]));
+        se.push_back(vec3Json(c.sigma_euler[i] * kRadToDeg));
+      }
+      cj["series"] = {{"pose_index", idx}, {"sigma_position_m", sp}, {"sigma_euler_deg", se}};
+    }
+    j["consistency"] = cj;
+  }
+  j["notes"] = r.notes;
+  if (include_series) {
+    const PoseErrorSeries& s = r.series;
+    Json t = Json::array(), stamp = Json::array(), pe = Json::array(), rot = Json::array(), eul = Json::array();
+    Json pal = Json::array(), pgt = Json::array();
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+      stamp.push_back(toSec(a.gt[i].t_ns));
+      t.push_back(s.t[i]);
+      pe.push_back(vec3Json(s.position_error[i]));
+      pal.push_back(vec3Json(r.aligned[i].pose.p));
+      pgt.push_back(vec3Json(a.gt[i].pose.p));
+      if (!s.rotation_error.empty()) {
+        rot.push_back(s.rotation_error[i]);
+        eul.push_back(vec3Json(s.euler_error[i]));
+      }
+    }
+    j["series"] = {{"stamp_s", stamp}, {"t_s", t}, {"position_aligned_m", pal}, {"position_gt_m", pgt},
+                   {"position_error_m", pe}, {"rotation_error_deg", rot}, {"euler_error_deg", eul}};
+  }
+  return j.dump(1);
+}
+
+Status writeTextFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) return Status::Errorf("{}: cannot open for writing", path);
+  out << text;
+  out.flush();
+  if (!out) return Status::Errorf("{}: write failed", path);
+  return Status::Ok();
+}
+
+}  // namespace msvio::eval

@@ -1,0 +1,261 @@
+// The self-contained HTML report: inline CSS and SVG only, so it opens with no network.
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "msvio/eval/report.h"
+#include "svg_plot.h"
+
+namespace msvio::eval {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr const char* kAxisColor[3] = {"#d62728", "#2ca02c", "#1f77b4"};
+constexpr const char* kAxisName[3] = {"x", "y", "z"};
+constexpr const char* kEulerName[3] = {"roll", "pitch", "yaw"};
+
+svg::Series line(std::vector<double> x, std::vector<double> y, const char* color, std::string label,
+                 bool monotone = true, bool dashed = false) {
+  svg::Series s;
+  s.x = std::move(x);
+  s.y = std::move(y);
+  s.color = color;
+  s.label = std::move(label);
+  s.monotone_x = monotone;
+  s.dashed = dashed;
+  return s;
+}
+
+/// Trajectory projection onto axes (a, b): ground truth black, aligned estimate red.
+std::string trajectoryView(const EvaluationResult& r, int a, int b, const std::string& id, const std::string& title) {
+  std::vector<double> gx, gy, ex, ey;
+  for (std::size_t i = 0; i < r.aligned.size(); ++i) {
+    gx.push_back(r.association.gt[i].pose.p(a));
+    gy.push_back(r.association.gt[i].pose.p(b));
+    ex.push_back(r.aligned[i].pose.p(a));
+    ey.push_back(r.aligned[i].pose.p(b));
+  }
+  svg::LinePlot p;
+  p.id = id;
+  p.title = title;
+  p.xlabel = fmt::format("{} [m]", kAxisName[a]);
+  p.ylabel = fmt::format("{} [m]", kAxisName[b]);
+  p.equal_aspect = true;
+  p.series.push_back(line(gx, gy, "#000", "ground truth", false));
+  p.series.push_back(line(ex, ey, "#d62728", "estimate (aligned)", false));
+  return svg::renderLinePlot(p);
+}
+
+/// Oblique (cabinet-like) projection of the 3D trajectories.
+std::string obliqueView(const EvaluationResult& r) {
+  const double c = std::cos(0.6), s = std::sin(0.6);
+  auto proj = [&](const Eigen::Vector3d& v, double* u, double* w) {
+    *u = v.x() - 0.5 * c * v.y();
+    *w = v.z() - 0.5 * s * v.y();
+  };
+  std::vector<double> gx, gy, ex, ey;
+  for (std::size_t i = 0; i < r.aligned.size(); ++i) {
+    double u, w;
+    proj(r.association.gt[i].pose.p, &u, &w);
+    gx.push_back(u);
+    gy.push_back(w);
+    proj(r.aligned[i].pose.p, &u, &w);
+    ex.push_back(u);
+    ey.push_back(w);
+  }
+  svg::LinePlot p;
+  p.id = "oblique";
+  p.title = "3D view (oblique projection: x right, y into the page, z up)";
+  p.xlabel = "x - 0.5 cos(34°) y [m]";
+  p.ylabel = "z - 0.5 sin(34°) y [m]";
+  p.equal_aspect = true;
+  p.series.push_back(line(gx, gy, "#000", "ground truth", false));
+  p.series.push_back(line(ex, ey, "#d62728", "estimate (aligned)", false));
+  return svg::renderLinePlot(p);
+}
+
+std::string htmlRow(const std::string& k, const std::string& v) {
+  return fmt::format("<tr><th>{}</th><td>{}</td></tr>\n", svg::escapeXml(k), svg::escapeXml(v));
+}
+
+}  // namespace
+
+std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
+  const PoseErrorSeries& s = r.series;
+  std::string o;
+  o += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
+  o += fmt::format("<title>{}</title>\n", svg::escapeXml(in.title));
+  o += "<style>body{font-family:sans-serif;margin:20px;max-width:1200px;color:#222}"
+       "h1{font-size:20px}h2{font-size:16px;margin-top:28px;border-bottom:1px solid #ccc}"
+       "table{border-collapse:collapse;font-size:13px}th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}"
+       "pre{background:#f6f6f6;padding:10px;font-size:12px;overflow-x:auto}"
+       ".plots{display:flex;flex-wrap:wrap;gap:8px}.plots svg{border:1px solid #ddd}"
+       ".note{color:#8a5a00}</style>\n</head>\n<body>\n";
+  o += fmt::format("<h1>{}</h1>\n", svg::escapeXml(in.title));
+  o += "<table>\n";
+  o += htmlRow("estimate", in.est_path);
+  o += htmlRow("ground truth", fmt::format("{} ({})", in.gt_path, r.gt_format));
+  if (!in.cov_path.empty()) o += htmlRow("covariance", in.cov_path);
+  o += htmlRow("pose pairs", fmt::format("{} of {} estimate poses", r.association.est.size(), r.est_poses));
+  o += htmlRow("time offset", r.time_offset_estimate
+                                  ? fmt::format("{:+.6f} s (estimated, correlation {:.3f})", r.time_offset,
+                                                r.time_offset_estimate->correlation)
+                                  : fmt::format("{:+.6f} s (given)", r.time_offset));
+  o += htmlRow("alignment", fmt::format("{}: yaw {:+.3f}°, t = [{:.3f}, {:.3f}, {:.3f}] m, scale {:.6f}",
+                                        r.alignment.method, r.alignment.yaw * kRadToDeg, r.alignment.t.x(),
+                                        r.alignment.t.y(), r.alignment.t.z(), r.alignment.scale));
+  o += htmlRow("ATE position (H.13)", fmt::format("{:.4f} m RMSE (max {:.4f} m)", r.ate.translation.rmse,
+                                                  r.ate.translation.max));
+  if (r.ate.has_rotation) {
+    o += htmlRow("ATE rotation (H.14)", fmt::format("{:.4f}° RMSE (max {:.4f}°)", r.ate.rotation.rmse, r.ate.rotation.max));
+  }
+  o += htmlRow("final drift (H.4.2)", fmt::format("{:.4f} m over {:.3f} m = {:.3f} %", r.drift.final_drift,
+                                                  r.drift.gt_path_length, r.drift.drift_percent));
+  if (r.consistency) {
+    o += htmlRow("NEES position (3 DOF)", fmt::format("mean {:.3f}, {:.1f} % inside the {:.0f} % bound",
+                                                      r.consistency->position.mean,
+                                                      100 * r.consistency->position.fraction_inside,
+                                                      100 * r.options.consistency.confidence));
+    if (r.consistency->yaw.count > 0) {
+      o += htmlRow("NEES yaw (1 DOF)", fmt::format("mean {:.3f}, {:.1f} % inside the bound", r.consistency->yaw.mean,
+                                                   100 * r.consistency->yaw.fraction_inside));
+    }
+  }
+  o += "</table>\n";
+  for (const auto& n : r.notes) o += fmt::format("<p class=\"note\">note: {}</p>\n", svg::escapeXml(n));
+
+  o += "<h2>Trajectory</h2>\n<div class=\"plots\">\n";
+  o += trajectoryView(r, 0, 1, "top", "Top view (x-y)");
+  o += obliqueView(r);
+  o += trajectoryView(r, 0, 2, "side-xz", "Side view (x-z)");
+  o += trajectoryView(r, 1, 2, "side-yz", "Side view (y-z)");
+  o += "</div>\n";
+
+  o += "<h2>Absolute error over time</h2>\n<div class=\"plots\">\n";
+  {
+    svg::LinePlot p;
+    p.id = "pos-err";
+    p.title = "Position error p_al - p_gt";
+    p.xlabel = "t [s]";
+    p.ylabel = "[m]";
+    p.series.push_back(line(s.t, s.position_error_norm, "#000", "norm"));
+    for (int k = 0; k < 3; ++k) {
+      std::vector<double> y(s.t.size());
+      for (std::size_t i = 0; i < y.size(); ++i) y[i] = s.position_error[i](k);
+      p.series.push_back(line(s.t, y, kAxisColor[k], kAxisName[k]));
+    }
+    o += svg::renderLinePlot(p);
+  }
+  if (!s.rotation_error.empty()) {
+    svg::LinePlot p;
+    p.id = "rot-err";
+    p.title = "Rotation error (angle of R_gt^T R_al, and ZYX Euler)";
+    p.xlabel = "t [s]";
+    p.ylabel = "[deg]";
+    p.series.push_back(line(s.t, s.rotation_error, "#000", "angle"));
+    for (int k = 0; k < 3; ++k) {
+      std::vector<double> y(s.t.size());
+      for (std::size_t i = 0; i < y.size(); ++i) y[i] = s.euler_error[i](k);
+      p.series.push_back(line(s.t, y, kAxisColor[k], kEulerName[k]));
+    }
+    o += svg::renderLinePlot(p);
+  }
+  o += "</div>\n";
+
+  if (r.consistency) {
+    const ConsistencyResult& c = *r.consistency;
+    o += "<h2>Consistency: 3&#963; envelopes vs absolute error (thesis Figs. 3.7b, 3.9b)</h2>\n<div class=\"plots\">\n";
+    std::vector<double> t(c.matched);
+    for (std::size_t m = 0; m < c.matched; ++m) t[m] = s.t[c.pose_index[m]];
+    for (int k = 0; k < 3; ++k) {
+      std::vector<double> err(c.matched), env(c.matched);
+      for (std::size_t m = 0; m < c.matched; ++m) {
+        err[m] = std::fabs(s.position_error[c.pose_index[m]](k));
+        env[m] = 3.0 * c.sigma_position[m](k);
+      }
+      svg::LinePlot p;
+      p.id = fmt::format("env-p{}", k);
+      p.title = fmt::format("Position {}: |error| vs 3σ", kAxisName[k]);
+      p.xlabel = "t [s]";
+      p.ylabel = "[m]";
+      p.y_from_zero = true;
+      p.width = 390;
+      p.height = 260;
+      p.series.push_back(line(t, err, "#000", "|p_al - p_gt|"));
+      p.series.push_back(line(t, env, "#d62728", "3σ"));
+      o += svg::renderLinePlot(p);
+    }
+    if (!s.euler_error.empty()) {
+      for (int k = 0; k < 3; ++k) {
+        std::vector<double> err(c.matched), env(c.matched);
+        for (std::size_t m = 0; m < c.matched; ++m) {
+          err[m] = std::fabs(s.euler_error[c.pose_index[m]](k));
+          env[m] = 3.0 * c.sigma_euler[m](k) * kRadToDeg;
+        }
+        svg::LinePlot p;
+        p.id = fmt::format("env-r{}", k);
+        p.title = fmt::format("{}: |error| vs 3σ", kEulerName[k]);
+        p.xlabel = "t [s]";
+        p.ylabel = "[deg]";
+        p.y_from_zero = true;
+        p.width = 390;
+        p.height = 260;
+        p.series.push_back(line(t, err, "#000", "|euler_al - euler_gt|"));
+        p.series.push_back(line(t, env, "#d62728", "3σ"));
+        o += svg::renderLinePlot(p);
+      }
+    }
+    for (const auto* block : {&c.position, &c.yaw}) {
+      if (block->count == 0) continue;
+      svg::LinePlot p;
+      p.id = fmt::format("nees{}", block->dof);
+      p.title = fmt::format("NEES {} ({} DOF), mean {:.2f}", block == &c.position ? "position" : "yaw", block->dof,
+                            block->mean);
+      p.xlabel = "t [s]";
+      p.ylabel = "NEES [-]";
+      p.y_from_zero = true;
+      // Keep early spikes (tiny initial covariance) from flattening the rest of the plot.
+      std::vector<double> finite;
+      for (double v : block->values) {
+        if (std::isfinite(v)) finite.push_back(v);
+      }
+      const ErrorStats st = computeStats(finite);
+      p.y_cap = std::max(2.5 * block->bound, 1.5 * st.q3 + 3.0 * (st.q3 - st.q1));
+      p.series.push_back(line(t, block->values, "#000", "NEES"));
+      p.series.push_back(line({t.front(), t.back()}, {block->bound, block->bound}, "#d62728",
+                              fmt::format("χ² {:.0f} % bound", 100 * r.options.consistency.confidence), true, true));
+      p.series.push_back(line({t.front(), t.back()}, {double(block->dof), double(block->dof)}, "#1f77b4", "DOF",
+                              true, true));
+      o += svg::renderLinePlot(p);
+    }
+    o += "</div>\n";
+  }
+
+  o += "<h2>Relative pose error</h2>\n<div class=\"plots\">\n";
+  {
+    std::vector<svg::Box> bt, br, bm;
+    for (const auto& seg : r.rpe) {
+      if (seg.pairs == 0) continue;
+      const std::string label = fmt::format("{:.2f} m", seg.length);
+      const auto& a = seg.translation_percent;
+      bt.push_back({label, a.min, a.q1, a.median, a.q3, a.max});
+      const auto& m = seg.translation;
+      bm.push_back({label, m.min, m.q1, m.median, m.q3, m.max});
+      if (seg.rotation.count > 0) {
+        const auto& b = seg.rotation_per_m;
+        br.push_back({label, b.min, b.q1, b.median, b.q3, b.max});
+      }
+    }
+    o += svg::renderBoxPlot("RPE translation", "[%] of length", bt);
+    o += svg::renderBoxPlot("RPE translation", "[m]", bm);
+    if (!br.empty()) o += svg::renderBoxPlot("RPE rotation", "[deg/m]", br);
+  }
+  o += "</div>\n";
+  o += "<h2>Summary table</h2>\n<pre>" + svg::escapeXml(formatTable(r)) + "</pre>\n";
+  o += "<p>Generated by msvio eval. Metrics and conventions: docs/eval.md (thesis Appendix H).</p>\n";
+  o += "</body>\n</html>\n";
+  return o;
+}
+
+}  // namespace msvio::eval

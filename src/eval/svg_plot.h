@@ -1,0 +1,51 @@
+#pragma once
+// Internal: minimal inline-SVG line and box plots for the HTML report (no scripts, no fonts
+// beyond the browser default), so that the report opens offline.
+
+#include <string>
+#include <vector>
+
+namespace msvio::eval::svg {
+
+struct Series {
+  std::vector<double> x;
+  std::vector<double> y;
+  std::string color = "#000";
+  std::string label;
+  double width = 1.2;
+  bool dashed = false;
+  bool monotone_x = true;  ///< time series: decimate by min/max buckets; else by stride
+};
+
+struct LinePlot {
+  std::string id = "plot";  ///< unique within a report (names the SVG clip path)
+  std::string title;
+  std::string xlabel;
+  std::string ylabel;
+  bool equal_aspect = false;  ///< same metres per pixel on both axes (trajectory views)
+  bool y_from_zero = false;   ///< include y = 0 in the range
+  double y_cap = 0.0;         ///< > 0: clip the y range at this value (outliers leave the frame)
+  double width = 560;
+  double height = 340;
+  std::vector<Series> series;
+};
+
+struct Box {
+  std::string label;
+  double min = 0, q1 = 0, median = 0, q3 = 0, max = 0;
+};
+
+/// Renders a line plot as an <svg> element.
+std::string renderLinePlot(const LinePlot& plot);
+
+/// Renders box plots (whiskers at min/max) as an <svg> element.
+std::string renderBoxPlot(const std::string& title, const std::string& ylabel, const std::vector<Box>& boxes,
+                          double width = 560, double height = 300);
+
+/// Escapes &, <, > and quotes for HTML/SVG text.
+std::string escapeXml(const std::string& s);
+
+/// Reduces a series to at most ~max_points points (min/max per bucket for monotone x).
+Series decimate(const Series& s, std::size_t max_points);
+
+}  // namespace msvio::eval::svg

@@ -1,0 +1,442 @@
+#include "msvio/io/trajectory_io.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "msvio/core/logging.h"
+
+namespace msvio::io {
+namespace {
+
+constexpr std::size_t kMaxLoggedWarnings = 10;
+
+/// Collects warnings for one file; logs the first few so a bad file does not flood stderr.
+class WarningSink {
+ public:
+  WarningSink(std::string path, ReadReport* report) : path_(std::move(path)), report_(report) {}
+  void warn(std::size_t line, const std::string& why) {
+    std::string msg = fmt::format("{}:{}: {}", path_, line, why);
+    if (count_ < kMaxLoggedWarnings) {
+      getLogger("io")->warn("{}", msg);
+    } else if (count_ == kMaxLoggedWarnings) {
+      getLogger("io")->warn("{}: more warnings suppressed (see the read report)", path_);
+    }
+    ++count_;
+    if (report_ != nullptr) report_->warnings.push_back(std::move(msg));
+  }
+  ReadReport& counts() { return report_ != nullptr ? *report_ : local_; }
+
+ private:
+  std::string path_;
+  ReadReport* report_;
+  ReadReport local_;
+  std::size_t count_ = 0;
+};
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+/// Splits on blanks and commas (TUM files are blank-separated, EuRoC CSV comma-separated).
+std::vector<std::string> splitFields(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',' || c == ' ' || c == '\t' || c == '\r' || c == '\n') {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else {
+      cur.push_back(c);
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+/// Parses a finite double occupying the whole token.
+bool parseDouble(const std::string& s, double* x) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size() || errno == ERANGE || !std::isfinite(v)) return false;
+  *x = v;
+  return true;
+}
+
+/// Parses an integer nanosecond stamp occupying the whole token.
+bool parseInt64(const std::string& s, Timestamp* t) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (end != s.c_str() + s.size() || errno == ERANGE) return false;
+  *t = static_cast<Timestamp>(v);
+  return true;
+}
+
+/// Parses fields [first, first+n) as doubles; on failure names the bad column.
+bool parseDoubles(const std::vector<std::string>& f, std::size_t first, std::size_t n, double* out,
+                  std::string* why) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!parseDouble(f[first + i], &out[i])) {
+      *why = fmt::format("column {}: '{}' is not a finite number", first + i + 1, f[first + i]);
+      return false;
+    }
+  }
+  return true;
+}
+
+/// Unit quaternion from parsed components; rejects near-zero or far-from-unit norms.
+bool makeQuaternion(double w, double x, double y, double z, Eigen::Quaterniond* q, std::string* why) {
+  const double n = std::sqrt(w * w + x * x + y * y + z * z);
+  if (!(n > 0.5 && n < 1.5)) {
+    *why = fmt::format("quaternion norm {} is not close to 1", n);
+    return false;
+  }
+  *q = Eigen::Quaterniond(w / n, x / n, y / n, z / n);
+  return true;
+}
+
+/// Drops a stamp that does not strictly increase; returns true when it is accepted.
+bool acceptStamp(Timestamp t, bool have_last, Timestamp last, std::size_t line, WarningSink& sink) {
+  if (!have_last || t > last) return true;
+  if (t == last) {
+    ++sink.counts().rows_duplicate;
+    sink.warn(line, fmt::format("duplicate time stamp {} s, row dropped", formatNsAsSeconds(t)));
+  } else {
+    ++sink.counts().rows_unsorted;
+    sink.warn(line, fmt::format("time stamp {} s is earlier than the previous {} s, row dropped",
+                                formatNsAsSeconds(t), formatNsAsSeconds(last)));
+  }
+  return false;
+}
+
+Status openForRead(const std::string& path, std::ifstream& in) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Status::Errorf("{}: file does not exist", path);
+  if (std::filesystem::is_directory(path, ec)) return Status::Errorf("{}: is a directory, expected a file", path);
+  in.open(path);
+  if (!in) return Status::Errorf("{}: cannot open for reading", path);
+  return Status::Ok();
+}
+
+/// Reads a line-oriented file, calling row(line_no, fields) for each non-comment, non-empty line.
+template <typename RowFn>
+Status forEachRow(const std::string& path, RowFn&& row) {
+  std::ifstream in;
+  if (Status s = openForRead(path, in); !s.ok()) return s;
+  std::string line;
+  std::size_t line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    row(line_no, splitFields(t));
+  }
+  if (in.bad()) return Status::Errorf("{}: read error after line {}", path, line_no);
+  return Status::Ok();
+}
+
+std::string formatDouble(double x) { return fmt::format("{}", x); }
+
+}  // namespace
+
+bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns) {
+  const std::string text = trim(text_in);
+  if (text.empty()) return false;
+  // Exponent notation: go through double (sub-ns exactness is not expected there).
+  if (text.find_first_of("eEnNiI") != std::string::npos) {
+    double s = 0.0;
+    if (!parseDouble(text, &s) || std::fabs(s) > 9.2e9) return false;
+    *t_ns = fromSec(s);
+    return true;
+  }
+  std::size_t i = 0;
+  bool negative = false;
+  if (text[i] == '+' || text[i] == '-') {
+    negative = text[i] == '-';
+    ++i;
+  }
+  int64_t whole = 0;
+  int64_t frac = 0;
+  int frac_digits = 0;
+  bool any_digit = false;
+  bool round_up = false;
+  for (; i < text.size() && text[i] != '.'; ++i) {
+    if (text[i] < '0' || text[i] > '9') return false;
+    if (whole > 9'000'000'000LL) return false;  // beyond the int64 ns range
+    whole = whole * 10 + (text[i] - '0');
+    any_digit = true;
+  }
+  if (i < text.size()) {  // text[i] == '.'
+    ++i;
+    for (; i < text.size(); ++i) {
+      if (text[i] < '0' || text[i] > '9') return false;
+      any_digit = true;
+      if (frac_digits < 9) {
+        frac = frac * 10 + (text[i] - '0');
+        ++frac_digits;
+      } else if (frac_digits == 9) {
+        round_up = text[i] >= '5';
+        ++frac_digits;
+      }
+    }
+  }
+  if (!any_digit) return false;
+  for (int d = std::min(frac_digits, 9); d < 9; ++d) frac *= 10;
+  int64_t ns = whole * kNsPerSec + frac + (round_up ? 1 : 0);
+  *t_ns = negative ? -ns : ns;
+  return true;
+}
+
+std::string formatNsAsSeconds(Timestamp t_ns) {
+  const bool negative = t_ns < 0;
+  const uint64_t a = negative ? static_cast<uint64_t>(-(t_ns + 1)) + 1 : static_cast<uint64_t>(t_ns);
+  return fmt::format("{}{}.{:09d}", negative ? "-" : "", a / 1'000'000'000ULL, a % 1'000'000'000ULL);
+}
+
+Result<Trajectory> readTumTrajectory(const std::string& path, ReadReport* report) {
+  WarningSink sink(path, report);
+  Trajectory traj;
+  const Status s = forEachRow(path, [&](std::size_t line, const std::vector<std::string>& f) {
+    if (f.size() != 8) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, fmt::format("expected 8 columns 't x y z qx qy qz qw', got {}; line skipped", f.size()));
+      return;
+    }
+    Timestamp t = 0;
+    if (!parseSecondsToNs(f[0], &t)) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, fmt::format("time stamp '{}' is not a number; line skipped", f[0]));
+      return;
+    }
+    double v[7];
+    std::string why;
+    Eigen::Quaterniond q;
+    if (!parseDoubles(f, 1, 7, v, &why) || !makeQuaternion(v[6], v[3], v[4], v[5], &q, &why)) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, why + "; line skipped");
+      return;
+    }
+    if (!acceptStamp(t, !traj.empty(), traj.empty() ? 0 : traj.back().t_ns, line, sink)) return;
+    traj.push_back({t, Pose(q, Eigen::Vector3d(v[0], v[1], v[2]))});
+  });
+  if (!s.ok()) return s;
+  if (traj.empty()) return Status::Errorf("{}: no valid trajectory row", path);
+  sink.counts().rows_accepted = traj.size();
+  return traj;
+}
+
+Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
+                          const std::string& header_comment) {
+  std::ofstream out(path);
+  if (!out) return Status::Errorf("{}: cannot open for writing", path);
+  if (!header_comment.empty()) out << "# " << header_comment << "\n";
+  out << "# t[s] x[m] y[m] z[m] qx qy qz qw\n";
+  std::string line;
+  for (const auto& sp : trajectory) {
+    const auto& p = sp.pose.p;
+    const auto& q = sp.pose.q;
+    line = fmt::format("{} {} {} {} {} {} {} {}\n", formatNsAsSeconds(sp.t_ns), formatDouble(p.x()),
+                       formatDouble(p.y()), formatDouble(p.z()), formatDouble(q.x()), formatDouble(q.y()),
+                       formatDouble(q.z()), formatDouble(q.w()));
+    out << line;
+  }
+  out.flush();
+  if (!out) return Status::Errorf("{}: write failed", path);
+  return Status::Ok();
+}
+
+Result<CovarianceSeries> readCovariance(const std::string& path, ReadReport* report) {
+  WarningSink sink(path, report);
+  CovarianceSeries series;
+  const Status s = forEachRow(path, [&](std::size_t line, const std::vector<std::string>& f) {
+    if (f.size() != 22) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, fmt::format("expected 22 columns (t + 21 upper-triangle entries), got {}; line skipped",
+                                  f.size()));
+      return;
+    }
+    Timestamp t = 0;
+    if (!parseSecondsToNs(f[0], &t)) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, fmt::format("time stamp '{}' is not a number; line skipped", f[0]));
+      return;
+    }
+    double v[21];
+    std::string why;
+    if (!parseDoubles(f, 1, 21, v, &why)) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, why + "; line skipped");
+      return;
+    }
+    StampedCovariance c;
+    c.t_ns = t;
+    int k = 0;
+    for (int r = 0; r < 6; ++r) {
+      for (int col = r; col < 6; ++col) {
+        c.cov(r, col) = v[k];
+        c.cov(col, r) = v[k];
+        ++k;
+      }
+    }
+    if ((c.cov.diagonal().array() < 0.0).any()) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, "negative variance on the diagonal; line skipped");
+      return;
+    }
+    if (!acceptStamp(t, !series.empty(), series.empty() ? 0 : series.back().t_ns, line, sink)) return;
+    series.push_back(c);
+  });
+  if (!s.ok()) return s;
+  if (series.empty()) return Status::Errorf("{}: no valid covariance row", path);
+  sink.counts().rows_accepted = series.size();
+  return series;
+}
+
+Status writeCovariance(const std::string& path, const CovarianceSeries& covariances,
+                       const std::string& header_comment) {
+  std::ofstream out(path);
+  if (!out) return Status::Errorf("{}: cannot open for writing", path);
+  if (!header_comment.empty()) out << "# " << header_comment << "\n";
+  out << "# t[s] then the upper triangle (row by row) of the 6x6 covariance of [dp_world(3) [m], "
+         "dtheta_body(3) [rad]]: c00 c01 c02 c03 c04 c05 c11 c12 ... c55\n";
+  fmt::memory_buffer buf;
+  for (const auto& c : covariances) {
+    buf.clear();
+    fmt::format_to(std::back_inserter(buf), "{}", formatNsAsSeconds(c.t_ns));
+    for (int r = 0; r < 6; ++r) {
+      for (int col = r; col < 6; ++col) fmt::format_to(std::back_inserter(buf), " {}", c.cov(r, col));
+    }
+    buf.push_back('\n');
+    out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+  }
+  out.flush();
+  if (!out) return Status::Errorf("{}: write failed", path);
+  return Status::Ok();
+}
+
+Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* report) {
+  WarningSink sink(path, report);
+  std::ifstream in;
+  if (Status s = openForRead(path, in); !s.ok()) return s;
+  GroundTruth gt;
+  std::size_t columns = 0;  // 17 state, 8 vicon, 4 leica; 0 = not known yet
+  std::string line;
+  std::size_t line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string t = trim(line);
+    if (t.empty()) continue;
+    if (t[0] == '#') {
+      if (columns == 0 && gt.poses.empty()) {
+        if (t.find("v_RS_R_x") != std::string::npos) {
+          columns = 17;
+        } else if (t.find("q_RS_w") != std::string::npos) {
+          columns = 8;
+        } else if (t.find("p_RS_R_x") != std::string::npos) {
+          columns = 4;
+        }
+      }
+      continue;
+    }
+    const std::vector<std::string> f = splitFields(t);
+    if (columns == 0) {
+      if (f.size() != 17 && f.size() != 8 && f.size() != 4) {
+        ++sink.counts().rows_malformed;
+        sink.warn(line_no, fmt::format("{} columns match no EuRoC ground-truth format (17, 8 or 4); line skipped",
+                                       f.size()));
+        continue;
+      }
+      columns = f.size();
+    }
+    if (f.size() != columns) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line_no, fmt::format("expected {} columns, got {}; line skipped", columns, f.size()));
+      continue;
+    }
+    Timestamp stamp = 0;
+    if (!parseInt64(f[0], &stamp)) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line_no, fmt::format("time stamp '{}' is not an integer [ns]; line skipped", f[0]));
+      continue;
+    }
+    double v[16];
+    std::string why;
+    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+    if (!parseDoubles(f, 1, columns - 1, v, &why) ||
+        (columns >= 8 && !makeQuaternion(v[3], v[4], v[5], v[6], &q, &why))) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line_no, why + "; line skipped");
+      continue;
+    }
+    if (!acceptStamp(stamp, !gt.poses.empty(), gt.poses.empty() ? 0 : gt.poses.back().t_ns, line_no, sink)) {
+      continue;
+    }
+    gt.poses.push_back({stamp, Pose(q, Eigen::Vector3d(v[0], v[1], v[2]))});
+    if (columns == 17) gt.velocity.emplace_back(v[7], v[8], v[9]);
+  }
+  if (in.bad()) return Status::Errorf("{}: read error after line {}", path, line_no);
+  if (gt.poses.empty()) return Status::Errorf("{}: no valid ground-truth row", path);
+  gt.has_rotation = columns != 4;
+  gt.format = columns == 17 ? "euroc-state" : (columns == 8 ? "euroc-vicon" : "euroc-leica");
+  sink.counts().rows_accepted = gt.poses.size();
+  return gt;
+}
+
+Result<GroundTruth> readGroundTruth(const std::string& path, ReadReport* report) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    const fs::path dir(path);
+    for (const char* prefix : {"", "mav0/"}) {
+      for (const char* sensor : {"state_groundtruth_estimate0", "vicon0", "leica0"}) {
+        const fs::path candidate = dir / (std::string(prefix) + sensor) / "data.csv";
+        if (fs::is_regular_file(candidate, ec)) return readEurocGroundTruth(candidate.string(), report);
+      }
+    }
+    if (fs::is_regular_file(dir / "data.csv", ec)) return readEurocGroundTruth((dir / "data.csv").string(), report);
+    if (fs::is_regular_file(dir / "groundtruth.txt", ec)) return readGroundTruth((dir / "groundtruth.txt").string(), report);
+    return Status::Errorf("{}: directory holds no state_groundtruth_estimate0/, vicon0/ or leica0/ data.csv", path);
+  }
+  std::ifstream in;
+  if (Status s = openForRead(path, in); !s.ok()) return s;
+  // Detect from the first data line: EuRoC rows are comma-separated with an integer ns stamp.
+  std::string line;
+  bool euroc = false;
+  while (std::getline(in, line)) {
+    const std::string t = trim(line);
+    if (t.empty()) continue;
+    if (t[0] == '#') {
+      if (t.find("p_RS_R_x") != std::string::npos) {
+        euroc = true;
+        break;
+      }
+      continue;
+    }
+    const auto comma = t.find(',');
+    Timestamp stamp = 0;
+    euroc = comma != std::string::npos && parseInt64(trim(t.substr(0, comma)), &stamp);
+    break;
+  }
+  in.close();
+  if (euroc) return readEurocGroundTruth(path, report);
+  Result<Trajectory> tum = readTumTrajectory(path, report);
+  if (!tum.ok()) return tum.status();
+  GroundTruth gt;
+  gt.poses = std::move(tum).value();
+  gt.format = "tum";
+  return gt;
+}
+
+}  // namespace msvio::io

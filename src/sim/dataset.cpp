@@ -1,0 +1,273 @@
+#include "msvio/sim/dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "msvio/core/logging.h"
+#include "msvio/io/config.h"
+#include "msvio/io/euroc_writer.h"
+#include "msvio/io/trajectory_io.h"
+#include "msvio/sim/random.h"
+
+namespace msvio::sim {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct FrameEvent {
+  Timestamp t_ns;  ///< trigger time since τ = 0 (IMU clock) [ns]
+  int cam;
+  int k;
+};
+
+struct Landmark {
+  Eigen::Vector3d p;
+};
+
+/// Area-weighted uniform points on the scene's rectangles within `radius` of `centre`.
+std::vector<Landmark> sampleLandmarks(const Scene& scene, int count, const Eigen::Vector3d& centre,
+                                      double radius, uint64_t seed) {
+  std::vector<Landmark> out;
+  std::vector<double> cum;
+  double total = 0;
+  for (const Rect& r : scene.rects) {
+    total += r.size_u * r.size_v;
+    cum.push_back(total);
+  }
+  if (scene.rects.empty() || count <= 0) return out;
+  Rng rng(mixSeed(seed ^ 0x1A4D3A4CULL));
+  const long long max_tries = 400LL * count;
+  for (long long tries = 0; tries < max_tries && static_cast<int>(out.size()) < count; ++tries) {
+    const double a = rng.uniform(0, total);
+    const size_t i = std::min(scene.rects.size() - 1,
+                              static_cast<size_t>(std::lower_bound(cum.begin(), cum.end(), a) - cum.begin()));
+    const Rect& r = scene.rects[i];
+    // Keep a small margin from edges so points are not ambiguous between two faces.
+    const double mu = std::min(0.01, 0.1 * r.size_u), mv = std::min(0.01, 0.1 * r.size_v);
+    const Eigen::Vector3d p = r.origin + rng.uniform(mu, r.size_u - mu) * r.e_u + rng.uniform(mv, r.size_v - mv) * r.e_v;
+    if ((p - centre).norm() > radius) continue;
+    out.push_back({p});
+  }
+  return out;
+}
+
+Eigen::Matrix3d rangefinderRotation() {
+  // Sensor z along body −z (pointing down), x along body x.
+  Eigen::Matrix3d R;
+  R.col(0) = Eigen::Vector3d::UnitX();
+  R.col(1) = -Eigen::Vector3d::UnitY();
+  R.col(2) = -Eigen::Vector3d::UnitZ();
+  return R;
+}
+
+}  // namespace
+
+void depthSensorModel(const cv::Mat& depth_m, const DepthSpec& spec, uint64_t seed, cv::Mat* depth16) {
+  depth16->create(depth_m.rows, depth_m.cols, CV_16UC1);
+  Rng rng(mixSeed(seed ^ 0xDE9703ULL));
+  const float thr = static_cast<float>(spec.edge_threshold);
+  for (int y = 0; y < depth_m.rows; ++y) {
+    const float* row = depth_m.ptr<float>(y);
+    uint16_t* out = depth16->ptr<uint16_t>(y);
+    for (int x = 0; x < depth_m.cols; ++x) {
+      const float z = row[x];
+      // Draw the random numbers for every pixel so that the sequence does not depend on content.
+      const double u = rng.uniform();
+      const double n = rng.normal();
+      bool valid = z > spec.min_range && z < spec.max_range && u >= spec.hole_fraction;
+      if (valid) {
+        // Flying pixels at depth discontinuities have no return (as with stereo/ToF sensors).
+        const float zl = x > 0 ? row[x - 1] : z, zr = x + 1 < depth_m.cols ? row[x + 1] : z;
+        const float zu = y > 0 ? depth_m.ptr<float>(y - 1)[x] : z;
+        const float zd = y + 1 < depth_m.rows ? depth_m.ptr<float>(y + 1)[x] : z;
+        const float jump = std::max({std::fabs(zl - z), std::fabs(zr - z), std::fabs(zu - z), std::fabs(zd - z)});
+        valid = jump < thr * z;
+      }
+      if (!valid) {
+        out[x] = 0;
+        continue;
+      }
+      const double zn = z + spec.noise_coeff * z * z * n;
+      const long q = std::lround(zn / spec.scale_m);
+      out[x] = static_cast<uint16_t>(std::clamp(q, 1L, 65535L));
+    }
+  }
+}
+
+Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& out_dir) {
+  auto log = getLogger("sim");
+  const ScenarioOptions& o = sc.opts;
+  const uint64_t seed = static_cast<uint64_t>(o.seed);
+  auto traj_r = buildTrajectory(o.trajectory, o.duration_s);
+  if (!traj_r.ok()) return traj_r.status().withContext(sc.source + ": trajectory");
+  const SimTrajectory& traj = **traj_r;
+  const double duration = std::min(o.duration_s, traj.endTime() - traj.startTime());
+  const Timestamp dur_ns = fromSec(duration);
+  auto scene_r = buildScene(o.scene, seed);
+  if (!scene_r.ok()) return scene_r.status().withContext(sc.source + ": scene");
+  const Scene& scene = *scene_r;
+  auto writer_r = EurocWriter::create(out_dir, o.png_compression);
+  if (!writer_r.ok()) return writer_r.status();
+  EurocWriter& w = *writer_r;
+  SimDatasetStats stats;
+  stats.duration_s = duration;
+  const Timestamp origin = o.time_origin_ns;
+
+  // IMU and ground truth (body frame, IMU rate).
+  const std::vector<ImuSimSample> imu = simulateImu(traj, o.imu, 0, dur_ns, seed);
+  if (Status s = w.setImu(o.imu.calibration()); !s.ok()) return s;
+  Trajectory tum;
+  tum.reserve(imu.size());
+  for (const ImuSimSample& s : imu) {
+    ImuSample m = s.meas;
+    m.t_ns += origin;
+    if (Status st = w.writeImu(m); !st.ok()) return st;
+    GroundTruthState g{m.t_ns, s.truth.T_wb, s.truth.v_w, s.gyro_bias, s.acc_bias};
+    if (Status st = w.writeGroundTruth(g); !st.ok()) return st;
+    tum.push_back({m.t_ns, s.truth.T_wb});
+  }
+  stats.imu_samples = static_cast<int>(imu.size());
+  if (Status s = io::writeTumTrajectory((fs::path(out_dir) / "groundtruth.tum").string(), tum,
+                                        "msvio sim ground truth: body pose T_wb, t [s] x y z qx qy qz qw");
+      !s.ok()) {
+    return s;
+  }
+
+  // Cameras, depth cameras, renderers.
+  std::vector<CameraCalibration> calibs;
+  std::vector<CameraRenderer> renderers;
+  std::vector<int> depth_of_cam(sc.cameras.size(), -1);
+  for (size_t i = 0; i < sc.cameras.size(); ++i) {
+    auto c = sc.cameras[i].calibration(static_cast<int>(i));
+    if (!c.ok()) return c.status();
+    auto r = CameraRenderer::create(*c, sc.cameras[i].render);
+    if (!r.ok()) return r.status().withContext(fmt::format("{}: cameras[{}].render", sc.source, i));
+    auto idx = w.addCamera(*c);
+    if (!idx.ok()) return idx.status();
+    calibs.push_back(*c);
+    renderers.push_back(std::move(r).value());
+  }
+  for (size_t d = 0; d < sc.depth.size(); ++d) {
+    DepthCalibration dc;
+    dc.name = "depth" + std::to_string(d);
+    dc.camera_index = sc.depth[d].camera;
+    dc.scale_m = sc.depth[d].scale_m;
+    dc.min_range_m = sc.depth[d].min_range;
+    dc.max_range_m = sc.depth[d].max_range;
+    auto idx = w.addDepth(dc);
+    if (!idx.ok()) return idx.status();
+    depth_of_cam[static_cast<size_t>(sc.depth[d].camera)] = static_cast<int>(d);
+  }
+  std::vector<FrameEvent> events;
+  for (size_t i = 0; i < sc.cameras.size(); ++i) {
+    const Timestamp phase = fromSec(sc.cameras[i].phase_s);
+    for (int k = 0;; ++k) {
+      const Timestamp t = phase + static_cast<Timestamp>(std::llround(k * 1e9 / sc.cameras[i].rate_hz));
+      if (t > dur_ns) break;
+      events.push_back({t, static_cast<int>(i), k});
+    }
+  }
+  std::sort(events.begin(), events.end(), [](const FrameEvent& a, const FrameEvent& b) {
+    return a.t_ns != b.t_ns ? a.t_ns < b.t_ns : a.cam < b.cam;
+  });
+  stats.frames.assign(sc.cameras.size(), 0);
+
+  // Landmarks.
+  std::vector<Landmark> landmarks;
+  std::ofstream obs;
+  if (o.landmarks.enabled) {
+    landmarks = sampleLandmarks(scene, o.landmarks.count, traj.evaluate(0.0).T_wb.p, o.landmarks.max_range, seed);
+    std::ofstream lf(fs::path(out_dir) / "landmarks.csv", std::ios::binary);
+    lf << "#id,x [m],y [m],z [m]\n";
+    for (size_t i = 0; i < landmarks.size(); ++i) {
+      lf << fmt::format("{},{},{},{}\n", i, landmarks[i].p.x(), landmarks[i].p.y(), landmarks[i].p.z());
+    }
+    if (!lf) return Status::Errorf("cannot write '{}'", (fs::path(out_dir) / "landmarks.csv").string());
+    obs.open(fs::path(out_dir) / "observations.csv", std::ios::binary);
+    obs << "#timestamp [ns],cam_id,landmark_id,u [px],v [px],depth [m]\n";
+    stats.landmarks = static_cast<int>(landmarks.size());
+  }
+
+  cv::Mat image, depth, depth16;
+  std::vector<Pose> sub_poses;
+  size_t done = 0;
+  for (const FrameEvent& e : events) {
+    const CameraSpec& cs = sc.cameras[static_cast<size_t>(e.cam)];
+    CameraRenderer& r = renderers[static_cast<size_t>(e.cam)];
+    const CameraCalibration& calib = calibs[static_cast<size_t>(e.cam)];
+    const double t = toSec(e.t_ns);
+    sub_poses.clear();
+    for (double ts : r.subframeTimes(t)) sub_poses.push_back(traj.evaluate(ts).T_wb * calib.T_bc);
+    const uint64_t frame_seed = mixSeed(seed * 1000003ULL + static_cast<uint64_t>(e.cam) * 7919ULL +
+                                        (static_cast<uint64_t>(e.k) << 20));
+    const int di = depth_of_cam[static_cast<size_t>(e.cam)];
+    r.render(scene, sub_poses, cs.render.gainAt(t), frame_seed, &image, di >= 0 ? &depth : nullptr);
+    const Timestamp stamp = origin + e.t_ns - calib.time_offset_ns;
+    if (Status s = w.writeImage(e.cam, stamp, image); !s.ok()) return s;
+    ++stats.frames[static_cast<size_t>(e.cam)];
+    if (di >= 0) {
+      depthSensorModel(depth, sc.depth[static_cast<size_t>(di)], frame_seed, &depth16);
+      if (Status s = w.writeDepth(di, stamp, depth16); !s.ok()) return s;
+      ++stats.depth_frames;
+    }
+    if (!landmarks.empty()) {
+      const Pose T_wc = traj.evaluate(t).T_wb * calib.T_bc;
+      const Pose T_cw = T_wc.inverse();
+      for (size_t i = 0; i < landmarks.size(); ++i) {
+        const Eigen::Vector3d X_c = T_cw * landmarks[i].p;
+        if (X_c.z() < 0.05 || X_c.norm() > o.landmarks.max_range) continue;
+        const auto uv = r.camera().project(X_c);
+        if (!uv || !r.camera().inImage(*uv)) continue;
+        if (!r.visible(static_cast<int>(std::lround(uv->x())), static_cast<int>(std::lround(uv->y())))) continue;
+        const double dist = X_c.norm();
+        const auto hit = scene.castRay(T_wc.p, (landmarks[i].p - T_wc.p) / dist);
+        if (hit && hit->range < dist * (1.0 - 1e-6) - 1e-4) continue;  // occluded
+        obs << fmt::format("{},{},{},{},{},{}\n", stamp, e.cam, i, uv->x(), uv->y(), X_c.z());
+        ++stats.observations;
+      }
+    }
+    ++done;
+    if (events.size() >= 10 && done % (events.size() / 10) == 0) {
+      log->info("sim: {}/{} frames ({:.0f} %)", done, events.size(), 100.0 * done / events.size());
+    }
+  }
+
+  // Rangefinder (IMU clock).
+  if (o.rangefinder.enabled) {
+    RangeCalibration rc;
+    rc.T_br = Pose(Eigen::Quaterniond(rangefinderRotation()), o.rangefinder.p_br);
+    rc.max_range_m = o.rangefinder.max_range;
+    rc.noise_std_m = o.rangefinder.noise_std;
+    if (Status s = w.setRange(rc); !s.ok()) return s;
+    Rng rng(mixSeed(seed ^ 0x4A46E0ULL));
+    for (int k = 0;; ++k) {
+      const Timestamp t = static_cast<Timestamp>(std::llround(k * 1e9 / o.rangefinder.rate_hz));
+      if (t > dur_ns) break;
+      const Pose T_wr = traj.evaluate(toSec(t)).T_wb * rc.T_br;
+      const auto hit = scene.castRay(T_wr.p, T_wr.q * Eigen::Vector3d::UnitZ());
+      const double n = rng.normal();
+      double range = 0.0;  // no return
+      if (hit && hit->range <= rc.max_range_m) range = std::max(0.0, hit->range + rc.noise_std_m * n);
+      if (Status s = w.writeRange({origin + t, range}); !s.ok()) return s;
+      ++stats.range_samples;
+    }
+  }
+  if (obs.is_open()) {
+    obs.close();
+    if (!obs) return Status::Errorf("cannot write '{}'", (fs::path(out_dir) / "observations.csv").string());
+  }
+  {
+    std::ofstream f(fs::path(out_dir) / "scenario.yaml", std::ios::binary);
+    f << "# Effective options of scenario '" << o.name << "' (msvio sim; cameras/depth lists not repeated: see "
+      << sc.source << ")\n"
+      << dumpOptions(o);
+  }
+  if (Status s = w.close(); !s.ok()) return s;
+  return stats;
+}
+
+}  // namespace msvio::sim

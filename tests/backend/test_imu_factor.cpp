@@ -1,0 +1,152 @@
+#include <random>
+#include <sstream>
+#include <string>
+
+#include <ceres/autodiff_cost_function.h>
+#include <gtest/gtest.h>
+
+#include "backend/jacobian_check.h"
+#include "imu/analytic_trajectory.h"
+#include "msvio/backend/factors/imu_factor.h"
+#include "msvio/core/so3.h"
+
+namespace msvio {
+namespace {
+
+std::string toSci(double v) {
+  std::ostringstream os;
+  os << std::scientific << v;
+  return os.str();
+}
+
+using test::AnalyticTrajectory;
+
+Eigen::Vector3d randVec(std::mt19937& rng, double scale) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  return scale * Eigen::Vector3d(u(rng), u(rng), u(rng));
+}
+
+// Autodiff oracle: the same residual (3.82)-(3.87), written once more with Jets.
+struct ImuResidualTwin {
+  ImuDelta delta;
+  Preintegrator::BiasJacobian J;
+  Eigen::Vector3d ba0, bw0, g;
+  double dt;
+  Matrix15d S;
+
+  template <typename T>
+  bool operator()(const T* pose_i, const T* sb_i, const T* pose_j, const T* sb_j, T* res) const {
+    using V3 = Eigen::Matrix<T, 3, 1>;
+    Eigen::Map<const V3> p_i(pose_i), p_j(pose_j), v_i(sb_i), ba_i(sb_i + 3), bw_i(sb_i + 6), v_j(sb_j),
+        ba_j(sb_j + 3), bw_j(sb_j + 6);
+    const Eigen::Quaternion<T> q_i = Eigen::Map<const Eigen::Quaternion<T>>(pose_i + 3).normalized();
+    const Eigen::Quaternion<T> q_j = Eigen::Map<const Eigen::Quaternion<T>>(pose_j + 3).normalized();
+    const V3 dba = ba_i - ba0.cast<T>(), dbw = bw_i - bw0.cast<T>();
+    const Eigen::Matrix<T, 9, 6> Jt = J.cast<T>();
+    const V3 alpha = delta.alpha.cast<T>() + Jt.template block<3, 3>(0, 0) * dba + Jt.template block<3, 3>(0, 3) * dbw;
+    const V3 beta = delta.beta.cast<T>() + Jt.template block<3, 3>(3, 0) * dba + Jt.template block<3, 3>(3, 3) * dbw;
+    const V3 phi = Jt.template block<3, 3>(6, 3) * dbw;
+    const Eigen::Quaternion<T> gamma = delta.gamma.cast<T>() * expQuat(phi);
+    const T Tdt(dt);
+    const V3 gT = g.cast<T>();
+    Eigen::Matrix<T, 15, 1> r;
+    r.template segment<3>(0) = q_i.conjugate() * (p_j - p_i - v_i * Tdt - T(0.5) * gT * Tdt * Tdt) - alpha;
+    r.template segment<3>(3) = q_i.conjugate() * (v_j - v_i - gT * Tdt) - beta;
+    r.template segment<3>(6) = logQuat(Eigen::Quaternion<T>(gamma.conjugate() * q_i.conjugate() * q_j));
+    r.template segment<3>(9) = ba_j - ba_i;
+    r.template segment<3>(12) = bw_j - bw_i;
+    Eigen::Map<Eigen::Matrix<T, 15, 1>> out(res);
+    out = S.cast<T>() * r;
+    return true;
+  }
+};
+
+struct Case {
+  Preintegrator pre;
+  std::vector<std::vector<double>> x;  // pose_i, sb_i, pose_j, sb_j
+};
+
+Case randomCase(std::mt19937& rng, double perturb) {
+  const AnalyticTrajectory tr = AnalyticTrajectory::random(rng);
+  ImuOptions opt;
+  std::uniform_real_distribution<double> u(0.0, 5.0);
+  const double t0 = u(rng), t1 = t0 + 0.1;
+  const Eigen::Vector3d ba_lin = randVec(rng, 0.1), bw_lin = randVec(rng, 0.01);
+  const auto samples = tr.samples(t0, t1, 200.0, ba_lin, bw_lin);
+  Preintegrator pre(opt, ba_lin, bw_lin);
+  pre.start(samples.front());
+  for (size_t k = 1; k < samples.size(); ++k) EXPECT_TRUE(pre.addSample(samples[k]).ok());
+  auto pose = [&](double t) {
+    const Eigen::Vector3d p = tr.p(t) + randVec(rng, perturb);
+    const Eigen::Quaterniond q = tr.q(t) * expQuat(randVec(rng, perturb));
+    return std::vector<double>{p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
+  };
+  auto sb = [&](double t) {
+    const Eigen::Vector3d v = tr.v(t) + randVec(rng, perturb);
+    const Eigen::Vector3d ba = ba_lin + randVec(rng, perturb), bw = bw_lin + randVec(rng, 0.1 * perturb);
+    return std::vector<double>{v.x(), v.y(), v.z(), ba.x(), ba.y(), ba.z(), bw.x(), bw.y(), bw.z()};
+  };
+  Case c{pre, {pose(t0), sb(t0), pose(t1), sb(t1)}};
+  return c;
+}
+
+const std::vector<BlockManifold> kKinds = {BlockManifold::kPose, BlockManifold::kEuclidean, BlockManifold::kPose,
+                                           BlockManifold::kEuclidean};
+
+TEST(ImuFactor, ZeroResidualAtTruthWithLinearizationBiases) {
+  std::mt19937 rng(7);
+  Case c = randomCase(rng, 0.0);
+  // With unperturbed states the biases equal the linearization point; residual = integration error.
+  auto f = ImuFactor::create(c.pre, Eigen::Vector3d(0, 0, -9.81));
+  ASSERT_TRUE(f.ok());
+  std::vector<const double*> p;
+  for (auto& b : c.x) p.push_back(b.data());
+  const Eigen::Matrix<double, 15, 1> r = (*f)->unweightedResidual(p.data());
+  EXPECT_LT(r.head<9>().norm(), 1e-5);
+  EXPECT_LT(r.tail<6>().norm(), 1e-15);
+  // S^T S = P^-1.
+  const Matrix15d I = (*f)->sqrtInformation().transpose() * (*f)->sqrtInformation() * c.pre.covariance();
+  EXPECT_LT((I - Matrix15d::Identity()).norm(), 1e-6);
+}
+
+TEST(ImuFactor, JacobiansMatchAutodiffAndCentralDifferences) {
+  std::mt19937 rng(42);
+  double worst_ad = 0.0, worst_nd = 0.0;
+  for (int trial = 0; trial < 60; ++trial) {
+    Case c = randomCase(rng, trial < 30 ? 0.05 : 0.3);
+    const Eigen::Vector3d g(0, 0, -9.81);
+    auto f = ImuFactor::create(c.pre, g);
+    ASSERT_TRUE(f.ok()) << f.status().message();
+    Eigen::VectorXd r;
+    std::vector<Eigen::MatrixXd> J;
+    ASSERT_TRUE(test::analyticTangentJacobians(**f, c.x, kKinds, &r, &J));
+
+    auto* twin = new ImuResidualTwin{c.pre.delta(), c.pre.biasJacobian(), c.pre.linearizationAccBias(),
+                                     c.pre.linearizationGyroBias(), g, c.pre.deltaT(), (*f)->sqrtInformation()};
+    ceres::AutoDiffCostFunction<ImuResidualTwin, 15, 7, 9, 7, 9> ad(twin);
+    Eigen::VectorXd r_ad;
+    std::vector<Eigen::MatrixXd> J_ad;
+    ASSERT_TRUE(test::analyticTangentJacobians(ad, c.x, kKinds, &r_ad, &J_ad));
+    EXPECT_LT((r - r_ad).norm(), 1e-9 * std::max(1.0, r.norm()));
+    const double e_ad = test::maxRelativeDifference(J_ad, J);
+    EXPECT_LT(e_ad, 1e-9) << "trial " << trial;
+    worst_ad = std::max(worst_ad, e_ad);
+
+    const auto J_nd = test::numericTangentJacobians(**f, c.x, kKinds, 1e-6);
+    const double e_nd = test::maxRelativeDifference(J_nd, J);
+    EXPECT_LT(e_nd, 1e-5) << "trial " << trial;
+    worst_nd = std::max(worst_nd, e_nd);
+  }
+  RecordProperty("worst_autodiff", toSci(worst_ad));
+  RecordProperty("worst_numeric", toSci(worst_nd));
+}
+
+TEST(ImuFactor, RejectsEmptyPreintegration) {
+  ImuOptions opt;
+  Preintegrator pre(opt, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  pre.start(ImuSample{});
+  EXPECT_FALSE(ImuFactor::create(pre, Eigen::Vector3d(0, 0, -9.81)).ok());
+}
+
+}  // namespace
+}  // namespace msvio

@@ -1,0 +1,179 @@
+#include "msvio/eval/report.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "msvio/eval/eval_files.h"
+#include "msvio/eval/synthetic.h"
+#include "msvio/io/trajectory_io.h"
+
+namespace msvio::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// Checks that every <tag> inside the SVG/HTML body is closed in order (well-formed nesting).
+/// Void HTML elements (meta) and self-closed tags are accepted. Returns "" or the problem.
+std::string checkNesting(const std::string& html) {
+  std::vector<std::string> stack;
+  std::size_t i = 0;
+  while ((i = html.find('<', i)) != std::string::npos) {
+    const std::size_t j = html.find('>', i);
+    if (j == std::string::npos) return "unterminated tag at " + std::to_string(i);
+    std::string tag = html.substr(i + 1, j - i - 1);
+    i = j + 1;
+    if (tag.empty() || tag[0] == '!') continue;  // doctype
+    const bool closing = tag[0] == '/';
+    const bool self_closing = tag.back() == '/';
+    std::string name = tag.substr(closing ? 1 : 0);
+    name = name.substr(0, name.find_first_of(" \n/"));
+    if (name == "meta") continue;
+    if (closing) {
+      if (stack.empty() || stack.back() != name) return "unexpected </" + name + ">";
+      stack.pop_back();
+    } else if (!self_closing) {
+      stack.push_back(name);
+    }
+  }
+  return stack.empty() ? "" : "unclosed <" + stack.back() + ">";
+}
+
+std::size_t count(const std::string& s, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t i = s.find(what); i != std::string::npos; i = s.find(what, i + 1)) ++n;
+  return n;
+}
+
+class ReportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // One folder per test: ctest runs the cases of this file in parallel.
+    dir_ = fs::path(MSVIO_BINARY_DIR) / "test_tmp" /
+           (std::string("eval_report_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const Timestamp t0 = 1'700'000'000LL * kNsPerSec;
+    in_.gt_path = (dir_ / "gt.tum").string();
+    in_.est_path = (dir_ / "est.tum").string();
+    in_.cov_path = (dir_ / "cov.txt").string();
+    ASSERT_TRUE(io::writeTumTrajectory(in_.gt_path, roomFlightTrajectory(30.0, 200.0, t0)).ok());
+    SyntheticEstimateOptions so;
+    const SyntheticEstimate se = makeSyntheticEstimate(30.0, t0, so, 4);
+    ASSERT_TRUE(io::writeTumTrajectory(in_.est_path, se.estimate).ok());
+    ASSERT_TRUE(io::writeCovariance(in_.cov_path, se.covariance).ok());
+  }
+  fs::path dir_;
+  ReportInputs in_;
+};
+
+TEST_F(ReportTest, FilesJsonAndHtml) {
+  EvalOptions opt;
+  opt.time_offset.mode = "estimate";
+  opt.alignment.method = "4dof-initial";
+  Result<FileEvaluation> fe = evaluateFiles(in_, opt);
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  const EvaluationResult& r = fe->result;
+  EXPECT_NEAR(r.time_offset, 0.030, 3e-3);
+  EXPECT_NEAR(r.alignment.yaw, -0.7, 5e-3);
+  EvalOutputs out;
+  out.json_path = (dir_ / "out" / "eval.json").string();
+  out.html_path = (dir_ / "out" / "report.html").string();
+  out.aligned_path = (dir_ / "out" / "aligned.tum").string();
+  ASSERT_TRUE(writeEvalOutputs(*fe, out).ok());
+
+  // JSON holds the same numbers.
+  std::ifstream jf(out.json_path);
+  const nlohmann::json j = nlohmann::json::parse(jf);
+  EXPECT_DOUBLE_EQ(j["ate"]["position_m"]["rmse"].get<double>(), r.ate.translation.rmse);
+  EXPECT_DOUBLE_EQ(j["ate"]["rotation_deg"]["max"].get<double>(), r.ate.rotation.max);
+  EXPECT_DOUBLE_EQ(j["time_offset"]["offset"].get<double>(), r.time_offset);
+  EXPECT_EQ(j["alignment"]["method"], "4dof-initial");
+  EXPECT_DOUBLE_EQ(j["drift"]["drift_percent"].get<double>(), r.drift.drift_percent);
+  ASSERT_EQ(j["rpe"].size(), r.rpe.size());
+  EXPECT_DOUBLE_EQ(j["rpe"][2]["translation_percent"]["median"].get<double>(), r.rpe[2].translation_percent.median);
+  EXPECT_DOUBLE_EQ(j["consistency"]["yaw"]["mean"].get<double>(), r.consistency->yaw.mean);
+  EXPECT_EQ(j["series"]["t_s"].size(), r.association.est.size());
+  EXPECT_EQ(j["consistency"]["position"]["values"].size(), r.consistency->matched);
+  EXPECT_EQ(j["inputs"]["ground_truth_format"], "tum");
+
+  // HTML: self-contained (no scripts, no external resources), well formed, all plots present.
+  std::ifstream hf(out.html_path);
+  std::stringstream ss;
+  ss << hf.rdbuf();
+  const std::string html = ss.str();
+  EXPECT_EQ(checkNesting(html), "");
+  EXPECT_EQ(count(html, "<script"), 0u);
+  EXPECT_EQ(count(html, "<link"), 0u);
+  EXPECT_EQ(count(html, "http"), count(html, "http://www.w3.org/2000/svg"));
+  // 4 trajectory views, 2 error plots, 6 envelopes, 2 NEES, 3 RPE box plots.
+  EXPECT_EQ(count(html, "<svg "), 17u);
+  EXPECT_EQ(count(html, "</svg>"), 17u);
+  EXPECT_NE(html.find("3σ"), std::string::npos);
+  EXPECT_LT(html.size(), 2'000'000u);  // decimated plots
+
+  // Aligned estimate round trip, and the table mentions every block.
+  Result<Trajectory> al = io::readTumTrajectory(out.aligned_path);
+  ASSERT_TRUE(al.ok());
+  EXPECT_EQ(al->size(), r.aligned.size());
+  const std::string table = formatTable(r);
+  for (const char* key : {"time offset", "alignment", "position [m]", "rotation [deg]", "final drift", "NEES", "yaw"}) {
+    EXPECT_NE(table.find(key), std::string::npos) << key;
+  }
+}
+
+TEST_F(ReportTest, BadInputsNameTheFile) {
+  ReportInputs bad = in_;
+  bad.gt_path = (dir_ / "missing.csv").string();
+  Result<FileEvaluation> fe = evaluateFiles(bad, EvalOptions());
+  ASSERT_FALSE(fe.ok());
+  EXPECT_NE(fe.status().message().find("missing.csv"), std::string::npos);
+  EXPECT_NE(fe.status().message().find("ground truth"), std::string::npos);
+  // A malformed estimate row is skipped and reported as a note, not fatal.
+  std::ofstream(in_.est_path, std::ios::app) << "garbage line\n";
+  fe = evaluateFiles(in_, EvalOptions());
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  ASSERT_EQ(fe->read_warnings.size(), 1u);
+  EXPECT_NE(fe->read_warnings[0].find("est.tum:"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace msvio::eval
+
+namespace msvio::eval {
+namespace {
+
+/// The real EuRoC ground-truth excerpt (static, 20 Hz) against a moved, clock-shifted copy of
+/// itself: 4-DOF initial alignment and the given offset bring the error to interpolation level.
+TEST(RealData, EurocGroundTruthAgainstMovedCopy) {
+  Result<io::GroundTruth> gt = io::readGroundTruth("../shared/data/euroc_v101_static");
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  const Pose T(Eigen::Quaterniond(Eigen::AngleAxisd(0.9, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(1, -2, 0.3));
+  Trajectory est;
+  for (std::size_t i = 0; i < gt->poses.size(); i += 2) {
+    est.push_back({gt->poses[i].t_ns - 40'000'000, T * gt->poses[i].pose});  // stamps 40 ms early
+  }
+  EvalOptions opt;
+  opt.alignment.method = "4dof-initial";
+  opt.time_offset.offset = 0.040;
+  Result<EvaluationResult> r = evaluateTrajectory(est, *gt, nullptr, opt);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->gt_format, "euroc-state");
+  EXPECT_EQ(r->association.est.size(), est.size());
+  EXPECT_NEAR(r->alignment.yaw, -0.9, 1e-12);
+  EXPECT_LT(r->ate.translation.max, 1e-9);
+  EXPECT_LT(r->ate.rotation.max, 1e-6);
+  // 100 ms more (two ground-truth samples) pushes the estimate's last pose past the end of
+  // the ground truth: it is dropped and counted, not extrapolated.
+  opt.time_offset.offset = 0.140;
+  r = evaluateTrajectory(est, *gt, nullptr, opt);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->association.dropped_after, 1u);
+  EXPECT_EQ(r->association.est.size(), est.size() - 1);
+}
+
+}  // namespace
+}  // namespace msvio::eval

@@ -1,0 +1,247 @@
+#include "msvio/io/trajectory_io.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace msvio::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kEurocGt = "../shared/data/euroc_v101_static/mav0/state_groundtruth_estimate0/data.csv";
+
+class TrajectoryIoTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(MSVIO_BINARY_DIR) / "test_tmp" /
+           (std::string("trajectory_io_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string p = (dir_ / name).string();
+    std::ofstream(p) << text;
+    return p;
+  }
+  fs::path dir_;
+};
+
+TEST(ParseSeconds, ExactNanoseconds) {
+  Timestamp t = 0;
+  ASSERT_TRUE(parseSecondsToNs("1403715273.262142976", &t));
+  EXPECT_EQ(t, 1403715273262142976LL);
+  ASSERT_TRUE(parseSecondsToNs("12.5", &t));
+  EXPECT_EQ(t, 12'500'000'000LL);
+  ASSERT_TRUE(parseSecondsToNs("7", &t));
+  EXPECT_EQ(t, 7'000'000'000LL);
+  ASSERT_TRUE(parseSecondsToNs("0.0000000016", &t));  // rounds to 2 ns
+  EXPECT_EQ(t, 2);
+  ASSERT_TRUE(parseSecondsToNs("-1.5", &t));
+  EXPECT_EQ(t, -1'500'000'000LL);
+  ASSERT_TRUE(parseSecondsToNs("1.5e3", &t));
+  EXPECT_EQ(t, 1'500'000'000'000LL);
+  EXPECT_FALSE(parseSecondsToNs("1.2.3", &t));
+  EXPECT_FALSE(parseSecondsToNs("abc", &t));
+  EXPECT_FALSE(parseSecondsToNs("nan", &t));
+  EXPECT_FALSE(parseSecondsToNs("", &t));
+  EXPECT_EQ(formatNsAsSeconds(1403715273262142976LL), "1403715273.262142976");
+  EXPECT_EQ(formatNsAsSeconds(-1'500'000'000LL), "-1.500000000");
+  EXPECT_EQ(formatNsAsSeconds(5), "0.000000005");
+}
+
+TEST_F(TrajectoryIoTest, TumRoundTripIsExact) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-100.0, 100.0);
+  Trajectory traj;
+  Timestamp t = 1403715273262142976LL;
+  for (int i = 0; i < 200; ++i) {
+    t += 1 + static_cast<Timestamp>(std::abs(u(rng)) * 1e6);
+    Eigen::Quaterniond q(Eigen::Vector4d(u(rng), u(rng), u(rng), u(rng)).normalized());
+    traj.push_back({t, Pose(q, Eigen::Vector3d(u(rng), u(rng), u(rng)) * 1e-3)});
+  }
+  const std::string p = (dir_ / "traj.tum").string();
+  ASSERT_TRUE(writeTumTrajectory(p, traj, "test").ok());
+  ReadReport report;
+  Result<Trajectory> back = readTumTrajectory(p, &report);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  ASSERT_EQ(back->size(), traj.size());
+  EXPECT_EQ(report.rows_accepted, traj.size());
+  EXPECT_TRUE(report.warnings.empty());
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    EXPECT_EQ((*back)[i].t_ns, traj[i].t_ns);
+    EXPECT_EQ((*back)[i].pose.p, traj[i].pose.p);  // bit-exact positions
+    // The reader renormalizes, which may change the last bit of an already unit quaternion.
+    EXPECT_LT(((*back)[i].pose.q.coeffs() - traj[i].pose.q.coeffs()).norm(), 1e-15);
+  }
+}
+
+TEST_F(TrajectoryIoTest, TumBadRowsAreSkippedWithFileAndLine) {
+  const std::string p = write("bad.tum",
+                              "# comment\n"
+                              "1.0 0 0 0 0 0 0 1\n"
+                              "2.0 0 0 0 0 0 1\n"          // line 3: 7 columns
+                              "3.0 0 nan 0 0 0 0 1\n"      // line 4: NaN
+                              "4.0 0 0 0 0 0 0 1\n"
+                              "4.0 1 0 0 0 0 0 1\n"        // line 6: duplicate
+                              "3.5 1 0 0 0 0 0 1\n"        // line 7: unsorted
+                              "x 1 0 0 0 0 0 1\n"          // line 8: bad stamp
+                              "6.0 1 0 0 0 0 0 0\n"        // line 9: zero quaternion
+                              "\n"
+                              "7.0 1 2 3 0 0 0 1.2\n");    // line 11: normalized
+  ReadReport r;
+  Result<Trajectory> t = readTumTrajectory(p, &r);
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  ASSERT_EQ(t->size(), 3u);
+  EXPECT_EQ((*t)[2].t_ns, 7'000'000'000LL);
+  EXPECT_DOUBLE_EQ((*t)[2].pose.q.w(), 1.0);
+  EXPECT_EQ(r.rows_accepted, 3u);
+  EXPECT_EQ(r.rows_malformed, 4u);
+  EXPECT_EQ(r.rows_duplicate, 1u);
+  EXPECT_EQ(r.rows_unsorted, 1u);
+  ASSERT_EQ(r.warnings.size(), 6u);
+  EXPECT_NE(r.warnings[0].find("bad.tum:3:"), std::string::npos) << r.warnings[0];
+  EXPECT_NE(r.warnings[1].find("bad.tum:4:"), std::string::npos) << r.warnings[1];
+  EXPECT_NE(r.warnings[2].find("bad.tum:6:"), std::string::npos) << r.warnings[2];
+  EXPECT_NE(r.warnings[2].find("duplicate"), std::string::npos);
+  EXPECT_NE(r.warnings[3].find("bad.tum:7:"), std::string::npos);
+  EXPECT_NE(r.warnings[3].find("earlier"), std::string::npos);
+  EXPECT_NE(r.warnings[4].find("bad.tum:8:"), std::string::npos);
+  EXPECT_NE(r.warnings[5].find("bad.tum:9:"), std::string::npos);
+}
+
+TEST_F(TrajectoryIoTest, MissingEmptyAndDirectoryAreErrors) {
+  Result<Trajectory> t = readTumTrajectory((dir_ / "nope.tum").string());
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.status().message().find("nope.tum"), std::string::npos);
+  EXPECT_NE(t.status().message().find("does not exist"), std::string::npos);
+  const std::string empty = write("empty.tum", "# only a comment\n");
+  Result<Trajectory> e = readTumTrajectory(empty);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.status().message().find("no valid"), std::string::npos);
+  EXPECT_FALSE(readTumTrajectory(dir_.string()).ok());
+  EXPECT_FALSE(readCovariance((dir_ / "nope.txt").string()).ok());
+  EXPECT_FALSE(readEurocGroundTruth((dir_ / "nope.csv").string()).ok());
+  EXPECT_FALSE(readGroundTruth((dir_ / "nope.csv").string()).ok());
+  Result<GroundTruth> d = readGroundTruth(dir_.string());
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.status().message().find("state_groundtruth_estimate0"), std::string::npos);
+}
+
+TEST_F(TrajectoryIoTest, CovarianceRoundTripAndBadRows) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0, 1);
+  CovarianceSeries in;
+  for (int i = 0; i < 20; ++i) {
+    Eigen::Matrix<double, 6, 6> A;
+    for (int k = 0; k < 36; ++k) A.data()[k] = n(rng);
+    StampedCovariance c;
+    c.t_ns = 1'000'000'000LL * (i + 1) + 123;
+    c.cov = A * A.transpose() * 1e-4;
+    in.push_back(c);
+  }
+  const std::string p = (dir_ / "cov.txt").string();
+  ASSERT_TRUE(writeCovariance(p, in).ok());
+  Result<CovarianceSeries> out = readCovariance(p);
+  ASSERT_TRUE(out.ok()) << out.status().message();
+  ASSERT_EQ(out->size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    EXPECT_EQ((*out)[i].t_ns, in[i].t_ns);
+    EXPECT_EQ((*out)[i].cov, in[i].cov);  // round-trip precision, symmetric
+  }
+  std::string row21 = "1.0";
+  for (int k = 0; k < 21; ++k) row21 += " 0.1";
+  std::string neg = "2.0 -1";
+  for (int k = 1; k < 21; ++k) neg += " 0";
+  const std::string bad = write("bad_cov.txt", row21 + "\n" + "1.5 1 2 3\n" + neg + "\n" + row21 + "\n");
+  ReadReport r;
+  Result<CovarianceSeries> b = readCovariance(bad, &r);
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(b->size(), 1u);
+  EXPECT_EQ(r.rows_malformed, 2u);  // wrong count, negative variance
+  EXPECT_EQ(r.rows_duplicate, 1u);
+  EXPECT_DOUBLE_EQ((*b)[0].cov(5, 0), 0.1);
+  EXPECT_NE(r.warnings[0].find("bad_cov.txt:2:"), std::string::npos);
+  EXPECT_NE(r.warnings[1].find("negative variance"), std::string::npos);
+}
+
+TEST_F(TrajectoryIoTest, EurocStateGroundTruthRealFile) {
+  ReadReport r;
+  Result<GroundTruth> gt = readEurocGroundTruth(kEurocGt, &r);
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  EXPECT_EQ(gt->format, "euroc-state");
+  EXPECT_TRUE(gt->has_rotation);
+  EXPECT_EQ(gt->poses.size(), 98u);  // 99 lines minus the header
+  EXPECT_EQ(gt->velocity.size(), 98u);
+  EXPECT_TRUE(r.warnings.empty());
+  const StampedPose& s = gt->poses.front();
+  EXPECT_EQ(s.t_ns, 1403715273262142976LL);
+  EXPECT_DOUBLE_EQ(s.pose.p.x(), 0.878895);
+  EXPECT_DOUBLE_EQ(s.pose.p.z(), 0.948427);
+  // Quaternion is stored w first: q_RS_w = 0.069433.
+  const double norm = std::sqrt(0.069433 * 0.069433 + 0.824237 * 0.824237 + 0.106942 * 0.106942 + 0.551702 * 0.551702);
+  EXPECT_NEAR(s.pose.q.w(), 0.069433 / norm, 1e-15);
+  EXPECT_NEAR(s.pose.q.x(), -0.824237 / norm, 1e-15);
+  EXPECT_NEAR(s.pose.q.z(), -0.551702 / norm, 1e-15);
+  EXPECT_DOUBLE_EQ(gt->velocity.front().x(), 0.00157587);
+  for (std::size_t i = 1; i < gt->poses.size(); ++i) EXPECT_GT(gt->poses[i].t_ns, gt->poses[i - 1].t_ns);
+  // Auto-detection from the file, mav0/ and the dataset root.
+  for (const std::string& p : {kEurocGt, std::string("../shared/data/euroc_v101_static/mav0"),
+                              std::string("../shared/data/euroc_v101_static")}) {
+    Result<GroundTruth> a = readGroundTruth(p);
+    ASSERT_TRUE(a.ok()) << p << ": " << a.status().message();
+    EXPECT_EQ(a->format, "euroc-state") << p;
+    EXPECT_EQ(a->poses.size(), 98u);
+  }
+}
+
+TEST_F(TrajectoryIoTest, EurocViconLeicaAndBadRows) {
+  const std::string vicon = write("vicon.csv",
+                                  "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],"
+                                  "q_RS_z []\n"
+                                  "1000,1,2,3,1,0,0,0\n"
+                                  "2000,1,2,3,0,0,0,1\n"
+                                  "2000,1,2,3,0,0,0,1\n"     // line 4 duplicate
+                                  "3000,1,2,inf,0,0,0,1\n"   // line 5 inf
+                                  "1500,1,2,3,1,0,0,0\n"     // line 6 unsorted
+                                  "4000,1,2,3,1,0,0\n"       // line 7 short
+                                  "4.5e3,1,2,3,1,0,0,0\n");  // line 8 non-integer stamp
+  ReadReport r;
+  Result<GroundTruth> v = readEurocGroundTruth(vicon, &r);
+  ASSERT_TRUE(v.ok()) << v.status().message();
+  EXPECT_EQ(v->format, "euroc-vicon");
+  EXPECT_TRUE(v->has_rotation);
+  EXPECT_TRUE(v->velocity.empty());
+  ASSERT_EQ(v->poses.size(), 2u);
+  EXPECT_DOUBLE_EQ(v->poses[1].pose.q.z(), 1.0);  // (w, x, y, z) = (0, 0, 0, 1)
+  EXPECT_EQ(r.rows_duplicate, 1u);
+  EXPECT_EQ(r.rows_unsorted, 1u);
+  EXPECT_EQ(r.rows_malformed, 3u);
+  EXPECT_NE(r.warnings.back().find("vicon.csv:8:"), std::string::npos);
+
+  const std::string leica = write("leica.csv",
+                                  "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m]\n"
+                                  "1000,1,2,3\n2000,1.5,2,3\n");
+  Result<GroundTruth> l = readGroundTruth(leica);
+  ASSERT_TRUE(l.ok()) << l.status().message();
+  EXPECT_EQ(l->format, "euroc-leica");
+  EXPECT_FALSE(l->has_rotation);
+  ASSERT_EQ(l->poses.size(), 2u);
+  EXPECT_DOUBLE_EQ(l->poses[1].pose.p.x(), 1.5);
+  // Header-less EuRoC rows are detected by column count; TUM by the blank-separated stamp.
+  const std::string bare = write("bare.csv", "1000,1,2,3\n2000,1,2,3\n");
+  Result<GroundTruth> b = readGroundTruth(bare);
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(b->format, "euroc-leica");
+  const std::string tum = write("gt.txt", "# tum\n1.0 1 2 3 0 0 0 1\n2.0 1 2 3 0 0 0 1\n");
+  Result<GroundTruth> tg = readGroundTruth(tum);
+  ASSERT_TRUE(tg.ok());
+  EXPECT_EQ(tg->format, "tum");
+  EXPECT_EQ(tg->poses[1].t_ns, 2'000'000'000LL);
+}
+
+}  // namespace
+}  // namespace msvio::io

@@ -1,0 +1,90 @@
+// End-to-end estimator tests on real data.
+#include <gtest/gtest.h>
+
+#include "msvio/io/euroc_reader.h"
+#include "msvio/pipeline/estimator.h"
+
+namespace msvio {
+namespace {
+
+// The static EuRoC excerpt: the vehicle sits on the ground. The estimator must notice that it is
+// at rest, keep waiting for motion instead of initializing, and never reset or publish a state.
+TEST(Estimator, StaticEurocWaitsForMotion) {
+  DatasetOptions dopt;
+  dopt.cameras = {"cam0"};
+  auto reader = openEuroc("../shared/data/euroc_v101_static/mav0", dopt);
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  EstimatorOptions opt;
+  auto est = Estimator::create(opt, reader->cameras());
+  ASSERT_TRUE(est.ok()) << est.status().message();
+  int keyframe_outputs = 0;
+  std::vector<std::string> events;
+  (*est)->setKeyframeCallback([&](const OdometryOutput&) { ++keyframe_outputs; });
+  (*est)->setEventCallback([&](Timestamp, const std::string& e) { events.push_back(e); });
+  LoadedMeasurement m;
+  int images = 0, errors = 0;
+  while (reader->nextLoaded(m)) {
+    if (const auto* imu = std::get_if<ImuSample>(&m)) {
+      errors += (*est)->addImu(*imu).ok() ? 0 : 1;
+    } else if (const auto* img = std::get_if<ImageFrame>(&m)) {
+      ++images;
+      errors += (*est)->addImage(*img).ok() ? 0 : 1;
+    }
+  }
+  EXPECT_EQ(images, 95);  // cam0 only
+  EXPECT_LE(errors, 1);  // the very first image may precede the first IMU sample
+  EXPECT_EQ((*est)->status(), EstimatorStatus::kWaitingForMotion);
+  EXPECT_EQ(keyframe_outputs, 0);
+  EXPECT_EQ((*est)->resets(), 0);
+  EXPECT_GT((*est)->initializationAttempts(), 5);
+  ASSERT_FALSE(events.empty());
+  EXPECT_NE(events.front().find("waiting for motion"), std::string::npos) << events.front();
+}
+
+}  // namespace
+}  // namespace msvio
+
+#include <cstdio>
+#include <filesystem>
+
+#include "msvio/eval/evaluate.h"
+#include "msvio/io/trajectory_io.h"
+#include "msvio/pipeline/dataset_runner.h"
+#include "msvio/sim/dataset.h"
+
+namespace msvio {
+namespace {
+
+// Simulated EuRoC-like room flight, rendered, run through the full monocular pipeline (real
+// front-end on rendered images, no oracle), evaluated against the simulator's ground truth.
+TEST(Estimator, SimulatedRoomFlight) {
+  auto scenario = sim::loadScenario("scenarios/euroc_room.yaml");
+  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
+  scenario->opts.duration_s = 25.0;
+  scenario->cameras.resize(1);
+  scenario->depth.clear();
+  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_room";
+  std::filesystem::remove_all(dir);
+  auto stats = sim::writeSimDataset(*scenario, dir);
+  ASSERT_TRUE(stats.ok()) << stats.status().message();
+  auto reader = openEuroc(dir + "/mav0");
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  auto run = runEstimatorOnDataset(*reader, EstimatorOptions{});
+  ASSERT_TRUE(run.ok()) << run.status().message();
+  for (const auto& e : run->events) std::printf("event %s\n", e.c_str());
+  ASSERT_GT(run->keyframes.size(), 50u);
+  auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  eval::EvalOptions eo;
+  eo.alignment.method = "4dof";
+  auto ev = eval::evaluateTrajectory(run->keyframes, *gt, nullptr, eo);
+  ASSERT_TRUE(ev.ok()) << ev.status().message();
+  std::printf("keyframes %zu, resets %d, ATE %.4f m, rot %.3f deg, first output at %.2f s\n", run->keyframes.size(),
+              run->resets, ev->ate.translation.rmse, ev->ate.rotation.rmse, toSec(run->keyframes.front().t_ns - gt->poses.front().t_ns));
+  EXPECT_EQ(run->resets, 0);
+  EXPECT_LT(ev->ate.translation.rmse, 0.10);
+  EXPECT_LT(ev->ate.rotation.rmse, 1.5);
+}
+
+}  // namespace
+}  // namespace msvio
