@@ -26,3 +26,208 @@ dataset:
   imu_gap_factor: 3.0
   # [-] log at most this many warnings of each kind (>= 0)
   max_logged_warnings: 20
+
+# the visual-inertial estimator (docs/backend.md, docs/frontend.md)
+estimator:
+  # [-] camera that drives keyframes (in [0, 15])
+  master_camera: 0
+  # [-] keyframes per initialization attempt (in [4, 100])
+  init_keyframes: 10
+  # visual front-end (3.1)
+  frontend:
+    # contrast-limited adaptive histogram equalization (3.1.4)
+    clahe:
+      # [bool] equalize the image before detection and tracking
+      enabled: true
+      # [-] CLAHE contrast clip limit (> 0)
+      clip_limit: 3.0
+      # [tiles] CLAHE tiles per image side (in [1, 64])
+      tile_grid: 8
+    # Shi-Tomasi detection (3.1.1)
+    detector:
+      # [-] feature target per image (in [1, 100000])
+      max_features: 150
+      # [px] minimum separation between features (>= 0)
+      min_distance_px: 20.0
+      # [-] Shi-Tomasi quality relative to the best corner (in [1e-06, 1])
+      quality_level: 0.01
+      # [px] Shi-Tomasi structure-tensor window (in [2, 31])
+      block_size: 3
+      # [px] margin at the image edge without features (in [0, 1000])
+      border_px: 8
+      # [-] smallest deficit that triggers detection (in [1, 100000])
+      min_new_features: 10
+    # pyramidal Lucas-Kanade tracking (3.1.2)
+    klt:
+      # [px] LK window side (odd) (in [5, 101])
+      window_px: 15
+      # [-] pyramid levels above full resolution (in [0, 8])
+      pyramid_levels: 3
+      # [-] LK iterations per level (in [1, 1000])
+      max_iterations: 30
+      # [px] LK convergence threshold (> 0)
+      epsilon: 0.01
+      # [-] LK minimum spatial-gradient eigenvalue (>= 0)
+      min_eig_threshold: 0.0001
+      # [bool] track back and compare
+      forward_backward_check: true
+      # [px] forward-backward round-trip tolerance (> 0)
+      fb_threshold_px: 0.5
+      # [-] pyramid levels of the backward pass (in [0, 8])
+      fb_pyramid_levels: 0
+      # [bool] gyro-predicted LK start positions
+      predict_with_rotation: true
+      # [-] pyramid levels from a predicted start (in [0, 8])
+      predicted_pyramid_levels: 1
+    # RANSAC outlier rejection (3.1.2, 3.1.3)
+    outliers:
+      # epipolar RANSAC model (one of {essential, fundamental, none})
+      epipolar_model: "essential"
+      # [px] epipolar RANSAC inlier threshold (> 0)
+      epipolar_threshold_px: 1.0
+      # [-] RANSAC confidence (in [0.5, 0.999999])
+      confidence: 0.999
+      # [-] epipolar RANSAC iteration cap (in [1, 100000])
+      max_iterations: 500
+      # [-] fewest correspondences for a RANSAC stage (in [8, 100000])
+      min_points: 12
+      # [bool] gyro-aided 2-point RANSAC (3.1.3)
+      two_point_ransac: true
+      # [px] 2-point RANSAC inlier threshold (> 0)
+      two_point_threshold_px: 1.0
+      # [-] 2-point RANSAC iteration cap (in [1, 100000])
+      two_point_max_iterations: 200
+      # [px] parallax above which 2-point inliers must have positive depth (> 0)
+      cheirality_min_parallax_px: 5.0
+      # [-] RANSAC seed (>= 0)
+      seed: 20240601
+  # keyframe selection
+  keyframes:
+    # [Hz] keyframe rate to hold (Fig. 3.2) (> 0)
+    target_rate_hz: 10.0
+    # [-] earliest early keyframe, fraction of 1/rate (in [0, 1])
+    min_interval_fraction: 0.5
+    # [px] median parallax that triggers a keyframe (0 = off) (>= 0)
+    parallax_trigger_px: 30.0
+    # [-] tracked fraction below which a keyframe is made (0 = off) (in [0, 1])
+    min_tracked_ratio: 0.5
+    # [-] tracked count below which a keyframe is made (0 = off) (>= 0)
+    min_tracked: 20
+  # IMU noise and preintegration (3.2)
+  imu:
+    # [m/s^2/sqrt(Hz)] accelerometer white noise density (> 0)
+    acc_noise_density: 0.002
+    # [rad/s/sqrt(Hz)] gyroscope white noise density (> 0)
+    gyro_noise_density: 0.00016968
+    # [m/s^3/sqrt(Hz)] accelerometer bias random walk (> 0)
+    acc_random_walk: 0.003
+    # [rad/s^2/sqrt(Hz)] gyroscope bias random walk (> 0)
+    gyro_random_walk: 1.9393e-05
+    # [m/s^2] magnitude of gravity (in [9, 10.5])
+    gravity_magnitude: 9.81
+    # [m/s^2] accelerometer bias change that triggers re-propagation (> 0)
+    repropagate_acc_bias_threshold: 0.1
+    # [rad/s] gyroscope bias change that triggers re-propagation (> 0)
+    repropagate_gyro_bias_threshold: 0.01
+    # [-] accelerometer scale/misalignment (lower triangular), thesis 3.8
+    L_a: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    # [-] gyroscope scale/misalignment (full), thesis 3.9
+    L_w: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    # [samples] IMU samples buffered for re-propagation (in [16, 1000000])
+    propagator_buffer_size: 4000
+  # visual-inertial initialization (3.7)
+  init:
+    # [m/s^2] acceleration std-dev needed to initialize (>= 0)
+    min_acc_excitation: 0.25
+    # structure from motion (3.7.1)
+    sfm:
+      # [-] features shared with the newest keyframe (in [8, 10000])
+      min_correspondences: 30
+      # [px] mean parallax to the newest keyframe (> 0)
+      min_parallax_px: 20.0
+      # [-] essential-matrix RANSAC inliers required (in [5, 10000])
+      min_inliers: 20
+      # [px] RANSAC inlier threshold (> 0)
+      ransac_threshold_px: 1.0
+      # [-] RANSAC confidence (in [0.5, 0.999999])
+      ransac_confidence: 0.999
+      # [px] triangulated points above are dropped (> 0)
+      max_reprojection_px: 3.0
+      # [deg] minimum ray angle for triangulation (>= 0)
+      min_triangulation_angle_deg: 1.0
+      # [-] points needed for PnP (in [6, 10000])
+      min_pnp_points: 12
+      # [px] acceptance threshold on the final BA RMS error (> 0)
+      max_ba_rms_px: 1.5
+      # [-] bundle adjustment iterations (in [1, 1000])
+      ba_max_iterations: 50
+      # [-] RANSAC seed (>= 0)
+      seed: 42
+    # visual-inertial alignment (3.7.2-3.7.3)
+    alignment:
+      # [-] gravity refinement passes (in [1, 100])
+      gravity_refinement_iterations: 4
+      # [m/s^2] allowed |g| error of the unconstrained solution (> 0)
+      gravity_magnitude_tolerance: 2.0
+      # [-] gyroscope bias passes (in [1, 10])
+      gyro_bias_iterations: 2
+      # [rad/s] largest plausible gyroscope bias (> 0)
+      max_gyro_bias: 0.2
+  # sliding-window optimization (3.5-3.6)
+  window:
+    # [-] keyframes in the window (in [3, 100])
+    window_size: 10
+    # [-] feature trails per optimization (in [1, 10000])
+    max_features: 150
+    # [-] observing keyframes before a trail is used (in [2, 100])
+    min_feature_keyframes: 2
+    # [px] observation noise standard deviation (> 0)
+    pixel_noise_px: 1.0
+    # [-] Cauchy loss scale on whitened residuals (> 0)
+    cauchy_scale: 1.0
+    # [m] smallest usable feature depth (> 0)
+    min_depth_m: 0.1
+    # [m] largest usable feature depth (> 0)
+    max_depth_m: 200.0
+    # [s] IMU factors spanning longer are dropped (> 0)
+    max_imu_factor_dt_s: 10.0
+    # [px] parallax to marginalize the oldest keyframe (>= 0)
+    keyframe_parallax_px: 10.0
+    # [px] reprojection error that removes an observation (> 0)
+    outlier_threshold_px: 3.0
+    # [px] reprojection error that excludes an observation from triangulation (> 0)
+    triangulation_threshold_px: 10.0
+    # trust-region strategy (one of {dogleg, lm})
+    trust_region: "dogleg"
+    # [-] solver iterations (in [1, 1000])
+    max_iterations: 8
+    # [s] solver time limit, 0 = none (deterministic) (>= 0)
+    max_solver_time_s: 0.0
+    # marginalize instead of discarding old keyframes
+    use_marginalization: true
+    # marginalization (3.6)
+    marginalization:
+      # [-] eigenvalues <= this are dropped (thesis 3.207) (> 0)
+      eigenvalue_threshold: 1e-08
+    # gauge prior (4.2)
+    gauge:
+      # [m] gauge prior standard deviation of the first position (> 0)
+      sigma_position: 0.01
+      # [rad] gauge prior standard deviation of the first yaw (> 0)
+      sigma_yaw: 0.0001
+  # failure detection (4.4)
+  failure:
+    # [m] position change per optimization (> 0)
+    max_position_jump_m: 1.0
+    # [deg] rotation change per optimization (> 0)
+    max_rotation_jump_deg: 50.0
+    # [m/s^2] largest plausible accelerometer bias (> 0)
+    max_acc_bias: 2.5
+    # [rad/s] largest plausible gyroscope bias (> 0)
+    max_gyro_bias: 1.0
+    # [px] reprojection RMS regarded as failing (> 0)
+    max_reprojection_rms_px: 5.0
+    # [-] consecutive failing solves tolerated (in [1, 1000])
+    max_bad_reprojection_solves: 5
+    # [-] fewest trails in the window (>= 0)
+    min_tracked_features: 8

@@ -1,5 +1,5 @@
-// `msvio demo`: until the estimator lands, demonstrates the evaluation on a synthetic estimate
-// of an analytic room flight (docs/eval.md). It will become simulate → estimate → evaluate.
+// `msvio demo`: the embedded default job — simulate an EuRoC-like room flight, run the
+// estimator on its rendered images and IMU, and evaluate the result against ground truth.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -8,76 +8,72 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "app_config.h"
 #include "commands.h"
 #include "msvio/eval/eval_files.h"
-#include "msvio/eval/synthetic.h"
-#include "msvio/io/trajectory_io.h"
+#include "msvio/sim/dataset.h"
+#include "msvio/sim/scenario.h"
 
 namespace msvio::cli {
 namespace {
 
 struct DemoArgs {
   std::string out_dir = "msvio_demo";
-  uint64_t seed = 1;
+  std::string scenario = "scenarios/euroc_room.yaml";
+  int seed = 1;
+  double duration = 30.0;
   bool no_report = false;
-  double duration = 60.0;
 };
 
 int run(const DemoArgs& a) {
-  std::printf(
-      "msvio demo: the estimator does not exist yet. This demo evaluates a SYNTHETIC estimate:\n"
-      "  ground truth = an analytic %.0f s flight in a 5x5x3 m room (200 Hz);\n"
-      "  estimate     = that flight at 100 Hz with a random-walk drift, noise, a yawed and shifted\n"
-      "                 world frame and a 30 ms clock offset (seed %llu), plus its exact covariance.\n"
-      "The numbers below measure the evaluation tool, not an estimator.\n\n",
-      a.duration, static_cast<unsigned long long>(a.seed));
+  auto scenario = sim::loadScenario(a.scenario);
+  if (!scenario.ok()) {
+    std::fprintf(stderr, "msvio demo: %s\n", scenario.status().message().c_str());
+    return 2;
+  }
+  scenario->opts.duration_s = a.duration;
+  scenario->opts.seed = a.seed;
+  scenario->cameras.resize(std::min<size_t>(scenario->cameras.size(), 1));  // monocular estimator
+  scenario->depth.clear();
+  const std::string data_dir = a.out_dir + "/dataset", run_dir = a.out_dir + "/run";
   std::error_code ec;
-  std::filesystem::create_directories(a.out_dir, ec);
-  if (ec) {
-    std::fprintf(stderr, "msvio demo: error: %s: cannot create folder: %s\n", a.out_dir.c_str(), ec.message().c_str());
+  std::filesystem::remove_all(data_dir, ec);
+  std::printf("msvio demo 1/3: simulating %.0f s of '%s' (seed %d) into %s ...\n", a.duration,
+              scenario->opts.name.c_str(), a.seed, data_dir.c_str());
+  auto stats = sim::writeSimDataset(*scenario, data_dir);
+  if (!stats.ok()) {
+    std::fprintf(stderr, "msvio demo: %s\n", stats.status().message().c_str());
     return 1;
   }
-  const Timestamp t0 = 1'700'000'000LL * kNsPerSec;  // an epoch-like start, as real logs have
-  const Trajectory gt = eval::roomFlightTrajectory(a.duration, 200.0, t0);
-  eval::SyntheticEstimateOptions so;
-  const eval::SyntheticEstimate se = eval::makeSyntheticEstimate(a.duration, t0, so, a.seed);
+  std::printf("msvio demo 2/3: running the estimator (config: defaults) ...\n");
+  AppConfig config;
+  config.dataset.cameras = {"cam0"};
+  if (int rc = runDatasetCommand(data_dir, config, run_dir, false, nullptr); rc != 0) return rc;
+
+  std::printf("\nmsvio demo 3/3: evaluating against the simulator's ground truth (4-DOF alignment, H.3.2)\n");
   eval::ReportInputs in;
-  in.gt_path = a.out_dir + "/groundtruth.tum";
-  in.est_path = a.out_dir + "/estimate.tum";
-  in.cov_path = a.out_dir + "/estimate_cov.txt";
-  in.title = "msvio demo: evaluation of a SYNTHETIC estimate (no estimator yet)";
-  for (const Status& s :
-       {io::writeTumTrajectory(in.gt_path, gt, "msvio demo: analytic room flight (ground truth)"),
-        io::writeTumTrajectory(in.est_path, se.estimate, fmt::format("msvio demo: SYNTHETIC estimate, seed {}", a.seed)),
-        io::writeCovariance(in.cov_path, se.covariance, "msvio demo: covariance of the synthetic estimate")}) {
-    if (!s.ok()) {
-      std::fprintf(stderr, "msvio demo: error: %s\n", s.message().c_str());
-      return 1;
-    }
-  }
+  in.est_path = run_dir + "/trajectory_keyframes.tum";
+  in.cov_path = run_dir + "/covariance_keyframes.txt";
+  in.gt_path = data_dir + "/mav0/state_groundtruth_estimate0/data.csv";
+  in.title = fmt::format("msvio demo: {} ({} s, seed {})", scenario->opts.name, a.duration, a.seed);
   eval::EvalOptions opt;
-  opt.time_offset.mode = "estimate";
-  opt.alignment.method = "4dof-initial";  // H.3.1, the alignment the thesis uses for consistency plots
+  opt.alignment.method = "4dof";
   Result<eval::FileEvaluation> fe = eval::evaluateFiles(in, opt);
   if (!fe.ok()) {
-    std::fprintf(stderr, "msvio demo: error: %s\n", fe.status().message().c_str());
+    std::fprintf(stderr, "msvio demo: %s\n", fe.status().message().c_str());
     return 1;
   }
   std::fputs(eval::formatTable(fe->result).c_str(), stdout);
-  std::printf("\ntrue values: time offset %+.6f s, frame yaw %+.4f deg (alignment recovers the inverse)\n",
-              so.time_offset, -so.frame_yaw * 180.0 / M_PI);
   eval::EvalOutputs out;
   out.json_path = a.out_dir + "/eval.json";
   out.aligned_path = a.out_dir + "/aligned_estimate.tum";
   if (!a.no_report) out.html_path = a.out_dir + "/report.html";
   if (Status s = eval::writeEvalOutputs(*fe, out); !s.ok()) {
-    std::fprintf(stderr, "msvio demo: error: %s\n", s.message().c_str());
+    std::fprintf(stderr, "msvio demo: %s\n", s.message().c_str());
     return 1;
   }
-  std::printf("\ninputs : %s, %s, %s\njson   : %s\n", in.gt_path.c_str(), in.est_path.c_str(), in.cov_path.c_str(),
-              out.json_path.c_str());
+  std::printf("\njson   : %s\n", out.json_path.c_str());
   if (!a.no_report) std::printf("report : %s (open in a browser; works offline)\n", out.html_path.c_str());
-  std::printf("The estimate above is SYNTHETIC; `msvio demo` will run the real estimator once it lands.\n");
   return 0;
 }
 
@@ -87,13 +83,14 @@ Command registerDemoCommand(CLI::App& root) {
   auto args = std::make_shared<DemoArgs>();
   CLI::App* app = root.add_subcommand(
       "demo",
-      "Demonstrate msvio. For now (no estimator yet): write an analytic room-flight ground truth and a SYNTHETIC "
-      "estimate with known drift, frame and clock offset, then evaluate it as `msvio eval` would (time-offset "
-      "estimation, 4-DOF initial-pose alignment, NEES).");
-  app->add_option("--out", args->out_dir, "output folder (created if missing)")->capture_default_str();
-  app->add_option("--seed", args->seed, "random seed of the synthetic estimate")->capture_default_str();
+      "Simulate an EuRoC-like room flight (rendered images + IMU + ground truth), run the estimator on it, and "
+      "evaluate the trajectory (table, JSON and an offline HTML report).");
+  app->add_option("--out", args->out_dir, "output folder (dataset/, run/, eval.json, report.html)")
+      ->capture_default_str();
+  app->add_option("--scenario", args->scenario, "simulator scenario (scenarios/*.yaml)")->capture_default_str();
+  app->add_option("--seed", args->seed, "simulation seed (noise, textures)")->capture_default_str();
   app->add_option("--duration", args->duration, "[s] length of the flight")
-      ->check(CLI::Range(5.0, 3600.0))
+      ->check(CLI::Range(5.0, 600.0))
       ->capture_default_str();
   app->add_flag("--no-report", args->no_report, "do not write the HTML report");
   return Command{app, [args]() { return run(*args); }};

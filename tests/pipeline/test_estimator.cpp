@@ -45,7 +45,10 @@ TEST(Estimator, StaticEurocWaitsForMotion) {
 }  // namespace msvio
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "msvio/eval/evaluate.h"
 #include "msvio/io/trajectory_io.h"
@@ -84,6 +87,23 @@ TEST(Estimator, SimulatedRoomFlight) {
   EXPECT_EQ(run->resets, 0);
   EXPECT_LT(ev->ate.translation.rmse, 0.10);
   EXPECT_LT(ev->ate.rotation.rmse, 1.5);
+  // Initialization within 3 s of the onset of motion (the flight moves from t = 0).
+  EXPECT_LT(toSec(run->keyframes.front().t_ns - gt->poses.front().t_ns), 3.0);
+
+  // Offline runs are deterministic: `msvio run` twice on the same dataset and options writes the
+  // same trajectories, byte for byte.
+  const std::string cli = std::string(MSVIO_BINARY_DIR) + "/bin/msvio";
+  for (const char* out : {"/runA", "/runB"}) {
+    const std::string cmd = cli + " run --quiet --dataset " + dir + " --out " + dir + out + " 2>/dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  for (const char* f : {"/trajectory_keyframes.tum", "/trajectory_imu.tum", "/covariance_keyframes.txt"}) {
+    std::ifstream a(dir + "/runA" + f), b(dir + "/runB" + f);
+    const std::string sa((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
+    const std::string sb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
+    EXPECT_GT(sa.size(), 1000u) << f;
+    EXPECT_TRUE(sa == sb) << f << " differs between two runs";
+  }
 }
 
 }  // namespace
