@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "app_config.h"
@@ -45,8 +47,10 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     std::fprintf(stderr, "msvio run: cannot create '%s': %s\n", out_dir.c_str(), ec.message().c_str());
     return 1;
   }
-  auto progress = [quiet](double f) {
-    if (quiet) return;
+  // The bar redraws one line with '\r': only on a terminal, not into logs or pipes.
+  const bool show_bar = !quiet && isatty(fileno(stderr));
+  auto progress = [show_bar](double f) {
+    if (!show_bar) return;
     const int width = 40, filled = static_cast<int>(f * width);
     std::fprintf(stderr, "\r[%s%s] %3d %%", std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
                  static_cast<int>(100 * f));
@@ -54,7 +58,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
   const auto t0 = std::chrono::steady_clock::now();
   auto run = runEstimatorOnDataset(*reader, config.estimator, progress);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!quiet) std::fprintf(stderr, "\n");
+  if (show_bar) std::fprintf(stderr, "\n");
   if (!run.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", run.status().message().c_str());
     return 2;

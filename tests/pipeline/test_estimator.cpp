@@ -44,6 +44,7 @@ TEST(Estimator, StaticEurocWaitsForMotion) {
 }  // namespace
 }  // namespace msvio
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -104,6 +105,54 @@ TEST(Estimator, SimulatedRoomFlight) {
     EXPECT_GT(sa.size(), 1000u) << f;
     EXPECT_TRUE(sa == sb) << f << " differs between two runs";
   }
+}
+
+}  // namespace
+}  // namespace msvio
+
+namespace msvio {
+namespace {
+
+// Bad input never crashes and never passes silently: each case returns an error naming the
+// problem, and the estimator keeps working on the good data that follows.
+TEST(Estimator, BadInputIsRejectedWithAMessage) {
+  CameraCalibration cam;  // EuRoC cam0 intrinsics by default
+  auto est = Estimator::create(EstimatorOptions{}, {cam});
+  ASSERT_TRUE(est.ok()) << est.status().message();
+  cv::Mat image(cam.height, cam.width, CV_8UC1);
+  cv::randu(image, 0, 255);
+  const Timestamp t0 = 1'000'000'000;
+  for (int k = 0; k <= 200; ++k) {
+    ImuSample s;
+    s.t_ns = t0 + k * 5'000'000;
+    s.acc = Eigen::Vector3d(0, 0, 9.81);
+    ASSERT_TRUE((*est)->addImu(s).ok());
+  }
+  ImuSample dup;
+  dup.t_ns = t0 + 200 * 5'000'000;
+  auto s = (*est)->addImu(dup);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("not after"), std::string::npos) << s.message();
+  ImuSample nan_sample;
+  nan_sample.t_ns = t0 + 201 * 5'000'000;
+  nan_sample.acc.x() = std::nan("");
+  s = (*est)->addImu(nan_sample);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("not finite"), std::string::npos) << s.message();
+
+  ASSERT_TRUE((*est)->addImage({t0 + 500'000'000, 0, image}).ok());
+  s = (*est)->addImage({t0 + 400'000'000, 0, image});  // earlier than the last frame
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("not after"), std::string::npos) << s.message();
+  s = (*est)->addImage({t0 + 600'000'000, 0, cv::Mat()});  // empty / corrupt image
+  EXPECT_FALSE(s.ok());
+  s = (*est)->addImage({t0 + 650'000'000, 0, cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))});  // wrong size
+  EXPECT_FALSE(s.ok());
+  s = (*est)->addImage({t0 - 1, 0, image});  // before the IMU stream
+  EXPECT_FALSE(s.ok());
+  // Good data still goes through afterwards.
+  EXPECT_TRUE((*est)->addImage({t0 + 700'000'000, 0, image}).ok());
+  EXPECT_EQ((*est)->resets(), 0);
 }
 
 }  // namespace
