@@ -303,6 +303,17 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   out.num_reprojection = p.num_reprojection;
   out.solve_time_s = summary.total_time_in_seconds;
 
+  // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed below,
+  // since the problem refers to the trails' inverse depths: inverse depths first (eliminated in
+  // O(n) because their mutual block is diagonal), the newest keyframe's 15 states last.
+  has_latest_cov_ = false;
+  if (auto H = hessian(p); H.ok()) {
+    auto cov = blockCovariance(*H, static_cast<int>(H->cols()) - 15, 15, static_cast<int>(p.depth_blocks.size()));
+    if (cov.ok()) {
+      last_hessian_latest_cov_ = *cov;
+      has_latest_cov_ = true;
+    }
+  }
   // Reprojection RMS [px] without the robust loss; trails whose depth left the valid range lose
   // it; observations far off their trail are removed (the Cauchy loss bounds their influence on
   // this solve, removal keeps them out of triangulation, marginalization and later solves).
@@ -351,16 +362,6 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   out.reprojection_rms_px =
       kept_residuals > 0 ? options_.pixel_noise_px * std::sqrt(sq / (2.0 * kept_residuals)) : 0.0;
 
-  // Latest-state covariance (4.1) from the final Jacobian: inverse depths first (eliminated in
-  // O(n) because their mutual block is diagonal), the newest keyframe's 15 states last.
-  has_latest_cov_ = false;
-  if (auto H = hessian(p); H.ok()) {
-    auto cov = blockCovariance(*H, static_cast<int>(H->cols()) - 15, 15, static_cast<int>(p.depth_blocks.size()));
-    if (cov.ok()) {
-      last_hessian_latest_cov_ = *cov;
-      has_latest_cov_ = true;
-    }
-  }
   return out;
 }
 
