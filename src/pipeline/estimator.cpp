@@ -86,16 +86,13 @@ Status Estimator::addImu(const ImuSample& s) {
                           imu_.back().t_ns);
   }
   imu_.push_back(s);
-  if (status_ == EstimatorStatus::kTracking && propagator_.hasState()) {
-    if (propagator_.addSample(s).ok() && on_imu_) {
-      OdometryOutput out;
-      out.t_ns = s.t_ns;
-      out.state = propagator_.latest();
-      out.status = status_;
-      on_imu_(out);
-    }
-  } else {
-    (void)propagator_.addSample(s);
+  const bool propagated = propagator_.addSample(s).ok();
+  if (propagated && on_imu_ && status_ == EstimatorStatus::kTracking && propagator_.hasState()) {
+    OdometryOutput out;
+    out.t_ns = s.t_ns;
+    out.state = propagator_.latest();
+    out.status = status_;
+    on_imu_(out);
   }
   return Status::Ok();
 }

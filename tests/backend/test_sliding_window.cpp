@@ -15,6 +15,17 @@
 namespace msvio {
 namespace {
 
+// EuRoC cam0 intrinsics looking along body x (camera z = body x), small lever arm.
+CameraCalibration forwardCamera() {
+  CameraCalibration cam;
+  Eigen::Matrix3d R_bc;
+  R_bc.col(0) = Eigen::Vector3d(0, -1, 0);
+  R_bc.col(1) = Eigen::Vector3d(0, 0, -1);
+  R_bc.col(2) = Eigen::Vector3d(1, 0, 0);
+  cam.T_bc = Pose(Eigen::Quaterniond(R_bc), Eigen::Vector3d(0.05, 0.01, -0.02));
+  return cam;
+}
+
 struct OracleRun {
   double ate_rmse_m = 0.0;
   double max_err_m = 0.0;
@@ -28,12 +39,7 @@ OracleRun runOracle(uint32_t seed, double duration_s, double outlier_fraction = 
   std::mt19937 rng(seed);
   test::AnalyticTrajectory traj;
   const double kf_dt = 0.1, rate = 200.0;
-  CameraCalibration cam;
-  Eigen::Matrix3d R_bc;
-  R_bc.col(0) = Eigen::Vector3d(0, -1, 0);
-  R_bc.col(1) = Eigen::Vector3d(0, 0, -1);
-  R_bc.col(2) = Eigen::Vector3d(1, 0, 0);
-  cam.T_bc = Pose(Eigen::Quaterniond(R_bc), Eigen::Vector3d(0.05, 0.01, -0.02));
+  const CameraCalibration cam = forwardCamera();
   std::uniform_real_distribution<double> u(-1.0, 1.0), r(3.0, 8.0);
   std::vector<Eigen::Vector3d> landmarks;
   for (int i = 0; i < 1500; ++i) landmarks.push_back(Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized() * r(rng));
@@ -205,12 +211,7 @@ namespace {
 // rotation about gravity; with the prior it has none.
 TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
   test::AnalyticTrajectory traj;
-  CameraCalibration cam;
-  Eigen::Matrix3d R_bc;
-  R_bc.col(0) = Eigen::Vector3d(0, -1, 0);
-  R_bc.col(1) = Eigen::Vector3d(0, 0, -1);
-  R_bc.col(2) = Eigen::Vector3d(1, 0, 0);
-  cam.T_bc = Pose(Eigen::Quaterniond(R_bc), Eigen::Vector3d(0.05, 0.01, -0.02));
+  const CameraCalibration cam = forwardCamera();
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0), r(3.0, 8.0);
   std::vector<Eigen::Vector3d> landmarks;
