@@ -55,6 +55,12 @@ struct SlidingWindow::Problem {
   }
   PoseManifold pose_manifold;
   ceres::Problem problem;
+  // The inverse depths are solved in this contiguous copy, not in the trails: Ceres orders the
+  // blocks of one ordering group by address, so blocks in heap nodes would make the elimination
+  // order (and the last bits of the solution) depend on allocation history. Index i of
+  // depth_values belongs to depth_trails[i]; optimize() writes the solution back.
+  std::vector<double> depth_values;
+  std::vector<Trail*> depth_trails;
   std::vector<double*> depth_blocks;
   int num_reprojection = 0;
 };
@@ -244,18 +250,22 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
     if (!factor.ok()) continue;
     problem.AddResidualBlock(factor->release(), nullptr, ki.pose, ki.sb, kj.pose, kj.sb);
   }
+  p.depth_values.clear();
+  p.depth_values.reserve(trails.size());  // no reallocation below: the block addresses stay valid
   for (Trail* t : trails) {
     const TrailKey key(t->cam_id, t->id);
     const CameraCalibration& cam = cameras_[t->cam_id];
     const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
     Keyframe* anchor = t->observers.front();
     const Eigen::Vector2d& h = anchor->obs.at(key);
-    problem.AddParameterBlock(&t->inv_depth, 1);
-    p.depth_blocks.push_back(&t->inv_depth);
+    double* inv_depth = &p.depth_values.emplace_back(t->inv_depth);
+    p.depth_trails.push_back(t);
+    problem.AddParameterBlock(inv_depth, 1);
+    p.depth_blocks.push_back(inv_depth);
     for (size_t j = 1; j < t->observers.size(); ++j) {
       auto* cost = new ReprojectionFactor(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info);
       problem.AddResidualBlock(cost, makeReprojectionLoss(options_.cauchy_scale), anchor->pose,
-                               t->observers[j]->pose, &t->inv_depth);
+                               t->observers[j]->pose, inv_depth);
       ++p.num_reprojection;
     }
   }
@@ -284,16 +294,20 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   if (options_.max_solver_time_s > 0) so.max_solver_time_in_seconds = options_.max_solver_time_s;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
+  // Schur elimination order: the inverse depths (group 0, contiguous, so in trail order), then
+  // each keyframe block in its own group in window order — never address order (deterministic).
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (double* d : p.depth_blocks) ordering->AddElementToGroup(d, 0);
+  int group = 1;
   for (auto& kf : keyframes_) {
-    ordering->AddElementToGroup(kf->pose, 1);
-    ordering->AddElementToGroup(kf->sb, 1);
+    ordering->AddElementToGroup(kf->pose, group++);
+    ordering->AddElementToGroup(kf->sb, group++);
   }
   so.linear_solver_ordering = ordering;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &p.problem, &summary);
   if (!summary.IsSolutionUsable()) return Status::Error("SlidingWindow: solver failed: " + summary.message);
+  for (size_t i = 0; i < p.depth_trails.size(); ++i) p.depth_trails[i]->inv_depth = p.depth_values[i];
 
   WindowSolveSummary out;
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;

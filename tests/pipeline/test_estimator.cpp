@@ -92,10 +92,14 @@ TEST(Estimator, SimulatedRoomFlight) {
   EXPECT_LT(toSec(run->keyframes.front().t_ns - gt->poses.front().t_ns), 3.0);
 
   // Offline runs are deterministic: `msvio run` twice on the same dataset and options writes the
-  // same trajectories, byte for byte.
+  // same trajectories, byte for byte. The second run uses a different heap layout (no tcache,
+  // small mmap threshold), so results that depend on allocation addresses — e.g. Ceres ordering
+  // parameter blocks by pointer — show up here and not only on some other machine.
   const std::string cli = std::string(MSVIO_BINARY_DIR) + "/bin/msvio";
   for (const char* out : {"/runA", "/runB"}) {
-    const std::string cmd = cli + " run --quiet --dataset " + dir + " --out " + dir + out + " 2>/dev/null";
+    const std::string env =
+        std::string(out) == "/runB" ? "GLIBC_TUNABLES=glibc.malloc.tcache_count=0:glibc.malloc.mmap_threshold=4096 " : "";
+    const std::string cmd = env + cli + " run --quiet --dataset " + dir + " --out " + dir + out + " 2>/dev/null";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   }
   for (const char* f : {"/trajectory_keyframes.tum", "/trajectory_imu.tum", "/covariance_keyframes.txt"}) {
