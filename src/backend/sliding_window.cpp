@@ -62,6 +62,14 @@ struct SlidingWindow::Problem {
   std::vector<double> depth_values;
   std::vector<Trail*> depth_trails;
   std::vector<double*> depth_blocks;
+  /// A reprojection residual of depth_values[i], with the window indices of its two poses.
+  struct DepthResidual {
+    ceres::ResidualBlockId id;
+    int anchor;
+    int observer;
+  };
+  std::vector<std::vector<DepthResidual>> depth_residuals;  // parallel to depth_values
+  std::vector<ceres::ResidualBlockId> state_residuals;      // IMU, priors, gauge: keyframe states only
   int num_reprojection = 0;
 };
 
@@ -236,6 +244,12 @@ std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
 void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior) {
   ceres::Problem& problem = p.problem;
   const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
+  auto windowIndex = [this](const Keyframe* kf) {
+    for (size_t k = 0; k < keyframes_.size(); ++k) {
+      if (keyframes_[k].get() == kf) return static_cast<int>(k);
+    }
+    return -1;
+  };
   for (auto& kf : keyframes_) {
     problem.AddParameterBlock(kf->pose, 7, &p.pose_manifold);
     problem.AddParameterBlock(kf->sb, 9);
@@ -248,7 +262,7 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
                                           Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
     auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
     if (!factor.ok()) continue;
-    problem.AddResidualBlock(factor->release(), nullptr, ki.pose, ki.sb, kj.pose, kj.sb);
+    p.state_residuals.push_back(problem.AddResidualBlock(factor->release(), nullptr, ki.pose, ki.sb, kj.pose, kj.sb));
   }
   p.depth_values.clear();
   p.depth_values.reserve(trails.size());  // no reallocation below: the block addresses stay valid
@@ -262,22 +276,26 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
     p.depth_trails.push_back(t);
     problem.AddParameterBlock(inv_depth, 1);
     p.depth_blocks.push_back(inv_depth);
+    auto& residuals = p.depth_residuals.emplace_back();
+    const int anchor_index = windowIndex(anchor);
     for (size_t j = 1; j < t->observers.size(); ++j) {
       auto* cost = new ReprojectionFactor(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info);
-      problem.AddResidualBlock(cost, makeReprojectionLoss(options_.cauchy_scale), anchor->pose,
-                               t->observers[j]->pose, inv_depth);
+      const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, makeReprojectionLoss(options_.cauchy_scale),
+                                                                 anchor->pose, t->observers[j]->pose, inv_depth);
+      residuals.push_back({id, anchor_index, windowIndex(t->observers[j])});
       ++p.num_reprojection;
     }
   }
   for (const auto& prior : priors_) {
     std::vector<double*> blocks;
     for (const auto& b : prior->blocks) blocks.push_back(const_cast<double*>(b.address));
-    problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks);
+    p.state_residuals.push_back(problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks));
   }
   if (priors_.empty() && gauge_prior) {
     // Gauge prior on the first window pose at its value before this optimization (4.2.3).
     gauge_pose_ = keyframes_.front()->T_wb();
-    problem.AddResidualBlock(new GaugePriorFactor(*gauge_pose_, options_.gauge), nullptr, keyframes_.front()->pose);
+    p.state_residuals.push_back(
+        problem.AddResidualBlock(new GaugePriorFactor(*gauge_pose_, options_.gauge), nullptr, keyframes_.front()->pose));
   }
 }
 
@@ -317,12 +335,11 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   out.num_reprojection = p.num_reprojection;
   out.solve_time_s = summary.total_time_in_seconds;
 
-  // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed below,
-  // since the problem refers to the trails' inverse depths: inverse depths first (eliminated in
-  // O(n) because their mutual block is diagonal), the newest keyframe's 15 states last.
+  // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed below:
+  // the Schur complement of the inverse depths, then the newest keyframe's 15 states last.
   has_latest_cov_ = false;
-  if (auto H = hessian(p); H.ok()) {
-    auto cov = blockCovariance(*H, static_cast<int>(H->cols()) - 15, 15, static_cast<int>(p.depth_blocks.size()));
+  if (auto S = reducedStateInformation(p); S.ok()) {
+    auto cov = blockCovariance(*S, static_cast<int>(S->cols()) - 15, 15);
     if (cov.ok()) {
       last_hessian_latest_cov_ = *cov;
       has_latest_cov_ = true;
@@ -399,6 +416,87 @@ Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
   Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
   J.setFromTriplets(triplets.begin(), triplets.end());
   return Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
+}
+
+Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const {
+  // Information of the keyframe states with the inverse depths eliminated (3.188 with m = the
+  // depths), built from the residual blocks' tangent Jacobians (robust loss applied as in the
+  // solver): each inverse depth is 1-D and touches only the poses that observe it, so its
+  // elimination is a rank-1 update of those poses' blocks — O(Σ observers²) instead of forming and
+  // reducing the full sparse JᵀJ (bench: the full path was ~40 % of one window optimization).
+  const ceres::Problem& problem = p.problem;
+  const int num_kf = static_cast<int>(keyframes_.size());
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(15 * num_kf, 15 * num_kf);
+  auto offsetOf = [this](const double* block) {
+    for (size_t k = 0; k < keyframes_.size(); ++k) {
+      if (block == keyframes_[k]->pose) return static_cast<int>(15 * k);
+      if (block == keyframes_[k]->sb) return static_cast<int>(15 * k + 6);
+    }
+    return -1;
+  };
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  std::vector<double*> blocks;
+  std::vector<RowMatrix> J;
+  std::vector<double*> jac;
+  std::vector<int> offsets;
+  double cost = 0.0;
+  for (ceres::ResidualBlockId id : p.state_residuals) {
+    problem.GetParameterBlocksForResidualBlock(id, &blocks);
+    const int rows = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
+    J.resize(blocks.size());
+    jac.resize(blocks.size());
+    offsets.resize(blocks.size());
+    for (size_t k = 0; k < blocks.size(); ++k) {
+      offsets[k] = offsetOf(blocks[k]);
+      if (offsets[k] < 0) return Status::Error("SlidingWindow: a state residual uses a block outside the window");
+      J[k].resize(rows, problem.ParameterBlockTangentSize(blocks[k]));
+      jac[k] = J[k].data();
+    }
+    if (!problem.EvaluateResidualBlock(id, true, &cost, nullptr, jac.data())) {
+      return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
+    }
+    for (size_t a = 0; a < blocks.size(); ++a) {
+      for (size_t c = 0; c < blocks.size(); ++c) {
+        S.block(offsets[a], offsets[c], J[a].cols(), J[c].cols()).noalias() += J[a].transpose() * J[c];
+      }
+    }
+  }
+  Eigen::Matrix<double, 2, 6, Eigen::RowMajor> Ja, Jo;
+  Eigen::Vector2d jd;
+  double* jac3[3] = {Ja.data(), Jo.data(), jd.data()};
+  std::vector<Eigen::Matrix<double, 6, 1>> u(num_kf);  // H_pose,depth column of this depth
+  std::vector<int> touched;
+  const double eps = options_.marginalization.eigenvalue_threshold;
+  for (const auto& residuals : p.depth_residuals) {
+    double h_dd = 0.0;
+    touched.clear();
+    auto touch = [&](int k) {
+      if (std::find(touched.begin(), touched.end(), k) == touched.end()) {
+        touched.push_back(k);
+        u[k].setZero();
+      }
+    };
+    for (const auto& r : residuals) {
+      if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jac3)) {
+        return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
+      }
+      const int a = 15 * r.anchor, o = 15 * r.observer;
+      S.block<6, 6>(a, a).noalias() += Ja.transpose() * Ja;
+      S.block<6, 6>(o, o).noalias() += Jo.transpose() * Jo;
+      S.block<6, 6>(a, o).noalias() += Ja.transpose() * Jo;
+      S.block<6, 6>(o, a).noalias() += Jo.transpose() * Ja;
+      touch(r.anchor);
+      touch(r.observer);
+      h_dd += jd.squaredNorm();
+      u[r.anchor].noalias() += Ja.transpose() * jd;
+      u[r.observer].noalias() += Jo.transpose() * jd;
+    }
+    if (!(h_dd > eps)) continue;  // an unconstrained depth: zero pseudo-inverse, as in schurComplement
+    for (int a : touched) {
+      for (int c : touched) S.block<6, 6>(15 * a, 15 * c).noalias() -= (u[a] / h_dd) * u[c].transpose();
+    }
+  }
+  return S;
 }
 
 Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {

@@ -1,6 +1,7 @@
 #include <random>
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <gtest/gtest.h>
 
 #include "backend/jacobian_check.h"
@@ -196,6 +197,30 @@ TEST(Marginalization, EigenvalueThresholdRemovesNullSpace) {
     // Without the threshold the numerically-zero eigenvalues survive and blow up r0 = D^-½ V^T b.
     const LinearPrior loose = priorFromLinearSystem(red, -1.0);
     EXPECT_EQ(loose.rank, 6);
+  }
+}
+
+// The full-rank (Cholesky) and rank-deficient (eigendecomposition) paths of the prior agree with
+// the thresholding of (3.207): an eigenvalue just under ε is dropped, one just over it is kept,
+// and the kept part reproduces H and b exactly on the kept subspace.
+TEST(Marginalization, PriorKeepsExactlyTheEigenvaluesAboveThreshold) {
+  std::mt19937 rng(53);
+  const double eps = 1e-6;
+  for (int trial = 0; trial < 50; ++trial) {
+    const int n = 6 + trial % 10;
+    const Eigen::MatrixXd Q = randn(rng, n, n).householderQr().householderQ();
+    Eigen::VectorXd lam = (randn(rng, n, 1).array().abs() + 0.1).matrix();
+    const bool deficient = trial % 2 == 1;
+    lam[0] = deficient ? 0.5 * eps : 2.0 * eps;
+    LinearSystem sys;
+    sys.H = Q * lam.asDiagonal() * Q.transpose();
+    sys.b = sys.H * randn(rng, n, 1);  // b in the range of H
+    const LinearPrior p = priorFromLinearSystem(sys, eps);
+    ASSERT_EQ(p.rank, deficient ? n - 1 : n) << "trial " << trial;
+    // Information and gradient of the prior = H and b restricted to the kept eigenvectors.
+    const Eigen::MatrixXd Pk = Q.rightCols(p.rank) * Q.rightCols(p.rank).transpose();
+    EXPECT_LT((p.J.transpose() * p.J - Pk * sys.H * Pk).norm(), 1e-9 * sys.H.norm());
+    EXPECT_LT((p.J.transpose() * p.r0 - Pk * sys.b).norm(), 1e-7 * (1.0 + sys.b.norm()));
   }
 }
 

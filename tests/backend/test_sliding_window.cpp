@@ -3,11 +3,13 @@
 // starts from perturbed ground truth and runs keyframe by keyframe (optimize + marginalize).
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "imu/analytic_trajectory.h"
+#include "msvio/backend/covariance.h"
 #include "msvio/backend/sliding_window.h"
 #include "msvio/core/so3.h"
 #include "msvio/eval/alignment.h"
@@ -209,7 +211,8 @@ namespace {
 // Thesis 4.2, Figs. 4.1-4.2: without the gauge prior the window's information matrix has exactly
 // four (numerically) zero singular values, whose singular vectors span global translation and
 // rotation about gravity; with the prior it has none.
-TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
+// An 8-keyframe window on the analytic flight with noise-free observations of 800 landmarks.
+std::unique_ptr<SlidingWindow> makeSmallWindow() {
   test::AnalyticTrajectory traj;
   const CameraCalibration cam = forwardCamera();
   std::mt19937 rng(11);
@@ -220,7 +223,7 @@ TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
   const auto samples = traj.samples(0.0, 1.2, 200.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   SlidingWindowOptions wo;
   wo.max_features = 60;
-  SlidingWindow window(wo, imu_opts, {cam});
+  auto window = std::make_unique<SlidingWindow>(wo, imu_opts, std::vector<CameraCalibration>{cam});
   std::vector<NavState> states;
   std::vector<std::vector<WindowObservation>> obs;
   std::vector<Preintegrator> pre;
@@ -247,8 +250,13 @@ TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
                                                Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
     }
   }
-  ASSERT_TRUE(window.initialize(states, obs, std::move(pre), lm).ok());
+  EXPECT_TRUE(window->initialize(states, obs, std::move(pre), lm).ok());
+  return window;
+}
 
+TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
+  const auto window_ptr = makeSmallWindow();
+  SlidingWindow& window = *window_ptr;
   double fifth_without = 0.0;
   for (bool with_prior : {false, true}) {
     auto info = window.information(with_prior);
@@ -282,6 +290,23 @@ TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
       EXPECT_GT(sv(n - 1), 0.1 * fifth_without);
     }
   }
+}
+
+// The latest-state covariance that optimize() publishes (inverse depths eliminated one trail at a
+// time, 4.1) equals the newest state's block of the inverse of the full window Hessian.
+TEST(SlidingWindow, LatestCovarianceEqualsBlockOfFullInverse) {
+  const auto window = makeSmallWindow();
+  ASSERT_TRUE(window->optimize().ok());
+  auto fast = window->latestCovariance();
+  ASSERT_TRUE(fast.ok()) << fast.status().message();
+  auto info = window->information(true);
+  ASSERT_TRUE(info.ok()) << info.status().message();
+  const int n = static_cast<int>(info->H.cols());
+  auto full = blockCovariance(info->H, n - 15, 15, info->num_depths);
+  ASSERT_TRUE(full.ok()) << full.status().message();
+  const double rel = (*fast - *full).norm() / full->norm();
+  std::printf("latest covariance: |fast - full| / |full| = %.2e, sigma_p %.2e m\n", rel, std::sqrt((*full)(0, 0)));
+  EXPECT_LT(rel, 1e-6);
 }
 
 }  // namespace

@@ -71,9 +71,11 @@ struct LinearPrior {
   Eigen::MatrixXd J;
   Eigen::VectorXd r0;
   int rank = 0;
-  double min_kept_eigenvalue = 0.0;
+  double min_kept_eigenvalue = 0.0;  ///< smallest kept eigenvalue; only a lower bound (= ε) when
+                                     ///< the full-rank Cholesky path was taken
 };
 
+/// Full rank (all eigenvalues > ε): Cholesky square root; otherwise the eigendecomposition.
 LinearPrior priorFromLinearSystem(const LinearSystem& sys, double eps);
 
 /// The marginalization prior r(x) = r0 + J (x ⊟ x̂) over the kept blocks (3.202).

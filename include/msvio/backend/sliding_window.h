@@ -181,6 +181,7 @@ class SlidingWindow {
   std::vector<Trail*> selectTrails();
   void buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior);
   Result<Eigen::MatrixXd> hessian(Problem& p) const;
+  Result<Eigen::MatrixXd> reducedStateInformation(Problem& p) const;
 
   SlidingWindowOptions options_;
   ImuOptions imu_options_;
