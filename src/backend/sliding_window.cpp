@@ -8,6 +8,7 @@
 #include <ceres/ceres.h>
 
 #include "msvio/backend/covariance.h"
+#include "msvio/backend/factors/bias_prior.h"
 #include "msvio/backend/factors/imu_factor.h"
 #include "msvio/backend/factors/reprojection_factor.h"
 #include "msvio/backend/manifold.h"
@@ -122,6 +123,10 @@ Status SlidingWindow::initialize(const std::vector<NavState>& states,
   keyframes_.clear();
   trails_.clear();
   priors_.clear();
+  gauge_pose_.reset();
+  // The bias prior is centred on the initializer's biases (bias_prior.h).
+  bias_prior_acc_ = states.front().b_a;
+  bias_prior_gyro_ = states.front().b_w;
   for (size_t k = 0; k < states.size(); ++k) {
     std::optional<Preintegrator> pre;
     if (k > 0) pre = std::move(imu_between[k - 1]);
@@ -296,6 +301,10 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
     gauge_pose_ = keyframes_.front()->T_wb();
     p.state_residuals.push_back(
         problem.AddResidualBlock(new GaugePriorFactor(*gauge_pose_, options_.gauge), nullptr, keyframes_.front()->pose));
+    if (options_.bias_prior.enabled()) {
+      p.state_residuals.push_back(problem.AddResidualBlock(
+          new BiasPriorFactor(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior), nullptr, keyframes_.front()->sb));
+    }
   }
 }
 
@@ -560,6 +569,7 @@ Result<bool> SlidingWindow::marginalize() {
 
 Status SlidingWindow::marginalizeOldest() {
   Keyframe* k0 = keyframes_.front().get();
+  std::vector<TrailKey> marginalized_trails;
   if (options_.use_marginalization) {
     MarginalizationBuilder builder;
     const auto pose_info = [](double* a) { return makeBlockInfo(a, BlockManifold::kPose); };
@@ -588,6 +598,10 @@ Status SlidingWindow::marginalizeOldest() {
       // (4.2.3, footnote 2): afterwards the prior alone fixes position and yaw.
       GaugePriorFactor gauge(*gauge_pose_, options_.gauge);
       if (Status s = builder.addResidualBlock(&gauge, nullptr, {k0->pose}); !s.ok()) return s;
+      if (options_.bias_prior.enabled()) {
+        BiasPriorFactor bias(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior);
+        if (Status s = builder.addResidualBlock(&bias, nullptr, {k0->sb}); !s.ok()) return s;
+      }
     }
     const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
     Keyframe* k1 = keyframes_[1].get();
@@ -609,6 +623,7 @@ Status SlidingWindow::marginalizeOldest() {
       const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
       builder.addParameterBlock(vec_info(&t.inv_depth, 1));
       marginalized.push_back(&t.inv_depth);
+      marginalized_trails.push_back(key);
       for (size_t j = 1; j < t.observers.size(); ++j) {
         builder.addParameterBlock(pose_info(t.observers[j]->pose));
         ReprojectionFactor f(k0->obs.at(key), t.observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S);
@@ -622,6 +637,14 @@ Status SlidingWindow::marginalizeOldest() {
     if (!prior.ok()) return prior.status();
     untouched.push_back(std::make_shared<const MarginalizationPrior>(std::move(*prior)));
     priors_ = std::move(untouched);
+  }
+  if (!options_.reuse_marginalized_observations) {
+    // Every observation of these trails is now inside the prior: using any of them again would
+    // count it twice. The feature may continue as a new trail from the next keyframe on.
+    for (const TrailKey& key : marginalized_trails) {
+      for (Keyframe* kf : trails_.at(key).observers) kf->obs.erase(key);
+      trails_.erase(key);
+    }
   }
   for (auto it = trails_.begin(); it != trails_.end();) {
     reanchor(it->second, k0);

@@ -1,1 +1,1 @@
-msvio_add_module_tests(MODULE backend DEPS msvio::eval)
+msvio_add_module_tests(MODULE backend DEPS msvio::eval msvio::io msvio::sim)

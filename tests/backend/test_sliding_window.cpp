@@ -88,6 +88,8 @@ OracleRun runOracle(uint32_t seed, double duration_s, double outlier_fraction = 
   SlidingWindowOptions wo;
   if (const char* it = std::getenv("MSVIO_TEST_ITERS")) wo.max_iterations = std::atoi(it);
   if (const char* px = std::getenv("MSVIO_TEST_PX")) wo.pixel_noise_px = std::atof(px);
+  if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
+  if (std::getenv("MSVIO_TEST_NO_BIAS_PRIOR")) wo.bias_prior.sigma_acc_bias = 0.0;
   SlidingWindow window(wo, imu_opts, {cam});
   // Initial window: ground truth perturbed (first pose exact: it carries the gauge).
   std::vector<NavState> states;

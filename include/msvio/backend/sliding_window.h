@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 
+#include "msvio/backend/factors/bias_prior.h"
 #include "msvio/backend/factors/gauge_prior.h"
 #include "msvio/backend/marginalization.h"
 #include "msvio/core/params.h"
@@ -57,8 +58,15 @@ struct SlidingWindowOptions {
   /// (deterministic) runs keep 0.
   double max_solver_time_s = 0.0;
   bool use_marginalization = true;   ///< false: the oldest keyframe's information is discarded
+  /// A trail anchored in the marginalized keyframe has all its residuals in the prior (3.6.4).
+  /// false: its observations leave the window with it, and later observations of the feature start
+  /// a new trail (consistent). true: re-anchor it in the next keyframe and keep using the same
+  /// observations, as VINS-Mono does — they are then counted twice and the covariance is
+  /// overconfident (docs/backend.md, "Consistency").
+  bool reuse_marginalized_observations = false;
   MarginalizationOptions marginalization;
   GaugePriorOptions gauge;
+  BiasPriorOptions bias_prior;
 
   template <class V>
   void visitFields(V& v) {
@@ -83,8 +91,11 @@ struct SlidingWindowOptions {
     v("max_solver_time_s", max_solver_time_s, "[s] solver time limit, 0 = none (deterministic)",
       Constraint::nonNegative());
     v("use_marginalization", use_marginalization, "marginalize instead of discarding old keyframes");
+    v("reuse_marginalized_observations", reuse_marginalized_observations,
+      "re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)");
     v.section("marginalization", marginalization, "marginalization (3.6)");
     v.section("gauge", gauge, "gauge prior (4.2)");
+    v.section("bias_prior", bias_prior, "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");
   }
   Status validate() const {
     if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");
@@ -193,6 +204,8 @@ class SlidingWindow {
   std::vector<std::shared_ptr<const MarginalizationPrior>> priors_;
   /// Value of the gauge prior in the last optimization that used it.
   std::optional<Pose> gauge_pose_;
+  Eigen::Vector3d bias_prior_acc_ = Eigen::Vector3d::Zero();   ///< centre of the bias prior
+  Eigen::Vector3d bias_prior_gyro_ = Eigen::Vector3d::Zero();
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
 };

@@ -1,0 +1,50 @@
+#pragma once
+/// @file Prior on the IMU biases of the first window keyframe.
+///
+/// Not in the thesis: its gauge prior (4.2.3) fixes position and yaw only, and in a short first
+/// window with little rotation the accelerometer bias and the tilt are nearly interchangeable
+/// (a tilt δθ leaks g·δθ into the specific force, exactly like a bias). Simulated flights showed
+/// the first window settling several degrees off in tilt with a compensating bias, and the
+/// marginalization prior then carried that error with a confident covariance for seconds. A prior
+/// with the sensor's turn-on bias spread (σ_ba, σ_bω) removes the ambiguity the way a datasheet
+/// would (docs/backend.md, "Consistency"). Like the gauge prior it is used until the first
+/// marginalization, which carries it into the marginalization prior.
+///
+/// Residual r = [(b_a − b_a0)/σ_ba ; (b_ω − b_ω0)/σ_bω] on the speed-and-bias block
+/// [v (3), b_a (3), b_ω (3)]; Jacobian: zero for v, diag(1/σ) for the biases.
+
+#include <Eigen/Core>
+#include <ceres/sized_cost_function.h>
+
+#include "msvio/core/params.h"
+
+namespace msvio {
+
+/// Parameters of the first-window bias prior.
+struct BiasPriorOptions {
+  double sigma_acc_bias = 0.2;    ///< σ_ba [m/s^2]; 0 disables the prior
+  double sigma_gyro_bias = 0.05;  ///< σ_bω [rad/s]; 0 disables the prior
+
+  template <class V>
+  void visitFields(V& v) {
+    v("sigma_acc_bias", sigma_acc_bias, "[m/s^2] prior std of the first accelerometer bias (0 = none)",
+      Constraint::nonNegative());
+    v("sigma_gyro_bias", sigma_gyro_bias, "[rad/s] prior std of the first gyroscope bias (0 = none)",
+      Constraint::nonNegative());
+  }
+  bool enabled() const { return sigma_acc_bias > 0.0 && sigma_gyro_bias > 0.0; }
+};
+
+class BiasPriorFactor : public ceres::SizedCostFunction<6, 9> {
+ public:
+  /// Prior centred on (b_a0, b_ω0); both σ must be positive.
+  BiasPriorFactor(const Eigen::Vector3d& b_a0, const Eigen::Vector3d& b_w0, const BiasPriorOptions& options);
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d b_a0_, b_w0_;
+  double w_a_, w_w_;  // 1/σ
+};
+
+}  // namespace msvio

@@ -1,0 +1,141 @@
+// The back-end on simulator output with an oracle front-end: the simulator's ground-truth
+// landmark observations (observations.csv) plus 1 px Gaussian pixel noise, its IMU stream
+// (mav0/imu0, ADIS16448-grade noise and bias random walk) and its calibration, the window started
+// from perturbed ground truth. Proves the estimator before the real front-end is connected.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "backend/oracle_window.h"
+#include "msvio/io/euroc_reader.h"
+#include "msvio/sensors/camera.h"
+#include "msvio/sim/dataset.h"
+
+namespace msvio {
+namespace {
+
+struct SimTruth {
+  std::map<Timestamp, NavState> states;  // at the IMU rate, from state_groundtruth_estimate0
+};
+
+// EuRoC state ground truth: t, p, q (w x y z), v, b_w, b_a.
+SimTruth readStateTruth(const std::string& path) {
+  SimTruth out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    long long t = 0;
+    double v[16];
+    if (std::sscanf(line.c_str(), "%lld,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &v[0],
+                    &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10], &v[11], &v[12], &v[13],
+                    &v[14], &v[15]) != 17) {
+      continue;
+    }
+    NavState x;
+    x.t_ns = t;
+    x.p = Eigen::Vector3d(v[0], v[1], v[2]);
+    x.q = Eigen::Quaterniond(v[3], v[4], v[5], v[6]).normalized();
+    x.v = Eigen::Vector3d(v[7], v[8], v[9]);
+    x.b_w = Eigen::Vector3d(v[10], v[11], v[12]);
+    x.b_a = Eigen::Vector3d(v[13], v[14], v[15]);
+    out.states[t] = x;
+  }
+  return out;
+}
+
+// Renders a one-camera dataset of `scenario_file` (camera at the keyframe rate) and turns it into
+// oracle input: every camera frame is a keyframe, observations get `pixel_noise` px of noise.
+test::OracleInput simulateOracleInput(const std::string& scenario_file, int seed, double duration_s,
+                                      double pixel_noise, const std::string& name) {
+  test::OracleInput in;
+  auto scenario = sim::loadScenario(scenario_file);
+  EXPECT_TRUE(scenario.ok()) << scenario.status().message();
+  if (!scenario.ok()) return in;
+  scenario->opts.duration_s = duration_s;
+  scenario->opts.seed = seed;
+  scenario->cameras.resize(1);
+  scenario->cameras[0].rate_hz = 10.0;
+  scenario->depth.clear();
+  if (std::getenv("MSVIO_TEST_IMU_CLEAN")) scenario->opts.imu.noise = false;  // experiments
+  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/" + name;
+  std::filesystem::remove_all(dir);
+  auto stats = sim::writeSimDataset(*scenario, dir);
+  EXPECT_TRUE(stats.ok()) << stats.status().message();
+  if (!stats.ok()) return in;
+  auto reader = openEuroc(dir + "/mav0");
+  EXPECT_TRUE(reader.ok()) << reader.status().message();
+  if (!reader.ok()) return in;
+  EXPECT_TRUE(reader->warnings().empty());
+  in.cameras = reader->cameras();
+  in.samples = reader->imuSamples();
+  if (reader->imu()) {
+    in.imu.acc_noise_density = reader->imu()->acc_noise_density;
+    in.imu.gyro_noise_density = reader->imu()->gyro_noise_density;
+    in.imu.acc_random_walk = reader->imu()->acc_random_walk;
+    in.imu.gyro_random_walk = reader->imu()->gyro_random_walk;
+  }
+  auto camera = Camera::create(in.cameras[0]);
+  EXPECT_TRUE(camera.ok());
+  if (!camera.ok()) return in;
+  const SimTruth truth = readStateTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
+  std::mt19937 rng(1000 + seed);
+  std::normal_distribution<double> noise(0.0, pixel_noise);
+  std::ifstream obs_file(dir + "/observations.csv");
+  std::string line;
+  std::map<Timestamp, std::vector<WindowObservation>> frames;
+  while (std::getline(obs_file, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    long long t = 0, id = 0;
+    int cam = 0;
+    double u = 0, v = 0, depth = 0;
+    if (std::sscanf(line.c_str(), "%lld,%d,%lld,%lf,%lf,%lf", &t, &cam, &id, &u, &v, &depth) != 6 || cam != 0) continue;
+    const auto xn = camera->pixelToNormalized(Eigen::Vector2d(u + noise(rng), v + noise(rng)));
+    if (xn) frames[t].push_back({0, id, *xn});
+  }
+  for (auto& [t_cam, obs] : frames) {
+    const Timestamp t = t_cam + in.cameras[0].time_offset_ns;
+    auto it = truth.states.find(t);
+    EXPECT_TRUE(it != truth.states.end()) << "no ground truth at camera time " << t;
+    if (it == truth.states.end()) continue;
+    in.keyframes.push_back({it->second, std::move(obs)});
+  }
+  return in;
+}
+
+// Issue acceptance: EuRoC-like room flight, 1 px noise, ~150 features, 5 seeds: ATE (4-DOF)
+// ≤ 0.05 m and ≤ 1°, no divergence, and the published covariance consistent.
+TEST(OracleSim, RoomFlightFiveSeeds) {
+  SlidingWindowOptions wo;
+  wo.max_features = 150;
+  if (const char* it = std::getenv("MSVIO_TEST_ITERS")) wo.max_iterations = std::atoi(it);  // experiments
+  if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
+  double worst_ate = 0.0;
+  for (int seed = 1; seed <= 5; ++seed) {
+    const test::OracleInput in =
+        simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
+                            std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,
+                            "oracle_room_" + std::to_string(seed));
+    ASSERT_GT(in.keyframes.size(), 150u);
+    const test::OracleRun r = test::runOracleWindow(in, wo, seed);
+    std::printf("seed %d: %d keyframes (%d oldest marg.), ATE %.4f m (max %.4f), rot %.3f deg | NEES pos %.2f/3, "
+                "pos+yaw %.2f/4, tilt %.2f/2, vel %.2f/3\n",
+                seed, r.keyframes, r.oldest_marginalizations, r.ate_rmse_m, r.max_err_m, r.rot_rmse_deg, r.nees_pos,
+                r.nees_pos_yaw, r.nees_tilt, r.nees_vel);
+    EXPECT_EQ(r.failed_steps, 0);
+    EXPECT_LT(r.ate_rmse_m, 0.05) << "seed " << seed;
+    EXPECT_LT(r.rot_rmse_deg, 1.0) << "seed " << seed;
+    EXPECT_LT(r.max_err_m, 0.25) << "seed " << seed;  // no divergence
+    worst_ate = std::max(worst_ate, r.ate_rmse_m);
+  }
+  std::printf("worst ATE over 5 seeds: %.4f m\n", worst_ate);
+}
+
+}  // namespace
+}  // namespace msvio
