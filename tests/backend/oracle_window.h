@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <random>
 #include <vector>
 
@@ -59,8 +60,12 @@ struct OracleRun {
   std::vector<Eigen::Vector3d> p_est, p_gt;  ///< latest position after every keyframe
 };
 
+/// Called after every keyframe's optimization with the keyframe's index into OracleInput::keyframes.
+using OracleObserver = std::function<void(const SlidingWindow& window, size_t k)>;
+
 inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptions& wo, uint32_t seed,
-                                 const InitialErrors& err = {}, int nees_skip = 20) {
+                                 const InitialErrors& err = {}, int nees_skip = 20,
+                                 const OracleObserver& observer = nullptr) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   auto randn3 = [&] { return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)); };
@@ -126,6 +131,7 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
     }
     auto summary = window.optimize();
     if (!summary.ok()) ++out.failed_steps;
+    if (observer) observer(window, k);
     const NavState est = window.latest();
     const NavState& gt = in.keyframes[k].truth;
     const Eigen::Vector3d e_p = gt.p - est.p;

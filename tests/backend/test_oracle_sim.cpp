@@ -2,10 +2,12 @@
 // landmark observations (observations.csv) plus 1 px Gaussian pixel noise, its IMU stream
 // (mav0/imu0, ADIS16448-grade noise and bias random walk) and its calibration, the window started
 // from perturbed ground truth. Proves the estimator before the real front-end is connected.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 #include <string>
@@ -53,11 +55,13 @@ SimTruth readStateTruth(const std::string& path) {
 // Renders a one-camera dataset of `scenario_file` (camera at the keyframe rate) and turns it into
 // oracle input: every camera frame is a keyframe, observations get `pixel_noise` px of noise.
 test::OracleInput simulateOracleInput(const std::string& scenario_file, int seed, double duration_s,
-                                      double pixel_noise, const std::string& name) {
+                                      double pixel_noise, const std::string& name,
+                                      const std::function<void(sim::Scenario&)>& edit = nullptr) {
   test::OracleInput in;
   auto scenario = sim::loadScenario(scenario_file);
   EXPECT_TRUE(scenario.ok()) << scenario.status().message();
   if (!scenario.ok()) return in;
+  if (edit) edit(*scenario);
   scenario->opts.duration_s = duration_s;
   scenario->opts.seed = seed;
   scenario->cameras.resize(1);
@@ -110,31 +114,85 @@ test::OracleInput simulateOracleInput(const std::string& scenario_file, int seed
 }
 
 // Issue acceptance: EuRoC-like room flight, 1 px noise, ~150 features, 5 seeds: ATE (4-DOF)
-// ≤ 0.05 m and ≤ 1°, no divergence, and the published covariance consistent.
-TEST(OracleSim, RoomFlightFiveSeeds) {
+// ≤ 0.05 m and ≤ 1°, no divergence. NEES is printed (docs/backend.md, "Consistency").
+class OracleSimSeeds : public ::testing::TestWithParam<int> {};
+
+TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
+  const int seed = GetParam();
   SlidingWindowOptions wo;
   wo.max_features = 150;
   if (const char* it = std::getenv("MSVIO_TEST_ITERS")) wo.max_iterations = std::atoi(it);  // experiments
   if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
-  double worst_ate = 0.0;
-  for (int seed = 1; seed <= 5; ++seed) {
-    const test::OracleInput in =
-        simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
-                            std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,
-                            "oracle_room_" + std::to_string(seed));
-    ASSERT_GT(in.keyframes.size(), 150u);
-    const test::OracleRun r = test::runOracleWindow(in, wo, seed);
-    std::printf("seed %d: %d keyframes (%d oldest marg.), ATE %.4f m (max %.4f), rot %.3f deg | NEES pos %.2f/3, "
-                "pos+yaw %.2f/4, tilt %.2f/2, vel %.2f/3\n",
-                seed, r.keyframes, r.oldest_marginalizations, r.ate_rmse_m, r.max_err_m, r.rot_rmse_deg, r.nees_pos,
-                r.nees_pos_yaw, r.nees_tilt, r.nees_vel);
+  const test::OracleInput in =
+      simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
+                          std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,
+                          "oracle_room_" + std::to_string(seed));
+  ASSERT_GT(in.keyframes.size(), 150u);
+  const test::OracleRun r = test::runOracleWindow(in, wo, seed);
+  std::printf("seed %d: %d keyframes (%d oldest marg.), ATE %.4f m (max %.4f), rot %.3f deg | NEES pos %.2f/3, "
+              "pos+yaw %.2f/4, tilt %.2f/2, vel %.2f/3\n",
+              seed, r.keyframes, r.oldest_marginalizations, r.ate_rmse_m, r.max_err_m, r.rot_rmse_deg, r.nees_pos,
+              r.nees_pos_yaw, r.nees_tilt, r.nees_vel);
+  EXPECT_EQ(r.failed_steps, 0);
+  EXPECT_LT(r.ate_rmse_m, 0.05);
+  EXPECT_LT(r.rot_rmse_deg, 1.0);
+  EXPECT_LT(r.max_err_m, 0.25);  // no divergence
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, OracleSimSeeds, ::testing::Values(1, 2, 3, 4, 5));
+
+// Two-way marginalization during hover (3.6.3): 8 s of excited flight through waypoints, then
+// 12 s at rest. While hovering, the two newest keyframes have no parallax, so the second newest is
+// dropped and the window keeps excited keyframes from the flight; the window's metric scale (the
+// baseline between the window's oldest and newest keyframes, estimated vs true) must not drift. One-way marginalization (always
+// the oldest) is run on the same data for comparison.
+TEST(OracleSim, HoverKeepsExcitedKeyframesAndScale) {
+  const test::OracleInput in = simulateOracleInput(
+      "scenarios/euroc_room.yaml", 3, 20.0, 1.0, "oracle_hover",
+      [](sim::Scenario& s) {
+        s.opts.trajectory.type = "waypoints";
+        s.opts.trajectory.yaw_mode = "fixed";
+        // t, x, y, z, yaw, stop
+        s.opts.trajectory.waypoints = {0.0, 0.0, 0.0,  1.3, 0.0, 0.0,  2.0, 1.0, 0.6,  1.6, 0.4, 0.0,
+                                       4.0, 0.3, 1.2,  1.0, 0.8, 0.0,  6.0, -0.9, 0.3, 1.5, 0.2, 0.0,
+                                       8.0, 0.0, 0.0,  1.3, 0.0, 1.0,  20.0, 0.0, 0.0, 1.3, 0.0, 1.0};
+      });
+  ASSERT_GT(in.keyframes.size(), 150u);
+  const Timestamp t0 = in.keyframes.front().truth.t_ns;
+  for (const bool two_way : {true, false}) {
+    SlidingWindowOptions wo;
+    if (!two_way) wo.keyframe_parallax_px = 0.0;
+    double scale_hover_start = 0.0, scale_end = 0.0, oldest_kf_s_end = 0.0;
+    auto scaleOf = [&](const SlidingWindow& w, size_t k) {
+      // Metric scale of the window: estimated over true distance between its oldest and newest
+      // keyframe positions (0 when the window spans less than 5 cm, i.e. no baseline at all).
+      const NavState first = w.state(0), last = w.latest();
+      const auto it = std::find_if(in.keyframes.begin(), in.keyframes.end(),
+                                   [&](const test::OracleKeyframe& f) { return f.truth.t_ns == first.t_ns; });
+      if (it == in.keyframes.end()) return -1.0;
+      const double d_gt = (in.keyframes[k].truth.p - it->truth.p).norm();
+      return d_gt > 0.05 ? (last.p - first.p).norm() / d_gt : 0.0;
+    };
+    const test::OracleRun r = test::runOracleWindow(in, wo, 3, {}, 20, [&](const SlidingWindow& w, size_t k) {
+      const double t = toSec(in.keyframes[k].truth.t_ns - t0);
+      if (std::abs(t - 9.0) < 0.05) scale_hover_start = scaleOf(w, k);
+      if (k + 1 == in.keyframes.size()) {
+        scale_end = scaleOf(w, k);
+        oldest_kf_s_end = toSec(w.state(0).t_ns - t0);
+      }
+    });
+    std::printf("%s: ATE %.4f m, rot %.3f deg, window scale at hover start %.4f, after 11 s of hover %.4f, "
+                "oldest window keyframe at the end: t = %.1f s, %d oldest marginalizations\n",
+                two_way ? "two-way" : "one-way", r.ate_rmse_m, r.rot_rmse_deg, scale_hover_start, scale_end,
+                oldest_kf_s_end, r.oldest_marginalizations);
     EXPECT_EQ(r.failed_steps, 0);
-    EXPECT_LT(r.ate_rmse_m, 0.05) << "seed " << seed;
-    EXPECT_LT(r.rot_rmse_deg, 1.0) << "seed " << seed;
-    EXPECT_LT(r.max_err_m, 0.25) << "seed " << seed;  // no divergence
-    worst_ate = std::max(worst_ate, r.ate_rmse_m);
+    if (two_way) {
+      EXPECT_LT(oldest_kf_s_end, 8.5);  // the excited flight keyframes are still in the window
+      EXPECT_NEAR(scale_hover_start, 1.0, 0.02);
+      EXPECT_NEAR(scale_end, scale_hover_start, 0.01);
+      EXPECT_LT(r.ate_rmse_m, 0.05);
+    }
   }
-  std::printf("worst ATE over 5 seeds: %.4f m\n", worst_ate);
 }
 
 }  // namespace
