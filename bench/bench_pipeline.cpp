@@ -86,6 +86,7 @@ void BM_WindowOptimize(benchmark::State& state) {
     auto w = data.make(wo);
     state.ResumeTiming();
     auto s = w->optimize();
+    if (s.ok()) state.counters["iterations"] = s->iterations;
     benchmark::DoNotOptimize(s);
   }
 }

@@ -52,9 +52,11 @@ struct SlidingWindow::Problem {
   static ceres::Problem::Options makeOptions() {
     ceres::Problem::Options o;
     o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one shared Cauchy loss below
     return o;
   }
   PoseManifold pose_manifold;
+  std::unique_ptr<ceres::LossFunction> reprojection_loss;  // shared by every reprojection residual
   ceres::Problem problem;
   // The inverse depths are solved in this contiguous copy, not in the trails: Ceres orders the
   // blocks of one ordering group by address, so blocks in heap nodes would make the elimination
@@ -269,6 +271,7 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
     if (!factor.ok()) continue;
     p.state_residuals.push_back(problem.AddResidualBlock(factor->release(), nullptr, ki.pose, ki.sb, kj.pose, kj.sb));
   }
+  p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
   p.depth_values.clear();
   p.depth_values.reserve(trails.size());  // no reallocation below: the block addresses stay valid
   for (Trail* t : trails) {
@@ -285,8 +288,8 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
     const int anchor_index = windowIndex(anchor);
     for (size_t j = 1; j < t->observers.size(); ++j) {
       auto* cost = new ReprojectionFactor(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info);
-      const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, makeReprojectionLoss(options_.cauchy_scale),
-                                                                 anchor->pose, t->observers[j]->pose, inv_depth);
+      const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, p.reprojection_loss.get(), anchor->pose,
+                                                                 t->observers[j]->pose, inv_depth);
       residuals.push_back({id, anchor_index, windowIndex(t->observers[j])});
       ++p.num_reprojection;
     }
