@@ -9,6 +9,7 @@
 
 #include "msvio/backend/covariance.h"
 #include "msvio/backend/factors/bias_prior.h"
+#include "msvio/backend/factors/first_estimate.h"
 #include "msvio/backend/factors/imu_factor.h"
 #include "msvio/backend/factors/reprojection_factor.h"
 #include "msvio/backend/manifold.h"
@@ -269,7 +270,9 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
                                           Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
     auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
     if (!factor.ok()) continue;
-    p.state_residuals.push_back(problem.AddResidualBlock(factor->release(), nullptr, ki.pose, ki.sb, kj.pose, kj.sb));
+    p.state_residuals.push_back(problem.AddResidualBlock(
+        withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}).release(), nullptr, ki.pose, ki.sb,
+        kj.pose, kj.sb));
   }
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
   p.depth_values.clear();
@@ -287,9 +290,11 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
     auto& residuals = p.depth_residuals.emplace_back();
     const int anchor_index = windowIndex(anchor);
     for (size_t j = 1; j < t->observers.size(); ++j) {
-      auto* cost = new ReprojectionFactor(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info);
-      const ceres::ResidualBlockId id = problem.AddResidualBlock(cost, p.reprojection_loss.get(), anchor->pose,
-                                                                 t->observers[j]->pose, inv_depth);
+      auto cost = withFirstEstimates(
+          std::make_unique<ReprojectionFactor>(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info),
+          {anchor->pose, t->observers[j]->pose, nullptr});
+      const ceres::ResidualBlockId id = problem.AddResidualBlock(cost.release(), p.reprojection_loss.get(),
+                                                                 anchor->pose, t->observers[j]->pose, inv_depth);
       residuals.push_back({id, anchor_index, windowIndex(t->observers[j])});
       ++p.num_reprojection;
     }
@@ -428,6 +433,25 @@ Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
   Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
   J.setFromTriplets(triplets.begin(), triplets.end());
   return Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
+}
+
+std::unique_ptr<ceres::CostFunction> SlidingWindow::withFirstEstimates(std::unique_ptr<ceres::CostFunction> cost,
+                                                                       const std::vector<const double*>& blocks) const {
+  if (!options_.first_estimate_jacobians || priors_.empty()) return cost;
+  std::vector<const double*> first(blocks.size(), nullptr);
+  bool any = false;
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    for (const auto& prior : priors_) {
+      for (size_t b = 0; b < prior->blocks.size() && blocks[i] != nullptr; ++b) {
+        if (prior->blocks[b].address == blocks[i]) {
+          first[i] = prior->x0[b].data();
+          any = true;
+        }
+      }
+    }
+  }
+  if (!any) return cost;
+  return std::make_unique<FirstEstimateCostFunction>(std::move(cost), std::move(first));
 }
 
 Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const {
@@ -613,7 +637,8 @@ Status SlidingWindow::marginalizeOldest() {
       if (factor.ok()) {
         builder.addParameterBlock(pose_info(k1->pose));
         builder.addParameterBlock(vec_info(k1->sb, 9));
-        if (Status s = builder.addResidualBlock(factor->get(), nullptr, {k0->pose, k0->sb, k1->pose, k1->sb});
+        const auto cost = withFirstEstimates(std::move(*factor), {k0->pose, k0->sb, k1->pose, k1->sb});
+        if (Status s = builder.addResidualBlock(cost.get(), nullptr, {k0->pose, k0->sb, k1->pose, k1->sb});
             !s.ok()) {
           return s;
         }
@@ -629,8 +654,10 @@ Status SlidingWindow::marginalizeOldest() {
       marginalized_trails.push_back(key);
       for (size_t j = 1; j < t.observers.size(); ++j) {
         builder.addParameterBlock(pose_info(t.observers[j]->pose));
-        ReprojectionFactor f(k0->obs.at(key), t.observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S);
-        if (Status s = builder.addResidualBlock(&f, loss.get(), {k0->pose, t.observers[j]->pose, &t.inv_depth});
+        const auto f = withFirstEstimates(
+            std::make_unique<ReprojectionFactor>(k0->obs.at(key), t.observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S),
+            {k0->pose, t.observers[j]->pose, nullptr});
+        if (Status s = builder.addResidualBlock(f.get(), loss.get(), {k0->pose, t.observers[j]->pose, &t.inv_depth});
             !s.ok()) {
           return s;
         }

@@ -123,6 +123,7 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   wo.max_features = 150;
   if (const char* it = std::getenv("MSVIO_TEST_ITERS")) wo.max_iterations = std::atoi(it);  // experiments
   if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
+  if (std::getenv("MSVIO_TEST_FEJ")) wo.first_estimate_jacobians = true;
   const test::OracleInput in =
       simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
                           std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,

@@ -64,6 +64,9 @@ struct SlidingWindowOptions {
   /// observations, as VINS-Mono does — they are then counted twice and the covariance is
   /// overconfident (docs/backend.md, "Consistency").
   bool reuse_marginalized_observations = false;
+  /// Jacobians with respect to states held by the marginalization prior are evaluated at the
+  /// prior's linearization point (factors/first_estimate.h).
+  bool first_estimate_jacobians = false;
   MarginalizationOptions marginalization;
   GaugePriorOptions gauge;
   BiasPriorOptions bias_prior;
@@ -93,6 +96,8 @@ struct SlidingWindowOptions {
     v("use_marginalization", use_marginalization, "marginalize instead of discarding old keyframes");
     v("reuse_marginalized_observations", reuse_marginalized_observations,
       "re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)");
+    v("first_estimate_jacobians", first_estimate_jacobians,
+      "linearize states held by the marginalization prior at the prior's point (consistency)");
     v.section("marginalization", marginalization, "marginalization (3.6)");
     v.section("gauge", gauge, "gauge prior (4.2)");
     v.section("bias_prior", bias_prior, "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");
@@ -193,6 +198,8 @@ class SlidingWindow {
   void buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior);
   Result<Eigen::MatrixXd> hessian(Problem& p) const;
   Result<Eigen::MatrixXd> reducedStateInformation(Problem& p) const;
+  std::unique_ptr<ceres::CostFunction> withFirstEstimates(std::unique_ptr<ceres::CostFunction> cost,
+                                                          const std::vector<const double*>& blocks) const;
 
   SlidingWindowOptions options_;
   ImuOptions imu_options_;
