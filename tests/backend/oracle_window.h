@@ -164,6 +164,12 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
       S4.bottomLeftCorner<1, 3>() = S_pphi.block<1, 3>(5, 0);
       S4(3, 3) = S_pphi(5, 5);
       const Eigen::Vector3d e_v = gt.v - est.v;
+      if (std::getenv("MSVIO_TEST_VERBOSE")) {
+        std::printf("   nees pos %.2f pos+yaw %.2f vel %.2f | yaw err %.3f deg sigma %.3f deg\n",
+                    e_p.dot(cov->topLeftCorner<3, 3>().ldlt().solve(e_p)), e4.dot(S4.ldlt().solve(e4)),
+                    e_v.dot(cov->block<3, 3>(6, 6).ldlt().solve(e_v)), phi.z() * 180 / M_PI,
+                    std::sqrt(S_pphi(5, 5)) * 180 / M_PI);
+      }
       nees[0] += e_p.dot(cov->topLeftCorner<3, 3>().ldlt().solve(e_p));
       nees[1] += e4.dot(S4.ldlt().solve(e4));
       nees[2] += phi.head<2>().dot(S_phi.topLeftCorner<2, 2>().ldlt().solve(phi.head<2>()));
