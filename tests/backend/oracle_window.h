@@ -169,6 +169,10 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
                     e_p.dot(cov->topLeftCorner<3, 3>().ldlt().solve(e_p)), e4.dot(S4.ldlt().solve(e4)),
                     e_v.dot(cov->block<3, 3>(6, 6).ldlt().solve(e_v)), phi.z() * 180 / M_PI,
                     std::sqrt(S_pphi(5, 5)) * 180 / M_PI);
+        const Eigen::Vector3d e_bw = gt.b_w - est.b_w;
+        std::printf("   b_w err %.5f %.5f %.5f sigma %.5f %.5f %.5f | b_a err %.4f %.4f %.4f sigma %.4f\n", e_bw.x(),
+                    e_bw.y(), e_bw.z(), std::sqrt((*cov)(12, 12)), std::sqrt((*cov)(13, 13)), std::sqrt((*cov)(14, 14)),
+                    (gt.b_a - est.b_a).x(), (gt.b_a - est.b_a).y(), (gt.b_a - est.b_a).z(), std::sqrt((*cov)(9, 9)));
       }
       nees[0] += e_p.dot(cov->topLeftCorner<3, 3>().ldlt().solve(e_p));
       nees[1] += e4.dot(S4.ldlt().solve(e4));
