@@ -1,5 +1,6 @@
 // Simulator benchmarks: rendering one 752x480 frame of the room scene (target <= 5 ms on one
-// core), and writing a 60 s two-camera dataset (euroc_room scenario, landmarks off).
+// core), and writing a 60 s two-camera dataset (euroc_room scenario, landmarks off; target: well
+// under a minute).
 #include <filesystem>
 
 #include <benchmark/benchmark.h>
@@ -60,15 +61,25 @@ void BM_WriteEurocRoom60s(benchmark::State& state) {
   }
   sc->opts.duration_s = 60.0;
   sc->opts.landmarks.enabled = false;
+  sc->opts.png_compression = static_cast<int>(state.range(1));
   const std::string out = (std::filesystem::temp_directory_path() / "msvio_bench_sim").string();
   for (auto _ : state) {
     std::filesystem::remove_all(out);
-    auto stats = writeSimDataset(*sc, out);
+    auto stats = writeSimDataset(*sc, out, /*async_write=*/state.range(0) != 0);
     if (!stats.ok()) state.SkipWithError(stats.status().message().c_str());
   }
   std::filesystem::remove_all(out);
 }
-BENCHMARK(BM_WriteEurocRoom60s)->Unit(benchmark::kSecond)->Iterations(1);
+// Args: async (1 = PNGs encoded on a second thread, the default; 0 = inline), PNG zlib level
+// (0 = the default).
+// Real time is what counts here (the CPU time column is the main thread's only).
+BENCHMARK(BM_WriteEurocRoom60s)
+    ->Args({1, 0})
+    ->Args({0, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace msvio::sim

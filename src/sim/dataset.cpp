@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -12,6 +16,7 @@
 #include "msvio/io/euroc_writer.h"
 #include "msvio/io/trajectory_io.h"
 #include "msvio/sim/random.h"
+#include "msvio/sim/recorded_imu.h"
 
 namespace msvio::sim {
 namespace fs = std::filesystem;
@@ -55,6 +60,82 @@ std::vector<Landmark> sampleLandmarks(const Scene& scene, int count, const Eigen
   return out;
 }
 
+/// Encodes and writes the PNGs on a second thread while the next frame renders (PNG encoding
+/// through EurocWriter costs about as much as rendering). One consumer in FIFO order, so the
+/// files and the data.csv rows are exactly those of writing inline; the queue is bounded.
+class AsyncImageWriter {
+ public:
+  /// `threaded` = false writes inline in push() (the reference behaviour).
+  AsyncImageWriter(EurocWriter* w, bool threaded) : w_(w) {
+    if (threaded) thread_ = std::thread([this] { run(); });
+  }
+  ~AsyncImageWriter() { (void)finish(); }
+  AsyncImageWriter(const AsyncImageWriter&) = delete;
+  AsyncImageWriter& operator=(const AsyncImageWriter&) = delete;
+
+  /// Queues an image (depth = false: camera `index`, else depth camera `index`); the Mat must not
+  /// be written to afterwards. Returns the first write error so far.
+  Status push(bool depth, int index, Timestamp stamp, cv::Mat img) {
+    if (!thread_.joinable()) return depth ? w_->writeDepth(index, stamp, img) : w_->writeImage(index, stamp, img);
+    std::unique_lock<std::mutex> lock(m_);
+    cv_.wait(lock, [this] { return jobs_.size() < kMaxQueued || !status_.ok(); });
+    if (!status_.ok()) return status_;
+    jobs_.push_back({depth, index, stamp, std::move(img)});
+    cv_.notify_all();
+    return Status::Ok();
+  }
+  /// Writes what is queued, stops the thread; returns the first write error.
+  Status finish() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      done_ = true;
+      cv_.notify_all();
+    }
+    if (thread_.joinable()) thread_.join();
+    return status_;
+  }
+
+ private:
+  struct Job {
+    bool depth;
+    int index;
+    Timestamp stamp;
+    cv::Mat img;
+  };
+  static constexpr size_t kMaxQueued = 4;
+
+  void run() {
+    for (;;) {
+      Job job;
+      {
+        std::unique_lock<std::mutex> lock(m_);
+        cv_.wait(lock, [this] { return !jobs_.empty() || done_; });
+        if (jobs_.empty()) return;  // done_ and drained
+        job = std::move(jobs_.front());
+        jobs_.pop_front();
+        cv_.notify_all();
+      }
+      const Status s = job.depth ? w_->writeDepth(job.index, job.stamp, job.img)
+                                 : w_->writeImage(job.index, job.stamp, job.img);
+      if (!s.ok()) {
+        std::lock_guard<std::mutex> lock(m_);
+        if (status_.ok()) status_ = s;
+        jobs_.clear();
+        cv_.notify_all();
+        return;
+      }
+    }
+  }
+
+  EurocWriter* w_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<Job> jobs_;
+  bool done_ = false;
+  Status status_ = Status::Ok();
+  std::thread thread_;  ///< last member: started after the others exist
+};
+
 Eigen::Matrix3d rangefinderRotation() {
   // Sensor z along body −z (pointing down), x along body x.
   Eigen::Matrix3d R;
@@ -62,6 +143,37 @@ Eigen::Matrix3d rangefinderRotation() {
   R.col(1) = -Eigen::Vector3d::UnitY();
   R.col(2) = -Eigen::Vector3d::UnitZ();
   return R;
+}
+
+/// The recorded IMU of `o.imu.recorded` over [0, dur_ns] on the trajectory's clock, with the
+/// ground truth at its stamps (biases from an EuRoC state trajectory file, else zero).
+Result<std::vector<ImuSimSample>> recordedImu(const ScenarioOptions& o, const SimTrajectory& traj, Timestamp dur_ns,
+                                              double* rate_hz) {
+  auto all = readImuCsv(o.imu.recorded);
+  if (!all.ok()) return all.status();
+  // τ = 0 is the recorded trajectory's first stamp (recordedTrajectory() in scenario.cpp), else
+  // the IMU file's first stamp.
+  Timestamp t_ref = all->front().t_ns;
+  RecordedBiases biases;
+  if (o.trajectory.type == "recorded") {
+    auto gt = io::readGroundTruth(o.trajectory.file);
+    if (!gt.ok()) return gt.status();
+    if (gt->poses.empty()) return Status::Errorf("trajectory file '{}' has no poses", o.trajectory.file);
+    t_ref = gt->poses.front().t_ns;
+    biases = readEurocStateBiases(o.trajectory.file);
+  }
+  auto window = recordedImuWindow(*all, t_ref, dur_ns, o.imu.recorded, rate_hz);
+  if (!window.ok()) return window.status();
+  std::vector<ImuSimSample> out;
+  out.reserve(window->size());
+  for (const ImuSample& m : *window) {
+    ImuSimSample s;
+    s.meas = m;
+    s.truth = traj.evaluate(toSec(m.t_ns));
+    biases.at(m.t_ns + t_ref, &s.gyro_bias, &s.acc_bias);
+    out.push_back(s);
+  }
+  return out;
 }
 
 }  // namespace
@@ -98,7 +210,7 @@ void depthSensorModel(const cv::Mat& depth_m, const DepthSpec& spec, uint64_t se
   }
 }
 
-Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& out_dir) {
+Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& out_dir, bool async_write) {
   auto log = getLogger("sim");
   const ScenarioOptions& o = sc.opts;
   const uint64_t seed = static_cast<uint64_t>(o.seed);
@@ -117,9 +229,17 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
   stats.duration_s = duration;
   const Timestamp origin = o.time_origin_ns;
 
-  // IMU and ground truth (body frame, IMU rate).
-  const std::vector<ImuSimSample> imu = simulateImu(traj, o.imu, 0, dur_ns, seed);
-  if (Status s = w.setImu(o.imu.calibration()); !s.ok()) return s;
+  // IMU and ground truth (body frame, IMU rate): simulated, or copied from a recording.
+  std::vector<ImuSimSample> imu;
+  ImuCalibration imu_calib = o.imu.calibration();
+  if (o.imu.recorded.empty()) {
+    imu = simulateImu(traj, o.imu, 0, dur_ns, seed);
+  } else {
+    auto rec = recordedImu(o, traj, dur_ns, &imu_calib.rate_hz);
+    if (!rec.ok()) return rec.status().withContext(sc.source + ": imu.recorded");
+    imu = std::move(rec).value();
+  }
+  if (Status s = w.setImu(imu_calib); !s.ok()) return s;
   Trajectory tum;
   tum.reserve(imu.size());
   for (const ImuSimSample& s : imu) {
@@ -192,10 +312,12 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
     stats.landmarks = static_cast<int>(landmarks.size());
   }
 
-  cv::Mat image, depth, depth16;
+  cv::Mat depth;
   std::vector<Pose> sub_poses;
   size_t done = 0;
+  AsyncImageWriter image_writer(&w, async_write);
   for (const FrameEvent& e : events) {
+    cv::Mat image, depth16;  // fresh buffers: the previous ones may still be being encoded
     const CameraSpec& cs = sc.cameras[static_cast<size_t>(e.cam)];
     CameraRenderer& r = renderers[static_cast<size_t>(e.cam)];
     const CameraCalibration& calib = calibs[static_cast<size_t>(e.cam)];
@@ -207,11 +329,11 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
     const int di = depth_of_cam[static_cast<size_t>(e.cam)];
     r.render(scene, sub_poses, cs.render.gainAt(t), frame_seed, &image, di >= 0 ? &depth : nullptr);
     const Timestamp stamp = origin + e.t_ns - calib.time_offset_ns;
-    if (Status s = w.writeImage(e.cam, stamp, image); !s.ok()) return s;
+    if (Status s = image_writer.push(false, e.cam, stamp, image); !s.ok()) return s;
     ++stats.frames[static_cast<size_t>(e.cam)];
     if (di >= 0) {
       depthSensorModel(depth, sc.depth[static_cast<size_t>(di)], frame_seed, &depth16);
-      if (Status s = w.writeDepth(di, stamp, depth16); !s.ok()) return s;
+      if (Status s = image_writer.push(true, di, stamp, depth16); !s.ok()) return s;
       ++stats.depth_frames;
     }
     if (!landmarks.empty()) {
@@ -235,6 +357,8 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
       log->info("sim: {}/{} frames ({:.0f} %)", done, events.size(), 100.0 * done / events.size());
     }
   }
+
+  if (Status s = image_writer.finish(); !s.ok()) return s;
 
   // Rangefinder (IMU clock).
   if (o.rangefinder.enabled) {

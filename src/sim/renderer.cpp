@@ -13,7 +13,7 @@
 namespace msvio::sim {
 namespace {
 
-/// xorshift64* — a tiny, fast, fully specified generator for per-pixel image noise.
+/// xorshift64* — a tiny, fully specified generator; seeds the per-lane noise generators.
 struct FastRng {
   uint64_t s;
   uint64_t next() {
@@ -22,13 +22,37 @@ struct FastRng {
     s ^= s >> 27;
     return s * 2685821657736338717ULL;
   }
-  /// Approximately N(0, 1): Irwin-Hall sum of four 16-bit uniforms, rescaled (variance exact,
-  /// tails bounded at ±3.46σ, which is fine for sensor read noise).
-  float normal() {
-    const uint64_t r = next();
-    const float s4 = static_cast<float>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) + ((r >> 32) & 0xFFFF) + (r >> 48));
-    constexpr float kInv = 1.0f / 65536.0f;
-    return (s4 * kInv - 2.0f) * 1.7320508f;
+};
+
+/// Four interleaved xorshift128 generators (Marsaglia 2003), one per SIMD lane: image noise for
+/// 4 pixels per step. The SSE2 and the scalar code below produce the same numbers.
+struct NoiseLanes {
+  alignas(16) uint32_t x[4], y[4], z[4], w[4];
+  explicit NoiseLanes(uint64_t seed) {
+    FastRng r{seed};
+    for (int k = 0; k < 4; ++k) {
+      const uint64_t a = r.next(), b = r.next();
+      x[k] = static_cast<uint32_t>(a);
+      y[k] = static_cast<uint32_t>(a >> 32);
+      z[k] = static_cast<uint32_t>(b);
+      w[k] = static_cast<uint32_t>(b >> 32) | 1u;  // never the all-zero state
+    }
+  }
+  /// Scalar form: the next 4 approximately N(0, 1) values (Irwin-Hall sum of four 16-bit
+  /// uniforms per lane, rescaled to unit variance; tails bounded at ±3.46σ).
+  void normal4(float* out) {
+    uint32_t s4[4] = {0, 0, 0, 0};
+    for (int step = 0; step < 2; ++step) {
+      for (int k = 0; k < 4; ++k) {
+        const uint32_t t = x[k] ^ (x[k] << 11);
+        x[k] = y[k];
+        y[k] = z[k];
+        z[k] = w[k];
+        w[k] = (w[k] ^ (w[k] >> 19)) ^ (t ^ (t >> 8));
+        s4[k] += (w[k] & 0xFFFFu) + (w[k] >> 16);
+      }
+    }
+    for (int k = 0; k < 4; ++k) out[k] = (static_cast<float>(static_cast<int32_t>(s4[k])) * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
   }
 };
 
@@ -82,6 +106,7 @@ Result<CameraRenderer> CameraRenderer::create(const CameraCalibration& calib, co
   r.best_v_.resize(r.tile_samples_);
   r.best_nb_.resize(r.tile_samples_);
   r.best_id_.resize(r.tile_samples_);
+  r.shade_.resize(r.tile_samples_);
   const Camera& c = r.camera_;
   auto bearing = [&](double u, double v) {
     const auto b = c.unprojectBearing(Eigen::Vector2d(u, v));
@@ -107,7 +132,7 @@ Result<CameraRenderer> CameraRenderer::create(const CameraCalibration& calib, co
   for (int ty = 0; ty < tiles_y; ++ty) {
     for (int tx = 0; tx < tiles_x; ++tx) {
       const size_t tile = static_cast<size_t>(ty) * tiles_x + tx;
-      Tile T{tx * kTile, ty * kTile, Eigen::Vector3f::Zero(), -1.0f};
+      Tile T{tx * kTile, ty * kTile, Eigen::Vector3f::Zero(), -1.0f, 1.0f, 0.0f, {}};
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (int py = 0; py < kTile; ++py) {
         for (int px = 0; px < kTile; ++px) {
@@ -138,7 +163,30 @@ Result<CameraRenderer> CameraRenderer::create(const CameraCalibration& calib, co
         }
         T.axis = axis.cast<float>();
         T.half_angle = static_cast<float>(max_angle + 1e-3);  // margin for float rounding
+        // Bounding pyramid: tangent-plane coordinates of every ray in a frame (e1, e2, axis).
+        if (max_angle < 1.2) {  // < 69°: tangents stay well-conditioned
+          const Eigen::Vector3d e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
+          double lo1 = 1e9, hi1 = -1e9, lo2 = 1e9, hi2 = -1e9;
+          for (int i = 0; i < r.tile_samples_; ++i) {
+            const size_t k = tile * r.tile_samples_ + i;
+            const Eigen::Vector3d b(r.bx_[k], r.by_[k], r.bz_[k]);
+            if (b.squaredNorm() == 0) continue;
+            const double a = b.dot(axis);
+            lo1 = std::min(lo1, b.dot(e1) / a);
+            hi1 = std::max(hi1, b.dot(e1) / a);
+            lo2 = std::min(lo2, b.dot(e2) / a);
+            hi2 = std::max(hi2, b.dot(e2) / a);
+          }
+          constexpr double kMargin = 1e-3;  // float rounding of the per-frame corner tests
+          const Eigen::Vector3d planes[4] = {e1 - (hi1 + kMargin) * axis, -e1 + (lo1 - kMargin) * axis,
+                                             e2 - (hi2 + kMargin) * axis, -e2 + (lo2 - kMargin) * axis};
+          for (int q = 0; q < 4; ++q) {
+            for (int c = 0; c < 3; ++c) T.plane[q][c] = static_cast<float>(planes[q][c]);
+          }
+        }
       }
+      T.cos_t = std::cos(T.half_angle);
+      T.sin_t = std::sin(T.half_angle);
       r.tiles_.push_back(T);
     }
   }
@@ -228,6 +276,90 @@ void intersectTile(const CameraRenderer::RectC& r, int id, int n, const float* b
 #endif
 }
 
+#if defined(__SSE2__)
+/// floor(x) for |x| < 2^31, also returned as integers in `xi`.
+inline __m128 floorPs(__m128 x, __m128i* xi) {
+  const __m128i t = _mm_cvttps_epi32(x);
+  // Truncation rounds negative non-integers up: subtract 1 there (the compare mask is −1).
+  const __m128i i = _mm_add_epi32(t, _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), x)));
+  *xi = i;
+  return _mm_cvtepi32_ps(i);
+}
+
+/// log2(x) for x >= 1 from the float's exponent plus a linear mantissa (|error| < 0.09 levels),
+/// the same approximation as Texture::sample.
+inline __m128 log2Approx(__m128 x) {
+  const __m128i bits = _mm_castps_si128(x);
+  const __m128 e = _mm_cvtepi32_ps(_mm_sub_epi32(_mm_srli_epi32(bits, 23), _mm_set1_epi32(127)));
+  const __m128 m = _mm_castsi128_ps(
+      _mm_or_si128(_mm_and_si128(bits, _mm_set1_epi32(0x007FFFFF)), _mm_set1_epi32(0x3F800000)));
+  return _mm_add_ps(e, _mm_sub_ps(m, _mm_set1_ps(1.0f)));
+}
+
+/// Bilinear lookups of 4 rays at surface coordinates (u, v) [m] in mip level `l` (wrap-around),
+/// in 16-bit units. SSE2 has no gather: per ray the 2x2 quad is two unaligned 32-bit loads
+/// (the padded layout of Texture::levelData keeps a quad's texels pairwise adjacent).
+inline __m128 bilinear4(const Texture& tex, int l, __m128 u, __m128 v) {
+  const __m128 s = _mm_set1_ps(tex.levelScale(l)), half = _mm_set1_ps(0.5f);
+  const __m128 x = _mm_sub_ps(_mm_mul_ps(u, s), half), y = _mm_sub_ps(_mm_mul_ps(v, s), half);
+  __m128i xi, yi;
+  const __m128 fx = _mm_sub_ps(x, floorPs(x, &xi));
+  const __m128 fy = _mm_sub_ps(y, floorPs(y, &yi));
+  const int lg = tex.log2Size() - l;
+  const int stride = (1 << lg) + 1;
+  const __m128i mask = _mm_set1_epi32((1 << lg) - 1);
+  const __m128i ym = _mm_and_si128(yi, mask);
+  // Row offset (y mod n) · (n + 1) without a 32-bit multiply (SSE2): (y << lg) + y.
+  const __m128i idx = _mm_add_epi32(_mm_add_epi32(_mm_sll_epi32(ym, _mm_cvtsi32_si128(lg)), ym), _mm_and_si128(xi, mask));
+  alignas(16) int32_t id[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(id), idx);
+  const uint16_t* d = tex.levelData(l);
+  auto pair = [](const uint16_t* p) {
+    int32_t w;
+    std::memcpy(&w, p, sizeof w);
+    return w;
+  };
+  const __m128i r0 = _mm_setr_epi32(pair(d + id[0]), pair(d + id[1]), pair(d + id[2]), pair(d + id[3]));
+  const uint16_t* d1 = d + stride;
+  const __m128i r1 = _mm_setr_epi32(pair(d1 + id[0]), pair(d1 + id[1]), pair(d1 + id[2]), pair(d1 + id[3]));
+  const __m128i lo = _mm_set1_epi32(0xFFFF);
+  const __m128 a00 = _mm_cvtepi32_ps(_mm_and_si128(r0, lo)), a01 = _mm_cvtepi32_ps(_mm_srli_epi32(r0, 16));
+  const __m128 a10 = _mm_cvtepi32_ps(_mm_and_si128(r1, lo)), a11 = _mm_cvtepi32_ps(_mm_srli_epi32(r1, 16));
+  const __m128 a = _mm_add_ps(a00, _mm_mul_ps(fx, _mm_sub_ps(a01, a00)));
+  const __m128 b = _mm_add_ps(a10, _mm_mul_ps(fx, _mm_sub_ps(a11, a10)));
+  return _mm_add_ps(a, _mm_mul_ps(fy, _mm_sub_ps(b, a)));
+}
+
+/// Trilinear shading of 4 rays that hit the same rectangle `r`: albedo × brightness.
+/// The two mip levels l0, l0 + 1 are shared by the 4 rays (l0 from the smallest footprint), the
+/// blend weight lod − l0 is per ray and clamped to [0, 1].
+inline __m128 shade4(const CameraRenderer::RectC& r, const float* t, const float* nb, const float* pa,
+                     const float* u, const float* v) {
+  const Texture& tex = *r.tex;
+  const __m128 abs_nb = _mm_andnot_ps(_mm_set1_ps(-0.0f), _mm_loadu_ps(nb));
+  // Footprint on the surface in level-0 texels: range × pixel angle / |cos incidence|.
+  const __m128 texels = _mm_div_ps(_mm_mul_ps(_mm_mul_ps(_mm_loadu_ps(t), _mm_loadu_ps(pa)), _mm_set1_ps(tex.invTexel())),
+                                   _mm_max_ps(abs_nb, _mm_set1_ps(0.05f)));
+  const __m128 lod = log2Approx(_mm_max_ps(texels, _mm_set1_ps(1.0f)));
+  __m128 m = _mm_min_ps(lod, _mm_shuffle_ps(lod, lod, _MM_SHUFFLE(1, 0, 3, 2)));
+  m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1)));
+  const int l0 = std::min(_mm_cvttss_si32(m), tex.levels() - 2);
+  const __m128 f = _mm_min_ps(_mm_max_ps(_mm_sub_ps(lod, _mm_set1_ps(static_cast<float>(l0))), _mm_setzero_ps()),
+                              _mm_set1_ps(1.0f));
+  const __m128 uu = _mm_add_ps(_mm_loadu_ps(u), _mm_set1_ps(r.tu));
+  const __m128 vv = _mm_add_ps(_mm_loadu_ps(v), _mm_set1_ps(r.tv));
+  const __m128 scale = _mm_set1_ps(r.brightness * (1.0f / 65535.0f));
+  const int fine = _mm_movemask_ps(_mm_cmplt_ps(f, _mm_set1_ps(1.0f)));
+  const int coarse = _mm_movemask_ps(_mm_cmpgt_ps(f, _mm_setzero_ps()));
+  // Skip a level that no ray needs (close surfaces: all rays at level 0 with weight 0).
+  if (coarse == 0) return _mm_mul_ps(bilinear4(tex, l0, uu, vv), scale);
+  if (fine == 0) return _mm_mul_ps(bilinear4(tex, l0 + 1, uu, vv), scale);
+  const __m128 a = bilinear4(tex, l0, uu, vv);
+  const __m128 b = bilinear4(tex, l0 + 1, uu, vv);
+  return _mm_mul_ps(_mm_add_ps(a, _mm_mul_ps(f, _mm_sub_ps(b, a))), scale);
+}
+#endif
+
 }  // namespace
 
 void CameraRenderer::pass(const Scene& scene, const Pose& T_wc, bool with_depth) {
@@ -268,6 +400,11 @@ void CameraRenderer::pass(const Scene& scene, const Pose& T_wc, bool with_depth)
     c.sin_beta = static_cast<float>(std::min(1.0, c.radius / std::max(d, 1e-9)));
     c.cos_beta = std::sqrt(1.0f - c.sin_beta * c.sin_beta);
     c.beta = std::asin(c.sin_beta);
+    for (int q = 0; q < 4; ++q) {
+      const Eigen::Vector3d corner_w = r.origin + ((q & 1) ? r.size_u : 0.0) * r.e_u + ((q & 2) ? r.size_v : 0.0) * r.e_v;
+      const Eigen::Vector3d corner_c = R_cw * (corner_w - T_wc.p);
+      for (int k = 0; k < 3; ++k) c.corner[q][k] = static_cast<float>(corner_c[k]);
+    }
     rects_.push_back(c);
   }
   const int ss2 = ss_ * ss_;
@@ -280,7 +417,7 @@ void CameraRenderer::pass(const Scene& scene, const Pose& T_wc, bool with_depth)
     // Cull: the rectangle's bounding sphere must overlap the tile's cone, and some ray of the cone
     // must reach the plane's front (t > 0 needs sign(n·b) = sign(k)).
     tile_rects_.clear();
-    const float cos_t = std::cos(tile.half_angle), sin_t = std::sin(tile.half_angle);
+    const float cos_t = tile.cos_t, sin_t = tile.sin_t;
     for (int k = 0; k < static_cast<int>(rects_.size()); ++k) {
       const RectC& r = rects_[static_cast<size_t>(k)];
       // Sphere: the angle between axis and centre must not exceed θ + β, β = asin(radius / d);
@@ -294,6 +431,16 @@ void CameraRenderer::pass(const Scene& scene, const Pose& T_wc, bool with_depth)
       const float na = tile.axis.x() * r.nx + tile.axis.y() * r.ny + tile.axis.z() * r.nz;
       if (r.k > 0 && na <= -sin_t) continue;
       if (r.k < 0 && na >= sin_t) continue;
+      // Pyramid: a convex rectangle with all four corners outside one side plane misses the tile.
+      bool outside = false;
+      for (int q = 0; q < 4 && !outside; ++q) {
+        const float* pl = tile.plane[q];
+        outside = true;
+        for (int c = 0; c < 4 && outside; ++c) {
+          outside = pl[0] * r.corner[c][0] + pl[1] * r.corner[c][1] + pl[2] * r.corner[c][2] > 0.0f;
+        }
+      }
+      if (outside) continue;
       tile_rects_.push_back(k);
     }
     const size_t base = ti * static_cast<size_t>(n);
@@ -310,23 +457,53 @@ void CameraRenderer::pass(const Scene& scene, const Pose& T_wc, bool with_depth)
       bid[i] = -1;
     }
     for (int k : tile_rects_) intersectTile(rects_[static_cast<size_t>(k)], k, n, bx, by, bz, bt, bu, bv, bnb, bid);
-    // Shading: one texture lookup per ray, accumulated into the pixel.
-    for (int i = 0; i < n; i += ss2) {
-      const int p = sample_pixel_[base + static_cast<size_t>(i)];
-      if (p < 0) continue;
-      float sum = 0.0f;
-      for (int s = 0; s < ss2; ++s) {
-        const int j = i + s;
+    // Shading: a texture lookup per ray, 4 rays at a time where they hit the same rectangle.
+    const float* pa = pix_angle_.data() + base;
+    float* sh = shade_.data();
+    for (int i = 0; i < n; i += 4) {
+      const int id = bid[i];
+#if defined(__SSE2__)
+      if (id >= 0 && bid[i + 1] == id && bid[i + 2] == id && bid[i + 3] == id) {
+        _mm_storeu_ps(sh + i, shade4(rects_[static_cast<size_t>(id)], bt + i, bnb + i, pa + i, bu + i, bv + i));
+        continue;
+      }
+#endif
+      for (int j = i; j < i + 4; ++j) {
         if (bid[j] < 0) {
-          sum += bg;
+          sh[j] = bg;
           continue;
         }
         const RectC& r = rects_[static_cast<size_t>(bid[j])];
-        const float footprint = bt[j] * pix_angle_[base + static_cast<size_t>(j)] / std::max(std::fabs(bnb[j]), 0.05f);
-        sum += r.brightness * r.tex->sample(bu[j] + r.tu, bv[j] + r.tv, footprint);
+        const float footprint = bt[j] * pa[j] / std::max(std::fabs(bnb[j]), 0.05f);
+        sh[j] = r.brightness * r.tex->sample(bu[j] + r.tu, bv[j] + r.tv, footprint);
       }
-      accum_[static_cast<size_t>(p)] += sum * inv_ss2;
-      if (with_depth) depth_[static_cast<size_t>(p)] = bid[i] >= 0 ? bt[i] * bz[i] : 0.0f;
+    }
+    const int* sp = sample_pixel_.data() + base;
+    if (ss2 == 1) {
+      for (int i = 0; i < n; i += 4) {
+#if defined(__SSE2__)
+        if (sp[i] >= 0 && sp[i + 3] == sp[i] + 3) {  // 4 consecutive pixels of one image row
+          float* a = accum_.data() + sp[i];
+          _mm_storeu_ps(a, _mm_add_ps(_mm_loadu_ps(a), _mm_loadu_ps(sh + i)));
+          continue;
+        }
+#endif
+        for (int j = i; j < i + 4; ++j) {
+          if (sp[j] >= 0) accum_[static_cast<size_t>(sp[j])] += sh[j];
+        }
+      }
+    } else {
+      for (int i = 0; i < n; i += ss2) {
+        if (sp[i] < 0) continue;
+        float sum = 0.0f;
+        for (int s = 0; s < ss2; ++s) sum += sh[i + s];
+        accum_[static_cast<size_t>(sp[i])] += sum * inv_ss2;
+      }
+    }
+    if (with_depth) {
+      for (int i = 0; i < n; i += ss2) {
+        if (sp[i] >= 0) depth_[static_cast<size_t>(sp[i])] = bid[i] >= 0 ? bt[i] * bz[i] : 0.0f;
+      }
     }
   }
 }
@@ -337,19 +514,65 @@ void CameraRenderer::render(const Scene& scene, const std::vector<Pose>& T_wc, d
   const int n = static_cast<int>(T_wc.size());
   const int mid = n / 2;
   for (int i = 0; i < n; ++i) pass(scene, T_wc[static_cast<size_t>(i)], depth_m != nullptr && i == mid);
+  if (!image->isContinuous()) image->release();  // the loop below writes a flat array
   image->create(h_, w_, CV_8UC1);
   const float scale = static_cast<float>(gain * opts_.white_dn) / static_cast<float>(std::max(n, 1));
   const float black = static_cast<float>(opts_.black_level);
   const float sigma = static_cast<float>(opts_.noise_sigma);
-  FastRng rng{noise_seed * 0x9E3779B97F4A7C15ULL + 0x2545F4914F6CDD1DULL};
-  for (int y = 0; y < h_; ++y) {
-    uint8_t* row = image->ptr<uint8_t>(y);
-    for (int x = 0; x < w_; ++x) {
-      const size_t p = static_cast<size_t>(y) * w_ + x;
-      float val = black + scale * accum_[p] * vignette_[p];
-      if (sigma > 0) val += sigma * rng.normal();
-      // Round half up after clamping (val >= 0), cheaper than std::lround.
-      row[x] = mask_[p] ? static_cast<uint8_t>(std::clamp(val, 0.0f, 255.0f) + 0.5f) : 0;
+  NoiseLanes rng(noise_seed * 0x9E3779B97F4A7C15ULL + 0x2545F4914F6CDD1DULL);
+  // Image formation per pixel (flat index; the Mat is continuous): black + scale · albedo ·
+  // vignette + σ · noise, clamped to [0, 255], rounded half up, 0 where masked.
+  uint8_t* out = image->data;
+  const int np = w_ * h_;
+  int p = 0;
+#if defined(__SSE2__)
+  __m128i nx = _mm_load_si128(reinterpret_cast<const __m128i*>(rng.x));
+  __m128i ny = _mm_load_si128(reinterpret_cast<const __m128i*>(rng.y));
+  __m128i nz = _mm_load_si128(reinterpret_cast<const __m128i*>(rng.z));
+  __m128i nw = _mm_load_si128(reinterpret_cast<const __m128i*>(rng.w));
+  const __m128i lo16 = _mm_set1_epi32(0xFFFF);
+  auto step = [&]() {
+    const __m128i t = _mm_xor_si128(nx, _mm_slli_epi32(nx, 11));
+    nx = ny;
+    ny = nz;
+    nz = nw;
+    nw = _mm_xor_si128(_mm_xor_si128(nw, _mm_srli_epi32(nw, 19)), _mm_xor_si128(t, _mm_srli_epi32(t, 8)));
+    return _mm_add_epi32(_mm_and_si128(nw, lo16), _mm_srli_epi32(nw, 16));
+  };
+  const __m128 vblack = _mm_set1_ps(black), vscale = _mm_set1_ps(scale), vsigma = _mm_set1_ps(sigma);
+  const __m128 inv16 = _mm_set1_ps(1.0f / 65536.0f), two = _mm_set1_ps(2.0f), sqrt3 = _mm_set1_ps(1.7320508f);
+  const __m128 zero = _mm_setzero_ps(), top = _mm_set1_ps(255.0f), half = _mm_set1_ps(0.5f);
+  auto pixels4 = [&](int q) {
+    __m128 val = _mm_add_ps(vblack, _mm_mul_ps(_mm_mul_ps(vscale, _mm_loadu_ps(&accum_[static_cast<size_t>(q)])),
+                                               _mm_loadu_ps(&vignette_[static_cast<size_t>(q)])));
+    if (sigma > 0) {
+      const __m128i s4 = _mm_add_epi32(step(), step());
+      const __m128 nrm = _mm_mul_ps(_mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(s4), inv16), two), sqrt3);
+      val = _mm_add_ps(val, _mm_mul_ps(vsigma, nrm));
+    }
+    return _mm_cvttps_epi32(_mm_add_ps(_mm_min_ps(_mm_max_ps(val, zero), top), half));
+  };
+  for (; p + 16 <= np; p += 16) {
+    const __m128i a = pixels4(p), b = pixels4(p + 4), c = pixels4(p + 8), d = pixels4(p + 12);
+    const __m128i v8 = _mm_packus_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d));
+    const __m128i m = _mm_cmpgt_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(&mask_[static_cast<size_t>(p)])),
+                                     _mm_setzero_si128());
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + p), _mm_and_si128(v8, m));
+  }
+  _mm_store_si128(reinterpret_cast<__m128i*>(rng.x), nx);
+  _mm_store_si128(reinterpret_cast<__m128i*>(rng.y), ny);
+  _mm_store_si128(reinterpret_cast<__m128i*>(rng.z), nz);
+  _mm_store_si128(reinterpret_cast<__m128i*>(rng.w), nw);
+#endif
+  // Scalar tail (and non-SSE2 builds): the same arithmetic and the same noise sequence.
+  for (; p < np; p += 4) {
+    float nrm[4] = {0, 0, 0, 0};
+    if (sigma > 0) rng.normal4(nrm);
+    for (int k = 0; k < 4 && p + k < np; ++k) {
+      const size_t q = static_cast<size_t>(p + k);
+      float val = black + scale * accum_[q] * vignette_[q];
+      if (sigma > 0) val += sigma * nrm[k];
+      out[q] = mask_[q] ? static_cast<uint8_t>(std::min(std::max(val, 0.0f), 255.0f) + 0.5f) : 0;
     }
   }
   if (depth_m) {

@@ -182,6 +182,7 @@ Result<Scenario> loadScenario(const std::string& path) {
   }
   for (CameraSpec& c : sc.cameras) c.render.mask_file = resolvePath(c.render.mask_file, base);
   sc.opts.trajectory.file = resolvePath(sc.opts.trajectory.file, base);
+  sc.opts.imu.recorded = resolvePath(sc.opts.imu.recorded, base);
   return sc;
 }
 

@@ -147,11 +147,18 @@ Texture Texture::fromImage(std::vector<float> level0, int size, double texel_m) 
     }
     t.levels_.push_back(std::move(next));
   }
-  // 16-bit texels for lookups: half the cache footprint of float, 1.5e-5 resolution.
-  for (const auto& lvl : t.levels_) {
-    std::vector<uint16_t> q(lvl.size());
-    for (size_t i = 0; i < lvl.size(); ++i) {
-      q[i] = static_cast<uint16_t>(std::lround(std::clamp(lvl[i], 0.0f, 1.0f) * 65535.0f));
+  // 16-bit texels for lookups: half the cache footprint of float, 1.5e-5 resolution. Rows and
+  // columns are padded by one wrapped texel so that a bilinear 2x2 quad never wraps: it is two
+  // 32-bit loads (renderer.cpp).
+  for (size_t l = 0; l < t.levels_.size(); ++l) {
+    const std::vector<float>& lvl = t.levels_[l];
+    const int m = size >> l, stride = m + 1;
+    std::vector<uint16_t> q(static_cast<size_t>(stride) * stride);
+    for (int y = 0; y <= m; ++y) {
+      for (int x = 0; x <= m; ++x) {
+        const float v = lvl[static_cast<size_t>(y % m) * m + x % m];
+        q[static_cast<size_t>(y) * stride + x] = static_cast<uint16_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 65535.0f));
+      }
     }
     t.q_levels_.push_back(std::move(q));
   }
@@ -271,10 +278,10 @@ float Texture::sampleLevel(float u_m, float v_m, int level) const {
   const int x0 = floorInt(x), y0 = floorInt(y);
   const float fx = x - x0, fy = y - y0;
   const int mask = n - 1;
-  const int xa = x0 & mask, xb = (x0 + 1) & mask;
-  const uint16_t* row0 = q_levels_[level].data() + static_cast<size_t>(y0 & mask) * n;
-  const uint16_t* row1 = q_levels_[level].data() + static_cast<size_t>((y0 + 1) & mask) * n;
-  const float a00 = row0[xa], a01 = row0[xb], a10 = row1[xa], a11 = row1[xb];
+  const int xa = x0 & mask;
+  const uint16_t* row0 = q_levels_[level].data() + static_cast<size_t>(y0 & mask) * (n + 1);
+  const uint16_t* row1 = row0 + n + 1;  // padded: no wrap for x + 1, y + 1
+  const float a00 = row0[xa], a01 = row0[xa + 1], a10 = row1[xa], a11 = row1[xa + 1];
   const float a = a00 + fx * (a01 - a00);
   const float b = a10 + fx * (a11 - a10);
   return (a + fy * (b - a)) * (1.0f / 65535.0f);

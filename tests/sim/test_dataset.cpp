@@ -62,7 +62,11 @@ TEST(SimDataset, EveryScenarioRendersAndReadsBackWithoutWarnings) {
     ASSERT_EQ(reader->cameras().size(), sc->cameras.size());
     ASSERT_TRUE(reader->imu().has_value());
     EXPECT_EQ(static_cast<int>(reader->imuSamples().size()), stats->imu_samples);
-    EXPECT_EQ(stats->imu_samples, 51);  // 0.25 s at 200 Hz, both ends
+    if (sc->opts.imu.recorded.empty()) {
+      EXPECT_EQ(stats->imu_samples, 51);  // 0.25 s at 200 Hz, both ends
+    } else {
+      EXPECT_NEAR(stats->imu_samples, 51, 1);  // recorded stamps jitter by ~0.1 µs around the grid
+    }
     for (size_t c = 0; c < sc->cameras.size(); ++c) {
       EXPECT_EQ(static_cast<int>(reader->imageTimes(static_cast<int>(c)).size()), stats->frames[c]);
       EXPECT_GE(stats->frames[c], 3);
@@ -99,7 +103,7 @@ TEST(SimDataset, SameSeedGivesByteIdenticalDataset) {
   shrink(&*sc, 0.3);
   const std::string a = tmpDir("det_a"), b = tmpDir("det_b"), c = tmpDir("det_c");
   ASSERT_TRUE(writeSimDataset(*sc, a).ok());
-  ASSERT_TRUE(writeSimDataset(*sc, b).ok());
+  ASSERT_TRUE(writeSimDataset(*sc, b, /*async_write=*/false).ok());  // inline PNG writing: same bytes
   sc->opts.seed += 1;
   ASSERT_TRUE(writeSimDataset(*sc, c).ok());
   int files = 0, differ_c = 0;

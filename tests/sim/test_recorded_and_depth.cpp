@@ -1,12 +1,17 @@
-// Recorded trajectories (a GT file smoothed into a C2 spline) and the depth-sensor model.
+// Recorded trajectories (a GT file smoothed into a C2 spline), recorded IMU streams (the real
+// EuRoC V1_01 excerpt re-rendered with its own IMU samples) and the depth-sensor model.
 #include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "msvio/core/so3.h"
+#include "msvio/io/euroc_reader.h"
 #include "msvio/io/trajectory_io.h"
 #include "msvio/sim/dataset.h"
 #include "msvio/sim/random.h"
+#include "msvio/sim/recorded_imu.h"
 
 namespace msvio::sim {
 namespace {
@@ -60,6 +65,165 @@ TEST(RecordedTrajectory, SmoothedSplineRecoversPoseVelocityAndRates) {
   EXPECT_LT(ea, 0.3);
   EXPECT_LT(er, 3e-3);
   EXPECT_LT(ew, 0.05);
+}
+
+const std::string kRealImu = "../shared/data/euroc_v101_static/mav0/imu0/data.csv";
+const std::string kRealGt = "../shared/data/euroc_v101_static/mav0/state_groundtruth_estimate0/data.csv";
+
+/// The recorded-flight scenario, made cheap: small textures, 4 Hz cameras, no landmarks.
+Scenario recordedScenario() {
+  auto sc = loadScenario(std::string(MSVIO_SOURCE_DIR) + "/scenarios/euroc_v101_recorded.yaml");
+  EXPECT_TRUE(sc.ok()) << sc.status().message();
+  for (TextureSpec* t : {&sc->opts.scene.floor, &sc->opts.scene.walls, &sc->opts.scene.ceiling,
+                         &sc->opts.scene.clutter, &sc->opts.scene.backdrop}) {
+    t->size = 256;
+  }
+  for (CameraSpec& c : sc->cameras) c.rate_hz = 4.0;
+  sc->opts.landmarks.enabled = false;
+  return *sc;
+}
+
+TEST(RecordedImu, RealFlightSamplesAreCopiedAndMatchTheRecordedTrajectory) {
+  const Scenario sc = recordedScenario();
+  ASSERT_FALSE(sc.opts.imu.recorded.empty());
+  const fs::path out = fs::path(MSVIO_BINARY_DIR) / "sim_test_tmp" / "recorded_imu";
+  fs::remove_all(out);
+  auto stats = writeSimDataset(sc, out.string());
+  ASSERT_TRUE(stats.ok()) << stats.status().message();
+  auto in = readImuCsv(kRealImu);
+  ASSERT_TRUE(in.ok()) << in.status().message();
+  auto reader = openEuroc(out.string());
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  EXPECT_EQ(reader->warnings().size(), 0u) << reader->warningSummary();
+  // Every recorded sample lies within the 4.85 s ground-truth span: all 971 are copied, with the
+  // original stamps (time_origin_ns = the ground truth's first stamp) and bit-identical values.
+  const std::vector<ImuSample>& got = reader->imuSamples();
+  ASSERT_EQ(got.size(), in->size());
+  EXPECT_EQ(stats->imu_samples, 971);
+  for (size_t i = 0; i < got.size(); ++i) {
+    ASSERT_EQ(got[i].t_ns, (*in)[i].t_ns) << i;
+    ASSERT_EQ(got[i].gyro, (*in)[i].gyro) << i;
+    ASSERT_EQ(got[i].acc, (*in)[i].acc) << i;
+  }
+  ASSERT_TRUE(reader->imu().has_value());
+  EXPECT_NEAR(reader->imu()->rate_hz, 200.0, 0.1);  // the file's median spacing
+  // Ground truth at the IMU stamps, with the recorded biases (linearly interpolated).
+  const RecordedBiases b_out = readEurocStateBiases((out / "mav0/state_groundtruth_estimate0/data.csv").string());
+  const RecordedBiases b_in = readEurocStateBiases(kRealGt);
+  ASSERT_EQ(b_out.t_ns.size(), got.size());
+  ASSERT_GE(b_in.t_ns.size(), 90u);
+  EXPECT_EQ(b_out.gyro.front(), b_in.gyro.front());
+  EXPECT_EQ(b_out.acc.back(), b_in.acc.back());
+  // Consistency of the real IMU with the smoothed recorded trajectory (same clock, IMU = body):
+  // specific force and rate predicted from the spline vs measurement − bias. The excerpt is a
+  // near-static start dominated by motor vibration (raw spread ~0.77 m/s^2, ~0.05 rad/s rms), so
+  // the check is on the mean residual (frame, gravity and clock consistency) and on the residual
+  // spread not exceeding the raw measurement spread (the prediction explains the mean).
+  auto traj = buildTrajectory(sc.opts.trajectory, sc.opts.duration_s);
+  ASSERT_TRUE(traj.ok());
+  const Timestamp t0 = sc.opts.time_origin_ns;
+  Eigen::Vector3d ra = Eigen::Vector3d::Zero(), rw = Eigen::Vector3d::Zero(), ma = Eigen::Vector3d::Zero(),
+                  mw = Eigen::Vector3d::Zero();
+  double ea = 0, ew = 0, fa = 0;
+  const double n = static_cast<double>(got.size());
+  for (const ImuSample& m : got) {
+    Eigen::Vector3d f, w, bg, ba;
+    idealImu((*traj)->evaluate(toSec(m.t_ns - t0)), sc.opts.imu, &f, &w);
+    b_in.at(m.t_ns, &bg, &ba);
+    ra += (m.acc - ba - f) / n;
+    rw += (m.gyro - bg - w) / n;
+    ea += (m.acc - ba - f).squaredNorm() / n;
+    ew += (m.gyro - bg - w).squaredNorm() / n;
+    ma += m.acc / n;
+    mw += m.gyro / n;
+    fa += f.norm() / n;
+  }
+  double sa = 0, sw = 0;  // raw spread about the sample mean
+  for (const ImuSample& m : got) {
+    sa += (m.acc - ma).squaredNorm() / n;
+    sw += (m.gyro - mw).squaredNorm() / n;
+  }
+  std::printf("recorded IMU - prediction: mean acc %.4f m/s^2, gyro %.5f rad/s; rms acc %.3f (raw %.3f), "
+              "gyro %.4f (raw %.4f); |f| %.4f\n", ra.norm(), rw.norm(), std::sqrt(ea), std::sqrt(sa), std::sqrt(ew),
+              std::sqrt(sw), fa);
+  EXPECT_NEAR(fa, 9.81, 0.02);  // gravity seen through the recorded attitude
+  EXPECT_LT(ra.norm(), 0.1);
+  EXPECT_LT(rw.norm(), 0.005);
+  EXPECT_LT(std::sqrt(ea), 1.05 * std::sqrt(sa));
+  EXPECT_LT(std::sqrt(ew), 1.05 * std::sqrt(sw));
+  // Images were rendered for the real flight: 4 Hz over 4.85 s, both cameras.
+  ASSERT_EQ(reader->cameras().size(), 2u);
+  for (int c = 0; c < 2; ++c) {
+    ASSERT_EQ(reader->imageTimes(c).size(), 20u);
+    EXPECT_EQ(reader->imageTimes(c).front(), t0);
+    const cv::Mat img = cv::imread((out / "mav0" / reader->cameras()[c].name / "data" /
+                                    (std::to_string(reader->imageTimes(c).back()) + ".png")).string(),
+                                   cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(img.empty());
+    cv::Scalar mean, sd;
+    cv::meanStdDev(img, mean, sd);
+    EXPECT_GT(sd[0], 5.0);
+  }
+}
+
+TEST(RecordedImu, MissingMalformedAndShortFilesAreClearErrors) {
+  const fs::path dir = fs::path(MSVIO_BINARY_DIR) / "sim_test_tmp" / "recorded_imu_bad";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  Scenario sc = recordedScenario();
+  sc.cameras.clear();
+  auto fails = [&](const std::string& imu_file) {
+    sc.opts.imu.recorded = imu_file;
+    auto r = writeSimDataset(sc, (dir / "out").string());
+    EXPECT_FALSE(r.ok());
+    return r.ok() ? std::string() : r.status().message();
+  };
+  // Missing.
+  std::string msg = fails((dir / "nope.csv").string());
+  EXPECT_NE(msg.find("cannot open recorded IMU file"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("nope.csv"), std::string::npos) << msg;
+  // Malformed: a non-number on line 3, a short row on line 4 of another file.
+  {
+    std::ofstream f(dir / "bad_number.csv");
+    f << "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n1403715273262142976,0,0,0,0,0,9.8\n1403715273267142912,0,x,0,0,0,9.8\n";
+  }
+  msg = fails((dir / "bad_number.csv").string());
+  EXPECT_NE(msg.find("bad_number.csv:3: column 3 'x' is not a finite number"), std::string::npos) << msg;
+  {
+    std::ofstream f(dir / "bad_columns.csv");
+    f << "# header\n1,0,0,0,0,0,9.8\n2,0,0,0,0,0,9.8\n3,0,0,0,0,0\n";
+  }
+  msg = fails((dir / "bad_columns.csv").string());
+  EXPECT_NE(msg.find("bad_columns.csv:4: expected 7 columns"), std::string::npos) << msg;
+  {
+    std::ofstream f(dir / "unsorted.csv");
+    f << "5,0,0,0,0,0,9.8\n4,0,0,0,0,0,9.8\n";
+  }
+  msg = fails((dir / "unsorted.csv").string());
+  EXPECT_NE(msg.find("unsorted.csv:2: time stamp 4 is not later"), std::string::npos) << msg;
+  // Too short: the first 500 real samples (2.5 s) do not cover the 4.85 s trajectory.
+  {
+    std::ifstream in(kRealImu);
+    std::ofstream f(dir / "short.csv");
+    std::string line;
+    for (int i = 0; i < 501 && std::getline(in, line); ++i) f << line << '\n';
+  }
+  msg = fails((dir / "short.csv").string());
+  EXPECT_NE(msg.find("covers trajectory time [0.000, 2.495] s, but the dataset spans [0, 4.850] s"),
+            std::string::npos) << msg;
+  // The same file is fine for a 2 s dataset, and a gap of 20 periods is reported with its time.
+  sc.opts.duration_s = 2.0;
+  sc.opts.imu.recorded = (dir / "short.csv").string();
+  auto ok = writeSimDataset(sc, (dir / "out").string());
+  ASSERT_TRUE(ok.ok()) << ok.status().message();
+  EXPECT_EQ(ok->imu_samples, 401);
+  auto all = readImuCsv(kRealImu);
+  ASSERT_TRUE(all.ok());
+  all->erase(all->begin() + 100, all->begin() + 120);
+  auto gap = recordedImuWindow(*all, all->front().t_ns, fromSec(2.0), "gap.csv");
+  ASSERT_FALSE(gap.ok());
+  EXPECT_NE(gap.status().message().find("gap of 0.105 s after trajectory time 0.495 s"), std::string::npos)
+      << gap.status().message();
 }
 
 TEST(DepthModel, RangeLimitsNoiseGrowthAndHoles) {

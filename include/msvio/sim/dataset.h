@@ -35,8 +35,11 @@ struct SimDatasetStats {
   double duration_s = 0.0;
 };
 
-/// Renders and writes the dataset of `scenario` into `out_dir` (created if missing).
-Result<SimDatasetStats> writeSimDataset(const Scenario& scenario, const std::string& out_dir);
+/// Renders and writes the dataset of `scenario` into `out_dir` (created if missing). With
+/// `async_write` the PNGs are encoded and written on a second thread while the next frame renders
+/// (about 2x faster on two free cores); the files are byte-identical either way.
+Result<SimDatasetStats> writeSimDataset(const Scenario& scenario, const std::string& out_dir,
+                                        bool async_write = true);
 
 /// Depth-sensor model applied to an exact z-depth image [m] (CV_32F, 0 = nothing): range limits,
 /// noise σ = noise_coeff·z², holes at depth discontinuities and at random pixels; output CV_16UC1

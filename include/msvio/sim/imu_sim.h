@@ -10,6 +10,7 @@
 /// Defaults: EuRoC's ADIS16448 values (../shared/data/euroc_v101_static/mav0/imu0/sensor.yaml).
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -34,6 +35,10 @@ struct ImuSimOptions {
   Eigen::Matrix3d L_w = Eigen::Matrix3d::Identity();  ///< gyro scale/misalignment (3.9), full
   Eigen::Vector3d p_bi = Eigen::Vector3d::Zero();     ///< IMU position in the body frame [m]
   Eigen::Vector3d rpy_bi = Eigen::Vector3d::Zero();   ///< IMU orientation in body, ZYX roll/pitch/yaw [rad]
+  /// Optional EuRoC/ASL imu0/data.csv whose samples are copied instead of simulated
+  /// (sim/recorded_imu.h); the noise, bias, rate and L options then only describe the sensor in
+  /// sensor.yaml (its rate_hz is the file's). Relative paths: see loadScenario().
+  std::string recorded;
 
   template <class V>
   void visitFields(V& v) {
@@ -49,6 +54,7 @@ struct ImuSimOptions {
     v("L_w", L_w, "[-] gyroscope scale/misalignment L_w (thesis 3.9)");
     v("p_bi", p_bi, "[m] IMU position in the body frame");
     v("rpy_bi", rpy_bi, "[rad] IMU orientation in the body frame (roll, pitch, yaw; ZYX)");
+    v("recorded", recorded, "[path] EuRoC/ASL imu0 data.csv to copy instead of simulating the IMU");
   }
   Status validate() const;
 

@@ -7,9 +7,11 @@
 /// centres are at integer coordinates (OpenCV convention, as in sensors/camera.h). Per ray the
 /// nearest rectangle hit is found among the scene's rectangles, transformed into the camera frame
 /// once per frame and culled per 16x16-pixel tile against the tile's bearing cone (sphere and
-/// plane-side tests); the inner loop runs over a tile's rays branch-free so that the compiler
-/// vectorizes it. The texture is sampled trilinearly with a mip level from the pixel's footprint on
-/// the surface (range × pixel angle / |cos incidence|).
+/// plane-side tests) and the tile's bounding pyramid (corner tests); the inner loop tests 4 rays
+/// at a time branch-free (SSE2). The texture is sampled trilinearly with a mip level from the
+/// pixel's footprint on the surface (range × pixel angle / |cos incidence|), 4 rays at a time:
+/// for 4 neighbouring rays on the same surface the two mip levels are shared (the lower one from
+/// the smallest footprint) and the blend weight is per ray, clamped to [0, 1].
 /// Image formation: I = black_level + gain(t) · white_dn · albedo · vignette + noise, rounded and
 /// clamped to [0, 255]; motion blur averages sub-frame renders over the exposure time; masked
 /// pixels are 0. Rendering a frame allocates nothing once the output images exist.
@@ -104,12 +106,17 @@ class CameraRenderer {
     float radius;            ///< half diagonal [m]
     float inv_dist;          ///< 1 / |centre|
     float sin_beta, cos_beta, beta;  ///< angular radius β of the bounding sphere (sin β = radius / |centre|)
+    float corner[4][3];      ///< the four corners in the camera frame [m] (tile frustum culling)
   };
   /// A 16x16-pixel tile: its samples' bearing cone (for culling rectangles per frame).
   struct Tile {
     int x0, y0;               ///< top-left pixel
     Eigen::Vector3f axis;     ///< unit cone axis
     float half_angle;         ///< cone half-angle [rad] (0 rays: negative)
+    float cos_t, sin_t;       ///< cos / sin of half_angle
+    /// Side planes through the centre of projection of a pyramid that contains all of the tile's
+    /// rays: a ray b of the tile has plane[k] · b <= 0 (all zero: no pyramid, wide-angle tile).
+    float plane[4][3];
   };
   static constexpr int kTile = 16;
 
@@ -128,7 +135,7 @@ class CameraRenderer {
   std::vector<float> depth_;         ///< z-depth of the middle pass [m]
   std::vector<RectC> rects_;
   std::vector<int> tile_rects_;      ///< per-frame scratch: rectangles that may hit a tile
-  std::vector<float> best_t_, best_u_, best_v_, best_nb_;  ///< per-tile scratch
+  std::vector<float> best_t_, best_u_, best_v_, best_nb_, shade_;  ///< per-tile scratch
   std::vector<int> best_id_;
 };
 

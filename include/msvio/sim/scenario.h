@@ -183,7 +183,10 @@ struct ScenarioOptions {
   double duration_s = 10.0;     ///< [s]
   int seed = 1;
   long long time_origin_ns = 1'000'000'000;  ///< stamp of trajectory time 0 [ns]
-  int png_compression = 1;      ///< zlib level
+  /// zlib level of the PNGs. 0 (stored) is the default: with the explicit level EurocWriter
+  /// passes, libpng tries all five row filters, and level 1 then costs ~2.3x the encoding time
+  /// of level 0 for files ~40 % smaller (docs/sim.md, "Speed").
+  int png_compression = 0;
   SceneSpec scene;
   TrajectorySpec trajectory;
   ImuSimOptions imu;
@@ -196,7 +199,7 @@ struct ScenarioOptions {
     v("duration_s", duration_s, "[s] dataset length", Constraint::positive());
     v("seed", seed, "[-] random seed (noise, textures, clutter)", Constraint::nonNegative());
     v("time_origin_ns", time_origin_ns, "[ns] stamp of t = 0", Constraint::range(1e9, 4e18));
-    v("png_compression", png_compression, "[-] PNG zlib level", Constraint::range(0, 9));
+    v("png_compression", png_compression, "[-] PNG zlib level (0 = fastest, larger files)", Constraint::range(0, 9));
     v.section("scene", scene, "environment");
     v.section("trajectory", trajectory, "body trajectory");
     v.section("imu", imu, "IMU model");
@@ -213,8 +216,9 @@ struct Scenario {
   std::string source;  ///< file it came from
 };
 
-/// Parses a scenario file (see file comment). Relative paths inside (texture/mask/trajectory
-/// files) are resolved against the scenario file's folder.
+/// Parses a scenario file (see file comment). Relative paths inside (texture, mask, trajectory
+/// and recorded IMU files) are taken from the working directory if they exist there, else
+/// resolved against the scenario file's folder.
 Result<Scenario> loadScenario(const std::string& path);
 
 /// Builds the trajectory the scenario describes (duration from opts.duration_s).

@@ -70,9 +70,17 @@ class Texture {
   int levels() const { return static_cast<int>(q_levels_.size()); }
   double texelM() const { return texel_m_; }
 
+  /// Raw access for the renderer's vectorized sampler: level `l` (side n = size >> l) is an
+  /// (n + 1)² row-major array of 16-bit albedo (65535 = 1) whose last row and column repeat the
+  /// first (wrap-around padding), `levelScale(l)` its texels per metre.
+  const uint16_t* levelData(int l) const { return q_levels_[static_cast<size_t>(l)].data(); }
+  int log2Size() const { return log2_size_; }
+  float levelScale(int l) const { return level_scale_[l]; }
+  float invTexel() const { return inv_texel_; }
+
  private:
   std::vector<std::vector<float>> levels_;      ///< float pyramid, only while building
-  std::vector<std::vector<uint16_t>> q_levels_; ///< 16-bit pyramid used by lookups; level l has side size_ >> l
+  std::vector<std::vector<uint16_t>> q_levels_; ///< 16-bit pyramid used by lookups; level l: side size_ >> l, padded (see levelData)
   int size_ = 0;
   int log2_size_ = 0;
   double texel_m_ = 0.005;
