@@ -124,6 +124,7 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   if (const char* it = std::getenv("MSVIO_TEST_ITERS")) wo.max_iterations = std::atoi(it);  // experiments
   if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
   if (std::getenv("MSVIO_TEST_FEJ")) wo.first_estimate_jacobians = true;
+  if (const char* px = std::getenv("MSVIO_TEST_ASSUMED_PX")) wo.pixel_noise_px = std::atof(px);  // diagnosis only
   const test::OracleInput in =
       simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
                           std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,
