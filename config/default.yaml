@@ -33,6 +33,14 @@ estimator:
   master_camera: 0
   # [-] keyframes per initialization attempt (in [4, 100])
   init_keyframes: 10
+  # [s] longest IMU gap bridged; longer gaps reset and re-initialize (> 0)
+  max_imu_gap_s: 1.0
+  # [s] bridged IMU gaps longer than this are reported (> 0)
+  imu_gap_notice_s: 0.05
+  # [bool] re-initialized segments continue the previous segment's frame (4-DOF, dead-reckoned)
+  chain_segments: true
+  # [bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: synchronous, bit-for-bit deterministic
+  realtime: false
   # visual front-end (3.1)
   frontend:
     # contrast-limited adaptive histogram equalization (3.1.4)
@@ -205,6 +213,10 @@ estimator:
     max_solver_time_s: 0.0
     # marginalize instead of discarding old keyframes
     use_marginalization: true
+    # re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)
+    reuse_marginalized_observations: false
+    # linearize states held by the marginalization prior at the prior's point (consistency)
+    first_estimate_jacobians: false
     # marginalization (3.6)
     marginalization:
       # [-] eigenvalues <= this are dropped (thesis 3.207) (> 0)
@@ -215,6 +227,12 @@ estimator:
       sigma_position: 0.01
       # [rad] gauge prior standard deviation of the first yaw (> 0)
       sigma_yaw: 0.0001
+    # prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)
+    bias_prior:
+      # [m/s^2] prior std of the first accelerometer bias (0 = none) (>= 0)
+      sigma_acc_bias: 0.2
+      # [rad/s] prior std of the first gyroscope bias (0 = none) (>= 0)
+      sigma_gyro_bias: 0.05
   # failure detection (4.4)
   failure:
     # [m] position change per optimization (> 0)
@@ -231,3 +249,9 @@ estimator:
     max_bad_reprojection_solves: 5
     # [-] fewest trails in the window (>= 0)
     min_tracked_features: 8
+    # [s] longest IMU-only coast with too few tracked features (> 0)
+    max_visual_outage_s: 1.5
+    # [DN] image std-dev below which a frame is dark/blank (>= 0)
+    min_image_contrast_dn: 2.0
+    # [m/s^2] largest horizontal |b_a| accepted from the first window solve (> 0)
+    max_init_acc_bias: 0.5

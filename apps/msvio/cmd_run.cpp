@@ -24,6 +24,7 @@ struct RunArgs {
   std::string config_file;
   std::string out_dir = "msvio_out";
   bool quiet = false;
+  bool realtime = false;
 };
 
 double median(std::vector<double> v) {
@@ -79,15 +80,29 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     }
   }
   std::ofstream timing(out_dir + "/timing.csv");
-  timing << "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px]\n";
+  timing << "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],"
+            "tracked\n";
   std::vector<double> fe, opt, marg, total;
   for (const auto& t : run->timings) {
     timing << t.t_ns << ',' << t.frontend_ms << ',' << t.optimize_ms << ',' << t.marginalize_ms << ',' << t.total_ms
-           << ',' << t.features << ',' << t.reprojection_rms_px << '\n';
+           << ',' << t.features << ',' << t.reprojection_rms_px << ',' << t.tracked << '\n';
     fe.push_back(t.frontend_ms);
     opt.push_back(t.optimize_ms);
     marg.push_back(t.marginalize_ms);
     total.push_back(t.total_ms);
+  }
+  // Tracking segments: each (re-)initialization starts one; the gaps between them have no
+  // odometry and each segment has its own level world frame (docs/pipeline.md).
+  std::ofstream seg_file(out_dir + "/segments.csv");
+  seg_file << "#segment,t_begin [ns],t_end [ns],t_reset [ns],keyframes,end_reason\n";
+  nlohmann::json segments = nlohmann::json::array();
+  for (const auto& sg : run->segments) {
+    seg_file << sg.index << ',' << sg.t_begin_ns << ',' << sg.t_end_ns << ',' << sg.t_reset_ns << ',' << sg.keyframes
+             << ",\""
+             << sg.end_reason << "\"\n";
+    segments.push_back({{"index", sg.index}, {"t_begin_s", toSec(sg.t_begin_ns)}, {"t_end_s", toSec(sg.t_end_ns)},
+                        {"t_reset_s", toSec(sg.t_reset_ns)},
+                        {"keyframes", sg.keyframes}, {"end_reason", sg.end_reason}});
   }
   const double duration_s =
       reader->imuSamples().empty() ? 0.0 : toSec(reader->imuSamples().back().t_ns - reader->imuSamples().front().t_ns);
@@ -99,25 +114,30 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
       {"imu_rate_poses", run->imu_rate.size()},
       {"resets", run->resets},
       {"input_errors", run->input_errors},
+      {"realtime", config.estimator.realtime},
+      {"dropped_keyframes", run->dropped_keyframes},
+      {"max_call_ms", run->max_call_ms},
+      {"median_image_call_ms", run->median_image_call_ms},
       {"final_status", toString(run->final_status)},
       {"dataset_duration_s", duration_s},
       {"wall_time_s", wall_s},
       {"real_time_factor", wall_s > 0 ? duration_s / wall_s : 0.0},
       {"median_ms", {{"frontend", median(fe)}, {"optimize", median(opt)}, {"marginalize", median(marg)},
                      {"total", median(total)}}},
+      {"segments", segments},
       {"events", run->events},
       {"reader_warnings", reader->warnings().size()},
   };
   std::ofstream(out_dir + "/summary.json") << summary.dump(2) << '\n';
   if (!quiet) {
-    std::printf("msvio run: %d images, %zu keyframe states, %d resets, final status %s\n", run->images,
-                run->keyframes.size(), run->resets, toString(run->final_status));
+    std::printf("msvio run: %d images, %zu keyframe states, %d resets, %zu tracking segments, final status %s\n",
+                run->images, run->keyframes.size(), run->resets, run->segments.size(), toString(run->final_status));
     std::printf("  %.1f s of data in %.1f s (%.1fx real time); median per keyframe: front-end %.2f ms, "
                 "optimize %.2f ms, marginalize %.2f ms\n",
                 duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, median(fe), median(opt), median(marg));
     for (const auto& e : run->events) std::printf("  event %s\n", e.c_str());
-    std::printf("  wrote %s, %s, %s, %s/timing.csv, %s/summary.json\n", kf_path.c_str(), imu_path.c_str(),
-                cov_path.c_str(), out_dir.c_str(), out_dir.c_str());
+    std::printf("  wrote %s, %s, %s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", kf_path.c_str(),
+                imu_path.c_str(), cov_path.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());
   }
   if (result_out) *result_out = std::move(*run);
   return 0;
@@ -132,6 +152,9 @@ Command registerRunCommand(CLI::App& root) {
   app->add_option("--out", args->out_dir, "output folder: trajectories (TUM), covariances, timing.csv, summary.json")
       ->capture_default_str();
   app->add_flag("--quiet", args->quiet, "no progress bar or summary on the terminal");
+  app->add_flag("--realtime", args->realtime,
+                "real-time mode: play the dataset back at its recorded rate, back-end on its own thread "
+                "(= estimator.realtime: true; not deterministic)");
   return {app, [args]() {
             AppConfig config;
             if (!args->config_file.empty()) {
@@ -140,6 +163,7 @@ Command registerRunCommand(CLI::App& root) {
                 return 2;
               }
             }
+            if (args->realtime) config.estimator.realtime = true;
             return runDatasetCommand(args->dataset, config, args->out_dir, args->quiet, nullptr);
           }};
 }

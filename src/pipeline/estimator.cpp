@@ -1,9 +1,12 @@
 #include "msvio/pipeline/estimator.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 
 #include <fmt/format.h>
+#include <opencv2/core.hpp>
 
 #include "msvio/core/so3.h"
 #include "msvio/frontend/two_point_ransac.h"
@@ -68,16 +71,110 @@ Estimator::Estimator(const EstimatorOptions& options, std::vector<CameraCalibrat
       master_(std::move(master)),
       tracker_(std::move(tracker)),
       selector_(std::move(selector)),
-      propagator_(options.imu) {}
+      propagator_(options.imu) {
+  if (options_.realtime) worker_ = std::thread([this] { workerLoop(); });
+}
 
-Estimator::~Estimator() = default;
+Estimator::~Estimator() {
+  if (!worker_.joinable()) return;
+  {
+    std::lock_guard<std::recursive_mutex> lk(mu_);
+    stop_ = true;
+    jobs_.clear();
+  }
+  cv_.notify_all();
+  worker_.join();
+}
+
+void Estimator::emit(Timestamp t_ns, const std::string& what) {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  if (on_event_) on_event_(t_ns, what);
+}
 
 void Estimator::setStatus(EstimatorStatus s, Timestamp t_ns, const std::string& why) {
-  if (s != status_ && on_event_) on_event_(t_ns, fmt::format("{} -> {}: {}", toString(status_), toString(s), why));
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  if (s != status_) emit(t_ns, fmt::format("{} -> {}: {}", toString(status_), toString(s), why));
   status_ = s;
 }
 
+void Estimator::submit(BackendJob job) {
+  if (!options_.realtime) {
+    runJob(job);  // offline: synchronous, in measurement order
+    return;
+  }
+  {
+    std::lock_guard<std::recursive_mutex> lk(mu_);
+    if (job.kind == BackendJob::Kind::kKeyframe) {
+      // At most one keyframe waits: the newest replaces it (its IMU factor spans both).
+      for (auto it = jobs_.begin(); it != jobs_.end(); ++it) {
+        if (it->kind != BackendJob::Kind::kKeyframe) continue;
+        ++dropped_keyframes_;
+        emit(it->frame.t_ns, fmt::format("keyframe at {} ns dropped: the back-end is still busy", it->frame.t_ns));
+        jobs_.erase(it);
+        break;
+      }
+    } else {
+      // A reset makes the keyframes queued before it obsolete.
+      jobs_.erase(std::remove_if(jobs_.begin(), jobs_.end(),
+                                 [](const BackendJob& j) { return j.kind == BackendJob::Kind::kKeyframe; }),
+                  jobs_.end());
+    }
+    jobs_.push_back(std::move(job));
+  }
+  cv_.notify_all();
+}
+
+void Estimator::runJob(BackendJob& job) {
+  switch (job.kind) {
+    case BackendJob::Kind::kKeyframe:
+      finishKeyframe(job.frame, job.timing, job.t0);
+      break;
+    case BackendJob::Kind::kImuGap:
+      {
+        std::lock_guard<std::recursive_mutex> lk(mu_);
+        coast_.reset();  // dead reckoning cannot cross the gap
+      }
+      if (window_) {
+        reset(job.t_ns, job.why, false);
+      } else {
+        init_frames_.clear();
+        emit(job.t_ns, job.why + ": initialization restarts after it");
+      }
+      break;
+    case BackendJob::Kind::kVisualOutage:
+      if (window_ && static_cast<int>(segments_.size()) - 1 == job.segment) reset(job.t_ns, job.why);
+      break;
+  }
+}
+
+void Estimator::workerLoop() {
+  for (;;) {
+    BackendJob job;
+    {
+      std::unique_lock<std::recursive_mutex> lk(mu_);
+      cv_.wait(lk, [this] { return stop_ || !jobs_.empty(); });
+      if (stop_) return;
+      job = std::move(jobs_.front());
+      jobs_.pop_front();
+      busy_ = true;
+    }
+    runJob(job);
+    {
+      std::lock_guard<std::recursive_mutex> lk(mu_);
+      busy_ = false;
+    }
+    cv_.notify_all();
+  }
+}
+
+void Estimator::flush() {
+  if (!options_.realtime) return;
+  std::unique_lock<std::recursive_mutex> lk(mu_);
+  cv_.wait(lk, [this] { return jobs_.empty() && !busy_; });
+}
+
 Status Estimator::addImu(const ImuSample& s) {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
   if (!s.acc.allFinite() || !s.gyro.allFinite()) {
     return Status::Errorf("IMU sample at {} ns is not finite: ignored", s.t_ns);
   }
@@ -85,13 +182,39 @@ Status Estimator::addImu(const ImuSample& s) {
     return Status::Errorf("IMU sample at {} ns is not after the previous one ({} ns): ignored", s.t_ns,
                           imu_.back().t_ns);
   }
+  if (!imu_.empty()) {
+    const double gap_s = toSec(s.t_ns - imu_.back().t_ns);
+    if (gap_s > options_.max_imu_gap_s) {
+      // Nothing measured the motion across the gap: an IMU factor over it would be a guess, so
+      // the window on either side cannot be connected. Start over after the gap.
+      const std::string why = fmt::format("IMU gap of {:.3f} s ({:.3f} s to {:.3f} s) > max_imu_gap_s {:.3f} s",
+                                          gap_s, toSec(imu_.back().t_ns), toSec(s.t_ns), options_.max_imu_gap_s);
+      pending_.reset();
+      BackendJob job;
+      job.kind = BackendJob::Kind::kImuGap;
+      job.t_ns = s.t_ns;
+      job.why = why;
+      submit(std::move(job));
+      imu_.clear();  // no preintegration may span the gap
+    } else if (gap_s > options_.imu_gap_notice_s) {
+      emit(s.t_ns, fmt::format("IMU gap of {:.3f} s ({:.3f} s to {:.3f} s) bridged by interpolation", gap_s,
+                                    toSec(imu_.back().t_ns), toSec(s.t_ns)));
+    }
+  }
   imu_.push_back(s);
+  if (coast_) (void)coast_->addSample(s);
   const bool propagated = propagator_.addSample(s).ok();
+  if (pending_ && s.t_ns >= pending_->frame.t_ns) {
+    BackendJob job;
+    job.frame = std::move(pending_->frame);
+    job.timing = pending_->timing;
+    job.t0 = pending_->t0;
+    pending_.reset();
+    submit(std::move(job));
+  }
   if (propagated && on_imu_ && status_ == EstimatorStatus::kTracking && propagator_.hasState()) {
-    OdometryOutput out;
+    OdometryOutput out = toOutput(propagator_.latest());
     out.t_ns = s.t_ns;
-    out.state = propagator_.latest();
-    out.status = status_;
     on_imu_(out);
   }
   return Status::Ok();
@@ -104,52 +227,207 @@ std::vector<WindowObservation> Estimator::toObservations(const FeatureFrame& f) 
   return out;
 }
 
+std::optional<Eigen::Matrix3d> Estimator::predictRotation(Timestamp t_ns) const {
+  // Gyro-predicted camera rotation since the previous tracked image (eq. 3.1-3.2). The IMU
+  // sample after the image may not have arrived yet (it usually has not at 15 Hz / 200 Hz):
+  // then the last reading is held over the remaining few milliseconds.
+  constexpr Timestamp kMaxHold = 50'000'000;  // [ns] longer: no prediction
+  if (!last_tracked_t_ || imu_.empty() || imu_.back().t_ns < *last_tracked_t_) return std::nullopt;
+  const Timestamp t_end = std::min(t_ns, imu_.back().t_ns);
+  if (t_ns - t_end > kMaxHold) return std::nullopt;
+  const Eigen::Vector3d b_w = latest_b_w_;  // the newest keyframe's estimate; zero when not tracking
+  auto q = integrateGyro(imu_, *last_tracked_t_, t_end, b_w);
+  if (!q.ok()) return std::nullopt;
+  Eigen::Quaterniond q_total = *q;
+  if (t_end < t_ns) q_total = (q_total * expQuat(Eigen::Vector3d((imu_.back().gyro - b_w) * toSec(t_ns - t_end)))).normalized();
+  return cameraRelativeRotation(master_.calibration().T_bc.R(), q_total);
+}
+
+void Estimator::updateVisualHealth(Timestamp t_ns, int tracked, bool dark, double contrast) {
+  const FailureOptions& f = options_.failure;
+  if (dark != dark_) {
+    emit(t_ns, dark ? fmt::format("image dark/blank (intensity std-dev {:.2f} DN < {:.2f}): not tracked",
+                                       contrast, f.min_image_contrast_dn)
+                         : fmt::format("image texture back (intensity std-dev {:.2f} DN)", contrast));
+  }
+  dark_ = dark;
+  if (tracked >= f.min_tracked_features) {
+    if (starved_since_ && status_ == EstimatorStatus::kTracking) {
+      emit(t_ns, fmt::format("visual tracking back after {:.2f} s of IMU-only coasting", toSec(t_ns - *starved_since_)));
+    }
+    starved_since_.reset();
+    return;
+  }
+  if (!starved_since_) {
+    starved_since_ = t_ns;
+    if (status_ == EstimatorStatus::kTracking) {
+      emit(t_ns, fmt::format("visual tracking lost ({} features tracked < {}): coasting on the IMU", tracked,
+                                  f.min_tracked_features));
+    }
+  }
+  const double outage_s = toSec(t_ns - *starved_since_);
+  if (tracking_ && outage_s > f.max_visual_outage_s) {
+    BackendJob job;
+    job.kind = BackendJob::Kind::kVisualOutage;
+    job.t_ns = t_ns;
+    job.segment = static_cast<int>(segments_.size()) - 1;
+    job.why = fmt::format("failure detected: {} features tracked for {:.2f} s > max_visual_outage_s {:.2f} s{}",
+                          tracked, outage_s, f.max_visual_outage_s, dark ? " (images dark)" : "");
+    submit(std::move(job));
+  }
+}
+
 Status Estimator::addImage(const ImageFrame& frame) {
   if (frame.cam_id != options_.master_camera) return Status::Ok();  // secondary cameras: later (Ch. 5)
+  // The front-end runs on the caller's thread in both modes; the back-end in real-time mode
+  // waits for this lock only between its steps, never during an optimization.
+  std::lock_guard<std::recursive_mutex> lk(mu_);
   if (last_image_t_ && frame.t_ns <= *last_image_t_) {
     return Status::Errorf("image at {} ns is not after the previous one ({} ns): ignored", frame.t_ns, *last_image_t_);
   }
   if (imu_.empty() || imu_.front().t_ns > frame.t_ns) {
     return Status::Errorf("image at {} ns precedes the IMU stream: ignored", frame.t_ns);
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  // Gyro-predicted camera rotation since the previous image (eq. 3.1-3.2), when IMU covers it.
-  std::optional<Eigen::Matrix3d> R_ck_ck1;
-  if (last_image_t_ && imu_.back().t_ns >= frame.t_ns) {
-    const Eigen::Vector3d b_w = window_ ? window_->latest().b_w : Eigen::Vector3d::Zero();
-    if (auto q = integrateGyro(imu_, *last_image_t_, frame.t_ns, b_w); q.ok()) {
-      R_ck_ck1 = cameraRelativeRotation(master_.calibration().T_bc.R(), *q);
-    }
+  const CameraCalibration& calib = master_.calibration();
+  if (frame.image.empty() || frame.image.cols != calib.width || frame.image.rows != calib.height) {
+    return Status::Errorf("image at {} ns is {}x{} but camera {} is {}x{}: ignored", frame.t_ns, frame.image.cols,
+                          frame.image.rows, frame.cam_id, calib.width, calib.height);
   }
-  auto features = tracker_.process(frame.t_ns, frame.image, R_ck_ck1);
+  const auto t0 = std::chrono::steady_clock::now();
+  // Dark or blank frame (lights off, lens covered): its "features" would be sensor noise.
+  double contrast = -1.0;
+  if (!frame.image.empty() && frame.image.type() == CV_8UC1) {
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(frame.image, mean, stddev);
+    contrast = stddev[0];
+  }
+  if (contrast >= 0.0 && contrast < options_.failure.min_image_contrast_dn) {
+    last_image_t_ = frame.t_ns;
+    updateVisualHealth(frame.t_ns, 0, true, contrast);
+    return Status::Ok();
+  }
+  auto features = tracker_.process(frame.t_ns, frame.image, predictRotation(frame.t_ns));
   if (!features.ok()) return features.status();
   last_image_t_ = frame.t_ns;
+  last_tracked_t_ = frame.t_ns;
+  int tracked = 0;
+  for (const auto& o : features->features) tracked += o.age >= 2 ? 1 : 0;
+  updateVisualHealth(frame.t_ns, tracked, false, contrast);
   auto decision = selector_.decide(*features);
   if (!decision.ok()) return decision.status();
   if (!decision->is_keyframe) return Status::Ok();
-  if (imu_.back().t_ns < frame.t_ns) {
-    return Status::Errorf("keyframe at {} ns is not covered by IMU samples yet (last {} ns): skipped", frame.t_ns,
-                          imu_.back().t_ns);
-  }
   KeyframeTiming timing;
   timing.t_ns = frame.t_ns;
+  timing.tracked = tracked;
   timing.frontend_ms = msSince(t0);
-  processKeyframe(*features, timing);
-  timing.total_ms = msSince(t0);
+  if (imu_.back().t_ns < frame.t_ns) {
+    // The IMU sample that closes the interval has not arrived: the keyframe waits for it.
+    Status s = Status::Ok();
+    if (pending_) {
+      s = Status::Errorf("keyframe at {} ns dropped: the IMU stream stalled at {} ns", pending_->frame.t_ns,
+                         imu_.back().t_ns);
+    }
+    pending_ = PendingKeyframe{std::move(*features), timing, t0};
+    return s;
+  }
+  BackendJob job;
+  job.frame = std::move(*features);
+  job.timing = timing;
+  job.t0 = t0;
+  submit(std::move(job));
+  return Status::Ok();
+}
+
+void Estimator::finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing,
+                               std::chrono::steady_clock::time_point t0) {
+  processKeyframe(frame, timing);
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  timing.total_ms = msSince(t0);  // real-time mode: includes the wait for the back-end
   timings_.push_back(timing);
   trimImuBuffer();
-  return Status::Ok();
+}
+
+OdometryOutput Estimator::toOutput(const NavState& x) const {
+  OdometryOutput out;
+  out.t_ns = x.t_ns;
+  out.state = x;
+  if (chained_) {
+    out.state.q = (T_chain_.q * x.q).normalized();
+    out.state.p = T_chain_ * x.p;
+    out.state.v = T_chain_.q * x.v;
+  }
+  out.status = status_;
+  out.segment = static_cast<int>(segments_.size()) - 1;
+  return out;
+}
+
+void Estimator::chainNewSegment(const NavState& est) {
+  // Thesis 4.4.2: align position and yaw of the new segment's frame with the odometry that came
+  // before it; roll and pitch are observable and stay the new segment's own.
+  T_chain_ = Pose();
+  chained_ = false;
+  if (!options_.chain_segments || segments_.size() < 2) {
+    coast_.reset();
+    return;
+  }
+  Pose anchor, current;
+  std::string how;
+  if (coast_ && coast_->hasState() && propagator_.hasState() && coast_->latest().t_ns == propagator_.latest().t_ns) {
+    anchor = coast_chain_ * Pose(coast_->latest().q, coast_->latest().p);
+    current = Pose(propagator_.latest().q, propagator_.latest().p);
+    how = fmt::format("the IMU dead-reckoned pose ({:.2f} s since the last keyframe)",
+                      toSec(coast_->latest().t_ns - segments_[segments_.size() - 2].t_end_ns));
+  } else if (last_output_) {
+    anchor = *last_output_;
+    current = Pose(est.q, est.p);
+    how = "the last published pose (no dead reckoning across the gap)";
+  } else {
+    coast_.reset();
+    return;
+  }
+  coast_.reset();
+  const Eigen::Matrix3d R_a = rotZ(yawOf(anchor.q.toRotationMatrix()));
+  const Eigen::Matrix3d R_c = rotZ(yawOf(current.q.toRotationMatrix()));
+  const Eigen::Matrix3d R = R_a * R_c.transpose();
+  T_chain_ = Pose(Eigen::Quaterniond(R), anchor.p - R * current.p);
+  chained_ = true;
+  emit(est.t_ns, fmt::format("segment {} continues the previous frame: aligned to {} (yaw {:.1f} deg)",
+                             segments_.size() - 1, how, yawOf(R) * 180.0 / M_PI));
+}
+
+void Estimator::publish(const NavState& est) {
+  Eigen::MatrixXd cov;
+  if (auto c = window_->latestCovariance(); c.ok()) cov = std::move(*c);
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  OdometryOutput out = toOutput(est);
+  if (chained_ && cov.rows() >= 9) {
+    // [δp, δθ, δv, ...]: the world-frame blocks δp and δv rotate with the frame; δθ is body-frame.
+    Eigen::MatrixXd J = Eigen::MatrixXd::Identity(cov.rows(), cov.cols());
+    const Eigen::Matrix3d R = T_chain_.q.toRotationMatrix();
+    J.block<3, 3>(0, 0) = R;
+    J.block<3, 3>(6, 6) = R;
+    cov = J * cov * J.transpose();
+  }
+  out.covariance = std::move(cov);
+  latest_b_w_ = est.b_w;
+  last_output_ = Pose(out.state.q, out.state.p);
+  segments_.back().t_end_ns = est.t_ns;
+  ++segments_.back().keyframes;
+  if (on_keyframe_) on_keyframe_(out);
 }
 
 void Estimator::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timing) {
   if (!window_) {
+    if (status_ == EstimatorStatus::kLost) setStatus(EstimatorStatus::kInitializing, frame.t_ns, "re-initializing");
     init_frames_.push_back(frame);
     while (static_cast<int>(init_frames_.size()) > options_.init_keyframes) init_frames_.pop_front();
     if (static_cast<int>(init_frames_.size()) == options_.init_keyframes) tryInitialize(timing);
     return;
   }
   const NavState last = window_->latest();
+  std::unique_lock<std::recursive_mutex> lk(mu_);
   auto pre = Preintegrator::fromBuffer(options_.imu, imu_, last.t_ns, frame.t_ns, last.b_a, last.b_w);
+  lk.unlock();
   if (!pre.ok()) {
     reset(frame.t_ns, "cannot preintegrate to the new keyframe: " + pre.status().message());
     return;
@@ -174,13 +452,10 @@ void Estimator::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timin
     reset(frame.t_ns, "failure detected: " + why);
     return;
   }
-  OdometryOutput out;
-  out.t_ns = est.t_ns;
-  out.state = est;
-  if (auto cov = window_->latestCovariance(); cov.ok()) out.covariance = *cov;
-  out.status = status_;
-  if (on_keyframe_) on_keyframe_(out);
+  publish(est);
+  lk.lock();
   (void)propagator_.setState(est);
+  lk.unlock();
   const auto t_marg = std::chrono::steady_clock::now();
   if (auto m = window_->marginalize(); !m.ok()) reset(frame.t_ns, "marginalization failed: " + m.status().message());
   timing.marginalize_ms = msSince(t_marg);
@@ -190,6 +465,7 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
   ++init_attempts_;
   std::vector<InitKeyframe> kfs;
   std::vector<Preintegrator> pre;
+  std::unique_lock<std::recursive_mutex> lk(mu_);  // the IMU buffer
   for (size_t k = 0; k < init_frames_.size(); ++k) {
     InitKeyframe kf;
     kf.t_ns = init_frames_[k].t_ns;
@@ -206,6 +482,7 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
       pre.push_back(std::move(*p));
     }
   }
+  lk.unlock();
   const Pose& T_bc = cameras_[options_.master_camera].T_bc;
   InitResult r = initialize(kfs, pre, T_bc, master_.calibration().fx, options_.init);
   const Timestamp t = kfs.back().t_ns;
@@ -226,34 +503,54 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
   const auto t_opt = std::chrono::steady_clock::now();
   auto summary = window_->optimize();
   timing.optimize_ms = msSince(t_opt);
+  // The part of the accelerometer bias that acts like a tilt: horizontal in the world frame.
+  const NavState x0 = window_->latest();
+  const double b_a0 = (x0.q * x0.b_a).head<2>().norm();
   if (!summary.ok() || summary->num_features < options_.failure.min_tracked_features ||
-      summary->reprojection_rms_px > options_.failure.max_reprojection_rms_px) {
+      summary->reprojection_rms_px > options_.failure.max_reprojection_rms_px ||
+      b_a0 > options_.failure.max_init_acc_bias) {
     // The alignment can produce a metric solution that the full window then rejects (e.g. an
-    // implausible scale puts every depth out of range): treat it as a failed attempt and retry.
-    const std::string why = summary.ok() ? fmt::format("initial window solve kept {} features at {:.2f} px RMS",
-                                                       summary->num_features, summary->reprojection_rms_px)
-                                         : summary.status().message();
+    // implausible scale puts every depth out of range, or a tilted gravity is absorbed into the
+    // accelerometer bias): treat it as a failed attempt and retry with the next window.
+    const std::string why =
+        !summary.ok() ? summary.status().message()
+        : b_a0 > options_.failure.max_init_acc_bias
+            ? fmt::format("initial window solve needs a horizontal accelerometer bias of {:.3f} m/s^2 > "
+                          "max_init_acc_bias {:.3f} (as large as a {:.1f} deg gravity-direction error: not "
+                          "separated from the bias yet)",
+                          b_a0, options_.failure.max_init_acc_bias,
+                          std::atan2(b_a0, options_.imu.gravity_magnitude) * 180.0 / M_PI)
+            : fmt::format("initial window solve kept {} features at {:.2f} px RMS", summary->num_features,
+                          summary->reprojection_rms_px);
     window_.reset();
     setStatus(EstimatorStatus::kInitializing, t, "initialization rejected: " + why);
-    if (on_event_) on_event_(t, "initialization rejected: " + why);
+    emit(t, "initialization rejected: " + why);
     init_frames_.pop_front();
     return;
   }
   init_frames_.clear();
-  setStatus(EstimatorStatus::kTracking, t, r.message);
-  bad_reprojection_solves_ = 0;
   const NavState est = window_->latest();
-  OdometryOutput out;
-  out.t_ns = est.t_ns;
-  out.state = est;
-  if (auto cov = window_->latestCovariance(); cov.ok()) out.covariance = *cov;
-  out.status = status_;
-  if (on_keyframe_) on_keyframe_(out);
+  setStatus(EstimatorStatus::kTracking, t,
+            fmt::format("{}; window solve: {} features, {:.2f} px RMS, |b_a| {:.3f} m/s^2 ({:.3f} horizontal), "
+                        "|b_w| {:.4f} rad/s",
+                        r.message, summary->num_features, summary->reprojection_rms_px, est.b_a.norm(), b_a0,
+                        est.b_w.norm()));
+  bad_reprojection_solves_ = 0;
+  lk.lock();
+  tracking_ = true;
+  TrackingSegment seg;
+  seg.index = static_cast<int>(segments_.size());
+  seg.t_begin_ns = est.t_ns;
+  segments_.push_back(seg);
+  starved_since_.reset();
   propagator_ = ImuPropagator(options_.imu);
   for (const auto& s : imu_) {
     if (s.t_ns >= est.t_ns) (void)propagator_.addSample(s);
   }
   (void)propagator_.setState(est);
+  chainNewSegment(est);
+  lk.unlock();
+  publish(est);  // computes the covariance before it takes the lock
   (void)window_->marginalize();
 }
 
@@ -284,15 +581,30 @@ bool Estimator::checkFailure(const NavState& guess, const NavState& est, const W
   return !why.empty();
 }
 
-void Estimator::reset(Timestamp t_ns, const std::string& why) {
+void Estimator::reset(Timestamp t_ns, const std::string& why, bool imu_continuous) {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
   ++resets_;
   window_.reset();
+  tracking_ = false;
+  latest_b_w_.setZero();
   init_frames_.clear();
   bad_reprojection_solves_ = 0;
+  if (imu_continuous && propagator_.hasState()) {
+    // Keep dead-reckoning from the last keyframe, to anchor the next segment (4.4.2). A
+    // failure while dead-reckoning (no new segment yet) keeps the older, still valid anchor.
+    coast_ = std::move(propagator_);
+    coast_chain_ = T_chain_;
+  } else if (!imu_continuous) {
+    coast_.reset();
+  }
   propagator_ = ImuPropagator(options_.imu);
-  if (on_event_) on_event_(t_ns, "reset: " + why);
-  status_ = EstimatorStatus::kLost;
-  setStatus(EstimatorStatus::kInitializing, t_ns, "re-initializing");
+  pending_.reset();
+  if (!segments_.empty() && segments_.back().end_reason.empty()) {
+    segments_.back().end_reason = why;
+    segments_.back().t_reset_ns = t_ns;
+  }
+  emit(t_ns, "reset: " + why);
+  setStatus(EstimatorStatus::kLost, t_ns, "no odometry until re-initialized");
 }
 
 void Estimator::trimImuBuffer() {

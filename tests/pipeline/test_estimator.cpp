@@ -154,6 +154,14 @@ TEST(Estimator, BadInputIsRejectedWithAMessage) {
   EXPECT_FALSE(s.ok());
   s = (*est)->addImage({t0 - 1, 0, image});  // before the IMU stream
   EXPECT_FALSE(s.ok());
+  // A dark frame (lights off) is valid input: accepted, not tracked, reported once.
+  std::vector<std::string> events;
+  (*est)->setEventCallback([&](Timestamp, const std::string& e) { events.push_back(e); });
+  cv::Mat dark(cam.height, cam.width, CV_8UC1);
+  cv::randn(dark, 4.0, 1.5);
+  EXPECT_TRUE((*est)->addImage({t0 + 660'000'000, 0, dark}).ok());
+  ASSERT_FALSE(events.empty());
+  EXPECT_NE(events.front().find("dark/blank"), std::string::npos) << events.front();
   // Good data still goes through afterwards.
   EXPECT_TRUE((*est)->addImage({t0 + 700'000'000, 0, image}).ok());
   EXPECT_EQ((*est)->resets(), 0);

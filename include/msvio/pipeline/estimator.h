@@ -2,18 +2,25 @@
 /// @file The monocular visual-inertial estimator: front-end → keyframe selection →
 /// visual-inertial initialization → sliding-window optimization → odometry (thesis Ch. 3-4).
 ///
-/// Synchronous core (STYLE 4): addImu() and addImage() run on the caller's thread and call the
-/// output callbacks before returning, so offline runs are deterministic bit for bit (seeded
-/// RANSAC, one solver thread, no wall clock in any decision). Time stamps must increase per
-/// stream; images are used from the master camera (others are ignored until multi-camera lands).
-/// Failure detection (4.4, Table 4.2) resets the estimator and re-initializes; the output marks
-/// the gap through its status.
+/// Offline mode (default, STYLE 4): addImu() and addImage() run everything on the caller's
+/// thread and call the output callbacks before returning, so runs are deterministic bit for bit
+/// (seeded RANSAC, one solver thread, no wall clock in any decision). Real-time mode
+/// (EstimatorOptions::realtime): the caller's thread runs the front-end only and hands keyframes
+/// to a back-end thread. Time stamps must increase per stream; images are used from the master
+/// camera (others are ignored until multi-camera lands). Failure detection (4.4, Table 4.2) and
+/// long IMU gaps reset the estimator, which re-initializes; every (re-)initialization starts a
+/// new tracking segment (OdometryOutput::segment, segments()), which is how the gap is marked.
+/// States, events and thresholds: docs/pipeline.md.
 
+#include <chrono>
+#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
@@ -42,6 +49,20 @@ struct FailureOptions {
   double max_reprojection_rms_px = 5.0;  ///< persistent large reprojection error [px]
   int max_bad_reprojection_solves = 5;   ///< consecutive solves above the RMS limit [-]
   int min_tracked_features = 8;          ///< fewer trails in the window is a failure [-]
+  /// Coasting on the IMU alone: while fewer than min_tracked_features features are tracked
+  /// from the previous frame (lights off, lens covered, a blank wall) the window keeps its
+  /// keyframes and the IMU-rate output continues; after this long it is a failure [s].
+  double max_visual_outage_s = 1.5;
+  /// Frames whose intensity standard deviation is below this carry no usable texture (dark or
+  /// blank): the tracker is not run on them, so sensor noise never becomes features [DN].
+  double min_image_contrast_dn = 2.0;
+  /// An initialization whose first window solve needs a larger horizontal (world-frame)
+  /// accelerometer bias is rejected and retried: over a short window a gravity-direction error
+  /// and a horizontal bias are nearly indistinguishable, and the alignment (3.7.3) assumes
+  /// b_a = 0, so a large one here is likely a tilted world frame (0.5 m/s^2 ≈ 2.9 deg; seen as
+  /// 0.6-4.9 m/s^2 on rendered flights whose true bias is < 0.1 m/s^2, with 4-11 deg roll/pitch
+  /// errors when accepted) [m/s^2].
+  double max_init_acc_bias = 0.5;
 
   template <class V>
   void visitFields(V& v) {
@@ -55,12 +76,34 @@ struct FailureOptions {
     v("max_bad_reprojection_solves", max_bad_reprojection_solves, "[-] consecutive failing solves tolerated",
       Constraint::range(1, 1000));
     v("min_tracked_features", min_tracked_features, "[-] fewest trails in the window", Constraint::nonNegative());
+    v("max_visual_outage_s", max_visual_outage_s, "[s] longest IMU-only coast with too few tracked features",
+      Constraint::positive());
+    v("min_image_contrast_dn", min_image_contrast_dn, "[DN] image std-dev below which a frame is dark/blank",
+      Constraint::nonNegative());
+    v("max_init_acc_bias", max_init_acc_bias, "[m/s^2] largest horizontal |b_a| accepted from the first window solve",
+      Constraint::positive());
   }
 };
 
 struct EstimatorOptions {
   int master_camera = 0;   ///< index of the camera that drives keyframes [-]
   int init_keyframes = 10; ///< keyframes in an initialization attempt [-]
+  /// IMU gaps up to this long are bridged (preintegration interpolates across them); a longer
+  /// gap cannot be trusted to connect the keyframes on either side, so the estimator resets and
+  /// re-initializes after it, and the output marks the gap [s].
+  double max_imu_gap_s = 1.0;
+  double imu_gap_notice_s = 0.05;  ///< bridged gaps longer than this are reported as events [s]
+  /// Real-time mode: the back-end (initialization, optimization, marginalization) runs on its
+  /// own thread, so addImu()/addImage() return after the front-end work; a keyframe that finds
+  /// the back-end busy waits, and a newer one replaces it. Not deterministic. false (default):
+  /// everything on the caller's thread, bit for bit deterministic.
+  bool realtime = false;
+  /// Publish every tracking segment in the first one's frame (thesis 4.4.2): at a
+  /// re-initialization a 4-DOF transform (yaw + translation) puts the new segment's pose onto
+  /// the IMU dead-reckoned pose from the end of the previous segment (after an IMU gap, which
+  /// dead reckoning cannot cross, onto the last published pose). false: each segment in its own
+  /// level frame.
+  bool chain_segments = true;
   FrontendOptions frontend;
   KeyframeOptions keyframes;
   ImuOptions imu;
@@ -72,6 +115,15 @@ struct EstimatorOptions {
   void visitFields(V& v) {
     v("master_camera", master_camera, "[-] camera that drives keyframes", Constraint::range(0, 15));
     v("init_keyframes", init_keyframes, "[-] keyframes per initialization attempt", Constraint::range(4, 100));
+    v("max_imu_gap_s", max_imu_gap_s, "[s] longest IMU gap bridged; longer gaps reset and re-initialize",
+      Constraint::positive());
+    v("imu_gap_notice_s", imu_gap_notice_s, "[s] bridged IMU gaps longer than this are reported",
+      Constraint::positive());
+    v("chain_segments", chain_segments,
+      "[bool] re-initialized segments continue the previous segment's frame (4-DOF, dead-reckoned)");
+    v("realtime", realtime,
+      "[bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: "
+      "synchronous, bit-for-bit deterministic");
     v.section("frontend", frontend, "visual front-end (3.1)");
     v.section("keyframes", keyframes, "keyframe selection");
     v.section("imu", imu, "IMU noise and preintegration (3.2)");
@@ -91,6 +143,19 @@ struct OdometryOutput {
   /// Covariance of [δp, δθ, δv, δb_a, δb_ω] of the newest keyframe (4.1); empty at IMU rate.
   Eigen::MatrixXd covariance;
   EstimatorStatus status = EstimatorStatus::kInitializing;
+  /// Tracking segment (0, 1, ...): a new one starts at every (re-)initialization. Each segment
+  /// has its own level world frame (origin and yaw of its first keyframe, 3.7.4).
+  int segment = 0;
+};
+
+/// A stretch of continuous tracking between two (re-)initializations.
+struct TrackingSegment {
+  int index = 0;
+  Timestamp t_begin_ns = 0;  ///< first published keyframe [ns]
+  Timestamp t_end_ns = 0;    ///< last published keyframe [ns]
+  int keyframes = 0;         ///< keyframe states published in it
+  Timestamp t_reset_ns = 0;  ///< when the failure was detected (0: not ended by a reset) [ns]
+  std::string end_reason;    ///< why it ended (the reset message); empty while open / at the end
 };
 
 /// Per-keyframe timing, from the steady clock: reported, never used in a decision.
@@ -100,7 +165,8 @@ struct KeyframeTiming {
   double optimize_ms = 0.0;
   double marginalize_ms = 0.0;
   double total_ms = 0.0;
-  int features = 0;
+  int features = 0;           ///< feature trails in the optimization
+  int tracked = 0;            ///< features of the keyframe tracked from the previous frame
   double reprojection_rms_px = 0.0;
 };
 
@@ -113,21 +179,37 @@ class Estimator {
                                                    const std::vector<CameraCalibration>& cameras);
   ~Estimator();
 
+  /// Callbacks are never called concurrently; in real-time mode keyframe outputs and back-end
+  /// events come from the back-end thread, IMU-rate outputs from the caller's. Set them before
+  /// the first measurement.
   void setKeyframeCallback(OutputCallback cb) { on_keyframe_ = std::move(cb); }
   void setImuRateCallback(OutputCallback cb) { on_imu_ = std::move(cb); }
   /// Called with a message whenever the status changes or a failure/reset happens.
   void setEventCallback(std::function<void(Timestamp, const std::string&)> cb) { on_event_ = std::move(cb); }
 
   /// IMU samples in time order; an out-of-order or duplicate sample is rejected (error, ignored).
+  /// A gap longer than max_imu_gap_s resets the estimator (event), shorter ones are bridged.
+  /// A keyframe waiting for IMU coverage (see addImage) is processed here.
   Status addImu(const ImuSample& sample);
-  /// An image; frames of non-master cameras are ignored for now. Out-of-order frames, and
-  /// frames not covered by IMU samples yet, are rejected with an error (the estimator is unchanged).
+  /// An image; frames of non-master cameras are ignored for now. Out-of-order frames and frames
+  /// that precede the IMU stream are rejected with an error (the estimator is unchanged). A
+  /// keyframe whose time the IMU does not cover yet (the IMU sample after it has not arrived)
+  /// waits, and is processed by the addImu() call that covers it.
   Status addImage(const ImageFrame& frame);
 
+  /// Real-time mode: blocks until the back-end has processed every keyframe handed to it
+  /// (e.g. at the end of a recording). Offline mode: returns at once.
+  void flush();
+
+  // In real-time mode call these after flush() (they are not synchronized with the back-end).
   EstimatorStatus status() const { return status_; }
   const std::vector<KeyframeTiming>& timings() const { return timings_; }
   int resets() const { return resets_; }
   int initializationAttempts() const { return init_attempts_; }
+  /// Keyframes replaced while waiting for a busy back-end (real-time mode only).
+  int droppedKeyframes() const { return dropped_keyframes_; }
+  /// Tracking segments so far; the gaps between them are the times without odometry.
+  const std::vector<TrackingSegment>& segments() const { return segments_; }
 
  private:
   Estimator(const EstimatorOptions& options, std::vector<CameraCalibration> cameras, Camera master,
@@ -135,10 +217,32 @@ class Estimator {
   void processKeyframe(const FeatureFrame& frame, KeyframeTiming& timing);
   void tryInitialize(KeyframeTiming& timing);
   bool checkFailure(const NavState& before, const NavState& after, const WindowSolveSummary& s, std::string& why);
-  void reset(Timestamp t_ns, const std::string& why);
+  /// imu_continuous: the IMU stream is intact, so dead reckoning can bridge to the next segment.
+  void reset(Timestamp t_ns, const std::string& why, bool imu_continuous = true);
+  OdometryOutput toOutput(const NavState& x) const;
+  void chainNewSegment(const NavState& est);
   void setStatus(EstimatorStatus s, Timestamp t_ns, const std::string& why);
   std::vector<WindowObservation> toObservations(const FeatureFrame& f) const;
   void trimImuBuffer();
+  void finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing, std::chrono::steady_clock::time_point t0);
+  std::optional<Eigen::Matrix3d> predictRotation(Timestamp t_ns) const;
+  void updateVisualHealth(Timestamp t_ns, int tracked, bool dark, double contrast);
+  void publish(const NavState& est);
+  void emit(Timestamp t_ns, const std::string& what);
+
+  /// Work for the back-end: a keyframe, or a reset requested by the front-end side.
+  struct BackendJob {
+    enum class Kind { kKeyframe, kImuGap, kVisualOutage } kind = Kind::kKeyframe;
+    FeatureFrame frame;
+    KeyframeTiming timing;
+    std::chrono::steady_clock::time_point t0;
+    Timestamp t_ns = 0;
+    std::string why;
+    int segment = -1;  // kVisualOutage: the segment it was detected in
+  };
+  void submit(BackendJob job);
+  void runJob(BackendJob& job);
+  void workerLoop();
 
   EstimatorOptions options_;
   std::vector<CameraCalibration> cameras_;
@@ -149,7 +253,35 @@ class Estimator {
   ImuPropagator propagator_;
   std::vector<ImuSample> imu_;  // time-ordered buffer covering the window and the latest frames
   std::deque<FeatureFrame> init_frames_;  // keyframes collected for initialization
-  std::optional<Timestamp> last_image_t_;
+  std::optional<Timestamp> last_image_t_;    // last accepted master-camera frame
+  std::optional<Timestamp> last_tracked_t_;  // last frame the tracker ran on (not dark)
+  // A keyframe decided before the IMU covers its time: processed by the next covering addImu().
+  struct PendingKeyframe {
+    FeatureFrame frame;
+    KeyframeTiming timing;
+    std::chrono::steady_clock::time_point t0;
+  };
+  std::optional<PendingKeyframe> pending_;
+  std::optional<Timestamp> starved_since_;  // first frame of the current visual outage
+  bool dark_ = false;                        // the last frame was dark/blank
+  std::vector<TrackingSegment> segments_;
+  bool tracking_ = false;                    // a window exists (as the front-end side sees it)
+  // Segment chaining (4.4.2): output pose = T_chain_ · window pose. coast_ dead-reckons from the
+  // last keyframe of a segment that ended in a failure; its states are in coast_chain_'s frame.
+  Pose T_chain_;
+  bool chained_ = false;  // T_chain_ is not the identity (outputs are transformed)
+  std::optional<ImuPropagator> coast_;
+  Pose coast_chain_;
+  std::optional<Pose> last_output_;  // last published keyframe pose, output frame
+  Eigen::Vector3d latest_b_w_ = Eigen::Vector3d::Zero();  // gyro bias for the rotation prediction
+  int dropped_keyframes_ = 0;
+  // Real-time mode. mu_ guards everything both threads touch (IMU buffer, propagator, status,
+  // segments, timings, callbacks); the back-end holds it only between its heavy steps.
+  mutable std::recursive_mutex mu_;
+  std::condition_variable_any cv_;
+  std::deque<BackendJob> jobs_;
+  bool busy_ = false, stop_ = false;
+  std::thread worker_;
   EstimatorStatus status_ = EstimatorStatus::kInitializing;
   int bad_reprojection_solves_ = 0;
   int resets_ = 0;
