@@ -1,5 +1,7 @@
-# Thesis 7.6.1: ambient lights go out at t = 25 s (image brightness drops to 8 %, the noise stays),
-# forward depth camera (RealSense-like) and downward grey camera.
+# Thesis 7.6.1: ambient lights go out at t = 25 s (only the black level and the sensor noise stay)
+# and, unlike the thesis's run, come back at t = 32 s so that failure detection and recovery can be
+# measured (issue 5); forward depth camera (RealSense-like, unaffected) and downward grey camera.
+# A dimmed-but-on variant (gain 0.08) is not a failure: CLAHE keeps all features tracked.
 name: lights_off
 duration_s: 40.0
 seed: 7
@@ -25,11 +27,11 @@ cameras:
     fy: 385.0
     cx: 319.5
     cy: 239.5
-    render: {exposure_schedule: [25.0, 0.08], noise_sigma: 1.5}
+    render: {exposure_schedule: [25.0, 0.0, 32.0, 1.0], noise_sigma: 1.5}
   - name: cam1
     orientation: down
     p_bc: [0.0, 0.0, -0.05]
     rate_hz: 20.0
-    render: {exposure_schedule: [25.0, 0.08], noise_sigma: 1.5}
+    render: {exposure_schedule: [25.0, 0.0, 32.0, 1.0], noise_sigma: 1.5}
 depth:
   - {camera: 0, min_range: 0.1, max_range: 10.0, noise_coeff: 0.002, hole_fraction: 0.01}
