@@ -13,18 +13,9 @@
 namespace msvio {
 namespace {
 
-std::string toSci(double v) {
-  std::ostringstream os;
-  os << std::scientific << v;
-  return os.str();
-}
-
 using test::AnalyticTrajectory;
-
-Eigen::Vector3d randVec(std::mt19937& rng, double scale) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  return scale * Eigen::Vector3d(u(rng), u(rng), u(rng));
-}
+using test::randVec;
+using test::toSci;
 
 // Autodiff oracle: the same residual (3.82)-(3.87), written once more with Jets.
 struct ImuResidualTwin {

@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <random>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -90,5 +92,18 @@ struct AnalyticTrajectory {
     return out;
   }
 };
+
+/// Uniform random vector in [-scale, scale]^3 (test states).
+inline Eigen::Vector3d randVec(std::mt19937& rng, double scale) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  return scale * Eigen::Vector3d(u(rng), u(rng), u(rng));
+}
+
+/// A number in scientific notation for failure messages.
+inline std::string toSci(double v) {
+  std::ostringstream os;
+  os << std::scientific << v;
+  return os.str();
+}
 
 }  // namespace msvio::test

@@ -12,18 +12,9 @@
 namespace msvio {
 namespace {
 
-std::string toSci(double v) {
-  std::ostringstream os;
-  os << std::scientific << v;
-  return os.str();
-}
-
 using test::AnalyticTrajectory;
-
-Eigen::Vector3d randVec(std::mt19937& rng, double scale) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  return scale * Eigen::Vector3d(u(rng), u(rng), u(rng));
-}
+using test::randVec;
+using test::toSci;
 
 // Non-trivial intrinsics: L_a lower triangular, L_w full, both near identity (3.10).
 void randomIntrinsics(std::mt19937& rng, Eigen::Matrix3d* L_a, Eigen::Matrix3d* L_w) {
