@@ -1,7 +1,10 @@
 // Benchmarks of the estimator core: one sliding-window optimization (10 keyframes, 150 trails,
 // at most 8 iterations) and one marginalization of the oldest keyframe, on a synthetic window
 // with 1 px noise and perturbed initial states (the state a new keyframe meets in practice).
+#include <malloc.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <random>
 
 #include <benchmark/benchmark.h>
@@ -64,39 +67,75 @@ struct SyntheticWindow {
     }
   }
 
-  std::unique_ptr<SlidingWindow> make(const SlidingWindowOptions& wo) const {
+  Preintegrator preintegration(size_t k) const {
+    return *Preintegrator::fromBuffer(imu_opts, imu, states[k - 1].t_ns, states[k].t_ns, Eigen::Vector3d::Zero(),
+                                      Eigen::Vector3d::Zero());
+  }
+  /// A window initialized with the first n keyframes (all by default).
+  std::unique_ptr<SlidingWindow> make(const SlidingWindowOptions& wo, size_t n = 0) const {
+    if (n == 0) n = states.size();
     auto w = std::make_unique<SlidingWindow>(wo, imu_opts, std::vector<CameraCalibration>{cam});
     std::vector<Preintegrator> pre;
-    for (size_t k = 1; k < states.size(); ++k) {
-      pre.push_back(*Preintegrator::fromBuffer(imu_opts, imu, states[k - 1].t_ns, states[k].t_ns,
-                                               Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
-    }
-    (void)w->initialize(states, obs, std::move(pre), {});
+    for (size_t k = 1; k < n; ++k) pre.push_back(preintegration(k));
+    (void)w->initialize(std::vector<NavState>(states.begin(), states.begin() + static_cast<long>(n)),
+                        std::vector<std::vector<WindowObservation>>(obs.begin(), obs.begin() + static_cast<long>(n)),
+                        std::move(pre), {});
     return w;
   }
+  void add(SlidingWindow& w, size_t k) const { (void)w.addKeyframe(states[k], obs[k], preintegration(k)); }
 };
 
-void BM_WindowOptimize(benchmark::State& state) {
+// Steady-state heap. Every benchmark iteration builds a fresh window, and glibc hands the large
+// buffers of the previous one back to the OS (mmap threshold, heap trim), so each iteration would
+// pay first-touch page faults (~20 % of the run in perf) that a long-running estimator, whose
+// window and solver persist, does not. MSVIO_BENCH_COLD_HEAP=1 keeps glibc's defaults.
+void steadyHeap() {
+  static const bool done = [] {
+    if (std::getenv("MSVIO_BENCH_COLD_HEAP") == nullptr) {
+      mallopt(M_MMAP_THRESHOLD, 64 << 20);
+      mallopt(M_TRIM_THRESHOLD, 256 << 20);
+    }
+    return true;
+  }();
+  (void)done;
+}
+
+// solver: "native" (WindowSolver) or "ceres" (the reference path), run back to back.
+void BM_WindowOptimize(benchmark::State& state, const char* solver) {
   const SyntheticWindow data(10);
   SlidingWindowOptions wo;
   wo.max_features = 150;
   wo.max_iterations = 8;
+  wo.solver = solver;
+  steadyHeap();
+  double cov_s = 0.0, cost = 0.0;
+  int64_t n = 0;
   for (auto _ : state) {
     state.PauseTiming();
     auto w = data.make(wo);
     state.ResumeTiming();
     auto s = w->optimize();
-    if (s.ok()) state.counters["iterations"] = s->iterations;
+    if (s.ok()) {
+      state.counters["iterations"] = s->iterations;
+      cov_s += s->covariance_time_s;
+      cost = s->final_cost;
+      ++n;
+    }
     benchmark::DoNotOptimize(s);
   }
+  state.counters["covariance_ms"] = n > 0 ? 1e3 * cov_s / static_cast<double>(n) : 0.0;
+  state.counters["final_cost"] = cost;
 }
-BENCHMARK(BM_WindowOptimize)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, native, "native")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, ceres, "ceres")->Unit(benchmark::kMillisecond);
 
-void BM_WindowMarginalizeOldest(benchmark::State& state) {
+void BM_WindowMarginalizeOldest(benchmark::State& state, const char* solver) {
   const SyntheticWindow data(11);
   SlidingWindowOptions wo;
   wo.window_size = 10;
   wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest
+  wo.solver = solver;
+  steadyHeap();
   for (auto _ : state) {
     state.PauseTiming();
     auto w = data.make(wo);
@@ -106,7 +145,34 @@ void BM_WindowMarginalizeOldest(benchmark::State& state) {
     benchmark::DoNotOptimize(m);
   }
 }
-BENCHMARK(BM_WindowMarginalizeOldest)->Unit(benchmark::kMillisecond);
+// The first marginalization turns the gauge and bias priors into the first (rank-deficient,
+// eigendecomposition) prior; BM_WindowMarginalizeOldestWithPrior times the steady state: a
+// window that already carries a prior, whose reduced system has full rank (Cholesky path).
+void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, const char* solver) {
+  const SyntheticWindow data(12);
+  SlidingWindowOptions wo;
+  wo.window_size = 10;
+  wo.keyframe_parallax_px = 0.0;
+  wo.solver = solver;
+  steadyHeap();
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto w = data.make(wo, 11);
+    (void)w->optimize();
+    (void)w->marginalize();
+    data.add(*w, 11);
+    (void)w->optimize();
+    state.ResumeTiming();
+    auto m = w->marginalize();
+    state.counters["marginalized_oldest"] = m.ok() && *m ? 1 : 0;
+    benchmark::DoNotOptimize(m);
+  }
+}
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, native, "native")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, ceres, "ceres")->Unit(benchmark::kMillisecond);
+
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, native, "native")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, ceres, "ceres")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace msvio

@@ -207,8 +207,14 @@ estimator:
     triangulation_threshold_px: 10.0
     # trust-region strategy (one of {dogleg, lm})
     trust_region: "dogleg"
+    # native (structure-exploiting, fast) or ceres (reference) (one of {native, ceres})
+    solver: "native"
     # [-] solver iterations (in [1, 1000])
     max_iterations: 8
+    # [-] relative cost change that ends a solve (> 0)
+    function_tolerance: 1e-06
+    # [-] relative step length that ends a solve (> 0)
+    parameter_tolerance: 1e-08
     # [s] solver time limit, 0 = none (deterministic) (>= 0)
     max_solver_time_s: 0.0
     # marginalize instead of discarding old keyframes

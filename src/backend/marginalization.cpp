@@ -206,10 +206,12 @@ Status MarginalizationBuilder::addResidualBlock(const ceres::CostFunction* cost,
     return Status::Errorf("MarginalizationBuilder: cost function has {} parameter blocks, {} given", sizes.size(),
                           blocks.size());
   }
+  if (blocks.size() > 16) return Status::Error("MarginalizationBuilder: more than 16 parameter blocks in one residual");
   Residual res;
-  const int nr = cost->num_residuals();
-  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J_amb(blocks.size());
-  std::vector<double*> jac_ptrs(blocks.size());
+  res.rows = cost->num_residuals();
+  res.num_blocks = static_cast<int>(blocks.size());
+  const int nr = res.rows;
+  size_t amb_total = 0, tan_total = 0;
   for (size_t k = 0; k < blocks.size(); ++k) {
     const int id = findBlock(blocks[k]);
     if (id < 0) return Status::Error("MarginalizationBuilder: residual uses an undeclared parameter block");
@@ -217,38 +219,86 @@ Status MarginalizationBuilder::addResidualBlock(const ceres::CostFunction* cost,
       return Status::Errorf("MarginalizationBuilder: block size {} does not match the cost function's {}",
                             blocks_[id].ambient_size, sizes[k]);
     }
-    res.block_ids.push_back(id);
-    J_amb[k].resize(nr, sizes[k]);
-    jac_ptrs[k] = J_amb[k].data();
+    res.ids[k] = id;
+    amb_total += static_cast<size_t>(sizes[k]);
+    tan_total += static_cast<size_t>(blocks_[id].tangent_size);
   }
-  res.r.resize(nr);
-  if (!cost->Evaluate(blocks.data(), res.r.data(), jac_ptrs.data())) {
+  // Ambient Jacobians go to scratch_ (reused), r and the tangent Jacobians to the residual's buffer.
+  scratch_.resize(amb_total * static_cast<size_t>(nr));
+  res.data.resize(static_cast<size_t>(nr) * (1 + tan_total));
+  double* r = res.data.data();
+  double* jac_ptrs[16];
+  size_t off = 0;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    jac_ptrs[k] = scratch_.data() + off;
+    off += static_cast<size_t>(sizes[k]) * static_cast<size_t>(nr);
+  }
+  if (!cost->Evaluate(blocks.data(), r, jac_ptrs)) {
     return Status::Error("MarginalizationBuilder: residual evaluation failed");
   }
+  Eigen::Map<Eigen::VectorXd> r_map(r, nr);
   double scale = 1.0;
   if (loss != nullptr) {
     double rho[3];
-    loss->Evaluate(res.r.squaredNorm(), rho);
+    loss->Evaluate(r_map.squaredNorm(), rho);
     scale = std::sqrt(std::max(rho[1], 0.0));
   }
-  res.r *= scale;
+  r_map *= scale;
+  double* J = r + nr;
   for (size_t k = 0; k < blocks.size(); ++k) {
-    const ParameterBlockInfo& info = blocks_[res.block_ids[k]];
-    Eigen::MatrixXd Jt;
+    const ParameterBlockInfo& info = blocks_[res.ids[k]];
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const Eigen::Map<const RowMajor> Ja(jac_ptrs[k], nr, info.ambient_size);
+    Eigen::Map<Eigen::MatrixXd> Jt(J, nr, info.tangent_size);
+    // Tangent Jacobian J_a · PlusJacobian (manifold.h).
     if (info.manifold == BlockManifold::kEuclidean) {
-      Jt = J_amb[k];
+      Jt = scale * Ja;
+    } else if (info.manifold == BlockManifold::kPose) {
+      const double* q = blocks[k] + 3;
+      const Eigen::Matrix<double, 4, 3> P = quaternionPlusJacobian(Eigen::Quaterniond(q[3], q[0], q[1], q[2]));
+      Jt.leftCols(3) = scale * Ja.leftCols(3);
+      Jt.rightCols(3).noalias() = scale * (Ja.rightCols(4) * P);
     } else {
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> P(info.ambient_size, info.tangent_size);
-      if (info.manifold == BlockManifold::kPose) {
-        PoseManifold().PlusJacobian(blocks[k], P.data());
-      } else {
-        QuaternionManifold().PlusJacobian(blocks[k], P.data());
-      }
-      Jt = J_amb[k] * P;
+      const double* q = blocks[k];
+      const Eigen::Matrix<double, 4, 3> P = quaternionPlusJacobian(Eigen::Quaterniond(q[3], q[0], q[1], q[2]));
+      Jt.noalias() = scale * (Ja * P);
     }
-    res.J.push_back(scale * Jt);
+    J += static_cast<ptrdiff_t>(nr) * info.tangent_size;
   }
   residuals_.push_back(std::move(res));
+  return Status::Ok();
+}
+
+Status MarginalizationBuilder::addPrior(const MarginalizationPrior& prior) {
+  DenseTerm term;
+  const int n = prior.tangentDim();
+  Eigen::VectorXd dx(n);
+  std::vector<int> col(prior.blocks.size());
+  std::vector<Eigen::Matrix3d> D(prior.blocks.size(), Eigen::Matrix3d::Identity());  // rotation part of ⊟'s Jacobian
+  int off = 0;
+  for (size_t k = 0; k < prior.blocks.size(); ++k) {
+    const ParameterBlockInfo& b = prior.blocks[k];
+    const int id = findBlock(b.address);
+    if (id < 0) return Status::Error("MarginalizationBuilder::addPrior: prior block not declared");
+    term.block_ids.push_back(id);
+    col[k] = off;
+    Eigen::MatrixXd Dk;
+    blockMinus(b, b.address, prior.x0[k].data(), dx.data() + off, &Dk);
+    if (b.manifold != BlockManifold::kEuclidean) D[k] = Dk.bottomRightCorner<3, 3>();
+    off += b.tangent_size;
+  }
+  const Eigen::VectorXd r = prior.r0 + prior.J * dx;  // (3.202)
+  // The tangent Jacobian is J_p·blockdiag(D): H = Dᵀ(J_pᵀJ_p)D, b = Dᵀ J_pᵀ r.
+  term.H = prior.JtJ.rows() == n ? prior.JtJ : Eigen::MatrixXd(prior.J.transpose() * prior.J);
+  term.b = prior.J.transpose() * r;
+  for (size_t k = 0; k < prior.blocks.size(); ++k) {
+    if (prior.blocks[k].manifold == BlockManifold::kEuclidean) continue;
+    const int c = col[k] + (prior.blocks[k].manifold == BlockManifold::kPose ? 3 : 0);
+    term.H.middleCols(c, 3) = (term.H.middleCols(c, 3) * D[k]).eval();
+    term.H.middleRows(c, 3) = (D[k].transpose() * term.H.middleRows(c, 3)).eval();
+    term.b.segment<3>(c) = (D[k].transpose() * term.b.segment<3>(c)).eval();
+  }
+  dense_.push_back(std::move(term));
   return Status::Ok();
 }
 
@@ -262,14 +312,22 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
     is_marg[id] = 1;
   }
   std::vector<int> used(nb, 0);
-  for (const auto& res : residuals_) {
+  auto checkTouches = [&](const int* ids, size_t count) {
     bool touches = false;
-    for (int id : res.block_ids) {
-      used[id] = 1;
-      touches = touches || is_marg[id];
+    for (size_t i = 0; i < count; ++i) {
+      used[ids[i]] = 1;
+      touches = touches || is_marg[ids[i]];
     }
-    if (!touches) {
+    return touches;
+  };
+  for (const auto& res : residuals_) {
+    if (!checkTouches(res.ids.data(), static_cast<size_t>(res.num_blocks))) {
       return Status::Error("MarginalizationBuilder::marginalize: a residual touches no marginalized block (3.182)");
+    }
+  }
+  for (const auto& term : dense_) {
+    if (!checkTouches(term.block_ids.data(), term.block_ids.size())) {
+      return Status::Error("MarginalizationBuilder::marginalize: a prior touches no marginalized block (3.182)");
     }
   }
   // Column order: marginalized blocks first, then the kept ones, both in declaration order.
@@ -292,19 +350,47 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
   sys.H = Eigen::MatrixXd::Zero(n, n);
   sys.b = Eigen::VectorXd::Zero(n);
   for (const auto& res : residuals_) {
-    for (size_t a = 0; a < res.block_ids.size(); ++a) {
-      const int oa = offset[res.block_ids[a]];
-      const int ta = blocks_[res.block_ids[a]].tangent_size;
-      sys.b.segment(oa, ta).noalias() += res.J[a].transpose() * res.r;
-      for (size_t c = 0; c < res.block_ids.size(); ++c) {
-        const int oc = offset[res.block_ids[c]];
-        const int tc = blocks_[res.block_ids[c]].tangent_size;
-        sys.H.block(oa, oc, ta, tc).noalias() += res.J[a].transpose() * res.J[c];
+    const int nr = res.rows;
+    const double* r = res.data.data();
+    const Eigen::Map<const Eigen::VectorXd> r_map(r, nr);
+    const double* Ja = r + nr;
+    for (int a = 0; a < res.num_blocks; ++a) {
+      const int ida = res.ids[static_cast<size_t>(a)];
+      const int oa = offset[ida];
+      const int ta = blocks_[ida].tangent_size;
+      const Eigen::Map<const Eigen::MatrixXd> JA(Ja, nr, ta);
+      sys.b.segment(oa, ta).noalias() += JA.transpose() * r_map;
+      const double* Jc = r + nr;
+      for (int c = 0; c < res.num_blocks; ++c) {
+        const int idc = res.ids[static_cast<size_t>(c)];
+        const int tc = blocks_[idc].tangent_size;
+        const Eigen::Map<const Eigen::MatrixXd> JC(Jc, nr, tc);
+        // Small blocks: a coefficient-wise product avoids the GEMM dispatch.
+        sys.H.block(oa, offset[idc], ta, tc).noalias() += JA.transpose().lazyProduct(JC);
+        Jc += static_cast<ptrdiff_t>(nr) * tc;
       }
+      Ja += static_cast<ptrdiff_t>(nr) * ta;
+    }
+  }
+  for (const auto& term : dense_) {
+    int ca = 0;
+    for (size_t a = 0; a < term.block_ids.size(); ++a) {
+      const int ida = term.block_ids[a];
+      const int ta = blocks_[ida].tangent_size;
+      sys.b.segment(offset[ida], ta) += term.b.segment(ca, ta);
+      int cc = 0;
+      for (size_t c = 0; c < term.block_ids.size(); ++c) {
+        const int idc = term.block_ids[c];
+        const int tc = blocks_[idc].tangent_size;
+        sys.H.block(offset[ida], offset[idc], ta, tc) += term.H.block(ca, cc, ta, tc);
+        cc += tc;
+      }
+      ca += ta;
     }
   }
   const double eps = options.eigenvalue_threshold;
-  const LinearPrior lp = priorFromLinearSystem(schurComplement(sys, m, eps), eps);
+  LinearSystem reduced = schurComplement(sys, m, eps);
+  const LinearPrior lp = priorFromLinearSystem(reduced, eps);
   MarginalizationPrior prior;
   for (size_t k = num_marg_blocks; k < order.size(); ++k) {
     prior.blocks.push_back(blocks_[order[k]]);
@@ -312,6 +398,13 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
   }
   prior.J = lp.J;
   prior.r0 = lp.r0;
+  // J^T J: the reduced H itself when the whole spectrum was kept (any square root J of H has
+  // J^T J = H), else the thresholded V_k D_k V_k^T.
+  if (lp.rank == static_cast<int>(reduced.H.rows())) {
+    prior.JtJ = std::move(reduced.H);
+  } else {
+    prior.JtJ = lp.J.transpose() * lp.J;
+  }
   if (prior.blocks.empty() || lp.rank == 0) {
     return Status::Error("MarginalizationBuilder::marginalize: nothing left to constrain");
   }

@@ -1,6 +1,7 @@
 #include "msvio/backend/sliding_window.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -13,6 +14,7 @@
 #include "msvio/backend/factors/imu_factor.h"
 #include "msvio/backend/factors/reprojection_factor.h"
 #include "msvio/backend/manifold.h"
+#include "msvio/backend/window_solver.h"
 #include "msvio/core/so3.h"
 
 namespace msvio {
@@ -49,7 +51,10 @@ struct SlidingWindow::Trail {
 };
 
 struct SlidingWindow::Problem {
-  Problem() : problem(makeOptions()) {}
+  /// with_ceres = false: only the cost functions are kept here (the native solver refers to them).
+  explicit Problem(bool with_ceres) {
+    if (with_ceres) problem = std::make_unique<ceres::Problem>(makeOptions());
+  }
   static ceres::Problem::Options makeOptions() {
     ceres::Problem::Options o;
     o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -58,7 +63,8 @@ struct SlidingWindow::Problem {
   }
   PoseManifold pose_manifold;
   std::unique_ptr<ceres::LossFunction> reprojection_loss;  // shared by every reprojection residual
-  ceres::Problem problem;
+  std::unique_ptr<ceres::Problem> problem;                   // Ceres path only
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;   // native path: the cost functions
   // The inverse depths are solved in this contiguous copy, not in the trails: Ceres orders the
   // blocks of one ordering group by address, so blocks in heap nodes would make the elimination
   // order (and the last bits of the solution) depend on allocation history. Index i of
@@ -72,7 +78,7 @@ struct SlidingWindow::Problem {
     int anchor;
     int observer;
   };
-  std::vector<std::vector<DepthResidual>> depth_residuals;  // parallel to depth_values
+  std::vector<std::vector<DepthResidual>> depth_residuals;  // parallel to depth_values (Ceres path)
   std::vector<ceres::ResidualBlockId> state_residuals;      // IMU, priors, gauge: keyframe states only
   int num_reprojection = 0;
 };
@@ -249,20 +255,45 @@ std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
   return candidates;
 }
 
-void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior) {
-  ceres::Problem& problem = p.problem;
+Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior,
+                                  WindowSolver* native) {
   const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
+  const int num_kf = static_cast<int>(keyframes_.size());
   auto windowIndex = [this](const Keyframe* kf) {
     for (size_t k = 0; k < keyframes_.size(); ++k) {
       if (keyframes_[k].get() == kf) return static_cast<int>(k);
     }
     return -1;
   };
-  for (auto& kf : keyframes_) {
-    problem.AddParameterBlock(kf->pose, 7, &p.pose_manifold);
-    problem.AddParameterBlock(kf->sb, 9);
+  auto address = [this](const KeyframeBlock& b) {
+    Keyframe& kf = *keyframes_[static_cast<size_t>(b.keyframe)];
+    return b.pose ? kf.pose : kf.sb;
+  };
+  // A residual on keyframe blocks: into the native solver (p keeps the cost function) or Ceres.
+  auto addState = [&](std::unique_ptr<ceres::CostFunction> cost, const std::vector<KeyframeBlock>& blocks) {
+    if (native != nullptr) {
+      const Status s = native->addStateResidual(cost.get(), nullptr, blocks);
+      p.owned.push_back(std::move(cost));
+      return s;
+    }
+    std::vector<double*> ptrs;
+    for (const auto& b : blocks) ptrs.push_back(address(b));
+    p.state_residuals.push_back(p.problem->AddResidualBlock(cost.release(), nullptr, ptrs));
+    return Status::Ok();
+  };
+  if (native != nullptr) {
+    native->reset(num_kf);
+    for (int k = 0; k < num_kf; ++k) {
+      std::copy_n(keyframes_[k]->pose, 7, native->pose(k));
+      std::copy_n(keyframes_[k]->sb, 9, native->speedBias(k));
+    }
+  } else {
+    for (auto& kf : keyframes_) {
+      p.problem->AddParameterBlock(kf->pose, 7, &p.pose_manifold);
+      p.problem->AddParameterBlock(kf->sb, 9);
+    }
   }
-  for (size_t k = 1; k < keyframes_.size(); ++k) {
+  for (int k = 1; k < num_kf; ++k) {
     Keyframe& kj = *keyframes_[k];
     Keyframe& ki = *keyframes_[k - 1];
     if (!kj.imu_from_prev || kj.imu_from_prev->deltaT() > options_.max_imu_factor_dt_s) continue;
@@ -270,9 +301,11 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
                                           Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
     auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
     if (!factor.ok()) continue;
-    p.state_residuals.push_back(problem.AddResidualBlock(
-        withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}).release(), nullptr, ki.pose, ki.sb,
-        kj.pose, kj.sb));
+    if (Status s = addState(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}),
+                            {{k - 1, true}, {k - 1, false}, {k, true}, {k, false}});
+        !s.ok()) {
+      return s;
+    }
   }
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
   p.depth_values.clear();
@@ -283,49 +316,83 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
     const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
     Keyframe* anchor = t->observers.front();
     const Eigen::Vector2d& h = anchor->obs.at(key);
-    double* inv_depth = &p.depth_values.emplace_back(t->inv_depth);
     p.depth_trails.push_back(t);
-    problem.AddParameterBlock(inv_depth, 1);
-    p.depth_blocks.push_back(inv_depth);
-    auto& residuals = p.depth_residuals.emplace_back();
     const int anchor_index = windowIndex(anchor);
+    double* inv_depth = nullptr;
+    int depth_index = -1;
+    if (native != nullptr) {
+      depth_index = native->addDepth(t->inv_depth);
+    } else {
+      inv_depth = &p.depth_values.emplace_back(t->inv_depth);
+      p.problem->AddParameterBlock(inv_depth, 1);
+      p.depth_blocks.push_back(inv_depth);
+      p.depth_residuals.emplace_back();
+    }
     for (size_t j = 1; j < t->observers.size(); ++j) {
       auto cost = withFirstEstimates(
           std::make_unique<ReprojectionFactor>(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info),
           {anchor->pose, t->observers[j]->pose, nullptr});
-      const ceres::ResidualBlockId id = problem.AddResidualBlock(cost.release(), p.reprojection_loss.get(),
-                                                                 anchor->pose, t->observers[j]->pose, inv_depth);
-      residuals.push_back({id, anchor_index, windowIndex(t->observers[j])});
+      const int observer_index = windowIndex(t->observers[j]);
+      if (native != nullptr) {
+        if (Status s = native->addDepthResidual(cost.get(), p.reprojection_loss.get(), anchor_index, observer_index,
+                                                depth_index);
+            !s.ok()) {
+          return s;
+        }
+        p.owned.push_back(std::move(cost));
+      } else {
+        const ceres::ResidualBlockId id = p.problem->AddResidualBlock(cost.release(), p.reprojection_loss.get(),
+                                                                      anchor->pose, t->observers[j]->pose, inv_depth);
+        p.depth_residuals.back().push_back({id, anchor_index, observer_index});
+      }
       ++p.num_reprojection;
     }
   }
   for (const auto& prior : priors_) {
+    if (native != nullptr) {
+      std::vector<KeyframeBlock> blocks;
+      for (const auto& b : prior->blocks) {
+        KeyframeBlock kb{-1, true};
+        for (int k = 0; k < num_kf; ++k) {
+          if (b.address == keyframes_[k]->pose) kb = {k, true};
+          if (b.address == keyframes_[k]->sb) kb = {k, false};
+        }
+        if (kb.keyframe < 0) return Status::Error("SlidingWindow: a marginalization prior holds a block outside the window");
+        blocks.push_back(kb);
+      }
+      if (Status s = native->addPrior(prior, blocks); !s.ok()) return s;
+      continue;
+    }
     std::vector<double*> blocks;
     for (const auto& b : prior->blocks) blocks.push_back(const_cast<double*>(b.address));
-    p.state_residuals.push_back(problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks));
+    p.state_residuals.push_back(p.problem->AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks));
   }
   if (priors_.empty() && gauge_prior) {
     // Gauge prior on the first window pose at its value before this optimization (4.2.3).
     gauge_pose_ = keyframes_.front()->T_wb();
-    p.state_residuals.push_back(
-        problem.AddResidualBlock(new GaugePriorFactor(*gauge_pose_, options_.gauge), nullptr, keyframes_.front()->pose));
+    if (Status s = addState(std::make_unique<GaugePriorFactor>(*gauge_pose_, options_.gauge), {{0, true}}); !s.ok()) {
+      return s;
+    }
     if (options_.bias_prior.enabled()) {
-      p.state_residuals.push_back(problem.AddResidualBlock(
-          new BiasPriorFactor(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior), nullptr, keyframes_.front()->sb));
+      if (Status s = addState(std::make_unique<BiasPriorFactor>(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior),
+                              {{0, false}});
+          !s.ok()) {
+        return s;
+      }
     }
   }
+  return Status::Ok();
 }
 
-Result<WindowSolveSummary> SlidingWindow::optimize() {
-  if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
-  const std::vector<Trail*> trails = selectTrails();
-  Problem p;
-  buildProblem(p, trails, true);
-
+Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveSummary& out) {
+  Problem p(true);
+  if (Status s = buildProblem(p, trails, true, nullptr); !s.ok()) return s;
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
   so.trust_region_strategy_type = options_.trust_region == "lm" ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
   so.max_num_iterations = options_.max_iterations;
+  so.function_tolerance = options_.function_tolerance;
+  so.parameter_tolerance = options_.parameter_tolerance;
   if (options_.max_solver_time_s > 0) so.max_solver_time_in_seconds = options_.max_solver_time_s;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
@@ -340,11 +407,10 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   }
   so.linear_solver_ordering = ordering;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &p.problem, &summary);
+  ceres::Solve(so, p.problem.get(), &summary);
   if (!summary.IsSolutionUsable()) return Status::Error("SlidingWindow: solver failed: " + summary.message);
   for (size_t i = 0; i < p.depth_trails.size(); ++i) p.depth_trails[i]->inv_depth = p.depth_values[i];
 
-  WindowSolveSummary out;
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
@@ -352,9 +418,9 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   out.num_reprojection = p.num_reprojection;
   out.solve_time_s = summary.total_time_in_seconds;
 
-  // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed below:
+  // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed:
   // the Schur complement of the inverse depths, then the newest keyframe's 15 states last.
-  has_latest_cov_ = false;
+  const auto t_cov = std::chrono::steady_clock::now();
   if (auto S = reducedStateInformation(p); S.ok()) {
     auto cov = blockCovariance(*S, static_cast<int>(S->cols()) - 15, 15);
     if (cov.ok()) {
@@ -362,6 +428,52 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
       has_latest_cov_ = true;
     }
   }
+  out.covariance_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_cov).count();
+  return Status::Ok();
+}
+
+Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolveSummary& out) {
+  if (!native_) native_ = std::make_unique<WindowSolver>();
+  WindowSolver& solver = *native_;
+  Problem p(false);
+  if (Status s = buildProblem(p, trails, true, &solver); !s.ok()) return s;
+  WindowSolverOptions so;
+  so.dogleg = options_.trust_region != "lm";
+  so.max_iterations = options_.max_iterations;
+  so.function_tolerance = options_.function_tolerance;
+  so.parameter_tolerance = options_.parameter_tolerance;
+  so.max_time_s = options_.max_solver_time_s;
+  auto summary = solver.solve(so);
+  if (!summary.ok()) return Status::Error("SlidingWindow: solver failed: " + summary.status().message());
+  for (size_t k = 0; k < keyframes_.size(); ++k) {
+    std::copy_n(solver.pose(static_cast<int>(k)), 7, keyframes_[k]->pose);
+    std::copy_n(solver.speedBias(static_cast<int>(k)), 9, keyframes_[k]->sb);
+  }
+  for (size_t i = 0; i < p.depth_trails.size(); ++i) p.depth_trails[i]->inv_depth = solver.depth(static_cast<int>(i));
+  out.iterations = summary->iterations;
+  out.initial_cost = summary->initial_cost;
+  out.final_cost = summary->final_cost;
+  out.num_features = static_cast<int>(trails.size());
+  out.num_reprojection = p.num_reprojection;
+  // Latest-state covariance (4.1): the final linearization's reduced system (depths eliminated,
+  // undamped), the newest keyframe's 15 states last.
+  const auto t_cov = std::chrono::steady_clock::now();
+  Eigen::Matrix<double, 15, 15> cov;
+  if (solver.latestCovariance(options_.marginalization.eigenvalue_threshold, cov).ok()) {
+    last_hessian_latest_cov_ = cov;
+    has_latest_cov_ = true;
+  }
+  out.covariance_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_cov).count();
+  return Status::Ok();
+}
+
+Result<WindowSolveSummary> SlidingWindow::optimize() {
+  if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
+  const std::vector<Trail*> trails = selectTrails();
+  WindowSolveSummary out;
+  has_latest_cov_ = false;
+  const Status solved = options_.solver == "ceres" ? solveCeres(trails, out) : solveNative(trails, out);
+  if (!solved.ok()) return solved;
   // Reprojection RMS [px] without the robust loss; trails whose depth left the valid range lose
   // it; observations far off their trail are removed (the Cauchy loss bounds their influence on
   // this solve, removal keeps them out of triangulation, marginalization and later solves).
@@ -414,6 +526,7 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
 }
 
 Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
+  if (!p.problem) return Status::Error("SlidingWindow::hessian: no Ceres problem");
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = p.depth_blocks;
   for (const auto& kf : keyframes_) {
@@ -421,7 +534,7 @@ Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
     eo.parameter_blocks.push_back(kf->sb);
   }
   ceres::CRSMatrix crs;
-  if (!p.problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs)) {
+  if (!p.problem->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) {
     return Status::Error("SlidingWindow: Jacobian evaluation failed");
   }
   // H = JᵀJ from the sparse Jacobian (dense would cost O(rows · cols²)).
@@ -460,7 +573,7 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
   // solver): each inverse depth is 1-D and touches only the poses that observe it, so its
   // elimination is a rank-1 update of those poses' blocks — O(Σ observers²) instead of forming and
   // reducing the full sparse JᵀJ (bench: the full path was ~40 % of one window optimization).
-  const ceres::Problem& problem = p.problem;
+  const ceres::Problem& problem = *p.problem;
   const int num_kf = static_cast<int>(keyframes_.size());
   Eigen::MatrixXd S = Eigen::MatrixXd::Zero(15 * num_kf, 15 * num_kf);
   auto offsetOf = [this](const double* block) {
@@ -536,8 +649,8 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
 }
 
 Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {
-  Problem p;
-  buildProblem(p, selectTrails(), with_gauge_prior);
+  Problem p(true);
+  if (Status s = buildProblem(p, selectTrails(), with_gauge_prior, nullptr); !s.ok()) return s;
   auto H = hessian(p);
   if (!H.ok()) return H.status();
   WindowInformation out;
@@ -612,13 +725,8 @@ Status SlidingWindow::marginalizeOldest() {
         untouched.push_back(prior);
         continue;
       }
-      std::vector<const double*> blocks;
-      for (const auto& b : prior->blocks) {
-        builder.addParameterBlock(b);
-        blocks.push_back(b.address);
-      }
-      MarginalizationFactor f(prior);
-      if (Status s = builder.addResidualBlock(&f, nullptr, blocks); !s.ok()) return s;
+      for (const auto& b : prior->blocks) builder.addParameterBlock(b);
+      if (Status s = builder.addPrior(*prior); !s.ok()) return s;
     }
     if (priors_.empty() && gauge_pose_) {
       // The first marginalization carries the gauge prior into the marginalization prior
@@ -695,14 +803,12 @@ Status SlidingWindow::dropSecondNewest() {
     for (const auto& b : prior->blocks) touches = touches || b.address == drop->pose || b.address == drop->sb;
     if (!touches) continue;
     MarginalizationBuilder builder;
-    std::vector<const double*> blocks, marginalized;
+    std::vector<const double*> marginalized;
     for (const auto& b : prior->blocks) {
       builder.addParameterBlock(b);
-      blocks.push_back(b.address);
       if (b.address == drop->pose || b.address == drop->sb) marginalized.push_back(b.address);
     }
-    MarginalizationFactor f(prior);
-    if (Status s = builder.addResidualBlock(&f, nullptr, blocks); !s.ok()) return s;
+    if (Status s = builder.addPrior(*prior); !s.ok()) return s;
     auto reduced = builder.marginalize(marginalized, options_.marginalization);
     if (!reduced.ok()) return reduced.status();
     prior = std::make_shared<const MarginalizationPrior>(std::move(*reduced));

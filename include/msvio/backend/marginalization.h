@@ -14,6 +14,7 @@
 ///     (3.202, 3.209), evaluated by MarginalizationFactor.
 /// All matrices are dense; the systems involved are a few hundred tangent dimensions at most.
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -84,6 +85,9 @@ struct MarginalizationPrior {
   std::vector<Eigen::VectorXd> x0;          ///< linearization points x̂ (ambient), one per block
   Eigen::MatrixXd J;                        ///< rank × Σ tangent sizes
   Eigen::VectorXd r0;                       ///< rank
+  /// J^T J (Σ tangent sizes, square), cached for solvers that form normal equations
+  /// (WindowSolver); empty when not computed (then a user forms it from J).
+  Eigen::MatrixXd JtJ;
   int tangentDim() const { return static_cast<int>(J.cols()); }
 };
 
@@ -115,20 +119,39 @@ class MarginalizationBuilder {
   Status addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
                           const std::vector<const double*>& blocks);
 
+  /// Adds a marginalization prior (3.202) over its blocks (all declared before), evaluated at
+  /// their current values. Same result as addResidualBlock(MarginalizationFactor(prior), ...) but
+  /// enters as the quadratic form Dᵀ(J_pᵀJ_p)D, Dᵀ J_pᵀ r (D: ⊟ Jacobian, 3.209) — O(n²) with the
+  /// prior's cached JtJ instead of a rank × n² product.
+  Status addPrior(const MarginalizationPrior& prior);
+
   /// Marginalizes `marginalized`; every residual added must touch at least one of them (3.182).
   Result<MarginalizationPrior> marginalize(const std::vector<const double*>& marginalized,
                                            const MarginalizationOptions& options) const;
 
  private:
+  // One residual block: its blocks, and in one buffer r (rows) followed by the tangent Jacobians
+  // (rows × tangent size, column-major, one after the other). One small allocation per residual:
+  // small blocks come from the heap arena, while one large growing buffer would be fresh mmap'd
+  // pages each time (first-touch page faults cost more than the arithmetic here).
   struct Residual {
+    int rows = 0;
+    int num_blocks = 0;
+    std::array<int, 16> ids{};
+    std::vector<double> data;
+  };
+  // A quadratic term ½δᵀHδ + bᵀδ over some blocks (a prior), in block order.
+  struct DenseTerm {
     std::vector<int> block_ids;
-    Eigen::VectorXd r;
-    std::vector<Eigen::MatrixXd> J;  // tangent Jacobians, one per block
+    Eigen::MatrixXd H;
+    Eigen::VectorXd b;
   };
   int findBlock(const double* address) const;
   std::vector<ParameterBlockInfo> blocks_;
   std::vector<Eigen::VectorXd> values_;  // values at addResidualBlock time (linearization points)
   std::vector<Residual> residuals_;
+  std::vector<double> scratch_;  // ambient Jacobians of the residual being added
+  std::vector<DenseTerm> dense_;
 };
 
 }  // namespace msvio

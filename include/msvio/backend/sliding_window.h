@@ -5,8 +5,10 @@
 /// perturbation) and a speed/bias block [v, b_a, b_ω] (9); per feature trail one inverse depth in
 /// the camera of its first (anchor) keyframe. Cost (3.168)-(3.173):
 ///   marginalization prior + Σ IMU factors + Σ Cauchy(reprojection factors) [+ gauge prior, 4.2]
-/// solved by Ceres' trust-region method (dogleg by default, C.2) with the Schur-complement
-/// linear solver (C.3), inverse depths eliminated first.
+/// solved by a trust-region method (dogleg by default, C.2) with the inverse depths eliminated
+/// first (Schur complement, C.3): by default the native WindowSolver (window_solver.h), which
+/// exploits the window's structure; `solver: ceres` runs Ceres' DENSE_SCHUR solver instead (the
+/// reference; both minimize the same cost with the same factors).
 /// After each optimization one keyframe leaves the window (two-way marginalization, 3.6.3):
 ///  - the oldest, when the two newest keyframes have enough parallax: its pose, speed/bias and the
 ///    inverse depths anchored in it are marginalized into the prior (3.6.4); trails that continue
@@ -53,7 +55,17 @@ struct SlidingWindowOptions {
   /// threshold because the poses it uses are not yet optimized (IMU-propagated guesses).
   double triangulation_threshold_px = 10.0;
   std::string trust_region = "dogleg";  ///< "dogleg" (C.2) or "lm"
+  /// "native": WindowSolver (window_solver.h), a trust-region solver written for this problem's
+  /// structure (same factors, same cost; docs/backend.md, "Solver"); "ceres": Ceres' DENSE_SCHUR
+  /// trust-region solver (the reference). Both honour trust_region and max_iterations.
+  std::string solver = "native";
   int max_iterations = 8;            ///< solver iterations per optimization [-]
+  /// A solve stops when the cost changes by less than this fraction in one step [-] (Ceres'
+  /// function_tolerance; both solvers).
+  double function_tolerance = 1e-6;
+  /// ... or when a step is shorter than this times |x| (all parameters, ambient) [-] (Ceres'
+  /// parameter_tolerance; both solvers).
+  double parameter_tolerance = 1e-8;
   /// Solver time limit [s]; 0 = none. A limit makes results depend on machine load, so offline
   /// (deterministic) runs keep 0.
   double max_solver_time_s = 0.0;
@@ -90,7 +102,13 @@ struct SlidingWindowOptions {
     v("triangulation_threshold_px", triangulation_threshold_px,
       "[px] reprojection error that excludes an observation from triangulation", Constraint::positive());
     v("trust_region", trust_region, "trust-region strategy", Constraint::oneOf({"dogleg", "lm"}));
+    v("solver", solver, "native (structure-exploiting, fast) or ceres (reference)",
+      Constraint::oneOf({"native", "ceres"}));
     v("max_iterations", max_iterations, "[-] solver iterations", Constraint::range(1, 1000));
+    v("function_tolerance", function_tolerance, "[-] relative cost change that ends a solve",
+      Constraint::positive());
+    v("parameter_tolerance", parameter_tolerance, "[-] relative step length that ends a solve",
+      Constraint::positive());
     v("max_solver_time_s", max_solver_time_s, "[s] solver time limit, 0 = none (deterministic)",
       Constraint::nonNegative());
     v("use_marginalization", use_marginalization, "marginalize instead of discarding old keyframes");
@@ -125,6 +143,7 @@ struct WindowSolveSummary {
   double reprojection_rms_px = 0.0;  ///< RMS of the inlier reprojection residuals [px]
   int num_outliers = 0;          ///< trails that lost observations (or were removed) as outliers
   double solve_time_s = 0.0;     ///< Ceres-reported time (diagnostic only)
+  double covariance_time_s = 0.0;  ///< latest-state covariance (4.1), wall clock (diagnostic only)
   double marginalization_time_s = 0.0;
   bool marginalized_oldest = false;
 };
@@ -136,6 +155,8 @@ struct WindowInformation {
   Eigen::MatrixXd H;
   int num_depths = 0;
 };
+
+class WindowSolver;
 
 class SlidingWindow {
  public:
@@ -195,7 +216,10 @@ class SlidingWindow {
   Status marginalizeOldest();
   Status dropSecondNewest();
   std::vector<Trail*> selectTrails();
-  void buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior);
+  /// Builds the window's problem into p's Ceres problem, or into `native` when given.
+  Status buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior, WindowSolver* native);
+  Status solveCeres(const std::vector<Trail*>& trails, WindowSolveSummary& out);
+  Status solveNative(const std::vector<Trail*>& trails, WindowSolveSummary& out);
   Result<Eigen::MatrixXd> hessian(Problem& p) const;
   Result<Eigen::MatrixXd> reducedStateInformation(Problem& p) const;
   std::unique_ptr<ceres::CostFunction> withFirstEstimates(std::unique_ptr<ceres::CostFunction> cost,
@@ -213,6 +237,7 @@ class SlidingWindow {
   std::optional<Pose> gauge_pose_;
   Eigen::Vector3d bias_prior_acc_ = Eigen::Vector3d::Zero();   ///< centre of the bias prior
   Eigen::Vector3d bias_prior_gyro_ = Eigen::Vector3d::Zero();
+  std::unique_ptr<WindowSolver> native_;  ///< kept between optimizations (buffers reused)
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
 };

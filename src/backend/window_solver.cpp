@@ -1,0 +1,756 @@
+#include "msvio/backend/window_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "msvio/core/so3.h"
+
+namespace msvio {
+
+namespace {
+
+// Dogleg regularization of the Gauss–Newton solve (relative to the scaled diagonal), as in Ceres.
+constexpr double kMinMu = 1e-8;
+constexpr double kMaxMu = 1.0;
+constexpr double kMuIncrease = 10.0;
+constexpr int kMaxConsecutiveInvalidSteps = 5;
+
+// ceres::Corrector (Triggs et al., "Bundle adjustment — a modern synthesis", 2000): with s = |r|²
+// and ρ = [ρ(s), ρ′(s), ρ″(s)], J ← √ρ′ (I − α/s r rᵀ) J and r ← √ρ′/(1 − α) r, where
+// α = 1 − √(1 + 2sρ″/ρ′) when ρ″ > 0, else α = 0 (then r and J are only scaled by √ρ′; this is the
+// case of the Cauchy loss everywhere). Returns ½ρ(s). `jac[b]` is rows × cols[b], column-major.
+double applyLoss(const ceres::LossFunction* loss, double* r, int rows, double* const* jac, const int* cols,
+                 int num_blocks) {
+  double s = 0.0;
+  for (int i = 0; i < rows; ++i) s += r[i] * r[i];
+  if (loss == nullptr) return 0.5 * s;
+  double rho[3];
+  loss->Evaluate(s, rho);
+  const double sqrt_rho1 = std::sqrt(std::max(rho[1], 0.0));
+  double residual_scaling = sqrt_rho1, alpha_sq_norm = 0.0;
+  if (s > 0.0 && rho[2] > 0.0 && rho[1] > 0.0) {
+    const double D = 1.0 + 2.0 * s * rho[2] / rho[1];
+    const double alpha = 1.0 - std::sqrt(D);
+    residual_scaling = sqrt_rho1 / (1.0 - alpha);
+    alpha_sq_norm = alpha / s;
+  }
+  if (jac != nullptr) {
+    for (int b = 0; b < num_blocks; ++b) {
+      for (int c = 0; c < cols[b]; ++c) {
+        double* col = jac[b] + static_cast<ptrdiff_t>(c) * rows;
+        double dot = 0.0;
+        if (alpha_sq_norm != 0.0) {
+          for (int i = 0; i < rows; ++i) dot += r[i] * col[i];
+        }
+        for (int i = 0; i < rows; ++i) col[i] = sqrt_rho1 * (col[i] - alpha_sq_norm * r[i] * dot);
+      }
+    }
+  }
+  for (int i = 0; i < rows; ++i) r[i] *= residual_scaling;
+  return 0.5 * rho[0];
+}
+
+using RowMajorMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+using ColMap = Eigen::Map<Eigen::MatrixXd>;
+using ConstColMap = Eigen::Map<const Eigen::MatrixXd>;
+
+void copyLowerToUpper(Eigen::MatrixXd& A) {
+  for (Eigen::Index c = 1; c < A.cols(); ++c) {
+    for (Eigen::Index r = 0; r < c; ++r) A(r, c) = A(c, r);
+  }
+}
+
+int tangentSize(const KeyframeBlock& b) { return b.pose ? 6 : 9; }
+int reducedOffset(const KeyframeBlock& b) { return 15 * b.keyframe + (b.pose ? 0 : 6); }
+
+}  // namespace
+
+WindowSolver::WindowSolver() = default;
+WindowSolver::~WindowSolver() = default;
+
+void WindowSolver::reset(int num_keyframes) {
+  num_kf_ = std::max(num_keyframes, 0);
+  x_.assign(static_cast<size_t>(kStride * num_kf_), 0.0);
+  for (int k = 0; k < num_kf_; ++k) pose(k)[6] = 1.0;
+  depths_.clear();
+  depth_res_.clear();
+  state_res_.clear();
+  priors_.clear();
+  linearized_ = false;
+}
+
+int WindowSolver::addDepth(double value) {
+  depths_.push_back(value);
+  return static_cast<int>(depths_.size()) - 1;
+}
+
+Status WindowSolver::addDepthResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss, int anchor,
+                                      int observer, int depth) {
+  const auto& sizes = cost->parameter_block_sizes();
+  if (cost->num_residuals() != 2 || sizes.size() != 3 || sizes[0] != 7 || sizes[1] != 7 || sizes[2] != 1) {
+    return Status::Error("WindowSolver::addDepthResidual: expected 2 residuals over blocks (7, 7, 1)");
+  }
+  if (anchor < 0 || anchor >= num_kf_ || observer < 0 || observer >= num_kf_ || depth < 0 || depth >= numDepths()) {
+    return Status::Error("WindowSolver::addDepthResidual: keyframe or depth index out of range");
+  }
+  depth_res_.push_back({cost, loss, anchor, observer, depth});
+  return Status::Ok();
+}
+
+Status WindowSolver::addStateResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                                      const std::vector<KeyframeBlock>& blocks) {
+  const auto& sizes = cost->parameter_block_sizes();
+  if (cost->num_residuals() > 32) return Status::Error("WindowSolver::addStateResidual: more than 32 residuals");
+  if (blocks.empty() || blocks.size() > static_cast<size_t>(kMaxStateBlocks) || sizes.size() != blocks.size()) {
+    return Status::Errorf("WindowSolver::addStateResidual: {} blocks given for {} (at most {})", blocks.size(),
+                          sizes.size(), kMaxStateBlocks);
+  }
+  StateResidual res{cost, loss, static_cast<int>(blocks.size()), {}, cost->num_residuals(), 0, 0};
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    if (blocks[i].keyframe < 0 || blocks[i].keyframe >= num_kf_ || sizes[i] != (blocks[i].pose ? 7 : 9)) {
+      return Status::Error("WindowSolver::addStateResidual: block out of range or of the wrong size");
+    }
+    res.blocks[i] = blocks[i];
+    res.cols += tangentSize(blocks[i]);
+  }
+  res.offset = state_res_.empty()
+                   ? 0
+                   : state_res_.back().offset +
+                         static_cast<size_t>(state_res_.back().rows) * static_cast<size_t>(state_res_.back().cols + 1);
+  state_res_.push_back(res);
+  return Status::Ok();
+}
+
+Status WindowSolver::addPrior(std::shared_ptr<const MarginalizationPrior> prior,
+                              const std::vector<KeyframeBlock>& blocks) {
+  if (!prior || blocks.size() != prior->blocks.size()) {
+    return Status::Error("WindowSolver::addPrior: one keyframe block per prior block needed");
+  }
+  PriorTerm t;
+  int col = 0;
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    const ParameterBlockInfo& info = prior->blocks[i];
+    const bool ok = blocks[i].keyframe >= 0 && blocks[i].keyframe < num_kf_ &&
+                    (blocks[i].pose ? info.manifold == BlockManifold::kPose
+                                    : info.manifold == BlockManifold::kEuclidean && info.tangent_size == 9);
+    if (!ok) return Status::Error("WindowSolver::addPrior: prior block does not match its keyframe block");
+    t.col.push_back(col);
+    t.reduced.push_back(reducedOffset(blocks[i]));
+    col += info.tangent_size;
+  }
+  if (col != prior->tangentDim()) return Status::Error("WindowSolver::addPrior: prior size mismatch");
+  if (prior->JtJ.rows() != col) {
+    t.JtJ = Eigen::MatrixXd::Zero(col, col);
+    t.JtJ.selfadjointView<Eigen::Lower>().rankUpdate(prior->J.transpose());
+    copyLowerToUpper(t.JtJ);
+  }
+  t.blocks = blocks;
+  if (priors_.empty()) {
+    t.r_offset = t.dx_offset = t.rot_offset = 0;
+  } else {
+    const PriorTerm& b = priors_.back();
+    t.r_offset = b.r_offset + static_cast<size_t>(b.prior->r0.size());
+    t.dx_offset = b.dx_offset + static_cast<size_t>(b.prior->tangentDim());
+    t.rot_offset = b.rot_offset + static_cast<size_t>(std::count_if(b.blocks.begin(), b.blocks.end(),
+                                                                     [](const KeyframeBlock& k) { return k.pose; }));
+  }
+  t.prior = std::move(prior);
+  priors_.push_back(std::move(t));
+  return Status::Ok();
+}
+
+void WindowSolver::prepare() {
+  const int M = numDepths();
+  // Residuals of each depth in insertion order (counting sort), and the distinct keyframes they touch.
+  res_begin_.assign(static_cast<size_t>(M) + 1, 0);
+  for (const auto& r : depth_res_) ++res_begin_[static_cast<size_t>(r.depth) + 1];
+  for (int i = 0; i < M; ++i) res_begin_[i + 1] += res_begin_[i];
+  res_index_.resize(depth_res_.size());
+  {
+    std::vector<int>& fill = scratch_int_;
+    fill.assign(res_begin_.begin(), res_begin_.end() - 1);
+    for (size_t k = 0; k < depth_res_.size(); ++k) res_index_[fill[depth_res_[k].depth]++] = static_cast<int>(k);
+  }
+  touch_begin_.assign(static_cast<size_t>(M) + 1, 0);
+  touch_kf_.clear();
+  res_touch_.resize(2 * depth_res_.size());
+  for (int i = 0; i < M; ++i) {
+    touch_begin_[i] = static_cast<int>(touch_kf_.size());
+    for (int j = res_begin_[i]; j < res_begin_[i + 1]; ++j) {
+      const DepthResidual& r = depth_res_[res_index_[j]];
+      for (int side = 0; side < 2; ++side) {
+        const int kf = side == 0 ? r.anchor : r.observer;
+        int t = touch_begin_[i];
+        while (t < static_cast<int>(touch_kf_.size()) && touch_kf_[t] != kf) ++t;
+        if (t == static_cast<int>(touch_kf_.size())) touch_kf_.push_back(kf);
+        res_touch_[2 * static_cast<size_t>(res_index_[j]) + side] = t;
+      }
+    }
+  }
+  touch_begin_[M] = static_cast<int>(touch_kf_.size());
+  u_.resize(touch_kf_.size());
+
+  size_t state_size = 0, max_amb = 0;
+  for (const auto& r : state_res_) {
+    state_size = r.offset + static_cast<size_t>(r.rows) * static_cast<size_t>(r.cols + 1);
+    size_t amb = 0;
+    for (int b = 0; b < r.num_blocks; ++b) amb += r.blocks[b].pose ? 7 : 9;
+    max_amb = std::max(max_amb, amb * static_cast<size_t>(r.rows));
+  }
+  size_t prior_r = 0, prior_dx = 0, prior_rot = 0, max_np = 0;
+  for (const auto& p : priors_) {
+    prior_r = p.r_offset + static_cast<size_t>(p.prior->r0.size());
+    prior_dx = p.dx_offset + static_cast<size_t>(p.prior->tangentDim());
+    prior_rot = p.rot_offset + static_cast<size_t>(std::count_if(p.blocks.begin(), p.blocks.end(),
+                                                                 [](const KeyframeBlock& k) { return k.pose; }));
+    max_np = std::max(max_np, static_cast<size_t>(p.prior->tangentDim()));
+  }
+  for (Evaluation* e : {&cur_, &cand_}) {
+    e->depth.resize(depth_res_.size());
+    e->state.resize(state_size);
+    e->prior_r.resize(prior_r);
+    e->prior_dx.resize(prior_dx);
+    e->prior_D.resize(prior_rot);
+  }
+  amb_scratch_.resize(std::max<size_t>(max_amb, 1));
+  prior_M_.resize(max_np * max_np);
+  prior_v_.resize(max_np);
+  prior_w_.resize(std::max(max_np, prior_r));
+  const int n = 15 * num_kf_;
+  Hpp_.resize(n, n);
+  gp_.resize(n);
+  hd_.resize(M);
+  gd_.resize(M);
+  plus_jac_.resize(static_cast<size_t>(num_kf_));
+  x_new_.resize(x_.size());
+  depths_new_.resize(depths_.size());
+}
+
+bool WindowSolver::evaluate(const double* x, const double* d, bool jacobians, Evaluation& e) {
+  double cost = 0.0;
+  if (jacobians) {
+    for (int k = 0; k < num_kf_; ++k) {
+      const double* q = x + kStride * k + 3;
+      plus_jac_[k] = quaternionPlusJacobian(Eigen::Quaterniond(q[3], q[0], q[1], q[2]));
+    }
+  }
+  // Inverse-depth residuals (pose_a, pose_o, ρ).
+  for (size_t i = 0; i < depth_res_.size(); ++i) {
+    const DepthResidual& res = depth_res_[i];
+    DepthEval& ev = e.depth[i];
+    const double* params[3] = {x + kStride * res.anchor, x + kStride * res.observer, d + res.depth};
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja, Jo;
+    double* jac[3] = {Ja.data(), Jo.data(), ev.jd.data()};
+    if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
+    if (jacobians) {
+      ev.Ja.leftCols<3>() = Ja.leftCols<3>();
+      ev.Ja.rightCols<3>().noalias() = Ja.rightCols<4>() * plus_jac_[res.anchor];
+      ev.Jo.leftCols<3>() = Jo.leftCols<3>();
+      ev.Jo.rightCols<3>().noalias() = Jo.rightCols<4>() * plus_jac_[res.observer];
+      double* tj[3] = {ev.Ja.data(), ev.Jo.data(), ev.jd.data()};
+      static constexpr int kCols[3] = {6, 6, 1};
+      cost += applyLoss(res.loss, ev.r.data(), 2, tj, kCols, 3);
+    } else {
+      cost += applyLoss(res.loss, ev.r.data(), 2, nullptr, nullptr, 0);
+    }
+  }
+  // Residuals on keyframe blocks.
+  for (const StateResidual& res : state_res_) {
+    const double* params[kMaxStateBlocks];
+    double* amb[kMaxStateBlocks];
+    double* tan[kMaxStateBlocks];
+    int cols[kMaxStateBlocks];
+    double* r = e.state.data() + res.offset;
+    double* J = r + res.rows;
+    size_t amb_off = 0;
+    int col = 0;
+    for (int b = 0; b < res.num_blocks; ++b) {
+      const KeyframeBlock& kb = res.blocks[b];
+      params[b] = x + kStride * kb.keyframe + (kb.pose ? 0 : 7);
+      amb[b] = amb_scratch_.data() + amb_off;
+      amb_off += static_cast<size_t>(res.rows) * (kb.pose ? 7 : 9);
+      cols[b] = tangentSize(kb);
+      tan[b] = J + static_cast<ptrdiff_t>(col) * res.rows;
+      col += cols[b];
+    }
+    if (!res.cost->Evaluate(params, r, jacobians ? amb : nullptr)) return false;
+    if (jacobians) {
+      for (int b = 0; b < res.num_blocks; ++b) {
+        const KeyframeBlock& kb = res.blocks[b];
+        const RowMajorMap A(amb[b], res.rows, kb.pose ? 7 : 9);
+        ColMap T(tan[b], res.rows, cols[b]);
+        if (kb.pose) {
+          T.leftCols(3) = A.leftCols(3);
+          T.rightCols(3).noalias() = A.rightCols(4) * plus_jac_[kb.keyframe];
+        } else {
+          T = A;
+        }
+      }
+      cost += applyLoss(res.loss, r, res.rows, tan, cols, res.num_blocks);
+    } else {
+      cost += applyLoss(res.loss, r, res.rows, nullptr, nullptr, 0);
+    }
+  }
+  // Marginalization priors r = r0 + J_p (x ⊟ x̂) (3.202, exact Log as in MarginalizationFactor).
+  for (const PriorTerm& t : priors_) {
+    const MarginalizationPrior& p = *t.prior;
+    double* dx = e.prior_dx.data() + t.dx_offset;
+    size_t rot = t.rot_offset;
+    for (size_t b = 0; b < t.blocks.size(); ++b) {
+      const KeyframeBlock& kb = t.blocks[b];
+      const double* xb = x + kStride * kb.keyframe + (kb.pose ? 0 : 7);
+      const double* x0 = p.x0[b].data();
+      double* o = dx + t.col[b];
+      if (kb.pose) {
+        for (int i = 0; i < 3; ++i) o[i] = xb[i] - x0[i];
+        const Eigen::Quaterniond err = Eigen::Map<const Eigen::Quaterniond>(x0 + 3).normalized().conjugate() *
+                                       Eigen::Map<const Eigen::Quaterniond>(xb + 3).normalized();
+        const Eigen::Vector3d th = logQuat(err);
+        Eigen::Map<Eigen::Vector3d>(o + 3) = th;
+        if (jacobians) e.prior_D[rot] = rightJacobianInverse(th);
+        ++rot;
+      } else {
+        for (int i = 0; i < 9; ++i) o[i] = xb[i] - x0[i];
+      }
+    }
+    Eigen::Map<Eigen::VectorXd> r(e.prior_r.data() + t.r_offset, p.r0.size());
+    r = p.r0;
+    r.noalias() += p.J * Eigen::Map<const Eigen::VectorXd>(dx, p.tangentDim());
+    cost += 0.5 * r.squaredNorm();
+  }
+  if (!std::isfinite(cost)) return false;
+  e.cost = cost;
+  return true;
+}
+
+void WindowSolver::linearize() {
+  Hpp_.setZero();
+  gp_.setZero();
+  hd_.setZero();
+  gd_.setZero();
+  for (auto& u : u_) u.setZero();
+  // Only the lower triangle of Hpp_ is kept (diagonal blocks in full).
+  const int M = numDepths();
+  for (int i = 0; i < M; ++i) {
+    for (int j = res_begin_[i]; j < res_begin_[i + 1]; ++j) {
+      const int ri = res_index_[j];
+      const DepthResidual& res = depth_res_[ri];
+      const DepthEval& ev = cur_.depth[ri];
+      const int a = 15 * res.anchor, o = 15 * res.observer;
+      Hpp_.block<6, 6>(a, a).noalias() += ev.Ja.transpose() * ev.Ja;
+      Hpp_.block<6, 6>(o, o).noalias() += ev.Jo.transpose() * ev.Jo;
+      if (a > o) {
+        Hpp_.block<6, 6>(a, o).noalias() += ev.Ja.transpose() * ev.Jo;
+      } else if (o > a) {
+        Hpp_.block<6, 6>(o, a).noalias() += ev.Jo.transpose() * ev.Ja;
+      } else {
+        const Eigen::Matrix<double, 6, 6> C = ev.Ja.transpose() * ev.Jo;
+        Hpp_.block<6, 6>(a, a) += C + C.transpose();
+      }
+      gp_.segment<6>(a).noalias() += ev.Ja.transpose() * ev.r;
+      gp_.segment<6>(o).noalias() += ev.Jo.transpose() * ev.r;
+      hd_[i] += ev.jd.squaredNorm();
+      gd_[i] += ev.jd.dot(ev.r);
+      u_[res_touch_[2 * static_cast<size_t>(ri)]].noalias() += ev.Ja.transpose() * ev.jd;
+      u_[res_touch_[2 * static_cast<size_t>(ri) + 1]].noalias() += ev.Jo.transpose() * ev.jd;
+    }
+  }
+  for (const StateResidual& res : state_res_) {
+    const double* r = cur_.state.data() + res.offset;
+    const double* J = r + res.rows;
+    int col1 = 0;
+    for (int b1 = 0; b1 < res.num_blocks; ++b1) {
+      const int t1 = tangentSize(res.blocks[b1]), o1 = reducedOffset(res.blocks[b1]);
+      const ConstColMap J1(J + static_cast<ptrdiff_t>(col1) * res.rows, res.rows, t1);
+      gp_.segment(o1, t1).noalias() += J1.transpose() * Eigen::Map<const Eigen::VectorXd>(r, res.rows);
+      int col2 = 0;
+      for (int b2 = 0; b2 < res.num_blocks; ++b2) {
+        const int t2 = tangentSize(res.blocks[b2]), o2 = reducedOffset(res.blocks[b2]);
+        if (o1 >= o2) {
+          const ConstColMap J2(J + static_cast<ptrdiff_t>(col2) * res.rows, res.rows, t2);
+          Hpp_.block(o1, o2, t1, t2).noalias() += J1.transpose().lazyProduct(J2);  // small: no GEMM dispatch
+        }
+        col2 += t2;
+      }
+      col1 += t1;
+    }
+  }
+  // Priors: tangent Jacobian J_p·D with D = blockdiag(I, J_r⁻¹(θ)) per pose block, so
+  // H += Dᵀ(J_pᵀJ_p)D and g += Dᵀ J_pᵀ r — O(n²) instead of a rank × n² product.
+  for (const PriorTerm& t : priors_) {
+    const MarginalizationPrior& p = *t.prior;
+    const int np = p.tangentDim();
+    ColMap A(prior_M_.data(), np, np);
+    A = t.information();
+    Eigen::Map<Eigen::VectorXd> g(prior_v_.data(), np);
+    g.noalias() = p.J.transpose() * Eigen::Map<const Eigen::VectorXd>(cur_.prior_r.data() + t.r_offset, p.r0.size());
+    size_t rot = t.rot_offset;
+    for (size_t b = 0; b < t.blocks.size(); ++b) {
+      if (!t.blocks[b].pose) continue;
+      const Eigen::Matrix3d& D = cur_.prior_D[rot++];
+      const int c = t.col[b] + 3;
+      // A ← A D on columns c..c+2, then Dᵀ A on those rows (fixed-size temporaries only).
+      for (int i = 0; i < np; ++i) {
+        const Eigen::RowVector3d row = A.block<1, 3>(i, c) * D;
+        A.block<1, 3>(i, c) = row;
+      }
+      const Eigen::Matrix3d Dt = D.transpose();
+      for (int j = 0; j < np; ++j) {
+        const Eigen::Vector3d col = Dt * A.block<3, 1>(c, j);
+        A.block<3, 1>(c, j) = col;
+      }
+      const Eigen::Vector3d gc = Dt * g.segment<3>(c);
+      g.segment<3>(c) = gc;
+    }
+    for (size_t b1 = 0; b1 < t.blocks.size(); ++b1) {
+      const int t1 = tangentSize(t.blocks[b1]), o1 = t.reduced[b1];
+      gp_.segment(o1, t1) += g.segment(t.col[b1], t1);
+      for (size_t b2 = 0; b2 < t.blocks.size(); ++b2) {
+        const int t2 = tangentSize(t.blocks[b2]), o2 = t.reduced[b2];
+        if (o1 >= o2) Hpp_.block(o1, o2, t1, t2) += A.block(t.col[b1], t.col[b2], t1, t2);
+      }
+    }
+  }
+  linearized_ = true;
+}
+
+bool WindowSolver::solveReduced(const Eigen::VectorXd& lambda_p, const Eigen::VectorXd& lambda_d,
+                                Eigen::VectorXd& dp, Eigen::VectorXd& dd) {
+  // [H_pp + Λ_p, H_pd; H_dp, H_dd + Λ_d] δ = −g with H_dd diagonal: eliminate each depth (3.188),
+  // S = H_pp + Λ_p − Σ_i u_i u_iᵀ/(h_i + λ_i), rhs = −g_p + Σ_i u_i g_i/(h_i + λ_i).
+  S_ = Hpp_;
+  S_.diagonal() += lambda_p;
+  rhs_ = -gp_;
+  const int M = numDepths();
+  for (int i = 0; i < M; ++i) {
+    const double w = 1.0 / (hd_[i] + lambda_d[i]);
+    if (!std::isfinite(w)) return false;
+    for (int t1 = touch_begin_[i]; t1 < touch_begin_[i + 1]; ++t1) {
+      const int k1 = 15 * touch_kf_[t1];
+      const Eigen::Matrix<double, 6, 1> wu = w * u_[t1];
+      rhs_.segment<6>(k1) += wu * gd_[i];
+      for (int t2 = touch_begin_[i]; t2 < touch_begin_[i + 1]; ++t2) {
+        const int k2 = 15 * touch_kf_[t2];
+        if (k1 >= k2) S_.block<6, 6>(k1, k2).noalias() -= wu * u_[t2].transpose();
+      }
+    }
+  }
+  llt_.compute(S_);
+  if (llt_.info() != Eigen::Success) return false;
+  dp.resize(rhs_.size());
+  dd.resize(M);
+  dp = llt_.solve(rhs_);
+  if (!dp.allFinite()) return false;
+  for (int i = 0; i < M; ++i) {
+    double s = gd_[i];
+    for (int t = touch_begin_[i]; t < touch_begin_[i + 1]; ++t) s += u_[t].dot(dp.segment<6>(15 * touch_kf_[t]));
+    dd[i] = -s / (hd_[i] + lambda_d[i]);
+  }
+  return true;
+}
+
+void WindowSolver::jacobianProducts(const Eigen::VectorXd& vp, const Eigen::VectorXd& vd, double& sq,
+                                    double& dot_r) {
+  // Σ|J v|² and Σ rᵀ J v over every residual at the current linearization.
+  sq = 0.0;
+  dot_r = 0.0;
+  for (size_t i = 0; i < depth_res_.size(); ++i) {
+    const DepthResidual& res = depth_res_[i];
+    const DepthEval& ev = cur_.depth[i];
+    const Eigen::Vector2d Jv = ev.Ja * vp.segment<6>(15 * res.anchor) + ev.Jo * vp.segment<6>(15 * res.observer) +
+                               ev.jd * vd[res.depth];
+    sq += Jv.squaredNorm();
+    dot_r += Jv.dot(ev.r);
+  }
+  for (const StateResidual& res : state_res_) {
+    const double* r = cur_.state.data() + res.offset;
+    const double* J = r + res.rows;
+    int col = 0;
+    double Jv[32];
+    Eigen::Map<Eigen::VectorXd> jv(Jv, res.rows);
+    jv.setZero();
+    for (int b = 0; b < res.num_blocks; ++b) {
+      const int t = tangentSize(res.blocks[b]);
+      jv.noalias() += ConstColMap(J + static_cast<ptrdiff_t>(col) * res.rows, res.rows, t) *
+                      vp.segment(reducedOffset(res.blocks[b]), t);
+      col += t;
+    }
+    sq += jv.squaredNorm();
+    dot_r += jv.dot(Eigen::Map<const Eigen::VectorXd>(r, res.rows));
+  }
+  for (const PriorTerm& t : priors_) {
+    const MarginalizationPrior& p = *t.prior;
+    Eigen::Map<Eigen::VectorXd> w(prior_v_.data(), p.tangentDim());
+    size_t rot = t.rot_offset;
+    for (size_t b = 0; b < t.blocks.size(); ++b) {
+      const int tb = tangentSize(t.blocks[b]);
+      w.segment(t.col[b], tb) = vp.segment(t.reduced[b], tb);
+      if (t.blocks[b].pose) w.segment<3>(t.col[b] + 3) = cur_.prior_D[rot++] * vp.segment<3>(t.reduced[b] + 3);
+    }
+    Eigen::Map<Eigen::VectorXd> Jv(prior_w_.data(), p.r0.size());
+    Jv.noalias() = p.J * w;
+    sq += Jv.squaredNorm();
+    dot_r += Jv.dot(Eigen::Map<const Eigen::VectorXd>(cur_.prior_r.data() + t.r_offset, p.r0.size()));
+  }
+}
+
+void WindowSolver::plus(const Eigen::VectorXd& dp, const Eigen::VectorXd& dd) {
+  for (int k = 0; k < num_kf_; ++k) {
+    const double* x = x_.data() + kStride * k;
+    double* y = x_new_.data() + kStride * k;
+    pose_manifold_.Plus(x, dp.data() + 15 * k, y);
+    for (int i = 0; i < 9; ++i) y[7 + i] = x[7 + i] + dp[15 * k + 6 + i];
+  }
+  for (int i = 0; i < numDepths(); ++i) depths_new_[i] = depths_[i] + dd[i];
+}
+
+Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& options) {
+  prepare();
+  const int n = 15 * num_kf_;
+  const int M = numDepths();
+  if (!evaluate(x_.data(), depths_.data(), true, cur_)) {
+    return Status::Error("WindowSolver: residual evaluation failed at the initial values");
+  }
+  linearize();
+  WindowSolverSummary summary;
+  summary.initial_cost = cur_.cost;
+
+  // Jacobi scaling from the first linearization (Ceres: jacobi_scaling, computed once).
+  scale_p_.resize(n);
+  scale_d_.resize(M);
+  for (int j = 0; j < n; ++j) scale_p_[j] = 1.0 / (1.0 + std::sqrt(std::max(Hpp_(j, j), 0.0)));
+  for (int i = 0; i < M; ++i) scale_d_[i] = 1.0 / (1.0 + std::sqrt(std::max(hd_[i], 0.0)));
+  // Damping diagonal in the unscaled variables: clamp(s_j² H_jj) / s_j².
+  auto diagonal = [&](Eigen::VectorXd& dg_p, Eigen::VectorXd& dg_d) {
+    dg_p.resize(n);
+    dg_d.resize(M);
+    for (int j = 0; j < n; ++j) {
+      const double s2 = scale_p_[j] * scale_p_[j];
+      dg_p[j] = std::clamp(s2 * Hpp_(j, j), options.min_diagonal, options.max_diagonal) / s2;
+    }
+    for (int i = 0; i < M; ++i) {
+      const double s2 = scale_d_[i] * scale_d_[i];
+      dg_d[i] = std::clamp(s2 * hd_[i], options.min_diagonal, options.max_diagonal) / s2;
+    }
+  };
+  auto gradientMaxNorm = [&] {
+    double m = gp_.size() > 0 ? gp_.lpNorm<Eigen::Infinity>() : 0.0;
+    if (M > 0) m = std::max(m, gd_.lpNorm<Eigen::Infinity>());
+    return m;
+  };
+  auto xNorm = [&] {
+    double s = 0.0;
+    for (double v : x_) s += v * v;
+    for (double v : depths_) s += v * v;
+    return std::sqrt(s);
+  };
+  if (gradientMaxNorm() <= options.gradient_tolerance) {
+    summary.converged = true;
+    summary.final_cost = cur_.cost;
+    return summary;
+  }
+
+  double radius = options.initial_radius;
+  double decrease_factor = 2.0;  // LM
+  double mu = kMinMu;            // dogleg regularization
+  bool reuse = false;            // dogleg: GN and Cauchy points still valid
+  double alpha = 0.0, gz_norm = 0.0;
+  int invalid = 0;
+  dp_.resize(n);
+  dd_.resize(M);
+  const auto t_start = std::chrono::steady_clock::now();
+  for (int iter = 1; iter <= options.max_iterations; ++iter) {
+    if (options.max_time_s > 0.0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() >= options.max_time_s) {
+      break;
+    }
+    summary.iterations = iter;
+    bool valid = false;
+    double step_norm_z = 0.0;
+    if (options.dogleg) {
+      if (!reuse) {
+        // Scaled space z = E δ with E_j = √(clamp(s_j² H_jj)) / s_j (Ceres: Jacobi scaling, then
+        // the dogleg's own column norms).
+        diagonal(diag_p_, diag_d_);
+        e_p_ = diag_p_.cwiseSqrt();
+        e_d_ = diag_d_.cwiseSqrt();
+        gz_p_ = gp_.cwiseQuotient(e_p_);
+        gz_d_ = gd_.cwiseQuotient(e_d_);
+        gz_norm = std::sqrt(gz_p_.squaredNorm() + gz_d_.squaredNorm());
+        // Cauchy point along −g_z: α = |g_z|² / |J E⁻¹ g_z|².
+        dp_ = gz_p_.cwiseQuotient(e_p_);
+        dd_ = gz_d_.cwiseQuotient(e_d_);
+        double sq = 0.0, unused = 0.0;
+        jacobianProducts(dp_, dd_, sq, unused);
+        alpha = sq > 0.0 ? gz_norm * gz_norm / sq : 0.0;
+        // Gauss–Newton point with a small regularization μ E².
+        bool solved = false;
+        while (!solved && mu <= kMaxMu) {
+          lambda_p_ = mu * diag_p_;
+          lambda_d_ = mu * diag_d_;
+          solved = solveReduced(lambda_p_, lambda_d_, gn_p_, gn_d_);
+          if (!solved) mu *= kMuIncrease;
+        }
+        if (solved) {
+          gn_p_.array() *= e_p_.array();  // to z
+          gn_d_.array() *= e_d_.array();
+          reuse = true;
+        }
+        valid = solved;
+      } else {
+        valid = true;
+      }
+      if (valid) {
+        // Traditional dogleg in z (C.2).
+        const double gn_norm = std::sqrt(gn_p_.squaredNorm() + gn_d_.squaredNorm());
+        if (gn_norm <= radius) {
+          dp_ = gn_p_;
+          dd_ = gn_d_;
+          step_norm_z = gn_norm;
+        } else if (alpha * gz_norm >= radius || alpha == 0.0) {
+          const double f = -radius / gz_norm;
+          dp_ = f * gz_p_;
+          dd_ = f * gz_d_;
+          step_norm_z = radius;
+        } else {
+          // a = −α g_z, b = GN; |a + β(b − a)| = radius, β ∈ [0, 1].
+          const double a2 = alpha * alpha * gz_norm * gz_norm;
+          const double ab = -alpha * (gz_p_.dot(gn_p_) + gz_d_.dot(gn_d_));
+          const double b2 = gn_norm * gn_norm;
+          const double c = ab - a2;               // aᵀ(b − a)
+          const double d2 = b2 - 2.0 * ab + a2;   // |b − a|²
+          const double disc = std::sqrt(std::max(c * c + d2 * (radius * radius - a2), 0.0));
+          const double beta = c <= 0.0 ? (disc - c) / d2 : (radius * radius - a2) / (disc + c);
+          dp_ = (1.0 - beta) * (-alpha) * gz_p_ + beta * gn_p_;
+          dd_ = (1.0 - beta) * (-alpha) * gz_d_ + beta * gn_d_;
+          step_norm_z = radius;
+        }
+        dp_.array() /= e_p_.array();  // back to δ
+        dd_.array() /= e_d_.array();
+      }
+    } else {
+      diagonal(diag_p_, diag_d_);
+      lambda_p_ = diag_p_ / radius;
+      lambda_d_ = diag_d_ / radius;
+      valid = solveReduced(lambda_p_, lambda_d_, dp_, dd_);
+    }
+    double model_change = 0.0;
+    if (valid) {
+      double sq = 0.0, dot_r = 0.0;
+      jacobianProducts(dp_, dd_, sq, dot_r);
+      model_change = -(dot_r + 0.5 * sq);
+      valid = model_change > 0.0 && std::isfinite(model_change);
+    }
+    if (!valid) {
+      if (++invalid >= kMaxConsecutiveInvalidSteps) break;
+      if (options.dogleg) {
+        mu *= kMuIncrease;
+        reuse = false;
+      } else {
+        radius /= decrease_factor;
+        decrease_factor *= 2.0;
+      }
+      continue;
+    }
+    invalid = 0;
+    const double step_norm = std::sqrt(dp_.squaredNorm() + dd_.squaredNorm());
+    if (step_norm <= options.parameter_tolerance * (xNorm() + options.parameter_tolerance)) {
+      summary.converged = true;
+      break;
+    }
+    plus(dp_, dd_);
+    const bool evaluated = evaluate(x_new_.data(), depths_new_.data(), true, cand_);
+    const double cost_change = evaluated ? cur_.cost - cand_.cost : 0.0;
+    const double quality = evaluated ? cost_change / model_change : -1.0;
+    const bool function_converged =
+        evaluated && std::abs(cost_change) <= options.function_tolerance * cur_.cost;
+    if (quality > options.min_relative_decrease) {
+      std::swap(x_, x_new_);
+      std::swap(depths_, depths_new_);
+      std::swap(cur_, cand_);
+      linearize();
+      ++summary.successful_steps;
+      if (options.dogleg) {
+        if (quality < 0.25) radius *= 0.5;
+        if (quality > 0.75) radius = std::max(radius, 3.0 * step_norm_z);
+        radius = std::min(radius, options.max_radius);
+        mu = std::max(kMinMu, 2.0 * mu / kMuIncrease);
+        reuse = false;
+      } else {
+        const double t = 2.0 * quality - 1.0;
+        radius = std::min(options.max_radius, radius / std::max(1.0 / 3.0, 1.0 - t * t * t));
+        decrease_factor = 2.0;
+      }
+      if (gradientMaxNorm() <= options.gradient_tolerance) {
+        summary.converged = true;
+        break;
+      }
+    } else if (options.dogleg) {
+      radius *= 0.5;
+    } else {
+      radius /= decrease_factor;
+      decrease_factor *= 2.0;
+    }
+    if (function_converged) {
+      summary.converged = true;
+      break;
+    }
+  }
+  summary.final_cost = cur_.cost;
+  return summary;
+}
+
+const Eigen::MatrixXd& WindowSolver::reducedInformation(double depth_information_threshold) {
+  S_ = Hpp_;
+  const int M = numDepths();
+  for (int i = 0; i < M; ++i) {
+    if (!(hd_[i] > depth_information_threshold)) continue;  // zero pseudo-inverse, as schurComplement
+    const double w = 1.0 / hd_[i];
+    for (int t1 = touch_begin_[i]; t1 < touch_begin_[i + 1]; ++t1) {
+      const int k1 = 15 * touch_kf_[t1];
+      const Eigen::Matrix<double, 6, 1> wu = w * u_[t1];
+      for (int t2 = touch_begin_[i]; t2 < touch_begin_[i + 1]; ++t2) {
+        const int k2 = 15 * touch_kf_[t2];
+        if (k1 >= k2) S_.block<6, 6>(k1, k2).noalias() -= wu * u_[t2].transpose();
+      }
+    }
+  }
+  copyLowerToUpper(S_);
+  return S_;
+}
+
+Status WindowSolver::latestCovariance(double depth_information_threshold, Eigen::Matrix<double, 15, 15>& cov) {
+  const int n = 15 * num_kf_;
+  if (n < 15) return Status::Error("WindowSolver::latestCovariance: no keyframe");
+  C_ = reducedInformation(depth_information_threshold);
+  // Jacobi scaling C̃ = D^-½ C D^-½ (covariance.cpp: the window mixes ~1e11 bias weights with
+  // ~1e-4 weak directions), then (C⁻¹)_22 = D_22^-½ L_22^-ᵀ L_22^-1 D_22^-½ with C̃ = L Lᵀ.
+  scale_p_.resize(n);
+  for (int j = 0; j < n; ++j) {
+    if (!(C_(j, j) > 0.0)) return Status::Error("WindowSolver::latestCovariance: information is not positive definite");
+    scale_p_[j] = 1.0 / std::sqrt(C_(j, j));
+  }
+  for (int c = 0; c < n; ++c) {
+    for (int r = c; r < n; ++r) C_(r, c) *= scale_p_[r] * scale_p_[c];
+  }
+  llt_.compute(C_);
+  if (llt_.info() != Eigen::Success) {
+    return Status::Error("WindowSolver::latestCovariance: information is not positive definite");
+  }
+  const Eigen::Matrix<double, 15, 15> L22 = llt_.matrixLLT().bottomRightCorner<15, 15>().triangularView<Eigen::Lower>();
+  Eigen::Matrix<double, 15, 15> W = Eigen::Matrix<double, 15, 15>::Identity();
+  L22.triangularView<Eigen::Lower>().solveInPlace(W);
+  W = W * scale_p_.tail<15>().asDiagonal();
+  cov.noalias() = W.transpose() * W;
+  return Status::Ok();
+}
+
+Result<double> WindowSolver::cost() {
+  prepare();
+  if (!evaluate(x_.data(), depths_.data(), false, cand_)) return Status::Error("WindowSolver: evaluation failed");
+  return cand_.cost;
+}
+
+}  // namespace msvio

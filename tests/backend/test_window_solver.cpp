@@ -1,0 +1,427 @@
+// The native window solver (window_solver.h) against the Ceres reference path: both minimize the
+// same cost from the same start, so run to convergence they must reach the same states and the
+// same latest-state covariance — on synthetic windows (with and without a marginalization prior,
+// dogleg and Levenberg–Marquardt) and along a whole simulated room flight with the oracle
+// front-end. Plus: the native path is bit-for-bit deterministic, also under another heap layout.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "backend/oracle_sim_input.h"
+#include "backend/oracle_window.h"
+#include <array>
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/ceres.h>
+
+#include "msvio/backend/factors/reprojection_factor.h"
+#include "msvio/backend/manifold.h"
+#include "msvio/backend/sliding_window.h"
+#include "msvio/backend/window_solver.h"
+#include "msvio/core/so3.h"
+
+namespace msvio {
+namespace {
+
+// A 1 m/s sweep with gentle yaw past a shell of landmarks: 10 Hz keyframes, 200 Hz IMU, 1 px
+// observation noise; the initial guesses from keyframe 1 on are 2 cm off in position.
+struct SyntheticFlight {
+  std::vector<NavState> states;
+  std::vector<std::vector<WindowObservation>> obs;
+  std::vector<ImuSample> imu;
+  CameraCalibration cam;
+  ImuOptions imu_opts;
+
+  explicit SyntheticFlight(int keyframes, uint32_t seed = 3) {
+    Eigen::Matrix3d R_bc;
+    R_bc.col(0) = Eigen::Vector3d(0, -1, 0);
+    R_bc.col(1) = Eigen::Vector3d(0, 0, -1);
+    R_bc.col(2) = Eigen::Vector3d(1, 0, 0);
+    cam.T_bc = Pose(Eigen::Quaterniond(R_bc), Eigen::Vector3d(0.05, 0.0, 0.0));
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0), r(3.0, 8.0);
+    std::normal_distribution<double> n(0.0, 1.0);
+    std::vector<Eigen::Vector3d> lm;
+    for (int i = 0; i < 1500; ++i) lm.push_back(Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized() * r(rng));
+    auto p = [](double t) { return Eigen::Vector3d(std::sin(t), 0.8 * std::cos(0.9 * t), 0.2 * std::sin(1.7 * t)); };
+    auto v = [](double t) { return Eigen::Vector3d(std::cos(t), -0.72 * std::sin(0.9 * t), 0.34 * std::cos(1.7 * t)); };
+    auto a = [](double t) {
+      return Eigen::Vector3d(-std::sin(t), -0.648 * std::cos(0.9 * t), -0.578 * std::sin(1.7 * t));
+    };
+    const double wz = 0.3;  // yaw rate [rad/s]
+    auto q = [wz](double t) { return Eigen::Quaterniond(rotZ(wz * t)); };
+    const double t_end = 0.1 * (keyframes - 1);
+    for (int k = 0; k <= static_cast<int>(t_end * 200) + 1; ++k) {
+      const double t = k / 200.0;
+      ImuSample s;
+      s.t_ns = fromSec(t);
+      s.gyro = Eigen::Vector3d(0, 0, wz);
+      s.acc = q(t).conjugate() * (a(t) - Eigen::Vector3d(0, 0, -9.81));
+      imu.push_back(s);
+    }
+    for (int k = 0; k < keyframes; ++k) {
+      const double t = 0.1 * k;
+      NavState x;
+      x.t_ns = fromSec(t);
+      x.p = p(t) + (k > 0 ? 0.02 : 0.0) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      x.q = q(t);
+      x.v = v(t);
+      states.push_back(x);
+      std::vector<WindowObservation> o;
+      const Pose T_cw = (Pose(q(t), p(t)) * cam.T_bc).inverse();
+      for (size_t id = 0; id < lm.size(); ++id) {
+        const Eigen::Vector3d pc = T_cw * lm[id];
+        if (pc.z() < 0.5 || std::abs(pc.x() / pc.z()) > 0.7 || std::abs(pc.y() / pc.z()) > 0.45) continue;
+        o.push_back({0, static_cast<int64_t>(id), pc.head<2>() / pc.z() + Eigen::Vector2d(n(rng), n(rng)) / cam.fx});
+      }
+      obs.push_back(std::move(o));
+    }
+  }
+
+  Preintegrator preintegration(size_t k) const {
+    return *Preintegrator::fromBuffer(imu_opts, imu, states[k - 1].t_ns, states[k].t_ns, Eigen::Vector3d::Zero(),
+                                      Eigen::Vector3d::Zero());
+  }
+  /// A window initialized with the first n keyframes.
+  std::unique_ptr<SlidingWindow> start(const SlidingWindowOptions& wo, size_t n) const {
+    auto w = std::make_unique<SlidingWindow>(wo, imu_opts, std::vector<CameraCalibration>{cam});
+    std::vector<Preintegrator> pre;
+    for (size_t k = 1; k < n; ++k) pre.push_back(preintegration(k));
+    const std::vector<NavState> s(states.begin(), states.begin() + static_cast<long>(n));
+    const std::vector<std::vector<WindowObservation>> o(obs.begin(), obs.begin() + static_cast<long>(n));
+    EXPECT_TRUE(w->initialize(s, o, std::move(pre), {}).ok());
+    return w;
+  }
+  void add(SlidingWindow& w, size_t k) const { EXPECT_TRUE(w.addKeyframe(states[k], obs[k], preintegration(k)).ok()); }
+};
+
+// Largest difference between two states: positions, velocities and biases relative to
+// max(1, |value|) (units m, m/s, m/s², rad/s), rotations as the angle between them [rad].
+double stateDifference(const NavState& a, const NavState& b) {
+  auto rel = [](const Eigen::Vector3d& x, const Eigen::Vector3d& y) { return (x - y).norm() / std::max(1.0, y.norm()); };
+  const double angle = logQuat(Eigen::Quaterniond(a.q.conjugate() * b.q)).norm();
+  return std::max({rel(a.p, b.p), rel(a.v, b.v), rel(a.b_a, b.b_a), rel(a.b_w, b.b_w), angle});
+}
+
+double windowDifference(const SlidingWindow& a, const SlidingWindow& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double d = 0.0;
+  for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) d = std::max(d, stateDifference(a.state(k), b.state(k)));
+  return d;
+}
+
+double covarianceDifference(const SlidingWindow& a, const SlidingWindow& b) {
+  const auto ca = a.latestCovariance(), cb = b.latestCovariance();
+  EXPECT_TRUE(ca.ok() && cb.ok());
+  if (!ca.ok() || !cb.ok()) return 1.0;
+  return (*ca - *cb).norm() / cb->norm();
+}
+
+// Run to convergence: the iterates of the two solvers differ (different linear algebra), their
+// minimum does not.
+SlidingWindowOptions convergedOptions(const std::string& solver, const std::string& trust_region) {
+  SlidingWindowOptions wo;
+  wo.max_features = 150;
+  wo.solver = solver;
+  wo.trust_region = trust_region;
+  wo.max_iterations = 100;
+  wo.function_tolerance = 1e-14;
+  wo.parameter_tolerance = 1e-14;
+  wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest keyframe
+  return wo;
+}
+
+TEST(WindowSolver, SyntheticWindowConvergesToTheCeresSolution) {
+  const SyntheticFlight flight(10);
+  for (const std::string tr : {"dogleg", "lm"}) {
+    auto ceres = flight.start(convergedOptions("ceres", tr), 10);
+    auto native = flight.start(convergedOptions("native", tr), 10);
+    const auto sc = ceres->optimize();
+    const auto sn = native->optimize();
+    ASSERT_TRUE(sc.ok() && sn.ok());
+    const double d = windowDifference(*native, *ceres), dc = covarianceDifference(*native, *ceres);
+    std::printf("%s: ceres %d iterations, cost %.10g -> %.10g; native %d iterations, cost %.10g -> %.10g | state "
+                "difference %.2e, covariance %.2e\n",
+                tr.c_str(), sc->iterations, sc->initial_cost, sc->final_cost, sn->iterations, sn->initial_cost,
+                sn->final_cost, d, dc);
+    EXPECT_NEAR(sn->initial_cost, sc->initial_cost, 1e-12 * sc->initial_cost);  // same problem
+    EXPECT_NEAR(sn->final_cost, sc->final_cost, 1e-9 * sc->final_cost);
+    EXPECT_LT(sn->final_cost, 0.1 * sn->initial_cost);  // the start was far from the minimum
+    EXPECT_EQ(sn->num_features, sc->num_features);
+    EXPECT_EQ(sn->num_reprojection, sc->num_reprojection);
+    EXPECT_LT(d, 1e-6);
+    EXPECT_LT(dc, 1e-6);
+  }
+}
+
+// After marginalizations the window carries a dense prior (3.202) over 9 keyframes.
+TEST(WindowSolver, WithMarginalizationPriorConvergesToTheCeresSolution) {
+  const SyntheticFlight flight(14);
+  auto ceres = flight.start(convergedOptions("ceres", "dogleg"), 11);
+  auto native = flight.start(convergedOptions("native", "dogleg"), 11);
+  for (size_t k = 11; k <= 13; ++k) {
+    for (SlidingWindow* w : {ceres.get(), native.get()}) {
+      ASSERT_TRUE(w->optimize().ok());
+      auto m = w->marginalize();
+      ASSERT_TRUE(m.ok() && *m);
+      flight.add(*w, k);
+    }
+    EXPECT_FALSE(native->usesGaugePrior());
+  }
+  const auto sc = ceres->optimize();
+  const auto sn = native->optimize();
+  ASSERT_TRUE(sc.ok() && sn.ok());
+  const double d = windowDifference(*native, *ceres), dc = covarianceDifference(*native, *ceres);
+  std::printf("with prior: ceres %d iterations, cost %.10g; native %d iterations, cost %.10g | state difference "
+              "%.2e, covariance %.2e\n",
+              sc->iterations, sc->final_cost, sn->iterations, sn->final_cost, d, dc);
+  EXPECT_NEAR(sn->final_cost, sc->final_cost, 1e-7 * sc->final_cost);
+  EXPECT_LT(d, 1e-6);
+  EXPECT_LT(dc, 1e-6);
+}
+
+// Whole oracle runs on simulator output (test_oracle_sim's input, seed 1): converged, every
+// keyframe's latest state agrees; with the default 8 iterations both reach the same accuracy.
+TEST(WindowSolver, OracleSimulatorFlightMatchesCeres) {
+  const test::OracleInput in =
+      test::simulateOracleInput("scenarios/euroc_room.yaml", 1, 20.0, 1.0, "window_solver_room_1");
+  ASSERT_GT(in.keyframes.size(), 150u);
+  test::OracleInput head = in;
+  head.keyframes.resize(50);  // 5 s
+  std::vector<std::vector<NavState>> latest(2);
+  for (int s = 0; s < 2; ++s) {
+    SlidingWindowOptions wo = convergedOptions(s == 0 ? "ceres" : "native", "dogleg");
+    wo.keyframe_parallax_px = SlidingWindowOptions().keyframe_parallax_px;
+    wo.max_iterations = 30;
+    const test::OracleRun r = test::runOracleWindow(head, wo, 1, {}, 20, [&](const SlidingWindow& w, size_t) {
+      latest[s].push_back(w.latest());
+    });
+    EXPECT_EQ(r.failed_steps, 0);
+  }
+  ASSERT_EQ(latest[0].size(), latest[1].size());
+  // The first window (gauge prior, 1 s of data) leaves the accelerometer bias weakly observable:
+  // there both solvers stop ~1e-6 m/s² apart (both within 1e-4 σ of each other); once the window
+  // is constrained by marginalization priors they agree to ~1e-7 and better.
+  double worst = 0.0, worst_later = 0.0;
+  for (size_t k = 0; k < latest[0].size(); ++k) {
+    const double d = stateDifference(latest[1][k], latest[0][k]);
+    worst = std::max(worst, d);
+    if (k >= 20) worst_later = std::max(worst_later, d);
+    if (std::getenv("MSVIO_TEST_SOLVER_VERBOSE")) {
+      const NavState& a = latest[1][k];
+      const NavState& b = latest[0][k];
+      std::printf("k %zu dp %.2e dth %.2e dv %.2e dba %.2e dbw %.2e\n", k, (a.p - b.p).norm(),
+                  logQuat(Eigen::Quaterniond(a.q.conjugate() * b.q)).norm(), (a.v - b.v).norm(), (a.b_a - b.b_a).norm(),
+                  (a.b_w - b.b_w).norm());
+    }
+  }
+  std::printf("converged oracle run, %zu keyframes: largest latest-state difference native vs ceres %.2e (from "
+              "keyframe 20 on: %.2e)\n",
+              latest[0].size(), worst, worst_later);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_LT(worst_later, 1e-6);
+
+  double ate[2];
+  for (int s = 0; s < 2; ++s) {
+    SlidingWindowOptions wo;
+    wo.max_features = 150;
+    wo.solver = s == 0 ? "ceres" : "native";
+    const test::OracleRun r = test::runOracleWindow(in, wo, 1);
+    EXPECT_EQ(r.failed_steps, 0);
+    ate[s] = r.ate_rmse_m;
+    std::printf("default options, %s: ATE %.4f m, rot %.3f deg, max error %.4f m\n", wo.solver.c_str(), r.ate_rmse_m,
+                r.rot_rmse_deg, r.max_err_m);
+  }
+  EXPECT_LT(ate[1], 0.05);
+  EXPECT_NEAR(ate[1], ate[0], 0.005);
+}
+
+// Same input → the same bits, also when the heap is laid out differently (the native solver never
+// orders anything by address).
+TEST(WindowSolver, IsDeterministicAcrossHeapLayouts) {
+  const SyntheticFlight flight(16);
+  std::vector<std::vector<double>> runs;
+  std::vector<std::unique_ptr<char[]>> ballast;
+  for (int run = 0; run < 2; ++run) {
+    if (run == 1) {
+      std::mt19937 rng(5);
+      for (int i = 0; i < 300; ++i) ballast.emplace_back(new char[16 + rng() % 5000]);  // shift later allocations
+    }
+    SlidingWindowOptions wo;
+    wo.keyframe_parallax_px = 0.0;
+    auto w = flight.start(wo, 11);
+    std::vector<double> bits;
+    for (size_t k = 11; k <= flight.states.size(); ++k) {
+      auto s = w->optimize();
+      ASSERT_TRUE(s.ok());
+      bits.push_back(s->final_cost);
+      for (size_t i = 0; i < w->size(); ++i) {
+        const NavState x = w->state(i);
+        for (const double v : {x.p.x(), x.p.y(), x.p.z(), x.q.x(), x.q.y(), x.q.z(), x.q.w(), x.v.x(), x.v.y(), x.v.z(),
+                               x.b_a.x(), x.b_a.y(), x.b_a.z(), x.b_w.x(), x.b_w.y(), x.b_w.z()}) {
+          bits.push_back(v);
+        }
+      }
+      auto cov = w->latestCovariance();
+      ASSERT_TRUE(cov.ok());
+      bits.insert(bits.end(), cov->data(), cov->data() + cov->size());
+      if (k == flight.states.size()) break;
+      ASSERT_TRUE(w->marginalize().ok());
+      flight.add(*w, k);
+    }
+    runs.push_back(std::move(bits));
+  }
+  ASSERT_EQ(runs[0].size(), runs[1].size());
+  EXPECT_EQ(std::memcmp(runs[0].data(), runs[1].data(), runs[0].size() * sizeof(double)), 0);
+}
+
+// ρ(s) = s + 0.05 s²: ρ″ > 0, so ceres::Corrector applies its second-order term (the Cauchy loss
+// of the window never does). Not a robust loss — only a test of the correction's semantics.
+class StiffeningLoss : public ceres::LossFunction {
+ public:
+  void Evaluate(double s, double rho[3]) const override {
+    rho[0] = s + 0.05 * s * s;
+    rho[1] = 1.0 + 0.1 * s;
+    rho[2] = 0.1;
+  }
+};
+
+// r = w (x − x0) in ambient coordinates (a valid residual on a manifold block too).
+template <int N>
+struct AmbientPrior {
+  double x0[N];
+  double w;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int i = 0; i < N; ++i) r[i] = T(w) * (x[i] - T(x0[i]));
+    return true;
+  }
+};
+
+// A hand-made problem fed to WindowSolver and to ceres::Solve: 3 keyframes (pose priors, speed/
+// bias priors), 40 features anchored in keyframe 0 seen by keyframes 1 and 2 through
+// ReprojectionFactor with StiffeningLoss. Both converge to the same point.
+TEST(WindowSolver, HandMadeProblemWithCurvedLossMatchesCeres) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int K = 3, L = 40;
+  std::vector<Pose> truth;
+  for (int k = 0; k < K; ++k) truth.emplace_back(Eigen::Quaterniond(rotZ(0.05 * k)), Eigen::Vector3d(0.3 * k, 0.05 * k, 0));
+  const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(1.0, 460.0, 460.0);
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  struct Obs {
+    int observer, depth;
+  };
+  std::vector<Obs> obs;
+  std::vector<double> depth0;
+  for (int l = 0; l < L; ++l) {
+    const Eigen::Vector3d p_w(u(rng), u(rng), 4.0 + u(rng));
+    const Eigen::Vector3d a = truth[0].inverse() * p_w;
+    const Eigen::Vector2d h = a.head<2>() / a.z();
+    depth0.push_back((1.0 / a.z()) * (1.0 + 0.1 * n01(rng)));
+    for (int j = 1; j < K; ++j) {
+      const Eigen::Vector3d b = truth[j].inverse() * p_w;
+      const Eigen::Vector2d z = b.head<2>() / b.z() + Eigen::Vector2d(n01(rng), n01(rng)) / 460.0;
+      costs.push_back(std::make_unique<ReprojectionFactor>(h, z, Pose(), Pose(), S));
+      obs.push_back({j, l});
+    }
+  }
+  const size_t num_reprojection = costs.size();
+  std::vector<std::array<double, 7>> pose0(K);
+  std::vector<std::array<double, 9>> sb0(K);
+  for (int k = 0; k < K; ++k) {
+    const Eigen::Quaterniond q = (truth[k].q * expQuat(Eigen::Vector3d(0.01 * n01(rng), 0.01 * n01(rng), 0.01 * n01(rng)))).normalized();
+    const Eigen::Vector3d p = truth[k].p + 0.02 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    pose0[k] = {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
+    for (int i = 0; i < 9; ++i) sb0[k][i] = 0.01 * n01(rng);
+  }
+  // Priors centred on the truth (weight 100 on pose 0: the gauge; 5 elsewhere) and on zero
+  // speed/bias (weight 10).
+  for (int k = 0; k < K; ++k) {
+    auto* fp = new AmbientPrior<7>;
+    const Eigen::Quaterniond& q = truth[k].q;
+    const double x0[7] = {truth[k].p.x(), truth[k].p.y(), truth[k].p.z(), q.x(), q.y(), q.z(), q.w()};
+    std::copy_n(x0, 7, fp->x0);
+    fp->w = k == 0 ? 100.0 : 5.0;
+    auto* fs = new AmbientPrior<9>;
+    std::fill_n(fs->x0, 9, 0.0);
+    fs->w = 10.0;
+    costs.emplace_back(new ceres::AutoDiffCostFunction<AmbientPrior<7>, 7, 7>(fp));
+    costs.emplace_back(new ceres::AutoDiffCostFunction<AmbientPrior<9>, 9, 9>(fs));
+  }
+  const StiffeningLoss loss;
+  for (const bool dogleg : {true, false}) {
+    // Native.
+    WindowSolver native;
+    native.reset(K);
+    for (int k = 0; k < K; ++k) {
+      std::copy_n(pose0[k].data(), 7, native.pose(k));
+      std::copy_n(sb0[k].data(), 9, native.speedBias(k));
+    }
+    for (int l = 0; l < L; ++l) native.addDepth(depth0[l]);
+    for (size_t i = 0; i < num_reprojection; ++i) {
+      ASSERT_TRUE(native.addDepthResidual(costs[i].get(), &loss, 0, obs[i].observer, obs[i].depth).ok());
+    }
+    for (int k = 0; k < K; ++k) {
+      ASSERT_TRUE(native.addStateResidual(costs[num_reprojection + 2 * k].get(), nullptr, {{k, true}}).ok());
+      ASSERT_TRUE(native.addStateResidual(costs[num_reprojection + 2 * k + 1].get(), nullptr, {{k, false}}).ok());
+    }
+    WindowSolverOptions wso;
+    wso.dogleg = dogleg;
+    wso.max_iterations = 100;
+    wso.function_tolerance = wso.parameter_tolerance = 1e-15;
+    auto sn = native.solve(wso);
+    ASSERT_TRUE(sn.ok()) << sn.status().message();
+    // Ceres on the same cost functions.
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    PoseManifold manifold;
+    std::vector<std::array<double, 7>> pose = pose0;
+    std::vector<std::array<double, 9>> sb = sb0;
+    std::vector<double> depth = depth0;
+    for (int k = 0; k < K; ++k) {
+      problem.AddParameterBlock(pose[k].data(), 7, &manifold);
+      problem.AddResidualBlock(costs[num_reprojection + 2 * k].get(), nullptr, pose[k].data());
+      problem.AddResidualBlock(costs[num_reprojection + 2 * k + 1].get(), nullptr, sb[k].data());
+    }
+    for (size_t i = 0; i < num_reprojection; ++i) {
+      problem.AddResidualBlock(costs[i].get(), const_cast<StiffeningLoss*>(&loss), pose[0].data(),
+                               pose[obs[i].observer].data(), &depth[obs[i].depth]);
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    so.trust_region_strategy_type = dogleg ? ceres::DOGLEG : ceres::LEVENBERG_MARQUARDT;
+    so.max_num_iterations = 100;
+    so.function_tolerance = so.parameter_tolerance = 1e-15;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary sc;
+    ceres::Solve(so, &problem, &sc);
+    ASSERT_TRUE(sc.IsSolutionUsable());
+    double d = 0.0;
+    for (int k = 0; k < K; ++k) {
+      for (int i = 0; i < 7; ++i) d = std::max(d, std::abs(native.pose(k)[i] - pose[k][i]));
+      for (int i = 0; i < 9; ++i) d = std::max(d, std::abs(native.speedBias(k)[i] - sb[k][i]));
+    }
+    for (int l = 0; l < L; ++l) d = std::max(d, std::abs(native.depth(l) - depth[l]) / depth[l]);
+    std::printf("%s, curved loss: ceres cost %.12g -> %.12g (%zu iterations), native %.12g -> %.12g (%d) | largest "
+                "difference %.2e\n",
+                dogleg ? "dogleg" : "lm", sc.initial_cost, sc.final_cost, sc.iterations.size() - 1, sn->initial_cost,
+                sn->final_cost, sn->iterations, d);
+    EXPECT_NEAR(sn->initial_cost, sc.initial_cost, 1e-12 * sc.initial_cost);
+    EXPECT_NEAR(sn->final_cost, sc.final_cost, 1e-10 * sc.final_cost);
+    EXPECT_LT(sn->final_cost, 0.5 * sn->initial_cost);
+    EXPECT_LT(d, 1e-8);
+  }
+}
+
+}  // namespace
+}  // namespace msvio
