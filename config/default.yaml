@@ -217,6 +217,8 @@ estimator:
     reuse_marginalized_observations: false
     # linearize states held by the marginalization prior at the prior's point (consistency)
     first_estimate_jacobians: false
+    # anchored_bearing (anchor observation is a measurement) or inverse_depth (thesis 3.136, anchor exact) (one of {anchored_bearing, inverse_depth})
+    landmark_model: "anchored_bearing"
     # marginalization (3.6)
     marginalization:
       # [-] eigenvalues <= this are dropped (thesis 3.207) (> 0)

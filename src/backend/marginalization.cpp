@@ -282,11 +282,10 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
     if (!is_marg[i] && used[i]) order.push_back(i);
   }
   std::vector<int> offset(nb, -1);
-  int n = 0, m = 0;
+  int n = 0;
   for (size_t k = 0; k < order.size(); ++k) {
     offset[order[k]] = n;
     n += blocks_[order[k]].tangent_size;
-    if (k + 1 == num_marg_blocks) m = n;
   }
   LinearSystem sys;
   sys.H = Eigen::MatrixXd::Zero(n, n);
@@ -304,7 +303,68 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
     }
   }
   const double eps = options.eigenvalue_threshold;
-  const LinearPrior lp = priorFromLinearSystem(schurComplement(sys, m, eps), eps);
+  // Stage 1: marginalized blocks that share no residual with each other (landmarks: each touches
+  // only poses) make H_mm block-diagonal on them, so they are eliminated one block at a time on
+  // their neighbours' rows only (exact, O(Σ neighbours²) instead of a dense (m×m) pseudo-inverse).
+  // Smallest blocks are picked first so that the landmarks, not their anchor pose, go here.
+  std::vector<std::vector<int>> neighbours(nb);
+  for (const auto& res : residuals_) {
+    for (int a : res.block_ids) {
+      for (int c : res.block_ids) {
+        if (a != c && std::find(neighbours[a].begin(), neighbours[a].end(), c) == neighbours[a].end()) {
+          neighbours[a].push_back(c);
+        }
+      }
+    }
+  }
+  std::vector<int> by_size(order.begin(), order.begin() + static_cast<long>(num_marg_blocks));
+  std::stable_sort(by_size.begin(), by_size.end(),
+                   [this](int a, int c) { return blocks_[a].tangent_size < blocks_[c].tangent_size; });
+  std::vector<int> stage1(nb, 0);
+  constexpr int kMaxStage1 = 9;  // block tangent sizes of this project: 1, 3, 6, 9 (fixed-size maths below)
+  for (int i : by_size) {
+    bool free = blocks_[i].tangent_size <= kMaxStage1;
+    for (int c : neighbours[i]) free = free && !stage1[c];
+    stage1[i] = free ? 1 : 0;
+  }
+  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxStage1, kMaxStage1>;
+  for (size_t k = 0; k < num_marg_blocks; ++k) {
+    const int i = order[k];
+    if (!stage1[i]) continue;
+    const int oi = offset[i], ti = blocks_[i].tangent_size;
+    const Small H_ii = sys.H.block(oi, oi, ti, ti);
+    const Eigen::SelfAdjointEigenSolver<Small> es(H_ii);
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStage1, 1> inv_lam(ti);
+    for (int e = 0; e < ti; ++e) inv_lam[e] = es.eigenvalues()[e] > eps ? 1.0 / es.eigenvalues()[e] : 0.0;
+    const Small P = es.eigenvectors() * inv_lam.asDiagonal() * es.eigenvectors().transpose();
+    for (int a : neighbours[i]) {
+      const int oa = offset[a], ta = blocks_[a].tangent_size;
+      const Eigen::MatrixXd K = sys.H.block(oa, oi, ta, ti) * P;  // neighbours may be any size
+      sys.b.segment(oa, ta).noalias() -= K * sys.b.segment(oi, ti);
+      for (int c : neighbours[i]) {
+        const int oc = offset[c], tc = blocks_[c].tangent_size;
+        sys.H.block(oa, oc, ta, tc).noalias() -= K * sys.H.block(oi, oc, ti, tc);
+      }
+    }
+  }
+  // Stage 2: the remaining coordinates, marginalized ones first (3.188)-(3.189).
+  std::vector<int> coords;
+  coords.reserve(n);
+  int m2 = 0;
+  for (size_t k = 0; k < order.size(); ++k) {
+    if (stage1[order[k]]) continue;
+    for (int t = 0; t < blocks_[order[k]].tangent_size; ++t) coords.push_back(offset[order[k]] + t);
+    if (k < num_marg_blocks) m2 += blocks_[order[k]].tangent_size;
+  }
+  LinearSystem reduced;
+  const int n2 = static_cast<int>(coords.size());
+  reduced.H.resize(n2, n2);
+  reduced.b.resize(n2);
+  for (int a = 0; a < n2; ++a) {
+    reduced.b[a] = sys.b[coords[a]];
+    for (int c = 0; c < n2; ++c) reduced.H(a, c) = sys.H(coords[a], coords[c]);
+  }
+  const LinearPrior lp = priorFromLinearSystem(schurComplement(reduced, m2, eps), eps);
   MarginalizationPrior prior;
   for (size_t k = num_marg_blocks; k < order.size(); ++k) {
     prior.blocks.push_back(blocks_[order[k]]);

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 #include <ceres/ceres.h>
 
 #include "msvio/backend/covariance.h"
+#include "msvio/backend/factors/anchored_reprojection_factor.h"
 #include "msvio/backend/factors/bias_prior.h"
 #include "msvio/backend/factors/first_estimate.h"
 #include "msvio/backend/factors/imu_factor.h"
@@ -44,8 +46,14 @@ struct SlidingWindow::Trail {
   int cam_id = 0;
   int64_t id = 0;
   std::vector<Keyframe*> observers;  // window order; observers.front() is the anchor
-  double inv_depth = 0.0;
+  /// Landmark λ = [x, y, ρ]: point on the anchor camera's normalized plane and inverse depth,
+  /// p_ci = [x, y, 1] / ρ. With the thesis' inverse-depth model [x, y] stays at the anchor
+  /// observation (3.136); with the anchored-bearing model it is estimated
+  /// (factors/anchored_reprojection_factor.h).
+  double lm[3] = {0.0, 0.0, 0.0};
   bool has_depth = false;
+  double invDepth() const { return lm[2]; }
+  Eigen::Vector3d anchorPoint() const { return Eigen::Vector3d(lm[0], lm[1], 1.0) / lm[2]; }  ///< p_ci [m]
 };
 
 struct SlidingWindow::Problem {
@@ -59,14 +67,16 @@ struct SlidingWindow::Problem {
   PoseManifold pose_manifold;
   std::unique_ptr<ceres::LossFunction> reprojection_loss;  // shared by every reprojection residual
   ceres::Problem problem;
-  // The inverse depths are solved in this contiguous copy, not in the trails: Ceres orders the
-  // blocks of one ordering group by address, so blocks in heap nodes would make the elimination
-  // order (and the last bits of the solution) depend on allocation history. Index i of
-  // depth_values belongs to depth_trails[i]; optimize() writes the solution back.
+  // The landmarks are solved in this contiguous copy (3 values per trail, Trail::lm), not in the
+  // trails: Ceres orders the blocks of one ordering group by address, so blocks in heap nodes
+  // would make the elimination order (and the last bits of the solution) depend on allocation
+  // history. Values 3i..3i+2 belong to depth_trails[i]; depth_blocks[i] is the block Ceres sees
+  // (all 3 values, or only ρ for the inverse-depth model); optimize() writes the solution back.
   std::vector<double> depth_values;
   std::vector<Trail*> depth_trails;
   std::vector<double*> depth_blocks;
-  /// A reprojection residual of depth_values[i], with the window indices of its two poses.
+  /// A residual of landmark i, with the window indices of its two poses (anchor residual of the
+  /// anchored-bearing model: observer = −1, no pose).
   struct DepthResidual {
     ceres::ResidualBlockId id;
     int anchor;
@@ -79,7 +89,25 @@ struct SlidingWindow::Problem {
 
 SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptions& imu_options,
                              std::vector<CameraCalibration> cameras)
-    : options_(options), imu_options_(imu_options), cameras_(std::move(cameras)) {}
+    : options_(options),
+      imu_options_(imu_options),
+      cameras_(std::move(cameras)),
+      anchored_bearing_(options.landmark_model == "anchored_bearing") {}
+
+bool SlidingWindow::hasTrail(int cam_id, int64_t feature_id) const {
+  return trails_.count(TrailKey(cam_id, feature_id)) > 0;
+}
+
+void SlidingWindow::setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const {
+  // The thesis' model keeps the anchor observation as the bearing (3.136); the anchored-bearing
+  // model starts from the point's own bearing.
+  const Eigen::Vector2d& h = trail.observers.front()->obs.at(TrailKey(trail.cam_id, trail.id));
+  const Eigen::Vector2d xy = anchored_bearing_ ? Eigen::Vector2d(p_ci.head<2>() / p_ci.z()) : h;
+  trail.lm[0] = xy.x();
+  trail.lm[1] = xy.y();
+  trail.lm[2] = 1.0 / p_ci.z();
+  trail.has_depth = true;
+}
 
 SlidingWindow::~SlidingWindow() = default;
 
@@ -108,8 +136,7 @@ std::map<int64_t, Eigen::Vector3d> SlidingWindow::landmarks() const {
     if (!t.has_depth || t.observers.empty()) continue;
     const Keyframe* a = t.observers.front();
     const Pose T_wc = a->T_wb() * cameras_[t.cam_id].T_bc;
-    const Eigen::Vector2d& h = a->obs.at(key);
-    out[key.second] = T_wc * (Eigen::Vector3d(h.x(), h.y(), 1.0) / t.inv_depth);
+    out[key.second] = T_wc * t.anchorPoint();
   }
   return out;
 }
@@ -140,10 +167,9 @@ Status SlidingWindow::initialize(const std::vector<NavState>& states,
     const Keyframe* a = trail.observers.front();
     if (it != landmarks_w.end()) {
       const Pose T_cw = (a->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
-      const double z = (T_cw * it->second).z();
-      if (z > options_.min_depth_m && z < options_.max_depth_m) {
-        trail.inv_depth = 1.0 / z;
-        trail.has_depth = true;
+      const Eigen::Vector3d p_ci = T_cw * it->second;
+      if (p_ci.z() > options_.min_depth_m && p_ci.z() < options_.max_depth_m) {
+        setLandmark(trail, p_ci);
         continue;
       }
     }
@@ -229,9 +255,7 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   for (size_t j = 0; j < n; ++j) {
     if (use[j] && (T_ja[j] * p_a).z() < options_.min_depth_m) return false;
   }
-  // Depth along the anchor bearing (the anchor observation is exact in the inverse-depth model).
-  trail.inv_depth = 1.0 / p_a.z();
-  trail.has_depth = true;
+  setLandmark(trail, p_a);
   return true;
 }
 
@@ -276,25 +300,38 @@ void SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, 
   }
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
   p.depth_values.clear();
-  p.depth_values.reserve(trails.size());  // no reallocation below: the block addresses stay valid
+  p.depth_values.reserve(3 * trails.size());  // no reallocation below: the block addresses stay valid
   for (Trail* t : trails) {
     const TrailKey key(t->cam_id, t->id);
     const CameraCalibration& cam = cameras_[t->cam_id];
     const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
     Keyframe* anchor = t->observers.front();
     const Eigen::Vector2d& h = anchor->obs.at(key);
-    double* inv_depth = &p.depth_values.emplace_back(t->inv_depth);
+    double* lm = p.depth_values.data() + p.depth_values.size();
+    p.depth_values.insert(p.depth_values.end(), t->lm, t->lm + 3);
     p.depth_trails.push_back(t);
-    problem.AddParameterBlock(inv_depth, 1);
-    p.depth_blocks.push_back(inv_depth);
+    // Inverse-depth model (3.136): only ρ is a parameter; anchored bearing: all of λ.
+    double* block = anchored_bearing_ ? lm : lm + 2;
+    problem.AddParameterBlock(block, anchored_bearing_ ? 3 : 1);
+    p.depth_blocks.push_back(block);
     auto& residuals = p.depth_residuals.emplace_back();
     const int anchor_index = windowIndex(anchor);
+    if (anchored_bearing_) {
+      const ceres::ResidualBlockId id =
+          problem.AddResidualBlock(new AnchorObservationFactor(h, sqrt_info), p.reprojection_loss.get(), block);
+      residuals.push_back({id, anchor_index, -1});
+    }
     for (size_t j = 1; j < t->observers.size(); ++j) {
-      auto cost = withFirstEstimates(
-          std::make_unique<ReprojectionFactor>(h, t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, sqrt_info),
-          {anchor->pose, t->observers[j]->pose, nullptr});
+      const Eigen::Vector2d& z_j = t->observers[j]->obs.at(key);
+      std::unique_ptr<ceres::CostFunction> factor;
+      if (anchored_bearing_) {
+        factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, sqrt_info);
+      } else {
+        factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, sqrt_info);
+      }
+      auto cost = withFirstEstimates(std::move(factor), {anchor->pose, t->observers[j]->pose, nullptr});
       const ceres::ResidualBlockId id = problem.AddResidualBlock(cost.release(), p.reprojection_loss.get(),
-                                                                 anchor->pose, t->observers[j]->pose, inv_depth);
+                                                                 anchor->pose, t->observers[j]->pose, block);
       residuals.push_back({id, anchor_index, windowIndex(t->observers[j])});
       ++p.num_reprojection;
     }
@@ -342,7 +379,9 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   ceres::Solver::Summary summary;
   ceres::Solve(so, &p.problem, &summary);
   if (!summary.IsSolutionUsable()) return Status::Error("SlidingWindow: solver failed: " + summary.message);
-  for (size_t i = 0; i < p.depth_trails.size(); ++i) p.depth_trails[i]->inv_depth = p.depth_values[i];
+  for (size_t i = 0; i < p.depth_trails.size(); ++i) {
+    std::copy(p.depth_values.begin() + 3 * i, p.depth_values.begin() + 3 * i + 3, p.depth_trails[i]->lm);
+  }
 
   WindowSolveSummary out;
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
@@ -369,8 +408,8 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   int kept_residuals = 0;
   std::vector<TrailKey> rejected_trails;
   for (Trail* t : trails) {
-    const double d = 1.0 / t->inv_depth;
-    if (!(t->inv_depth > 0) || d < options_.min_depth_m || d > options_.max_depth_m) {
+    const double d = 1.0 / t->invDepth();
+    if (!(t->invDepth() > 0) || d < options_.min_depth_m || d > options_.max_depth_m) {
       t->has_depth = false;
       continue;
     }
@@ -378,10 +417,18 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
     const CameraCalibration& cam = cameras_[t->cam_id];
     const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
     Keyframe* anchor = t->observers.front();
+    const double anchor_err_px =
+        (Eigen::Vector2d(t->lm[0], t->lm[1]) - anchor->obs.at(key)).cwiseProduct(Eigen::Vector2d(cam.fx, cam.fy)).norm();
+    if (anchor_err_px > options_.outlier_threshold_px) {
+      ++out.num_outliers;
+      rejected_trails.push_back(key);  // the anchor observation disagrees with the trail's landmark
+      continue;
+    }
     std::vector<Keyframe*> bad;
     for (size_t j = 1; j < t->observers.size(); ++j) {
-      ReprojectionFactor g(anchor->obs.at(key), t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S);
-      const double* params[3] = {anchor->pose, t->observers[j]->pose, &t->inv_depth};
+      // [x, y] equals the anchor observation in the inverse-depth model: one factor serves both.
+      AnchoredReprojectionFactor g(t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S);
+      const double* params[3] = {anchor->pose, t->observers[j]->pose, t->lm};
       Eigen::Vector2d r;
       g.Evaluate(params, r.data(), nullptr);
       const double err_px = options_.pixel_noise_px * r.norm();
@@ -455,11 +502,11 @@ std::unique_ptr<ceres::CostFunction> SlidingWindow::withFirstEstimates(std::uniq
 }
 
 Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const {
-  // Information of the keyframe states with the inverse depths eliminated (3.188 with m = the
-  // depths), built from the residual blocks' tangent Jacobians (robust loss applied as in the
-  // solver): each inverse depth is 1-D and touches only the poses that observe it, so its
-  // elimination is a rank-1 update of those poses' blocks — O(Σ observers²) instead of forming and
-  // reducing the full sparse JᵀJ (bench: the full path was ~40 % of one window optimization).
+  // Information of the keyframe states with the landmarks eliminated (3.188 with m = the
+  // landmarks), built from the residual blocks' tangent Jacobians (robust loss applied as in the
+  // solver): each landmark touches only the poses that observe it, so its elimination is a
+  // low-rank update of those poses' blocks — O(Σ observers²) instead of forming and reducing the
+  // full sparse JᵀJ (bench: the full path was ~40 % of one window optimization).
   const ceres::Problem& problem = p.problem;
   const int num_kf = static_cast<int>(keyframes_.size());
   Eigen::MatrixXd S = Eigen::MatrixXd::Zero(15 * num_kf, 15 * num_kf);
@@ -497,22 +544,38 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
       }
     }
   }
+  // Landmarks: 1-D (inverse depth) or 3-D (anchored bearing). Each touches only the poses that
+  // observe it, so its elimination is a rank-ld update of those poses' blocks (3.188).
+  using LandmarkJacobian = Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor, 2, 3>;
+  using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+  using PoseLandmarkBlock = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 3>;
   Eigen::Matrix<double, 2, 6, Eigen::RowMajor> Ja, Jo;
-  Eigen::Vector2d jd;
-  double* jac3[3] = {Ja.data(), Jo.data(), jd.data()};
-  std::vector<Eigen::Matrix<double, 6, 1>> u(num_kf);  // H_pose,depth column of this depth
+  LandmarkJacobian Jl;
+  double* jac3[3] = {Ja.data(), Jo.data(), nullptr};
+  std::vector<PoseLandmarkBlock> u(num_kf);  // H_pose,landmark of the current landmark
   std::vector<int> touched;
   const double eps = options_.marginalization.eigenvalue_threshold;
-  for (const auto& residuals : p.depth_residuals) {
-    double h_dd = 0.0;
+  for (size_t i = 0; i < p.depth_residuals.size(); ++i) {
+    const int ld = problem.ParameterBlockTangentSize(p.depth_blocks[i]);
+    Jl.resize(2, ld);
+    SmallMatrix H_ll = SmallMatrix::Zero(ld, ld);
     touched.clear();
     auto touch = [&](int k) {
       if (std::find(touched.begin(), touched.end(), k) == touched.end()) {
         touched.push_back(k);
-        u[k].setZero();
+        u[k].setZero(6, ld);
       }
     };
-    for (const auto& r : residuals) {
+    for (const auto& r : p.depth_residuals[i]) {
+      if (r.observer < 0) {  // anchor residual: landmark only
+        double* jl[1] = {Jl.data()};
+        if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jl)) {
+          return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
+        }
+        H_ll.noalias() += Jl.transpose() * Jl;
+        continue;
+      }
+      jac3[2] = Jl.data();
       if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jac3)) {
         return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
       }
@@ -523,13 +586,25 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
       S.block<6, 6>(o, a).noalias() += Jo.transpose() * Ja;
       touch(r.anchor);
       touch(r.observer);
-      h_dd += jd.squaredNorm();
-      u[r.anchor].noalias() += Ja.transpose() * jd;
-      u[r.observer].noalias() += Jo.transpose() * jd;
+      H_ll.noalias() += Jl.transpose() * Jl;
+      u[r.anchor].noalias() += Ja.transpose() * Jl;
+      u[r.observer].noalias() += Jo.transpose() * Jl;
     }
-    if (!(h_dd > eps)) continue;  // an unconstrained depth: zero pseudo-inverse, as in schurComplement
+    // Pseudo-inverse of H_ll, eigenvalues <= ε treated as zero as in schurComplement (an
+    // unconstrained landmark direction contributes nothing).
+    const Eigen::SelfAdjointEigenSolver<SmallMatrix> es(H_ll);
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> inv_ev(ld);
+    bool any = false;
+    for (int e = 0; e < ld; ++e) {
+      const double ev = es.eigenvalues()(e);
+      inv_ev(e) = ev > eps ? 1.0 / ev : 0.0;
+      any = any || ev > eps;
+    }
+    if (!any) continue;
+    const SmallMatrix H_ll_inv = es.eigenvectors() * inv_ev.asDiagonal() * es.eigenvectors().transpose();
     for (int a : touched) {
-      for (int c : touched) S.block<6, 6>(15 * a, 15 * c).noalias() -= (u[a] / h_dd) * u[c].transpose();
+      const PoseLandmarkBlock uH = u[a] * H_ll_inv;
+      for (int c : touched) S.block<6, 6>(15 * a, 15 * c).noalias() -= uH * u[c].transpose();
     }
   }
   return S;
@@ -542,7 +617,8 @@ Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {
   if (!H.ok()) return H.status();
   WindowInformation out;
   out.H = std::move(*H);
-  out.num_depths = static_cast<int>(p.depth_blocks.size());
+  out.num_depths = 0;
+  for (const double* block : p.depth_blocks) out.num_depths += p.problem.ParameterBlockTangentSize(block);
   return out;
 }
 
@@ -567,21 +643,14 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
   const TrailKey key(trail.cam_id, trail.id);
   const bool was_anchor = !trail.observers.empty() && trail.observers.front() == leaving;
   std::optional<Eigen::Vector3d> p_w;
-  if (was_anchor && trail.has_depth) {
-    const Pose T_wc = leaving->T_wb() * cameras_[trail.cam_id].T_bc;
-    const Eigen::Vector2d& h = leaving->obs.at(key);
-    p_w = T_wc * (Eigen::Vector3d(h.x(), h.y(), 1.0) / trail.inv_depth);
-  }
+  if (was_anchor && trail.has_depth) p_w = leaving->T_wb() * cameras_[trail.cam_id].T_bc * trail.anchorPoint();
   trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving), trail.observers.end());
   if (!was_anchor || trail.observers.empty()) return;
   trail.has_depth = false;
   if (p_w) {
     const Pose T_cw = (trail.observers.front()->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
-    const double z = (T_cw * *p_w).z();
-    if (z > options_.min_depth_m && z < options_.max_depth_m) {
-      trail.inv_depth = 1.0 / z;
-      trail.has_depth = true;
-    }
+    const Eigen::Vector3d p_ci = T_cw * *p_w;
+    if (p_ci.z() > options_.min_depth_m && p_ci.z() < options_.max_depth_m) setLandmark(trail, p_ci);
   }
 }
 
@@ -649,15 +718,26 @@ Status SlidingWindow::marginalizeOldest() {
       if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_depth) continue;
       const CameraCalibration& cam = cameras_[t.cam_id];
       const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
-      builder.addParameterBlock(vec_info(&t.inv_depth, 1));
-      marginalized.push_back(&t.inv_depth);
+      const Eigen::Vector2d& h = k0->obs.at(key);
+      double* block = anchored_bearing_ ? t.lm : t.lm + 2;
+      builder.addParameterBlock(vec_info(block, anchored_bearing_ ? 3 : 1));
+      marginalized.push_back(block);
       marginalized_trails.push_back(key);
+      if (anchored_bearing_) {
+        const AnchorObservationFactor f(h, S);
+        if (Status s = builder.addResidualBlock(&f, loss.get(), {block}); !s.ok()) return s;
+      }
       for (size_t j = 1; j < t.observers.size(); ++j) {
         builder.addParameterBlock(pose_info(t.observers[j]->pose));
-        const auto f = withFirstEstimates(
-            std::make_unique<ReprojectionFactor>(k0->obs.at(key), t.observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S),
-            {k0->pose, t.observers[j]->pose, nullptr});
-        if (Status s = builder.addResidualBlock(f.get(), loss.get(), {k0->pose, t.observers[j]->pose, &t.inv_depth});
+        const Eigen::Vector2d& z_j = t.observers[j]->obs.at(key);
+        std::unique_ptr<ceres::CostFunction> factor;
+        if (anchored_bearing_) {
+          factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, S);
+        } else {
+          factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, S);
+        }
+        const auto f = withFirstEstimates(std::move(factor), {k0->pose, t.observers[j]->pose, nullptr});
+        if (Status s = builder.addResidualBlock(f.get(), loss.get(), {k0->pose, t.observers[j]->pose, block});
             !s.ok()) {
           return s;
         }

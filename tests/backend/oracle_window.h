@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <functional>
 #include <random>
+#include <set>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -28,6 +29,7 @@ namespace msvio::test {
 struct OracleKeyframe {
   NavState truth;
   std::vector<WindowObservation> obs;
+  std::vector<Eigen::Vector2d> exact_xn;  ///< noise-free obs[i].xn (diagnostics; may be empty)
 };
 
 struct OracleInput {
@@ -79,6 +81,20 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
   std::vector<NavState> states;
   std::vector<std::vector<WindowObservation>> obs;
   std::vector<Preintegrator> pre;
+  // Diagnosis (MSVIO_TEST_EXACT_ANCHORS): observations that will anchor a new trail are given
+  // without noise, which the inverse-depth model (3.131) assumes of its anchors.
+  const bool exact_anchors = std::getenv("MSVIO_TEST_EXACT_ANCHORS") != nullptr;
+  std::set<int64_t> initial_ids;
+  auto observationsOf = [&](size_t k, bool initial) {
+    std::vector<WindowObservation> o = in.keyframes[k].obs;
+    if (!exact_anchors || in.keyframes[k].exact_xn.size() != o.size()) return o;
+    for (size_t i = 0; i < o.size(); ++i) {
+      const bool anchors = initial ? initial_ids.insert(o[i].feature_id).second
+                                   : !window.hasTrail(o[i].cam_id, o[i].feature_id);
+      if (anchors) o[i].xn = in.keyframes[k].exact_xn[i];
+    }
+    return o;
+  };
   const Eigen::Vector3d b_a0 = in.keyframes.front().truth.b_a + err.acc_bias * randn3();
   const Eigen::Vector3d b_w0 = in.keyframes.front().truth.b_w + err.gyro_bias * randn3();
   for (int k = 0; k < n0; ++k) {
@@ -91,7 +107,7 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
     x.b_a = b_a0;
     x.b_w = b_w0;
     states.push_back(x);
-    obs.push_back(in.keyframes[k].obs);
+    obs.push_back(observationsOf(k, true));
     if (k > 0) {
       auto p = Preintegrator::fromBuffer(in.imu, in.samples, in.keyframes[k - 1].truth.t_ns, x.t_ns, b_a0, b_w0);
       if (!p.ok()) {
@@ -124,7 +140,7 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
       guess.p = last.p + last.v * dt + 0.5 * g * dt * dt + last.q * p->delta().alpha;
       guess.v = last.v + g * dt + last.q * p->delta().beta;
       guess.q = (last.q * p->delta().gamma).normalized();
-      if (Status s = window.addKeyframe(guess, in.keyframes[k].obs, std::move(*p)); !s.ok()) {
+      if (Status s = window.addKeyframe(guess, observationsOf(k, false), std::move(*p)); !s.ok()) {
         ADD_FAILURE() << s.message();
         return out;
       }

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <memory>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -214,7 +215,7 @@ namespace {
 // four (numerically) zero singular values, whose singular vectors span global translation and
 // rotation about gravity; with the prior it has none.
 // An 8-keyframe window on the analytic flight with noise-free observations of 800 landmarks.
-std::unique_ptr<SlidingWindow> makeSmallWindow() {
+std::unique_ptr<SlidingWindow> makeSmallWindow(const std::string& landmark_model = "anchored_bearing") {
   test::AnalyticTrajectory traj;
   const CameraCalibration cam = forwardCamera();
   std::mt19937 rng(11);
@@ -225,6 +226,7 @@ std::unique_ptr<SlidingWindow> makeSmallWindow() {
   const auto samples = traj.samples(0.0, 1.2, 200.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   SlidingWindowOptions wo;
   wo.max_features = 60;
+  wo.landmark_model = landmark_model;
   auto window = std::make_unique<SlidingWindow>(wo, imu_opts, std::vector<CameraCalibration>{cam});
   std::vector<NavState> states;
   std::vector<std::vector<WindowObservation>> obs;
@@ -294,21 +296,28 @@ TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
   }
 }
 
-// The latest-state covariance that optimize() publishes (inverse depths eliminated one trail at a
-// time, 4.1) equals the newest state's block of the inverse of the full window Hessian.
+// The latest-state covariance that optimize() publishes (landmarks eliminated one trail at a
+// time, 4.1) equals the newest state's block of the inverse of the full window Hessian, for both
+// landmark models.
 TEST(SlidingWindow, LatestCovarianceEqualsBlockOfFullInverse) {
-  const auto window = makeSmallWindow();
-  ASSERT_TRUE(window->optimize().ok());
-  auto fast = window->latestCovariance();
-  ASSERT_TRUE(fast.ok()) << fast.status().message();
-  auto info = window->information(true);
-  ASSERT_TRUE(info.ok()) << info.status().message();
-  const int n = static_cast<int>(info->H.cols());
-  auto full = blockCovariance(info->H, n - 15, 15, info->num_depths);
-  ASSERT_TRUE(full.ok()) << full.status().message();
-  const double rel = (*fast - *full).norm() / full->norm();
-  std::printf("latest covariance: |fast - full| / |full| = %.2e, sigma_p %.2e m\n", rel, std::sqrt((*full)(0, 0)));
-  EXPECT_LT(rel, 1e-6);
+  for (const char* model : {"anchored_bearing", "inverse_depth"}) {
+    const auto window = makeSmallWindow(model);
+    ASSERT_TRUE(window->optimize().ok());
+    auto fast = window->latestCovariance();
+    ASSERT_TRUE(fast.ok()) << fast.status().message();
+    auto info = window->information(true);
+    ASSERT_TRUE(info.ok()) << info.status().message();
+    const int n = static_cast<int>(info->H.cols());
+    const bool one_d = std::string(model) == "inverse_depth";
+    EXPECT_EQ(info->num_depths % (one_d ? 1 : 3), 0);
+    // Inverse depths are mutually uncoupled (a diagonal block); 3-D landmarks are not: dense.
+    auto full = blockCovariance(info->H, n - 15, 15, one_d ? info->num_depths : 0);
+    ASSERT_TRUE(full.ok()) << full.status().message();
+    const double rel = (*fast - *full).norm() / full->norm();
+    std::printf("%s: latest covariance |fast - full| / |full| = %.2e, sigma_p %.2e m\n", model, rel,
+                std::sqrt((*full)(0, 0)));
+    EXPECT_LT(rel, 1e-6);
+  }
 }
 
 }  // namespace

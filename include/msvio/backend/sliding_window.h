@@ -67,6 +67,10 @@ struct SlidingWindowOptions {
   /// Jacobians with respect to states held by the marginalization prior are evaluated at the
   /// prior's linearization point (factors/first_estimate.h).
   bool first_estimate_jacobians = false;
+  /// "anchored_bearing": landmark [x, y, ρ] in its anchor camera with the anchor observation as a
+  /// residual (consistent; factors/anchored_reprojection_factor.h). "inverse_depth": the thesis'
+  /// one inverse depth along the anchor observation, which is then treated as exact (3.136).
+  std::string landmark_model = "anchored_bearing";
   MarginalizationOptions marginalization;
   GaugePriorOptions gauge;
   BiasPriorOptions bias_prior;
@@ -98,6 +102,9 @@ struct SlidingWindowOptions {
       "re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)");
     v("first_estimate_jacobians", first_estimate_jacobians,
       "linearize states held by the marginalization prior at the prior's point (consistency)");
+    v("landmark_model", landmark_model,
+      "anchored_bearing (anchor observation is a measurement) or inverse_depth (thesis 3.136, anchor exact)",
+      Constraint::oneOf({"anchored_bearing", "inverse_depth"}));
     v.section("marginalization", marginalization, "marginalization (3.6)");
     v.section("gauge", gauge, "gauge prior (4.2)");
     v.section("bias_prior", bias_prior, "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");
@@ -130,7 +137,7 @@ struct WindowSolveSummary {
 };
 
 /// Information matrix H = JᵀJ of the window cost at the current estimate, in tangent
-/// coordinates ordered [inverse depths (num_depths), then per keyframe oldest first:
+/// coordinates ordered [landmarks (num_depths: 1 or 3 per trail), then per keyframe oldest first:
 /// δp (3), δθ (3), δv (3), δb_a (3), δb_ω (3)].
 struct WindowInformation {
   Eigen::MatrixXd H;
@@ -178,6 +185,9 @@ class SlidingWindow {
   Result<WindowInformation> information(bool with_gauge_prior);
   /// Number of trails with an inverse-depth estimate.
   int numTrackedFeatures() const;
+  /// Whether feature `feature_id` of camera `cam_id` has a trail in the window (an observation of
+  /// it in the next keyframe extends that trail; otherwise the observation anchors a new one).
+  bool hasTrail(int cam_id, int64_t feature_id) const;
   /// World-frame landmark positions of the trails in the last optimization (for diagnostics).
   std::map<int64_t, Eigen::Vector3d> landmarks() const;
   const SlidingWindowOptions& options() const { return options_; }
@@ -190,6 +200,8 @@ class SlidingWindow {
   struct Problem;
 
   bool triangulate(Trail& trail) const;
+  /// Sets the trail's landmark from its point p_ci in the anchor camera (has_depth = true).
+  void setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const;
   void reanchor(Trail& trail, const Keyframe* leaving);
   double parallaxPx(const Keyframe& a, const Keyframe& b) const;
   Status marginalizeOldest();
@@ -215,6 +227,7 @@ class SlidingWindow {
   Eigen::Vector3d bias_prior_gyro_ = Eigen::Vector3d::Zero();
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
+  bool anchored_bearing_ = true;  ///< options_.landmark_model is "anchored_bearing"
 };
 
 }  // namespace msvio

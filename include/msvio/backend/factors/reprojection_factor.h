@@ -44,6 +44,15 @@ struct ReprojectionGeometry {
   Eigen::Vector3d a;     ///< feature in camera c_j [m]
 };
 
+/// The reprojection (3.136)-(3.142) of p_ci = h / ρ and its Jacobians, shared by ReprojectionFactor
+/// and AnchoredReprojectionFactor. pose_i, pose_j: [p, q] blocks (7). Writes the 2-D residual;
+/// pose_jacobians (may be null, entries may be null): ambient 2×7 row-major Jacobians of the two
+/// poses; J_pci (may be null): ∂r/∂p_ci. Returns false when ρ or the depth in camera j vanishes.
+bool evaluateReprojection(const Eigen::Vector3d& h, double rho, const double* pose_i, const double* pose_j,
+                          const Eigen::Matrix3d& R_b_ci, const Eigen::Vector3d& p_b_ci, const Eigen::Matrix3d& R_b_cj,
+                          const Eigen::Vector3d& p_b_cj, const Eigen::Vector2d& z_j, const Eigen::Matrix2d& sqrt_info,
+                          double* residuals, double* const* pose_jacobians, Eigen::Matrix<double, 2, 3>* J_pci);
+
 class ReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {
  public:
   /// h_i, z_j: normalized-plane observations in the anchor camera (keyframe i) and the observing
