@@ -119,7 +119,8 @@ test::OracleInput simulateOracleInput(const std::string& scenario_file, int seed
 }
 
 // Issue acceptance: EuRoC-like room flight, 1 px noise, ~150 features, 5 seeds: ATE (4-DOF)
-// ≤ 0.05 m and ≤ 1°, no divergence. NEES is printed (docs/backend.md, "Consistency").
+// ≤ 0.05 m and ≤ 1°, no divergence, NEES of position + yaw and of velocity within [0.5, 2] × dim
+// (docs/backend.md, "Consistency").
 class OracleSimSeeds : public ::testing::TestWithParam<int> {};
 
 TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
@@ -130,6 +131,7 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
   if (std::getenv("MSVIO_TEST_FEJ")) wo.first_estimate_jacobians = true;
   if (const char* px = std::getenv("MSVIO_TEST_ASSUMED_PX")) wo.pixel_noise_px = std::atof(px);  // diagnosis only
+  if (const char* m = std::getenv("MSVIO_TEST_LANDMARK_MODEL")) wo.landmark_model = m;  // comparison
   const test::OracleInput in =
       simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
                           std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,
@@ -144,6 +146,15 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   EXPECT_LT(r.ate_rmse_m, 0.05);
   EXPECT_LT(r.rot_rmse_deg, 1.0);
   EXPECT_LT(r.max_err_m, 0.25);  // no divergence
+  // Consistency (issue acceptance): average NEES within [0.5, 2] × its dimension, for the
+  // published position + yaw (4-DOF) and velocity (3-DOF) covariances. Holds with the
+  // anchored-bearing landmarks (default); the thesis' inverse-depth model over-claims 1.5-10×.
+  if (wo.landmark_model == "anchored_bearing" && !std::getenv("MSVIO_TEST_ASSUMED_PX") && !std::getenv("MSVIO_TEST_PX")) {
+    EXPECT_GT(r.nees_pos_yaw, 0.5 * 4);
+    EXPECT_LT(r.nees_pos_yaw, 2.0 * 4);
+    EXPECT_GT(r.nees_vel, 0.5 * 3);
+    EXPECT_LT(r.nees_vel, 2.0 * 3);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, OracleSimSeeds, ::testing::Values(1, 2, 3, 4, 5));
