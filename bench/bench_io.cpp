@@ -8,6 +8,8 @@
 #include <fstream>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "msvio/io/euroc_reader.h"
 #include "msvio/io/sensor_yaml.h"
 
@@ -112,5 +114,25 @@ void BM_LoadRealImage(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LoadRealImage)->Unit(benchmark::kMillisecond);
+
+// The same file through cv::imread, which loadImage used before its 8-bit grey PNG fast path
+// (libpng un-filters Paeth rows of one-byte pixels through a generic loop).
+void BM_ImreadRealImage(benchmark::State& state) {
+  auto r = msvio::openEuroc("../shared/data/euroc_v101_static");
+  if (!r.ok()) {
+    state.SkipWithError(r.status().message().c_str());
+    return;
+  }
+  const std::string dir = "../shared/data/euroc_v101_static/mav0/cam0/data/";
+  std::string first;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (first.empty() || e.path().string() < first) first = e.path().string();
+  }
+  for (auto _ : state) {
+    cv::Mat img = cv::imread(first, cv::IMREAD_GRAYSCALE);
+    benchmark::DoNotOptimize(img.data);
+  }
+}
+BENCHMARK(BM_ImreadRealImage)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -41,6 +41,8 @@ estimator:
   chain_segments: true
   # [bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: synchronous, bit-for-bit deterministic
   realtime: false
+  # [bool] offline: back-end on a second thread one image behind the front-end (same results as false, faster on two cores)
+  pipelined: true
   # visual front-end (3.1)
   frontend:
     # contrast-limited adaptive histogram equalization (3.1.4)

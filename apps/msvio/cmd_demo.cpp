@@ -10,6 +10,7 @@
 
 #include "app_config.h"
 #include "commands.h"
+#include "demo_scenario.h"
 #include "msvio/eval/eval_files.h"
 #include "msvio/sim/dataset.h"
 #include "msvio/sim/scenario.h"
@@ -19,14 +20,14 @@ namespace {
 
 struct DemoArgs {
   std::string out_dir = "msvio_demo";
-  std::string scenario = "scenarios/euroc_room.yaml";
+  std::string scenario;  // empty: the embedded default (scenarios/euroc_room.yaml)
   int seed = 1;
   double duration = 30.0;
   bool no_report = false;
 };
 
 int run(const DemoArgs& a) {
-  auto scenario = sim::loadScenario(a.scenario);
+  auto scenario = loadDemoScenario(a.scenario, a.out_dir);
   if (!scenario.ok()) {
     std::fprintf(stderr, "msvio demo: %s\n", scenario.status().message().c_str());
     return 2;
@@ -87,7 +88,10 @@ Command registerDemoCommand(CLI::App& root) {
       "evaluate the trajectory (table, JSON and an offline HTML report).");
   app->add_option("--out", args->out_dir, "output folder (dataset/, run/, eval.json, report.html)")
       ->capture_default_str();
-  app->add_option("--scenario", args->scenario, "simulator scenario (scenarios/*.yaml)")->capture_default_str();
+  app->add_option("--scenario", args->scenario,
+                  fmt::format("simulator scenario file (scenarios/*.yaml); default: {}, built into msvio "
+                              "(written to OUT/scenario.yaml)",
+                              embeddedDemoScenarioSource()));
   app->add_option("--seed", args->seed, "simulation seed (noise, textures)")->capture_default_str();
   app->add_option("--duration", args->duration, "[s] length of the flight")
       ->check(CLI::Range(5.0, 600.0))

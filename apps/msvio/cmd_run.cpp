@@ -25,6 +25,7 @@ struct RunArgs {
   std::string out_dir = "msvio_out";
   bool quiet = false;
   bool realtime = false;
+  double speed = 1.0;
 };
 
 double median(std::vector<double> v) {
@@ -36,7 +37,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir, bool quiet,
-                      DatasetRunResult* result_out) {
+                      DatasetRunResult* result_out, double realtime_speed) {
   auto reader = openDataset(dataset, config.dataset);
   if (!reader.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", reader.status().message().c_str());
@@ -57,7 +58,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
                  static_cast<int>(100 * f));
   };
   const auto t0 = std::chrono::steady_clock::now();
-  auto run = runEstimatorOnDataset(*reader, config.estimator, progress);
+  auto run = runEstimatorOnDataset(*reader, config.estimator, progress, realtime_speed);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (show_bar) std::fprintf(stderr, "\n");
   if (!run.ok()) {
@@ -115,9 +116,17 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
       {"resets", run->resets},
       {"input_errors", run->input_errors},
       {"realtime", config.estimator.realtime},
+      {"realtime_speed", config.estimator.realtime ? realtime_speed : 0.0},
       {"dropped_keyframes", run->dropped_keyframes},
       {"max_call_ms", run->max_call_ms},
       {"median_image_call_ms", run->median_image_call_ms},
+      {"time_s", {{"image_decode_prefetch_thread", run->image_load_s},
+                  {"add_image", run->image_calls_s},
+                  {"add_imu", run->imu_calls_s},
+                  {"wait_for_images", run->reader_wait_s},
+                  {"final_flush", run->flush_s}}},
+      {"thread_cpu_s", {{"caller", run->caller_cpu_s}, {"backend", run->backend_cpu_s},
+                        {"prefetch", run->prefetch_cpu_s}}},
       {"final_status", toString(run->final_status)},
       {"dataset_duration_s", duration_s},
       {"wall_time_s", wall_s},
@@ -155,7 +164,11 @@ Command registerRunCommand(CLI::App& root) {
   app->add_flag("--realtime", args->realtime,
                 "real-time mode: play the dataset back at its recorded rate, back-end on its own thread "
                 "(= estimator.realtime: true; not deterministic)");
-  return {app, [args]() {
+  CLI::Option* speed = app->add_option("--speed", args->speed,
+                  "real-time mode: playback rate relative to the recording (2: twice as fast; implies --realtime)")
+      ->check(CLI::Range(0.01, 100.0))
+      ->capture_default_str();
+  return {app, [args, speed]() {
             AppConfig config;
             if (!args->config_file.empty()) {
               if (Status s = loadOptionsFile(args->config_file, config); !s.ok()) {
@@ -163,8 +176,8 @@ Command registerRunCommand(CLI::App& root) {
                 return 2;
               }
             }
-            if (args->realtime) config.estimator.realtime = true;
-            return runDatasetCommand(args->dataset, config, args->out_dir, args->quiet, nullptr);
+            if (args->realtime || speed->count() > 0) config.estimator.realtime = true;
+            return runDatasetCommand(args->dataset, config, args->out_dir, args->quiet, nullptr, args->speed);
           }};
 }
 

@@ -1,5 +1,6 @@
 // `msvio sim`: render a simulated EuRoC/ASL dataset (images, depth, IMU, rangefinder, ground
 // truth, landmark observations) from a scenario file. See docs/sim.md.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -18,6 +19,8 @@ struct SimArgs {
   long long seed = -1;
   double duration = -1.0;
   bool no_landmarks = false;
+  int cameras = -1;          // keep only the first N cameras (-1: all)
+  int png_compression = -1;  // override the scenario's PNG level (-1: keep)
 };
 
 int runSim(const SimArgs& a) {
@@ -29,6 +32,15 @@ int runSim(const SimArgs& a) {
   if (a.seed >= 0) sc->opts.seed = static_cast<int>(a.seed);
   if (a.duration > 0) sc->opts.duration_s = a.duration;
   if (a.no_landmarks) sc->opts.landmarks.enabled = false;
+  if (a.png_compression >= 0) sc->opts.png_compression = a.png_compression;
+  if (a.cameras >= 0 && static_cast<size_t>(a.cameras) < sc->cameras.size()) {
+    // Fewer cameras (e.g. a long monocular soak dataset at half the disk space): depth cameras
+    // registered to a removed camera go with it.
+    sc->cameras.resize(static_cast<size_t>(a.cameras));
+    sc->depth.erase(std::remove_if(sc->depth.begin(), sc->depth.end(),
+                                   [&](const auto& d) { return d.camera >= a.cameras; }),
+                    sc->depth.end());
+  }
   auto stats = sim::writeSimDataset(*sc, a.out);
   if (!stats.ok()) {
     std::fprintf(stderr, "msvio sim: %s\n", stats.status().message().c_str());
@@ -58,6 +70,10 @@ Command registerSimCommand(CLI::App& root) {
       ->check(CLI::Range(0LL, 2147483647LL));
   app->add_option("--duration", args->duration, "override the scenario's duration [s]")
       ->check(CLI::PositiveNumber);
+  app->add_option("--cameras", args->cameras, "render only the scenario's first N cameras (e.g. 1: cam0 only)")
+      ->check(CLI::Range(1, 16));
+  app->add_option("--png-compression", args->png_compression, "override the scenario's PNG zlib level (0-9)")
+      ->check(CLI::Range(0, 9));
   app->add_flag("--no-landmarks", args->no_landmarks, "do not write landmarks.csv / observations.csv");
   return Command{app, [args]() { return runSim(*args); }};
 }

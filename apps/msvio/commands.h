@@ -18,9 +18,10 @@ namespace msvio::cli {
 struct AppConfig;
 
 /// Runs the estimator on `dataset` with `config` and writes the outputs of `msvio run` into
-/// `out_dir`; fills `result` (optional). Returns the exit code (cmd_run.cpp).
+/// `out_dir`; fills `result` (optional). realtime_speed: playback rate in real-time mode (2 =
+/// twice the recorded rate). Returns the exit code (cmd_run.cpp).
 int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir, bool quiet,
-                      DatasetRunResult* result);
+                      DatasetRunResult* result, double realtime_speed = 1.0);
 
 
 /// A registered subcommand: its CLI11 node and the action run when it is selected.

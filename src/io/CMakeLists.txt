@@ -1,3 +1,5 @@
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# zlib: the 8-bit grey PNG fast path (png_gray8.cpp) inflates with it directly.
+find_package(ZLIB REQUIRED)
 msvio_add_module(NAME io SOURCES ${sources}
-  DEPS msvio::core msvio::sensors opencv_core opencv_imgcodecs yaml-cpp)
+  DEPS msvio::core msvio::sensors opencv_core opencv_imgcodecs yaml-cpp PRIVATE_DEPS ${ZLIB_LIBRARIES})

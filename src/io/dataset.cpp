@@ -320,7 +320,10 @@ Result<ImageFrame> DatasetReader::loadImage(const CameraFrameRef& ref) {
   ImageFrame f;
   f.t_ns = s.t_ns[ref.row];
   f.cam_id = ref.cam_id;
-  f.image = cv::imread(path, d.options.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED);
+  // 8-bit grey PNG (every camera here): the fast reader, same pixels; else OpenCV.
+  if (d.png.read(path, f.image) != io_detail::PngGray8Reader::Outcome::kDecoded) {
+    f.image = cv::imread(path, d.options.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED);
+  }
   std::string why;
   if (f.image.empty()) {
     why = "cannot be decoded (missing, empty, truncated or not an image)";

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <ctime>
+#include <deque>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -14,9 +17,108 @@ namespace msvio {
 
 namespace {
 
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 Timestamp stampOf(const Measurement& m) {
   return std::visit([](const auto& x) { return x.t_ns; }, m);
 }
+
+/// Reads the dataset's merged stream and decodes the master camera's images on its own thread,
+/// a few images ahead of the estimator (PNG decoding is a large share of an offline run). The
+/// reader is used by this thread only while it runs; items come out in stream order, none is
+/// dropped, so the estimator sees exactly what a plain read loop would give it.
+class Prefetcher {
+ public:
+  struct Item {
+    Measurement m;
+    bool has_image = false;  // a master-camera frame: image / status below
+    ImageFrame image;
+    Status status;
+  };
+
+  Prefetcher(DatasetReader& reader, int camera) : reader_(reader), camera_(camera) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~Prefetcher() {
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+
+  /// The next item in stream order; false at the end of the stream.
+  bool pop(Item& out) {
+    std::unique_lock<std::mutex> lk(mu_);
+    if (queue_.empty() && !done_) {
+      const auto t = std::chrono::steady_clock::now();
+      cv_.wait(lk, [this] { return !queue_.empty() || done_; });
+      wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    }
+    if (queue_.empty()) return false;
+    out = std::move(queue_.front());
+    queue_.pop_front();
+    if (out.has_image) --images_queued_;
+    lk.unlock();
+    cv_.notify_all();
+    return true;
+  }
+
+  double loadSeconds() const { return load_s_; }  // call after the stream ended
+  double cpuSeconds() const { return cpu_s_; }     // call after the stream ended
+  double waitSeconds() const { return wait_s_; }
+
+ private:
+  static constexpr int kImagesAhead = 3;        // 752×480 grey: ~1 MB in flight
+  static constexpr size_t kItemsAhead = 4096;  // an image-less stretch of IMU samples
+
+  void run() {
+    for (;;) {
+      Item item;
+      if (!reader_.next(item.m)) break;
+      if (const auto* ref = std::get_if<CameraFrameRef>(&item.m); ref && ref->cam_id == camera_) {
+        // Only the camera the estimator uses is decoded.
+        item.has_image = true;
+        const auto t = std::chrono::steady_clock::now();
+        auto img = reader_.loadImage(*ref);
+        load_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+        if (img.ok()) {
+          item.image = std::move(img).value();
+        } else {
+          item.status = img.status();
+        }
+      }
+      std::unique_lock<std::mutex> lk(mu_);
+      cv_.wait(lk, [&] {
+        return stop_ || (queue_.size() < kItemsAhead && (!item.has_image || images_queued_ < kImagesAhead));
+      });
+      if (stop_) return;
+      if (item.has_image) ++images_queued_;
+      queue_.push_back(std::move(item));
+      lk.unlock();
+      cv_.notify_all();
+    }
+    std::lock_guard<std::mutex> lk(mu_);
+    cpu_s_ = threadCpuSeconds();
+    done_ = true;
+    cv_.notify_all();
+  }
+
+  DatasetReader& reader_;
+  const int camera_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Item> queue_;
+  int images_queued_ = 0;
+  bool done_ = false, stop_ = false;
+  double load_s_ = 0.0, wait_s_ = 0.0, cpu_s_ = 0.0;  // load_s_, cpu_s_: prefetch thread until done_
+  std::thread thread_;
+};
 
 }  // namespace
 
@@ -29,9 +131,23 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   auto est = Estimator::create(options, reader.cameras());
   if (!est.ok()) return est.status();
   DatasetRunResult out;
+  // Outputs are kept for the caller (~1.1 MB per minute of a 20 Hz / 200 Hz recording): sized
+  // once from the dataset, so a long run grows its memory linearly as they fill, without the
+  // copies and left-behind buffers of repeated vector growth.
+  const size_t master_frames = options.master_camera < static_cast<int>(reader.cameras().size())
+                                   ? reader.imageTimes(options.master_camera).size()
+                                   : 0;
+  out.keyframes.reserve(master_frames);
+  out.covariances.reserve(master_frames);
+  out.velocities.reserve(master_frames);
+  out.keyframe_segments.reserve(master_frames);
+  out.imu_rate.reserve(reader.imuSamples().size());
   (*est)->setKeyframeCallback([&out](const OdometryOutput& o) {
     out.keyframes.push_back({o.t_ns, Pose(o.state.q, o.state.p)});
-    out.covariances.push_back(o.covariance);
+    // Only the [δp, δθ] block is kept (what the covariance file holds): 288 instead of 1800
+    // bytes per keyframe over a long run.
+    out.covariances.push_back(o.covariance.rows() >= 6 ? Eigen::MatrixXd(o.covariance.topLeftCorner(6, 6))
+                                                       : Eigen::MatrixXd());
     out.velocities.push_back(o.state.v);
     out.keyframe_segments.push_back(o.segment);
   });
@@ -65,45 +181,60 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
     out.max_call_ms = std::max(out.max_call_ms, ms);
     return std::make_pair(st, ms);
   };
-  Measurement m;
-  while (reader.next(m)) {
-    if (options.realtime) {
-      // Live playback: a measurement is handed over when its time has come.
-      const Timestamp t = stampOf(m);
-      if (!data0) data0 = t;
-      const auto due = wall0 + std::chrono::nanoseconds(static_cast<int64_t>(static_cast<double>(t - *data0) /
-                                                                              realtime_speed));
-      std::this_thread::sleep_until(due);
-    }
-    Status s;
-    if (const auto* imu = std::get_if<ImuSample>(&m)) {
-      ++out.imu_samples;
-      s = timed([&] { return (*est)->addImu(*imu); }).first;
-    } else if (const auto* ref = std::get_if<CameraFrameRef>(&m)) {
-      // Only the cameras the estimator uses are decoded (PNG decoding is a large share of a run).
-      if (ref->cam_id == options.master_camera) {
+  const double cpu0 = threadCpuSeconds();
+  {
+    Prefetcher prefetch(reader, options.master_camera);
+    Prefetcher::Item item;
+    while (prefetch.pop(item)) {
+      const Measurement& m = item.m;
+      if (options.realtime) {
+        // Live playback: a measurement is handed over when its time has come.
+        const Timestamp t = stampOf(m);
+        if (!data0) data0 = t;
+        const auto due = wall0 + std::chrono::nanoseconds(static_cast<int64_t>(static_cast<double>(t - *data0) /
+                                                                                realtime_speed));
+        std::this_thread::sleep_until(due);
+      }
+      Status s;
+      if (const auto* imu = std::get_if<ImuSample>(&m)) {
+        ++out.imu_samples;
+        auto [st, ms] = timed([&] { return (*est)->addImu(*imu); });
+        s = st;
+        out.imu_calls_s += ms * 1e-3;
+      } else if (item.has_image) {
         ++out.images;
-        auto img = reader.loadImage(*ref);
-        if (img.ok()) {
-          auto [st, ms] = timed([&] { return (*est)->addImage(*img); });
+        if (item.status.ok()) {
+          auto [st, ms] = timed([&] { return (*est)->addImage(item.image); });
           s = st;
           image_call_ms.push_back(ms);
+          out.image_calls_s += ms * 1e-3;
         } else {
-          s = img.status();
+          s = item.status;
         }
+        item.image = ImageFrame();  // the pixels are not needed any more
+      }
+      if (!s.ok()) {
+        // Pipelined: let the back-end catch up first, so the event list has the same order as a
+        // sequential run (the error belongs after everything before this measurement).
+        if (!options.realtime) (*est)->flush();
+        ++out.input_errors;
+        std::lock_guard<std::mutex> lk(events_mu);
+        if (out.input_errors <= 20) out.events.push_back("input: " + s.message());
+      }
+      if (progress && ++done >= next_report) {
+        progress(static_cast<double>(done) / static_cast<double>(total));
+        next_report = done + total / 100 + 1;
       }
     }
-    if (!s.ok()) {
-      ++out.input_errors;
-      std::lock_guard<std::mutex> lk(events_mu);
-      if (out.input_errors <= 20) out.events.push_back("input: " + s.message());
-    }
-    if (progress && ++done >= next_report) {
-      progress(static_cast<double>(done) / static_cast<double>(total));
-      next_report = done + total / 100 + 1;
-    }
+    out.image_load_s = prefetch.loadSeconds();
+    out.reader_wait_s = prefetch.waitSeconds();
+    out.prefetch_cpu_s = prefetch.cpuSeconds();
   }
+  const Clock::time_point t_flush = Clock::now();
   (*est)->flush();
+  out.flush_s = std::chrono::duration<double>(Clock::now() - t_flush).count();
+  out.caller_cpu_s = threadCpuSeconds() - cpu0;
+  out.backend_cpu_s = (*est)->backendThreadCpuSeconds();
   if (!image_call_ms.empty()) {
     std::nth_element(image_call_ms.begin(), image_call_ms.begin() + static_cast<long>(image_call_ms.size() / 2),
                      image_call_ms.end());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <mutex>
 
 #include <fmt/format.h>
@@ -73,9 +74,19 @@ Estimator::Estimator(const EstimatorOptions& options, std::vector<CameraCalibrat
       selector_(std::move(selector)),
       propagator_(options.imu) {
   if (options_.realtime) worker_ = std::thread([this] { workerLoop(); });
+  if (pipelined()) pipe_worker_ = std::thread([this] { pipelineLoop(); });
 }
 
 Estimator::~Estimator() {
+  if (pipe_worker_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lk(pipe_mu_);
+      pipe_stop_ = true;
+      pipe_queue_.clear();
+    }
+    pipe_cv_.notify_all();
+    pipe_worker_.join();
+  }
   if (!worker_.joinable()) return;
   {
     std::lock_guard<std::recursive_mutex> lk(mu_);
@@ -167,21 +178,108 @@ void Estimator::workerLoop() {
   }
 }
 
+void Estimator::pipelineLoop() {
+  for (;;) {
+    StageItem item;
+    {
+      std::unique_lock<std::mutex> lk(pipe_mu_);
+      pipe_cv_.wait(lk, [this] { return pipe_stop_ || !pipe_queue_.empty(); });
+      if (pipe_stop_) return;
+      item = std::move(pipe_queue_.front());
+      pipe_queue_.pop_front();
+      pipe_busy_ = true;
+    }
+    {
+      std::lock_guard<std::recursive_mutex> lk(mu_);
+      if (auto* imu = std::get_if<ImuSample>(&item)) {
+        backendImu(*imu);
+      } else {
+        backendImage(std::get<FrameResult>(item));
+      }
+    }
+    timespec cpu{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);  // reported only (DatasetRunResult)
+    {
+      std::lock_guard<std::mutex> lk(pipe_mu_);
+      pipe_busy_ = false;
+      pipe_cpu_s_ = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
+    }
+    pipe_cv_.notify_all();
+  }
+}
+
 void Estimator::flush() {
+  if (pipelined()) {
+    std::unique_lock<std::mutex> lk(pipe_mu_);
+    pipe_cv_.wait(lk, [this] { return pipe_queue_.empty() && !pipe_busy_; });
+    return;
+  }
   if (!options_.realtime) return;
   std::unique_lock<std::recursive_mutex> lk(mu_);
   cv_.wait(lk, [this] { return jobs_.empty() && !busy_; });
 }
 
-Status Estimator::addImu(const ImuSample& s) {
-  std::lock_guard<std::recursive_mutex> lk(mu_);
+Eigen::Vector3d Estimator::predictionGyroBias() {
+  if (options_.realtime) {
+    std::lock_guard<std::recursive_mutex> lk(mu_);
+    return latest_b_w_;  // live: whatever the back-end has published
+  }
+  // Image n (frames_handed_) takes the bias the back-end had when it began image n - L. The
+  // back-end's work on images n - L .. n - 1 (their keyframes' optimizations) comes after that
+  // point in the stream, so it runs while the front-end tracks image n; sequentially the wait
+  // returns at once. Same rule in both modes, so the same results.
+  const int64_t n = frames_handed_, want = n - kPredictionLagImages;
+  if (want < 0) return Eigen::Vector3d::Zero();
+  std::unique_lock<std::mutex> lk(pipe_mu_);
+  pipe_cv_.wait(lk, [&] { return frames_begun_ > want; });
+  const int64_t first = frames_begun_ - static_cast<int64_t>(views_b_w_.size());
+  return views_b_w_[static_cast<size_t>(want - first)];
+}
+
+Status Estimator::frontendImu(const ImuSample& s) {
   if (!s.acc.allFinite() || !s.gyro.allFinite()) {
     return Status::Errorf("IMU sample at {} ns is not finite: ignored", s.t_ns);
   }
-  if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) {
+  if (!fe_imu_.empty() && s.t_ns <= fe_imu_.back().t_ns) {
     return Status::Errorf("IMU sample at {} ns is not after the previous one ({} ns): ignored", s.t_ns,
-                          imu_.back().t_ns);
+                          fe_imu_.back().t_ns);
   }
+  // The back-end stage clears its buffer at the same gaps (no integration may span them).
+  if (!fe_imu_.empty() && toSec(s.t_ns - fe_imu_.back().t_ns) > options_.max_imu_gap_s) fe_imu_.clear();
+  fe_imu_.push_back(s);
+  trimFrontendImu();
+  return Status::Ok();
+}
+
+void Estimator::trimFrontendImu() {
+  // The rotation prediction integrates from the last tracked image: keep the samples from the
+  // last one at or before it (and at least a second), erased in chunks (amortized).
+  if (fe_imu_.size() < 2048) return;
+  Timestamp keep_from = fe_imu_.back().t_ns - kNsPerSec;
+  if (last_tracked_t_) keep_from = std::min(keep_from, *last_tracked_t_);
+  auto it = std::upper_bound(fe_imu_.begin(), fe_imu_.end(), keep_from,
+                             [](Timestamp t, const ImuSample& x) { return t < x.t_ns; });
+  if (it - fe_imu_.begin() > 1024) fe_imu_.erase(fe_imu_.begin(), it - 1);
+}
+
+Status Estimator::addImu(const ImuSample& s) {
+  if (Status st = frontendImu(s); !st.ok()) return st;
+  if (pipelined()) {
+    {
+      std::unique_lock<std::mutex> lk(pipe_mu_);
+      // Bounded only so that an image-less stretch cannot queue without limit; never dropped.
+      pipe_cv_.wait(lk, [this] { return pipe_queue_.size() < 4096; });
+      pipe_queue_.emplace_back(s);
+    }
+    pipe_cv_.notify_all();
+    return Status::Ok();
+  }
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  backendImu(s);
+  return Status::Ok();
+}
+
+void Estimator::backendImu(const ImuSample& s) {
   if (!imu_.empty()) {
     const double gap_s = toSec(s.t_ns - imu_.back().t_ns);
     if (gap_s > options_.max_imu_gap_s) {
@@ -217,7 +315,6 @@ Status Estimator::addImu(const ImuSample& s) {
     out.t_ns = s.t_ns;
     on_imu_(out);
   }
-  return Status::Ok();
 }
 
 std::vector<WindowObservation> Estimator::toObservations(const FeatureFrame& f) const {
@@ -227,19 +324,20 @@ std::vector<WindowObservation> Estimator::toObservations(const FeatureFrame& f) 
   return out;
 }
 
-std::optional<Eigen::Matrix3d> Estimator::predictRotation(Timestamp t_ns) const {
+std::optional<Eigen::Matrix3d> Estimator::predictRotation(Timestamp t_ns, const Eigen::Vector3d& b_w) const {
   // Gyro-predicted camera rotation since the previous tracked image (eq. 3.1-3.2). The IMU
   // sample after the image may not have arrived yet (it usually has not at 15 Hz / 200 Hz):
   // then the last reading is held over the remaining few milliseconds.
   constexpr Timestamp kMaxHold = 50'000'000;  // [ns] longer: no prediction
-  if (!last_tracked_t_ || imu_.empty() || imu_.back().t_ns < *last_tracked_t_) return std::nullopt;
-  const Timestamp t_end = std::min(t_ns, imu_.back().t_ns);
+  if (!last_tracked_t_ || fe_imu_.empty() || fe_imu_.back().t_ns < *last_tracked_t_) return std::nullopt;
+  const Timestamp t_end = std::min(t_ns, fe_imu_.back().t_ns);
   if (t_ns - t_end > kMaxHold) return std::nullopt;
-  const Eigen::Vector3d b_w = latest_b_w_;  // the newest keyframe's estimate; zero when not tracking
-  auto q = integrateGyro(imu_, *last_tracked_t_, t_end, b_w);
+  auto q = integrateGyro(fe_imu_, *last_tracked_t_, t_end, b_w);
   if (!q.ok()) return std::nullopt;
   Eigen::Quaterniond q_total = *q;
-  if (t_end < t_ns) q_total = (q_total * expQuat(Eigen::Vector3d((imu_.back().gyro - b_w) * toSec(t_ns - t_end)))).normalized();
+  if (t_end < t_ns) {
+    q_total = (q_total * expQuat(Eigen::Vector3d((fe_imu_.back().gyro - b_w) * toSec(t_ns - t_end)))).normalized();
+  }
   return cameraRelativeRotation(master_.calibration().T_bc.R(), q_total);
 }
 
@@ -279,13 +377,32 @@ void Estimator::updateVisualHealth(Timestamp t_ns, int tracked, bool dark, doubl
 
 Status Estimator::addImage(const ImageFrame& frame) {
   if (frame.cam_id != options_.master_camera) return Status::Ok();  // secondary cameras: later (Ch. 5)
-  // The front-end runs on the caller's thread in both modes; the back-end in real-time mode
-  // waits for this lock only between its steps, never during an optimization.
-  std::lock_guard<std::recursive_mutex> lk(mu_);
+  FrameResult r;
+  Status st = frontendImage(frame, r);
+  if (!r.accepted) return st;  // rejected before the back-end needs to know about it
+  if (pipelined()) {
+    {
+      std::lock_guard<std::mutex> lk(pipe_mu_);
+      ++frames_handed_;
+      pipe_queue_.emplace_back(std::move(r));
+    }
+    pipe_cv_.notify_all();
+    return st;
+  }
+  {
+    // Real-time mode: the back-end thread waits for this lock only between its steps.
+    std::lock_guard<std::recursive_mutex> lk(mu_);
+    ++frames_handed_;
+    backendImage(r);
+  }
+  return st;
+}
+
+Status Estimator::frontendImage(const ImageFrame& frame, FrameResult& r) {
   if (last_image_t_ && frame.t_ns <= *last_image_t_) {
     return Status::Errorf("image at {} ns is not after the previous one ({} ns): ignored", frame.t_ns, *last_image_t_);
   }
-  if (imu_.empty() || imu_.front().t_ns > frame.t_ns) {
+  if (fe_imu_.empty() || fe_imu_.front().t_ns > frame.t_ns) {
     return Status::Errorf("image at {} ns precedes the IMU stream: ignored", frame.t_ns);
   }
   const CameraCalibration& calib = master_.calibration();
@@ -293,49 +410,70 @@ Status Estimator::addImage(const ImageFrame& frame) {
     return Status::Errorf("image at {} ns is {}x{} but camera {} is {}x{}: ignored", frame.t_ns, frame.image.cols,
                           frame.image.rows, frame.cam_id, calib.width, calib.height);
   }
+  // Pipelined: may wait for the back-end (before t0, so timing.csv shows the front-end's work).
+  const Eigen::Vector3d b_w = predictionGyroBias();
   const auto t0 = std::chrono::steady_clock::now();
   // Dark or blank frame (lights off, lens covered): its "features" would be sensor noise.
   double contrast = -1.0;
-  if (!frame.image.empty() && frame.image.type() == CV_8UC1) {
+  if (frame.image.type() == CV_8UC1) {
     cv::Scalar mean, stddev;
     cv::meanStdDev(frame.image, mean, stddev);
     contrast = stddev[0];
   }
   if (contrast >= 0.0 && contrast < options_.failure.min_image_contrast_dn) {
     last_image_t_ = frame.t_ns;
-    updateVisualHealth(frame.t_ns, 0, true, contrast);
+    r.accepted = true;
+    r.t_ns = frame.t_ns;
+    r.dark = true;
+    r.contrast = contrast;
     return Status::Ok();
   }
-  auto features = tracker_.process(frame.t_ns, frame.image, predictRotation(frame.t_ns));
+  auto features = tracker_.process(frame.t_ns, frame.image, predictRotation(frame.t_ns, b_w));
   if (!features.ok()) return features.status();
   last_image_t_ = frame.t_ns;
   last_tracked_t_ = frame.t_ns;
-  int tracked = 0;
-  for (const auto& o : features->features) tracked += o.age >= 2 ? 1 : 0;
-  updateVisualHealth(frame.t_ns, tracked, false, contrast);
+  r.accepted = true;
+  r.t_ns = frame.t_ns;
+  r.contrast = contrast;
+  for (const auto& o : features->features) r.tracked += o.age >= 2 ? 1 : 0;
   auto decision = selector_.decide(*features);
-  if (!decision.ok()) return decision.status();
+  if (!decision.ok()) return decision.status();  // still a tracked frame for the visual health
   if (!decision->is_keyframe) return Status::Ok();
-  KeyframeTiming timing;
-  timing.t_ns = frame.t_ns;
-  timing.tracked = tracked;
-  timing.frontend_ms = msSince(t0);
-  if (imu_.back().t_ns < frame.t_ns) {
+  r.is_keyframe = true;
+  r.timing.t_ns = frame.t_ns;
+  r.timing.tracked = r.tracked;
+  r.timing.frontend_ms = msSince(t0);
+  r.t0 = t0;
+  r.frame = std::move(*features);
+  return Status::Ok();
+}
+
+void Estimator::backendImage(FrameResult& r) {
+  {
+    // The view the front-end's next image predicts with (see predictionGyroBias()).
+    std::lock_guard<std::mutex> lk(pipe_mu_);
+    views_b_w_.push_back(latest_b_w_);
+    while (views_b_w_.size() > static_cast<size_t>(kPredictionLagImages) + 1) views_b_w_.pop_front();
+    ++frames_begun_;
+  }
+  pipe_cv_.notify_all();
+  be_last_image_t_ = r.t_ns;
+  updateVisualHealth(r.t_ns, r.tracked, r.dark, r.contrast);
+  if (!r.is_keyframe) return;
+  if (imu_.back().t_ns < r.t_ns) {
     // The IMU sample that closes the interval has not arrived: the keyframe waits for it.
-    Status s = Status::Ok();
     if (pending_) {
-      s = Status::Errorf("keyframe at {} ns dropped: the IMU stream stalled at {} ns", pending_->frame.t_ns,
-                         imu_.back().t_ns);
+      emit(pending_->frame.t_ns, fmt::format("keyframe at {} ns dropped: the IMU stream stalled at {} ns",
+                                             pending_->frame.t_ns, imu_.back().t_ns));
     }
-    pending_ = PendingKeyframe{std::move(*features), timing, t0};
-    return s;
+    pending_ = PendingKeyframe{std::move(r.frame), r.timing, r.t0};
+    return;
   }
   BackendJob job;
-  job.frame = std::move(*features);
-  job.timing = timing;
-  job.t0 = t0;
+  job.frame = std::move(r.frame);
+  job.timing = r.timing;
+  job.t0 = r.t0;
   submit(std::move(job));
-  return Status::Ok();
 }
 
 void Estimator::finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing,
@@ -609,7 +747,7 @@ void Estimator::reset(Timestamp t_ns, const std::string& why, bool imu_continuou
 
 void Estimator::trimImuBuffer() {
   // Keep what the window (or the initialization window) can still need, plus one second.
-  Timestamp needed = last_image_t_.value_or(0);
+  Timestamp needed = be_last_image_t_.value_or(0);
   if (window_ && !window_->empty()) needed = std::min(needed, window_->state(0).t_ns);
   if (!init_frames_.empty()) needed = std::min(needed, init_frames_.front().t_ns);
   needed -= kNsPerSec;

@@ -1,1 +1,7 @@
 msvio_add_module_tests(MODULE pipeline DEPS msvio::io msvio::eval msvio::sim)
+
+# The demo's embedded scenario (apps/msvio) and the msvio binary the demo test runs.
+if(TARGET pipeline_test_demo)
+  target_link_libraries(pipeline_test_demo PRIVATE msvio_demo_scenario nlohmann_json::nlohmann_json)
+  add_dependencies(pipeline_test_demo msvio_cli)
+endif()

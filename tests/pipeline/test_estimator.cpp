@@ -31,6 +31,7 @@ TEST(Estimator, StaticEurocWaitsForMotion) {
       errors += (*est)->addImage(*img).ok() ? 0 : 1;
     }
   }
+  (*est)->flush();  // pipelined (default): the back-end may still be one or two images behind
   EXPECT_EQ(images, 95);  // cam0 only
   EXPECT_LE(errors, 1);  // the very first image may precede the first IMU sample
   EXPECT_EQ((*est)->status(), EstimatorStatus::kWaitingForMotion);
@@ -155,11 +156,15 @@ TEST(Estimator, BadInputIsRejectedWithAMessage) {
   s = (*est)->addImage({t0 - 1, 0, image});  // before the IMU stream
   EXPECT_FALSE(s.ok());
   // A dark frame (lights off) is valid input: accepted, not tracked, reported once.
+  // (Pipelined, the default: events come from the back-end thread; flush() waits for them, and
+  // a callback may only be replaced while the back-end is idle.)
   std::vector<std::string> events;
+  (*est)->flush();
   (*est)->setEventCallback([&](Timestamp, const std::string& e) { events.push_back(e); });
   cv::Mat dark(cam.height, cam.width, CV_8UC1);
   cv::randn(dark, 4.0, 1.5);
   EXPECT_TRUE((*est)->addImage({t0 + 660'000'000, 0, dark}).ok());
+  (*est)->flush();
   ASSERT_FALSE(events.empty());
   EXPECT_NE(events.front().find("dark/blank"), std::string::npos) << events.front();
   // Good data still goes through afterwards.

@@ -1,6 +1,6 @@
 #pragma once
-/// @file Runs the Estimator over a dataset in timestamp order on the calling thread (offline
-/// mode: deterministic bit for bit). Used by `msvio run`, `msvio demo` and the system tests.
+/// @file Runs the Estimator over a dataset in timestamp order (offline mode: deterministic bit
+/// for bit, sequential or pipelined). Used by `msvio run`, `msvio demo` and the system tests.
 
 #include <string>
 #include <vector>
@@ -16,7 +16,9 @@ namespace msvio {
 
 struct DatasetRunResult {
   Trajectory keyframes;                     ///< body poses after each optimization
-  std::vector<Eigen::MatrixXd> covariances; ///< parallel to keyframes (15×15 or empty)
+  /// Parallel to keyframes: the [δp, δθ] block (6×6) of the newest keyframe's covariance
+  /// (OdometryOutput::covariance), or empty.
+  std::vector<Eigen::MatrixXd> covariances;
   std::vector<Eigen::Vector3d> velocities;  ///< parallel to keyframes [m/s]
   std::vector<int> keyframe_segments;       ///< parallel to keyframes: tracking segment index
   std::vector<TrackingSegment> segments;    ///< continuous stretches; gaps between them have no odometry
@@ -34,9 +36,19 @@ struct DatasetRunResult {
   /// Longest addImu()/addImage() call [ms] (steady clock; reported, never used in a decision).
   double max_call_ms = 0.0;
   double median_image_call_ms = 0.0;        ///< median addImage() call [ms]
+  /// Where the time went [s] (steady clock; reported only): decoding images (on the prefetch
+  /// thread), the caller's thread in addImage() / addImu(), waiting for the prefetch thread, and
+  /// waiting at the end for the back-end (pipelined and real-time modes).
+  double image_load_s = 0.0, image_calls_s = 0.0, imu_calls_s = 0.0, reader_wait_s = 0.0, flush_s = 0.0;
+  /// CPU time per thread [s]: the caller's (front-end; everything when sequential), the
+  /// estimator's pipeline thread (back-end, pipelined mode), the prefetch thread (decoding). On
+  /// an idle machine with enough cores the wall time approaches the largest of them.
+  double caller_cpu_s = 0.0, backend_cpu_s = 0.0, prefetch_cpu_s = 0.0;
 };
 
-/// Feeds every measurement of `reader` (from its current position) to a new Estimator.
+/// Feeds every measurement of `reader` (from its current position) to a new Estimator. A
+/// prefetch thread reads the stream and decodes the master camera's images a few frames ahead
+/// (the reader is busy until the call returns); the order and content are those of reader.next().
 /// `progress` (optional) is called with the fraction done every ~1 %. With options.realtime the
 /// measurements are played back at `realtime_speed` × their recorded rate (wall clock), as a
 /// live sensor would deliver them, and the run ends with Estimator::flush().

@@ -2,9 +2,11 @@
 /// @file The monocular visual-inertial estimator: front-end → keyframe selection →
 /// visual-inertial initialization → sliding-window optimization → odometry (thesis Ch. 3-4).
 ///
-/// Offline mode (default, STYLE 4): addImu() and addImage() run everything on the caller's
-/// thread and call the output callbacks before returning, so runs are deterministic bit for bit
-/// (seeded RANSAC, one solver thread, no wall clock in any decision). Real-time mode
+/// Offline mode (default, STYLE 4): deterministic bit for bit (seeded RANSAC, one solver thread,
+/// no wall clock in any decision). Sequential (pipelined: false): addImu() and addImage() run
+/// everything on the caller's thread and call the output callbacks before returning. Pipelined
+/// (default): the caller's thread runs the front-end, a second thread the back-end at most one
+/// image behind, with the same results; callbacks come from that thread. Real-time mode
 /// (EstimatorOptions::realtime): the caller's thread runs the front-end only and hands keyframes
 /// to a back-end thread. Time stamps must increase per stream; images are used from the master
 /// camera (others are ignored until multi-camera lands). Failure detection (4.4, Table 4.2) and
@@ -21,6 +23,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Core>
@@ -98,6 +101,12 @@ struct EstimatorOptions {
   /// the back-end busy waits, and a newer one replaces it. Not deterministic. false (default):
   /// everything on the caller's thread, bit for bit deterministic.
   bool realtime = false;
+  /// Offline mode only: the back-end (IMU bookkeeping, visual health, keyframe optimization)
+  /// runs on a second thread, at most one image behind the caller's front-end, fed by a
+  /// blocking queue that never drops. Results are identical to false (sequential) bit for bit:
+  /// the only back-end → front-end feedback, the gyro bias of the rotation prediction, is always
+  /// taken from the back-end as it stood two images earlier (docs/pipeline.md).
+  bool pipelined = true;
   /// Publish every tracking segment in the first one's frame (thesis 4.4.2): at a
   /// re-initialization a 4-DOF transform (yaw + translation) puts the new segment's pose onto
   /// the IMU dead-reckoned pose from the end of the previous segment (after an IMU gap, which
@@ -124,6 +133,9 @@ struct EstimatorOptions {
     v("realtime", realtime,
       "[bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: "
       "synchronous, bit-for-bit deterministic");
+    v("pipelined", pipelined,
+      "[bool] offline: back-end on a second thread one image behind the front-end (same results as "
+      "false, faster on two cores)");
     v.section("frontend", frontend, "visual front-end (3.1)");
     v.section("keyframes", keyframes, "keyframe selection");
     v.section("imu", imu, "IMU noise and preintegration (3.2)");
@@ -180,8 +192,9 @@ class Estimator {
   ~Estimator();
 
   /// Callbacks are never called concurrently; in real-time mode keyframe outputs and back-end
-  /// events come from the back-end thread, IMU-rate outputs from the caller's. Set them before
-  /// the first measurement.
+  /// events come from the back-end thread, IMU-rate outputs from the caller's; in pipelined
+  /// offline mode all of them from the pipeline thread, in stream order (flush() to wait for
+  /// them). Set them before the first measurement.
   void setKeyframeCallback(OutputCallback cb) { on_keyframe_ = std::move(cb); }
   void setImuRateCallback(OutputCallback cb) { on_imu_ = std::move(cb); }
   /// Called with a message whenever the status changes or a failure/reset happens.
@@ -194,18 +207,22 @@ class Estimator {
   /// An image; frames of non-master cameras are ignored for now. Out-of-order frames and frames
   /// that precede the IMU stream are rejected with an error (the estimator is unchanged). A
   /// keyframe whose time the IMU does not cover yet (the IMU sample after it has not arrived)
-  /// waits, and is processed by the addImu() call that covers it.
+  /// waits, and is processed with the IMU sample that covers it (a second one meanwhile drops
+  /// the first: event "... the IMU stream stalled").
   Status addImage(const ImageFrame& frame);
 
-  /// Real-time mode: blocks until the back-end has processed every keyframe handed to it
-  /// (e.g. at the end of a recording). Offline mode: returns at once.
+  /// Blocks until the back-end has processed everything handed to it (real-time mode: every
+  /// keyframe; pipelined offline mode: every measurement, so all callbacks have been called).
+  /// Sequential offline mode: returns at once.
   void flush();
 
-  // In real-time mode call these after flush() (they are not synchronized with the back-end).
+  // In real-time and pipelined mode call these after flush() (not synchronized with the back-end).
   EstimatorStatus status() const { return status_; }
   const std::vector<KeyframeTiming>& timings() const { return timings_; }
   int resets() const { return resets_; }
   int initializationAttempts() const { return init_attempts_; }
+  /// CPU time of the pipeline thread (pipelined offline mode; 0 otherwise) [s]: reported only.
+  double backendThreadCpuSeconds() const { return pipe_cpu_s_; }
   /// Keyframes replaced while waiting for a busy back-end (real-time mode only).
   int droppedKeyframes() const { return dropped_keyframes_; }
   /// Tracking segments so far; the gaps between them are the times without odometry.
@@ -225,10 +242,37 @@ class Estimator {
   std::vector<WindowObservation> toObservations(const FeatureFrame& f) const;
   void trimImuBuffer();
   void finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing, std::chrono::steady_clock::time_point t0);
-  std::optional<Eigen::Matrix3d> predictRotation(Timestamp t_ns) const;
+  std::optional<Eigen::Matrix3d> predictRotation(Timestamp t_ns, const Eigen::Vector3d& b_w) const;
   void updateVisualHealth(Timestamp t_ns, int tracked, bool dark, double contrast);
   void publish(const NavState& est);
   void emit(Timestamp t_ns, const std::string& what);
+
+  /// What the front-end stage hands the back-end stage for one accepted master-camera image.
+  struct FrameResult {
+    bool accepted = false;    // false: rejected by the input checks, the back-end never sees it
+    Timestamp t_ns = 0;
+    bool dark = false;        // too little contrast: the tracker did not run
+    double contrast = -1.0;   // intensity std-dev [DN]; -1: not measured (not 8-bit grey)
+    int tracked = 0;          // features tracked from the previous frame
+    bool is_keyframe = false;
+    FeatureFrame frame;       // keyframes only
+    KeyframeTiming timing;
+    std::chrono::steady_clock::time_point t0;
+  };
+  // The two stages of addImu()/addImage(). Front-end stage (caller's thread in every mode):
+  // input checks, the tracker's gyro buffer, tracking and keyframe selection. Back-end stage
+  // (caller's thread; the pipeline thread when pipelined): everything that reads or writes the
+  // estimator's state; it may hand heavy jobs on to the real-time worker.
+  Status frontendImu(const ImuSample& s);
+  Status frontendImage(const ImageFrame& frame, FrameResult& out);
+  void backendImu(const ImuSample& s);
+  void backendImage(FrameResult& r);
+  bool pipelined() const { return options_.pipelined && !options_.realtime; }
+  /// The gyro bias for the next image's rotation prediction (offline): the back-end's value as
+  /// it began the image kPredictionLagImages before (a lag fixed by the data, not by threads).
+  Eigen::Vector3d predictionGyroBias();
+  void trimFrontendImu();
+  void pipelineLoop();
 
   /// Work for the back-end: a keyframe, or a reset requested by the front-end side.
   struct BackendJob {
@@ -252,6 +296,10 @@ class Estimator {
   std::unique_ptr<SlidingWindow> window_;
   ImuPropagator propagator_;
   std::vector<ImuSample> imu_;  // time-ordered buffer covering the window and the latest frames
+  // Front-end stage state (caller's thread only): its own copy of the IMU stream for the
+  // rotation prediction, so it never reads the back-end's buffer.
+  std::vector<ImuSample> fe_imu_;
+  std::optional<Timestamp> be_last_image_t_;  // back-end stage: last image it processed
   std::deque<FeatureFrame> init_frames_;  // keyframes collected for initialization
   std::optional<Timestamp> last_image_t_;    // last accepted master-camera frame
   std::optional<Timestamp> last_tracked_t_;  // last frame the tracker ran on (not dark)
@@ -282,6 +330,22 @@ class Estimator {
   std::deque<BackendJob> jobs_;
   bool busy_ = false, stop_ = false;
   std::thread worker_;
+  // Pipelined offline mode: a FIFO of stage items (never dropped) from the caller to pipe_worker_.
+  // pipe_mu_ also guards the prediction views: views_b_w_ holds latest_b_w_ as the back-end
+  // stage began each of its latest kPredictionLagImages + 1 images (the last is image
+  // frames_begun_ - 1); frames_handed_ counts the images the front-end handed over.
+  // The front-end may run this many images ahead of the back-end: one keyframe period (a
+  // keyframe every ~2 images), so a keyframe's optimization overlaps the tracking of both.
+  static constexpr int kPredictionLagImages = 2;
+  using StageItem = std::variant<ImuSample, FrameResult>;
+  std::mutex pipe_mu_;
+  std::condition_variable pipe_cv_;
+  std::deque<StageItem> pipe_queue_;
+  bool pipe_busy_ = false, pipe_stop_ = false;
+  std::thread pipe_worker_;
+  std::deque<Eigen::Vector3d> views_b_w_;
+  int64_t frames_begun_ = 0, frames_handed_ = 0;
+  double pipe_cpu_s_ = 0.0;  // the pipeline thread's CPU time, updated under pipe_mu_
   EstimatorStatus status_ = EstimatorStatus::kInitializing;
   int bad_reprojection_solves_ = 0;
   int resets_ = 0;
