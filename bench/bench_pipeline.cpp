@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <string>
 
 #include <benchmark/benchmark.h>
 
@@ -101,12 +102,16 @@ void steadyHeap() {
 }
 
 // solver: "native" (WindowSolver) or "ceres" (the reference path), run back to back.
-void BM_WindowOptimize(benchmark::State& state, const char* solver) {
+// "native" runs the inverse-depth model (the only one it solves), "ceres" the default
+// anchored-bearing landmarks, "ceres_inverse_depth" Ceres on the native solver's model.
+void BM_WindowOptimize(benchmark::State& state, const char* variant) {
   const SyntheticWindow data(10);
   SlidingWindowOptions wo;
   wo.max_features = 150;
   wo.max_iterations = 8;
-  wo.solver = solver;
+  const std::string v = variant;
+  wo.solver = v == "native" ? "native" : "ceres";
+  if (v != "ceres") wo.landmark_model = "inverse_depth";
   steadyHeap();
   double cov_s = 0.0, cost = 0.0;
   int64_t n = 0;
@@ -128,6 +133,7 @@ void BM_WindowOptimize(benchmark::State& state, const char* solver) {
 }
 BENCHMARK_CAPTURE(BM_WindowOptimize, native, "native")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WindowOptimize, ceres, "ceres")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, ceres_inverse_depth, "ceres_inverse_depth")->Unit(benchmark::kMillisecond);
 
 void BM_WindowMarginalizeOldest(benchmark::State& state, const char* solver) {
   const SyntheticWindow data(11);
@@ -135,6 +141,7 @@ void BM_WindowMarginalizeOldest(benchmark::State& state, const char* solver) {
   wo.window_size = 10;
   wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest
   wo.solver = solver;
+  if (std::string(solver) == "native") wo.landmark_model = "inverse_depth";
   steadyHeap();
   for (auto _ : state) {
     state.PauseTiming();
@@ -154,6 +161,7 @@ void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, const char* so
   wo.window_size = 10;
   wo.keyframe_parallax_px = 0.0;
   wo.solver = solver;
+  if (std::string(solver) == "native") wo.landmark_model = "inverse_depth";
   steadyHeap();
   for (auto _ : state) {
     state.PauseTiming();

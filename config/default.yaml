@@ -41,6 +41,8 @@ estimator:
   chain_segments: true
   # [bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: synchronous, bit-for-bit deterministic
   realtime: false
+  # [bool] offline: back-end on a second thread one image behind the front-end (same results as false, faster on two cores)
+  pipelined: true
   # visual front-end (3.1)
   frontend:
     # contrast-limited adaptive histogram equalization (3.1.4)
@@ -223,6 +225,8 @@ estimator:
     reuse_marginalized_observations: false
     # linearize states held by the marginalization prior at the prior's point (consistency)
     first_estimate_jacobians: false
+    # anchored_bearing (anchor observation is a measurement) or inverse_depth (thesis 3.136, anchor exact) (one of {anchored_bearing, inverse_depth})
+    landmark_model: "anchored_bearing"
     # marginalization (3.6)
     marginalization:
       # [-] eigenvalues <= this are dropped (thesis 3.207) (> 0)

@@ -94,6 +94,7 @@ test::OracleInput simulateOracleInput(const std::string& scenario_file, int seed
   std::ifstream obs_file(dir + "/observations.csv");
   std::string line;
   std::map<Timestamp, std::vector<WindowObservation>> frames;
+  std::map<Timestamp, std::vector<Eigen::Vector2d>> exact;
   while (std::getline(obs_file, line)) {
     if (line.empty() || line[0] == '#') continue;
     long long t = 0, id = 0;
@@ -101,20 +102,25 @@ test::OracleInput simulateOracleInput(const std::string& scenario_file, int seed
     double u = 0, v = 0, depth = 0;
     if (std::sscanf(line.c_str(), "%lld,%d,%lld,%lf,%lf,%lf", &t, &cam, &id, &u, &v, &depth) != 6 || cam != 0) continue;
     const auto xn = camera->pixelToNormalized(Eigen::Vector2d(u + noise(rng), v + noise(rng)));
-    if (xn) frames[t].push_back({0, id, *xn});
+    const auto xn_exact = camera->pixelToNormalized(Eigen::Vector2d(u, v));
+    if (xn && xn_exact) {
+      frames[t].push_back({0, id, *xn});
+      exact[t].push_back(*xn_exact);
+    }
   }
   for (auto& [t_cam, obs] : frames) {
     const Timestamp t = t_cam + in.cameras[0].time_offset_ns;
     auto it = truth.states.find(t);
     EXPECT_TRUE(it != truth.states.end()) << "no ground truth at camera time " << t;
     if (it == truth.states.end()) continue;
-    in.keyframes.push_back({it->second, std::move(obs)});
+    in.keyframes.push_back({it->second, std::move(obs), std::move(exact[t_cam])});
   }
   return in;
 }
 
 // Issue acceptance: EuRoC-like room flight, 1 px noise, ~150 features, 5 seeds: ATE (4-DOF)
-// ≤ 0.05 m and ≤ 1°, no divergence. NEES is printed (docs/backend.md, "Consistency").
+// ≤ 0.05 m and ≤ 1°, no divergence, NEES of position + yaw and of velocity within [0.5, 2] × dim
+// (docs/backend.md, "Consistency").
 class OracleSimSeeds : public ::testing::TestWithParam<int> {};
 
 TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
@@ -125,6 +131,7 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
   if (std::getenv("MSVIO_TEST_FEJ")) wo.first_estimate_jacobians = true;
   if (const char* px = std::getenv("MSVIO_TEST_ASSUMED_PX")) wo.pixel_noise_px = std::atof(px);  // diagnosis only
+  if (const char* m = std::getenv("MSVIO_TEST_LANDMARK_MODEL")) wo.landmark_model = m;  // comparison
   const test::OracleInput in =
       simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
                           std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,
@@ -139,6 +146,15 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   EXPECT_LT(r.ate_rmse_m, 0.05);
   EXPECT_LT(r.rot_rmse_deg, 1.0);
   EXPECT_LT(r.max_err_m, 0.25);  // no divergence
+  // Consistency (issue acceptance): average NEES within [0.5, 2] × its dimension, for the
+  // published position + yaw (4-DOF) and velocity (3-DOF) covariances. Holds with the
+  // anchored-bearing landmarks (default); the thesis' inverse-depth model over-claims 1.5-10×.
+  if (wo.landmark_model == "anchored_bearing" && !std::getenv("MSVIO_TEST_ASSUMED_PX") && !std::getenv("MSVIO_TEST_PX")) {
+    EXPECT_GT(r.nees_pos_yaw, 0.5 * 4);
+    EXPECT_LT(r.nees_pos_yaw, 2.0 * 4);
+    EXPECT_GT(r.nees_vel, 0.5 * 3);
+    EXPECT_LT(r.nees_vel, 2.0 * 3);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, OracleSimSeeds, ::testing::Values(1, 2, 3, 4, 5));

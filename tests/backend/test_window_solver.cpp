@@ -128,6 +128,7 @@ SlidingWindowOptions convergedOptions(const std::string& solver, const std::stri
   SlidingWindowOptions wo;
   wo.max_features = 150;
   wo.solver = solver;
+  wo.landmark_model = "inverse_depth";  // the native solver's model (1-D landmarks)
   wo.trust_region = trust_region;
   wo.max_iterations = 100;
   wo.function_tolerance = 1e-14;
@@ -231,6 +232,7 @@ TEST(WindowSolver, OracleSimulatorFlightMatchesCeres) {
     SlidingWindowOptions wo;
     wo.max_features = 150;
     wo.solver = s == 0 ? "ceres" : "native";
+    wo.landmark_model = "inverse_depth";
     const test::OracleRun r = test::runOracleWindow(in, wo, 1);
     EXPECT_EQ(r.failed_steps, 0);
     ate[s] = r.ate_rmse_m;
@@ -253,6 +255,8 @@ TEST(WindowSolver, IsDeterministicAcrossHeapLayouts) {
       for (int i = 0; i < 300; ++i) ballast.emplace_back(new char[16 + rng() % 5000]);  // shift later allocations
     }
     SlidingWindowOptions wo;
+    wo.solver = "native";
+    wo.landmark_model = "inverse_depth";
     wo.keyframe_parallax_px = 0.0;
     auto w = flight.start(wo, 11);
     std::vector<double> bits;

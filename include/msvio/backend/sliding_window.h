@@ -2,13 +2,14 @@
 /// @file The tightly-coupled sliding-window estimator (thesis 3.5-3.6, 4.1-4.2).
 ///
 /// State (3.165)-(3.166): per keyframe a pose block [p (3), q (4: x y z w)] (PoseManifold, right
-/// perturbation) and a speed/bias block [v, b_a, b_ω] (9); per feature trail one inverse depth in
-/// the camera of its first (anchor) keyframe. Cost (3.168)-(3.173):
+/// perturbation) and a speed/bias block [v, b_a, b_ω] (9); per feature trail one landmark in the
+/// camera of its first (anchor) keyframe: [x, y, ρ] with the anchor observation as a measurement
+/// (default), or the thesis' single inverse depth (landmark_model). Cost (3.168)-(3.173):
 ///   marginalization prior + Σ IMU factors + Σ Cauchy(reprojection factors) [+ gauge prior, 4.2]
-/// solved by a trust-region method (dogleg by default, C.2) with the inverse depths eliminated
-/// first (Schur complement, C.3): by default the native WindowSolver (window_solver.h), which
-/// exploits the window's structure; `solver: ceres` runs Ceres' DENSE_SCHUR solver instead (the
-/// reference; both minimize the same cost with the same factors).
+/// solved by a trust-region method (dogleg by default, C.2) with the landmarks eliminated first
+/// (Schur complement, C.3): Ceres' DENSE_SCHUR solver, or the native WindowSolver
+/// (window_solver.h), which exploits the window's structure but eliminates 1-D landmarks only,
+/// i.e. serves the inverse-depth model (both minimize the same cost with the same factors).
 /// After each optimization one keyframe leaves the window (two-way marginalization, 3.6.3):
 ///  - the oldest, when the two newest keyframes have enough parallax: its pose, speed/bias and the
 ///    inverse depths anchored in it are marginalized into the prior (3.6.4); trails that continue
@@ -56,9 +57,11 @@ struct SlidingWindowOptions {
   double triangulation_threshold_px = 10.0;
   std::string trust_region = "dogleg";  ///< "dogleg" (C.2) or "lm"
   /// "native": WindowSolver (window_solver.h), a trust-region solver written for this problem's
-  /// structure (same factors, same cost; docs/backend.md, "Solver"); "ceres": Ceres' DENSE_SCHUR
-  /// trust-region solver (the reference). Both honour trust_region and max_iterations.
-  std::string solver = "native";
+  /// structure (same factors, same cost; docs/backend.md, "Solver"), 2.5× faster, for
+  /// landmark_model inverse_depth only (it eliminates 1-D landmarks); "ceres": Ceres' DENSE_SCHUR
+  /// trust-region solver (the reference; both landmark models). Both honour trust_region and
+  /// max_iterations.
+  std::string solver = "ceres";
   int max_iterations = 8;            ///< solver iterations per optimization [-]
   /// A solve stops when the cost changes by less than this fraction in one step [-] (Ceres'
   /// function_tolerance; both solvers).
@@ -79,6 +82,10 @@ struct SlidingWindowOptions {
   /// Jacobians with respect to states held by the marginalization prior are evaluated at the
   /// prior's linearization point (factors/first_estimate.h).
   bool first_estimate_jacobians = false;
+  /// "anchored_bearing": landmark [x, y, ρ] in its anchor camera with the anchor observation as a
+  /// residual (consistent; factors/anchored_reprojection_factor.h). "inverse_depth": the thesis'
+  /// one inverse depth along the anchor observation, which is then treated as exact (3.136).
+  std::string landmark_model = "anchored_bearing";
   MarginalizationOptions marginalization;
   GaugePriorOptions gauge;
   BiasPriorOptions bias_prior;
@@ -116,12 +123,18 @@ struct SlidingWindowOptions {
       "re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)");
     v("first_estimate_jacobians", first_estimate_jacobians,
       "linearize states held by the marginalization prior at the prior's point (consistency)");
+    v("landmark_model", landmark_model,
+      "anchored_bearing (anchor observation is a measurement) or inverse_depth (thesis 3.136, anchor exact)",
+      Constraint::oneOf({"anchored_bearing", "inverse_depth"}));
     v.section("marginalization", marginalization, "marginalization (3.6)");
     v.section("gauge", gauge, "gauge prior (4.2)");
     v.section("bias_prior", bias_prior, "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");
   }
   Status validate() const {
     if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");
+    if (solver == "native" && landmark_model != "inverse_depth") {
+      return Status::Error("solver: native eliminates 1-D landmarks only: use landmark_model: inverse_depth, or solver: ceres");
+    }
     return Status::Ok();
   }
 };
@@ -149,7 +162,7 @@ struct WindowSolveSummary {
 };
 
 /// Information matrix H = JᵀJ of the window cost at the current estimate, in tangent
-/// coordinates ordered [inverse depths (num_depths), then per keyframe oldest first:
+/// coordinates ordered [landmarks (num_depths: 1 or 3 per trail), then per keyframe oldest first:
 /// δp (3), δθ (3), δv (3), δb_a (3), δb_ω (3)].
 struct WindowInformation {
   Eigen::MatrixXd H;
@@ -199,6 +212,9 @@ class SlidingWindow {
   Result<WindowInformation> information(bool with_gauge_prior);
   /// Number of trails with an inverse-depth estimate.
   int numTrackedFeatures() const;
+  /// Whether feature `feature_id` of camera `cam_id` has a trail in the window (an observation of
+  /// it in the next keyframe extends that trail; otherwise the observation anchors a new one).
+  bool hasTrail(int cam_id, int64_t feature_id) const;
   /// World-frame landmark positions of the trails in the last optimization (for diagnostics).
   std::map<int64_t, Eigen::Vector3d> landmarks() const;
   const SlidingWindowOptions& options() const { return options_; }
@@ -211,6 +227,8 @@ class SlidingWindow {
   struct Problem;
 
   bool triangulate(Trail& trail) const;
+  /// Sets the trail's landmark from its point p_ci in the anchor camera (has_depth = true).
+  void setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const;
   void reanchor(Trail& trail, const Keyframe* leaving);
   double parallaxPx(const Keyframe& a, const Keyframe& b) const;
   Status marginalizeOldest();
@@ -240,6 +258,7 @@ class SlidingWindow {
   std::unique_ptr<WindowSolver> native_;  ///< kept between optimizations (buffers reused)
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
+  bool anchored_bearing_ = true;  ///< options_.landmark_model is "anchored_bearing"
 };
 
 }  // namespace msvio
