@@ -107,7 +107,7 @@ inline OracleInput simulateOracleInput(const std::string& scenario_file, int see
     auto it = truth.states.find(t);
     EXPECT_TRUE(it != truth.states.end()) << "no ground truth at camera time " << t;
     if (it == truth.states.end()) continue;
-    in.keyframes.push_back({it->second, std::move(obs)});
+    in.keyframes.push_back({it->second, std::move(obs), {}});
   }
   return in;
 }
