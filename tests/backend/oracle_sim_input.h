@@ -2,7 +2,7 @@
 // Oracle input from the simulator (shared by back-end tests): renders a one-camera dataset of a
 // scenario, reads its ground truth and turns the ground-truth landmark observations
 // (observations.csv) plus Gaussian pixel noise into keyframes for test::runOracleWindow.
-// Same procedure as tests/backend/test_oracle_sim.cpp (which keeps its own copy).
+// Observations also keep their noise-free value (OracleKeyframe::exact_xn, for diagnostics).
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -93,6 +93,7 @@ inline OracleInput simulateOracleInput(const std::string& scenario_file, int see
   std::ifstream obs_file(dir + "/observations.csv");
   std::string line;
   std::map<Timestamp, std::vector<WindowObservation>> frames;
+  std::map<Timestamp, std::vector<Eigen::Vector2d>> exact;
   while (std::getline(obs_file, line)) {
     if (line.empty() || line[0] == '#') continue;
     long long t = 0, id = 0;
@@ -100,14 +101,18 @@ inline OracleInput simulateOracleInput(const std::string& scenario_file, int see
     double u = 0, v = 0, depth = 0;
     if (std::sscanf(line.c_str(), "%lld,%d,%lld,%lf,%lf,%lf", &t, &cam, &id, &u, &v, &depth) != 6 || cam != 0) continue;
     const auto xn = camera->pixelToNormalized(Eigen::Vector2d(u + noise(rng), v + noise(rng)));
-    if (xn) frames[t].push_back({0, id, *xn});
+    const auto xn_exact = camera->pixelToNormalized(Eigen::Vector2d(u, v));
+    if (xn && xn_exact) {
+      frames[t].push_back({0, id, *xn});
+      exact[t].push_back(*xn_exact);
+    }
   }
   for (auto& [t_cam, obs] : frames) {
     const Timestamp t = t_cam + in.cameras[0].time_offset_ns;
     auto it = truth.states.find(t);
     EXPECT_TRUE(it != truth.states.end()) << "no ground truth at camera time " << t;
     if (it == truth.states.end()) continue;
-    in.keyframes.push_back({it->second, std::move(obs), {}});
+    in.keyframes.push_back({it->second, std::move(obs), std::move(exact[t_cam])});
   }
   return in;
 }
