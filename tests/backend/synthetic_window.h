@@ -1,0 +1,88 @@
+#pragma once
+// A synthetic sliding-window problem shared by the back-end tests and bench/bench_pipeline.cpp.
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "msvio/backend/sliding_window.h"
+#include "msvio/core/so3.h"
+
+namespace msvio::test {
+
+// A 1 m/s sweep with gentle yaw past a shell of landmarks: 10 Hz keyframes, 200 Hz IMU, 1 px
+// observation noise; the initial guesses from keyframe 1 on are 2 cm off in position.
+struct SyntheticFlight {
+  std::vector<NavState> states;
+  std::vector<std::vector<WindowObservation>> obs;
+  std::vector<ImuSample> imu;
+  CameraCalibration cam;
+  ImuOptions imu_opts;
+
+  explicit SyntheticFlight(int keyframes, uint32_t seed = 3) {
+    Eigen::Matrix3d R_bc;
+    R_bc.col(0) = Eigen::Vector3d(0, -1, 0);
+    R_bc.col(1) = Eigen::Vector3d(0, 0, -1);
+    R_bc.col(2) = Eigen::Vector3d(1, 0, 0);
+    cam.T_bc = Pose(Eigen::Quaterniond(R_bc), Eigen::Vector3d(0.05, 0.0, 0.0));
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0), r(3.0, 8.0);
+    std::normal_distribution<double> n(0.0, 1.0);
+    std::vector<Eigen::Vector3d> lm;
+    for (int i = 0; i < 1500; ++i) lm.push_back(Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized() * r(rng));
+    auto p = [](double t) { return Eigen::Vector3d(std::sin(t), 0.8 * std::cos(0.9 * t), 0.2 * std::sin(1.7 * t)); };
+    auto v = [](double t) { return Eigen::Vector3d(std::cos(t), -0.72 * std::sin(0.9 * t), 0.34 * std::cos(1.7 * t)); };
+    auto a = [](double t) {
+      return Eigen::Vector3d(-std::sin(t), -0.648 * std::cos(0.9 * t), -0.578 * std::sin(1.7 * t));
+    };
+    const double wz = 0.3;  // yaw rate [rad/s]
+    auto q = [wz](double t) { return Eigen::Quaterniond(rotZ(wz * t)); };
+    const double t_end = 0.1 * (keyframes - 1);
+    for (int k = 0; k <= static_cast<int>(t_end * 200) + 1; ++k) {
+      const double t = k / 200.0;
+      ImuSample s;
+      s.t_ns = fromSec(t);
+      s.gyro = Eigen::Vector3d(0, 0, wz);
+      s.acc = q(t).conjugate() * (a(t) - Eigen::Vector3d(0, 0, -9.81));
+      imu.push_back(s);
+    }
+    for (int k = 0; k < keyframes; ++k) {
+      const double t = 0.1 * k;
+      NavState x;
+      x.t_ns = fromSec(t);
+      x.p = p(t) + (k > 0 ? 0.02 : 0.0) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      x.q = q(t);
+      x.v = v(t);
+      states.push_back(x);
+      std::vector<WindowObservation> o;
+      const Pose T_cw = (Pose(q(t), p(t)) * cam.T_bc).inverse();
+      for (size_t id = 0; id < lm.size(); ++id) {
+        const Eigen::Vector3d pc = T_cw * lm[id];
+        if (pc.z() < 0.5 || std::abs(pc.x() / pc.z()) > 0.7 || std::abs(pc.y() / pc.z()) > 0.45) continue;
+        o.push_back({0, static_cast<int64_t>(id), pc.head<2>() / pc.z() + Eigen::Vector2d(n(rng), n(rng)) / cam.fx});
+      }
+      obs.push_back(std::move(o));
+    }
+  }
+
+  Preintegrator preintegration(size_t k) const {
+    return *Preintegrator::fromBuffer(imu_opts, imu, states[k - 1].t_ns, states[k].t_ns, Eigen::Vector3d::Zero(),
+                                      Eigen::Vector3d::Zero());
+  }
+  /// A window initialized with the first n keyframes (all when n = 0); `status` (optional)
+  /// receives the initialization's outcome.
+  std::unique_ptr<SlidingWindow> start(const SlidingWindowOptions& wo, size_t n = 0, Status* status = nullptr) const {
+    if (n == 0) n = states.size();
+    auto w = std::make_unique<SlidingWindow>(wo, imu_opts, std::vector<CameraCalibration>{cam});
+    std::vector<Preintegrator> pre;
+    for (size_t k = 1; k < n; ++k) pre.push_back(preintegration(k));
+    const std::vector<NavState> s(states.begin(), states.begin() + static_cast<long>(n));
+    const std::vector<std::vector<WindowObservation>> o(obs.begin(), obs.begin() + static_cast<long>(n));
+    const Status st = w->initialize(s, o, std::move(pre), {});
+    if (status != nullptr) *status = st;
+    return w;
+  }
+  Status add(SlidingWindow& w, size_t k) const { return w.addKeyframe(states[k], obs[k], preintegration(k)); }
+};
+
+}  // namespace msvio::test
