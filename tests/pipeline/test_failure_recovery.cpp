@@ -5,6 +5,8 @@
 //  - the aggressive-stops square (thesis 5.4.1): hard accelerations and stops, no divergence.
 #include <gtest/gtest.h>
 
+#include "app_config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -25,16 +27,8 @@ namespace {
 constexpr Timestamp kT0 = 1'000'000'000;  // the simulator's time origin [ns]
 Timestamp at(double t_s) { return kT0 + static_cast<Timestamp>(std::llround(t_s * 1e9)); }
 
-/// The dataset and estimator sections of an `msvio` configuration file.
-struct RunConfig {
-  DatasetOptions dataset;
-  EstimatorOptions estimator;
-  template <class V>
-  void visitFields(V& v) {
-    v.section("dataset", dataset, "dataset readers");
-    v.section("estimator", estimator, "estimator");
-  }
-};
+// The `msvio` configuration file layout (dataset + estimator sections), as the CLI reads it.
+using RunConfig = cli::AppConfig;
 
 struct Flight {
   std::string dir;

@@ -6,6 +6,8 @@
 // re-initialization and segment chaining; plus bad input of every kind.
 #include <gtest/gtest.h>
 
+#include "app_config.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -25,15 +27,8 @@
 namespace msvio {
 namespace {
 
-struct RunConfig {
-  DatasetOptions dataset;
-  EstimatorOptions estimator;
-  template <class V>
-  void visitFields(V& v) {
-    v.section("dataset", dataset, "dataset readers");
-    v.section("estimator", estimator, "estimator");
-  }
-};
+// The `msvio` configuration file layout (dataset + estimator sections), as the CLI reads it.
+using RunConfig = cli::AppConfig;
 
 /// Renders the lights-off flight (14 s: light out 4.5-5.2 s and 7.5-10.5 s; the long blackout
 /// is a failure, the estimator re-initializes after it) into a folder of this test's own (ctest
