@@ -34,17 +34,15 @@ void steadyHeap() {
   (void)done;
 }
 
-// solver: "native" (WindowSolver) or "ceres" (the reference path), run back to back.
-// "native" runs the inverse-depth model (the only one it solves), "ceres" the default
-// anchored-bearing landmarks, "ceres_inverse_depth" Ceres on the native solver's model.
-void BM_WindowOptimize(benchmark::State& state, const char* variant) {
+// solver: "native" (WindowSolver, the default) or "ceres" (the reference path), with the default
+// anchored-bearing landmarks (3-D blocks) or the thesis' inverse depths (1-D), run back to back.
+void BM_WindowOptimize(benchmark::State& state, const char* solver, const char* landmark_model) {
   const SyntheticFlight data(10);
   SlidingWindowOptions wo;
   wo.max_features = 150;
   wo.max_iterations = 8;
-  const std::string v = variant;
-  wo.solver = v == "native" ? "native" : "ceres";
-  if (v != "ceres") wo.landmark_model = "inverse_depth";
+  wo.solver = solver;
+  wo.landmark_model = landmark_model;
   steadyHeap();
   double cov_s = 0.0, cost = 0.0;
   int64_t n = 0;
@@ -64,17 +62,19 @@ void BM_WindowOptimize(benchmark::State& state, const char* variant) {
   state.counters["covariance_ms"] = n > 0 ? 1e3 * cov_s / static_cast<double>(n) : 0.0;
   state.counters["final_cost"] = cost;
 }
-BENCHMARK_CAPTURE(BM_WindowOptimize, native, "native")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowOptimize, ceres, "ceres")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowOptimize, ceres_inverse_depth, "ceres_inverse_depth")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, native, "native", "anchored_bearing")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, ceres, "ceres", "anchored_bearing")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, native_inverse_depth, "native", "inverse_depth")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, ceres_inverse_depth, "ceres", "inverse_depth")->Unit(benchmark::kMillisecond);
 
-void BM_WindowMarginalizeOldest(benchmark::State& state, const char* solver) {
+// Marginalization does not depend on the solver (MarginalizationBuilder on the final estimate);
+// it does on the landmark model (3-D or 1-D blocks eliminated first).
+void BM_WindowMarginalizeOldest(benchmark::State& state, const char* landmark_model) {
   const SyntheticFlight data(11);
   SlidingWindowOptions wo;
   wo.window_size = 10;
   wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest
-  wo.solver = solver;
-  if (std::string(solver) == "native") wo.landmark_model = "inverse_depth";
+  wo.landmark_model = landmark_model;
   steadyHeap();
   for (auto _ : state) {
     state.PauseTiming();
@@ -88,13 +88,12 @@ void BM_WindowMarginalizeOldest(benchmark::State& state, const char* solver) {
 // The first marginalization turns the gauge and bias priors into the first (rank-deficient,
 // eigendecomposition) prior; BM_WindowMarginalizeOldestWithPrior times the steady state: a
 // window that already carries a prior, whose reduced system has full rank (Cholesky path).
-void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, const char* solver) {
+void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, const char* landmark_model) {
   const SyntheticFlight data(12);
   SlidingWindowOptions wo;
   wo.window_size = 10;
   wo.keyframe_parallax_px = 0.0;
-  wo.solver = solver;
-  if (std::string(solver) == "native") wo.landmark_model = "inverse_depth";
+  wo.landmark_model = landmark_model;
   steadyHeap();
   for (auto _ : state) {
     state.PauseTiming();
@@ -109,11 +108,12 @@ void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, const char* so
     benchmark::DoNotOptimize(m);
   }
 }
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, native, "native")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, ceres, "ceres")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, anchored_bearing, "anchored_bearing")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, inverse_depth, "inverse_depth")->Unit(benchmark::kMillisecond);
 
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, native, "native")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, ceres, "ceres")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, anchored_bearing, "anchored_bearing")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, inverse_depth, "inverse_depth")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace msvio

@@ -210,7 +210,7 @@ estimator:
     # trust-region strategy (one of {dogleg, lm})
     trust_region: "dogleg"
     # native (structure-exploiting, fast) or ceres (reference) (one of {native, ceres})
-    solver: "ceres"
+    solver: "native"
     # [-] solver iterations (in [1, 1000])
     max_iterations: 8
     # [-] relative cost change that ends a solve (> 0)

@@ -306,7 +306,7 @@ Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails
     return Status::Ok();
   };
   if (native != nullptr) {
-    native->reset(num_kf);
+    native->reset(num_kf, anchored_bearing_ ? 3 : 1);
     for (int k = 0; k < num_kf; ++k) {
       std::copy_n(keyframes_[k]->pose, 7, native->pose(k));
       std::copy_n(keyframes_[k]->sb, 9, native->speedBias(k));
@@ -344,12 +344,20 @@ Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails
     p.depth_values.insert(p.depth_values.end(), t->lm, t->lm + 3);
     p.depth_trails.push_back(t);
     const int anchor_index = windowIndex(anchor);
-    // Inverse-depth model (3.136): only ρ is a parameter; anchored bearing: all of λ. The native
-    // solver eliminates 1-D landmarks only (validate() keeps it to the inverse-depth model).
+    // Inverse-depth model (3.136): only ρ is a parameter; anchored bearing: all of λ, with the
+    // anchor observation as a residual of its own.
     double* block = anchored_bearing_ ? lm : lm + 2;
-    int depth_index = -1;
+    int landmark_index = -1;
     if (native != nullptr) {
-      depth_index = native->addDepth(t->invDepth());
+      landmark_index = native->addLandmark(block);
+      if (anchored_bearing_) {
+        auto anchor_obs = std::make_unique<AnchorObservationFactor>(h, sqrt_info);
+        if (Status s = native->addLandmarkOnlyResidual(anchor_obs.get(), p.reprojection_loss.get(), landmark_index);
+            !s.ok()) {
+          return s;
+        }
+        p.owned.push_back(std::move(anchor_obs));
+      }
     } else {
       p.problem->AddParameterBlock(block, anchored_bearing_ ? 3 : 1);
       p.depth_blocks.push_back(block);
@@ -371,8 +379,8 @@ Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails
       auto cost = withFirstEstimates(std::move(factor), {anchor->pose, t->observers[j]->pose, nullptr});
       const int observer_index = windowIndex(t->observers[j]);
       if (native != nullptr) {
-        if (Status s = native->addDepthResidual(cost.get(), p.reprojection_loss.get(), anchor_index, observer_index,
-                                                depth_index);
+        if (Status s = native->addLandmarkResidual(cost.get(), p.reprojection_loss.get(), anchor_index,
+                                                   observer_index, landmark_index);
             !s.ok()) {
           return s;
         }
@@ -488,14 +496,21 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
     std::copy_n(solver.pose(static_cast<int>(k)), 7, keyframes_[k]->pose);
     std::copy_n(solver.speedBias(static_cast<int>(k)), 9, keyframes_[k]->sb);
   }
-  for (size_t i = 0; i < p.depth_trails.size(); ++i) p.depth_trails[i]->lm[2] = solver.depth(static_cast<int>(i));
+  for (size_t i = 0; i < p.depth_trails.size(); ++i) {
+    const double* l = solver.landmark(static_cast<int>(i));
+    if (anchored_bearing_) {
+      std::copy_n(l, 3, p.depth_trails[i]->lm);
+    } else {
+      p.depth_trails[i]->lm[2] = l[0];
+    }
+  }
   out.iterations = summary->iterations;
   out.initial_cost = summary->initial_cost;
   out.final_cost = summary->final_cost;
   out.num_features = static_cast<int>(trails.size());
   out.num_reprojection = p.num_reprojection;
-  // Latest-state covariance (4.1): the final linearization's reduced system (depths eliminated,
-  // undamped), the newest keyframe's 15 states last.
+  // Latest-state covariance (4.1): the final linearization's reduced system (landmarks
+  // eliminated, undamped), the newest keyframe's 15 states last.
   const auto t_cov = std::chrono::steady_clock::now();
   Eigen::Matrix<double, 15, 15> cov;
   if (solver.latestCovariance(options_.marginalization.eigenvalue_threshold, cov).ok()) {

@@ -1,5 +1,6 @@
 #include "msvio/backend/window_solver.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -70,42 +71,61 @@ int reducedOffset(const KeyframeBlock& b) { return 15 * b.keyframe + (b.pose ? 0
 WindowSolver::WindowSolver() = default;
 WindowSolver::~WindowSolver() = default;
 
-void WindowSolver::reset(int num_keyframes) {
+void WindowSolver::reset(int num_keyframes, int landmark_dim) {
   num_kf_ = std::max(num_keyframes, 0);
+  dim_ = landmark_dim == 3 ? 3 : 1;
   x_.assign(static_cast<size_t>(kStride * num_kf_), 0.0);
   for (int k = 0; k < num_kf_; ++k) pose(k)[6] = 1.0;
-  depths_.clear();
-  depth_res_.clear();
+  landmarks_.clear();
+  lm_res_.clear();
   state_res_.clear();
   priors_.clear();
   linearized_ = false;
 }
 
-int WindowSolver::addDepth(double value) {
-  depths_.push_back(value);
-  return static_cast<int>(depths_.size()) - 1;
+int WindowSolver::addLandmark(const double* value) {
+  landmarks_.insert(landmarks_.end(), value, value + dim_);
+  return numLandmarks() - 1;
 }
 
-Status WindowSolver::addDepthResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss, int anchor,
-                                      int observer, int depth) {
+Status WindowSolver::addLandmarkResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                                         int anchor, int observer, int landmark) {
   const auto& sizes = cost->parameter_block_sizes();
-  if (cost->num_residuals() != 2 || sizes.size() != 3 || sizes[0] != 7 || sizes[1] != 7 || sizes[2] != 1) {
-    return Status::Error("WindowSolver::addDepthResidual: expected 2 residuals over blocks (7, 7, 1)");
+  if (cost->num_residuals() != 2 || sizes.size() != 3 || sizes[0] != 7 || sizes[1] != 7 || sizes[2] != dim_) {
+    return Status::Errorf("WindowSolver::addLandmarkResidual: expected 2 residuals over blocks (7, 7, {})",
+                          dim_);
   }
-  if (anchor < 0 || anchor >= num_kf_ || observer < 0 || observer >= num_kf_ || depth < 0 || depth >= numDepths()) {
-    return Status::Error("WindowSolver::addDepthResidual: keyframe or depth index out of range");
+  if (anchor < 0 || anchor >= num_kf_ || observer < 0 || observer >= num_kf_ || landmark < 0 ||
+      landmark >= numLandmarks()) {
+    return Status::Error("WindowSolver::addLandmarkResidual: keyframe or landmark index out of range");
   }
-  depth_res_.push_back({cost, loss, anchor, observer, depth});
+  lm_res_.push_back({cost, loss, anchor, observer, landmark});
+  return Status::Ok();
+}
+
+Status WindowSolver::addLandmarkOnlyResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                                             int landmark) {
+  const auto& sizes = cost->parameter_block_sizes();
+  if (cost->num_residuals() != 2 || sizes.size() != 1 || sizes[0] != dim_) {
+    return Status::Errorf("WindowSolver::addLandmarkOnlyResidual: expected 2 residuals over one block of {}",
+                          dim_);
+  }
+  if (landmark < 0 || landmark >= numLandmarks()) {
+    return Status::Error("WindowSolver::addLandmarkOnlyResidual: landmark index out of range");
+  }
+  lm_res_.push_back({cost, loss, -1, -1, landmark});
   return Status::Ok();
 }
 
 Status WindowSolver::addStateResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
                                       const std::vector<KeyframeBlock>& blocks) {
   const auto& sizes = cost->parameter_block_sizes();
-  if (cost->num_residuals() > 32) return Status::Error("WindowSolver::addStateResidual: more than 32 residuals");
-  if (blocks.empty() || blocks.size() > static_cast<size_t>(kMaxStateBlocks) || sizes.size() != blocks.size()) {
-    return Status::Errorf("WindowSolver::addStateResidual: {} blocks given for {} (at most {})", blocks.size(),
-                          sizes.size(), kMaxStateBlocks);
+  if (cost->num_residuals() > 32)
+    return Status::Error("WindowSolver::addStateResidual: more than 32 residuals");
+  if (blocks.empty() || blocks.size() > static_cast<size_t>(kMaxStateBlocks) ||
+      sizes.size() != blocks.size()) {
+    return Status::Errorf("WindowSolver::addStateResidual: {} blocks given for {} (at most {})",
+                          blocks.size(), sizes.size(), kMaxStateBlocks);
   }
   StateResidual res{cost, loss, static_cast<int>(blocks.size()), {}, cost->num_residuals(), 0, 0};
   for (size_t i = 0; i < blocks.size(); ++i) {
@@ -117,8 +137,8 @@ Status WindowSolver::addStateResidual(const ceres::CostFunction* cost, const cer
   }
   res.offset = state_res_.empty()
                    ? 0
-                   : state_res_.back().offset +
-                         static_cast<size_t>(state_res_.back().rows) * static_cast<size_t>(state_res_.back().cols + 1);
+                   : state_res_.back().offset + static_cast<size_t>(state_res_.back().rows) *
+                                                    static_cast<size_t>(state_res_.back().cols + 1);
   state_res_.push_back(res);
   return Status::Ok();
 }
@@ -153,8 +173,9 @@ Status WindowSolver::addPrior(std::shared_ptr<const MarginalizationPrior> prior,
     const PriorTerm& b = priors_.back();
     t.r_offset = b.r_offset + static_cast<size_t>(b.prior->r0.size());
     t.dx_offset = b.dx_offset + static_cast<size_t>(b.prior->tangentDim());
-    t.rot_offset = b.rot_offset + static_cast<size_t>(std::count_if(b.blocks.begin(), b.blocks.end(),
-                                                                     [](const KeyframeBlock& k) { return k.pose; }));
+    t.rot_offset =
+        b.rot_offset + static_cast<size_t>(std::count_if(b.blocks.begin(), b.blocks.end(),
+                                                         [](const KeyframeBlock& k) { return k.pose; }));
   }
   t.prior = std::move(prior);
   priors_.push_back(std::move(t));
@@ -162,24 +183,26 @@ Status WindowSolver::addPrior(std::shared_ptr<const MarginalizationPrior> prior,
 }
 
 void WindowSolver::prepare() {
-  const int M = numDepths();
-  // Residuals of each depth in insertion order (counting sort), and the distinct keyframes they touch.
+  const int M = numLandmarks();
+  // Residuals of each landmark in insertion order (counting sort), and the distinct keyframes they
+  // touch.
   res_begin_.assign(static_cast<size_t>(M) + 1, 0);
-  for (const auto& r : depth_res_) ++res_begin_[static_cast<size_t>(r.depth) + 1];
+  for (const auto& r : lm_res_) ++res_begin_[static_cast<size_t>(r.landmark) + 1];
   for (int i = 0; i < M; ++i) res_begin_[i + 1] += res_begin_[i];
-  res_index_.resize(depth_res_.size());
+  res_index_.resize(lm_res_.size());
   {
     std::vector<int>& fill = scratch_int_;
     fill.assign(res_begin_.begin(), res_begin_.end() - 1);
-    for (size_t k = 0; k < depth_res_.size(); ++k) res_index_[fill[depth_res_[k].depth]++] = static_cast<int>(k);
+    for (size_t k = 0; k < lm_res_.size(); ++k) res_index_[fill[lm_res_[k].landmark]++] = static_cast<int>(k);
   }
   touch_begin_.assign(static_cast<size_t>(M) + 1, 0);
   touch_kf_.clear();
-  res_touch_.resize(2 * depth_res_.size());
+  res_touch_.assign(2 * lm_res_.size(), -1);
   for (int i = 0; i < M; ++i) {
     touch_begin_[i] = static_cast<int>(touch_kf_.size());
     for (int j = res_begin_[i]; j < res_begin_[i + 1]; ++j) {
-      const DepthResidual& r = depth_res_[res_index_[j]];
+      const LandmarkResidual& r = lm_res_[res_index_[j]];
+      if (r.anchor < 0) continue;  // on the landmark alone
       for (int side = 0; side < 2; ++side) {
         const int kf = side == 0 ? r.anchor : r.observer;
         int t = touch_begin_[i];
@@ -203,12 +226,13 @@ void WindowSolver::prepare() {
   for (const auto& p : priors_) {
     prior_r = p.r_offset + static_cast<size_t>(p.prior->r0.size());
     prior_dx = p.dx_offset + static_cast<size_t>(p.prior->tangentDim());
-    prior_rot = p.rot_offset + static_cast<size_t>(std::count_if(p.blocks.begin(), p.blocks.end(),
-                                                                 [](const KeyframeBlock& k) { return k.pose; }));
+    prior_rot =
+        p.rot_offset + static_cast<size_t>(std::count_if(p.blocks.begin(), p.blocks.end(),
+                                                         [](const KeyframeBlock& k) { return k.pose; }));
     max_np = std::max(max_np, static_cast<size_t>(p.prior->tangentDim()));
   }
   for (Evaluation* e : {&cur_, &cand_}) {
-    e->depth.resize(depth_res_.size());
+    e->lm.resize(lm_res_.size());
     e->state.resize(state_size);
     e->prior_r.resize(prior_r);
     e->prior_dx.resize(prior_dx);
@@ -221,14 +245,16 @@ void WindowSolver::prepare() {
   const int n = 15 * num_kf_;
   Hpp_.resize(n, n);
   gp_.resize(n);
-  hd_.resize(M);
-  gd_.resize(M);
+  gl_.resize(dim_ * M);
+  hl_diag_.resize(dim_ * M);
+  Hll_.resize(static_cast<size_t>(M));
+  Wll_.resize(static_cast<size_t>(M));
   plus_jac_.resize(static_cast<size_t>(num_kf_));
   x_new_.resize(x_.size());
-  depths_new_.resize(depths_.size());
+  landmarks_new_.resize(landmarks_.size());
 }
 
-bool WindowSolver::evaluate(const double* x, const double* d, bool jacobians, Evaluation& e) {
+bool WindowSolver::evaluate(const double* x, const double* l, bool jacobians, Evaluation& e) {
   double cost = 0.0;
   if (jacobians) {
     for (int k = 0; k < num_kf_; ++k) {
@@ -236,24 +262,43 @@ bool WindowSolver::evaluate(const double* x, const double* d, bool jacobians, Ev
       plus_jac_[k] = quaternionPlusJacobian(Eigen::Quaterniond(q[3], q[0], q[1], q[2]));
     }
   }
-  // Inverse-depth residuals (pose_a, pose_o, ρ).
-  for (size_t i = 0; i < depth_res_.size(); ++i) {
-    const DepthResidual& res = depth_res_[i];
-    DepthEval& ev = e.depth[i];
-    const double* params[3] = {x + kStride * res.anchor, x + kStride * res.observer, d + res.depth};
+  // Landmark residuals (pose_a, pose_o, λ) or (λ).
+  for (size_t i = 0; i < lm_res_.size(); ++i) {
+    const LandmarkResidual& res = lm_res_[i];
+    LandmarkEval& ev = e.lm[i];
+    const double* lm = l + static_cast<ptrdiff_t>(dim_) * res.landmark;
     Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja, Jo;
-    double* jac[3] = {Ja.data(), Jo.data(), ev.jd.data()};
-    if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
-    if (jacobians) {
+    double jl[6];  // 2 × dim_, row-major (Ceres' layout)
+    const bool on_poses = res.anchor >= 0;
+    if (on_poses) {
+      const double* params[3] = {x + kStride * res.anchor, x + kStride * res.observer, lm};
+      double* jac[3] = {Ja.data(), Jo.data(), jl};
+      if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
+    } else {
+      const double* params[1] = {lm};
+      double* jac[1] = {jl};
+      if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
+    }
+    if (!jacobians) {
+      cost += applyLoss(res.loss, ev.r.data(), 2, nullptr, nullptr, 0);
+      continue;
+    }
+    for (int c = 0; c < dim_; ++c) {
+      ev.Jl(0, c) = jl[c];
+      ev.Jl(1, c) = jl[dim_ + c];
+    }
+    if (on_poses) {
       ev.Ja.leftCols<3>() = Ja.leftCols<3>();
       ev.Ja.rightCols<3>().noalias() = Ja.rightCols<4>() * plus_jac_[res.anchor];
       ev.Jo.leftCols<3>() = Jo.leftCols<3>();
       ev.Jo.rightCols<3>().noalias() = Jo.rightCols<4>() * plus_jac_[res.observer];
-      double* tj[3] = {ev.Ja.data(), ev.Jo.data(), ev.jd.data()};
-      static constexpr int kCols[3] = {6, 6, 1};
-      cost += applyLoss(res.loss, ev.r.data(), 2, tj, kCols, 3);
+      double* tj[3] = {ev.Ja.data(), ev.Jo.data(), ev.Jl.data()};
+      const int cols[3] = {6, 6, dim_};
+      cost += applyLoss(res.loss, ev.r.data(), 2, tj, cols, 3);
     } else {
-      cost += applyLoss(res.loss, ev.r.data(), 2, nullptr, nullptr, 0);
+      double* tj[1] = {ev.Jl.data()};
+      const int cols[1] = {dim_};
+      cost += applyLoss(res.loss, ev.r.data(), 2, tj, cols, 1);
     }
   }
   // Residuals on keyframe blocks.
@@ -325,19 +370,23 @@ bool WindowSolver::evaluate(const double* x, const double* d, bool jacobians, Ev
   return true;
 }
 
-void WindowSolver::linearize() {
-  Hpp_.setZero();
-  gp_.setZero();
-  hd_.setZero();
-  gd_.setZero();
-  for (auto& u : u_) u.setZero();
-  // Only the lower triangle of Hpp_ is kept (diagonal blocks in full).
-  const int M = numDepths();
+template <int D>
+void WindowSolver::linearizeLandmarks() {
+  using JlD = Eigen::Matrix<double, 2, D>;
+  const int M = numLandmarks();
   for (int i = 0; i < M; ++i) {
+    Eigen::Matrix<double, D, D> H = Eigen::Matrix<double, D, D>::Zero();
+    Eigen::Matrix<double, D, 1> g = Eigen::Matrix<double, D, 1>::Zero();
+    for (int t = touch_begin_[i]; t < touch_begin_[i + 1]; ++t) u_[t].setZero();
     for (int j = res_begin_[i]; j < res_begin_[i + 1]; ++j) {
       const int ri = res_index_[j];
-      const DepthResidual& res = depth_res_[ri];
-      const DepthEval& ev = cur_.depth[ri];
+      const LandmarkResidual& res = lm_res_[ri];
+      const LandmarkEval& ev = cur_.lm[ri];
+      const JlD Jl = ev.Jl.template leftCols<D>();
+      H.noalias() += Jl.transpose() * Jl;
+      g.noalias() += Jl.transpose() * ev.r;
+      if (res.anchor < 0) continue;
+      // Only the lower triangle of Hpp_ is kept (diagonal blocks in full).
       const int a = 15 * res.anchor, o = 15 * res.observer;
       Hpp_.block<6, 6>(a, a).noalias() += ev.Ja.transpose() * ev.Ja;
       Hpp_.block<6, 6>(o, o).noalias() += ev.Jo.transpose() * ev.Jo;
@@ -351,11 +400,23 @@ void WindowSolver::linearize() {
       }
       gp_.segment<6>(a).noalias() += ev.Ja.transpose() * ev.r;
       gp_.segment<6>(o).noalias() += ev.Jo.transpose() * ev.r;
-      hd_[i] += ev.jd.squaredNorm();
-      gd_[i] += ev.jd.dot(ev.r);
-      u_[res_touch_[2 * static_cast<size_t>(ri)]].noalias() += ev.Ja.transpose() * ev.jd;
-      u_[res_touch_[2 * static_cast<size_t>(ri) + 1]].noalias() += ev.Jo.transpose() * ev.jd;
+      u_[res_touch_[2 * static_cast<size_t>(ri)]].template leftCols<D>().noalias() += ev.Ja.transpose() * Jl;
+      u_[res_touch_[2 * static_cast<size_t>(ri) + 1]].template leftCols<D>().noalias() +=
+          ev.Jo.transpose() * Jl;
     }
+    Hll_[i].topLeftCorner<D, D>() = H;
+    gl_.segment<D>(D * i) = g;
+    hl_diag_.segment<D>(D * i) = H.diagonal();
+  }
+}
+
+void WindowSolver::linearize() {
+  Hpp_.setZero();
+  gp_.setZero();
+  if (dim_ == 3) {
+    linearizeLandmarks<3>();
+  } else {
+    linearizeLandmarks<1>();
   }
   for (const StateResidual& res : state_res_) {
     const double* r = cur_.state.data() + res.offset;
@@ -385,7 +446,8 @@ void WindowSolver::linearize() {
     ColMap A(prior_M_.data(), np, np);
     A = t.information();
     Eigen::Map<Eigen::VectorXd> g(prior_v_.data(), np);
-    g.noalias() = p.J.transpose() * Eigen::Map<const Eigen::VectorXd>(cur_.prior_r.data() + t.r_offset, p.r0.size());
+    g.noalias() =
+        p.J.transpose() * Eigen::Map<const Eigen::VectorXd>(cur_.prior_r.data() + t.r_offset, p.r0.size());
     size_t rot = t.rot_offset;
     for (size_t b = 0; b < t.blocks.size(); ++b) {
       if (!t.blocks[b].pose) continue;
@@ -416,53 +478,127 @@ void WindowSolver::linearize() {
   linearized_ = true;
 }
 
-bool WindowSolver::solveReduced(const Eigen::VectorXd& lambda_p, const Eigen::VectorXd& lambda_d,
-                                Eigen::VectorXd& dp, Eigen::VectorXd& dd) {
-  // [H_pp + Λ_p, H_pd; H_dp, H_dd + Λ_d] δ = −g with H_dd diagonal: eliminate each depth (3.188),
-  // S = H_pp + Λ_p − Σ_i u_i u_iᵀ/(h_i + λ_i), rhs = −g_p + Σ_i u_i g_i/(h_i + λ_i).
-  S_ = Hpp_;
-  S_.diagonal() += lambda_p;
-  rhs_ = -gp_;
-  const int M = numDepths();
+template <int D>
+bool WindowSolver::invertLandmarkBlocks(const Eigen::VectorXd* lambda_l, double threshold) {
+  using MatD = Eigen::Matrix<double, D, D>;
+  const int M = numLandmarks();
   for (int i = 0; i < M; ++i) {
-    const double w = 1.0 / (hd_[i] + lambda_d[i]);
-    if (!std::isfinite(w)) return false;
-    for (int t1 = touch_begin_[i]; t1 < touch_begin_[i + 1]; ++t1) {
-      const int k1 = 15 * touch_kf_[t1];
-      const Eigen::Matrix<double, 6, 1> wu = w * u_[t1];
-      rhs_.segment<6>(k1) += wu * gd_[i];
-      for (int t2 = touch_begin_[i]; t2 < touch_begin_[i + 1]; ++t2) {
-        const int k2 = 15 * touch_kf_[t2];
-        if (k1 >= k2) S_.block<6, 6>(k1, k2).noalias() -= wu * u_[t2].transpose();
+    MatD H = Hll_[i].topLeftCorner<D, D>();
+    MatD W;
+    if (lambda_l != nullptr) {
+      H.diagonal() += lambda_l->segment<D>(D * i);
+      if constexpr (D == 1) {
+        W(0, 0) = 1.0 / H(0, 0);
+      } else {
+        const Eigen::LLT<MatD> llt(H);
+        if (llt.info() != Eigen::Success) return false;
+        W = llt.solve(MatD::Identity());
       }
+      if (!W.allFinite()) return false;
+    } else if constexpr (D == 1) {
+      W(0, 0) = H(0, 0) > threshold ? 1.0 / H(0, 0) : 0.0;
+    } else {
+      // Pseudo-inverse as in schurComplement (and SlidingWindow's Ceres-path covariance).
+      const Eigen::SelfAdjointEigenSolver<MatD> es(H);
+      Eigen::Matrix<double, D, 1> inv_ev;
+      for (int e = 0; e < D; ++e) {
+        const double ev = es.eigenvalues()(e);
+        inv_ev(e) = ev > threshold ? 1.0 / ev : 0.0;
+      }
+      W.noalias() = es.eigenvectors() * inv_ev.asDiagonal() * es.eigenvectors().transpose();
     }
-  }
-  llt_.compute(S_);
-  if (llt_.info() != Eigen::Success) return false;
-  dp.resize(rhs_.size());
-  dd.resize(M);
-  dp = llt_.solve(rhs_);
-  if (!dp.allFinite()) return false;
-  for (int i = 0; i < M; ++i) {
-    double s = gd_[i];
-    for (int t = touch_begin_[i]; t < touch_begin_[i + 1]; ++t) s += u_[t].dot(dp.segment<6>(15 * touch_kf_[t]));
-    dd[i] = -s / (hd_[i] + lambda_d[i]);
+    Wll_[i].topLeftCorner<D, D>() = W;
   }
   return true;
 }
 
-void WindowSolver::jacobianProducts(const Eigen::VectorXd& vp, const Eigen::VectorXd& vd, double& sq,
+template <int D>
+void WindowSolver::eliminateLandmarks(bool with_rhs) {
+  // S −= u W uᵀ and rhs += u W g per landmark (3.188): a rank-D update of the observing poses'
+  // 6×6 blocks (lower triangle).
+  const int M = numLandmarks();
+  for (int i = 0; i < M; ++i) {
+    const Eigen::Matrix<double, D, D> W = Wll_[i].topLeftCorner<D, D>();
+    const Eigen::Matrix<double, D, 1> g = gl_.segment<D>(D * i);
+    for (int t1 = touch_begin_[i]; t1 < touch_begin_[i + 1]; ++t1) {
+      const int k1 = 15 * touch_kf_[t1];
+      const Eigen::Matrix<double, 6, D> uW = u_[t1].template leftCols<D>() * W;
+      if (with_rhs) rhs_.segment<6>(k1).noalias() += uW * g;
+      for (int t2 = touch_begin_[i]; t2 < touch_begin_[i + 1]; ++t2) {
+        const int k2 = 15 * touch_kf_[t2];
+        if (k1 >= k2) S_.block<6, 6>(k1, k2).noalias() -= uW * u_[t2].template leftCols<D>().transpose();
+      }
+    }
+  }
+}
+
+template <int D>
+void WindowSolver::backSubstitute(const Eigen::VectorXd& dp, Eigen::VectorXd& dl) const {
+  // δl_i = −W_i (g_i + Σ_k u_kᵀ δp_k).
+  const int M = numLandmarks();
+  for (int i = 0; i < M; ++i) {
+    Eigen::Matrix<double, D, 1> s = gl_.segment<D>(D * i);
+    for (int t = touch_begin_[i]; t < touch_begin_[i + 1]; ++t) {
+      s.noalias() += u_[t].template leftCols<D>().transpose() * dp.segment<6>(15 * touch_kf_[t]);
+    }
+    dl.segment<D>(D * i).noalias() = -(Wll_[i].topLeftCorner<D, D>() * s);
+  }
+}
+
+bool WindowSolver::solveReduced(const Eigen::VectorXd& lambda_p, const Eigen::VectorXd& lambda_l,
+                                Eigen::VectorXd& dp, Eigen::VectorXd& dl) {
+  // [H_pp + Λ_p, H_pl; H_lp, H_ll + Λ_l] δ = −g with H_ll block-diagonal: eliminate each landmark
+  // (3.188), S = H_pp + Λ_p − Σ_i u_i W_i u_iᵀ, rhs = −g_p + Σ_i u_i W_i g_i, W_i = (H_ll,i + Λ_i)⁻¹.
+  S_ = Hpp_;
+  S_.diagonal() += lambda_p;
+  rhs_ = -gp_;
+  const bool inverted =
+      dim_ == 3 ? invertLandmarkBlocks<3>(&lambda_l, 0.0) : invertLandmarkBlocks<1>(&lambda_l, 0.0);
+  if (!inverted) return false;
+  if (dim_ == 3) {
+    eliminateLandmarks<3>(true);
+  } else {
+    eliminateLandmarks<1>(true);
+  }
+  llt_.compute(S_);
+  if (llt_.info() != Eigen::Success) return false;
+  dp.resize(rhs_.size());
+  dl.resize(dim_ * numLandmarks());
+  dp = llt_.solve(rhs_);
+  if (!dp.allFinite()) return false;
+  if (dim_ == 3) {
+    backSubstitute<3>(dp, dl);
+  } else {
+    backSubstitute<1>(dp, dl);
+  }
+  return true;
+}
+
+template <int D>
+void WindowSolver::landmarkProducts(const Eigen::VectorXd& vp, const Eigen::VectorXd& vl, double& sq,
+                                    double& dot_r) const {
+  for (size_t i = 0; i < lm_res_.size(); ++i) {
+    const LandmarkResidual& res = lm_res_[i];
+    const LandmarkEval& ev = cur_.lm[i];
+    Eigen::Vector2d Jv = ev.Jl.template leftCols<D>() * vl.segment<D>(D * res.landmark);
+    if (res.anchor >= 0) {
+      Jv.noalias() += ev.Ja * vp.segment<6>(15 * res.anchor);
+      Jv.noalias() += ev.Jo * vp.segment<6>(15 * res.observer);
+    }
+    sq += Jv.squaredNorm();
+    dot_r += Jv.dot(ev.r);
+  }
+}
+
+void WindowSolver::jacobianProducts(const Eigen::VectorXd& vp, const Eigen::VectorXd& vl, double& sq,
                                     double& dot_r) {
   // Σ|J v|² and Σ rᵀ J v over every residual at the current linearization.
   sq = 0.0;
   dot_r = 0.0;
-  for (size_t i = 0; i < depth_res_.size(); ++i) {
-    const DepthResidual& res = depth_res_[i];
-    const DepthEval& ev = cur_.depth[i];
-    const Eigen::Vector2d Jv = ev.Ja * vp.segment<6>(15 * res.anchor) + ev.Jo * vp.segment<6>(15 * res.observer) +
-                               ev.jd * vd[res.depth];
-    sq += Jv.squaredNorm();
-    dot_r += Jv.dot(ev.r);
+  if (dim_ == 3) {
+    landmarkProducts<3>(vp, vl, sq, dot_r);
+  } else {
+    landmarkProducts<1>(vp, vl, sq, dot_r);
   }
   for (const StateResidual& res : state_res_) {
     const double* r = cur_.state.data() + res.offset;
@@ -487,7 +623,8 @@ void WindowSolver::jacobianProducts(const Eigen::VectorXd& vp, const Eigen::Vect
     for (size_t b = 0; b < t.blocks.size(); ++b) {
       const int tb = tangentSize(t.blocks[b]);
       w.segment(t.col[b], tb) = vp.segment(t.reduced[b], tb);
-      if (t.blocks[b].pose) w.segment<3>(t.col[b] + 3) = cur_.prior_D[rot++] * vp.segment<3>(t.reduced[b] + 3);
+      if (t.blocks[b].pose)
+        w.segment<3>(t.col[b] + 3) = cur_.prior_D[rot++] * vp.segment<3>(t.reduced[b] + 3);
     }
     Eigen::Map<Eigen::VectorXd> Jv(prior_w_.data(), p.r0.size());
     Jv.noalias() = p.J * w;
@@ -496,21 +633,22 @@ void WindowSolver::jacobianProducts(const Eigen::VectorXd& vp, const Eigen::Vect
   }
 }
 
-void WindowSolver::plus(const Eigen::VectorXd& dp, const Eigen::VectorXd& dd) {
+void WindowSolver::plus(const Eigen::VectorXd& dp, const Eigen::VectorXd& dl) {
   for (int k = 0; k < num_kf_; ++k) {
     const double* x = x_.data() + kStride * k;
     double* y = x_new_.data() + kStride * k;
     pose_manifold_.Plus(x, dp.data() + 15 * k, y);
     for (int i = 0; i < 9; ++i) y[7 + i] = x[7 + i] + dp[15 * k + 6 + i];
   }
-  for (int i = 0; i < numDepths(); ++i) depths_new_[i] = depths_[i] + dd[i];
+  for (size_t i = 0; i < landmarks_.size(); ++i)
+    landmarks_new_[i] = landmarks_[i] + dl[static_cast<Eigen::Index>(i)];
 }
 
 Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& options) {
   prepare();
   const int n = 15 * num_kf_;
-  const int M = numDepths();
-  if (!evaluate(x_.data(), depths_.data(), true, cur_)) {
+  const int M = dim_ * numLandmarks();  // landmark coordinates
+  if (!evaluate(x_.data(), landmarks_.data(), true, cur_)) {
     return Status::Error("WindowSolver: residual evaluation failed at the initial values");
   }
   linearize();
@@ -519,31 +657,31 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
 
   // Jacobi scaling from the first linearization (Ceres: jacobi_scaling, computed once).
   scale_p_.resize(n);
-  scale_d_.resize(M);
+  scale_l_.resize(M);
   for (int j = 0; j < n; ++j) scale_p_[j] = 1.0 / (1.0 + std::sqrt(std::max(Hpp_(j, j), 0.0)));
-  for (int i = 0; i < M; ++i) scale_d_[i] = 1.0 / (1.0 + std::sqrt(std::max(hd_[i], 0.0)));
+  for (int i = 0; i < M; ++i) scale_l_[i] = 1.0 / (1.0 + std::sqrt(std::max(hl_diag_[i], 0.0)));
   // Damping diagonal in the unscaled variables: clamp(s_j² H_jj) / s_j².
-  auto diagonal = [&](Eigen::VectorXd& dg_p, Eigen::VectorXd& dg_d) {
+  auto diagonal = [&](Eigen::VectorXd& dg_p, Eigen::VectorXd& dg_l) {
     dg_p.resize(n);
-    dg_d.resize(M);
+    dg_l.resize(M);
     for (int j = 0; j < n; ++j) {
       const double s2 = scale_p_[j] * scale_p_[j];
       dg_p[j] = std::clamp(s2 * Hpp_(j, j), options.min_diagonal, options.max_diagonal) / s2;
     }
     for (int i = 0; i < M; ++i) {
-      const double s2 = scale_d_[i] * scale_d_[i];
-      dg_d[i] = std::clamp(s2 * hd_[i], options.min_diagonal, options.max_diagonal) / s2;
+      const double s2 = scale_l_[i] * scale_l_[i];
+      dg_l[i] = std::clamp(s2 * hl_diag_[i], options.min_diagonal, options.max_diagonal) / s2;
     }
   };
   auto gradientMaxNorm = [&] {
     double m = gp_.size() > 0 ? gp_.lpNorm<Eigen::Infinity>() : 0.0;
-    if (M > 0) m = std::max(m, gd_.lpNorm<Eigen::Infinity>());
+    if (M > 0) m = std::max(m, gl_.lpNorm<Eigen::Infinity>());
     return m;
   };
   auto xNorm = [&] {
     double s = 0.0;
     for (double v : x_) s += v * v;
-    for (double v : depths_) s += v * v;
+    for (double v : landmarks_) s += v * v;
     return std::sqrt(s);
   };
   if (gradientMaxNorm() <= options.gradient_tolerance) {
@@ -559,11 +697,12 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
   double alpha = 0.0, gz_norm = 0.0;
   int invalid = 0;
   dp_.resize(n);
-  dd_.resize(M);
+  dl_.resize(M);
   const auto t_start = std::chrono::steady_clock::now();
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
     if (options.max_time_s > 0.0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() >= options.max_time_s) {
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() >=
+            options.max_time_s) {
       break;
     }
     summary.iterations = iter;
@@ -573,29 +712,29 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
       if (!reuse) {
         // Scaled space z = E δ with E_j = √(clamp(s_j² H_jj)) / s_j (Ceres: Jacobi scaling, then
         // the dogleg's own column norms).
-        diagonal(diag_p_, diag_d_);
+        diagonal(diag_p_, diag_l_);
         e_p_ = diag_p_.cwiseSqrt();
-        e_d_ = diag_d_.cwiseSqrt();
+        e_l_ = diag_l_.cwiseSqrt();
         gz_p_ = gp_.cwiseQuotient(e_p_);
-        gz_d_ = gd_.cwiseQuotient(e_d_);
-        gz_norm = std::sqrt(gz_p_.squaredNorm() + gz_d_.squaredNorm());
+        gz_l_ = gl_.cwiseQuotient(e_l_);
+        gz_norm = std::sqrt(gz_p_.squaredNorm() + gz_l_.squaredNorm());
         // Cauchy point along −g_z: α = |g_z|² / |J E⁻¹ g_z|².
         dp_ = gz_p_.cwiseQuotient(e_p_);
-        dd_ = gz_d_.cwiseQuotient(e_d_);
+        dl_ = gz_l_.cwiseQuotient(e_l_);
         double sq = 0.0, unused = 0.0;
-        jacobianProducts(dp_, dd_, sq, unused);
+        jacobianProducts(dp_, dl_, sq, unused);
         alpha = sq > 0.0 ? gz_norm * gz_norm / sq : 0.0;
         // Gauss–Newton point with a small regularization μ E².
         bool solved = false;
         while (!solved && mu <= kMaxMu) {
           lambda_p_ = mu * diag_p_;
-          lambda_d_ = mu * diag_d_;
-          solved = solveReduced(lambda_p_, lambda_d_, gn_p_, gn_d_);
+          lambda_l_ = mu * diag_l_;
+          solved = solveReduced(lambda_p_, lambda_l_, gn_p_, gn_l_);
           if (!solved) mu *= kMuIncrease;
         }
         if (solved) {
           gn_p_.array() *= e_p_.array();  // to z
-          gn_d_.array() *= e_d_.array();
+          gn_l_.array() *= e_l_.array();
           reuse = true;
         }
         valid = solved;
@@ -604,42 +743,42 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
       }
       if (valid) {
         // Traditional dogleg in z (C.2).
-        const double gn_norm = std::sqrt(gn_p_.squaredNorm() + gn_d_.squaredNorm());
+        const double gn_norm = std::sqrt(gn_p_.squaredNorm() + gn_l_.squaredNorm());
         if (gn_norm <= radius) {
           dp_ = gn_p_;
-          dd_ = gn_d_;
+          dl_ = gn_l_;
           step_norm_z = gn_norm;
         } else if (alpha * gz_norm >= radius || alpha == 0.0) {
           const double f = -radius / gz_norm;
           dp_ = f * gz_p_;
-          dd_ = f * gz_d_;
+          dl_ = f * gz_l_;
           step_norm_z = radius;
         } else {
           // a = −α g_z, b = GN; |a + β(b − a)| = radius, β ∈ [0, 1].
           const double a2 = alpha * alpha * gz_norm * gz_norm;
-          const double ab = -alpha * (gz_p_.dot(gn_p_) + gz_d_.dot(gn_d_));
+          const double ab = -alpha * (gz_p_.dot(gn_p_) + gz_l_.dot(gn_l_));
           const double b2 = gn_norm * gn_norm;
-          const double c = ab - a2;               // aᵀ(b − a)
-          const double d2 = b2 - 2.0 * ab + a2;   // |b − a|²
+          const double c = ab - a2;              // aᵀ(b − a)
+          const double d2 = b2 - 2.0 * ab + a2;  // |b − a|²
           const double disc = std::sqrt(std::max(c * c + d2 * (radius * radius - a2), 0.0));
           const double beta = c <= 0.0 ? (disc - c) / d2 : (radius * radius - a2) / (disc + c);
           dp_ = (1.0 - beta) * (-alpha) * gz_p_ + beta * gn_p_;
-          dd_ = (1.0 - beta) * (-alpha) * gz_d_ + beta * gn_d_;
+          dl_ = (1.0 - beta) * (-alpha) * gz_l_ + beta * gn_l_;
           step_norm_z = radius;
         }
         dp_.array() /= e_p_.array();  // back to δ
-        dd_.array() /= e_d_.array();
+        dl_.array() /= e_l_.array();
       }
     } else {
-      diagonal(diag_p_, diag_d_);
+      diagonal(diag_p_, diag_l_);
       lambda_p_ = diag_p_ / radius;
-      lambda_d_ = diag_d_ / radius;
-      valid = solveReduced(lambda_p_, lambda_d_, dp_, dd_);
+      lambda_l_ = diag_l_ / radius;
+      valid = solveReduced(lambda_p_, lambda_l_, dp_, dl_);
     }
     double model_change = 0.0;
     if (valid) {
       double sq = 0.0, dot_r = 0.0;
-      jacobianProducts(dp_, dd_, sq, dot_r);
+      jacobianProducts(dp_, dl_, sq, dot_r);
       model_change = -(dot_r + 0.5 * sq);
       valid = model_change > 0.0 && std::isfinite(model_change);
     }
@@ -655,20 +794,20 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
       continue;
     }
     invalid = 0;
-    const double step_norm = std::sqrt(dp_.squaredNorm() + dd_.squaredNorm());
+    const double step_norm = std::sqrt(dp_.squaredNorm() + dl_.squaredNorm());
     if (step_norm <= options.parameter_tolerance * (xNorm() + options.parameter_tolerance)) {
       summary.converged = true;
       break;
     }
-    plus(dp_, dd_);
-    const bool evaluated = evaluate(x_new_.data(), depths_new_.data(), true, cand_);
+    plus(dp_, dl_);
+    const bool evaluated = evaluate(x_new_.data(), landmarks_new_.data(), true, cand_);
     const double cost_change = evaluated ? cur_.cost - cand_.cost : 0.0;
     const double quality = evaluated ? cost_change / model_change : -1.0;
     const bool function_converged =
         evaluated && std::abs(cost_change) <= options.function_tolerance * cur_.cost;
     if (quality > options.min_relative_decrease) {
       std::swap(x_, x_new_);
-      std::swap(depths_, depths_new_);
+      std::swap(landmarks_, landmarks_new_);
       std::swap(cur_, cand_);
       linearize();
       ++summary.successful_steps;
@@ -702,34 +841,30 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
   return summary;
 }
 
-const Eigen::MatrixXd& WindowSolver::reducedInformation(double depth_information_threshold) {
+const Eigen::MatrixXd& WindowSolver::reducedInformation(double landmark_information_threshold) {
   S_ = Hpp_;
-  const int M = numDepths();
-  for (int i = 0; i < M; ++i) {
-    if (!(hd_[i] > depth_information_threshold)) continue;  // zero pseudo-inverse, as schurComplement
-    const double w = 1.0 / hd_[i];
-    for (int t1 = touch_begin_[i]; t1 < touch_begin_[i + 1]; ++t1) {
-      const int k1 = 15 * touch_kf_[t1];
-      const Eigen::Matrix<double, 6, 1> wu = w * u_[t1];
-      for (int t2 = touch_begin_[i]; t2 < touch_begin_[i + 1]; ++t2) {
-        const int k2 = 15 * touch_kf_[t2];
-        if (k1 >= k2) S_.block<6, 6>(k1, k2).noalias() -= wu * u_[t2].transpose();
-      }
-    }
+  if (dim_ == 3) {
+    invertLandmarkBlocks<3>(nullptr, landmark_information_threshold);
+    eliminateLandmarks<3>(false);
+  } else {
+    invertLandmarkBlocks<1>(nullptr, landmark_information_threshold);
+    eliminateLandmarks<1>(false);
   }
   copyLowerToUpper(S_);
   return S_;
 }
 
-Status WindowSolver::latestCovariance(double depth_information_threshold, Eigen::Matrix<double, 15, 15>& cov) {
+Status WindowSolver::latestCovariance(double landmark_information_threshold,
+                                      Eigen::Matrix<double, 15, 15>& cov) {
   const int n = 15 * num_kf_;
   if (n < 15) return Status::Error("WindowSolver::latestCovariance: no keyframe");
-  C_ = reducedInformation(depth_information_threshold);
+  C_ = reducedInformation(landmark_information_threshold);
   // Jacobi scaling C̃ = D^-½ C D^-½ (covariance.cpp: the window mixes ~1e11 bias weights with
   // ~1e-4 weak directions), then (C⁻¹)_22 = D_22^-½ L_22^-ᵀ L_22^-1 D_22^-½ with C̃ = L Lᵀ.
   scale_p_.resize(n);
   for (int j = 0; j < n; ++j) {
-    if (!(C_(j, j) > 0.0)) return Status::Error("WindowSolver::latestCovariance: information is not positive definite");
+    if (!(C_(j, j) > 0.0))
+      return Status::Error("WindowSolver::latestCovariance: information is not positive definite");
     scale_p_[j] = 1.0 / std::sqrt(C_(j, j));
   }
   for (int c = 0; c < n; ++c) {
@@ -739,7 +874,8 @@ Status WindowSolver::latestCovariance(double depth_information_threshold, Eigen:
   if (llt_.info() != Eigen::Success) {
     return Status::Error("WindowSolver::latestCovariance: information is not positive definite");
   }
-  const Eigen::Matrix<double, 15, 15> L22 = llt_.matrixLLT().bottomRightCorner<15, 15>().triangularView<Eigen::Lower>();
+  const Eigen::Matrix<double, 15, 15> L22 =
+      llt_.matrixLLT().bottomRightCorner<15, 15>().triangularView<Eigen::Lower>();
   Eigen::Matrix<double, 15, 15> W = Eigen::Matrix<double, 15, 15>::Identity();
   L22.triangularView<Eigen::Lower>().solveInPlace(W);
   W = W * scale_p_.tail<15>().asDiagonal();
@@ -749,7 +885,8 @@ Status WindowSolver::latestCovariance(double depth_information_threshold, Eigen:
 
 Result<double> WindowSolver::cost() {
   prepare();
-  if (!evaluate(x_.data(), depths_.data(), false, cand_)) return Status::Error("WindowSolver: evaluation failed");
+  if (!evaluate(x_.data(), landmarks_.data(), false, cand_))
+    return Status::Error("WindowSolver: evaluation failed");
   return cand_.cost;
 }
 

@@ -7,9 +7,9 @@
 /// (default), or the thesis' single inverse depth (landmark_model). Cost (3.168)-(3.173):
 ///   marginalization prior + Σ IMU factors + Σ Cauchy(reprojection factors) [+ gauge prior, 4.2]
 /// solved by a trust-region method (dogleg by default, C.2) with the landmarks eliminated first
-/// (Schur complement, C.3): Ceres' DENSE_SCHUR solver, or the native WindowSolver
-/// (window_solver.h), which exploits the window's structure but eliminates 1-D landmarks only,
-/// i.e. serves the inverse-depth model (both minimize the same cost with the same factors).
+/// (Schur complement, C.3): the native WindowSolver (window_solver.h, default), which exploits the
+/// window's structure, or Ceres' DENSE_SCHUR solver (the reference); both minimize the same cost
+/// with the same factors, for either landmark model.
 /// After each optimization one keyframe leaves the window (two-way marginalization, 3.6.3):
 ///  - the oldest, when the two newest keyframes have enough parallax: its pose, speed/bias and the
 ///    inverse depths anchored in it are marginalized into the prior (3.6.4); trails that continue
@@ -57,11 +57,10 @@ struct SlidingWindowOptions {
   double triangulation_threshold_px = 10.0;
   std::string trust_region = "dogleg";  ///< "dogleg" (C.2) or "lm"
   /// "native": WindowSolver (window_solver.h), a trust-region solver written for this problem's
-  /// structure (same factors, same cost; docs/backend.md, "Solver"), 2.5× faster, for
-  /// landmark_model inverse_depth only (it eliminates 1-D landmarks); "ceres": Ceres' DENSE_SCHUR
-  /// trust-region solver (the reference; both landmark models). Both honour trust_region and
-  /// max_iterations.
-  std::string solver = "ceres";
+  /// structure (same factors, same cost; docs/backend.md, "Solver"), ~2.5× faster; "ceres":
+  /// Ceres' DENSE_SCHUR trust-region solver (the reference). Both serve both landmark models and
+  /// honour trust_region and max_iterations.
+  std::string solver = "native";
   int max_iterations = 8;            ///< solver iterations per optimization [-]
   /// A solve stops when the cost changes by less than this fraction in one step [-] (Ceres'
   /// function_tolerance; both solvers).
@@ -132,9 +131,6 @@ struct SlidingWindowOptions {
   }
   Status validate() const {
     if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");
-    if (solver == "native" && landmark_model != "inverse_depth") {
-      return Status::Error("solver: native eliminates 1-D landmarks only: use landmark_model: inverse_depth, or solver: ceres");
-    }
     return Status::Ok();
   }
 };
