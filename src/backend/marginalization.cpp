@@ -302,6 +302,36 @@ Status MarginalizationBuilder::addPrior(const MarginalizationPrior& prior) {
   return Status::Ok();
 }
 
+template <int T>
+void MarginalizationBuilder::eliminateUncoupledBlock(LinearSystem& sys, int i, const std::vector<int>& neighbours,
+                                                     const std::vector<int>& offset, double eps) const {
+  // H_aa −= H_ai H_ii⁺ H_ia and b_a −= H_ai H_ii⁺ b_i over the neighbours a of block i (3.188-3.189
+  // restricted to the rows i touches), with the eigenvalue threshold of (3.207) in H_ii⁺.
+  // T = block i's tangent size, assumed ≤ 9 for the neighbours (6-D poses here); 6×6 updates fixed-size.
+  using MatT = Eigen::Matrix<double, T, T>;
+  using Coupling = Eigen::Matrix<double, Eigen::Dynamic, T, 0, 9, T>;
+  const int oi = offset[i];
+  const MatT H_ii = sys.H.block<T, T>(oi, oi);
+  const Eigen::SelfAdjointEigenSolver<MatT> es(H_ii);
+  Eigen::Matrix<double, T, 1> inv_lam;
+  for (int e = 0; e < T; ++e) inv_lam[e] = es.eigenvalues()[e] > eps ? 1.0 / es.eigenvalues()[e] : 0.0;
+  const MatT P = es.eigenvectors() * inv_lam.asDiagonal() * es.eigenvectors().transpose();
+  const Eigen::Matrix<double, T, 1> b_i = sys.b.segment<T>(oi);
+  for (int a : neighbours) {
+    const int oa = offset[a], ta = blocks_[a].tangent_size;
+    const Coupling K = sys.H.block(oa, oi, ta, T) * P;
+    sys.b.segment(oa, ta).noalias() -= K * b_i;
+    for (int c : neighbours) {
+      const int oc = offset[c], tc = blocks_[c].tangent_size;
+      if (ta == 6 && tc == 6) {
+        sys.H.block<6, 6>(oa, oc).noalias() -= K.template topRows<6>() * sys.H.block<T, 6>(oi, oc);
+      } else {
+        sys.H.block(oa, oc, ta, tc).noalias() -= K * sys.H.block(oi, oc, T, tc);
+      }
+    }
+  }
+}
+
 Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vector<const double*>& marginalized,
                                                                  const MarginalizationOptions& options) const {
   const int nb = static_cast<int>(blocks_.size());
@@ -409,30 +439,30 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
   std::stable_sort(by_size.begin(), by_size.end(),
                    [this](int a, int c) { return blocks_[a].tangent_size < blocks_[c].tangent_size; });
   std::vector<int> stage1(nb, 0);
-  constexpr int kMaxStage1 = 9;  // block tangent sizes of this project: 1, 3, 6, 9 (fixed-size maths below)
+  // Fixed-size maths below for the block tangent sizes of this project (1, 3: landmarks, 6, 9);
+  // blocks of other sizes, or with neighbours larger than 9, go to stage 2.
+  auto stage1Size = [](int t) { return t == 1 || t == 3 || t == 6 || t == 9; };
   for (int i : by_size) {
-    bool free = blocks_[i].tangent_size <= kMaxStage1;
-    for (int c : neighbours[i]) free = free && !stage1[c];
+    bool free = stage1Size(blocks_[i].tangent_size);
+    for (int c : neighbours[i]) free = free && !stage1[c] && blocks_[c].tangent_size <= 9;
     stage1[i] = free ? 1 : 0;
   }
-  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxStage1, kMaxStage1>;
   for (size_t k = 0; k < num_marg_blocks; ++k) {
     const int i = order[k];
     if (!stage1[i]) continue;
-    const int oi = offset[i], ti = blocks_[i].tangent_size;
-    const Small H_ii = sys.H.block(oi, oi, ti, ti);
-    const Eigen::SelfAdjointEigenSolver<Small> es(H_ii);
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStage1, 1> inv_lam(ti);
-    for (int e = 0; e < ti; ++e) inv_lam[e] = es.eigenvalues()[e] > eps ? 1.0 / es.eigenvalues()[e] : 0.0;
-    const Small P = es.eigenvectors() * inv_lam.asDiagonal() * es.eigenvectors().transpose();
-    for (int a : neighbours[i]) {
-      const int oa = offset[a], ta = blocks_[a].tangent_size;
-      const Eigen::MatrixXd K = sys.H.block(oa, oi, ta, ti) * P;  // neighbours may be any size
-      sys.b.segment(oa, ta).noalias() -= K * sys.b.segment(oi, ti);
-      for (int c : neighbours[i]) {
-        const int oc = offset[c], tc = blocks_[c].tangent_size;
-        sys.H.block(oa, oc, ta, tc).noalias() -= K * sys.H.block(oi, oc, ti, tc);
-      }
+    switch (blocks_[i].tangent_size) {  // fixed-size maths for the landmark blocks
+      case 1:
+        eliminateUncoupledBlock<1>(sys, i, neighbours[i], offset, eps);
+        break;
+      case 3:
+        eliminateUncoupledBlock<3>(sys, i, neighbours[i], offset, eps);
+        break;
+      case 6:
+        eliminateUncoupledBlock<6>(sys, i, neighbours[i], offset, eps);
+        break;
+      default:  // 9 (stage1Size)
+        eliminateUncoupledBlock<9>(sys, i, neighbours[i], offset, eps);
+        break;
     }
   }
   // Stage 2: the remaining coordinates, marginalized ones first (3.188)-(3.189).

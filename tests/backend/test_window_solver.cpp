@@ -131,8 +131,9 @@ TEST(WindowSolver, WithMarginalizationPriorConvergesToTheCeresSolution) {
 // Whole oracle runs on simulator output (test_oracle_sim's input, seed 1): converged, every
 // keyframe's latest state agrees; with the default 8 iterations both reach the same accuracy.
 void checkOracleFlight(const std::string& model, bool whole_flight) {
-  const test::OracleInput in =
-      test::simulateOracleInput("scenarios/euroc_room.yaml", 1, 20.0, 1.0, "window_solver_room_1");
+  const test::OracleInput in = test::simulateOracleInput(
+      "scenarios/euroc_room.yaml", 1, 20.0, 1.0,
+      "window_solver_room_1_" + model);  // own folder: ctest runs the two models in parallel
   ASSERT_GT(in.keyframes.size(), 150u);
   test::OracleInput head = in;
   head.keyframes.resize(50);  // 5 s

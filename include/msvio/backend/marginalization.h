@@ -147,6 +147,11 @@ class MarginalizationBuilder {
     Eigen::VectorXd b;
   };
   int findBlock(const double* address) const;
+  /// Stage 1 of marginalize(): eliminates block i (tangent size T, neighbours of size ≤ 9), which
+  /// shares no residual with any other block eliminated this way, on its neighbours' rows only.
+  template <int T>
+  void eliminateUncoupledBlock(LinearSystem& sys, int i, const std::vector<int>& neighbours,
+                               const std::vector<int>& offset, double eps) const;
   std::vector<ParameterBlockInfo> blocks_;
   std::vector<Eigen::VectorXd> values_;  // values at addResidualBlock time (linearization points)
   std::vector<Residual> residuals_;
