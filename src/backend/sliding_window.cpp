@@ -1,97 +1,23 @@
+// SlidingWindow: keyframes, trails and their triangulation, optimize(), and two-way
+// marginalization (3.6). The problem build, solves and covariance: sliding_window_solve.cpp.
 #include "msvio/backend/sliding_window.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/SparseCore>
 #include <ceres/ceres.h>
 
-#include "msvio/backend/covariance.h"
 #include "msvio/backend/factors/anchored_reprojection_factor.h"
 #include "msvio/backend/factors/bias_prior.h"
 #include "msvio/backend/factors/first_estimate.h"
 #include "msvio/backend/factors/imu_factor.h"
 #include "msvio/backend/factors/reprojection_factor.h"
-#include "msvio/backend/manifold.h"
-#include "msvio/backend/window_solver.h"
+#include "msvio/backend/window_solver.h"  // complete type for ~SlidingWindow
 #include "msvio/core/so3.h"
+#include "sliding_window_internal.h"
 
 namespace msvio {
-
-using TrailKey = std::pair<int, int64_t>;  // (camera, feature id)
-
-struct SlidingWindow::Keyframe {
-  Timestamp t_ns = 0;
-  double pose[7] = {0, 0, 0, 0, 0, 0, 1};  // p (3), q (x y z w)
-  double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // v, b_a, b_ω
-  std::optional<Preintegrator> imu_from_prev;
-  std::map<TrailKey, Eigen::Vector2d> obs;
-
-  Pose T_wb() const {
-    return Pose(Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]).normalized(),
-                Eigen::Vector3d(pose[0], pose[1], pose[2]));
-  }
-  void setState(const NavState& x) {
-    t_ns = x.t_ns;
-    Eigen::Map<Eigen::Vector3d>{pose} = x.p;
-    Eigen::Map<Eigen::Quaterniond>{pose + 3} = x.q.normalized();
-    Eigen::Map<Eigen::Vector3d>{sb} = x.v;
-    Eigen::Map<Eigen::Vector3d>{sb + 3} = x.b_a;
-    Eigen::Map<Eigen::Vector3d>{sb + 6} = x.b_w;
-  }
-};
-
-struct SlidingWindow::Trail {
-  int cam_id = 0;
-  int64_t id = 0;
-  std::vector<Keyframe*> observers;  // window order; observers.front() is the anchor
-  /// Landmark λ = [x, y, ρ]: point on the anchor camera's normalized plane and inverse depth,
-  /// p_ci = [x, y, 1] / ρ. With the thesis' inverse-depth model [x, y] stays at the anchor
-  /// observation (3.136); with the anchored-bearing model it is estimated
-  /// (factors/anchored_reprojection_factor.h).
-  double lm[3] = {0.0, 0.0, 0.0};
-  bool has_depth = false;
-  double invDepth() const { return lm[2]; }
-  Eigen::Vector3d anchorPoint() const { return Eigen::Vector3d(lm[0], lm[1], 1.0) / lm[2]; }  ///< p_ci [m]
-};
-
-struct SlidingWindow::Problem {
-  /// with_ceres = false: only the cost functions are kept here (the native solver refers to them).
-  explicit Problem(bool with_ceres) {
-    if (with_ceres) problem = std::make_unique<ceres::Problem>(makeOptions());
-  }
-  static ceres::Problem::Options makeOptions() {
-    ceres::Problem::Options o;
-    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one shared Cauchy loss below
-    return o;
-  }
-  PoseManifold pose_manifold;
-  std::unique_ptr<ceres::LossFunction> reprojection_loss;  // shared by every reprojection residual
-  std::unique_ptr<ceres::Problem> problem;                   // Ceres path only
-  std::vector<std::unique_ptr<ceres::CostFunction>> owned;   // native path: the cost functions
-  // The landmarks are solved in this contiguous copy (3 values per trail, Trail::lm), not in the
-  // trails: Ceres orders the blocks of one ordering group by address, so blocks in heap nodes
-  // would make the elimination order (and the last bits of the solution) depend on allocation
-  // history. Values 3i..3i+2 belong to depth_trails[i]; depth_blocks[i] is the block Ceres sees
-  // (all 3 values, or only ρ for the inverse-depth model); optimize() writes the solution back.
-  std::vector<double> depth_values;
-  std::vector<Trail*> depth_trails;
-  std::vector<double*> depth_blocks;
-  /// A residual of landmark i, with the window indices of its two poses (anchor residual of the
-  /// anchored-bearing model: observer = −1, no pose).
-  struct DepthResidual {
-    ceres::ResidualBlockId id;
-    int anchor;
-    int observer;
-  };
-  std::vector<std::vector<DepthResidual>> depth_residuals;  // parallel to depth_values (Ceres path)
-  std::vector<ceres::ResidualBlockId> state_residuals;      // IMU, priors, gauge: keyframe states only
-  int num_reprojection = 0;
-};
 
 SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptions& imu_options,
                              std::vector<CameraCalibration> cameras)
@@ -248,8 +174,9 @@ bool SlidingWindow::triangulate(Trail& trail) const {
     bool all_good = true;
     for (size_t j = 0; j < n; ++j) {
       const Eigen::Vector3d pj = T_ja[j] * p_a;
-      const double err_px = pj.z() > 0 ? (pj.head<2>() / pj.z() - trail.observers[j]->obs.at(key)).norm() * cam.fx
-                                       : std::numeric_limits<double>::infinity();
+      const double err_px = pj.z() > 0
+                                ? (pj.head<2>() / pj.z() - trail.observers[j]->obs.at(key)).norm() * cam.fx
+                                : std::numeric_limits<double>::infinity();
       const bool good = err_px <= options_.triangulation_threshold_px;
       if (!good && j == 0) return false;
       if (!good && use[j]) all_good = false;
@@ -279,248 +206,6 @@ std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
   return candidates;
 }
 
-Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior,
-                                  WindowSolver* native) {
-  const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
-  const int num_kf = static_cast<int>(keyframes_.size());
-  auto windowIndex = [this](const Keyframe* kf) {
-    for (size_t k = 0; k < keyframes_.size(); ++k) {
-      if (keyframes_[k].get() == kf) return static_cast<int>(k);
-    }
-    return -1;
-  };
-  auto address = [this](const KeyframeBlock& b) {
-    Keyframe& kf = *keyframes_[static_cast<size_t>(b.keyframe)];
-    return b.pose ? kf.pose : kf.sb;
-  };
-  // A residual on keyframe blocks: into the native solver (p keeps the cost function) or Ceres.
-  auto addState = [&](std::unique_ptr<ceres::CostFunction> cost, const std::vector<KeyframeBlock>& blocks) {
-    if (native != nullptr) {
-      const Status s = native->addStateResidual(cost.get(), nullptr, blocks);
-      p.owned.push_back(std::move(cost));
-      return s;
-    }
-    std::vector<double*> ptrs;
-    for (const auto& b : blocks) ptrs.push_back(address(b));
-    p.state_residuals.push_back(p.problem->AddResidualBlock(cost.release(), nullptr, ptrs));
-    return Status::Ok();
-  };
-  if (native != nullptr) {
-    native->reset(num_kf, anchored_bearing_ ? 3 : 1);
-    for (int k = 0; k < num_kf; ++k) {
-      std::copy_n(keyframes_[k]->pose, 7, native->pose(k));
-      std::copy_n(keyframes_[k]->sb, 9, native->speedBias(k));
-    }
-  } else {
-    for (auto& kf : keyframes_) {
-      p.problem->AddParameterBlock(kf->pose, 7, &p.pose_manifold);
-      p.problem->AddParameterBlock(kf->sb, 9);
-    }
-  }
-  for (int k = 1; k < num_kf; ++k) {
-    Keyframe& kj = *keyframes_[k];
-    Keyframe& ki = *keyframes_[k - 1];
-    if (!kj.imu_from_prev || kj.imu_from_prev->deltaT() > options_.max_imu_factor_dt_s) continue;
-    kj.imu_from_prev->repropagateIfNeeded(Eigen::Map<const Eigen::Vector3d>(ki.sb + 3),
-                                          Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
-    auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
-    if (!factor.ok()) continue;
-    if (Status s = addState(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}),
-                            {{k - 1, true}, {k - 1, false}, {k, true}, {k, false}});
-        !s.ok()) {
-      return s;
-    }
-  }
-  p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
-  p.depth_values.clear();
-  p.depth_values.reserve(3 * trails.size());  // no reallocation below: the block addresses stay valid
-  for (Trail* t : trails) {
-    const TrailKey key(t->cam_id, t->id);
-    const CameraCalibration& cam = cameras_[t->cam_id];
-    const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
-    Keyframe* anchor = t->observers.front();
-    const Eigen::Vector2d& h = anchor->obs.at(key);
-    double* lm = p.depth_values.data() + p.depth_values.size();
-    p.depth_values.insert(p.depth_values.end(), t->lm, t->lm + 3);
-    p.depth_trails.push_back(t);
-    const int anchor_index = windowIndex(anchor);
-    // Inverse-depth model (3.136): only ρ is a parameter; anchored bearing: all of λ, with the
-    // anchor observation as a residual of its own.
-    double* block = anchored_bearing_ ? lm : lm + 2;
-    int landmark_index = -1;
-    if (native != nullptr) {
-      landmark_index = native->addLandmark(block);
-      if (anchored_bearing_) {
-        auto anchor_obs = std::make_unique<AnchorObservationFactor>(h, sqrt_info);
-        if (Status s = native->addLandmarkOnlyResidual(anchor_obs.get(), p.reprojection_loss.get(), landmark_index);
-            !s.ok()) {
-          return s;
-        }
-        p.owned.push_back(std::move(anchor_obs));
-      }
-    } else {
-      p.problem->AddParameterBlock(block, anchored_bearing_ ? 3 : 1);
-      p.depth_blocks.push_back(block);
-      p.depth_residuals.emplace_back();
-      if (anchored_bearing_) {
-        const ceres::ResidualBlockId id =
-            p.problem->AddResidualBlock(new AnchorObservationFactor(h, sqrt_info), p.reprojection_loss.get(), block);
-        p.depth_residuals.back().push_back({id, anchor_index, -1});
-      }
-    }
-    for (size_t j = 1; j < t->observers.size(); ++j) {
-      const Eigen::Vector2d& z_j = t->observers[j]->obs.at(key);
-      std::unique_ptr<ceres::CostFunction> factor;
-      if (anchored_bearing_) {
-        factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, sqrt_info);
-      } else {
-        factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, sqrt_info);
-      }
-      auto cost = withFirstEstimates(std::move(factor), {anchor->pose, t->observers[j]->pose, nullptr});
-      const int observer_index = windowIndex(t->observers[j]);
-      if (native != nullptr) {
-        if (Status s = native->addLandmarkResidual(cost.get(), p.reprojection_loss.get(), anchor_index,
-                                                   observer_index, landmark_index);
-            !s.ok()) {
-          return s;
-        }
-        p.owned.push_back(std::move(cost));
-      } else {
-        const ceres::ResidualBlockId id = p.problem->AddResidualBlock(cost.release(), p.reprojection_loss.get(),
-                                                                      anchor->pose, t->observers[j]->pose, block);
-        p.depth_residuals.back().push_back({id, anchor_index, observer_index});
-      }
-      ++p.num_reprojection;
-    }
-  }
-  for (const auto& prior : priors_) {
-    if (native != nullptr) {
-      std::vector<KeyframeBlock> blocks;
-      for (const auto& b : prior->blocks) {
-        KeyframeBlock kb{-1, true};
-        for (int k = 0; k < num_kf; ++k) {
-          if (b.address == keyframes_[k]->pose) kb = {k, true};
-          if (b.address == keyframes_[k]->sb) kb = {k, false};
-        }
-        if (kb.keyframe < 0) return Status::Error("SlidingWindow: a marginalization prior holds a block outside the window");
-        blocks.push_back(kb);
-      }
-      if (Status s = native->addPrior(prior, blocks); !s.ok()) return s;
-      continue;
-    }
-    std::vector<double*> blocks;
-    for (const auto& b : prior->blocks) blocks.push_back(const_cast<double*>(b.address));
-    p.state_residuals.push_back(p.problem->AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks));
-  }
-  if (priors_.empty() && gauge_prior) {
-    // Gauge prior on the first window pose at its value before this optimization (4.2.3).
-    gauge_pose_ = keyframes_.front()->T_wb();
-    if (Status s = addState(std::make_unique<GaugePriorFactor>(*gauge_pose_, options_.gauge), {{0, true}}); !s.ok()) {
-      return s;
-    }
-    if (options_.bias_prior.enabled()) {
-      if (Status s = addState(std::make_unique<BiasPriorFactor>(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior),
-                              {{0, false}});
-          !s.ok()) {
-        return s;
-      }
-    }
-  }
-  return Status::Ok();
-}
-
-Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveSummary& out) {
-  Problem p(true);
-  if (Status s = buildProblem(p, trails, true, nullptr); !s.ok()) return s;
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.trust_region_strategy_type = options_.trust_region == "lm" ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
-  so.max_num_iterations = options_.max_iterations;
-  so.function_tolerance = options_.function_tolerance;
-  so.parameter_tolerance = options_.parameter_tolerance;
-  if (options_.max_solver_time_s > 0) so.max_solver_time_in_seconds = options_.max_solver_time_s;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  // Schur elimination order: the inverse depths (group 0, contiguous, so in trail order), then
-  // each keyframe block in its own group in window order — never address order (deterministic).
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (double* d : p.depth_blocks) ordering->AddElementToGroup(d, 0);
-  int group = 1;
-  for (auto& kf : keyframes_) {
-    ordering->AddElementToGroup(kf->pose, group++);
-    ordering->AddElementToGroup(kf->sb, group++);
-  }
-  so.linear_solver_ordering = ordering;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, p.problem.get(), &summary);
-  if (!summary.IsSolutionUsable()) return Status::Error("SlidingWindow: solver failed: " + summary.message);
-  for (size_t i = 0; i < p.depth_trails.size(); ++i) {
-    std::copy(p.depth_values.begin() + 3 * i, p.depth_values.begin() + 3 * i + 3, p.depth_trails[i]->lm);
-  }
-
-  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  out.initial_cost = summary.initial_cost;
-  out.final_cost = summary.final_cost;
-  out.num_features = static_cast<int>(trails.size());
-  out.num_reprojection = p.num_reprojection;
-  out.solve_time_s = summary.total_time_in_seconds;
-
-  // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed:
-  // the Schur complement of the inverse depths, then the newest keyframe's 15 states last.
-  const auto t_cov = std::chrono::steady_clock::now();
-  if (auto S = reducedStateInformation(p); S.ok()) {
-    auto cov = blockCovariance(*S, static_cast<int>(S->cols()) - 15, 15);
-    if (cov.ok()) {
-      last_hessian_latest_cov_ = *cov;
-      has_latest_cov_ = true;
-    }
-  }
-  out.covariance_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_cov).count();
-  return Status::Ok();
-}
-
-Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolveSummary& out) {
-  if (!native_) native_ = std::make_unique<WindowSolver>();
-  WindowSolver& solver = *native_;
-  Problem p(false);
-  if (Status s = buildProblem(p, trails, true, &solver); !s.ok()) return s;
-  WindowSolverOptions so;
-  so.dogleg = options_.trust_region != "lm";
-  so.max_iterations = options_.max_iterations;
-  so.function_tolerance = options_.function_tolerance;
-  so.parameter_tolerance = options_.parameter_tolerance;
-  so.max_time_s = options_.max_solver_time_s;
-  auto summary = solver.solve(so);
-  if (!summary.ok()) return Status::Error("SlidingWindow: solver failed: " + summary.status().message());
-  for (size_t k = 0; k < keyframes_.size(); ++k) {
-    std::copy_n(solver.pose(static_cast<int>(k)), 7, keyframes_[k]->pose);
-    std::copy_n(solver.speedBias(static_cast<int>(k)), 9, keyframes_[k]->sb);
-  }
-  for (size_t i = 0; i < p.depth_trails.size(); ++i) {
-    const double* l = solver.landmark(static_cast<int>(i));
-    if (anchored_bearing_) {
-      std::copy_n(l, 3, p.depth_trails[i]->lm);
-    } else {
-      p.depth_trails[i]->lm[2] = l[0];
-    }
-  }
-  out.iterations = summary->iterations;
-  out.initial_cost = summary->initial_cost;
-  out.final_cost = summary->final_cost;
-  out.num_features = static_cast<int>(trails.size());
-  out.num_reprojection = p.num_reprojection;
-  // Latest-state covariance (4.1): the final linearization's reduced system (landmarks
-  // eliminated, undamped), the newest keyframe's 15 states last.
-  const auto t_cov = std::chrono::steady_clock::now();
-  Eigen::Matrix<double, 15, 15> cov;
-  if (solver.latestCovariance(options_.marginalization.eigenvalue_threshold, cov).ok()) {
-    last_hessian_latest_cov_ = cov;
-    has_latest_cov_ = true;
-  }
-  out.covariance_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_cov).count();
-  return Status::Ok();
-}
-
 Result<WindowSolveSummary> SlidingWindow::optimize() {
   if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
   const std::vector<Trail*> trails = selectTrails();
@@ -544,8 +229,9 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
     const CameraCalibration& cam = cameras_[t->cam_id];
     const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
     Keyframe* anchor = t->observers.front();
-    const double anchor_err_px =
-        (Eigen::Vector2d(t->lm[0], t->lm[1]) - anchor->obs.at(key)).cwiseProduct(Eigen::Vector2d(cam.fx, cam.fy)).norm();
+    const double anchor_err_px = (Eigen::Vector2d(t->lm[0], t->lm[1]) - anchor->obs.at(key))
+                                     .cwiseProduct(Eigen::Vector2d(cam.fx, cam.fy))
+                                     .norm();
     if (anchor_err_px > options_.outlier_threshold_px) {
       ++out.num_outliers;
       rejected_trails.push_back(key);  // the anchor observation disagrees with the trail's landmark
@@ -587,171 +273,9 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   return out;
 }
 
-Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
-  if (!p.problem) return Status::Error("SlidingWindow::hessian: no Ceres problem");
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = p.depth_blocks;
-  for (const auto& kf : keyframes_) {
-    eo.parameter_blocks.push_back(kf->pose);
-    eo.parameter_blocks.push_back(kf->sb);
-  }
-  ceres::CRSMatrix crs;
-  if (!p.problem->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) {
-    return Status::Error("SlidingWindow: Jacobian evaluation failed");
-  }
-  // H = JᵀJ from the sparse Jacobian (dense would cost O(rows · cols²)).
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(crs.values.size());
-  for (int r = 0; r < crs.num_rows; ++r) {
-    for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) triplets.emplace_back(r, crs.cols[i], crs.values[i]);
-  }
-  Eigen::SparseMatrix<double> J(crs.num_rows, crs.num_cols);
-  J.setFromTriplets(triplets.begin(), triplets.end());
-  return Eigen::MatrixXd(Eigen::SparseMatrix<double>(J.transpose() * J));
-}
-
-std::unique_ptr<ceres::CostFunction> SlidingWindow::withFirstEstimates(std::unique_ptr<ceres::CostFunction> cost,
-                                                                       const std::vector<const double*>& blocks) const {
-  if (!options_.first_estimate_jacobians || priors_.empty()) return cost;
-  std::vector<const double*> first(blocks.size(), nullptr);
-  bool any = false;
-  for (size_t i = 0; i < blocks.size(); ++i) {
-    for (const auto& prior : priors_) {
-      for (size_t b = 0; b < prior->blocks.size() && blocks[i] != nullptr; ++b) {
-        if (prior->blocks[b].address == blocks[i]) {
-          first[i] = prior->x0[b].data();
-          any = true;
-        }
-      }
-    }
-  }
-  if (!any) return cost;
-  return std::make_unique<FirstEstimateCostFunction>(std::move(cost), std::move(first));
-}
-
-Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const {
-  // Information of the keyframe states with the landmarks eliminated (3.188 with m = the
-  // landmarks), built from the residual blocks' tangent Jacobians (robust loss applied as in the
-  // solver): each landmark touches only the poses that observe it, so its elimination is a
-  // low-rank update of those poses' blocks — O(Σ observers²) instead of forming and reducing the
-  // full sparse JᵀJ (bench: the full path was ~40 % of one window optimization).
-  const ceres::Problem& problem = *p.problem;
-  const int num_kf = static_cast<int>(keyframes_.size());
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(15 * num_kf, 15 * num_kf);
-  auto offsetOf = [this](const double* block) {
-    for (size_t k = 0; k < keyframes_.size(); ++k) {
-      if (block == keyframes_[k]->pose) return static_cast<int>(15 * k);
-      if (block == keyframes_[k]->sb) return static_cast<int>(15 * k + 6);
-    }
-    return -1;
-  };
-  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  std::vector<double*> blocks;
-  std::vector<RowMatrix> J;
-  std::vector<double*> jac;
-  std::vector<int> offsets;
-  double cost = 0.0;
-  for (ceres::ResidualBlockId id : p.state_residuals) {
-    problem.GetParameterBlocksForResidualBlock(id, &blocks);
-    const int rows = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
-    J.resize(blocks.size());
-    jac.resize(blocks.size());
-    offsets.resize(blocks.size());
-    for (size_t k = 0; k < blocks.size(); ++k) {
-      offsets[k] = offsetOf(blocks[k]);
-      if (offsets[k] < 0) return Status::Error("SlidingWindow: a state residual uses a block outside the window");
-      J[k].resize(rows, problem.ParameterBlockTangentSize(blocks[k]));
-      jac[k] = J[k].data();
-    }
-    if (!problem.EvaluateResidualBlock(id, true, &cost, nullptr, jac.data())) {
-      return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
-    }
-    for (size_t a = 0; a < blocks.size(); ++a) {
-      for (size_t c = 0; c < blocks.size(); ++c) {
-        S.block(offsets[a], offsets[c], J[a].cols(), J[c].cols()).noalias() += J[a].transpose() * J[c];
-      }
-    }
-  }
-  // Landmarks: 1-D (inverse depth) or 3-D (anchored bearing). Each touches only the poses that
-  // observe it, so its elimination is a rank-ld update of those poses' blocks (3.188).
-  using LandmarkJacobian = Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor, 2, 3>;
-  using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
-  using PoseLandmarkBlock = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 3>;
-  Eigen::Matrix<double, 2, 6, Eigen::RowMajor> Ja, Jo;
-  LandmarkJacobian Jl;
-  double* jac3[3] = {Ja.data(), Jo.data(), nullptr};
-  std::vector<PoseLandmarkBlock> u(num_kf);  // H_pose,landmark of the current landmark
-  std::vector<int> touched;
-  const double eps = options_.marginalization.eigenvalue_threshold;
-  for (size_t i = 0; i < p.depth_residuals.size(); ++i) {
-    const int ld = problem.ParameterBlockTangentSize(p.depth_blocks[i]);
-    Jl.resize(2, ld);
-    SmallMatrix H_ll = SmallMatrix::Zero(ld, ld);
-    touched.clear();
-    auto touch = [&](int k) {
-      if (std::find(touched.begin(), touched.end(), k) == touched.end()) {
-        touched.push_back(k);
-        u[k].setZero(6, ld);
-      }
-    };
-    for (const auto& r : p.depth_residuals[i]) {
-      if (r.observer < 0) {  // anchor residual: landmark only
-        double* jl[1] = {Jl.data()};
-        if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jl)) {
-          return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
-        }
-        H_ll.noalias() += Jl.transpose() * Jl;
-        continue;
-      }
-      jac3[2] = Jl.data();
-      if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jac3)) {
-        return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
-      }
-      const int a = 15 * r.anchor, o = 15 * r.observer;
-      S.block<6, 6>(a, a).noalias() += Ja.transpose() * Ja;
-      S.block<6, 6>(o, o).noalias() += Jo.transpose() * Jo;
-      S.block<6, 6>(a, o).noalias() += Ja.transpose() * Jo;
-      S.block<6, 6>(o, a).noalias() += Jo.transpose() * Ja;
-      touch(r.anchor);
-      touch(r.observer);
-      H_ll.noalias() += Jl.transpose() * Jl;
-      u[r.anchor].noalias() += Ja.transpose() * Jl;
-      u[r.observer].noalias() += Jo.transpose() * Jl;
-    }
-    // Pseudo-inverse of H_ll, eigenvalues <= ε treated as zero as in schurComplement (an
-    // unconstrained landmark direction contributes nothing).
-    const Eigen::SelfAdjointEigenSolver<SmallMatrix> es(H_ll);
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> inv_ev(ld);
-    bool any = false;
-    for (int e = 0; e < ld; ++e) {
-      const double ev = es.eigenvalues()(e);
-      inv_ev(e) = ev > eps ? 1.0 / ev : 0.0;
-      any = any || ev > eps;
-    }
-    if (!any) continue;
-    const SmallMatrix H_ll_inv = es.eigenvectors() * inv_ev.asDiagonal() * es.eigenvectors().transpose();
-    for (int a : touched) {
-      const PoseLandmarkBlock uH = u[a] * H_ll_inv;
-      for (int c : touched) S.block<6, 6>(15 * a, 15 * c).noalias() -= uH * u[c].transpose();
-    }
-  }
-  return S;
-}
-
-Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {
-  Problem p(true);
-  if (Status s = buildProblem(p, selectTrails(), with_gauge_prior, nullptr); !s.ok()) return s;
-  auto H = hessian(p);
-  if (!H.ok()) return H.status();
-  WindowInformation out;
-  out.H = std::move(*H);
-  out.num_depths = 0;
-  for (const double* block : p.depth_blocks) out.num_depths += p.problem->ParameterBlockTangentSize(block);
-  return out;
-}
-
 Result<Eigen::MatrixXd> SlidingWindow::latestCovariance() const {
-  if (!has_latest_cov_) return Status::Error("SlidingWindow: no covariance (not optimized, or singular Hessian)");
+  if (!has_latest_cov_)
+    return Status::Error("SlidingWindow: no covariance (not optimized, or singular Hessian)");
   return last_hessian_latest_cov_;
 }
 
@@ -771,8 +295,10 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
   const TrailKey key(trail.cam_id, trail.id);
   const bool was_anchor = !trail.observers.empty() && trail.observers.front() == leaving;
   std::optional<Eigen::Vector3d> p_w;
-  if (was_anchor && trail.has_depth) p_w = leaving->T_wb() * cameras_[trail.cam_id].T_bc * trail.anchorPoint();
-  trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving), trail.observers.end());
+  if (was_anchor && trail.has_depth)
+    p_w = leaving->T_wb() * cameras_[trail.cam_id].T_bc * trail.anchorPoint();
+  trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving),
+                        trail.observers.end());
   if (!was_anchor || trail.observers.empty()) return;
   trail.has_depth = false;
   if (p_w) {
