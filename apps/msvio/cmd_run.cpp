@@ -57,28 +57,39 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     std::fprintf(stderr, "\r[%s%s] %3d %%", std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
                  static_cast<int>(100 * f));
   };
-  const auto t0 = std::chrono::steady_clock::now();
-  auto run = runEstimatorOnDataset(*reader, config.estimator, progress, realtime_speed);
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (show_bar) std::fprintf(stderr, "\n");
-  if (!run.ok()) {
-    std::fprintf(stderr, "msvio run: %s\n", run.status().message().c_str());
-    return 2;
-  }
+  // The trajectories and covariances are written as they are produced (memory stays flat over
+  // a long run); a file that cannot be opened fails the command before the run starts.
   const std::string kf_path = out_dir + "/trajectory_keyframes.tum";
   const std::string imu_path = out_dir + "/trajectory_imu.tum";
   const std::string cov_path = out_dir + "/covariance_keyframes.txt";
-  io::CovarianceSeries covs;
-  for (size_t i = 0; i < run->keyframes.size(); ++i) {
-    if (run->covariances[i].rows() >= 6) covs.push_back({run->keyframes[i].t_ns, run->covariances[i].topLeftCorner<6, 6>()});
-  }
-  for (const Status& s : {io::writeTumTrajectory(kf_path, run->keyframes, "msvio keyframe trajectory (T_world_body)"),
-                          io::writeTumTrajectory(imu_path, run->imu_rate, "msvio IMU-rate trajectory (T_world_body)"),
-                          io::writeCovariance(cov_path, covs, "msvio latest-state covariance [dp, dtheta]")}) {
+  auto kf_writer = io::TumTrajectoryWriter::open(kf_path, "msvio keyframe trajectory (T_world_body)");
+  auto imu_writer = io::TumTrajectoryWriter::open(imu_path, "msvio IMU-rate trajectory (T_world_body)");
+  auto cov_writer = io::CovarianceWriter::open(cov_path, "msvio latest-state covariance [dp, dtheta]");
+  for (const Status& s : {kf_writer.status(), imu_writer.status(), cov_writer.status()}) {
     if (!s.ok()) {
       std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
       return 1;
     }
+  }
+  DatasetRunSinks sinks;
+  sinks.keyframe = [&](const OdometryOutput& o) {
+    kf_writer->write({o.t_ns, Pose(o.state.q, o.state.p)});
+    if (o.covariance.rows() >= 6) cov_writer->write(o.t_ns, o.covariance.topLeftCorner<6, 6>());
+  };
+  sinks.imu_rate = [&](const OdometryOutput& o) { imu_writer->write({o.t_ns, Pose(o.state.q, o.state.p)}); };
+  const auto t0 = std::chrono::steady_clock::now();
+  auto run = runEstimatorOnDataset(*reader, config.estimator, progress, realtime_speed, sinks);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (show_bar) std::fprintf(stderr, "\n");
+  for (const Status& s : {kf_writer->close(), imu_writer->close(), cov_writer->close()}) {
+    if (!s.ok()) {
+      std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
+      return 1;
+    }
+  }
+  if (!run.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", run.status().message().c_str());
+    return 2;
   }
   std::ofstream timing(out_dir + "/timing.csv");
   timing << "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],"
@@ -111,8 +122,8 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
       {"dataset", dataset},
       {"images", run->images},
       {"imu_samples", run->imu_samples},
-      {"keyframes_published", run->keyframes.size()},
-      {"imu_rate_poses", run->imu_rate.size()},
+      {"keyframes_published", run->keyframes_published},
+      {"imu_rate_poses", run->imu_rate_published},
       {"resets", run->resets},
       {"input_errors", run->input_errors},
       {"realtime", config.estimator.realtime},
@@ -140,7 +151,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
   std::ofstream(out_dir + "/summary.json") << summary.dump(2) << '\n';
   if (!quiet) {
     std::printf("msvio run: %d images, %zu keyframe states, %d resets, %zu tracking segments, final status %s\n",
-                run->images, run->keyframes.size(), run->resets, run->segments.size(), toString(run->final_status));
+                run->images, run->keyframes_published, run->resets, run->segments.size(), toString(run->final_status));
     std::printf("  %.1f s of data in %.1f s (%.1fx real time); median per keyframe: front-end %.2f ms, "
                 "optimize %.2f ms, marginalize %.2f ms\n",
                 duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, median(fe), median(opt), median(marg));

@@ -147,8 +147,6 @@ Status forEachRow(const std::string& path, RowFn&& row) {
   return Status::Ok();
 }
 
-std::string formatDouble(double x) { return fmt::format("{}", x); }
-
 }  // namespace
 
 bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns) {
@@ -237,24 +235,39 @@ Result<Trajectory> readTumTrajectory(const std::string& path, ReadReport* report
   return traj;
 }
 
-Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
-                          const std::string& header_comment) {
+Result<TumTrajectoryWriter> TumTrajectoryWriter::open(const std::string& path,
+                                                      const std::string& header_comment) {
   std::ofstream out(path);
   if (!out) return Status::Errorf("{}: cannot open for writing", path);
   if (!header_comment.empty()) out << "# " << header_comment << "\n";
   out << "# t[s] x[m] y[m] z[m] qx qy qz qw\n";
-  std::string line;
-  for (const auto& sp : trajectory) {
-    const auto& p = sp.pose.p;
-    const auto& q = sp.pose.q;
-    line = fmt::format("{} {} {} {} {} {} {} {}\n", formatNsAsSeconds(sp.t_ns), formatDouble(p.x()),
-                       formatDouble(p.y()), formatDouble(p.z()), formatDouble(q.x()), formatDouble(q.y()),
-                       formatDouble(q.z()), formatDouble(q.w()));
-    out << line;
-  }
-  out.flush();
-  if (!out) return Status::Errorf("{}: write failed", path);
+  return TumTrajectoryWriter(path, std::move(out));
+}
+
+void TumTrajectoryWriter::write(const StampedPose& sp) {
+  const auto& p = sp.pose.p;
+  const auto& q = sp.pose.q;
+  line_.clear();
+  // "{}" of a double is its shortest round-trip form.
+  fmt::format_to(std::back_inserter(line_), "{} {} {} {} {} {} {} {}\n", formatNsAsSeconds(sp.t_ns), p.x(),
+                 p.y(), p.z(), q.x(), q.y(), q.z(), q.w());
+  out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
+}
+
+Status TumTrajectoryWriter::close() {
+  out_.flush();
+  const bool ok = static_cast<bool>(out_);
+  out_.close();
+  if (!ok) return Status::Errorf("{}: write failed", path_);
   return Status::Ok();
+}
+
+Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
+                          const std::string& header_comment) {
+  auto w = TumTrajectoryWriter::open(path, header_comment);
+  if (!w.ok()) return w.status();
+  for (const auto& sp : trajectory) w->write(sp);
+  return w->close();
 }
 
 Result<CovarianceSeries> readCovariance(const std::string& path, ReadReport* report) {
@@ -304,26 +317,39 @@ Result<CovarianceSeries> readCovariance(const std::string& path, ReadReport* rep
   return series;
 }
 
-Status writeCovariance(const std::string& path, const CovarianceSeries& covariances,
-                       const std::string& header_comment) {
+Result<CovarianceWriter> CovarianceWriter::open(const std::string& path, const std::string& header_comment) {
   std::ofstream out(path);
   if (!out) return Status::Errorf("{}: cannot open for writing", path);
   if (!header_comment.empty()) out << "# " << header_comment << "\n";
   out << "# t[s] then the upper triangle (row by row) of the 6x6 covariance of [dp_world(3) [m], "
          "dtheta_body(3) [rad]]: c00 c01 c02 c03 c04 c05 c11 c12 ... c55\n";
-  fmt::memory_buffer buf;
-  for (const auto& c : covariances) {
-    buf.clear();
-    fmt::format_to(std::back_inserter(buf), "{}", formatNsAsSeconds(c.t_ns));
-    for (int r = 0; r < 6; ++r) {
-      for (int col = r; col < 6; ++col) fmt::format_to(std::back_inserter(buf), " {}", c.cov(r, col));
-    }
-    buf.push_back('\n');
-    out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+  return CovarianceWriter(path, std::move(out));
+}
+
+void CovarianceWriter::write(Timestamp t_ns, const Eigen::Matrix<double, 6, 6>& cov) {
+  line_.clear();
+  fmt::format_to(std::back_inserter(line_), "{}", formatNsAsSeconds(t_ns));
+  for (int r = 0; r < 6; ++r) {
+    for (int col = r; col < 6; ++col) fmt::format_to(std::back_inserter(line_), " {}", cov(r, col));
   }
-  out.flush();
-  if (!out) return Status::Errorf("{}: write failed", path);
+  line_.push_back('\n');
+  out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
+}
+
+Status CovarianceWriter::close() {
+  out_.flush();
+  const bool ok = static_cast<bool>(out_);
+  out_.close();
+  if (!ok) return Status::Errorf("{}: write failed", path_);
   return Status::Ok();
+}
+
+Status writeCovariance(const std::string& path, const CovarianceSeries& covariances,
+                       const std::string& header_comment) {
+  auto w = CovarianceWriter::open(path, header_comment);
+  if (!w.ok()) return w.status();
+  for (const auto& c : covariances) w->write(c.t_ns, c.cov);
+  return w->close();
 }
 
 Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* report) {

@@ -124,25 +124,32 @@ class Prefetcher {
 
 Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const EstimatorOptions& options,
                                                const std::function<void(double)>& progress,
-                                               double realtime_speed) {
+                                               double realtime_speed, const DatasetRunSinks& sinks) {
   if (options.realtime && !(realtime_speed > 0.0)) {
     return Status::Errorf("runEstimatorOnDataset: realtime_speed {} must be positive", realtime_speed);
   }
   auto est = Estimator::create(options, reader.cameras());
   if (!est.ok()) return est.status();
   DatasetRunResult out;
-  // Outputs are kept for the caller (~1.1 MB per minute of a 20 Hz / 200 Hz recording): sized
-  // once from the dataset, so a long run grows its memory linearly as they fill, without the
-  // copies and left-behind buffers of repeated vector growth.
+  // Outputs not given to a sink are kept for the caller (~1.1 MB per minute of a 20 Hz / 200 Hz
+  // recording): sized once from the dataset, so a long run grows its memory linearly as they
+  // fill, without the copies and left-behind buffers of repeated vector growth.
   const size_t master_frames = options.master_camera < static_cast<int>(reader.cameras().size())
                                    ? reader.imageTimes(options.master_camera).size()
                                    : 0;
-  out.keyframes.reserve(master_frames);
-  out.covariances.reserve(master_frames);
-  out.velocities.reserve(master_frames);
-  out.keyframe_segments.reserve(master_frames);
-  out.imu_rate.reserve(reader.imuSamples().size());
-  (*est)->setKeyframeCallback([&out](const OdometryOutput& o) {
+  if (!sinks.keyframe) {
+    out.keyframes.reserve(master_frames);
+    out.covariances.reserve(master_frames);
+    out.velocities.reserve(master_frames);
+    out.keyframe_segments.reserve(master_frames);
+  }
+  if (!sinks.imu_rate) out.imu_rate.reserve(reader.imuSamples().size());
+  (*est)->setKeyframeCallback([&out, &sinks](const OdometryOutput& o) {
+    ++out.keyframes_published;
+    if (sinks.keyframe) {
+      sinks.keyframe(o);
+      return;
+    }
     out.keyframes.push_back({o.t_ns, Pose(o.state.q, o.state.p)});
     // Only the [δp, δθ] block is kept (what the covariance file holds): 288 instead of 1800
     // bytes per keyframe over a long run.
@@ -151,7 +158,14 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
     out.velocities.push_back(o.state.v);
     out.keyframe_segments.push_back(o.segment);
   });
-  (*est)->setImuRateCallback([&out](const OdometryOutput& o) { out.imu_rate.push_back({o.t_ns, Pose(o.state.q, o.state.p)}); });
+  (*est)->setImuRateCallback([&out, &sinks](const OdometryOutput& o) {
+    ++out.imu_rate_published;
+    if (sinks.imu_rate) {
+      sinks.imu_rate(o);
+    } else {
+      out.imu_rate.push_back({o.t_ns, Pose(o.state.q, o.state.p)});
+    }
+  });
   // In real-time mode back-end events arrive on the back-end thread, input errors on this one.
   std::mutex events_mu;
   (*est)->setEventCallback([&out, &events_mu](Timestamp t, const std::string& e) {

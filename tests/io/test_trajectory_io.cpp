@@ -131,6 +131,25 @@ TEST_F(TrajectoryIoTest, MissingEmptyAndDirectoryAreErrors) {
   EXPECT_NE(d.status().message().find("state_groundtruth_estimate0"), std::string::npos);
 }
 
+// The streaming writers (used by `msvio run`) fail with the file's name: on open (no such
+// folder) and on close when a write failed (a full device).
+TEST_F(TrajectoryIoTest, StreamingWritersReportOpenAndWriteFailures) {
+  const std::string missing = "/nonexistent_msvio_dir/traj.tum";
+  auto bad_open = TumTrajectoryWriter::open(missing);
+  ASSERT_FALSE(bad_open.ok());
+  EXPECT_NE(bad_open.status().message().find(missing), std::string::npos) << bad_open.status().message();
+  EXPECT_FALSE(CovarianceWriter::open(missing).ok());
+  if (std::filesystem::exists("/dev/full")) {
+    auto full = TumTrajectoryWriter::open("/dev/full");
+    ASSERT_TRUE(full.ok());
+    for (int i = 0; i < 2000; ++i) full->write({i * 1000000LL, Pose()});  // more than one buffer
+    const Status s = full->close();
+    EXPECT_FALSE(s.ok());
+    EXPECT_NE(s.message().find("/dev/full: write failed"), std::string::npos) << s.message();
+  }
+  // Content: writeTumTrajectory streams through TumTrajectoryWriter (TumRoundTripIsExact).
+}
+
 TEST_F(TrajectoryIoTest, CovarianceRoundTripAndBadRows) {
   std::mt19937_64 rng(3);
   std::normal_distribution<double> n(0, 1);

@@ -164,15 +164,35 @@ TEST(Pipelined, DatasetRunnerSameAsSequentialWithADamagedImage) {
   std::sort(pngs.begin(), pngs.end());
   ASSERT_GT(pngs.size(), 100u);
   std::filesystem::resize_file(pngs[40], 1000);
-  auto runOnce = [&](bool pipelined) {
+  auto runOnce = [&](bool pipelined, const DatasetRunSinks& sinks = {}) {
     const RunConfig cfg = simRig(pipelined);
     auto reader = openDataset(dir, cfg.dataset);
     EXPECT_TRUE(reader.ok()) << reader.status().message();
-    auto run = runEstimatorOnDataset(*reader, cfg.estimator);
+    auto run = runEstimatorOnDataset(*reader, cfg.estimator, nullptr, 1.0, sinks);
     EXPECT_TRUE(run.ok()) << run.status().message();
     return std::move(*run);
   };
   const DatasetRunResult seq = runOnce(false), piped = runOnce(true);
+  // Streamed to sinks (what `msvio run` does): the same outputs, none kept in the result.
+  std::vector<OdometryOutput> streamed_kf, streamed_imu;
+  DatasetRunSinks sinks;
+  sinks.keyframe = [&](const OdometryOutput& o) { streamed_kf.push_back(o); };
+  sinks.imu_rate = [&](const OdometryOutput& o) { streamed_imu.push_back(o); };
+  const DatasetRunResult streamed = runOnce(true, sinks);
+  EXPECT_TRUE(streamed.keyframes.empty() && streamed.covariances.empty() && streamed.imu_rate.empty());
+  EXPECT_EQ(streamed.keyframes_published, piped.keyframes.size());
+  EXPECT_EQ(streamed.imu_rate_published, piped.imu_rate.size());
+  EXPECT_EQ(piped.keyframes_published, piped.keyframes.size());
+  ASSERT_EQ(streamed_kf.size(), piped.keyframes.size());
+  for (size_t i = 0; i < streamed_kf.size(); ++i) {
+    EXPECT_EQ(streamed_kf[i].t_ns, piped.keyframes[i].t_ns);
+    EXPECT_TRUE(streamed_kf[i].state.p == piped.keyframes[i].pose.p) << i;
+    EXPECT_TRUE(Eigen::MatrixXd(streamed_kf[i].covariance.topLeftCorner(6, 6)) == piped.covariances[i]) << i;
+  }
+  ASSERT_EQ(streamed_imu.size(), piped.imu_rate.size());
+  for (size_t i = 0; i < streamed_imu.size(); ++i) {
+    EXPECT_TRUE(streamed_imu[i].state.p == piped.imu_rate[i].pose.p) << i;
+  }
   EXPECT_EQ(seq.input_errors, 1);
   EXPECT_EQ(seq.input_errors, piped.input_errors);
   ASSERT_EQ(seq.keyframes.size(), piped.keyframes.size());

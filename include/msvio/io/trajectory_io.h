@@ -13,6 +13,7 @@
 /// returned in the optional ReadReport.
 
 #include <cstddef>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,38 @@ Result<Trajectory> readTumTrajectory(const std::string& path, ReadReport* report
 /// Writes a TUM trajectory with exact nanosecond stamps and round-trip double precision.
 Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
                           const std::string& header_comment = "");
+
+/// Writes a TUM trajectory one pose at a time (what writeTumTrajectory writes, streamed): a long
+/// run's outputs go to disk as they are produced instead of accumulating in memory. Not
+/// thread-safe; use one writer per thread.
+class TumTrajectoryWriter {
+ public:
+  /// Creates (truncates) `path` and writes the header lines.
+  static Result<TumTrajectoryWriter> open(const std::string& path, const std::string& header_comment = "");
+  void write(const StampedPose& pose);
+  /// Flushes and closes; an error names the file when any write failed.
+  Status close();
+
+ private:
+  TumTrajectoryWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
+  std::string path_;
+  std::ofstream out_;
+  std::string line_;  // reused: no allocation per pose once grown
+};
+
+/// Writes a covariance side file (the format of writeCovariance) one entry at a time.
+class CovarianceWriter {
+ public:
+  static Result<CovarianceWriter> open(const std::string& path, const std::string& header_comment = "");
+  void write(Timestamp t_ns, const Eigen::Matrix<double, 6, 6>& cov);
+  Status close();
+
+ private:
+  CovarianceWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
+  std::string path_;
+  std::ofstream out_;
+  std::string line_;
+};
 
 /// Reads a covariance side file: per line `t c00 c01 c02 c03 c04 c05 c11 c12 ... c55`, i.e. the
 /// time [s] followed by the 21 upper-triangle entries of the 6x6 covariance, row by row, in the

@@ -2,6 +2,7 @@
 /// @file Runs the Estimator over a dataset in timestamp order (offline mode: deterministic bit
 /// for bit, sequential or pipelined). Used by `msvio run`, `msvio demo` and the system tests.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -14,7 +15,22 @@
 
 namespace msvio {
 
+/// Where a run's per-keyframe and IMU-rate outputs go. An unset member: they are kept in
+/// DatasetRunResult. A set one: each output is handed to it as it is produced and not kept, so
+/// memory stays flat however long the run (`msvio run` streams them into its files). Called on
+/// the thread that produces the output (pipelined: the back-end thread for keyframes), one
+/// thread per member, in data order.
+struct DatasetRunSinks {
+  /// After each optimization; DatasetRunResult::keyframes, covariances, velocities and
+  /// keyframe_segments stay empty.
+  std::function<void(const OdometryOutput&)> keyframe;
+  /// Every IMU-rate state while tracking; DatasetRunResult::imu_rate stays empty.
+  std::function<void(const OdometryOutput&)> imu_rate;
+};
+
 struct DatasetRunResult {
+  size_t keyframes_published = 0;           ///< keyframe outputs (kept below or given to a sink)
+  size_t imu_rate_published = 0;            ///< IMU-rate outputs (kept below or given to a sink)
   Trajectory keyframes;                     ///< body poses after each optimization
   /// Parallel to keyframes: the [δp, δθ] block (6×6) of the newest keyframe's covariance
   /// (OdometryOutput::covariance), or empty.
@@ -51,9 +67,11 @@ struct DatasetRunResult {
 /// (the reader is busy until the call returns); the order and content are those of reader.next().
 /// `progress` (optional) is called with the fraction done every ~1 %. With options.realtime the
 /// measurements are played back at `realtime_speed` × their recorded rate (wall clock), as a
-/// live sensor would deliver them, and the run ends with Estimator::flush().
+/// live sensor would deliver them, and the run ends with Estimator::flush(). `sinks`: see
+/// DatasetRunSinks.
 Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const EstimatorOptions& options,
                                                const std::function<void(double)>& progress = nullptr,
-                                               double realtime_speed = 1.0);
+                                               double realtime_speed = 1.0,
+                                               const DatasetRunSinks& sinks = {});
 
 }  // namespace msvio
