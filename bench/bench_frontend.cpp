@@ -20,6 +20,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "msvio/frontend/clahe.h"
 #include "msvio/frontend/feature_tracker.h"
 #include "msvio/frontend/two_point_ransac.h"
 
@@ -229,6 +230,14 @@ void BM_Clahe(benchmark::State& state) {
   for (auto _ : state) clahe->apply(staticFrames()[0], out);
 }
 BENCHMARK(BM_Clahe)->Unit(benchmark::kMicrosecond);
+
+void BM_MsvioClahe(benchmark::State& state) {  // what the tracker uses: same pixels as BM_Clahe
+  if (staticFrames().empty()) return state.SkipWithError("no images");
+  Clahe clahe(3.0, 8);
+  cv::Mat out;
+  for (auto _ : state) clahe.apply(staticFrames()[0], out);
+}
+BENCHMARK(BM_MsvioClahe)->Unit(benchmark::kMicrosecond);
 
 void BM_ShiTomasiResponse(benchmark::State& state) {
   if (staticFrames().empty()) return state.SkipWithError("no images");

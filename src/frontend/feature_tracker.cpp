@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <utility>
 
 #include <opencv2/calib3d.hpp>
@@ -30,6 +31,84 @@ int reflect101(int i, int n) {
   if (n == 1) return 0;
   while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
   return i;
+}
+
+/// Row r of the 3x3-block Shi-Tomasi sums: 3x3 Sobel gradients (BORDER_REFLECT_101) into
+/// gx, gy, then the horizontal three-pixel sums of their products into hxx, hxy, hyy. Plain
+/// arguments (no captured references) so that every loop vectorizes.
+void sobelProductRow3(const uint8_t* __restrict__ rm, const uint8_t* __restrict__ r0, const uint8_t* __restrict__ rp,
+                      int w, int32_t* __restrict__ gx, int32_t* __restrict__ gy, int32_t* __restrict__ hxx,
+                      int32_t* __restrict__ hxy, int32_t* __restrict__ hyy) {
+  for (int x = 1; x < w - 1; ++x) {
+    gx[x] = (rm[x + 1] - rm[x - 1]) + 2 * (r0[x + 1] - r0[x - 1]) + (rp[x + 1] - rp[x - 1]);
+    gy[x] = (rp[x - 1] - rm[x - 1]) + 2 * (rp[x] - rm[x]) + (rp[x + 1] - rm[x + 1]);
+  }
+  for (const int x : {0, w - 1}) {
+    const int xm = reflect101(x - 1, w), xp = reflect101(x + 1, w);
+    gx[x] = (rm[xp] - rm[xm]) + 2 * (r0[xp] - r0[xm]) + (rp[xp] - rp[xm]);
+    gy[x] = (rp[xm] - rm[xm]) + 2 * (rp[x] - rm[x]) + (rp[xp] - rm[xp]);
+  }
+  for (int x = 1; x < w - 1; ++x) {
+    hxx[x] = gx[x - 1] * gx[x - 1] + gx[x] * gx[x] + gx[x + 1] * gx[x + 1];
+    hxy[x] = gx[x - 1] * gy[x - 1] + gx[x] * gy[x] + gx[x + 1] * gy[x + 1];
+    hyy[x] = gy[x - 1] * gy[x - 1] + gy[x] * gy[x] + gy[x + 1] * gy[x + 1];
+  }
+  for (const int x : {0, w - 1}) {  // the window's outer column reflects: -1 → 1, w → w-2
+    const int xm = reflect101(x - 1, w), xp = reflect101(x + 1, w);
+    hxx[x] = gx[xm] * gx[xm] + gx[x] * gx[x] + gx[xp] * gx[xp];
+    hxy[x] = gx[xm] * gy[xm] + gx[x] * gy[x] + gx[xp] * gy[xp];
+    hyy[x] = gy[xm] * gy[xm] + gy[x] * gy[x] + gy[xp] * gy[xp];
+  }
+}
+
+/// λ_min of one output row from the three rows of horizontal sums (a, b, c: rows y-1, y, y+1).
+void minEigenRow3(const int32_t* __restrict__ axx, const int32_t* __restrict__ axy, const int32_t* __restrict__ ayy,
+                  const int32_t* __restrict__ bxx, const int32_t* __restrict__ bxy, const int32_t* __restrict__ byy,
+                  const int32_t* __restrict__ cxx, const int32_t* __restrict__ cxy, const int32_t* __restrict__ cyy,
+                  int w, float scale2, float* __restrict__ e) {
+  for (int x = 0; x < w; ++x) {
+    const float a = 0.5f * static_cast<float>(axx[x] + bxx[x] + cxx[x]);
+    const float c = 0.5f * static_cast<float>(ayy[x] + byy[x] + cyy[x]);
+    const float bb = static_cast<float>(axy[x] + bxy[x] + cxy[x]);
+    e[x] = ((a + c) - std::sqrt((a - c) * (a - c) + bb * bb)) * scale2;
+  }
+}
+
+/// shiTomasiResponse for the default 3x3 block: the same integer sums (so the same floats),
+/// with the loops fused so that each row is read and written a few times instead of ~20
+/// (Sobel and three-pixel sums of the products per input row; three-row sums and the
+/// eigenvalue in one pass per output row). Needs w, h >= 3.
+void shiTomasiResponse3(const cv::Mat& image, cv::Mat& out, std::vector<int32_t>& scratch) {
+  const int w = image.cols, h = image.rows;
+  const double s = 1.0 / (4.0 * 3 * 255.0);  // as the general path with block_size 3
+  const float scale2 = static_cast<float>(s * s);
+  const size_t W = static_cast<size_t>(w);
+  // Layout: gx | gy | 3 ring slots x (hxx | hxy | hyy).
+  scratch.resize(W * 11);
+  int32_t* const gx = scratch.data();
+  int32_t* const gy = gx + W;
+  int32_t* const ring = gy + W;
+  int tags[3] = {-1, -1, -1};
+  int32_t* planes[3][3];
+  for (int slot = 0; slot < 3; ++slot) {
+    for (int c = 0; c < 3; ++c) planes[slot][c] = ring + W * static_cast<size_t>(3 * slot + c);
+  }
+  auto row = [&](int r) -> int {
+    const int slot = r % 3;
+    if (tags[slot] != r) {
+      tags[slot] = r;
+      sobelProductRow3(image.ptr<uint8_t>(reflect101(r - 1, h)), image.ptr<uint8_t>(r),
+                       image.ptr<uint8_t>(reflect101(r + 1, h)), w, gx, gy, planes[slot][0], planes[slot][1],
+                       planes[slot][2]);
+    }
+    return slot;
+  };
+  out.create(h, w, CV_32F);
+  for (int y = 0; y < h; ++y) {
+    const int a = row(reflect101(y - 1, h)), b = row(y), c = row(reflect101(y + 1, h));
+    minEigenRow3(planes[a][0], planes[a][1], planes[a][2], planes[b][0], planes[b][1], planes[b][2], planes[c][0],
+                 planes[c][1], planes[c][2], w, scale2, out.ptr<float>(y));
+  }
 }
 
 }  // namespace
@@ -64,6 +143,7 @@ double shiTomasiScore(const cv::Mat& image, const cv::Point2f& p, int block_size
 }
 
 void shiTomasiResponse(const cv::Mat& image, int block_size, cv::Mat& out, std::vector<int32_t>& scratch) {
+  if (block_size == 3 && image.cols >= 3 && image.rows >= 3) return shiTomasiResponse3(image, out, scratch);
   // Integer Sobel gradients and structure-tensor sums (exact, so the result does not depend on
   // summation order), one float step at the end. Planar rows keep the loops vectorizable.
   const int w = image.cols, h = image.rows, b = block_size, anchor = block_size / 2;
@@ -174,10 +254,9 @@ Result<FeatureTracker> FeatureTracker::create(const FrontendOptions& options, co
 }
 
 FeatureTracker::FeatureTracker(const FrontendOptions& options, const Camera& camera, int cam_id, const cv::Mat& mask)
-    : opts_(options), camera_(camera), cam_id_(cam_id) {
+    : opts_(options), camera_(camera), cam_id_(cam_id), clahe_(options.clahe.clip_limit, options.clahe.tile_grid) {
   const CameraCalibration& c = camera_.calibration();
   focal_px_ = 0.5 * (c.fx + c.fy);
-  clahe_ = cv::createCLAHE(opts_.clahe.clip_limit, cv::Size(opts_.clahe.tile_grid, opts_.clahe.tile_grid));
   base_mask_ = cv::Mat(camera_.height(), camera_.width(), CV_8UC1, cv::Scalar(0));
   const int b = opts_.detector.border_px;
   base_mask_(cv::Rect(b, b, camera_.width() - 2 * b, camera_.height() - 2 * b)).setTo(255);
@@ -231,7 +310,7 @@ Result<FeatureFrame> FeatureTracker::process(Timestamp t_ns, const cv::Mat& imag
     grey = &gray_;
   }
   if (opts_.clahe.enabled) {
-    clahe_->apply(*grey, eq_);
+    clahe_.apply(*grey, eq_);
   } else {
     grey->copyTo(eq_);
   }
@@ -460,10 +539,8 @@ void FeatureTracker::enforceSeparation() {
   // tracks_ is sorted by id; every live track has been seen in every frame since it was
   // detected, so id order is age order (oldest first) and a greedy pass keeps the longer-lived
   // of any two tracks closer than the minimum separation (3.1.4).
-  base_mask_.copyTo(det_mask_);
   const double r = opts_.detector.min_distance_px;
   const float r2 = static_cast<float>(r * r);
-  const int radius = static_cast<int>(std::ceil(r));
   size_t k = 0;
   for (size_t i = 0; i < tracks_.size(); ++i) {
     const cv::Point2f p = tracks_[i].px;
@@ -477,8 +554,6 @@ void FeatureTracker::enforceSeparation() {
       continue;
     }
     tracks_[k++] = tracks_[i];
-    cv::circle(det_mask_, cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y))), radius,
-               cv::Scalar(0), cv::FILLED);
   }
   tracks_.resize(k);
 }
@@ -490,47 +565,109 @@ void FeatureTracker::detect() {
   // Shi-Tomasi corners as cv::goodFeaturesToTrack selects them: response above quality_level
   // times the best allowed response, 3x3 local maxima, strongest first, each at least
   // min_distance_px from the corners accepted before it. det_mask_ keeps them off the existing
-  // tracks' discs (3.1.1), the border and the rig mask.
-  shiTomasiResponse(eq_, opts_.detector.block_size, eig_, eig_scratch_);
-  float max_val = 0.f;
-  for (int y = 0; y < eq_.rows; ++y) {
-    const float* e = eig_.ptr<float>(y);
-    const uint8_t* m = det_mask_.ptr<uint8_t>(y);
-    for (int x = 0; x < eq_.cols; ++x) max_val = std::max(max_val, m[x] ? e[x] : 0.f);
+  // tracks' discs (3.1.1), the border and the rig mask; it is drawn only here, on the frames
+  // that detect.
+  base_mask_.copyTo(det_mask_);
+  const int radius = static_cast<int>(std::ceil(opts_.detector.min_distance_px));
+  for (const Track& t : tracks_) {
+    cv::circle(det_mask_, cv::Point(static_cast<int>(std::lround(t.px.x)), static_cast<int>(std::lround(t.px.y))),
+               radius, cv::Scalar(0), cv::FILLED);
   }
+  shiTomasiResponse(eq_, opts_.detector.block_size, eig_, eig_scratch_);
+  const int w = eq_.cols, h = eq_.rows;
+  const size_t W = static_cast<size_t>(w);
+  // Best allowed response: the masked row first (e where allowed, else +0: a bitwise AND, which
+  // vectorizes where a select on the mask does not), then eight independent running maxima (one
+  // running maximum is a serial dependency the compiler may not reorder); max is exact, so the
+  // order does not matter.
+  constexpr int kLanes = 8;
+  float lane_max[kLanes] = {0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f};
+  nms_rows_.resize(3 * W);
+  float* __restrict__ masked = nms_rows_.data();
+  for (int y = 0; y < h; ++y) {
+    const float* __restrict__ e = eig_.ptr<float>(y);
+    const uint8_t* __restrict__ m = det_mask_.ptr<uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      uint32_t bits;
+      std::memcpy(&bits, e + x, sizeof(bits));
+      bits &= 0u - static_cast<uint32_t>(m[x] != 0);
+      std::memcpy(masked + x, &bits, sizeof(bits));
+    }
+    int x = 0;
+    for (; x + kLanes <= w; x += kLanes) {
+      for (int j = 0; j < kLanes; ++j) lane_max[j] = masked[x + j] > lane_max[j] ? masked[x + j] : lane_max[j];
+    }
+    for (; x < w; ++x) lane_max[0] = std::max(lane_max[0], masked[x]);
+  }
+  float max_val = 0.f;
+  for (const float v : lane_max) max_val = std::max(max_val, v);
   if (!(max_val > 0.f)) return;
   const float thresh = static_cast<float>(max_val * opts_.detector.quality_level);
-  candidates_.clear();
-  const int w = eq_.cols;
-  for (int y = 1; y < eq_.rows - 1; ++y) {
-    const float* e = eig_.ptr<float>(y);
-    const float* eu = eig_.ptr<float>(y - 1);
-    const float* ed = eig_.ptr<float>(y + 1);
-    const uint8_t* m = det_mask_.ptr<uint8_t>(y);
+  // Candidates: allowed, at least thresh, and a 3x3 local maximum (ties allowed, as
+  // cv::goodFeaturesToTrack's dilate test): v >= the maximum of its 3x3 neighbourhood. The
+  // neighbourhood maximum is separable (row maxima of three pixels, then their maximum over
+  // three rows, a ring of three row buffers), and each row's test is computed branch-free into
+  // flags that are then scanned eight at a time (few pixels pass: ~2 %).
+  nms_flags_.resize(W + 8);
+  auto rowMax = [&](int r) {  // ring slot r % 3: max(e[x-1], e[x], e[x+1]), 1 <= x <= w-2
+    float* __restrict__ out = nms_rows_.data() + W * static_cast<size_t>(r % 3);
+    const float* __restrict__ e = eig_.ptr<float>(r);
     for (int x = 1; x < w - 1; ++x) {
+      const float a = e[x - 1] > e[x] ? e[x - 1] : e[x];
+      out[x] = a > e[x + 1] ? a : e[x + 1];
+    }
+  };
+  candidates_.clear();
+  if (h >= 3 && w >= 3) {
+    rowMax(0);
+    rowMax(1);
+  }
+  for (int y = 1; y < h - 1; ++y) {
+    rowMax(y + 1);
+    const float* __restrict__ e = eig_.ptr<float>(y);
+    const uint8_t* __restrict__ m = det_mask_.ptr<uint8_t>(y);
+    const float* __restrict__ up = nms_rows_.data() + W * static_cast<size_t>((y - 1) % 3);
+    const float* __restrict__ mid = nms_rows_.data() + W * static_cast<size_t>(y % 3);
+    const float* __restrict__ dn = nms_rows_.data() + W * static_cast<size_t>((y + 1) % 3);
+    uint8_t* __restrict__ flag = nms_flags_.data();
+    for (int x = 1; x < w - 1; ++x) {
+      const float a = up[x] > mid[x] ? up[x] : mid[x];
+      const float nb = a > dn[x] ? a : dn[x];
       const float v = e[x];
-      if (!m[x] || v < thresh) continue;
-      // 3x3 local maximum (ties allowed, as cv::goodFeaturesToTrack's dilate test).
-      if (v < e[x - 1] || v < e[x + 1] || v < eu[x - 1] || v < eu[x] || v < eu[x + 1] || v < ed[x - 1] ||
-          v < ed[x] || v < ed[x + 1])
-        continue;
-      candidates_.push_back({v, y * w + x});
+      flag[x] = static_cast<uint8_t>((m[x] != 0) & (v >= thresh) & (v >= nb));
+    }
+    flag[0] = 0;
+    std::fill(flag + w - 1, flag + w + 8, uint8_t{0});
+    for (int x = 0; x < w - 1; x += 8) {
+      uint64_t word;
+      std::memcpy(&word, flag + x, sizeof(word));
+      if (word == 0) continue;
+      for (int j = x; j < x + 8; ++j) {
+        if (flag[j]) candidates_.push_back({e[j], y * w + j});
+      }
     }
   }
-  // Strongest first; ties by raster order so that the result never depends on the sort.
-  std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
-    return a.score > b.score || (a.score == b.score && a.index < b.index);
-  });
+  // Strongest first; ties by raster order so that the result never depends on the sort. Only
+  // the first few candidates are usually taken (the deficit, ~10-20 of ~7000 on a textured
+  // scene): a heap hands them out in that order without sorting all of them. (score, index) is
+  // a strict total order, so this order is exactly the sorted one.
+  const auto lower_priority = [](const Candidate& a, const Candidate& b) {
+    return a.score < b.score || (a.score == b.score && a.index > b.index);
+  };
+  std::make_heap(candidates_.begin(), candidates_.end(), lower_priority);
+  auto heap_end = candidates_.end();
 
   const double min_d = opts_.detector.min_distance_px;
   const float min_d2 = static_cast<float>(min_d * min_d);
   const int cell = std::max(1, static_cast<int>(std::ceil(min_d)));
-  const int gw = (w + cell - 1) / cell, gh = (eq_.rows + cell - 1) / cell;
+  const int gw = (w + cell - 1) / cell, gh = (h + cell - 1) / cell;
   grid_.resize(static_cast<size_t>(gw * gh));
   for (auto& g : grid_) g.clear();
   int added = 0;
-  for (const Candidate& c : candidates_) {
-    if (added >= deficit) break;
+  while (added < deficit && heap_end != candidates_.begin()) {
+    std::pop_heap(candidates_.begin(), heap_end, lower_priority);
+    --heap_end;
+    const Candidate& c = *heap_end;
     const cv::Point2f p(static_cast<float>(c.index % w), static_cast<float>(c.index / w));
     const int gx = static_cast<int>(p.x) / cell, gy = static_cast<int>(p.y) / cell;
     bool ok = true;

@@ -3,7 +3,8 @@
 /// non-interlaced PNG (EuRoC/ASL, TUM-VI and `msvio sim` cameras). libpng un-filters such rows
 /// one byte at a time through a generic routine (Paeth, the filter encoders pick for camera
 /// images, takes ~2 ms per 752×480 frame there); this reader inflates with zlib into a reused
-/// buffer and un-filters with a tight loop, giving pixels identical to cv::imread. Anything
+/// buffer and un-filters sixteen rows at once (a wavefront: row y+1 runs one pixel behind row y,
+/// in SIMD lanes; plain loops without SSE2), giving pixels identical to cv::imread. Anything
 /// else (colour, 16-bit, palette, interlaced, unknown chunks, damage) returns kUnsupported and
 /// the caller falls back to cv::imread, so errors keep OpenCV's behaviour and messages.
 
@@ -33,6 +34,7 @@ class PngGray8Reader {
   std::vector<uint8_t> file_;      // the file's bytes (reused)
   std::vector<uint8_t> idat_;      // concatenated IDAT payloads (reused)
   std::vector<uint8_t> inflated_;  // filtered rows: height × (1 + width) (reused)
+  std::vector<uint8_t> skew_in_, skew_out_;  // eight rows, skewed for the wavefront un-filter
   uint64_t filter_counts_[5] = {0, 0, 0, 0, 0};
 };
 

@@ -61,11 +61,15 @@ class Prefetcher {
       wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
     }
     if (queue_.empty()) return false;
+    // The reader thread waits for room: fewer than kItemsAhead items and, for an image, fewer
+    // than kImagesAhead images. Only a pop that changes one of those can wake it (waking it for
+    // every IMU sample would make it re-check and sleep again, ten times per image).
+    const bool room = queue_.front().has_image || queue_.size() >= kItemsAhead;
     out = std::move(queue_.front());
     queue_.pop_front();
     if (out.has_image) --images_queued_;
     lk.unlock();
-    cv_.notify_all();
+    if (room) cv_.notify_all();
     return true;
   }
 

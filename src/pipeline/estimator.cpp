@@ -185,10 +185,16 @@ void Estimator::pipelineLoop() {
       std::unique_lock<std::mutex> lk(pipe_mu_);
       pipe_cv_.wait(lk, [this] { return pipe_stop_ || !pipe_queue_.empty(); });
       if (pipe_stop_) return;
+      const bool was_full = pipe_queue_.size() >= kPipeQueueCapacity;
       item = std::move(pipe_queue_.front());
       pipe_queue_.pop_front();
       pipe_busy_ = true;
+      if (was_full) {
+        lk.unlock();
+        pipe_cv_.notify_all();  // addImu() may be waiting for room
+      }
     }
+    bool drained = false;
     {
       std::lock_guard<std::recursive_mutex> lk(mu_);
       if (auto* imu = std::get_if<ImuSample>(&item)) {
@@ -197,14 +203,22 @@ void Estimator::pipelineLoop() {
         backendImage(std::get<FrameResult>(item));
       }
     }
-    timespec cpu{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);  // reported only (DatasetRunResult)
     {
       std::lock_guard<std::mutex> lk(pipe_mu_);
       pipe_busy_ = false;
-      pipe_cpu_s_ = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
+      drained = pipe_queue_.empty();
+      if (drained) {
+        // Reported only (DatasetRunResult), and read after flush(), which returns only once the
+        // queue is empty: reading the clock (a system call) when the queue runs dry is enough.
+        timespec cpu{};
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
+        pipe_cpu_s_ = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
+      }
     }
-    pipe_cv_.notify_all();
+    // Waiters on pipe_cv_: flush() (an empty queue, notified here), addImu() (room, notified at
+    // the pop above) and predictionGyroBias() (frames_begun_, notified by backendImage()).
+    // Waking them after every IMU sample would only make them re-check and sleep again.
+    if (drained) pipe_cv_.notify_all();
   }
 }
 
@@ -268,7 +282,7 @@ Status Estimator::addImu(const ImuSample& s) {
     {
       std::unique_lock<std::mutex> lk(pipe_mu_);
       // Bounded only so that an image-less stretch cannot queue without limit; never dropped.
-      pipe_cv_.wait(lk, [this] { return pipe_queue_.size() < 4096; });
+      pipe_cv_.wait(lk, [this] { return pipe_queue_.size() < kPipeQueueCapacity; });
       pipe_queue_.emplace_back(s);
     }
     pipe_cv_.notify_all();

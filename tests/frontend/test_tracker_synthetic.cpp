@@ -262,6 +262,68 @@ TEST(TrackerSynthetic, ShiTomasiScoreMatchesOpenCv) {
   }
 }
 
+TEST(TrackerSynthetic, ShiTomasiResponseIsTheExactIntegerStructureTensor) {
+  // Reference: integer Sobel gradients and block sums computed pixel by pixel (BORDER_REFLECT_101
+  // everywhere), one float step. The streamed implementation (and its fused 3x3 path) must give
+  // the same floats bit for bit, so that detection does not depend on how the sums are formed.
+  auto reflect = [](int i, int n) {
+    if (n == 1) return 0;
+    while (i < 0 || i >= n) i = i < 0 ? -i : 2 * n - 2 - i;
+    return i;
+  };
+  std::mt19937 rng(11);
+  std::vector<cv::Mat> images = {firstEurocImage()};
+  ASSERT_FALSE(images[0].empty());
+  for (const auto& wh : {std::pair<int, int>{3, 3}, {4, 9}, {7, 5}, {31, 17}}) {
+    cv::Mat m(wh.second, wh.first, CV_8UC1);
+    std::uniform_int_distribution<int> u(0, 255);
+    for (int y = 0; y < m.rows; ++y)
+      for (int x = 0; x < m.cols; ++x) m.at<uint8_t>(y, x) = static_cast<uint8_t>(u(rng));
+    images.push_back(m);
+  }
+  int checked = 0;
+  for (const cv::Mat& img : images) {
+    const int w = img.cols, h = img.rows;
+    std::vector<int> gx(static_cast<size_t>(w * h)), gy(gx.size());
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        auto p = [&](int dx, int dy) { return static_cast<int>(img.at<uint8_t>(reflect(y + dy, h), reflect(x + dx, w))); };
+        gx[static_cast<size_t>(y * w + x)] = (p(1, -1) - p(-1, -1)) + 2 * (p(1, 0) - p(-1, 0)) + (p(1, 1) - p(-1, 1));
+        gy[static_cast<size_t>(y * w + x)] = (p(-1, 1) - p(-1, -1)) + 2 * (p(0, 1) - p(0, -1)) + (p(1, 1) - p(1, -1));
+      }
+    }
+    for (const int block : {2, 3, 5}) {
+      cv::Mat mine;
+      std::vector<int32_t> scratch;
+      shiTomasiResponse(img, block, mine, scratch);
+      ASSERT_EQ(mine.size(), img.size());
+      const double s = 1.0 / (4.0 * block * 255.0);
+      const float scale2 = static_cast<float>(s * s);
+      int differ = 0;
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          int64_t sxx = 0, sxy = 0, syy = 0;
+          for (int by = 0; by < block; ++by) {
+            for (int bx = 0; bx < block; ++bx) {
+              const size_t k = static_cast<size_t>(reflect(y + by - block / 2, h) * w + reflect(x + bx - block / 2, w));
+              sxx += gx[k] * gx[k];
+              sxy += gx[k] * gy[k];
+              syy += gy[k] * gy[k];
+            }
+          }
+          const float a = 0.5f * static_cast<float>(sxx), c = 0.5f * static_cast<float>(syy);
+          const float b = static_cast<float>(sxy);
+          const float ref = ((a + c) - std::sqrt((a - c) * (a - c) + b * b)) * scale2;
+          differ += ref == mine.at<float>(y, x) ? 0 : 1;
+          ++checked;
+        }
+      }
+      EXPECT_EQ(differ, 0) << w << "x" << h << " block " << block;
+    }
+  }
+  EXPECT_EQ(checked, 3 * (752 * 480 + 9 + 36 + 35 + 527));
+}
+
 TEST(TrackerSynthetic, BadInputLeavesTheTrackerUsable) {
   const auto frames = test::loadEurocStaticCam0();
   ASSERT_GE(frames.size(), 3u);

@@ -17,6 +17,7 @@
 
 #include "msvio/core/status.h"
 #include "msvio/core/time.h"
+#include "msvio/frontend/clahe.h"
 #include "msvio/frontend/feature_frame.h"
 #include "msvio/frontend/frontend_options.h"
 #include "msvio/sensors/camera.h"
@@ -85,9 +86,9 @@ class FeatureTracker {
   Camera camera_;
   int cam_id_ = 0;
   double focal_px_ = 1.0;
-  cv::Ptr<cv::CLAHE> clahe_;
+  Clahe clahe_;
   cv::Mat base_mask_;  ///< user mask AND border margin (255 = allowed)
-  cv::Mat det_mask_;   ///< base_mask_ minus discs around the kept tracks (per frame)
+  cv::Mat det_mask_;   ///< base_mask_ minus discs around the kept tracks (frames that detect)
   cv::Mat gray_, eq_;
   std::vector<cv::Mat> prev_pyr_, cur_pyr_;
   bool have_prev_ = false;
@@ -112,6 +113,8 @@ class FeatureTracker {
     int index;  ///< y * width + x
   };
   std::vector<Candidate> candidates_;
+  std::vector<float> nms_rows_;     ///< ring of three 3-pixel row maxima of eig_
+  std::vector<uint8_t> nms_flags_;  ///< candidate flags of one row
   std::vector<std::vector<cv::Point2f>> grid_;  ///< min-distance grid of the accepted corners
   FrontendStats stats_;
 };

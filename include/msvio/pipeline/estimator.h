@@ -337,6 +337,8 @@ class Estimator {
   // The front-end may run this many images ahead of the back-end: one keyframe period (a
   // keyframe every ~2 images), so a keyframe's optimization overlaps the tracking of both.
   static constexpr int kPredictionLagImages = 2;
+  /// addImu() waits while this many items are queued (an image-less stretch of IMU samples).
+  static constexpr size_t kPipeQueueCapacity = 4096;
   using StageItem = std::variant<ImuSample, FrameResult>;
   std::mutex pipe_mu_;
   std::condition_variable pipe_cv_;
