@@ -147,6 +147,15 @@ Status forEachRow(const std::string& path, RowFn&& row) {
   return Status::Ok();
 }
 
+/// Flushes and closes a written file; an error names it when any write failed.
+Status closeStream(std::ofstream& out, const std::string& path) {
+  out.flush();
+  const bool ok = static_cast<bool>(out);
+  out.close();
+  if (!ok) return Status::Errorf("{}: write failed", path);
+  return Status::Ok();
+}
+
 }  // namespace
 
 bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns) {
@@ -254,13 +263,7 @@ void TumTrajectoryWriter::write(const StampedPose& sp) {
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status TumTrajectoryWriter::close() {
-  out_.flush();
-  const bool ok = static_cast<bool>(out_);
-  out_.close();
-  if (!ok) return Status::Errorf("{}: write failed", path_);
-  return Status::Ok();
-}
+Status TumTrajectoryWriter::close() { return closeStream(out_, path_); }
 
 Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
                           const std::string& header_comment) {
@@ -336,13 +339,7 @@ void CovarianceWriter::write(Timestamp t_ns, const Eigen::Matrix<double, 6, 6>& 
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status CovarianceWriter::close() {
-  out_.flush();
-  const bool ok = static_cast<bool>(out_);
-  out_.close();
-  if (!ok) return Status::Errorf("{}: write failed", path_);
-  return Status::Ok();
-}
+Status CovarianceWriter::close() { return closeStream(out_, path_); }
 
 Status writeCovariance(const std::string& path, const CovarianceSeries& covariances,
                        const std::string& header_comment) {
