@@ -265,3 +265,7 @@ estimator:
     min_image_contrast_dn: 2.0
     # [m/s^2] largest horizontal |b_a| accepted from the first window solve (> 0)
     max_init_acc_bias: 0.5
+    # [-] first window solve's reprojection RMS rejected above this times the SfM RMS (and the floor) (> 0)
+    max_init_rms_ratio: 3.0
+    # [px] first window solve's RMS always accepted up to this (>= 0)
+    max_init_rms_floor_px: 1.0

@@ -658,9 +658,12 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
   // The part of the accelerometer bias that acts like a tilt: horizontal in the world frame.
   const NavState x0 = window_->latest();
   const double b_a0 = (x0.q * x0.b_a).head<2>().norm();
+  const double max_init_rms =
+      std::max(options_.failure.max_init_rms_floor_px, options_.failure.max_init_rms_ratio * r.sfm_rms_px);
+  const bool rms_conflict = summary.ok() && summary->reprojection_rms_px > max_init_rms;
   if (!summary.ok() || summary->num_features < options_.failure.min_tracked_features ||
       summary->reprojection_rms_px > options_.failure.max_reprojection_rms_px ||
-      b_a0 > options_.failure.max_init_acc_bias) {
+      b_a0 > options_.failure.max_init_acc_bias || rms_conflict) {
     // The alignment can produce a metric solution that the full window then rejects (e.g. an
     // implausible scale puts every depth out of range, or a tilted gravity is absorbed into the
     // accelerometer bias): treat it as a failed attempt and retry with the next window.
@@ -672,6 +675,11 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
                           "separated from the bias yet)",
                           b_a0, options_.failure.max_init_acc_bias,
                           std::atan2(b_a0, options_.imu.gravity_magnitude) * 180.0 / M_PI)
+        : rms_conflict
+            ? fmt::format("initial window solve reprojects at {:.2f} px RMS, more than {:.2f} px ({:.1f} x the SfM "
+                          "RMS {:.2f} px): the metric alignment conflicts with the images",
+                          summary->reprojection_rms_px, max_init_rms, options_.failure.max_init_rms_ratio,
+                          r.sfm_rms_px)
             : fmt::format("initial window solve kept {} features at {:.2f} px RMS", summary->num_features,
                           summary->reprojection_rms_px);
     window_.reset();

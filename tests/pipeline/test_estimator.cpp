@@ -1,4 +1,6 @@
 // End-to-end estimator tests on real data.
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "msvio/io/euroc_reader.h"
@@ -110,6 +112,44 @@ TEST(Estimator, SimulatedRoomFlight) {
     EXPECT_GT(sa.size(), 1000u) << f;
     EXPECT_TRUE(sa == sb) << f << " differs between two runs";
   }
+}
+
+// The initialization acceptance rejects a first window solve whose reprojection RMS is far above
+// the SfM bundle adjustment's (failure.max_init_rms_ratio): with the ratio set below what any
+// attempt reaches, every attempt on a short flight is rejected with that reason and nothing is
+// published; with the default, the same flight initializes on the first attempt.
+TEST(Estimator, InitializationRejectsAWindowRmsFarAboveTheSfmRms) {
+  auto scenario = sim::loadScenario("scenarios/euroc_room.yaml");
+  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
+  scenario->opts.duration_s = 3.5;
+  scenario->cameras.resize(1);
+  scenario->depth.clear();
+  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_init_rms";
+  std::filesystem::remove_all(dir);
+  ASSERT_TRUE(sim::writeSimDataset(*scenario, dir).ok());
+  auto runWith = [&](double ratio, double floor_px) {
+    auto reader = openEuroc(dir + "/mav0");
+    EXPECT_TRUE(reader.ok()) << reader.status().message();
+    EstimatorOptions opt;
+    opt.failure.max_init_rms_ratio = ratio;
+    opt.failure.max_init_rms_floor_px = floor_px;
+    auto run = runEstimatorOnDataset(*reader, opt);
+    EXPECT_TRUE(run.ok()) << run.status().message();
+    return std::move(*run);
+  };
+  const DatasetRunResult strict = runWith(0.2, 0.0);
+  const auto rejected = std::count_if(strict.events.begin(), strict.events.end(), [](const std::string& e) {
+    return e.find("initialization rejected: initial window solve reprojects at") != std::string::npos &&
+           e.find("the metric alignment conflicts with the images") != std::string::npos;
+  });
+  EXPECT_GE(rejected, 5);
+  EXPECT_EQ(strict.keyframes.size(), 0u);
+  const DatasetRunResult normal = runWith(EstimatorOptions().failure.max_init_rms_ratio,
+                                          EstimatorOptions().failure.max_init_rms_floor_px);
+  EXPECT_GT(normal.keyframes.size(), 10u);
+  EXPECT_EQ(std::count_if(normal.events.begin(), normal.events.end(),
+                          [](const std::string& e) { return e.find("initialization rejected") != std::string::npos; }),
+            0);
 }
 
 }  // namespace

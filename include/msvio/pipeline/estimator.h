@@ -66,6 +66,14 @@ struct FailureOptions {
   /// 0.6-4.9 m/s^2 on rendered flights whose true bias is < 0.1 m/s^2, with 4-11 deg roll/pitch
   /// errors when accepted) [m/s^2].
   double max_init_acc_bias = 0.5;
+  /// An initialization whose first window solve reprojects worse than this × the SfM bundle
+  /// adjustment's RMS (and worse than max_init_rms_floor_px) is rejected and retried: vision
+  /// alone fits the same observations at the SfM RMS, so a much larger RMS once the metric
+  /// states are in means the alignment's scale or gravity (3.228-3.234) conflicts with the
+  /// images. Seen on a rendered flight: SfM 0.34 px, window 1.55 px, scale 0.086, followed by
+  /// 0.74 m / 6.5 deg errors; accepted attempts on five such flights have ratios of 0.7-1.3 [-].
+  double max_init_rms_ratio = 3.0;
+  double max_init_rms_floor_px = 1.0;  ///< window RMS always accepted up to this [px]
 
   template <class V>
   void visitFields(V& v) {
@@ -85,6 +93,11 @@ struct FailureOptions {
       Constraint::nonNegative());
     v("max_init_acc_bias", max_init_acc_bias, "[m/s^2] largest horizontal |b_a| accepted from the first window solve",
       Constraint::positive());
+    v("max_init_rms_ratio", max_init_rms_ratio,
+      "[-] first window solve's reprojection RMS rejected above this times the SfM RMS (and the floor)",
+      Constraint::positive());
+    v("max_init_rms_floor_px", max_init_rms_floor_px, "[px] first window solve's RMS always accepted up to this",
+      Constraint::nonNegative());
   }
 };
 
