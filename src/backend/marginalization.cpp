@@ -311,11 +311,7 @@ void MarginalizationBuilder::eliminateUncoupledBlock(LinearSystem& sys, int i, c
   using MatT = Eigen::Matrix<double, T, T>;
   using Coupling = Eigen::Matrix<double, Eigen::Dynamic, T, 0, 9, T>;
   const int oi = offset[i];
-  const MatT H_ii = sys.H.block<T, T>(oi, oi);
-  const Eigen::SelfAdjointEigenSolver<MatT> es(H_ii);
-  Eigen::Matrix<double, T, 1> inv_lam;
-  for (int e = 0; e < T; ++e) inv_lam[e] = es.eigenvalues()[e] > eps ? 1.0 / es.eigenvalues()[e] : 0.0;
-  const MatT P = es.eigenvectors() * inv_lam.asDiagonal() * es.eigenvectors().transpose();
+  const MatT P = thresholdedPseudoInverse<MatT>(sys.H.block<T, T>(oi, oi), eps);
   const Eigen::Matrix<double, T, 1> b_i = sys.b.segment<T>(oi);
   for (int a : neighbours) {
     const int oa = offset[a], ta = blocks_[a].tangent_size;

@@ -2,7 +2,6 @@
 // matrix and the latest-state covariance (4.1). Bookkeeping and marginalization: sliding_window.cpp.
 #include <ceres/ceres.h>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <chrono>
@@ -400,18 +399,8 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
       u[r.anchor].noalias() += Ja.transpose() * Jl;
       u[r.observer].noalias() += Jo.transpose() * Jl;
     }
-    // Pseudo-inverse of H_ll, eigenvalues <= ε treated as zero as in schurComplement (an
-    // unconstrained landmark direction contributes nothing).
-    const Eigen::SelfAdjointEigenSolver<SmallMatrix> es(H_ll);
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> inv_ev(ld);
-    bool any = false;
-    for (int e = 0; e < ld; ++e) {
-      const double ev = es.eigenvalues()(e);
-      inv_ev(e) = ev > eps ? 1.0 / ev : 0.0;
-      any = any || ev > eps;
-    }
-    if (!any) continue;
-    const SmallMatrix H_ll_inv = es.eigenvectors() * inv_ev.asDiagonal() * es.eigenvectors().transpose();
+    // Pseudo-inverse of H_ll (an unconstrained landmark direction contributes nothing).
+    const SmallMatrix H_ll_inv = thresholdedPseudoInverse(H_ll, eps);
     for (int a : touched) {
       const PoseLandmarkBlock uH = u[a] * H_ll_inv;
       for (int c : touched) S.block<6, 6>(15 * a, 15 * c).noalias() -= uH * u[c].transpose();

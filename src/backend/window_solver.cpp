@@ -1,6 +1,5 @@
 #include "msvio/backend/window_solver.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -246,7 +245,6 @@ void WindowSolver::prepare() {
   Hpp_.resize(n, n);
   gp_.resize(n);
   gl_.resize(dim_ * M);
-  hl_diag_.resize(dim_ * M);
   Hll_.resize(static_cast<size_t>(M));
   Wll_.resize(static_cast<size_t>(M));
   plus_jac_.resize(static_cast<size_t>(num_kf_));
@@ -406,7 +404,6 @@ void WindowSolver::linearizeLandmarks() {
     }
     Hll_[i].topLeftCorner<D, D>() = H;
     gl_.segment<D>(D * i) = g;
-    hl_diag_.segment<D>(D * i) = H.diagonal();
   }
 }
 
@@ -495,17 +492,8 @@ bool WindowSolver::invertLandmarkBlocks(const Eigen::VectorXd* lambda_l, double 
         W = llt.solve(MatD::Identity());
       }
       if (!W.allFinite()) return false;
-    } else if constexpr (D == 1) {
-      W(0, 0) = H(0, 0) > threshold ? 1.0 / H(0, 0) : 0.0;
     } else {
-      // Pseudo-inverse as in schurComplement (and SlidingWindow's Ceres-path covariance).
-      const Eigen::SelfAdjointEigenSolver<MatD> es(H);
-      Eigen::Matrix<double, D, 1> inv_ev;
-      for (int e = 0; e < D; ++e) {
-        const double ev = es.eigenvalues()(e);
-        inv_ev(e) = ev > threshold ? 1.0 / ev : 0.0;
-      }
-      W.noalias() = es.eigenvectors() * inv_ev.asDiagonal() * es.eigenvectors().transpose();
+      W = thresholdedPseudoInverse<MatD>(H, threshold);  // as schurComplement
     }
     Wll_[i].topLeftCorner<D, D>() = W;
   }
@@ -659,7 +647,9 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
   scale_p_.resize(n);
   scale_l_.resize(M);
   for (int j = 0; j < n; ++j) scale_p_[j] = 1.0 / (1.0 + std::sqrt(std::max(Hpp_(j, j), 0.0)));
-  for (int i = 0; i < M; ++i) scale_l_[i] = 1.0 / (1.0 + std::sqrt(std::max(hl_diag_[i], 0.0)));
+  // Diagonal of the landmark information: coordinate j is entry (j % d, j % d) of landmark j / d.
+  auto landmarkDiagonal = [this](int j) { return Hll_[static_cast<size_t>(j / dim_)](j % dim_, j % dim_); };
+  for (int i = 0; i < M; ++i) scale_l_[i] = 1.0 / (1.0 + std::sqrt(std::max(landmarkDiagonal(i), 0.0)));
   // Damping diagonal in the unscaled variables: clamp(s_j² H_jj) / s_j².
   auto diagonal = [&](Eigen::VectorXd& dg_p, Eigen::VectorXd& dg_l) {
     dg_p.resize(n);
@@ -670,7 +660,7 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
     }
     for (int i = 0; i < M; ++i) {
       const double s2 = scale_l_[i] * scale_l_[i];
-      dg_l[i] = std::clamp(s2 * hl_diag_[i], options.min_diagonal, options.max_diagonal) / s2;
+      dg_l[i] = std::clamp(s2 * landmarkDiagonal(i), options.min_diagonal, options.max_diagonal) / s2;
     }
   };
   auto gradientMaxNorm = [&] {

@@ -64,16 +64,25 @@ namespace {
 
 // Simulated EuRoC-like room flight, rendered, run through the full monocular pipeline (real
 // front-end on rendered images, no oracle), evaluated against the simulator's ground truth.
-TEST(Estimator, SimulatedRoomFlight) {
+// Renders the EuRoC-like room flight (cam0 only) for `duration_s` into test_data/<name>; returns
+// the folder, or "" after a test failure.
+std::string renderRoomFlight(double duration_s, const std::string& name) {
   auto scenario = sim::loadScenario("scenarios/euroc_room.yaml");
-  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
-  scenario->opts.duration_s = 25.0;
+  EXPECT_TRUE(scenario.ok()) << scenario.status().message();
+  if (!scenario.ok()) return "";
+  scenario->opts.duration_s = duration_s;
   scenario->cameras.resize(1);
   scenario->depth.clear();
-  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_room";
+  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/" + name;
   std::filesystem::remove_all(dir);
   auto stats = sim::writeSimDataset(*scenario, dir);
-  ASSERT_TRUE(stats.ok()) << stats.status().message();
+  EXPECT_TRUE(stats.ok()) << stats.status().message();
+  return stats.ok() ? dir : "";
+}
+
+TEST(Estimator, SimulatedRoomFlight) {
+  const std::string dir = renderRoomFlight(25.0, "pipeline_room");
+  ASSERT_FALSE(dir.empty());
   auto reader = openEuroc(dir + "/mav0");
   ASSERT_TRUE(reader.ok()) << reader.status().message();
   auto run = runEstimatorOnDataset(*reader, EstimatorOptions{});
@@ -119,14 +128,8 @@ TEST(Estimator, SimulatedRoomFlight) {
 // attempt reaches, every attempt on a short flight is rejected with that reason and nothing is
 // published; with the default, the same flight initializes on the first attempt.
 TEST(Estimator, InitializationRejectsAWindowRmsFarAboveTheSfmRms) {
-  auto scenario = sim::loadScenario("scenarios/euroc_room.yaml");
-  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
-  scenario->opts.duration_s = 3.5;
-  scenario->cameras.resize(1);
-  scenario->depth.clear();
-  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_init_rms";
-  std::filesystem::remove_all(dir);
-  ASSERT_TRUE(sim::writeSimDataset(*scenario, dir).ok());
+  const std::string dir = renderRoomFlight(3.5, "pipeline_init_rms");
+  ASSERT_FALSE(dir.empty());
   auto runWith = [&](double ratio, double floor_px) {
     auto reader = openEuroc(dir + "/mav0");
     EXPECT_TRUE(reader.ok()) << reader.status().message();

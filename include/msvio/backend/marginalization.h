@@ -19,6 +19,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
 
@@ -61,6 +62,18 @@ struct LinearSystem {
 
 /// H = J^T J, b = J^T r (3.205)-(3.206).
 LinearSystem linearSystemFromJacobian(const Eigen::MatrixXd& J, const Eigen::VectorXd& r);
+
+/// Eigenvalue-thresholded pseudo-inverse of a small symmetric PSD block (a landmark's or another
+/// mutually uncoupled block's information): eigenvalues <= eps count as zero, as in
+/// schurComplement and (3.207), so an unconstrained direction contributes nothing. Fixed-size
+/// (e.g. Matrix3d) or small dynamic matrices; allocation-free for fixed or max-size types.
+template <class Mat>
+Mat thresholdedPseudoInverse(const Mat& H, double eps) {
+  const Eigen::SelfAdjointEigenSolver<Mat> es(H);
+  auto inv = es.eigenvalues().eval();
+  for (Eigen::Index e = 0; e < inv.size(); ++e) inv[e] = inv[e] > eps ? 1.0 / inv[e] : 0.0;
+  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
 
 /// Marginalizes the first m coordinates (3.188)-(3.189). H_mm is inverted by eigendecomposition,
 /// eigenvalues <= eps (relative to nothing: absolute, like 3.207) treated as zero.

@@ -214,10 +214,10 @@ class WindowSolver {
   std::vector<int> scratch_int_;
   Evaluation cur_, cand_;
   // Linear system at cur_ (undamped): pose part of JᵀJ (lower triangle), gradient, and per
-  // landmark H_ll = (JᵀJ)_ll (d×d, top-left of a 3×3), its diagonal, g_l, and u_k = (JᵀJ)_{pose k, l}
+  // landmark H_ll = (JᵀJ)_ll (d×d, top-left of a 3×3), g_l, and u_k = (JᵀJ)_{pose k, l}
   // (6×d) for each touched keyframe k.
   Eigen::MatrixXd Hpp_;
-  Eigen::VectorXd gp_, gl_, hl_diag_;
+  Eigen::VectorXd gp_, gl_;
   std::vector<Eigen::Matrix3d> Hll_, Wll_;      // per landmark; W: inverse of the damped H_ll
   std::vector<Eigen::Matrix<double, 6, 3>> u_;  // parallel to touch_kf_
   Eigen::MatrixXd S_, C_;
