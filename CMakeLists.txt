@@ -15,6 +15,7 @@ option(MSVIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MSVIO_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(MSVIO_WERROR "Treat warnings in project sources as errors" ON)
 option(MSVIO_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(MSVIO_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; scripts/fuzz.sh)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -29,6 +30,16 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+
+if(MSVIO_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MSVIO_BUILD_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage instrumentation and sanitizers for all project code the targets link.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Modules in dependency order: a module may depend only on modules listed before it.
 set(MSVIO_MODULES core sensors io imu eval sim backend frontend init selection depth aux odom pipeline calib)
@@ -46,6 +57,9 @@ target_link_libraries(msvio INTERFACE ${MSVIO_MODULE_TARGETS})
 install(TARGETS msvio EXPORT msvioTargets)
 
 add_subdirectory(apps/msvio)
+if(MSVIO_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(MSVIO_BUILD_TESTS)
   enable_testing()

@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
-  libeigen3-dev libceres-dev libopencv-dev libyaml-cpp-dev zlib1g-dev
+  libeigen3-dev libceres-dev libopencv-dev libyaml-cpp-dev zlib1g-dev libpng-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )

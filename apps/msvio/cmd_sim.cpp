@@ -41,6 +41,12 @@ int runSim(const SimArgs& a) {
                                    [&](const auto& d) { return d.camera >= a.cameras; }),
                     sc->depth.end());
   }
+  // The overrides go through the scenario's own limits (e.g. --duration against duration_s).
+  if (Status s = validateOptions(sc->opts); !s.ok()) {
+    std::fprintf(stderr, "msvio sim: %s (with the command-line overrides)\n",
+                 s.withContext(a.scenario).message().c_str());
+    return 2;
+  }
   auto stats = sim::writeSimDataset(*sc, a.out);
   if (!stats.ok()) {
     std::fprintf(stderr, "msvio sim: %s\n", stats.status().message().c_str());

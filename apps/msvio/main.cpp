@@ -39,7 +39,10 @@ int main(int argc, char** argv) {
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return root.exit(e);
+    // --help / --version exit 0; every usage error (unknown option, missing or non-existent
+    // file, value out of range) is bad input: 2, the code each command documents, instead of
+    // CLI11's own codes (105 for a failed check, 106 for a missing option, ...).
+    return root.exit(e) == 0 ? 0 : 2;
   }
   spdlog::set_level(spdlog::level::from_str(log_level));
   try {

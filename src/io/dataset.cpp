@@ -26,13 +26,18 @@ bool fileExists(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
-bool parseTime(std::string_view field, TimeFormat format, Timestamp& t) {
-  if (format == TimeFormat::kSeconds) return io_detail::parseSecondsToNs(field, t);
-  return io_detail::parseInt64(field, t) && t >= 0;
-}
-
-const char* timeFormatName(TimeFormat format) {
-  return format == TimeFormat::kSeconds ? "seconds" : "an integer number of nanoseconds";
+/// Parses a row's time stamp; "" on success, else why the row is skipped.
+std::string parseTime(std::string_view field, TimeFormat format, Timestamp& t) {
+  if (field.empty()) return "the time stamp is empty";
+  if (format == TimeFormat::kSeconds) {
+    if (io_detail::parseSecondsToNs(field, t)) return "";
+    return fmt::format("time stamp '{}' is not a number of seconds below 9223372035", field);
+  }
+  if (!io_detail::parseInt64(field, t)) {
+    return fmt::format("time stamp '{}' is not an integer number of nanoseconds (int64)", field);
+  }
+  if (t < 0) return fmt::format("time stamp {} is negative", t);
+  return "";
 }
 
 /// Rejects rows whose stamp does not increase strictly (warn + drop, docs/formats.md).
@@ -124,9 +129,8 @@ Status DatasetReader::Impl::readNumericTable(const std::string& path, char delim
       continue;
     }
     Timestamp t = 0;
-    if (!parseTime(fields[0], time, t)) {
-      warn(WarningKind::kMalformedRow, path, ln, 0,
-           fmt::format("time stamp '{}' is not {}: row skipped", fields[0], timeFormatName(time)));
+    if (const std::string why = parseTime(fields[0], time, t); !why.empty()) {
+      warn(WarningKind::kMalformedRow, path, ln, 0, why + ": row skipped");
       continue;
     }
     bool ok = true;
@@ -134,7 +138,9 @@ Status DatasetReader::Impl::readNumericTable(const std::string& path, char delim
       const NumberParse r = io_detail::parseDouble(fields[i + 1], values[i]);
       if (r == NumberParse::kMalformed) {
         warn(WarningKind::kMalformedRow, path, ln, t,
-             fmt::format("column {} '{}' is not a number: row skipped", i + 2, fields[i + 1]));
+             fields[i + 1].empty()
+                 ? fmt::format("column {} is empty: row skipped", i + 2)
+                 : fmt::format("column {} '{}' is not a number: row skipped", i + 2, fields[i + 1]));
         ok = false;
       } else if (r == NumberParse::kNonFinite) {
         warn(WarningKind::kNonFinite, path, ln, t,
@@ -163,15 +169,18 @@ Status DatasetReader::Impl::readImageIndex(ImageIndex& index, char delim, TimeFo
     ++index.rows_read;
     const int ln = reader.lineNumber();
     const size_t n = io_detail::splitFields(line, delim, fields, 4);
-    if (n != 2 || fields[1].empty()) {
+    if (n != 2) {
       warn(WarningKind::kMalformedRow, path, ln, 0,
            fmt::format("expected 2 columns (time stamp, file name), got {}: row skipped", n));
       continue;
     }
+    if (fields[1].empty()) {
+      warn(WarningKind::kMalformedRow, path, ln, 0, "the image file name is empty: row skipped");
+      continue;
+    }
     Timestamp t = 0;
-    if (!parseTime(fields[0], time, t)) {
-      warn(WarningKind::kMalformedRow, path, ln, 0,
-           fmt::format("time stamp '{}' is not {}: row skipped", fields[0], timeFormatName(time)));
+    if (const std::string why = parseTime(fields[0], time, t); !why.empty()) {
+      warn(WarningKind::kMalformedRow, path, ln, 0, why + ": row skipped");
       continue;
     }
     if (!order.accept(*this, path, ln, t)) continue;
@@ -320,13 +329,12 @@ Result<ImageFrame> DatasetReader::loadImage(const CameraFrameRef& ref) {
   ImageFrame f;
   f.t_ns = s.t_ns[ref.row];
   f.cam_id = ref.cam_id;
-  // 8-bit grey PNG (every camera here): the fast reader, same pixels; else OpenCV.
-  if (d.png.read(path, f.image) != io_detail::PngGray8Reader::Outcome::kDecoded) {
-    f.image = cv::imread(path, d.options.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED);
-  }
-  std::string why;
-  if (f.image.empty()) {
-    why = "cannot be decoded (missing, empty, truncated or not an image)";
+  // 8-bit grey PNG (every camera here): the fast reader, same pixels; else OpenCV. The size a
+  // PNG header claims is checked against sensor.yaml before anything is allocated.
+  std::string why = d.images.load(path, {s.expect_width, s.expect_height, s.name},
+                                  d.options.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED, f.image);
+  if (!why.empty()) {
+    f.image.release();
   } else if (s.expect_width > 0 && (f.image.cols != s.expect_width || f.image.rows != s.expect_height)) {
     why = fmt::format("is {}x{} but {} says {}x{}", f.image.cols, f.image.rows, s.name, s.expect_width,
                       s.expect_height);
@@ -352,10 +360,11 @@ Result<DepthFrame> DatasetReader::loadDepth(const DepthFrameRef& ref) {
   f.t_ns = s.t_ns[ref.row];
   f.depth_id = ref.depth_id;
   f.cam_id = d.depth_cams[static_cast<size_t>(ref.depth_id)].camera_index;
-  const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
-  std::string why;
-  if (raw.empty()) {
-    why = "cannot be decoded (missing, empty, truncated or not an image)";
+  cv::Mat raw;
+  std::string why = d.images.load(path, {s.expect_width, s.expect_height, "the registered camera"},
+                                  cv::IMREAD_UNCHANGED, raw);
+  if (!why.empty()) {
+    // already says why
   } else if (raw.channels() != 1 || (raw.depth() != CV_16U && raw.depth() != CV_32F)) {
     why = fmt::format(
         "has {} channel(s) of OpenCV depth {}; expected one channel of 16-bit unsigned or 32-bit float",

@@ -13,8 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "image_file.h"
 #include "msvio/io/dataset.h"
-#include "png_gray8.h"
 
 namespace msvio {
 
@@ -67,7 +67,7 @@ struct DatasetReader::Impl {
   size_t range_rows_read = 0;
   std::vector<std::pair<Timestamp, Eigen::Vector3d>> accel_samples;
   std::vector<GroundTruthSource> ground_truth;
-  io_detail::PngGray8Reader png;  ///< fast path of loadImage for 8-bit grey PNGs (reused buffers)
+  io_detail::ImageLoader images;  ///< loadImage / loadDepth decoding (reused buffers)
 
   // Merge cursors.
   size_t imu_pos = 0, range_pos = 0;

@@ -1,12 +1,14 @@
 #include "png_gray8.h"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
 
-#include <zlib.h>
+#include "image_file.h"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -160,13 +162,7 @@ void unfilterGroup16(uint8_t* const* rows, const uint8_t* above, const int* filt
 }  // namespace
 
 PngGray8Reader::Outcome PngGray8Reader::read(const std::string& path, cv::Mat& out) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) return Outcome::kUnsupported;
-  if (std::fseek(f.get(), 0, SEEK_END) != 0) return Outcome::kUnsupported;
-  const long size = std::ftell(f.get());
-  if (size <= 0 || std::fseek(f.get(), 0, SEEK_SET) != 0) return Outcome::kUnsupported;
-  file_.resize(static_cast<size_t>(size));
-  if (std::fread(file_.data(), 1, file_.size(), f.get()) != file_.size()) return Outcome::kUnsupported;
+  if (!readRegularFile(path, kMaxImageFileBytes, file_).empty()) return Outcome::kUnsupported;
   return decode(file_.data(), file_.size(), out);
 }
 
@@ -176,19 +172,27 @@ PngGray8Reader::Outcome PngGray8Reader::decode(const uint8_t* data, size_t size,
   size_t pos = 8;
   int w = 0, h = 0;
   bool ended = false;
+  releaseIfOversized(idat_, size);  // the IDAT payloads total less than `size`
   idat_.clear();
   while (pos + 12 <= size) {
     const uint32_t len = be32(data + pos);
     const uint8_t* type = data + pos + 4;
     const uint8_t* body = data + pos + 8;
     if (len > size - pos - 12) return Outcome::kUnsupported;  // truncated
+    // Chunk CRC (over type and data): libpng rejects a critical chunk whose CRC is wrong, so a
+    // damaged file gets the same verdict on both paths (zlib's crc32: +0.06 ms, ~10 %, per
+    // EuRoC frame; docs/pipeline.md).
+    if (static_cast<uint32_t>(crc32(0L, type, 4 + len)) != be32(body + len)) return Outcome::kUnsupported;
     if (pos == 8) {
       // IHDR first: 8-bit (depth 8), greyscale (colour type 0), deflate, standard filters,
       // not interlaced.
       if (!isType(type, "IHDR") || len != 13) return Outcome::kUnsupported;
       w = static_cast<int>(be32(body));
       h = static_cast<int>(be32(body + 4));
-      if (w <= 0 || h <= 0 || w > (1 << 15) || h > (1 << 15)) return Outcome::kUnsupported;
+      if (w <= 0 || h <= 0 || w > kMaxImageSide || h > kMaxImageSide ||
+          static_cast<int64_t>(w) * h > kMaxImagePixels) {
+        return Outcome::kUnsupported;
+      }
       if (body[8] != 8 || body[9] != 0 || body[10] != 0 || body[11] != 0 || body[12] != 0) return Outcome::kUnsupported;
     } else if (isType(type, "IDAT")) {
       idat_.insert(idat_.end(), body, body + len);
@@ -203,7 +207,11 @@ PngGray8Reader::Outcome PngGray8Reader::decode(const uint8_t* data, size_t size,
   if (!ended || idat_.empty()) return Outcome::kUnsupported;
 
   const size_t stride = static_cast<size_t>(w) + 1;
-  inflated_.resize(stride * static_cast<size_t>(h));
+  // deflate expands at most ~1032:1 (RFC 1951: 258-byte matches coded in 2 bits): compressed
+  // data too short for the header's size is a damaged or hostile file, refused before the
+  // allocation it would cause.
+  if (stride * static_cast<size_t>(h) / 1032 > idat_.size() + 64) return Outcome::kUnsupported;
+  fitBuffer(inflated_, stride * static_cast<size_t>(h));
   z_stream zs{};
   if (inflateInit(&zs) != Z_OK) return Outcome::kUnsupported;
   zs.next_in = idat_.data();

@@ -5,8 +5,10 @@
 /// images, takes ~2 ms per 752×480 frame there); this reader inflates with zlib into a reused
 /// buffer and un-filters sixteen rows at once (a wavefront: row y+1 runs one pixel behind row y,
 /// in SIMD lanes; plain loops without SSE2), giving pixels identical to cv::imread. Anything
-/// else (colour, 16-bit, palette, interlaced, unknown chunks, damage) returns kUnsupported and
-/// the caller falls back to cv::imread, so errors keep OpenCV's behaviour and messages.
+/// else (colour, 16-bit, palette, interlaced, unknown chunks, damage including a wrong chunk
+/// CRC) returns kUnsupported and the caller falls back to OpenCV, so errors keep OpenCV's
+/// behaviour (image_file.h adds libpng's reason). A header over the image_file.h caps, or
+/// compressed data too short for the size it claims, is refused before any pixel allocation.
 
 #include <cstdint>
 #include <string>
@@ -29,6 +31,11 @@ class PngGray8Reader {
 
   /// Rows seen per PNG filter type (0 None, 1 Sub, 2 Up, 3 Average, 4 Paeth), for tests.
   const uint64_t* filterCounts() const { return filter_counts_; }
+  /// Bytes held by the reused buffers.
+  size_t bufferBytes() const {
+    return file_.capacity() + idat_.capacity() + inflated_.capacity() + skew_in_.capacity() +
+           skew_out_.capacity();
+  }
 
  private:
   std::vector<uint8_t> file_;      // the file's bytes (reused)

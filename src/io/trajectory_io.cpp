@@ -31,6 +31,7 @@ class WarningSink {
     if (report_ != nullptr) report_->warnings.push_back(std::move(msg));
   }
   ReadReport& counts() { return report_ != nullptr ? *report_ : local_; }
+  const std::string& path() const { return path_; }
 
  private:
   std::string path_;
@@ -107,6 +108,28 @@ bool makeQuaternion(double w, double x, double y, double z, Eigen::Quaterniond* 
   return true;
 }
 
+/// Parses a row's time stamp [s]. Malformed: warns and the row is skipped. Beyond the int64
+/// nanosecond range (year 2262): the first such row becomes the file's error, set in
+/// `range_error` — that is a unit mistake (e.g. nanoseconds in a seconds column) that would
+/// otherwise drop every row or, before this check, wrap to negative stamps.
+bool parseStamp(const std::string& field, std::size_t line, Timestamp* t, WarningSink& sink,
+                std::string& range_error) {
+  bool out_of_range = false;
+  if (parseSecondsToNs(field, t, &out_of_range)) return true;
+  if (out_of_range) {
+    if (range_error.empty()) {
+      range_error = fmt::format(
+          "{}:{}: time stamp '{}' is out of range: more than 9223372036.854775807 s (the int64 nanosecond "
+          "limit); stamps here are in seconds",
+          sink.path(), line, field);
+    }
+    return false;
+  }
+  ++sink.counts().rows_malformed;
+  sink.warn(line, fmt::format("time stamp '{}' is not a number; line skipped", field));
+  return false;
+}
+
 /// Drops a stamp that does not strictly increase; returns true when it is accepted.
 bool acceptStamp(Timestamp t, bool have_last, Timestamp last, std::size_t line, WarningSink& sink) {
   if (!have_last || t > last) return true;
@@ -158,13 +181,20 @@ Status closeStream(std::ofstream& out, const std::string& path) {
 
 }  // namespace
 
-bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns) {
+bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns, bool* out_of_range) {
+  if (out_of_range) *out_of_range = false;
+  auto tooLarge = [&] {
+    if (out_of_range) *out_of_range = true;
+    return false;
+  };
   const std::string text = trim(text_in);
   if (text.empty()) return false;
-  // Exponent notation: go through double (sub-ns exactness is not expected there).
+  // Exponent notation: go through double (sub-ns exactness is not expected there). 9.2e9 s is
+  // below the int64 limit of 9223372036.854775807 s, so fromSec cannot overflow.
   if (text.find_first_of("eEnNiI") != std::string::npos) {
     double s = 0.0;
-    if (!parseDouble(text, &s) || std::fabs(s) > 9.2e9) return false;
+    if (!parseDouble(text, &s)) return false;
+    if (std::fabs(s) > 9.2e9) return tooLarge();
     *t_ns = fromSec(s);
     return true;
   }
@@ -174,16 +204,23 @@ bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns) {
     negative = text[i] == '-';
     ++i;
   }
-  int64_t whole = 0;
-  int64_t frac = 0;
+  // The magnitude is accumulated in uint64 and checked against 2^63 - 1 ns at every step that
+  // can exceed it, so no intermediate value overflows (a guard on `whole` alone let
+  // 9300000000.0 through to a negative product).
+  constexpr uint64_t kMaxNs = static_cast<uint64_t>(std::numeric_limits<int64_t>::max());
+  constexpr uint64_t kMaxWhole = kMaxNs / 1'000'000'000ULL;  // 9223372036
+  uint64_t whole = 0;
+  uint64_t frac = 0;
   int frac_digits = 0;
   bool any_digit = false;
+  bool too_large = false;
   bool round_up = false;
   for (; i < text.size() && text[i] != '.'; ++i) {
     if (text[i] < '0' || text[i] > '9') return false;
-    if (whole > 9'000'000'000LL) return false;  // beyond the int64 ns range
-    whole = whole * 10 + (text[i] - '0');
     any_digit = true;
+    if (too_large) continue;  // keep checking the syntax: garbage is "malformed", not "too large"
+    whole = whole * 10 + static_cast<uint64_t>(text[i] - '0');
+    too_large = whole > kMaxWhole;
   }
   if (i < text.size()) {  // text[i] == '.'
     ++i;
@@ -191,7 +228,7 @@ bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns) {
       if (text[i] < '0' || text[i] > '9') return false;
       any_digit = true;
       if (frac_digits < 9) {
-        frac = frac * 10 + (text[i] - '0');
+        frac = frac * 10 + static_cast<uint64_t>(text[i] - '0');
         ++frac_digits;
       } else if (frac_digits == 9) {
         round_up = text[i] >= '5';
@@ -200,9 +237,14 @@ bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns) {
     }
   }
   if (!any_digit) return false;
+  if (too_large) return tooLarge();
   for (int d = std::min(frac_digits, 9); d < 9; ++d) frac *= 10;
-  int64_t ns = whole * kNsPerSec + frac + (round_up ? 1 : 0);
-  *t_ns = negative ? -ns : ns;
+  // whole <= kMaxWhole, so whole * 1e9 <= kMaxNs; the fraction may still pass the limit.
+  const uint64_t ns = whole * 1'000'000'000ULL;
+  const uint64_t rest = frac + (round_up ? 1 : 0);
+  if (rest > kMaxNs - ns) return tooLarge();
+  const auto magnitude = static_cast<int64_t>(ns + rest);
+  *t_ns = negative ? -magnitude : magnitude;
   return true;
 }
 
@@ -215,6 +257,7 @@ std::string formatNsAsSeconds(Timestamp t_ns) {
 Result<Trajectory> readTumTrajectory(const std::string& path, ReadReport* report) {
   WarningSink sink(path, report);
   Trajectory traj;
+  std::string range_error;
   const Status s = forEachRow(path, [&](std::size_t line, const std::vector<std::string>& f) {
     if (f.size() != 8) {
       ++sink.counts().rows_malformed;
@@ -222,11 +265,7 @@ Result<Trajectory> readTumTrajectory(const std::string& path, ReadReport* report
       return;
     }
     Timestamp t = 0;
-    if (!parseSecondsToNs(f[0], &t)) {
-      ++sink.counts().rows_malformed;
-      sink.warn(line, fmt::format("time stamp '{}' is not a number; line skipped", f[0]));
-      return;
-    }
+    if (!parseStamp(f[0], line, &t, sink, range_error)) return;
     double v[7];
     std::string why;
     Eigen::Quaterniond q;
@@ -239,6 +278,7 @@ Result<Trajectory> readTumTrajectory(const std::string& path, ReadReport* report
     traj.push_back({t, Pose(q, Eigen::Vector3d(v[0], v[1], v[2]))});
   });
   if (!s.ok()) return s;
+  if (!range_error.empty()) return Status::Error(range_error);
   if (traj.empty()) return Status::Errorf("{}: no valid trajectory row", path);
   sink.counts().rows_accepted = traj.size();
   return traj;
@@ -276,6 +316,7 @@ Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
 Result<CovarianceSeries> readCovariance(const std::string& path, ReadReport* report) {
   WarningSink sink(path, report);
   CovarianceSeries series;
+  std::string range_error;
   const Status s = forEachRow(path, [&](std::size_t line, const std::vector<std::string>& f) {
     if (f.size() != 22) {
       ++sink.counts().rows_malformed;
@@ -284,11 +325,7 @@ Result<CovarianceSeries> readCovariance(const std::string& path, ReadReport* rep
       return;
     }
     Timestamp t = 0;
-    if (!parseSecondsToNs(f[0], &t)) {
-      ++sink.counts().rows_malformed;
-      sink.warn(line, fmt::format("time stamp '{}' is not a number; line skipped", f[0]));
-      return;
-    }
+    if (!parseStamp(f[0], line, &t, sink, range_error)) return;
     double v[21];
     std::string why;
     if (!parseDoubles(f, 1, 21, v, &why)) {
@@ -315,6 +352,7 @@ Result<CovarianceSeries> readCovariance(const std::string& path, ReadReport* rep
     series.push_back(c);
   });
   if (!s.ok()) return s;
+  if (!range_error.empty()) return Status::Error(range_error);
   if (series.empty()) return Status::Errorf("{}: no valid covariance row", path);
   sink.counts().rows_accepted = series.size();
   return series;

@@ -101,6 +101,16 @@ Result<std::unique_ptr<SimTrajectory>> recordedTrajectory(const std::string& fil
 
 }  // namespace
 
+Status ScenarioOptions::validate() const {
+  const double samples = imu.rate_hz * duration_s;
+  if (samples > kMaxImuSamples) {
+    return Status::Errorf(
+        "imu.rate_hz x duration_s = {} x {} s asks for {:.3g} IMU samples, more than {:.0e}", imu.rate_hz,
+        duration_s, samples, kMaxImuSamples);
+  }
+  return Status::Ok();
+}
+
 Status TrajectorySpec::validate() const {
   if (type == "waypoints" && (waypoints.size() % 6 != 0 || waypoints.size() < 12)) {
     return Status::Error("waypoints must list t, x, y, z, yaw, stop for at least 2 waypoints");
@@ -137,12 +147,9 @@ Result<Scenario> loadScenario(const std::string& path) {
   if (!root->IsMap()) return Status::Errorf("{}: a scenario file must be a map of keys", path);
   Scenario sc;
   sc.source = path;
-  YAML::Node rest(YAML::NodeType::Map);
-  for (auto it = root->begin(); it != root->end(); ++it) {
-    const std::string key = it->first.as<std::string>();
-    if (key != "cameras" && key != "depth") rest[key] = it->second;
-  }
-  if (Status s = loadOptions(rest, sc.opts, path); !s.ok()) return s;
+  // The lists are read below; the file's own nodes go to loadOptions (a copy into a new map
+  // would lose the keys' line numbers in "unknown key" errors).
+  if (Status s = loadOptions(*root, sc.opts, path, {"cameras", "depth"}); !s.ok()) return s;
   auto loadList = [&](const char* key, auto& out) -> Status {
     const YAML::Node list = (*root)[key];
     if (!list.IsDefined() || list.IsNull()) return Status::Ok();

@@ -353,8 +353,8 @@ TEST(EurocReader, CorruptImagesAreSkippedAtLoadTime) {
   const std::string png1 = (data / (std::to_string(kT0 + kCamDt) + ".png")).string();
   const std::string png3 = (data / (std::to_string(kT0 + 3 * kCamDt) + ".png")).string();
   const std::string png4 = (data / (std::to_string(kT0 + 4 * kCamDt) + ".png")).string();
-  // Truncate a real PNG to half its bytes, empty another, and give a third the wrong size.
-  const std::string full = testing_io::readFile(eurocStatic() + "/mav0/cam0/data/1403715273262142976.png");
+  // Truncate a PNG to half its bytes, empty another, and give a third the wrong size.
+  const std::string full = testing_io::readFile(png1);
   writeFile(png1, full.substr(0, full.size() / 2));
   writeFile(png3, "");
   cv::imwrite(png4, cv::Mat(10, 16, CV_8UC1, cv::Scalar(0)));
@@ -371,8 +371,9 @@ TEST(EurocReader, CorruptImagesAreSkippedAtLoadTime) {
   const auto bad = warningsOf(*r, WarningKind::kBadImage);
   ASSERT_EQ(bad.size(), 3u) << r->warningSummary();
   EXPECT_EQ(bad[0]->line, 3);
-  EXPECT_TRUE(contains(bad[0]->message, png1 + " cannot be decoded")) << bad[0]->message;
+  EXPECT_TRUE(contains(bad[0]->message, png1 + " cannot be decoded: libpng: ")) << bad[0]->message;
   EXPECT_EQ(bad[1]->line, 5);
+  EXPECT_TRUE(contains(bad[1]->message, png3 + " cannot be decoded: the file is empty")) << bad[1]->message;
   EXPECT_TRUE(contains(bad[2]->message, "is 16x10 but cam0 says 16x12")) << bad[2]->message;
   // Direct loadImage returns the error as well.
   auto direct = r->loadImage(CameraFrameRef{kT0 + kCamDt, 0, 1});

@@ -5,18 +5,20 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <vector>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
+#include "../../src/io/image_file.h"
 #include "../../src/io/png_gray8.h"
+#include "io_test_util.h"
 #include "msvio/io/euroc_reader.h"
 
 namespace msvio {
 namespace {
 
+using io_detail::ImageLoader;
 using io_detail::PngGray8Reader;
 
 /// Grey test images with different local structure, so that libpng's adaptive filter choice
@@ -143,6 +145,65 @@ TEST(PngGray8, NeverWritesIntoASharedImage) {
   ASSERT_EQ(reader.decode(pa.data(), pa.size(), out), PngGray8Reader::Outcome::kDecoded);
   EXPECT_EQ(out.data, before);
   EXPECT_EQ(out.at<uint8_t>(3, 4), 1);
+}
+
+TEST(PngGray8, WrongChunkCrcGoesBackToOpenCv) {
+  PngGray8Reader reader;
+  cv::Mat grey(20, 30, CV_8UC1), out;
+  cv::randu(grey, 0, 256);
+  std::vector<uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", grey, png));
+  ASSERT_EQ(reader.decode(png.data(), png.size(), out), PngGray8Reader::Outcome::kDecoded);
+  // Last byte of the IDAT CRC (IEND is the last 12 bytes) and of the IHDR CRC (bytes 29-32).
+  for (size_t at : {png.size() - 13, size_t{32}}) {
+    std::vector<uint8_t> bad = png;
+    bad[at] ^= 0x01;
+    EXPECT_EQ(reader.decode(bad.data(), bad.size(), out), PngGray8Reader::Outcome::kUnsupported) << at;
+  }
+}
+
+TEST(PngGray8, HeaderClaimingMoreThanTheDataCanHoldIsRefusedBeforeAllocating) {
+  PngGray8Reader reader;
+  cv::Mat out;
+  // 8192 x 8192 is within the pixel cap, but 20-odd bytes of deflate data cannot expand to
+  // 64 MB: refused without the 64 MB inflate buffer.
+  const std::string png = testing_io::pngClaiming(8192, 8192);
+  ASSERT_LT(png.size(), 100u);
+  EXPECT_EQ(reader.decode(reinterpret_cast<const uint8_t*>(png.data()), png.size(), out),
+            PngGray8Reader::Outcome::kUnsupported);
+  EXPECT_LT(reader.bufferBytes(), size_t{1} << 20);
+  const std::string beyond = testing_io::pngClaiming(32768, 32768);  // over the side cap
+  EXPECT_EQ(reader.decode(reinterpret_cast<const uint8_t*>(beyond.data()), beyond.size(), out),
+            PngGray8Reader::Outcome::kUnsupported);
+  EXPECT_LT(reader.bufferBytes(), size_t{1} << 20);
+}
+
+TEST(ImageLoader, HardCapsWithoutASensorYamlAndNoResidentHugeBuffer) {
+  testing_io::TempDir dir;
+  ImageLoader loader;
+  cv::Mat out;
+  const std::string bomb = dir.str("bomb.png");
+  testing_io::writeFile(bomb, testing_io::pngClaiming(32768, 32768));
+  std::string why = loader.load(bomb, {}, cv::IMREAD_GRAYSCALE, out);
+  EXPECT_NE(why.find("is 32768x32768 (PNG header): beyond the limits"), std::string::npos) << why;
+  EXPECT_LT(loader.bufferBytes(), size_t{1} << 20);
+  // A valid large image loads (no size known), then a small one: the large buffers go.
+  cv::Mat big(2400, 2400, CV_8UC1), small(12, 16, CV_8UC1, cv::Scalar(7));
+  cv::randu(big, 0, 256);
+  const std::string big_png = dir.str("big.png"), small_png = dir.str("small.png");
+  ASSERT_TRUE(cv::imwrite(big_png, big, {cv::IMWRITE_PNG_COMPRESSION, 0}));
+  ASSERT_TRUE(cv::imwrite(small_png, small));
+  ASSERT_EQ(loader.load(big_png, {}, cv::IMREAD_GRAYSCALE, out), "");
+  EXPECT_EQ(cv::norm(out, big, cv::NORM_INF), 0.0);
+  EXPECT_GT(loader.bufferBytes(), size_t{2400} * 2400);
+  cv::Mat small_out;
+  ASSERT_EQ(loader.load(small_png, {}, cv::IMREAD_GRAYSCALE, small_out), "");
+  EXPECT_EQ(small_out.at<uint8_t>(3, 4), 7);
+  EXPECT_LT(loader.bufferBytes(), size_t{1} << 20);
+  // With a size known, a file far larger than that size can take is not read at all.
+  why = loader.load(big_png, {16, 12, "cam0"}, cv::IMREAD_GRAYSCALE, out);
+  EXPECT_NE(why.find("bytes, more than the"), std::string::npos) << why;
+  EXPECT_LT(loader.bufferBytes(), size_t{1} << 20);
 }
 
 }  // namespace

@@ -1,11 +1,12 @@
-#include "msvio/io/trajectory_io.h"
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 
-#include <gtest/gtest.h>
+#include "msvio/io/trajectory_io.h"
 
 namespace msvio::io {
 namespace {
@@ -51,6 +52,57 @@ TEST(ParseSeconds, ExactNanoseconds) {
   EXPECT_EQ(formatNsAsSeconds(1403715273262142976LL), "1403715273.262142976");
   EXPECT_EQ(formatNsAsSeconds(-1'500'000'000LL), "-1.500000000");
   EXPECT_EQ(formatNsAsSeconds(5), "0.000000005");
+}
+
+TEST(ParseSeconds, BeyondInt64NanosecondsIsRejectedNotWrapped) {
+  Timestamp t = 0;
+  // 9300000000 s passed the old guard (applied before the last digit) and wrapped negative.
+  EXPECT_FALSE(parseSecondsToNs("9300000000.0", &t));
+  bool out_of_range = false;
+  EXPECT_FALSE(parseSecondsToNs("9300000000.0", &t, &out_of_range));
+  EXPECT_TRUE(out_of_range);
+  EXPECT_FALSE(parseSecondsToNs("-9300000000", &t, &out_of_range));
+  EXPECT_TRUE(out_of_range);
+  EXPECT_FALSE(parseSecondsToNs("123456789012345678901234567890.5", &t, &out_of_range));
+  EXPECT_TRUE(out_of_range);
+  EXPECT_FALSE(parseSecondsToNs("1403715273262142976", &t, &out_of_range));  // nanoseconds as seconds
+  EXPECT_TRUE(out_of_range);
+  EXPECT_FALSE(parseSecondsToNs("9.3e9", &t, &out_of_range));
+  EXPECT_TRUE(out_of_range);
+  // The limit itself, to the nanosecond: 2^63 - 1 ns parses, one more does not.
+  ASSERT_TRUE(parseSecondsToNs("9223372036.854775807", &t, &out_of_range));
+  EXPECT_FALSE(out_of_range);
+  EXPECT_EQ(t, std::numeric_limits<int64_t>::max());
+  EXPECT_FALSE(parseSecondsToNs("9223372036.854775808", &t, &out_of_range));
+  EXPECT_TRUE(out_of_range);
+  EXPECT_FALSE(parseSecondsToNs("9223372036.8547758075", &t, &out_of_range));  // rounds past it
+  EXPECT_TRUE(out_of_range);
+  ASSERT_TRUE(parseSecondsToNs("-9223372036.854775807", &t));
+  EXPECT_EQ(t, -std::numeric_limits<int64_t>::max());
+  // Long digit strings that are in range (leading zeros, many decimals) still parse.
+  ASSERT_TRUE(parseSecondsToNs("000000000000000000000012.50000000000000000000", &t));
+  EXPECT_EQ(t, 12'500'000'000LL);
+  // Garbage after too many digits is malformed, not out of range.
+  EXPECT_FALSE(parseSecondsToNs("99999999999999999999x", &t, &out_of_range));
+  EXPECT_FALSE(out_of_range);
+}
+
+TEST_F(TrajectoryIoTest, OutOfRangeStampIsAnErrorNamingFileAndLine) {
+  const std::string p = write("far.tum",
+                              "# t x y z qx qy qz qw\n"
+                              "1.0 0 0 0 0 0 0 1\n"
+                              "9300000000.0 0 0 0 0 0 0 1\n");
+  auto traj = readTumTrajectory(p);
+  ASSERT_FALSE(traj.ok());
+  EXPECT_NE(traj.status().message().find(p + ":3: time stamp '9300000000.0' is out of range"),
+            std::string::npos)
+      << traj.status().message();
+  std::string cov_row = "9300000000.0";
+  for (int k = 0; k < 21; ++k) cov_row += " 0";
+  auto cov = readCovariance(write("far_cov.txt", cov_row + "\n"));
+  ASSERT_FALSE(cov.ok());
+  EXPECT_NE(cov.status().message().find(":1: time stamp '9300000000.0' is out of range"), std::string::npos)
+      << cov.status().message();
 }
 
 TEST_F(TrajectoryIoTest, TumRoundTripIsExact) {

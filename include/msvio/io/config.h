@@ -97,6 +97,8 @@ class LoadVisitor {
     child.finish();
   }
 
+  /// Marks a key of this map as read by someone else (not reported as unknown).
+  void claim(const char* name) { known_.push_back(name); }
   /// Reports the keys of this map that no field claimed.
   void finish() { reportUnknownKeys(map_, known_, prefix_, source_, errors_); }
 
@@ -239,9 +241,11 @@ class DumpVisitor {
 
 /// Overlays the keys of `node` (a map, or null for "nothing to change") on `opts`. Reports every
 /// wrong-typed or out-of-constraint value and every unknown key as "source:line: key 'a.b': ...",
-/// then runs validateOptions. On error `opts` is left unchanged.
+/// then runs validateOptions. On error `opts` is left unchanged. `caller_keys`: top-level keys
+/// the caller reads itself (e.g. a scenario's camera list), neither loaded nor unknown here.
 template <typename Options>
-Status loadOptions(const YAML::Node& node, Options& opts, const std::string& source_name) {
+Status loadOptions(const YAML::Node& node, Options& opts, const std::string& source_name,
+                   const std::vector<const char*>& caller_keys = {}) {
   static_assert(detail::HasVisitFields<Options>::value, "Options must define visitFields()");
   if (node.IsNull() || !node.IsDefined()) return validateOptions(opts).withContext(source_name);
   if (!node.IsMap()) {
@@ -251,6 +255,7 @@ Status loadOptions(const YAML::Node& node, Options& opts, const std::string& sou
   Options loaded = opts;
   std::vector<std::string> errors;
   config_detail::LoadVisitor v(node, source_name, "", errors);
+  for (const char* k : caller_keys) v.claim(k);
   loaded.visitFields(v);
   v.finish();
   if (!errors.empty()) return config_detail::joinErrors(std::move(errors), source_name);

@@ -52,8 +52,11 @@ struct GroundTruth {
 };
 
 /// Parses a decimal time in seconds ("1403715273.262142976", "12.5", "1e3") to nanoseconds
-/// exactly (digits beyond 1 ns are rounded). Returns false on a malformed or non-finite string.
-bool parseSecondsToNs(const std::string& text, Timestamp* t_ns);
+/// exactly (digits beyond 1 ns are rounded). Returns false on a malformed or non-finite string,
+/// and on a value beyond the int64 range (|t| > 9223372036.854775807 s), which then sets
+/// *out_of_range when given. The TUM and covariance readers make an out-of-range stamp an
+/// error naming file and line.
+bool parseSecondsToNs(const std::string& text, Timestamp* t_ns, bool* out_of_range = nullptr);
 
 /// Formats a time stamp [ns] as seconds with nine decimals, exactly ("12.000000005").
 std::string formatNsAsSeconds(Timestamp t_ns);

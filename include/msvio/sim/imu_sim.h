@@ -42,11 +42,19 @@ struct ImuSimOptions {
 
   template <class V>
   void visitFields(V& v) {
-    v("rate_hz", rate_hz, "[Hz] IMU sample rate", Constraint::positive());
-    v("gyro_noise_density", gyro_noise_density, "[rad/s/sqrt(Hz)] gyro white noise", Constraint::nonNegative());
-    v("gyro_random_walk", gyro_random_walk, "[rad/s^2/sqrt(Hz)] gyro bias random walk", Constraint::nonNegative());
-    v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] accelerometer white noise", Constraint::nonNegative());
-    v("acc_random_walk", acc_random_walk, "[m/s^3/sqrt(Hz)] accelerometer bias random walk", Constraint::nonNegative());
+    // Bounds (docs/sim.md, "Limits"): stamps are integer ns, t_k = k * round(1e9 / rate), so the
+    // rate must leave a period of many ns; 10 kHz is beyond any VIO IMU (100 Hz - 1 kHz) and
+    // keeps the period >= 100000 ns. Noise: 1 in SI units is over 100x the worst MEMS
+    // datasheet (EuRoC's ADIS16448: 1.7e-4, 1.9e-5, 2e-3, 3e-3); larger values are typos.
+    v("rate_hz", rate_hz, "[Hz] IMU sample rate", Constraint::range(1.0, 10000.0));
+    v("gyro_noise_density", gyro_noise_density, "[rad/s/sqrt(Hz)] gyro white noise",
+      Constraint::range(0.0, 1.0));
+    v("gyro_random_walk", gyro_random_walk, "[rad/s^2/sqrt(Hz)] gyro bias random walk",
+      Constraint::range(0.0, 1.0));
+    v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] accelerometer white noise",
+      Constraint::range(0.0, 1.0));
+    v("acc_random_walk", acc_random_walk, "[m/s^3/sqrt(Hz)] accelerometer bias random walk",
+      Constraint::range(0.0, 1.0));
     v("noise", noise, "[bool] add white noise and bias random walk");
     v("initial_gyro_bias", initial_gyro_bias, "[rad/s] gyro bias at the first sample");
     v("initial_acc_bias", initial_acc_bias, "[m/s^2] accelerometer bias at the first sample");

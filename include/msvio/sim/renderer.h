@@ -52,7 +52,7 @@ struct RenderOptions {
     v("black_level", black_level, "[DN] black offset", Constraint::range(0, 255));
     v("gain", gain, "[-] brightness gain", Constraint::nonNegative());
     v("exposure_schedule", exposure_schedule, "[s, -] pairs t, gain factor (step changes)");
-    v("noise_sigma", noise_sigma, "[DN] image noise standard deviation", Constraint::nonNegative());
+    v("noise_sigma", noise_sigma, "[DN] image noise standard deviation", Constraint::range(0.0, 255.0));
     v("vignetting", vignetting, "[-] cos^4 vignetting strength", Constraint::range(0, 1));
     v("exposure_s", exposure_s, "[s] exposure time (motion blur window)", Constraint::nonNegative());
     v("motion_blur_samples", motion_blur_samples, "[-] sub-frames averaged (1 = no blur)", Constraint::range(1, 32));

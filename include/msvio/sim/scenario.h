@@ -118,7 +118,8 @@ struct CameraSpec {
       Constraint::oneOf({"forward", "down", "up", "backward", "identity"}));
     v("rpy_bc", rpy_bc, "[rad] rotation applied after the preset (ZYX roll, pitch, yaw)");
     v("p_bc", p_bc, "[m] camera position in the body frame");
-    v("rate_hz", rate_hz, "[Hz] frame rate", Constraint::positive());
+    // <= 1 kHz: beyond any camera a VIO runs on; >= 0.1 Hz: two frames within a short scenario.
+    v("rate_hz", rate_hz, "[Hz] frame rate", Constraint::range(0.1, 1000.0));
     v("phase_s", phase_s, "[s] first trigger time", Constraint::nonNegative());
     v("time_offset_s", time_offset_s, "[s] t_imu = t_cam + offset", Constraint::range(-1.0, 1.0));
     v.section("render", render, "image formation");
@@ -141,7 +142,7 @@ struct DepthSpec {
     v("camera", camera, "[-] camera index the depth is registered to", Constraint::range(0, 64));
     v("min_range", min_range, "[m] minimum range", Constraint::nonNegative());
     v("max_range", max_range, "[m] maximum range", Constraint::positive());
-    v("noise_coeff", noise_coeff, "[1/m] depth noise σ = c z²", Constraint::nonNegative());
+    v("noise_coeff", noise_coeff, "[1/m] depth noise σ = c z²", Constraint::range(0.0, 1.0));
     v("hole_fraction", hole_fraction, "[-] random holes", Constraint::range(0, 1));
     v("edge_threshold", edge_threshold, "[-] relative jump to neighbours that drops a pixel", Constraint::positive());
     v("scale_m", scale_m, "[m] per 16-bit unit", Constraint::positive());
@@ -158,9 +159,9 @@ struct RangeSpec {
   template <class V>
   void visitFields(V& v) {
     v("enabled", enabled, "[bool] write mav0/range0");
-    v("rate_hz", rate_hz, "[Hz] sample rate", Constraint::positive());
-    v("max_range", max_range, "[m] maximum range (beyond: 0 = no return)", Constraint::positive());
-    v("noise_std", noise_std, "[m] noise standard deviation", Constraint::positive());
+    v("rate_hz", rate_hz, "[Hz] sample rate", Constraint::range(0.1, 1000.0));
+    v("max_range", max_range, "[m] maximum range (beyond: 0 = no return)", Constraint::range(0.01, 1000.0));
+    v("noise_std", noise_std, "[m] noise standard deviation", Constraint::range(1e-9, 10.0));
     v("p_br", p_br, "[m] sensor position in the body frame");
   }
 };
@@ -196,7 +197,8 @@ struct ScenarioOptions {
   template <class V>
   void visitFields(V& v) {
     v("name", name, "[-] scenario name");
-    v("duration_s", duration_s, "[s] dataset length", Constraint::positive());
+    // One day at most: the IMU stream is held in memory (at 10 kHz: 8.6e8 samples; see validate).
+    v("duration_s", duration_s, "[s] dataset length", Constraint::range(1e-3, 86400.0));
     v("seed", seed, "[-] random seed (noise, textures, clutter)", Constraint::nonNegative());
     v("time_origin_ns", time_origin_ns, "[ns] stamp of t = 0", Constraint::range(1e9, 4e18));
     v("png_compression", png_compression, "[-] PNG zlib level (0 = fastest, larger files)", Constraint::range(0, 9));
@@ -206,6 +208,10 @@ struct ScenarioOptions {
     v.section("rangefinder", rangefinder, "downward rangefinder");
     v.section("landmarks", landmarks, "ground-truth landmarks");
   }
+  /// Cross-field limits: at most kMaxImuSamples IMU samples (rate_hz x duration_s), so that a
+  /// typo cannot ask for tens of GB of samples.
+  Status validate() const;
+  static constexpr double kMaxImuSamples = 1e8;
 };
 
 /// A parsed scenario.

@@ -1,0 +1,148 @@
+// Hostile image files behind a valid data.csv: loadImage must turn every one into a bad-image
+// warning with a reason (never a throw, abort, hang or huge allocation), docs/formats.md.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cstdint>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
+
+#include "io_test_util.h"
+#include "msvio/io/euroc_reader.h"
+#include "msvio/io/sensor_yaml.h"
+
+namespace msvio {
+namespace {
+
+namespace fs = std::filesystem;
+using testing_io::contains;
+using testing_io::pngClaiming;
+using testing_io::TempDir;
+using testing_io::writeFile;
+
+constexpr Timestamp kT0 = 1'000'000'000'000;
+constexpr Timestamp kCamDt = 50'000'000;
+
+/// mav0 with cam0 (16x12, `n` frames), no IMU.
+struct Cam0 {
+  TempDir dir;
+  fs::path data;
+  explicit Cam0(int n = 3) : data(dir.path() / "mav0" / "cam0" / "data") {
+    fs::create_directories(data);
+    CameraCalibration cam;
+    cam.width = 16;
+    cam.height = 12;
+    EXPECT_TRUE(writeCameraSensorYaml((data.parent_path() / "sensor.yaml").string(), cam).ok());
+    std::string csv = "#timestamp [ns],filename\n";
+    for (int i = 0; i < n; ++i) {
+      cv::imwrite(png(i), cv::Mat(12, 16, CV_8UC1, cv::Scalar(10 * i)));
+      csv += std::to_string(kT0 + i * kCamDt) + "," + std::to_string(kT0 + i * kCamDt) + ".png\n";
+    }
+    writeFile(data.parent_path() / "data.csv", csv);
+  }
+  std::string png(int i) const { return (data / (std::to_string(kT0 + i * kCamDt) + ".png")).string(); }
+  Result<DatasetReader> open(bool check_files = true) const {
+    DatasetOptions o;
+    o.require_imu = false;
+    o.check_image_files = check_files;
+    o.max_logged_warnings = 0;
+    return openEuroc(dir.str(), o);
+  }
+};
+
+/// loadImage of frame `i`: its error message ("" when it loaded).
+std::string loadError(DatasetReader& r, int i) {
+  auto img = r.loadImage(CameraFrameRef{kT0 + i * kCamDt, 0, static_cast<uint32_t>(i)});
+  return img.ok() ? "" : img.status().message();
+}
+
+TEST(BadImages, HugeHeaderIsCheckedAgainstSensorYamlBeforeDecoding) {
+  Cam0 f;
+  writeFile(f.png(1), pngClaiming(1'000'000, 1'000'000));  // cv::imread throws on this one
+  auto r = f.open();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(loadError(*r, 0), "");
+  const std::string e = loadError(*r, 1);
+  EXPECT_TRUE(contains(e, "data.csv:3: image " + f.png(1) + " is 1000000x1000000 but cam0 says 16x12")) << e;
+  EXPECT_EQ(loadError(*r, 2), "");
+  ASSERT_EQ(r->warningCount(WarningKind::kBadImage), 1u);
+}
+
+TEST(BadImages, OpenCvExceptionsBecomeWarnings) {
+  // A BMP header claiming 10^6 x 10^6 8-bit pixels: OpenCV's size check throws cv::Exception.
+  std::string bmp = "BM";
+  auto le32 = [&](uint32_t v) {
+    for (int k = 0; k < 4; ++k) bmp.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
+  };
+  le32(1078);
+  le32(0);
+  le32(1078);
+  le32(40);
+  le32(1'000'000);
+  le32(1'000'000);
+  bmp += std::string("\x01\x00\x08\x00", 4);
+  for (int k = 0; k < 6; ++k) le32(0);
+  bmp += std::string(1024, '\0');  // palette
+  Cam0 f;
+  writeFile(f.png(1), bmp);
+  auto r = f.open();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const std::string e = loadError(*r, 1);
+  EXPECT_TRUE(contains(e, f.png(1) + " cannot be decoded: OpenCV: ")) << e;
+  EXPECT_EQ(loadError(*r, 2), "");
+}
+
+TEST(BadImages, DirectoryAndFifoAreRefusedWithoutBlocking) {
+  Cam0 f;
+  fs::remove(f.png(1));
+  fs::create_directories(f.png(1));  // ftell() of a directory is ~2^63
+  fs::remove(f.png(2));
+  ASSERT_EQ(::mkfifo(f.png(2).c_str(), 0600), 0);  // fopen() of a FIFO waits for a writer
+  auto r = f.open(/*check_files=*/false);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(contains(loadError(*r, 1), f.png(1) + " is a directory, not an image file"))
+      << loadError(*r, 1);
+  EXPECT_TRUE(contains(loadError(*r, 2), f.png(2) + " is not a regular file")) << loadError(*r, 2);
+  EXPECT_EQ(loadError(*r, 0), "");
+  // With the open-time check (the default) both rows are skipped as missing.
+  auto checked = f.open(true);
+  ASSERT_TRUE(checked.ok());
+  EXPECT_EQ(checked->warningCount(WarningKind::kMissingImage), 2u);
+}
+
+TEST(BadImages, ChunkCrcIsCheckedAndTheReasonIsLibpngs) {
+  Cam0 f;
+  std::string png = testing_io::readFile(f.png(1));
+  // The IDAT's CRC: the 4 bytes before IEND's 12.
+  ASSERT_GT(png.size(), 16u);
+  png[png.size() - 13] = static_cast<char>(png[png.size() - 13] ^ 0x01);
+  writeFile(f.png(1), png);
+  std::string truncated = testing_io::readFile(f.png(2));
+  writeFile(f.png(2), truncated.substr(0, truncated.size() - 20));
+  auto r = f.open();
+  ASSERT_TRUE(r.ok());
+  const std::string e1 = loadError(*r, 1), e2 = loadError(*r, 2);
+  EXPECT_TRUE(contains(e1, " cannot be decoded: libpng: ") && contains(e1, "CRC")) << e1;
+  EXPECT_TRUE(contains(e2, " cannot be decoded: libpng: ")) << e2;
+  ASSERT_EQ(r->warningCount(WarningKind::kBadImage), 2u);
+  EXPECT_TRUE(contains(r->warnings()[0].message, "CRC")) << r->warnings()[0].message;
+  EXPECT_TRUE(contains(r->warnings()[0].message, ": frame skipped")) << r->warnings()[0].message;
+}
+
+TEST(BadImages, EmptyImageNameIsNamedAsSuch) {
+  Cam0 f;
+  writeFile(f.data.parent_path() / "data.csv",
+            testing_io::readFile(f.data.parent_path() / "data.csv") + "1000300000000,\n1000400000000\n");
+  auto r = f.open();
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(r->warningCount(WarningKind::kMalformedRow), 2u);
+  EXPECT_TRUE(contains(r->warnings()[0].message, "data.csv:5: the image file name is empty: row skipped"))
+      << r->warnings()[0].message;
+  EXPECT_TRUE(contains(r->warnings()[1].message,
+                       "data.csv:6: expected 2 columns (time stamp, file name), got 1: row skipped"))
+      << r->warnings()[1].message;
+}
+
+}  // namespace
+}  // namespace msvio
