@@ -133,6 +133,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     t.cam_id = o.cam_id;
     t.id = o.feature_id;
     t.observers.push_back(kf.get());
+    t.in_last_solve = false;  // the new observation has not been through a solve
   }
   keyframes_.push_back(std::move(kf));
   return Status::Ok();
@@ -209,6 +210,7 @@ std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
 Result<WindowSolveSummary> SlidingWindow::optimize() {
   if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
   const std::vector<Trail*> trails = selectTrails();
+  for (auto& [key, t] : trails_) t.in_last_solve = false;
   WindowSolveSummary out;
   has_latest_cov_ = false;
   const Status solved = options_.solver == "ceres" ? solveCeres(trails, out) : solveNative(trails, out);
@@ -237,6 +239,7 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
       rejected_trails.push_back(key);  // the anchor observation disagrees with the trail's landmark
       continue;
     }
+    t->in_last_solve = true;  // kept (possibly without its outlying observations below)
     std::vector<Keyframe*> bad;
     for (size_t j = 1; j < t->observers.size(); ++j) {
       // [x, y] equals the anchor observation in the inverse-depth model: one factor serves both.
@@ -364,7 +367,11 @@ Status SlidingWindow::marginalizeOldest() {
     }
     std::unique_ptr<ceres::LossFunction> loss(makeReprojectionLoss(options_.cauchy_scale));
     for (auto& [key, t] : trails_) {
-      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_depth) continue;
+      // Only trails the last solve optimized and outlier-checked enter the prior: a trail beyond
+      // max_features (or one that lost its depth) has a triangulated, never-optimized landmark and
+      // unchecked observations, which the prior would then hold as exact information. Its anchor
+      // observation leaves with k0 and the trail continues, re-anchored (reanchor below).
+      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_depth || !t.in_last_solve) continue;
       const CameraCalibration& cam = cameras_[t.cam_id];
       const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
       const Eigen::Vector2d& h = k0->obs.at(key);

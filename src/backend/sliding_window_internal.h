@@ -51,6 +51,9 @@ struct SlidingWindow::Trail {
   /// (factors/anchored_reprojection_factor.h).
   double lm[3] = {0.0, 0.0, 0.0};
   bool has_depth = false;
+  /// The trail's landmark and observations took part in the last optimization (and survived its
+  /// outlier check); only such trails are marginalized into the prior (marginalizeOldest).
+  bool in_last_solve = false;
   double invDepth() const { return lm[2]; }
   Eigen::Vector3d anchorPoint() const { return Eigen::Vector3d(lm[0], lm[1], 1.0) / lm[2]; }  ///< p_ci [m]
 };
