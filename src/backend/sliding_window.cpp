@@ -283,12 +283,26 @@ Result<Eigen::MatrixXd> SlidingWindow::latestCovariance() const {
 }
 
 double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
+  // Mean translation-induced parallax between a and b [px]: each observation in a is rotated into
+  // b's camera with the estimated relative rotation R_{c_b c_a} = R_bcᵀ R_wbᵀ(b) R_wb(a) R_bc
+  // before it is compared with its observation in b, so that a rotation in place (a yaw in hover)
+  // does not count as parallax (3.6.3: "poses separated by a sufficient translation").
+  const Eigen::Matrix3d R_ba = b.T_wb().R().transpose() * a.T_wb().R();  // R_{b_b b_a}
   double sum = 0.0;
   int n = 0;
+  int last_cam = -1;
+  Eigen::Matrix3d R_cc;
   for (const auto& [key, xa] : a.obs) {
     auto it = b.obs.find(key);
     if (it == b.obs.end()) continue;
-    sum += (xa - it->second).norm() * cameras_[key.first].fx;
+    const CameraCalibration& cam = cameras_[key.first];
+    if (key.first != last_cam) {
+      R_cc = cam.T_bc.R().transpose() * R_ba * cam.T_bc.R();
+      last_cam = key.first;
+    }
+    const Eigen::Vector3d f = R_cc * Eigen::Vector3d(xa.x(), xa.y(), 1.0);
+    if (!(f.z() > 0.0)) continue;  // behind b's camera after the rotation: no usable comparison
+    sum += (f.head<2>() / f.z() - it->second).norm() * cam.fx;
     ++n;
   }
   return n > 0 ? sum / n : 0.0;
@@ -314,7 +328,33 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
 Result<bool> SlidingWindow::marginalize() {
   if (static_cast<int>(keyframes_.size()) <= options_.window_size) return false;
   const size_t n = keyframes_.size();
-  const bool oldest = parallaxPx(*keyframes_[n - 2], *keyframes_[n - 1]) >= options_.keyframe_parallax_px;
+  const Keyframe& second = *keyframes_[n - 2];
+  const Keyframe& newest = *keyframes_[n - 1];
+  bool oldest = parallaxPx(second, newest) >= options_.keyframe_parallax_px;
+  if (!oldest) {
+    // Without translation, dropping the second newest is only safe while the newest keyframe stays
+    // tied to the older ones visually: in a fast turn most of its features were first seen in the
+    // second newest, and dropping that keyframe would leave the newest state almost unconstrained
+    // by vision (measured on the room flight: a 0.17 m transient during a turn). Keep it, and
+    // marginalize the oldest, when fewer than kMinTiedFraction of the newest keyframe's trails are
+    // also observed by a keyframe older than the second newest.
+    constexpr double kMinTiedFraction = 0.5;
+    int tied = 0;
+    for (const auto& [key, xn] : newest.obs) {
+      const auto it = trails_.find(key);
+      if (it != trails_.end() && it->second.observers.size() >= 2 && it->second.observers.front() != &second) ++tied;
+    }
+    oldest = tied < kMinTiedFraction * static_cast<double>(newest.obs.size());
+  }
+  if (!oldest && second.imu_from_prev && newest.imu_from_prev) {
+    // Dropping the second newest merges the preintegrations on either side of it. In a long hover
+    // that merged span would grow until the newest IMU factor exceeds max_imu_factor_dt_s and is
+    // left out of the problem (3.169 with the thesis' long-interval rule), leaving the newest state
+    // without inertial constraints. Keep the second newest instead (marginalize the oldest), which
+    // caps every IMU factor's span at max_imu_factor_dt_s.
+    const double merged_s = second.imu_from_prev->deltaT() + newest.imu_from_prev->deltaT();
+    oldest = merged_s > options_.max_imu_factor_dt_s;
+  }
   const Status s = oldest ? marginalizeOldest() : dropSecondNewest();
   if (!s.ok()) return s;
   return oldest;

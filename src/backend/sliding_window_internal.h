@@ -91,6 +91,7 @@ struct SlidingWindow::Problem {
   std::vector<std::vector<DepthResidual>> depth_residuals;  // parallel to depth_values (Ceres path)
   std::vector<ceres::ResidualBlockId> state_residuals;      // IMU, priors, gauge: keyframe states only
   int num_reprojection = 0;
+  int num_long_imu_skipped = 0;  // IMU factors left out for spanning more than max_imu_factor_dt_s
 };
 
 }  // namespace msvio

@@ -61,7 +61,11 @@ Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails
   for (int k = 1; k < num_kf; ++k) {
     Keyframe& kj = *keyframes_[k];
     Keyframe& ki = *keyframes_[k - 1];
-    if (!kj.imu_from_prev || kj.imu_from_prev->deltaT() > options_.max_imu_factor_dt_s) continue;
+    if (!kj.imu_from_prev) continue;
+    if (kj.imu_from_prev->deltaT() > options_.max_imu_factor_dt_s) {
+      ++p.num_long_imu_skipped;
+      continue;
+    }
     kj.imu_from_prev->repropagateIfNeeded(Eigen::Map<const Eigen::Vector3d>(ki.sb + 3),
                                           Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
     auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
@@ -209,6 +213,7 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
   out.final_cost = summary.final_cost;
   out.num_features = static_cast<int>(trails.size());
   out.num_reprojection = p.num_reprojection;
+  out.num_long_imu_skipped = p.num_long_imu_skipped;
   out.solve_time_s = summary.total_time_in_seconds;
 
   // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed:
@@ -255,6 +260,7 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
   out.final_cost = summary->final_cost;
   out.num_features = static_cast<int>(trails.size());
   out.num_reprojection = p.num_reprojection;
+  out.num_long_imu_skipped = p.num_long_imu_skipped;
   // Latest-state covariance (4.1): the final linearization's reduced system (landmarks
   // eliminated, undamped), the newest keyframe's 15 states last.
   const auto t_cov = std::chrono::steady_clock::now();

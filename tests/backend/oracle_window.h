@@ -59,6 +59,8 @@ struct OracleRun {
   int keyframes = 0;
   int oldest_marginalizations = 0;
   int failed_steps = 0;
+  int long_imu_skipped = 0;     ///< Σ WindowSolveSummary::num_long_imu_skipped
+  int covariance_failures = 0;  ///< keyframes without a latest-state covariance
   std::vector<Eigen::Vector3d> p_est, p_gt;  ///< latest position after every keyframe
 };
 
@@ -147,6 +149,7 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
     }
     auto summary = window.optimize();
     if (!summary.ok()) ++out.failed_steps;
+    if (summary.ok()) out.long_imu_skipped += summary->num_long_imu_skipped;
     if (observer) observer(window, k);
     const NavState est = window.latest();
     const NavState& gt = in.keyframes[k].truth;
@@ -157,6 +160,7 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
     q_gt.push_back(gt.q);
     out.max_err_m = std::max(out.max_err_m, e_p.norm());
     auto cov = window.latestCovariance();
+    if (!cov.ok()) ++out.covariance_failures;
     if (std::getenv("MSVIO_TEST_VERBOSE")) {
       std::printf("k %zu |e_p| %.4f |e_v| %.4f rot %.3f deg feats %d rms %.2f px sigma_p %.4f\n", k, e_p.norm(),
                   (gt.v - est.v).norm(), logQuat(Eigen::Quaterniond(gt.q.conjugate() * est.q)).norm() * 180 / M_PI,

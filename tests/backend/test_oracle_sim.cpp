@@ -120,5 +120,73 @@ TEST(OracleSim, HoverKeepsExcitedKeyframesAndScale) {
   }
 }
 
+// A minute of hover with yaw turns (3.6.3 with the rotation removed from the parallax): 8 s of
+// excited flight, then 60 s at rest turning ±1 rad in place several times and resting up to 12 s.
+// A turn in place has pixel parallax but no translation, so the second newest keyframe keeps being
+// dropped and the excited keyframes stay in the window (metric scale observable); the merged IMU
+// span is capped at max_imu_factor_dt_s by keeping a keyframe, so no IMU factor is ever left out;
+// the published covariance stays consistent throughout.
+TEST(OracleSim, LongHoverWithYawTurnsKeepsScaleImuFactorsAndCovariance) {
+  const test::OracleInput in = simulateOracleInput(
+      "scenarios/euroc_room.yaml", 4, 68.0, 1.0, "oracle_hover_yaw", [](sim::Scenario& s) {
+        s.opts.trajectory.type = "waypoints";
+        s.opts.trajectory.yaw_mode = "fixed";
+        // t, x, y, z, yaw, stop: the flight of HoverKeepsExcitedKeyframesAndScale, then turns.
+        s.opts.trajectory.waypoints = {
+            0.0,  0.0,  0.0, 1.3, 0.0, 0.0,  2.0,  1.0, 0.6, 1.6, 0.4, 0.0,  4.0,  0.3, 1.2, 1.0, 0.8, 0.0,
+            6.0,  -0.9, 0.3, 1.5, 0.2, 0.0,  8.0,  0.0, 0.0, 1.3, 1.0, 1.0,  11.0, 0.0, 0.0, 1.3, 2.0, 1.0,
+            17.0, 0.0,  0.0, 1.3, 2.0, 1.0,  20.0, 0.0, 0.0, 1.3, 0.0, 1.0,  26.0, 0.0, 0.0, 1.3, 0.0, 1.0,
+            29.0, 0.0,  0.0, 1.3, 1.0, 1.0,  35.0, 0.0, 0.0, 1.3, 1.0, 1.0,  38.0, 0.0, 0.0, 1.3, 2.0, 1.0,
+            44.0, 0.0,  0.0, 1.3, 2.0, 1.0,  47.0, 0.0, 0.0, 1.3, 0.0, 1.0,  56.0, 0.0, 0.0, 1.3, 1.0, 1.0,
+            68.0, 0.0,  0.0, 1.3, 1.0, 1.0};
+      });
+  ASSERT_GT(in.keyframes.size(), 600u);
+  const Timestamp t0 = in.keyframes.front().truth.t_ns;
+  SlidingWindowOptions wo;
+  double scale_hover_start = 0.0, scale_end = 0.0, worst_scale_err = 0.0, oldest_kf_s_end = 0.0;
+  double max_hover_err = 0.0;
+  // Metric scale of the window: estimated over true distance between its oldest and newest
+  // keyframe positions (0 when the window spans less than 5 cm, i.e. no baseline at all).
+  auto scaleOf = [&](const SlidingWindow& w, size_t k) {
+    const NavState first = w.state(0), last = w.latest();
+    const auto it = std::find_if(in.keyframes.begin(), in.keyframes.end(),
+                                 [&](const test::OracleKeyframe& f) { return f.truth.t_ns == first.t_ns; });
+    if (it == in.keyframes.end()) return -1.0;
+    const double d_gt = (in.keyframes[k].truth.p - it->truth.p).norm();
+    return d_gt > 0.05 ? (last.p - first.p).norm() / d_gt : 0.0;
+  };
+  const test::OracleRun r = test::runOracleWindow(in, wo, 4, {}, 20, [&](const SlidingWindow& w, size_t k) {
+    const double t = toSec(in.keyframes[k].truth.t_ns - t0);
+    if (t < 9.0) return;
+    const double scale = scaleOf(w, k);
+    if (std::abs(t - 9.0) < 0.05) scale_hover_start = scale;
+    worst_scale_err = std::max(worst_scale_err, std::abs(scale - 1.0));
+    max_hover_err = std::max(max_hover_err, (w.latest().p - in.keyframes[k].truth.p).norm());
+    if (k + 1 == in.keyframes.size()) {
+      scale_end = scale;
+      oldest_kf_s_end = toSec(w.state(0).t_ns - t0);
+    }
+  });
+  std::printf("hover with yaw turns: ATE %.4f m, rot %.3f deg, max error in hover %.4f m, window scale at hover "
+              "start %.4f, at the end %.4f (worst |s - 1| %.4f), oldest window keyframe at the end t = %.1f s, "
+              "%d oldest marginalizations, %d IMU factors left out, %d keyframes without covariance | NEES "
+              "pos+yaw %.2f/4, vel %.2f/3\n",
+              r.ate_rmse_m, r.rot_rmse_deg, max_hover_err, scale_hover_start, scale_end, worst_scale_err,
+              oldest_kf_s_end, r.oldest_marginalizations, r.long_imu_skipped, r.covariance_failures, r.nees_pos_yaw,
+              r.nees_vel);
+  EXPECT_EQ(r.failed_steps, 0);
+  EXPECT_EQ(r.long_imu_skipped, 0);
+  EXPECT_EQ(r.covariance_failures, 0);
+  EXPECT_LT(oldest_kf_s_end, 8.5);  // excited flight keyframes are still in the window
+  EXPECT_NEAR(scale_hover_start, 1.0, 0.02);
+  EXPECT_LT(worst_scale_err, 0.04);
+  EXPECT_LT(r.ate_rmse_m, 0.015);
+  EXPECT_LT(max_hover_err, 0.05);
+  EXPECT_GT(r.nees_pos_yaw, 0.5 * 4);
+  EXPECT_LT(r.nees_pos_yaw, 2.0 * 4);
+  EXPECT_GT(r.nees_vel, 0.5 * 3);
+  EXPECT_LT(r.nees_vel, 2.0 * 3);
+}
+
 }  // namespace
 }  // namespace msvio

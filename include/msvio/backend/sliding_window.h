@@ -149,6 +149,9 @@ struct WindowSolveSummary {
   double final_cost = 0.0;
   int num_features = 0;          ///< trails in the problem
   int num_reprojection = 0;      ///< reprojection residuals
+  /// IMU factors left out of the problem for spanning more than max_imu_factor_dt_s (3.5.3); the
+  /// two-way marginalization keeps this 0 in a hover by capping the merged span.
+  int num_long_imu_skipped = 0;
   double reprojection_rms_px = 0.0;  ///< RMS of the inlier reprojection residuals [px]
   int num_outliers = 0;          ///< trails that lost observations (or were removed) as outliers
   double solve_time_s = 0.0;     ///< Ceres-reported time (diagnostic only)
