@@ -36,7 +36,7 @@ void steadyHeap() {
 
 // solver: "native" (WindowSolver, the default) or "ceres" (the reference path), with the default
 // anchored-bearing landmarks (3-D blocks) or the thesis' inverse depths (1-D), run back to back.
-void BM_WindowOptimize(benchmark::State& state, const char* solver, const char* landmark_model) {
+void BM_WindowOptimize(benchmark::State& state, WindowSolverType solver, LandmarkModel landmark_model) {
   const SyntheticFlight data(10);
   SlidingWindowOptions wo;
   wo.max_features = 150;
@@ -62,14 +62,14 @@ void BM_WindowOptimize(benchmark::State& state, const char* solver, const char* 
   state.counters["covariance_ms"] = n > 0 ? 1e3 * cov_s / static_cast<double>(n) : 0.0;
   state.counters["final_cost"] = cost;
 }
-BENCHMARK_CAPTURE(BM_WindowOptimize, native, "native", "anchored_bearing")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowOptimize, ceres, "ceres", "anchored_bearing")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowOptimize, native_inverse_depth, "native", "inverse_depth")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowOptimize, ceres_inverse_depth, "ceres", "inverse_depth")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, native, WindowSolverType::kNative, LandmarkModel::kAnchoredBearing)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, ceres, WindowSolverType::kCeres, LandmarkModel::kAnchoredBearing)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, native_inverse_depth, WindowSolverType::kNative, LandmarkModel::kInverseDepth)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimize, ceres_inverse_depth, WindowSolverType::kCeres, LandmarkModel::kInverseDepth)->Unit(benchmark::kMillisecond);
 
 // Marginalization does not depend on the solver (MarginalizationBuilder on the final estimate);
 // it does on the landmark model (3-D or 1-D blocks eliminated first).
-void BM_WindowMarginalizeOldest(benchmark::State& state, const char* landmark_model) {
+void BM_WindowMarginalizeOldest(benchmark::State& state, LandmarkModel landmark_model) {
   const SyntheticFlight data(11);
   SlidingWindowOptions wo;
   wo.window_size = 10;
@@ -88,7 +88,7 @@ void BM_WindowMarginalizeOldest(benchmark::State& state, const char* landmark_mo
 // The first marginalization turns the gauge and bias priors into the first (rank-deficient,
 // eigendecomposition) prior; BM_WindowMarginalizeOldestWithPrior times the steady state: a
 // window that already carries a prior, whose reduced system has full rank (Cholesky path).
-void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, const char* landmark_model) {
+void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, LandmarkModel landmark_model) {
   const SyntheticFlight data(12);
   SlidingWindowOptions wo;
   wo.window_size = 10;
@@ -108,12 +108,12 @@ void BM_WindowMarginalizeOldestWithPrior(benchmark::State& state, const char* la
     benchmark::DoNotOptimize(m);
   }
 }
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, anchored_bearing, "anchored_bearing")
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, anchored_bearing, LandmarkModel::kAnchoredBearing)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, inverse_depth, "inverse_depth")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldestWithPrior, inverse_depth, LandmarkModel::kInverseDepth)->Unit(benchmark::kMillisecond);
 
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, anchored_bearing, "anchored_bearing")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, inverse_depth, "inverse_depth")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, anchored_bearing, LandmarkModel::kAnchoredBearing)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowMarginalizeOldest, inverse_depth, LandmarkModel::kInverseDepth)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace msvio

@@ -24,7 +24,7 @@ SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptio
     : options_(options),
       imu_options_(imu_options),
       cameras_(std::move(cameras)),
-      anchored_bearing_(options.landmark_model == "anchored_bearing") {}
+      anchored_bearing_(options.landmark_model == LandmarkModel::kAnchoredBearing) {}
 
 bool SlidingWindow::hasTrail(int cam_id, int64_t feature_id) const {
   return trails_.count(TrailKey(cam_id, feature_id)) > 0;
@@ -213,7 +213,7 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   for (auto& [key, t] : trails_) t.in_last_solve = false;
   WindowSolveSummary out;
   has_latest_cov_ = false;
-  const Status solved = options_.solver == "ceres" ? solveCeres(trails, out) : solveNative(trails, out);
+  const Status solved = options_.solver == WindowSolverType::kCeres ? solveCeres(trails, out) : solveNative(trails, out);
   if (!solved.ok()) return solved;
   // Reprojection RMS [px] without the robust loss; trails whose depth left the valid range lose
   // it; observations far off their trail are removed (the Cauchy loss bounds their influence on

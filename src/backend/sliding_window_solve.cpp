@@ -184,7 +184,9 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
   if (Status s = buildProblem(p, trails, true, nullptr); !s.ok()) return s;
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.trust_region_strategy_type = options_.trust_region == "lm" ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
+  so.trust_region_strategy_type = options_.trust_region == TrustRegionStrategy::kLevenbergMarquardt
+                                     ? ceres::LEVENBERG_MARQUARDT
+                                     : ceres::DOGLEG;
   so.max_num_iterations = options_.max_iterations;
   so.function_tolerance = options_.function_tolerance;
   so.parameter_tolerance = options_.parameter_tolerance;
@@ -236,7 +238,7 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
   Problem p(false);
   if (Status s = buildProblem(p, trails, true, &solver); !s.ok()) return s;
   WindowSolverOptions so;
-  so.dogleg = options_.trust_region != "lm";
+  so.dogleg = options_.trust_region == TrustRegionStrategy::kDogleg;
   so.max_iterations = options_.max_iterations;
   so.function_tolerance = options_.function_tolerance;
   so.parameter_tolerance = options_.parameter_tolerance;

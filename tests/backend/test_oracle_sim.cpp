@@ -38,7 +38,9 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
   if (std::getenv("MSVIO_TEST_FEJ")) wo.first_estimate_jacobians = true;
   if (const char* px = std::getenv("MSVIO_TEST_ASSUMED_PX")) wo.pixel_noise_px = std::atof(px);  // diagnosis only
-  if (const char* m = std::getenv("MSVIO_TEST_LANDMARK_MODEL")) wo.landmark_model = m;  // comparison
+  if (const char* m = std::getenv("MSVIO_TEST_LANDMARK_MODEL")) {  // comparison
+    ASSERT_TRUE(parseEnum(std::string(m), wo.landmark_model)) << m;
+  }
   const test::OracleInput in =
       simulateOracleInput("scenarios/euroc_room.yaml", seed, 20.0,
                           std::getenv("MSVIO_TEST_PX") ? std::atof(std::getenv("MSVIO_TEST_PX")) : 1.0,
@@ -56,7 +58,7 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   // Consistency (issue acceptance): average NEES within [0.5, 2] × its dimension, for the
   // published position + yaw (4-DOF) and velocity (3-DOF) covariances. Holds with the
   // anchored-bearing landmarks (default); the thesis' inverse-depth model over-claims 1.5-10×.
-  if (wo.landmark_model == "anchored_bearing" && !std::getenv("MSVIO_TEST_ASSUMED_PX") && !std::getenv("MSVIO_TEST_PX")) {
+  if (wo.landmark_model == LandmarkModel::kAnchoredBearing && !std::getenv("MSVIO_TEST_ASSUMED_PX") && !std::getenv("MSVIO_TEST_PX")) {
     EXPECT_GT(r.nees_pos_yaw, 0.5 * 4);
     EXPECT_LT(r.nees_pos_yaw, 2.0 * 4);
     EXPECT_GT(r.nees_vel, 0.5 * 3);

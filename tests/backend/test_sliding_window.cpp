@@ -226,7 +226,7 @@ std::unique_ptr<SlidingWindow> makeSmallWindow(const std::string& landmark_model
   const auto samples = traj.samples(0.0, 1.2, 200.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   SlidingWindowOptions wo;
   wo.max_features = 60;
-  wo.landmark_model = landmark_model;
+  EXPECT_TRUE(parseEnum(landmark_model, wo.landmark_model));
   auto window = std::make_unique<SlidingWindow>(wo, imu_opts, std::vector<CameraCalibration>{cam});
   std::vector<NavState> states;
   std::vector<std::vector<WindowObservation>> obs;

@@ -61,9 +61,10 @@ SlidingWindowOptions convergedOptions(const std::string& solver, const std::stri
                                       const std::string& landmark_model) {
   SlidingWindowOptions wo;
   wo.max_features = 150;
-  wo.solver = solver;
-  wo.landmark_model = landmark_model;  // 3-D (anchored bearing) or 1-D (inverse depth) landmarks
-  wo.trust_region = trust_region;
+  EXPECT_TRUE(parseEnum(solver, wo.solver));
+  // 3-D (anchored bearing) or 1-D (inverse depth) landmarks
+  EXPECT_TRUE(parseEnum(landmark_model, wo.landmark_model));
+  EXPECT_TRUE(parseEnum(trust_region, wo.trust_region));
   wo.max_iterations = 100;
   wo.function_tolerance = 1e-14;
   wo.parameter_tolerance = 1e-14;
@@ -175,13 +176,13 @@ void checkOracleFlight(const std::string& model, bool whole_flight) {
   for (int s = 0; s < 2; ++s) {
     SlidingWindowOptions wo;
     wo.max_features = 150;
-    wo.solver = s == 0 ? "ceres" : "native";
-    wo.landmark_model = model;
+    wo.solver = s == 0 ? WindowSolverType::kCeres : WindowSolverType::kNative;
+    EXPECT_TRUE(parseEnum(model, wo.landmark_model));
     const test::OracleRun r = test::runOracleWindow(in, wo, 1);
     EXPECT_EQ(r.failed_steps, 0);
     ate[s] = r.ate_rmse_m;
     std::printf("%s, default options, %s: ATE %.4f m, rot %.3f deg, max error %.4f m\n", model.c_str(),
-                wo.solver.c_str(), r.ate_rmse_m, r.rot_rmse_deg, r.max_err_m);
+                enumName(wo.solver), r.ate_rmse_m, r.rot_rmse_deg, r.max_err_m);
   }
   EXPECT_LT(ate[1], 0.05);
   EXPECT_NEAR(ate[1], ate[0], 0.005);
@@ -210,8 +211,8 @@ TEST(WindowSolver, IsDeterministicAcrossHeapLayouts) {
           ballast.emplace_back(new char[16 + rng() % 5000]);  // shift later allocations
       }
       SlidingWindowOptions wo;
-      wo.solver = "native";
-      wo.landmark_model = model;
+      wo.solver = WindowSolverType::kNative;
+      EXPECT_TRUE(parseEnum(model, wo.landmark_model));
       wo.keyframe_parallax_px = 0.0;
       auto w = flight.start(wo, 11);
       std::vector<double> bits;

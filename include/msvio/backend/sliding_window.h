@@ -18,6 +18,7 @@
 ///    either side are merged into one, and its blocks are marginalized out of the prior if there.
 /// The gauge prior is used until the first marginalization, whose prior then carries the gauge.
 
+#include <array>
 #include <deque>
 #include <map>
 #include <memory>
@@ -41,6 +42,35 @@
 
 namespace msvio {
 
+/// Which solver minimizes the window cost (SlidingWindowOptions::solver).
+enum class WindowSolverType {
+  kNative,  ///< WindowSolver (window_solver.h), structured for this problem
+  kCeres,   ///< Ceres' DENSE_SCHUR trust-region solver (the reference)
+};
+constexpr std::array<EnumName<WindowSolverType>, 2> enumNames(WindowSolverType) {
+  return {{{WindowSolverType::kNative, "native"}, {WindowSolverType::kCeres, "ceres"}}};
+}
+
+/// Trust-region strategy of either solver (C.2).
+enum class TrustRegionStrategy {
+  kDogleg,              ///< Powell's dogleg
+  kLevenbergMarquardt,  ///< Levenberg–Marquardt
+};
+constexpr std::array<EnumName<TrustRegionStrategy>, 2> enumNames(TrustRegionStrategy) {
+  return {{{TrustRegionStrategy::kDogleg, "dogleg"}, {TrustRegionStrategy::kLevenbergMarquardt, "lm"}}};
+}
+
+/// Parameterization of a trail's landmark in its anchor keyframe.
+enum class LandmarkModel {
+  /// [x, y, ρ] with the anchor observation as a residual (factors/anchored_reprojection_factor.h).
+  kAnchoredBearing,
+  /// The thesis' single inverse depth along the anchor observation, treated as exact (3.136).
+  kInverseDepth,
+};
+constexpr std::array<EnumName<LandmarkModel>, 2> enumNames(LandmarkModel) {
+  return {{{LandmarkModel::kAnchoredBearing, "anchored_bearing"}, {LandmarkModel::kInverseDepth, "inverse_depth"}}};
+}
+
 struct SlidingWindowOptions {
   int window_size = 10;              ///< keyframes kept after marginalization [-]
   int max_features = 150;            ///< feature trails in one optimization [-]
@@ -55,12 +85,12 @@ struct SlidingWindowOptions {
   /// Triangulation drops observations reprojecting farther [px]; looser than the post-solve
   /// threshold because the poses it uses are not yet optimized (IMU-propagated guesses).
   double triangulation_threshold_px = 10.0;
-  std::string trust_region = "dogleg";  ///< "dogleg" (C.2) or "lm"
+  TrustRegionStrategy trust_region = TrustRegionStrategy::kDogleg;  ///< "dogleg" (C.2) or "lm"
   /// "native": WindowSolver (window_solver.h), a trust-region solver written for this problem's
   /// structure (same factors, same cost; docs/backend.md, "Solver"), ~2.5× faster; "ceres":
   /// Ceres' DENSE_SCHUR trust-region solver (the reference). Both serve both landmark models and
   /// honour trust_region and max_iterations.
-  std::string solver = "native";
+  WindowSolverType solver = WindowSolverType::kNative;
   int max_iterations = 8;            ///< solver iterations per optimization [-]
   /// A solve stops when the cost changes by less than this fraction in one step [-] (Ceres'
   /// function_tolerance; both solvers).
@@ -84,7 +114,7 @@ struct SlidingWindowOptions {
   /// "anchored_bearing": landmark [x, y, ρ] in its anchor camera with the anchor observation as a
   /// residual (consistent; factors/anchored_reprojection_factor.h). "inverse_depth": the thesis'
   /// one inverse depth along the anchor observation, which is then treated as exact (3.136).
-  std::string landmark_model = "anchored_bearing";
+  LandmarkModel landmark_model = LandmarkModel::kAnchoredBearing;
   MarginalizationOptions marginalization;
   GaugePriorOptions gauge;
   BiasPriorOptions bias_prior;
@@ -107,9 +137,8 @@ struct SlidingWindowOptions {
       Constraint::positive());
     v("triangulation_threshold_px", triangulation_threshold_px,
       "[px] reprojection error that excludes an observation from triangulation", Constraint::positive());
-    v("trust_region", trust_region, "trust-region strategy", Constraint::oneOf({"dogleg", "lm"}));
-    v("solver", solver, "native (structure-exploiting, fast) or ceres (reference)",
-      Constraint::oneOf({"native", "ceres"}));
+    v("trust_region", trust_region, "trust-region strategy");
+    v("solver", solver, "native (structure-exploiting, fast) or ceres (reference)");
     v("max_iterations", max_iterations, "[-] solver iterations", Constraint::range(1, 1000));
     v("function_tolerance", function_tolerance, "[-] relative cost change that ends a solve",
       Constraint::positive());
@@ -123,8 +152,7 @@ struct SlidingWindowOptions {
     v("first_estimate_jacobians", first_estimate_jacobians,
       "linearize states held by the marginalization prior at the prior's point (consistency)");
     v("landmark_model", landmark_model,
-      "anchored_bearing (anchor observation is a measurement) or inverse_depth (thesis 3.136, anchor exact)",
-      Constraint::oneOf({"anchored_bearing", "inverse_depth"}));
+      "anchored_bearing (anchor observation is a measurement) or inverse_depth (thesis 3.136, anchor exact)");
     v.section("marginalization", marginalization, "marginalization (3.6)");
     v.section("gauge", gauge, "gauge prior (4.2)");
     v.section("bias_prior", bias_prior, "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");

@@ -13,8 +13,11 @@
 /// (io/config.h), and printing. Cross-field checks go in an optional
 /// `Status validate() const` member, which validateOptions calls after the field checks.
 /// Supported field types: bool, integral types, double, std::string, fixed-size Eigen
-/// matrices/vectors, std::vector<double>, std::vector<std::string>, nested Options structs.
+/// matrices/vectors, std::vector<double>, std::vector<std::string>, nested Options structs, and
+/// enums that declare their names (see EnumName below): such a field reads and writes the name as
+/// a string and is implicitly constrained to its names, e.g. "one of {dogleg, lm}".
 
+#include <array>
 #include <cmath>
 #include <string>
 #include <type_traits>
@@ -48,6 +51,56 @@ struct Constraint {
   /// Human-readable form, e.g. "> 0" or "one of {dogleg, lm}".
   std::string describe() const;
 };
+
+/// One value of an enum Options field and its configuration name. An enum becomes a field type
+/// by declaring, in its namespace, a function found by argument-dependent lookup that lists every
+/// value once:
+///
+///   enum class TrustRegion { kDogleg, kLevenbergMarquardt };
+///   constexpr std::array<EnumName<TrustRegion>, 2> enumNames(TrustRegion) {
+///     return {{{TrustRegion::kDogleg, "dogleg"}, {TrustRegion::kLevenbergMarquardt, "lm"}}};
+///   }
+template <typename E>
+struct EnumName {
+  E value;
+  const char* name;
+};
+
+namespace detail {
+template <typename E, typename = void>
+struct HasEnumNames : std::false_type {};
+template <typename E>
+struct HasEnumNames<E, std::void_t<decltype(enumNames(std::declval<E>()))>> : std::is_enum<E> {};
+}  // namespace detail
+
+/// The configuration name of `value` (nullptr when it is not a listed value).
+template <typename E>
+const char* enumName(E value) {
+  for (const auto& e : enumNames(E{})) {
+    if (e.value == value) return e.name;
+  }
+  return nullptr;
+}
+
+/// The value named `name`; false (and `out` unchanged) when no value has that name.
+template <typename E>
+bool parseEnum(const std::string& name, E& out) {
+  for (const auto& e : enumNames(E{})) {
+    if (name == e.name) {
+      out = e.value;
+      return true;
+    }
+  }
+  return false;
+}
+
+/// "one of {names}" for an enum field: its constraint in messages and dumps.
+template <typename E>
+Constraint enumConstraint() {
+  std::vector<std::string> names;
+  for (const auto& e : enumNames(E{})) names.emplace_back(e.name);
+  return Constraint::oneOf(std::move(names));
+}
 
 namespace detail {
 template <typename T, typename = void>
@@ -84,6 +137,10 @@ class ValidateVisitor {
       why = c.checkNumber(static_cast<double>(value));
     } else if constexpr (std::is_same_v<F, std::string>) {
       why = c.checkString(value);
+    } else if constexpr (detail::HasEnumNames<F>::value) {
+      if (enumName(value) == nullptr) {
+        why = fmt::format("value {} is not {}", static_cast<long long>(value), enumConstraint<F>().describe());
+      }
     } else if constexpr (std::is_same_v<F, std::vector<double>>) {
       for (double x : value) {
         if (why.empty()) why = c.checkNumber(x);

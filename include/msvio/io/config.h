@@ -12,7 +12,8 @@
 /// Value syntax: bool true/false; integers; doubles (also .nan/.inf, rejected by the finiteness
 /// check); strings; fixed-size Eigen matrices as a flat row-major list of rows*cols numbers or
 /// as nested lists [[row 0], [row 1], ...]; std::vector<double> and std::vector<std::string> as
-/// lists; nested Options structs as maps (an empty `section:` keeps the defaults).
+/// lists; nested Options structs as maps (an empty `section:` keeps the defaults); enums with
+/// names (core/params.h, EnumName) as one of their names.
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -127,6 +128,10 @@ class LoadVisitor {
       why = decodeString(n, v);
       if (why.empty()) why = c.checkString(v);
       if (why.empty()) value = std::move(v);
+    } else if constexpr (detail::HasEnumNames<F>::value) {
+      std::string v;
+      why = decodeString(n, v);
+      if (why.empty() && !parseEnum(v, value)) why = enumConstraint<F>().checkString(v);
     } else if constexpr (std::is_same_v<F, std::vector<double>>) {
       std::vector<double> v;
       why = decodeDoubleList(n, v);
@@ -178,7 +183,11 @@ class DumpVisitor {
 
   template <typename F>
   void operator()(const char* name, F& value, const char* doc, const Constraint& c = {}) {
-    comment(doc, c);
+    if constexpr (detail::HasEnumNames<F>::value) {
+      comment(doc, c.kind == Constraint::Kind::kNone ? enumConstraint<F>() : c);
+    } else {
+      comment(doc, c);
+    }
     out_ += pad() + name + ": " + format(value) + "\n";
   }
 
@@ -215,6 +224,9 @@ class DumpVisitor {
       return formatDouble(static_cast<double>(value));
     } else if constexpr (std::is_same_v<F, std::string>) {
       return formatString(value);
+    } else if constexpr (detail::HasEnumNames<F>::value) {
+      const char* n = enumName(value);
+      return formatString(n != nullptr ? n : "");
     } else if constexpr (std::is_same_v<F, std::vector<double>>) {
       return formatDoubleList(value);
     } else if constexpr (std::is_same_v<F, std::vector<std::string>>) {
