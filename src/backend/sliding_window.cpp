@@ -38,7 +38,7 @@ void SlidingWindow::setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const
   trail.lm[0] = xy.x();
   trail.lm[1] = xy.y();
   trail.lm[2] = 1.0 / p_ci.z();
-  trail.has_depth = true;
+  trail.has_landmark = true;
 }
 
 SlidingWindow::~SlidingWindow() = default;
@@ -58,14 +58,14 @@ NavState SlidingWindow::state(size_t k) const {
 
 int SlidingWindow::numTrackedFeatures() const {
   int n = 0;
-  for (const auto& [key, t] : trails_) n += t.has_depth ? 1 : 0;
+  for (const auto& [key, t] : trails_) n += t.has_landmark ? 1 : 0;
   return n;
 }
 
 std::map<int64_t, Eigen::Vector3d> SlidingWindow::landmarks() const {
   std::map<int64_t, Eigen::Vector3d> out;
   for (const auto& [key, t] : trails_) {
-    if (!t.has_depth || t.observers.empty()) continue;
+    if (!t.has_landmark || t.observers.empty()) continue;
     const Keyframe* a = t.observers.front();
     const Pose T_wc = a->T_wb() * cameras_[t.cam_id].T_bc;
     out[key.second] = T_wc * t.anchorPoint();
@@ -144,7 +144,7 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   // gives two rows of x (P_3 X) − P_1 X = 0, y (P_3 X) − P_2 X = 0 (X in the anchor camera).
   // A second pass without the observations that reproject beyond triangulation_threshold_px keeps
   // gross outliers from corrupting the initial depth; an outlying anchor rejects the trail.
-  trail.has_depth = false;
+  trail.has_landmark = false;
   const size_t n = trail.observers.size();
   if (n < 2) return false;
   const TrailKey key(trail.cam_id, trail.id);
@@ -197,7 +197,7 @@ std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
   std::vector<Trail*> candidates;
   for (auto& [key, t] : trails_) {
     if (static_cast<int>(t.observers.size()) < options_.min_feature_keyframes) continue;
-    if (!t.has_depth && !triangulate(t)) continue;
+    if (!t.has_landmark && !triangulate(t)) continue;
     candidates.push_back(&t);
   }
   // Longest trails first (most constraints), ties by camera and id: deterministic.
@@ -224,7 +224,7 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   for (Trail* t : trails) {
     const double d = 1.0 / t->invDepth();
     if (!(t->invDepth() > 0) || d < options_.min_depth_m || d > options_.max_depth_m) {
-      t->has_depth = false;
+      t->has_landmark = false;
       continue;
     }
     const TrailKey key(t->cam_id, t->id);
@@ -312,12 +312,12 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
   const TrailKey key(trail.cam_id, trail.id);
   const bool was_anchor = !trail.observers.empty() && trail.observers.front() == leaving;
   std::optional<Eigen::Vector3d> p_w;
-  if (was_anchor && trail.has_depth)
+  if (was_anchor && trail.has_landmark)
     p_w = leaving->T_wb() * cameras_[trail.cam_id].T_bc * trail.anchorPoint();
   trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving),
                         trail.observers.end());
   if (!was_anchor || trail.observers.empty()) return;
-  trail.has_depth = false;
+  trail.has_landmark = false;
   if (p_w) {
     const Pose T_cw = (trail.observers.front()->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
     const Eigen::Vector3d p_ci = T_cw * *p_w;
@@ -408,10 +408,10 @@ Status SlidingWindow::marginalizeOldest() {
     std::unique_ptr<ceres::LossFunction> loss(makeReprojectionLoss(options_.cauchy_scale));
     for (auto& [key, t] : trails_) {
       // Only trails the last solve optimized and outlier-checked enter the prior: a trail beyond
-      // max_features (or one that lost its depth) has a triangulated, never-optimized landmark and
+      // max_features (or one that lost its landmark) has a triangulated, never-optimized landmark and
       // unchecked observations, which the prior would then hold as exact information. Its anchor
       // observation leaves with k0 and the trail continues, re-anchored (reanchor below).
-      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_depth || !t.in_last_solve) continue;
+      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_landmark || !t.in_last_solve) continue;
       const CameraCalibration& cam = cameras_[t.cam_id];
       const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
       const Eigen::Vector2d& h = k0->obs.at(key);

@@ -50,7 +50,7 @@ struct SlidingWindow::Trail {
   /// observation (3.136); with the anchored-bearing model it is estimated
   /// (factors/anchored_reprojection_factor.h).
   double lm[3] = {0.0, 0.0, 0.0};
-  bool has_depth = false;
+  bool has_landmark = false;
   /// The trail's landmark and observations took part in the last optimization (and survived its
   /// outlier check); only such trails are marginalized into the prior (marginalizeOldest).
   bool in_last_solve = false;
@@ -76,19 +76,19 @@ struct SlidingWindow::Problem {
   // The landmarks are solved in this contiguous copy (3 values per trail, Trail::lm), not in the
   // trails: Ceres orders the blocks of one ordering group by address, so blocks in heap nodes
   // would make the elimination order (and the last bits of the solution) depend on allocation
-  // history. Values 3i..3i+2 belong to depth_trails[i]; depth_blocks[i] is the block Ceres sees
+  // history. Values 3i..3i+2 belong to landmark_trails[i]; landmark_blocks[i] is the block Ceres sees
   // (all 3 values, or only ρ for the inverse-depth model); optimize() writes the solution back.
-  std::vector<double> depth_values;
-  std::vector<Trail*> depth_trails;
-  std::vector<double*> depth_blocks;
+  std::vector<double> landmark_values;
+  std::vector<Trail*> landmark_trails;
+  std::vector<double*> landmark_blocks;
   /// A residual of landmark i, with the window indices of its two poses (anchor residual of the
   /// anchored-bearing model: observer = −1, no pose).
-  struct DepthResidual {
+  struct LandmarkResidual {
     ceres::ResidualBlockId id;
     int anchor;
     int observer;
   };
-  std::vector<std::vector<DepthResidual>> depth_residuals;  // parallel to depth_values (Ceres path)
+  std::vector<std::vector<LandmarkResidual>> landmark_residuals;  // parallel to landmark_values (Ceres path)
   std::vector<ceres::ResidualBlockId> state_residuals;      // IMU, priors, gauge: keyframe states only
   int num_reprojection = 0;
   int num_long_imu_skipped = 0;  // IMU factors left out for spanning more than max_imu_factor_dt_s

@@ -77,17 +77,17 @@ Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails
     }
   }
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
-  p.depth_values.clear();
-  p.depth_values.reserve(3 * trails.size());  // no reallocation below: the block addresses stay valid
+  p.landmark_values.clear();
+  p.landmark_values.reserve(3 * trails.size());  // no reallocation below: the block addresses stay valid
   for (Trail* t : trails) {
     const TrailKey key(t->cam_id, t->id);
     const CameraCalibration& cam = cameras_[t->cam_id];
     const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
     Keyframe* anchor = t->observers.front();
     const Eigen::Vector2d& h = anchor->obs.at(key);
-    double* lm = p.depth_values.data() + p.depth_values.size();
-    p.depth_values.insert(p.depth_values.end(), t->lm, t->lm + 3);
-    p.depth_trails.push_back(t);
+    double* lm = p.landmark_values.data() + p.landmark_values.size();
+    p.landmark_values.insert(p.landmark_values.end(), t->lm, t->lm + 3);
+    p.landmark_trails.push_back(t);
     const int anchor_index = windowIndex(anchor);
     // Inverse-depth model (3.136): only ρ is a parameter; anchored bearing: all of λ, with the
     // anchor observation as a residual of its own.
@@ -106,12 +106,12 @@ Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails
       }
     } else {
       p.problem->AddParameterBlock(block, anchored_bearing_ ? 3 : 1);
-      p.depth_blocks.push_back(block);
-      p.depth_residuals.emplace_back();
+      p.landmark_blocks.push_back(block);
+      p.landmark_residuals.emplace_back();
       if (anchored_bearing_) {
         const ceres::ResidualBlockId id = p.problem->AddResidualBlock(
             new AnchorObservationFactor(h, sqrt_info), p.reprojection_loss.get(), block);
-        p.depth_residuals.back().push_back({id, anchor_index, -1});
+        p.landmark_residuals.back().push_back({id, anchor_index, -1});
       }
     }
     for (size_t j = 1; j < t->observers.size(); ++j) {
@@ -134,7 +134,7 @@ Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails
       } else {
         const ceres::ResidualBlockId id = p.problem->AddResidualBlock(
             cost.release(), p.reprojection_loss.get(), anchor->pose, t->observers[j]->pose, block);
-        p.depth_residuals.back().push_back({id, anchor_index, observer_index});
+        p.landmark_residuals.back().push_back({id, anchor_index, observer_index});
       }
       ++p.num_reprojection;
     }
@@ -196,7 +196,7 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
   // Schur elimination order: the inverse depths (group 0, contiguous, so in trail order), then
   // each keyframe block in its own group in window order — never address order (deterministic).
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (double* d : p.depth_blocks) ordering->AddElementToGroup(d, 0);
+  for (double* d : p.landmark_blocks) ordering->AddElementToGroup(d, 0);
   int group = 1;
   for (auto& kf : keyframes_) {
     ordering->AddElementToGroup(kf->pose, group++);
@@ -206,8 +206,8 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
   ceres::Solver::Summary summary;
   ceres::Solve(so, p.problem.get(), &summary);
   if (!summary.IsSolutionUsable()) return Status::Error("SlidingWindow: solver failed: " + summary.message);
-  for (size_t i = 0; i < p.depth_trails.size(); ++i) {
-    std::copy(p.depth_values.begin() + 3 * i, p.depth_values.begin() + 3 * i + 3, p.depth_trails[i]->lm);
+  for (size_t i = 0; i < p.landmark_trails.size(); ++i) {
+    std::copy(p.landmark_values.begin() + 3 * i, p.landmark_values.begin() + 3 * i + 3, p.landmark_trails[i]->lm);
   }
 
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
@@ -249,12 +249,12 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
     std::copy_n(solver.pose(static_cast<int>(k)), 7, keyframes_[k]->pose);
     std::copy_n(solver.speedBias(static_cast<int>(k)), 9, keyframes_[k]->sb);
   }
-  for (size_t i = 0; i < p.depth_trails.size(); ++i) {
+  for (size_t i = 0; i < p.landmark_trails.size(); ++i) {
     const double* l = solver.landmark(static_cast<int>(i));
     if (anchored_bearing_) {
-      std::copy_n(l, 3, p.depth_trails[i]->lm);
+      std::copy_n(l, 3, p.landmark_trails[i]->lm);
     } else {
-      p.depth_trails[i]->lm[2] = l[0];
+      p.landmark_trails[i]->lm[2] = l[0];
     }
   }
   out.iterations = summary->iterations;
@@ -278,7 +278,7 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
 Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
   if (!p.problem) return Status::Error("SlidingWindow::hessian: no Ceres problem");
   ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = p.depth_blocks;
+  eo.parameter_blocks = p.landmark_blocks;
   for (const auto& kf : keyframes_) {
     eo.parameter_blocks.push_back(kf->pose);
     eo.parameter_blocks.push_back(kf->sb);
@@ -372,8 +372,8 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
   std::vector<PoseLandmarkBlock> u(num_kf);  // H_pose,landmark of the current landmark
   std::vector<int> touched;
   const double eps = options_.marginalization.eigenvalue_threshold;
-  for (size_t i = 0; i < p.depth_residuals.size(); ++i) {
-    const int ld = problem.ParameterBlockTangentSize(p.depth_blocks[i]);
+  for (size_t i = 0; i < p.landmark_residuals.size(); ++i) {
+    const int ld = problem.ParameterBlockTangentSize(p.landmark_blocks[i]);
     Jl.resize(2, ld);
     SmallMatrix H_ll = SmallMatrix::Zero(ld, ld);
     touched.clear();
@@ -383,7 +383,7 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
         u[k].setZero(6, ld);
       }
     };
-    for (const auto& r : p.depth_residuals[i]) {
+    for (const auto& r : p.landmark_residuals[i]) {
       if (r.observer < 0) {  // anchor residual: landmark only
         double* jl[1] = {Jl.data()};
         if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jl)) {
@@ -424,8 +424,8 @@ Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {
   if (!H.ok()) return H.status();
   WindowInformation out;
   out.H = std::move(*H);
-  out.num_depths = 0;
-  for (const double* block : p.depth_blocks) out.num_depths += p.problem->ParameterBlockTangentSize(block);
+  out.num_landmark_params = 0;
+  for (const double* block : p.landmark_blocks) out.num_landmark_params += p.problem->ParameterBlockTangentSize(block);
   return out;
 }
 

@@ -281,7 +281,7 @@ TEST(SlidingWindow, GaugeFreedomIsFourDofAndThePriorRemovesIt) {
       Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n, 4);
       for (size_t k = 0; k < window.size(); ++k) {
         const NavState x = window.state(k);
-        const int o = info->num_depths + 15 * static_cast<int>(k);
+        const int o = info->num_landmark_params + 15 * static_cast<int>(k);
         G.block<3, 3>(o, 0).setIdentity();                              // δp = t
         G.block<3, 1>(o, 3) = Eigen::Vector3d::UnitZ().cross(x.p);       // δp = e_z × p δψ
         G.block<3, 1>(o + 3, 3) = x.q.conjugate() * Eigen::Vector3d::UnitZ();  // δθ = R^T e_z δψ
@@ -309,9 +309,9 @@ TEST(SlidingWindow, LatestCovarianceEqualsBlockOfFullInverse) {
     ASSERT_TRUE(info.ok()) << info.status().message();
     const int n = static_cast<int>(info->H.cols());
     const bool one_d = std::string(model) == "inverse_depth";
-    EXPECT_EQ(info->num_depths % (one_d ? 1 : 3), 0);
+    EXPECT_EQ(info->num_landmark_params % (one_d ? 1 : 3), 0);
     // Inverse depths are mutually uncoupled (a diagonal block); 3-D landmarks are not: dense.
-    auto full = blockCovariance(info->H, n - 15, 15, one_d ? info->num_depths : 0);
+    auto full = blockCovariance(info->H, n - 15, 15, one_d ? info->num_landmark_params : 0);
     ASSERT_TRUE(full.ok()) << full.status().message();
     const double rel = (*fast - *full).norm() / full->norm();
     std::printf("%s: latest covariance |fast - full| / |full| = %.2e, sigma_p %.2e m\n", model, rel,

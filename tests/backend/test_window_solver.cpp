@@ -447,7 +447,8 @@ TEST(WindowSolver, RejectsResidualsOfTheWrongShape) {
   EXPECT_FALSE(solver.addLandmarkOnlyResidual(&anchored, nullptr, 0).ok());    // has pose blocks
   solver.reset(2, 1);
   EXPECT_EQ(solver.numLandmarks(), 0);
-  EXPECT_EQ(solver.addDepth(0.5), 0);
+  const double rho = 0.5;
+  EXPECT_EQ(solver.addLandmark(&rho), 0);
   EXPECT_TRUE(solver.addLandmarkResidual(&thesis, nullptr, 0, 1, 0).ok());
   EXPECT_FALSE(solver.addLandmarkOnlyResidual(&anchor, nullptr, 0).ok());  // 3-D block on a 1-D landmark
 }

@@ -189,11 +189,12 @@ struct WindowSolveSummary {
 };
 
 /// Information matrix H = JᵀJ of the window cost at the current estimate, in tangent
-/// coordinates ordered [landmarks (num_depths: 1 or 3 per trail), then per keyframe oldest first:
+/// coordinates ordered [landmarks (num_landmark_params: 1 or 3 per trail), then per keyframe oldest
+/// first:
 /// δp (3), δθ (3), δv (3), δb_a (3), δb_ω (3)].
 struct WindowInformation {
   Eigen::MatrixXd H;
-  int num_depths = 0;
+  int num_landmark_params = 0;
 };
 
 class WindowSolver;
@@ -237,7 +238,7 @@ class SlidingWindow {
   /// The window's information matrix at the current estimate, with or without the gauge
   /// prior (used to show the 4-DOF gauge freedom of 4.2, Figs. 4.1-4.2).
   Result<WindowInformation> information(bool with_gauge_prior);
-  /// Number of trails with an inverse-depth estimate.
+  /// Number of trails with a landmark estimate.
   int numTrackedFeatures() const;
   /// Whether feature `feature_id` of camera `cam_id` has a trail in the window (an observation of
   /// it in the next keyframe extends that trail; otherwise the observation anchors a new one).
@@ -254,7 +255,7 @@ class SlidingWindow {
   struct Problem;
 
   bool triangulate(Trail& trail) const;
-  /// Sets the trail's landmark from its point p_ci in the anchor camera (has_depth = true).
+  /// Sets the trail's landmark from its point p_ci in the anchor camera (has_landmark = true).
   void setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const;
   void reanchor(Trail& trail, const Keyframe* leaving);
   double parallaxPx(const Keyframe& a, const Keyframe& b) const;

@@ -93,9 +93,6 @@ class WindowSolver {
   int addLandmark(const double* value);
   /// Landmark i's current value (landmarkDim() values); the solution after solve().
   const double* landmark(int i) const { return landmarks_.data() + static_cast<ptrdiff_t>(dim_) * i; }
-  /// 1-D landmarks: addLandmark(&value) and landmark(i)[0].
-  int addDepth(double value) { return addLandmark(&value); }
-  double depth(int i) const { return landmark(i)[0]; }
   int numLandmarks() const { return static_cast<int>(landmarks_.size()) / dim_; }
   int landmarkDim() const { return dim_; }
   int numKeyframes() const { return num_kf_; }
