@@ -24,6 +24,7 @@ SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptio
     : options_(options),
       imu_options_(imu_options),
       cameras_(std::move(cameras)),
+      selector_(std::make_unique<LongestTrailsFirst>()),
       anchored_bearing_(options.landmark_model == LandmarkModel::kAnchoredBearing) {}
 
 bool SlidingWindow::hasTrail(int cam_id, int64_t feature_id) const {
@@ -193,23 +194,68 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   return true;
 }
 
-std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
-  std::vector<Trail*> candidates;
+std::vector<size_t> LongestTrailsFirst::select(const SlidingWindow& /*window*/,
+                                               const std::vector<TrailCandidate>& candidates, int max_features) {
+  std::vector<size_t> order(candidates.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  // Longest trails first (most constraints), ties in candidate order (camera, id): deterministic.
+  std::stable_sort(order.begin(), order.end(), [&candidates](size_t a, size_t b) {
+    return candidates[a].observers.size() > candidates[b].observers.size();
+  });
+  if (static_cast<int>(order.size()) > max_features) order.resize(static_cast<size_t>(max_features));
+  return order;
+}
+
+void SlidingWindow::setTrailSelector(std::unique_ptr<TrailSelector> selector) {
+  selector_ = selector ? std::move(selector) : std::make_unique<LongestTrailsFirst>();
+}
+
+Result<std::vector<SlidingWindow::Trail*>> SlidingWindow::selectTrails() {
+  std::vector<Trail*> pool;
   for (auto& [key, t] : trails_) {
     if (static_cast<int>(t.observers.size()) < options_.min_feature_keyframes) continue;
     if (!t.has_landmark && !triangulate(t)) continue;
-    candidates.push_back(&t);
+    pool.push_back(&t);
   }
-  // Longest trails first (most constraints), ties by camera and id: deterministic.
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const Trail* a, const Trail* b) { return a->observers.size() > b->observers.size(); });
-  if (static_cast<int>(candidates.size()) > options_.max_features) candidates.resize(options_.max_features);
-  return candidates;
+  // The candidates' public description (candidates_ keeps its buffers between optimizations).
+  candidates_.resize(pool.size());
+  for (size_t i = 0; i < pool.size(); ++i) {
+    const Trail& t = *pool[i];
+    TrailCandidate& c = candidates_[i];
+    c.cam_id = t.cam_id;
+    c.feature_id = t.id;
+    c.observers.clear();
+    for (const Keyframe* kf : t.observers) {
+      int k = 0;
+      while (keyframes_[static_cast<size_t>(k)].get() != kf) ++k;
+      c.observers.push_back(k);
+    }
+    c.p_w = t.observers.front()->T_wb() * cameras_[t.cam_id].T_bc * t.anchorPoint();
+  }
+  const std::vector<size_t> chosen = selector_->select(*this, candidates_, options_.max_features);
+  if (static_cast<int>(chosen.size()) > options_.max_features) {
+    return Status::Errorf("SlidingWindow: the trail selector chose {} trails (max_features = {})", chosen.size(),
+                          options_.max_features);
+  }
+  std::vector<char> taken(pool.size(), 0);
+  std::vector<Trail*> out;
+  out.reserve(chosen.size());
+  for (const size_t i : chosen) {
+    if (i >= pool.size() || taken[i]) {
+      return Status::Errorf("SlidingWindow: the trail selector chose candidate {} of {} (out of range or twice)", i,
+                            pool.size());
+    }
+    taken[i] = 1;
+    out.push_back(pool[i]);
+  }
+  return out;
 }
 
 Result<WindowSolveSummary> SlidingWindow::optimize() {
   if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
-  const std::vector<Trail*> trails = selectTrails();
+  auto selected = selectTrails();
+  if (!selected.ok()) return selected.status();
+  const std::vector<Trail*>& trails = *selected;
   for (auto& [key, t] : trails_) t.in_last_solve = false;
   WindowSolveSummary out;
   has_latest_cov_ = false;

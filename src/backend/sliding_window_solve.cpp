@@ -418,8 +418,10 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
 }
 
 Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {
+  auto trails = selectTrails();
+  if (!trails.ok()) return trails.status();
   Problem p(true);
-  if (Status s = buildProblem(p, selectTrails(), with_gauge_prior, nullptr); !s.ok()) return s;
+  if (Status s = buildProblem(p, *trails, with_gauge_prior, nullptr); !s.ok()) return s;
   auto H = hessian(p);
   if (!H.ok()) return H.status();
   WindowInformation out;

@@ -31,6 +31,7 @@
 #include "msvio/backend/factors/bias_prior.h"
 #include "msvio/backend/factors/gauge_prior.h"
 #include "msvio/backend/marginalization.h"
+#include "msvio/backend/trail_selector.h"
 #include "msvio/core/params.h"
 #include "msvio/core/pose.h"
 #include "msvio/core/status.h"
@@ -246,6 +247,9 @@ class SlidingWindow {
   /// World-frame landmark positions of the trails in the last optimization (for diagnostics).
   std::map<int64_t, Eigen::Vector3d> landmarks() const;
   const SlidingWindowOptions& options() const { return options_; }
+  /// Installs the policy that picks the trails of each optimization (trail_selector.h); null
+  /// restores the default, LongestTrailsFirst.
+  void setTrailSelector(std::unique_ptr<TrailSelector> selector);
   /// True while the gauge prior is in use (before the first marginalization).
   bool usesGaugePrior() const { return priors_.empty(); }
 
@@ -261,7 +265,8 @@ class SlidingWindow {
   double parallaxPx(const Keyframe& a, const Keyframe& b) const;
   Status marginalizeOldest();
   Status dropSecondNewest();
-  std::vector<Trail*> selectTrails();
+  /// The trails of the next optimization: the candidates, then the selector's choice.
+  Result<std::vector<Trail*>> selectTrails();
   /// Builds the window's problem into p's Ceres problem, or into `native` when given.
   Status buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior, WindowSolver* native);
   Status solveCeres(const std::vector<Trail*>& trails, WindowSolveSummary& out);
@@ -283,6 +288,8 @@ class SlidingWindow {
   std::optional<Pose> gauge_pose_;
   Eigen::Vector3d bias_prior_acc_ = Eigen::Vector3d::Zero();   ///< centre of the bias prior
   Eigen::Vector3d bias_prior_gyro_ = Eigen::Vector3d::Zero();
+  std::unique_ptr<TrailSelector> selector_;
+  std::vector<TrailCandidate> candidates_;  ///< selectTrails' candidate list (buffers reused)
   std::unique_ptr<WindowSolver> native_;  ///< kept between optimizations (buffers reused)
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
