@@ -238,7 +238,7 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
   Problem p(false);
   if (Status s = buildProblem(p, trails, true, &solver); !s.ok()) return s;
   WindowSolverOptions so;
-  so.dogleg = options_.trust_region == TrustRegionStrategy::kDogleg;
+  so.trust_region = options_.trust_region;
   so.max_iterations = options_.max_iterations;
   so.function_tolerance = options_.function_tolerance;
   so.parameter_tolerance = options_.parameter_tolerance;

@@ -1,14 +1,21 @@
 #pragma once
 // Test helpers: tangent-space Jacobians of a ceres::CostFunction, analytic (J_ambient ·
-// PlusJacobian, exactly what Ceres uses) and by central differences through the manifold Plus.
+// PlusJacobian, exactly what Ceres uses) and by central differences through the manifold Plus,
+// and the one check every factor test uses, EXPECT_FACTOR_JACOBIANS (below).
 
+#include <algorithm>
+#include <random>
 #include <vector>
 
 #include <Eigen/Core>
 #include <ceres/cost_function.h>
+#include <gtest/gtest.h>
 
+#include "imu/analytic_trajectory.h"
 #include "msvio/backend/manifold.h"
 #include "msvio/backend/marginalization.h"
+#include "msvio/core/pose.h"
+#include "msvio/core/so3.h"
 
 namespace msvio::test {
 
@@ -109,5 +116,65 @@ inline double maxRelativeDifference(const std::vector<Eigen::MatrixXd>& A, const
 }
 
 inline std::vector<double> toVec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+/// Tolerances of factorJacobiansMatch.
+struct JacobianTolerances {
+  double numeric = 1e-6;   ///< max relative difference to central differences
+  double oracle = 1e-10;   ///< max relative difference to the oracle's (autodiff twin's) Jacobians
+  double residual = 1e-9;  ///< |r − r_oracle| / max(1, |r|)
+  double step = 1e-6;      ///< central-difference step in the tangent space
+};
+
+/// The largest differences factorJacobiansMatch found (for reporting).
+struct JacobianErrors {
+  double numeric = 0.0;
+  double oracle = 0.0;
+};
+
+/// Checks the analytic tangent Jacobians of `f` at `x` against central differences and, when
+/// `oracle` is given (an autodiff twin of the same residual), its residual and Jacobians.
+/// Use through EXPECT_FACTOR_JACOBIANS; `errors` (optional) receives the differences found.
+inline ::testing::AssertionResult factorJacobiansMatch(const ceres::CostFunction& f,
+                                                       const ceres::CostFunction* oracle,
+                                                       const std::vector<std::vector<double>>& x,
+                                                       const std::vector<BlockManifold>& kinds,
+                                                       const JacobianTolerances& tol = {},
+                                                       JacobianErrors* errors = nullptr) {
+  Eigen::VectorXd r;
+  std::vector<Eigen::MatrixXd> J;
+  if (!analyticTangentJacobians(f, x, kinds, &r, &J)) return ::testing::AssertionFailure() << "Evaluate failed";
+  const double e_nd = maxRelativeDifference(numericTangentJacobians(f, x, kinds, tol.step), J);
+  if (errors != nullptr) errors->numeric = e_nd;
+  if (!(e_nd < tol.numeric)) {
+    return ::testing::AssertionFailure() << "Jacobian vs central differences: " << e_nd << " >= " << tol.numeric;
+  }
+  if (oracle == nullptr) return ::testing::AssertionSuccess();
+  Eigen::VectorXd r_o;
+  std::vector<Eigen::MatrixXd> J_o;
+  if (!analyticTangentJacobians(*oracle, x, kinds, &r_o, &J_o)) {
+    return ::testing::AssertionFailure() << "oracle Evaluate failed";
+  }
+  const double e_r = (r - r_o).norm() / std::max(1.0, r.norm());
+  if (!(e_r < tol.residual)) {
+    return ::testing::AssertionFailure() << "residual vs oracle: " << e_r << " >= " << tol.residual;
+  }
+  const double e_o = maxRelativeDifference(J_o, J);
+  if (errors != nullptr) errors->oracle = e_o;
+  if (!(e_o < tol.oracle)) {
+    return ::testing::AssertionFailure() << "Jacobian vs oracle: " << e_o << " >= " << tol.oracle;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+/// EXPECT_FACTOR_JACOBIANS(factor, oracle_or_nullptr, x, kinds[, tolerances[, errors]]).
+#define EXPECT_FACTOR_JACOBIANS(...) EXPECT_TRUE(::msvio::test::factorJacobiansMatch(__VA_ARGS__))
+
+// Random states for the factor tests (randVec: imu/analytic_trajectory.h).
+inline Pose randomPose(std::mt19937& rng, double pscale, double rscale) {
+  return Pose(expQuat(randVec(rng, rscale)), randVec(rng, pscale));
+}
+inline std::vector<double> poseVec(const Pose& T) {
+  return {T.p.x(), T.p.y(), T.p.z(), T.q.x(), T.q.y(), T.q.z(), T.q.w()};
+}
 
 }  // namespace msvio::test

@@ -108,25 +108,13 @@ TEST(ImuFactor, JacobiansMatchAutodiffAndCentralDifferences) {
     const Eigen::Vector3d g(0, 0, -9.81);
     auto f = ImuFactor::create(c.pre, g);
     ASSERT_TRUE(f.ok()) << f.status().message();
-    Eigen::VectorXd r;
-    std::vector<Eigen::MatrixXd> J;
-    ASSERT_TRUE(test::analyticTangentJacobians(**f, c.x, kKinds, &r, &J));
-
     auto* twin = new ImuResidualTwin{c.pre.delta(), c.pre.biasJacobian(), c.pre.linearizationAccBias(),
                                      c.pre.linearizationGyroBias(), g, c.pre.deltaT(), (*f)->sqrtInformation()};
     ceres::AutoDiffCostFunction<ImuResidualTwin, 15, 7, 9, 7, 9> ad(twin);
-    Eigen::VectorXd r_ad;
-    std::vector<Eigen::MatrixXd> J_ad;
-    ASSERT_TRUE(test::analyticTangentJacobians(ad, c.x, kKinds, &r_ad, &J_ad));
-    EXPECT_LT((r - r_ad).norm(), 1e-9 * std::max(1.0, r.norm()));
-    const double e_ad = test::maxRelativeDifference(J_ad, J);
-    EXPECT_LT(e_ad, 1e-9) << "trial " << trial;
-    worst_ad = std::max(worst_ad, e_ad);
-
-    const auto J_nd = test::numericTangentJacobians(**f, c.x, kKinds, 1e-6);
-    const double e_nd = test::maxRelativeDifference(J_nd, J);
-    EXPECT_LT(e_nd, 1e-5) << "trial " << trial;
-    worst_nd = std::max(worst_nd, e_nd);
+    test::JacobianErrors e;
+    EXPECT_FACTOR_JACOBIANS(**f, &ad, c.x, kKinds, {1e-5, 1e-9, 1e-9, 1e-6}, &e) << "trial " << trial;
+    worst_ad = std::max(worst_ad, e.oracle);
+    worst_nd = std::max(worst_nd, e.numeric);
   }
   RecordProperty("worst_autodiff", toSci(worst_ad));
   RecordProperty("worst_numeric", toSci(worst_nd));

@@ -157,11 +157,7 @@ TEST(MarginalizationFactor, JacobianMatchesCentralDifferences) {
     MarginalizationFactor f(prior);
     const std::vector<BlockManifold> kinds = {BlockManifold::kPose, BlockManifold::kQuaternion,
                                               BlockManifold::kEuclidean};
-    Eigen::VectorXd r;
-    std::vector<Eigen::MatrixXd> J;
-    ASSERT_TRUE(test::analyticTangentJacobians(f, x, kinds, &r, &J));
-    const auto J_nd = test::numericTangentJacobians(f, x, kinds, 1e-6);
-    EXPECT_LT(test::maxRelativeDifference(J_nd, J), 1e-7) << "trial " << trial;
+    EXPECT_FACTOR_JACOBIANS(f, nullptr, x, kinds, {1e-7, 0.0, 0.0, 1e-6}) << "trial " << trial;
     // At x0 the residual is r0 and the Jacobian is J itself (D = I).
     Eigen::VectorXd r_at0;
     std::vector<Eigen::MatrixXd> J0;

@@ -358,7 +358,7 @@ void checkHandMadeProblem(bool anchored) {
               .ok());
     }
     WindowSolverOptions wso;
-    wso.dogleg = dogleg;
+    wso.trust_region = dogleg ? TrustRegionStrategy::kDogleg : TrustRegionStrategy::kLevenbergMarquardt;
     wso.max_iterations = 100;
     wso.function_tolerance = wso.parameter_tolerance = 1e-15;
     auto sn = native.solve(wso);

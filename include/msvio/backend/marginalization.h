@@ -23,22 +23,11 @@
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
 
+#include "msvio/backend/marginalization_options.h"
 #include "msvio/core/params.h"
 #include "msvio/core/status.h"
 
 namespace msvio {
-
-/// Parameters of marginalization.
-struct MarginalizationOptions {
-  /// ε of (3.207)-(3.208): eigenvalues of Ã (and of H_mm) at or below it are treated as zero.
-  double eigenvalue_threshold = 1e-8;
-
-  template <class V>
-  void visitFields(V& v) {
-    v("eigenvalue_threshold", eigenvalue_threshold, "[-] eigenvalues <= this are dropped (thesis 3.207)",
-      Constraint::positive());
-  }
-};
 
 /// How a parameter block is perturbed (manifold.h).
 enum class BlockManifold { kEuclidean, kQuaternion, kPose };

@@ -31,6 +31,7 @@
 #include "msvio/backend/factors/bias_prior.h"
 #include "msvio/backend/factors/gauge_prior.h"
 #include "msvio/backend/marginalization.h"
+#include "msvio/backend/sliding_window_options.h"
 #include "msvio/backend/trail_selector.h"
 #include "msvio/core/params.h"
 #include "msvio/core/pose.h"
@@ -42,127 +43,6 @@
 #include "msvio/sensors/calibration.h"
 
 namespace msvio {
-
-/// Which solver minimizes the window cost (SlidingWindowOptions::solver).
-enum class WindowSolverType {
-  kNative,  ///< WindowSolver (window_solver.h), structured for this problem
-  kCeres,   ///< Ceres' DENSE_SCHUR trust-region solver (the reference)
-};
-constexpr std::array<EnumName<WindowSolverType>, 2> enumNames(WindowSolverType) {
-  return {{{WindowSolverType::kNative, "native"}, {WindowSolverType::kCeres, "ceres"}}};
-}
-
-/// Trust-region strategy of either solver (C.2).
-enum class TrustRegionStrategy {
-  kDogleg,              ///< Powell's dogleg
-  kLevenbergMarquardt,  ///< Levenberg–Marquardt
-};
-constexpr std::array<EnumName<TrustRegionStrategy>, 2> enumNames(TrustRegionStrategy) {
-  return {{{TrustRegionStrategy::kDogleg, "dogleg"}, {TrustRegionStrategy::kLevenbergMarquardt, "lm"}}};
-}
-
-/// Parameterization of a trail's landmark in its anchor keyframe.
-enum class LandmarkModel {
-  /// [x, y, ρ] with the anchor observation as a residual (factors/anchored_reprojection_factor.h).
-  kAnchoredBearing,
-  /// The thesis' single inverse depth along the anchor observation, treated as exact (3.136).
-  kInverseDepth,
-};
-constexpr std::array<EnumName<LandmarkModel>, 2> enumNames(LandmarkModel) {
-  return {{{LandmarkModel::kAnchoredBearing, "anchored_bearing"}, {LandmarkModel::kInverseDepth, "inverse_depth"}}};
-}
-
-struct SlidingWindowOptions {
-  int window_size = 10;              ///< keyframes kept after marginalization [-]
-  int max_features = 150;            ///< feature trails in one optimization [-]
-  int min_feature_keyframes = 2;     ///< keyframes that must observe a trail before it enters (3.5.2) [-]
-  double pixel_noise_px = 1.0;       ///< isotropic observation noise σ [px] (3.4.3)
-  double cauchy_scale = 1.0;         ///< Cauchy loss scale on the whitened residual (3.171) [-]
-  double min_depth_m = 0.1;          ///< triangulated depths outside are not used [m]
-  double max_depth_m = 200.0;        ///< [m]
-  double max_imu_factor_dt_s = 10.0; ///< IMU factors spanning longer are left out (3.5.3) [s]
-  double keyframe_parallax_px = 10.0;///< two-way marginalization threshold (3.6.3) [px]
-  double outlier_threshold_px = 3.0; ///< observations reprojecting farther are removed after a solve [px]
-  /// Triangulation drops observations reprojecting farther [px]; looser than the post-solve
-  /// threshold because the poses it uses are not yet optimized (IMU-propagated guesses).
-  double triangulation_threshold_px = 10.0;
-  TrustRegionStrategy trust_region = TrustRegionStrategy::kDogleg;  ///< "dogleg" (C.2) or "lm"
-  /// "native": WindowSolver (window_solver.h), a trust-region solver written for this problem's
-  /// structure (same factors, same cost; docs/backend.md, "Solver"), ~2.5× faster; "ceres":
-  /// Ceres' DENSE_SCHUR trust-region solver (the reference). Both serve both landmark models and
-  /// honour trust_region and max_iterations.
-  WindowSolverType solver = WindowSolverType::kNative;
-  int max_iterations = 8;            ///< solver iterations per optimization [-]
-  /// A solve stops when the cost changes by less than this fraction in one step [-] (Ceres'
-  /// function_tolerance; both solvers).
-  double function_tolerance = 1e-6;
-  /// ... or when a step is shorter than this times |x| (all parameters, ambient) [-] (Ceres'
-  /// parameter_tolerance; both solvers).
-  double parameter_tolerance = 1e-8;
-  /// Solver time limit [s]; 0 = none. A limit makes results depend on machine load, so offline
-  /// (deterministic) runs keep 0.
-  double max_solver_time_s = 0.0;
-  bool use_marginalization = true;   ///< false: the oldest keyframe's information is discarded
-  /// A trail anchored in the marginalized keyframe has all its residuals in the prior (3.6.4).
-  /// false: its observations leave the window with it, and later observations of the feature start
-  /// a new trail (consistent). true: re-anchor it in the next keyframe and keep using the same
-  /// observations, as VINS-Mono does — they are then counted twice and the covariance is
-  /// overconfident (docs/backend.md, "Consistency").
-  bool reuse_marginalized_observations = false;
-  /// Jacobians with respect to states held by the marginalization prior are evaluated at the
-  /// prior's linearization point (factors/first_estimate.h).
-  bool first_estimate_jacobians = false;
-  /// "anchored_bearing": landmark [x, y, ρ] in its anchor camera with the anchor observation as a
-  /// residual (consistent; factors/anchored_reprojection_factor.h). "inverse_depth": the thesis'
-  /// one inverse depth along the anchor observation, which is then treated as exact (3.136).
-  LandmarkModel landmark_model = LandmarkModel::kAnchoredBearing;
-  MarginalizationOptions marginalization;
-  GaugePriorOptions gauge;
-  BiasPriorOptions bias_prior;
-
-  template <class V>
-  void visitFields(V& v) {
-    v("window_size", window_size, "[-] keyframes in the window", Constraint::range(3, 100));
-    v("max_features", max_features, "[-] feature trails per optimization", Constraint::range(1, 10000));
-    v("min_feature_keyframes", min_feature_keyframes, "[-] observing keyframes before a trail is used",
-      Constraint::range(2, 100));
-    v("pixel_noise_px", pixel_noise_px, "[px] observation noise standard deviation", Constraint::positive());
-    v("cauchy_scale", cauchy_scale, "[-] Cauchy loss scale on whitened residuals", Constraint::positive());
-    v("min_depth_m", min_depth_m, "[m] smallest usable feature depth", Constraint::positive());
-    v("max_depth_m", max_depth_m, "[m] largest usable feature depth", Constraint::positive());
-    v("max_imu_factor_dt_s", max_imu_factor_dt_s, "[s] IMU factors spanning longer are dropped",
-      Constraint::positive());
-    v("keyframe_parallax_px", keyframe_parallax_px, "[px] parallax to marginalize the oldest keyframe",
-      Constraint::nonNegative());
-    v("outlier_threshold_px", outlier_threshold_px, "[px] reprojection error that removes an observation",
-      Constraint::positive());
-    v("triangulation_threshold_px", triangulation_threshold_px,
-      "[px] reprojection error that excludes an observation from triangulation", Constraint::positive());
-    v("trust_region", trust_region, "trust-region strategy");
-    v("solver", solver, "native (structure-exploiting, fast) or ceres (reference)");
-    v("max_iterations", max_iterations, "[-] solver iterations", Constraint::range(1, 1000));
-    v("function_tolerance", function_tolerance, "[-] relative cost change that ends a solve",
-      Constraint::positive());
-    v("parameter_tolerance", parameter_tolerance, "[-] relative step length that ends a solve",
-      Constraint::positive());
-    v("max_solver_time_s", max_solver_time_s, "[s] solver time limit, 0 = none (deterministic)",
-      Constraint::nonNegative());
-    v("use_marginalization", use_marginalization, "marginalize instead of discarding old keyframes");
-    v("reuse_marginalized_observations", reuse_marginalized_observations,
-      "re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)");
-    v("first_estimate_jacobians", first_estimate_jacobians,
-      "linearize states held by the marginalization prior at the prior's point (consistency)");
-    v("landmark_model", landmark_model,
-      "anchored_bearing (anchor observation is a measurement) or inverse_depth (thesis 3.136, anchor exact)");
-    v.section("marginalization", marginalization, "marginalization (3.6)");
-    v.section("gauge", gauge, "gauge prior (4.2)");
-    v.section("bias_prior", bias_prior, "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");
-  }
-  Status validate() const {
-    if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");
-    return Status::Ok();
-  }
-};
 
 /// One normalized-plane observation handed to the window.
 struct WindowObservation {

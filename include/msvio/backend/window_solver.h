@@ -36,26 +36,11 @@
 #include <vector>
 
 #include "msvio/backend/manifold.h"
+#include "msvio/backend/window_solver_options.h"
 #include "msvio/backend/marginalization.h"
 #include "msvio/core/status.h"
 
 namespace msvio {
-
-/// Parameters of WindowSolver (defaults = Ceres' Solver::Options defaults).
-struct WindowSolverOptions {
-  bool dogleg = true;                   ///< dogleg (true) or Levenberg–Marquardt
-  int max_iterations = 8;               ///< step attempts (accepted or not), as Ceres counts them [-]
-  double function_tolerance = 1e-6;     ///< stop when |Δcost| <= this · cost [-]
-  double gradient_tolerance = 1e-10;    ///< stop when max |gradient| <= this [-]
-  double parameter_tolerance = 1e-8;    ///< stop when |δ| <= this · (|x| + this) [-]
-  double initial_radius = 1e4;          ///< initial trust-region radius [-]
-  double max_radius = 1e16;             ///< [-]
-  double min_relative_decrease = 1e-3;  ///< steps with a smaller actual/model ratio are rejected [-]
-  double min_diagonal = 1e-6;           ///< clamp of the scaled diagonal in the damping [-]
-  double max_diagonal = 1e32;           ///< [-]
-  /// Wall-clock limit [s], 0 = none (a limit makes results depend on machine load).
-  double max_time_s = 0.0;
-};
 
 /// Outcome of one solve.
 struct WindowSolverSummary {
@@ -173,6 +158,30 @@ class WindowSolver {
     std::vector<Eigen::Matrix3d> prior_D;  // J_r⁻¹ of each pose block of each prior
     double cost = 0.0;
   };
+
+  /// Trust-region state of one solve (window_solver_trust_region.cpp).
+  struct TrustRegionState {
+    double radius = 0.0;
+    double decrease_factor = 2.0;  // LM
+    double mu = 0.0;               // dogleg: regularization of the Gauss–Newton solve
+    bool reuse = false;            // dogleg: the Gauss–Newton and Cauchy points are still valid
+    double alpha = 0.0;            // dogleg: Cauchy step length along −g_z
+    double gz_norm = 0.0;          // dogleg: |g_z|
+  };
+  enum class StepOutcome { kInvalid, kAccepted, kRejected };
+  /// Dogleg step (C.2) into dp_, dl_; false if the Gauss–Newton point cannot be computed.
+  /// step_norm_z: the step length in the scaled space.
+  bool doglegStep(const WindowSolverOptions& options, TrustRegionState& tr, double& step_norm_z);
+  /// Levenberg–Marquardt step into dp_, dl_; false if the damped system cannot be solved.
+  bool levenbergMarquardtStep(const WindowSolverOptions& options, const TrustRegionState& tr);
+  /// Ceres' radius (and dogleg μ) update after an invalid, accepted or rejected step.
+  void updateTrustRegion(const WindowSolverOptions& options, TrustRegionState& tr, StepOutcome outcome,
+                         double quality, double step_norm_z);
+  /// diag_p_, diag_l_: the clamped Jacobi-scaled diagonal of the damping, unscaled.
+  void dampingDiagonal(const WindowSolverOptions& options);
+  double landmarkDiagonal(int j) const;  ///< entry j of the landmark part of diag(JᵀJ)
+  double gradientMaxNorm() const;
+  double stateNorm() const;  ///< |x| over every parameter (ambient)
 
   bool evaluate(const double* x, const double* l, bool jacobians, Evaluation& e);
   void linearize();

@@ -16,24 +16,9 @@
 #include <Eigen/Core>
 #include <ceres/sized_cost_function.h>
 
-#include "msvio/core/params.h"
+#include "msvio/backend/factors/bias_prior_options.h"
 
 namespace msvio {
-
-/// Parameters of the first-window bias prior.
-struct BiasPriorOptions {
-  double sigma_acc_bias = 0.2;    ///< σ_ba [m/s^2]; 0 disables the prior
-  double sigma_gyro_bias = 0.05;  ///< σ_bω [rad/s]; 0 disables the prior
-
-  template <class V>
-  void visitFields(V& v) {
-    v("sigma_acc_bias", sigma_acc_bias, "[m/s^2] prior std of the first accelerometer bias (0 = none)",
-      Constraint::nonNegative());
-    v("sigma_gyro_bias", sigma_gyro_bias, "[rad/s] prior std of the first gyroscope bias (0 = none)",
-      Constraint::nonNegative());
-  }
-  bool enabled() const { return sigma_acc_bias > 0.0 && sigma_gyro_bias > 0.0; }
-};
 
 class BiasPriorFactor : public ceres::SizedCostFunction<6, 9> {
  public:

@@ -13,23 +13,10 @@
 #include <Eigen/Core>
 #include <ceres/sized_cost_function.h>
 
-#include "msvio/core/params.h"
+#include "msvio/backend/factors/gauge_prior_options.h"
 #include "msvio/core/pose.h"
 
 namespace msvio {
-
-/// Parameters of the gauge prior.
-struct GaugePriorOptions {
-  double sigma_position = 0.01;  ///< σ_x0 = σ_y0 = σ_z0 [m] (4.5)
-  double sigma_yaw = 1e-4;       ///< σ_ψ0 [rad] (4.6)
-
-  template <class V>
-  void visitFields(V& v) {
-    v("sigma_position", sigma_position, "[m] gauge prior standard deviation of the first position",
-      Constraint::positive());
-    v("sigma_yaw", sigma_yaw, "[rad] gauge prior standard deviation of the first yaw", Constraint::positive());
-  }
-};
 
 class GaugePriorFactor : public ceres::SizedCostFunction<4, 7> {
  public:
