@@ -24,7 +24,8 @@ SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptio
     : options_(options),
       imu_options_(imu_options),
       cameras_(std::move(cameras)),
-      anchored_bearing_(options.landmark_model == "anchored_bearing") {}
+      selector_(std::make_unique<LongestTrailsFirst>()),
+      anchored_bearing_(options.landmark_model == LandmarkModel::kAnchoredBearing) {}
 
 bool SlidingWindow::hasTrail(int cam_id, int64_t feature_id) const {
   return trails_.count(TrailKey(cam_id, feature_id)) > 0;
@@ -38,7 +39,7 @@ void SlidingWindow::setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const
   trail.lm[0] = xy.x();
   trail.lm[1] = xy.y();
   trail.lm[2] = 1.0 / p_ci.z();
-  trail.has_depth = true;
+  trail.has_landmark = true;
 }
 
 SlidingWindow::~SlidingWindow() = default;
@@ -58,14 +59,14 @@ NavState SlidingWindow::state(size_t k) const {
 
 int SlidingWindow::numTrackedFeatures() const {
   int n = 0;
-  for (const auto& [key, t] : trails_) n += t.has_depth ? 1 : 0;
+  for (const auto& [key, t] : trails_) n += t.has_landmark ? 1 : 0;
   return n;
 }
 
 std::map<int64_t, Eigen::Vector3d> SlidingWindow::landmarks() const {
   std::map<int64_t, Eigen::Vector3d> out;
   for (const auto& [key, t] : trails_) {
-    if (!t.has_depth || t.observers.empty()) continue;
+    if (!t.has_landmark || t.observers.empty()) continue;
     const Keyframe* a = t.observers.front();
     const Pose T_wc = a->T_wb() * cameras_[t.cam_id].T_bc;
     out[key.second] = T_wc * t.anchorPoint();
@@ -133,6 +134,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     t.cam_id = o.cam_id;
     t.id = o.feature_id;
     t.observers.push_back(kf.get());
+    t.in_last_solve = false;  // the new observation has not been through a solve
   }
   keyframes_.push_back(std::move(kf));
   return Status::Ok();
@@ -143,7 +145,7 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   // gives two rows of x (P_3 X) − P_1 X = 0, y (P_3 X) − P_2 X = 0 (X in the anchor camera).
   // A second pass without the observations that reproject beyond triangulation_threshold_px keeps
   // gross outliers from corrupting the initial depth; an outlying anchor rejects the trail.
-  trail.has_depth = false;
+  trail.has_landmark = false;
   const size_t n = trail.observers.size();
   if (n < 2) return false;
   const TrailKey key(trail.cam_id, trail.id);
@@ -192,26 +194,72 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   return true;
 }
 
-std::vector<SlidingWindow::Trail*> SlidingWindow::selectTrails() {
-  std::vector<Trail*> candidates;
+std::vector<size_t> LongestTrailsFirst::select(const SlidingWindow& /*window*/,
+                                               const std::vector<TrailCandidate>& candidates, int max_features) {
+  std::vector<size_t> order(candidates.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  // Longest trails first (most constraints), ties in candidate order (camera, id): deterministic.
+  std::stable_sort(order.begin(), order.end(), [&candidates](size_t a, size_t b) {
+    return candidates[a].observers.size() > candidates[b].observers.size();
+  });
+  if (static_cast<int>(order.size()) > max_features) order.resize(static_cast<size_t>(max_features));
+  return order;
+}
+
+void SlidingWindow::setTrailSelector(std::unique_ptr<TrailSelector> selector) {
+  selector_ = selector ? std::move(selector) : std::make_unique<LongestTrailsFirst>();
+}
+
+Result<std::vector<SlidingWindow::Trail*>> SlidingWindow::selectTrails() {
+  std::vector<Trail*> pool;
   for (auto& [key, t] : trails_) {
     if (static_cast<int>(t.observers.size()) < options_.min_feature_keyframes) continue;
-    if (!t.has_depth && !triangulate(t)) continue;
-    candidates.push_back(&t);
+    if (!t.has_landmark && !triangulate(t)) continue;
+    pool.push_back(&t);
   }
-  // Longest trails first (most constraints), ties by camera and id: deterministic.
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const Trail* a, const Trail* b) { return a->observers.size() > b->observers.size(); });
-  if (static_cast<int>(candidates.size()) > options_.max_features) candidates.resize(options_.max_features);
-  return candidates;
+  // The candidates' public description (candidates_ keeps its buffers between optimizations).
+  candidates_.resize(pool.size());
+  for (size_t i = 0; i < pool.size(); ++i) {
+    const Trail& t = *pool[i];
+    TrailCandidate& c = candidates_[i];
+    c.cam_id = t.cam_id;
+    c.feature_id = t.id;
+    c.observers.clear();
+    for (const Keyframe* kf : t.observers) {
+      int k = 0;
+      while (keyframes_[static_cast<size_t>(k)].get() != kf) ++k;
+      c.observers.push_back(k);
+    }
+    c.p_w = t.observers.front()->T_wb() * cameras_[t.cam_id].T_bc * t.anchorPoint();
+  }
+  const std::vector<size_t> chosen = selector_->select(*this, candidates_, options_.max_features);
+  if (static_cast<int>(chosen.size()) > options_.max_features) {
+    return Status::Errorf("SlidingWindow: the trail selector chose {} trails (max_features = {})", chosen.size(),
+                          options_.max_features);
+  }
+  std::vector<char> taken(pool.size(), 0);
+  std::vector<Trail*> out;
+  out.reserve(chosen.size());
+  for (const size_t i : chosen) {
+    if (i >= pool.size() || taken[i]) {
+      return Status::Errorf("SlidingWindow: the trail selector chose candidate {} of {} (out of range or twice)", i,
+                            pool.size());
+    }
+    taken[i] = 1;
+    out.push_back(pool[i]);
+  }
+  return out;
 }
 
 Result<WindowSolveSummary> SlidingWindow::optimize() {
   if (keyframes_.size() < 2) return Status::Error("SlidingWindow::optimize: fewer than 2 keyframes");
-  const std::vector<Trail*> trails = selectTrails();
+  auto selected = selectTrails();
+  if (!selected.ok()) return selected.status();
+  const std::vector<Trail*>& trails = *selected;
+  for (auto& [key, t] : trails_) t.in_last_solve = false;
   WindowSolveSummary out;
   has_latest_cov_ = false;
-  const Status solved = options_.solver == "ceres" ? solveCeres(trails, out) : solveNative(trails, out);
+  const Status solved = options_.solver == WindowSolverType::kCeres ? solveCeres(trails, out) : solveNative(trails, out);
   if (!solved.ok()) return solved;
   // Reprojection RMS [px] without the robust loss; trails whose depth left the valid range lose
   // it; observations far off their trail are removed (the Cauchy loss bounds their influence on
@@ -222,7 +270,7 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   for (Trail* t : trails) {
     const double d = 1.0 / t->invDepth();
     if (!(t->invDepth() > 0) || d < options_.min_depth_m || d > options_.max_depth_m) {
-      t->has_depth = false;
+      t->has_landmark = false;
       continue;
     }
     const TrailKey key(t->cam_id, t->id);
@@ -237,6 +285,7 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
       rejected_trails.push_back(key);  // the anchor observation disagrees with the trail's landmark
       continue;
     }
+    t->in_last_solve = true;  // kept (possibly without its outlying observations below)
     std::vector<Keyframe*> bad;
     for (size_t j = 1; j < t->observers.size(); ++j) {
       // [x, y] equals the anchor observation in the inverse-depth model: one factor serves both.
@@ -280,12 +329,26 @@ Result<Eigen::MatrixXd> SlidingWindow::latestCovariance() const {
 }
 
 double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
+  // Mean translation-induced parallax between a and b [px]: each observation in a is rotated into
+  // b's camera with the estimated relative rotation R_{c_b c_a} = R_bcᵀ R_wbᵀ(b) R_wb(a) R_bc
+  // before it is compared with its observation in b, so that a rotation in place (a yaw in hover)
+  // does not count as parallax (3.6.3: "poses separated by a sufficient translation").
+  const Eigen::Matrix3d R_ba = b.T_wb().R().transpose() * a.T_wb().R();  // R_{b_b b_a}
   double sum = 0.0;
   int n = 0;
+  int last_cam = -1;
+  Eigen::Matrix3d R_cc;
   for (const auto& [key, xa] : a.obs) {
     auto it = b.obs.find(key);
     if (it == b.obs.end()) continue;
-    sum += (xa - it->second).norm() * cameras_[key.first].fx;
+    const CameraCalibration& cam = cameras_[key.first];
+    if (key.first != last_cam) {
+      R_cc = cam.T_bc.R().transpose() * R_ba * cam.T_bc.R();
+      last_cam = key.first;
+    }
+    const Eigen::Vector3d f = R_cc * Eigen::Vector3d(xa.x(), xa.y(), 1.0);
+    if (!(f.z() > 0.0)) continue;  // behind b's camera after the rotation: no usable comparison
+    sum += (f.head<2>() / f.z() - it->second).norm() * cam.fx;
     ++n;
   }
   return n > 0 ? sum / n : 0.0;
@@ -295,12 +358,12 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
   const TrailKey key(trail.cam_id, trail.id);
   const bool was_anchor = !trail.observers.empty() && trail.observers.front() == leaving;
   std::optional<Eigen::Vector3d> p_w;
-  if (was_anchor && trail.has_depth)
+  if (was_anchor && trail.has_landmark)
     p_w = leaving->T_wb() * cameras_[trail.cam_id].T_bc * trail.anchorPoint();
   trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving),
                         trail.observers.end());
   if (!was_anchor || trail.observers.empty()) return;
-  trail.has_depth = false;
+  trail.has_landmark = false;
   if (p_w) {
     const Pose T_cw = (trail.observers.front()->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
     const Eigen::Vector3d p_ci = T_cw * *p_w;
@@ -311,7 +374,33 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
 Result<bool> SlidingWindow::marginalize() {
   if (static_cast<int>(keyframes_.size()) <= options_.window_size) return false;
   const size_t n = keyframes_.size();
-  const bool oldest = parallaxPx(*keyframes_[n - 2], *keyframes_[n - 1]) >= options_.keyframe_parallax_px;
+  const Keyframe& second = *keyframes_[n - 2];
+  const Keyframe& newest = *keyframes_[n - 1];
+  bool oldest = parallaxPx(second, newest) >= options_.keyframe_parallax_px;
+  if (!oldest) {
+    // Without translation, dropping the second newest is only safe while the newest keyframe stays
+    // tied to the older ones visually: in a fast turn most of its features were first seen in the
+    // second newest, and dropping that keyframe would leave the newest state almost unconstrained
+    // by vision (measured on the room flight: a 0.17 m transient during a turn). Keep it, and
+    // marginalize the oldest, when fewer than kMinTiedFraction of the newest keyframe's trails are
+    // also observed by a keyframe older than the second newest.
+    constexpr double kMinTiedFraction = 0.5;
+    int tied = 0;
+    for (const auto& [key, xn] : newest.obs) {
+      const auto it = trails_.find(key);
+      if (it != trails_.end() && it->second.observers.size() >= 2 && it->second.observers.front() != &second) ++tied;
+    }
+    oldest = tied < kMinTiedFraction * static_cast<double>(newest.obs.size());
+  }
+  if (!oldest && second.imu_from_prev && newest.imu_from_prev) {
+    // Dropping the second newest merges the preintegrations on either side of it. In a long hover
+    // that merged span would grow until the newest IMU factor exceeds max_imu_factor_dt_s and is
+    // left out of the problem (3.169 with the thesis' long-interval rule), leaving the newest state
+    // without inertial constraints. Keep the second newest instead (marginalize the oldest), which
+    // caps every IMU factor's span at max_imu_factor_dt_s.
+    const double merged_s = second.imu_from_prev->deltaT() + newest.imu_from_prev->deltaT();
+    oldest = merged_s > options_.max_imu_factor_dt_s;
+  }
   const Status s = oldest ? marginalizeOldest() : dropSecondNewest();
   if (!s.ok()) return s;
   return oldest;
@@ -364,7 +453,11 @@ Status SlidingWindow::marginalizeOldest() {
     }
     std::unique_ptr<ceres::LossFunction> loss(makeReprojectionLoss(options_.cauchy_scale));
     for (auto& [key, t] : trails_) {
-      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_depth) continue;
+      // Only trails the last solve optimized and outlier-checked enter the prior: a trail beyond
+      // max_features (or one that lost its landmark) has a triangulated, never-optimized landmark and
+      // unchecked observations, which the prior would then hold as exact information. Its anchor
+      // observation leaves with k0 and the trail continues, re-anchored (reanchor below).
+      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_landmark || !t.in_last_solve) continue;
       const CameraCalibration& cam = cameras_[t.cam_id];
       const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
       const Eigen::Vector2d& h = k0->obs.at(key);
