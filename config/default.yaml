@@ -125,13 +125,13 @@ estimator:
     min_tracked: 20
   # IMU noise and preintegration (3.2)
   imu:
-    # [m/s^2/sqrt(Hz)] accelerometer white noise density (> 0)
+    # [m/s^2/sqrt(Hz)] accelerometer white noise density; set in a config file it overrides the dataset's imu0/sensor.yaml (> 0)
     acc_noise_density: 0.002
-    # [rad/s/sqrt(Hz)] gyroscope white noise density (> 0)
+    # [rad/s/sqrt(Hz)] gyroscope white noise density; set in a config file it overrides imu0/sensor.yaml (> 0)
     gyro_noise_density: 0.00016968
-    # [m/s^3/sqrt(Hz)] accelerometer bias random walk (> 0)
+    # [m/s^3/sqrt(Hz)] accelerometer bias random walk; set in a config file it overrides imu0/sensor.yaml (> 0)
     acc_random_walk: 0.003
-    # [rad/s^2/sqrt(Hz)] gyroscope bias random walk (> 0)
+    # [rad/s^2/sqrt(Hz)] gyroscope bias random walk; set in a config file it overrides imu0/sensor.yaml (> 0)
     gyro_random_walk: 1.9393e-05
     # [m/s^2] magnitude of gravity (in [9, 10.5])
     gravity_magnitude: 9.81

@@ -9,13 +9,9 @@ dataset:
   use_range: false
 estimator:
   master_camera: 0
-  # The simulator's IMU noise (ImuSimOptions defaults, include/msvio/sim/imu_sim.h); change
-  # these together with a scenario's imu: section.
+  # The IMU noise comes from the dataset's imu0/sensor.yaml, which the simulator writes from the
+  # scenario's imu: section; a noise key set here would override it (docs/architecture.md).
   imu:
-    acc_noise_density: 0.002
-    gyro_noise_density: 0.00016968
-    acc_random_walk: 0.003
-    gyro_random_walk: 1.9393e-05
     # The simulator's gravity is exactly (0, 0, -9.81) m/s^2 (sim/trajectory.h).
     gravity_magnitude: 9.81
   # Rendered images have no rig parts in view and no rolling shutter; failure detection as in

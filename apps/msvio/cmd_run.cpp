@@ -147,6 +147,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
       {"segments", segments},
       {"events", run->events},
       {"reader_warnings", reader->warnings().size()},
+      {"imu_noise", run->imu_noise},
   };
   std::ofstream(out_dir + "/summary.json") << summary.dump(2) << '\n';
   if (!quiet) {
@@ -155,6 +156,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     std::printf("  %.1f s of data in %.1f s (%.1fx real time); median per keyframe: front-end %.2f ms, "
                 "optimize %.2f ms, marginalize %.2f ms\n",
                 duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, median(fe), median(opt), median(marg));
+    std::printf("  IMU noise: %s\n", run->imu_noise.c_str());
     for (const auto& e : run->events) std::printf("  event %s\n", e.c_str());
     std::printf("  wrote %s, %s, %s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", kf_path.c_str(),
                 imu_path.c_str(), cov_path.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());

@@ -13,6 +13,8 @@
 
 #include <fmt/format.h>
 
+#include "msvio/io/rig_io.h"
+
 namespace msvio {
 
 namespace {
@@ -132,9 +134,10 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   if (options.realtime && !(realtime_speed > 0.0)) {
     return Status::Errorf("runEstimatorOnDataset: realtime_speed {} must be positive", realtime_speed);
   }
-  auto est = Estimator::create(options, reader.cameras());
+  auto est = Estimator::create(options, rigFromDataset(reader));
   if (!est.ok()) return est.status();
   DatasetRunResult out;
+  out.imu_noise = (*est)->imuOptions().describeNoise((*est)->rig().imu_source);
   // Outputs not given to a sink are kept for the caller (~1.1 MB per minute of a 20 Hz / 200 Hz
   // recording): sized once from the dataset, so a long run grows its memory linearly as they
   // fill, without the copies and left-behind buffers of repeated vector growth.

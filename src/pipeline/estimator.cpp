@@ -48,12 +48,21 @@ const char* toString(EstimatorStatus s) {
   return "unknown";
 }
 
-Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& options,
-                                                     const std::vector<CameraCalibration>& cameras) {
+Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& options_in, const Rig& rig) {
+  if (Status s = rig.validate(); !s.ok()) return s;
+  // IMU noise precedence (docs/architecture.md): the rig's calibration, then configured overrides.
+  EstimatorOptions options = options_in;
+  options.imu = options_in.imu.withNoiseFrom(rig.imu);
   if (Status s = validateOptions(options); !s.ok()) return s;
-  if (options.master_camera >= static_cast<int>(cameras.size())) {
+  if (options.master_camera >= static_cast<int>(rig.cameras.size())) {
     return Status::Errorf("estimator: master camera {} but the rig has {} cameras", options.master_camera,
-                          cameras.size());
+                          rig.cameras.size());
+  }
+  // The estimator's body frame is the IMU (exact for an IMU anywhere on the rig, no angular
+  // acceleration needed): every camera is re-expressed in it once, here.
+  std::vector<CameraCalibration> cameras = rig.cameras;
+  if (!rig.imuIsBody()) {
+    for (size_t k = 0; k < cameras.size(); ++k) cameras[k].T_bc = rig.T_ic(static_cast<int>(k));
   }
   auto cam = Camera::create(cameras[options.master_camera]);
   if (!cam.ok()) return cam.status();
@@ -61,14 +70,16 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
   if (!tracker.ok()) return tracker.status();
   auto selector = KeyframeSelector::create(options.keyframes, cam->calibration().fx);
   if (!selector.ok()) return selector.status();
-  return std::unique_ptr<Estimator>(
-      new Estimator(options, cameras, std::move(*cam), std::move(*tracker), std::move(*selector)));
+  return std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(*cam),
+                                                   std::move(*tracker), std::move(*selector)));
 }
 
-Estimator::Estimator(const EstimatorOptions& options, std::vector<CameraCalibration> cameras, Camera master,
-                     FeatureTracker tracker, KeyframeSelector selector)
+Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
+                     Camera master, FeatureTracker tracker, KeyframeSelector selector)
     : options_(options),
+      rig_(std::move(rig)),
       cameras_(std::move(cameras)),
+      to_body_(rig_.imu.T_bi, options.imu.L_w, rig_.imuIsBody()),
       master_(std::move(master)),
       tracker_(std::move(tracker)),
       selector_(std::move(selector)),
@@ -325,7 +336,10 @@ void Estimator::backendImu(const ImuSample& s) {
     submit(std::move(job));
   }
   if (propagated && on_imu_ && status_ == EstimatorStatus::kTracking && propagator_.hasState()) {
-    OdometryOutput out = toOutput(propagator_.latest());
+    const NavState& x = propagator_.latest();
+    Eigen::Vector3d w = Eigen::Vector3d::Zero();  // the lever-arm velocity's ω_i, body ≠ IMU only
+    if (!to_body_.identity()) w = correctGyro(options_.imu.L_w, s.gyro, x.b_w);
+    OdometryOutput out = toOutput(chained(x), w);
     out.t_ns = s.t_ns;
     on_imu_(out);
   }
@@ -389,8 +403,12 @@ void Estimator::updateVisualHealth(Timestamp t_ns, int tracked, bool dark, doubl
   }
 }
 
-Status Estimator::addImage(const ImageFrame& frame) {
-  if (frame.cam_id != options_.master_camera) return Status::Ok();  // secondary cameras: later (Ch. 5)
+Status Estimator::addImage(const ImageFrame& frame_cam) {
+  if (frame_cam.cam_id != options_.master_camera) return Status::Ok();  // secondary cameras: later (Ch. 5)
+  // The one place a camera stamp enters: from here on (rotation prediction, preintegration
+  // intervals, initialization, outputs) every stage sees the IMU clock, t_imu = t_cam + t_d.
+  ImageFrame frame = frame_cam;
+  frame.t_ns = rig_.imuTime(frame.cam_id, frame_cam.t_ns);
   FrameResult r;
   Status st = frontendImage(frame, r);
   if (!r.accepted) return st;  // rejected before the back-end needs to know about it
@@ -497,75 +515,6 @@ void Estimator::finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing
   timing.total_ms = msSince(t0);  // real-time mode: includes the wait for the back-end
   timings_.push_back(timing);
   trimImuBuffer();
-}
-
-OdometryOutput Estimator::toOutput(const NavState& x) const {
-  OdometryOutput out;
-  out.t_ns = x.t_ns;
-  out.state = x;
-  if (chained_) {
-    out.state.q = (T_chain_.q * x.q).normalized();
-    out.state.p = T_chain_ * x.p;
-    out.state.v = T_chain_.q * x.v;
-  }
-  out.status = status_;
-  out.segment = static_cast<int>(segments_.size()) - 1;
-  return out;
-}
-
-void Estimator::chainNewSegment(const NavState& est) {
-  // Thesis 4.4.2: align position and yaw of the new segment's frame with the odometry that came
-  // before it; roll and pitch are observable and stay the new segment's own.
-  T_chain_ = Pose();
-  chained_ = false;
-  if (!options_.chain_segments || segments_.size() < 2) {
-    coast_.reset();
-    return;
-  }
-  Pose anchor, current;
-  std::string how;
-  if (coast_ && coast_->hasState() && propagator_.hasState() && coast_->latest().t_ns == propagator_.latest().t_ns) {
-    anchor = coast_chain_ * Pose(coast_->latest().q, coast_->latest().p);
-    current = Pose(propagator_.latest().q, propagator_.latest().p);
-    how = fmt::format("the IMU dead-reckoned pose ({:.2f} s since the last keyframe)",
-                      toSec(coast_->latest().t_ns - segments_[segments_.size() - 2].t_end_ns));
-  } else if (last_output_) {
-    anchor = *last_output_;
-    current = Pose(est.q, est.p);
-    how = "the last published pose (no dead reckoning across the gap)";
-  } else {
-    coast_.reset();
-    return;
-  }
-  coast_.reset();
-  const Eigen::Matrix3d R_a = rotZ(yawOf(anchor.q.toRotationMatrix()));
-  const Eigen::Matrix3d R_c = rotZ(yawOf(current.q.toRotationMatrix()));
-  const Eigen::Matrix3d R = R_a * R_c.transpose();
-  T_chain_ = Pose(Eigen::Quaterniond(R), anchor.p - R * current.p);
-  chained_ = true;
-  emit(est.t_ns, fmt::format("segment {} continues the previous frame: aligned to {} (yaw {:.1f} deg)",
-                             segments_.size() - 1, how, yawOf(R) * 180.0 / M_PI));
-}
-
-void Estimator::publish(const NavState& est) {
-  Eigen::MatrixXd cov;
-  if (auto c = window_->latestCovariance(); c.ok()) cov = std::move(*c);
-  std::lock_guard<std::recursive_mutex> lk(mu_);
-  OdometryOutput out = toOutput(est);
-  if (chained_ && cov.rows() >= 9) {
-    // [δp, δθ, δv, ...]: the world-frame blocks δp and δv rotate with the frame; δθ is body-frame.
-    Eigen::MatrixXd J = Eigen::MatrixXd::Identity(cov.rows(), cov.cols());
-    const Eigen::Matrix3d R = T_chain_.q.toRotationMatrix();
-    J.block<3, 3>(0, 0) = R;
-    J.block<3, 3>(6, 6) = R;
-    cov = J * cov * J.transpose();
-  }
-  out.covariance = std::move(cov);
-  latest_b_w_ = est.b_w;
-  last_output_ = Pose(out.state.q, out.state.p);
-  segments_.back().t_end_ns = est.t_ns;
-  ++segments_.back().keyframes;
-  if (on_keyframe_) on_keyframe_(out);
 }
 
 void Estimator::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timing) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "msvio/io/euroc_reader.h"
+#include "msvio/io/rig_io.h"
 #include "msvio/pipeline/estimator.h"
 
 namespace msvio {
@@ -17,7 +18,7 @@ TEST(Estimator, StaticEurocWaitsForMotion) {
   auto reader = openEuroc("../shared/data/euroc_v101_static/mav0", dopt);
   ASSERT_TRUE(reader.ok()) << reader.status().message();
   EstimatorOptions opt;
-  auto est = Estimator::create(opt, reader->cameras());
+  auto est = Estimator::create(opt, rigFromDataset(*reader));
   ASSERT_TRUE(est.ok()) << est.status().message();
   int keyframe_outputs = 0;
   std::vector<std::string> events;
@@ -165,7 +166,7 @@ namespace {
 // problem, and the estimator keeps working on the good data that follows.
 TEST(Estimator, BadInputIsRejectedWithAMessage) {
   CameraCalibration cam;  // EuRoC cam0 intrinsics by default
-  auto est = Estimator::create(EstimatorOptions{}, {cam});
+  auto est = Estimator::create(EstimatorOptions{}, Rig::fromCameras({cam}));
   ASSERT_TRUE(est.ok()) << est.status().message();
   cv::Mat image(cam.height, cam.width, CV_8UC1);
   cv::randu(image, 0, 255);

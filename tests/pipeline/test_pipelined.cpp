@@ -20,6 +20,7 @@
 
 #include "msvio/io/config.h"
 #include "msvio/io/euroc_reader.h"
+#include "msvio/io/rig_io.h"
 #include "msvio/io/tum_rgbd_reader.h"
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
@@ -72,7 +73,7 @@ struct Record {
 Record feedDirectly(const std::string& dir, bool pipelined) {
   auto reader = openEuroc(dir + "/mav0");
   EXPECT_TRUE(reader.ok()) << reader.status().message();
-  auto est = Estimator::create(simRig(pipelined).estimator, reader->cameras());
+  auto est = Estimator::create(simRig(pipelined).estimator, rigFromDataset(*reader));
   EXPECT_TRUE(est.ok()) << est.status().message();
   Record r;
   (*est)->setKeyframeCallback([&](const OdometryOutput& o) {

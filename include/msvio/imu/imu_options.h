@@ -8,6 +8,9 @@
 ///   ω_b = L_ω (ω̂_b − b_ω − n_ω)                   (3.12)
 /// Identity intrinsics model an ideal IMU.
 
+#include <string>
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "msvio/core/params.h"
@@ -16,12 +19,26 @@
 
 namespace msvio {
 
+/// Which of ImuOptions' four noise values a configuration file set explicitly. The estimator
+/// takes the IMU noise from the rig (the dataset's imu0/sensor.yaml, else the defaults) except
+/// for the values marked here, which the user's configuration overrides (docs/architecture.md).
+struct ImuNoiseOverrides {
+  bool acc_noise_density = false;
+  bool gyro_noise_density = false;
+  bool acc_random_walk = false;
+  bool gyro_random_walk = false;
+  bool any() const { return acc_noise_density || gyro_noise_density || acc_random_walk || gyro_random_walk; }
+};
+
 /// Parameters of the imu/ module.
 struct ImuOptions {
-  double acc_noise_density = 2.0000e-3;    ///< σ_na [m/s^2/sqrt(Hz)] (3.13)
-  double gyro_noise_density = 1.6968e-04;  ///< σ_nω [rad/s/sqrt(Hz)] (3.14)
-  double acc_random_walk = 3.0000e-3;      ///< σ_ba [m/s^3/sqrt(Hz)] (3.15)
-  double gyro_random_walk = 1.9393e-05;    ///< σ_bω [rad/s^2/sqrt(Hz)] (3.16)
+  double acc_noise_density = DefaultImuNoise::kAccNoiseDensity;    ///< σ_na [m/s^2/sqrt(Hz)] (3.13)
+  double gyro_noise_density = DefaultImuNoise::kGyroNoiseDensity;  ///< σ_nω [rad/s/sqrt(Hz)] (3.14)
+  double acc_random_walk = DefaultImuNoise::kAccRandomWalk;        ///< σ_ba [m/s^3/sqrt(Hz)] (3.15)
+  double gyro_random_walk = DefaultImuNoise::kGyroRandomWalk;      ///< σ_bω [rad/s^2/sqrt(Hz)] (3.16)
+  /// Not a key: which noise values were set by a configuration file (keysLoaded()) or by the
+  /// caller, and so win over the rig's (see ImuNoiseOverrides).
+  ImuNoiseOverrides noise_overrides;
   double gravity_magnitude = 9.81;         ///< |g_w| [m/s^2]; g_w = (0, 0, −|g|)
   /// Re-propagate the preintegration from the stored samples when the accelerometer bias
   /// estimate moves farther than this from the linearization point [m/s^2] (3.2.2).
@@ -37,13 +54,19 @@ struct ImuOptions {
 
   template <class V>
   void visitFields(V& v) {
-    v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] accelerometer white noise density",
+    // The four noise keys: the rig's values (imu0/sensor.yaml) are used unless a config file sets them.
+    v("acc_noise_density", acc_noise_density,
+      "[m/s^2/sqrt(Hz)] accelerometer white noise density; set in a config file it overrides the dataset's "
+      "imu0/sensor.yaml",
       Constraint::positive());
-    v("gyro_noise_density", gyro_noise_density, "[rad/s/sqrt(Hz)] gyroscope white noise density",
+    v("gyro_noise_density", gyro_noise_density,
+      "[rad/s/sqrt(Hz)] gyroscope white noise density; set in a config file it overrides imu0/sensor.yaml",
       Constraint::positive());
-    v("acc_random_walk", acc_random_walk, "[m/s^3/sqrt(Hz)] accelerometer bias random walk",
+    v("acc_random_walk", acc_random_walk,
+      "[m/s^3/sqrt(Hz)] accelerometer bias random walk; set in a config file it overrides imu0/sensor.yaml",
       Constraint::positive());
-    v("gyro_random_walk", gyro_random_walk, "[rad/s^2/sqrt(Hz)] gyroscope bias random walk",
+    v("gyro_random_walk", gyro_random_walk,
+      "[rad/s^2/sqrt(Hz)] gyroscope bias random walk; set in a config file it overrides imu0/sensor.yaml",
       Constraint::positive());
     v("gravity_magnitude", gravity_magnitude, "[m/s^2] magnitude of gravity", Constraint::range(9.0, 10.5));
     v("repropagate_acc_bias_threshold", repropagate_acc_bias_threshold,
@@ -62,13 +85,21 @@ struct ImuOptions {
   /// Gravity in the world frame (z up) [m/s^2].
   Eigen::Vector3d gravity() const { return Eigen::Vector3d(0.0, 0.0, -gravity_magnitude); }
 
-  /// Copies the noise densities of an ImuCalibration (sensor.yaml).
-  void setNoiseFrom(const ImuCalibration& calib) {
-    acc_noise_density = calib.acc_noise_density;
-    gyro_noise_density = calib.gyro_noise_density;
-    acc_random_walk = calib.acc_random_walk;
-    gyro_random_walk = calib.gyro_random_walk;
-  }
+  /// Called by the config loader (io/config.h) with the keys a file set in this section: marks
+  /// the noise values among them as overrides.
+  void keysLoaded(const std::vector<std::string>& keys);
+
+  /// Sets one noise value and marks it as an override (what a config file key does); an error
+  /// for a key that is not one of the four noise keys.
+  Status overrideNoise(const std::string& key, double value);
+
+  /// The noise precedence: the calibration's values (imu0/sensor.yaml or the defaults), except
+  /// those marked in noise_overrides, which keep this struct's values.
+  ImuOptions withNoiseFrom(const ImuCalibration& calib) const;
+
+  /// One line naming each noise value and where it came from, e.g.
+  /// "acc_noise_density 0.002 (imu0/sensor.yaml), ..." (`calib_source` empty: "default").
+  std::string describeNoise(const std::string& calib_source) const;
 };
 
 /// Bias- and intrinsics-corrected accelerometer reading L_a (â − b_a) [m/s^2] (3.11 without noise).

@@ -65,6 +65,16 @@ void reportUnknownKeys(const YAML::Node& map, const std::vector<const char*>& kn
 /// Joins errors into one Status, in file order ("source:line: ..." sorted by line; at most 20).
 Status joinErrors(std::vector<std::string> errors, const std::string& source);
 
+/// Options structs may define `void keysLoaded(const std::vector<std::string>& keys)`: after a
+/// file is read over them, it is called with the names of the keys the file set in that
+/// section, for settings whose meaning depends on whether the user gave them (ImuOptions' noise
+/// overrides the dataset's only when set in a file).
+template <typename T, typename = void>
+struct HasKeysLoaded : std::false_type {};
+template <typename T>
+struct HasKeysLoaded<T, std::void_t<decltype(std::declval<T&>().keysLoaded(std::declval<const std::vector<std::string>&>()))>>
+    : std::true_type {};
+
 /// Reads each field present in a YAML map into an Options struct.
 class LoadVisitor {
  public:
@@ -78,8 +88,11 @@ class LoadVisitor {
     const YAML::Node n = map_[name];
     if (!n.IsDefined()) return;
     std::string why = decode(n, value, c);
-    if (!why.empty())
+    if (!why.empty()) {
       errors_.push_back(fmt::format("{}: key '{}{}': {}", where(source_, n), prefix_, name, why));
+    } else {
+      loaded_.emplace_back(name);
+    }
   }
 
   template <typename S>
@@ -95,10 +108,13 @@ class LoadVisitor {
     LoadVisitor child(n, source_, prefix_ + name + ".", errors_);
     sub.visitFields(child);
     child.finish();
+    if constexpr (HasKeysLoaded<S>::value) sub.keysLoaded(child.loaded());
   }
 
   /// Reports the keys of this map that no field claimed.
   void finish() { reportUnknownKeys(map_, known_, prefix_, source_, errors_); }
+  /// The fields (not sections) of this map that were read without error.
+  const std::vector<std::string>& loaded() const { return loaded_; }
 
  private:
   template <typename F>
@@ -169,6 +185,7 @@ class LoadVisitor {
   std::string prefix_;
   std::vector<std::string>& errors_;
   std::vector<const char*> known_;
+  std::vector<std::string> loaded_;
 };
 
 /// Writes each field as commented YAML.
@@ -254,6 +271,7 @@ Status loadOptions(const YAML::Node& node, Options& opts, const std::string& sou
   loaded.visitFields(v);
   v.finish();
   if (!errors.empty()) return config_detail::joinErrors(std::move(errors), source_name);
+  if constexpr (config_detail::HasKeysLoaded<Options>::value) loaded.keysLoaded(v.loaded());
   if (Status s = validateOptions(loaded); !s.ok()) return s.withContext(source_name);
   opts = std::move(loaded);
   return Status::Ok();

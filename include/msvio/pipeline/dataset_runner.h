@@ -42,6 +42,8 @@ struct DatasetRunResult {
   /// Status changes, failures, gaps ("t: what") and input problems ("input: what", including the
   /// reader's warnings about rows it dropped at open: missing images, out-of-order stamps).
   std::vector<std::string> events;
+  /// The IMU noise the estimator used and where each value came from (ImuOptions::describeNoise).
+  std::string imu_noise;
   std::vector<KeyframeTiming> timings;
   int images = 0;
   int imu_samples = 0;
@@ -62,7 +64,9 @@ struct DatasetRunResult {
   double caller_cpu_s = 0.0, backend_cpu_s = 0.0, prefetch_cpu_s = 0.0;
 };
 
-/// Feeds every measurement of `reader` (from its current position) to a new Estimator. A
+/// Feeds every measurement of `reader` (from its current position) to a new Estimator on the
+/// reader's rig (rigFromDataset: its sensor.yaml calibrations, IMU noise overridden only by
+/// keys set in options.imu.noise_overrides). A
 /// prefetch thread reads the stream and decodes the master camera's images a few frames ahead
 /// (the reader is busy until the call returns); the order and content are those of reader.next().
 /// `progress` (optional) is called with the fraction done every ~1 %. With options.realtime the

@@ -38,125 +38,13 @@
 #include "msvio/imu/imu_options.h"
 #include "msvio/imu/propagator.h"
 #include "msvio/init/initializer.h"
+#include "msvio/pipeline/body_output.h"
+#include "msvio/pipeline/estimator_options.h"
 #include "msvio/sensors/calibration.h"
+#include "msvio/sensors/rig.h"
 #include "msvio/sensors/image_frame.h"
 
 namespace msvio {
-
-/// Failure thresholds checked after every optimization (thesis 4.4, Table 4.2).
-struct FailureOptions {
-  double max_position_jump_m = 1.0;      ///< newest-keyframe position change per optimization [m]
-  double max_rotation_jump_deg = 50.0;   ///< newest-keyframe rotation change per optimization [deg]
-  double max_acc_bias = 2.5;             ///< |b_a| [m/s^2]
-  double max_gyro_bias = 1.0;            ///< |b_ω| [rad/s]
-  double max_reprojection_rms_px = 5.0;  ///< persistent large reprojection error [px]
-  int max_bad_reprojection_solves = 5;   ///< consecutive solves above the RMS limit [-]
-  int min_tracked_features = 8;          ///< fewer trails in the window is a failure [-]
-  /// Coasting on the IMU alone: while fewer than min_tracked_features features are tracked
-  /// from the previous frame (lights off, lens covered, a blank wall) the window keeps its
-  /// keyframes and the IMU-rate output continues; after this long it is a failure [s].
-  double max_visual_outage_s = 1.5;
-  /// Frames whose intensity standard deviation is below this carry no usable texture (dark or
-  /// blank): the tracker is not run on them, so sensor noise never becomes features [DN].
-  double min_image_contrast_dn = 2.0;
-  /// An initialization whose first window solve needs a larger horizontal (world-frame)
-  /// accelerometer bias is rejected and retried: over a short window a gravity-direction error
-  /// and a horizontal bias are nearly indistinguishable, and the alignment (3.7.3) assumes
-  /// b_a = 0, so a large one here is likely a tilted world frame (0.5 m/s^2 ≈ 2.9 deg; seen as
-  /// 0.6-4.9 m/s^2 on rendered flights whose true bias is < 0.1 m/s^2, with 4-11 deg roll/pitch
-  /// errors when accepted) [m/s^2].
-  double max_init_acc_bias = 0.5;
-  /// An initialization whose first window solve reprojects worse than this × the SfM bundle
-  /// adjustment's RMS (and worse than max_init_rms_floor_px) is rejected and retried: vision
-  /// alone fits the same observations at the SfM RMS, so a much larger RMS once the metric
-  /// states are in means the alignment's scale or gravity (3.228-3.234) conflicts with the
-  /// images. Seen on a rendered flight: SfM 0.34 px, window 1.55 px, scale 0.086, followed by
-  /// 0.74 m / 6.5 deg errors; accepted attempts on five such flights have ratios of 0.7-1.3 [-].
-  double max_init_rms_ratio = 3.0;
-  double max_init_rms_floor_px = 1.0;  ///< window RMS always accepted up to this [px]
-
-  template <class V>
-  void visitFields(V& v) {
-    v("max_position_jump_m", max_position_jump_m, "[m] position change per optimization", Constraint::positive());
-    v("max_rotation_jump_deg", max_rotation_jump_deg, "[deg] rotation change per optimization",
-      Constraint::positive());
-    v("max_acc_bias", max_acc_bias, "[m/s^2] largest plausible accelerometer bias", Constraint::positive());
-    v("max_gyro_bias", max_gyro_bias, "[rad/s] largest plausible gyroscope bias", Constraint::positive());
-    v("max_reprojection_rms_px", max_reprojection_rms_px, "[px] reprojection RMS regarded as failing",
-      Constraint::positive());
-    v("max_bad_reprojection_solves", max_bad_reprojection_solves, "[-] consecutive failing solves tolerated",
-      Constraint::range(1, 1000));
-    v("min_tracked_features", min_tracked_features, "[-] fewest trails in the window", Constraint::nonNegative());
-    v("max_visual_outage_s", max_visual_outage_s, "[s] longest IMU-only coast with too few tracked features",
-      Constraint::positive());
-    v("min_image_contrast_dn", min_image_contrast_dn, "[DN] image std-dev below which a frame is dark/blank",
-      Constraint::nonNegative());
-    v("max_init_acc_bias", max_init_acc_bias, "[m/s^2] largest horizontal |b_a| accepted from the first window solve",
-      Constraint::positive());
-    v("max_init_rms_ratio", max_init_rms_ratio,
-      "[-] first window solve's reprojection RMS rejected above this times the SfM RMS (and the floor)",
-      Constraint::positive());
-    v("max_init_rms_floor_px", max_init_rms_floor_px, "[px] first window solve's RMS always accepted up to this",
-      Constraint::nonNegative());
-  }
-};
-
-struct EstimatorOptions {
-  int master_camera = 0;   ///< index of the camera that drives keyframes [-]
-  int init_keyframes = 10; ///< keyframes in an initialization attempt [-]
-  /// IMU gaps up to this long are bridged (preintegration interpolates across them); a longer
-  /// gap cannot be trusted to connect the keyframes on either side, so the estimator resets and
-  /// re-initializes after it, and the output marks the gap [s].
-  double max_imu_gap_s = 1.0;
-  double imu_gap_notice_s = 0.05;  ///< bridged gaps longer than this are reported as events [s]
-  /// Real-time mode: the back-end (initialization, optimization, marginalization) runs on its
-  /// own thread, so addImu()/addImage() return after the front-end work; a keyframe that finds
-  /// the back-end busy waits, and a newer one replaces it. Not deterministic. false (default):
-  /// everything on the caller's thread, bit for bit deterministic.
-  bool realtime = false;
-  /// Offline mode only: the back-end (IMU bookkeeping, visual health, keyframe optimization)
-  /// runs on a second thread, at most one image behind the caller's front-end, fed by a
-  /// blocking queue that never drops. Results are identical to false (sequential) bit for bit:
-  /// the only back-end → front-end feedback, the gyro bias of the rotation prediction, is always
-  /// taken from the back-end as it stood two images earlier (docs/pipeline.md).
-  bool pipelined = true;
-  /// Publish every tracking segment in the first one's frame (thesis 4.4.2): at a
-  /// re-initialization a 4-DOF transform (yaw + translation) puts the new segment's pose onto
-  /// the IMU dead-reckoned pose from the end of the previous segment (after an IMU gap, which
-  /// dead reckoning cannot cross, onto the last published pose). false: each segment in its own
-  /// level frame.
-  bool chain_segments = true;
-  FrontendOptions frontend;
-  KeyframeOptions keyframes;
-  ImuOptions imu;
-  InitializerOptions init;
-  SlidingWindowOptions window;
-  FailureOptions failure;
-
-  template <class V>
-  void visitFields(V& v) {
-    v("master_camera", master_camera, "[-] camera that drives keyframes", Constraint::range(0, 15));
-    v("init_keyframes", init_keyframes, "[-] keyframes per initialization attempt", Constraint::range(4, 100));
-    v("max_imu_gap_s", max_imu_gap_s, "[s] longest IMU gap bridged; longer gaps reset and re-initialize",
-      Constraint::positive());
-    v("imu_gap_notice_s", imu_gap_notice_s, "[s] bridged IMU gaps longer than this are reported",
-      Constraint::positive());
-    v("chain_segments", chain_segments,
-      "[bool] re-initialized segments continue the previous segment's frame (4-DOF, dead-reckoned)");
-    v("realtime", realtime,
-      "[bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: "
-      "synchronous, bit-for-bit deterministic");
-    v("pipelined", pipelined,
-      "[bool] offline: back-end on a second thread one image behind the front-end (same results as "
-      "false, faster on two cores)");
-    v.section("frontend", frontend, "visual front-end (3.1)");
-    v.section("keyframes", keyframes, "keyframe selection");
-    v.section("imu", imu, "IMU noise and preintegration (3.2)");
-    v.section("init", init, "visual-inertial initialization (3.7)");
-    v.section("window", window, "sliding-window optimization (3.5-3.6)");
-    v.section("failure", failure, "failure detection (4.4)");
-  }
-};
 
 enum class EstimatorStatus { kWaitingForMotion, kInitializing, kTracking, kLost };
 const char* toString(EstimatorStatus s);
@@ -199,9 +87,11 @@ class Estimator {
  public:
   using OutputCallback = std::function<void(const OdometryOutput&)>;
 
-  /// cameras: the rig (calibrations as read from sensor.yaml); fails on bad options/calibration.
-  static Result<std::unique_ptr<Estimator>> create(const EstimatorOptions& options,
-                                                   const std::vector<CameraCalibration>& cameras);
+  /// rig: the sensors (io/rig_io.h loads it). The IMU noise is the rig's except where
+  /// options.imu.noise_overrides marks a configured value (imuOptions() has what is used). The
+  /// estimator works in the IMU frame and publishes the body frame; camera stamps enter on the
+  /// IMU clock, t_imu = t_cam + time_offset_ns (docs/conventions.md). Fails on bad options or rig.
+  static Result<std::unique_ptr<Estimator>> create(const EstimatorOptions& options, const Rig& rig);
   ~Estimator();
 
   /// Callbacks are never called concurrently; in real-time mode keyframe outputs and back-end
@@ -217,7 +107,8 @@ class Estimator {
   /// A gap longer than max_imu_gap_s resets the estimator (event), shorter ones are bridged.
   /// A keyframe waiting for IMU coverage (see addImage) is processed here.
   Status addImu(const ImuSample& sample);
-  /// An image; frames of non-master cameras are ignored for now. Out-of-order frames and frames
+  /// An image, stamped on its camera's clock (the rig's time offset puts it on the IMU clock,
+  /// which every later stage and the outputs use); frames of non-master cameras are ignored for now. Out-of-order frames and frames
   /// that precede the IMU stream are rejected with an error (the estimator is unchanged). A
   /// keyframe whose time the IMU does not cover yet (the IMU sample after it has not arrived)
   /// waits, and is processed with the IMU sample that covers it (a second one meanwhile drops
@@ -228,6 +119,10 @@ class Estimator {
   /// keyframe; pipelined offline mode: every measurement, so all callbacks have been called).
   /// Sequential offline mode: returns at once.
   void flush();
+
+  /// The IMU options in use: the configuration with the rig's noise applied (see create()).
+  const ImuOptions& imuOptions() const { return options_.imu; }
+  const Rig& rig() const { return rig_; }
 
   // In real-time and pipelined mode call these after flush() (not synchronized with the back-end).
   EstimatorStatus status() const { return status_; }
@@ -242,14 +137,19 @@ class Estimator {
   const std::vector<TrackingSegment>& segments() const { return segments_; }
 
  private:
-  Estimator(const EstimatorOptions& options, std::vector<CameraCalibration> cameras, Camera master,
+  Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras, Camera master,
             FeatureTracker tracker, KeyframeSelector selector);
   void processKeyframe(const FeatureFrame& frame, KeyframeTiming& timing);
   void tryInitialize(KeyframeTiming& timing);
   bool checkFailure(const NavState& before, const NavState& after, const WindowSolveSummary& s, std::string& why);
   /// imu_continuous: the IMU stream is intact, so dead reckoning can bridge to the next segment.
   void reset(Timestamp t_ns, const std::string& why, bool imu_continuous = true);
-  OdometryOutput toOutput(const NavState& x) const;
+  /// x (IMU frame, window's world) in the published world frame (segment chaining, 4.4.2).
+  NavState chained(const NavState& x) const;
+  /// An output of the chained IMU-frame state xc, in the body frame; omega_i: its corrected rate.
+  OdometryOutput toOutput(const NavState& xc, const Eigen::Vector3d& omega_i) const;
+  /// Bias-corrected angular rate L_ω (ω̂(t) − b_w) from the IMU buffer (interpolated) [rad/s].
+  Eigen::Vector3d angularRate(Timestamp t_ns, const Eigen::Vector3d& b_w) const;
   void chainNewSegment(const NavState& est);
   void setStatus(EstimatorStatus s, Timestamp t_ns, const std::string& why);
   std::vector<WindowObservation> toObservations(const FeatureFrame& f) const;
@@ -302,7 +202,11 @@ class Estimator {
   void workerLoop();
 
   EstimatorOptions options_;
+  Rig rig_;                                // as given: body-frame extrinsics, camera clocks
+  // The cameras in the IMU frame (T_bc replaced by T_ic = T_bi⁻¹ T_bc): the estimator's body
+  // frame is the IMU, so the window, initialization and rotation prediction all use these.
   std::vector<CameraCalibration> cameras_;
+  ImuToBody to_body_;                      // IMU-frame states → published body-frame outputs
   Camera master_;
   FeatureTracker tracker_;
   KeyframeSelector selector_;
@@ -333,7 +237,7 @@ class Estimator {
   bool chained_ = false;  // T_chain_ is not the identity (outputs are transformed)
   std::optional<ImuPropagator> coast_;
   Pose coast_chain_;
-  std::optional<Pose> last_output_;  // last published keyframe pose, output frame
+  std::optional<Pose> last_output_;  // last published keyframe pose: IMU frame, output world frame
   Eigen::Vector3d latest_b_w_ = Eigen::Vector3d::Zero();  // gyro bias for the rotation prediction
   int dropped_keyframes_ = 0;
   // Real-time mode. mu_ guards everything both threads touch (IMU buffer, propagator, status,

@@ -28,20 +28,30 @@ struct CameraCalibration {
   double cx = 367.215, cy = 248.375;  ///< principal point [px]
   DistortionModel distortion = DistortionModel::kNone;
   std::vector<double> distortion_coeffs;  ///< model-dependent, see DistortionModel
-  Pose T_bc;                              ///< camera pose in the body (IMU) frame: x_b = T_bc x_c
+  Pose T_bc;                              ///< camera pose in the body frame: x_b = T_bc x_c
   double rate_hz = 20.0;                  ///< nominal frame rate [Hz]
   Timestamp time_offset_ns = 0;           ///< t_imu = t_cam + time_offset_ns
+};
+
+/// msvio's default IMU noise, continuous-time densities: EuRoC's ADIS16448
+/// (../shared/data/euroc_v101_static/mav0/imu0/sensor.yaml). The one place these numbers are
+/// written: ImuCalibration, ImuOptions (imu/) and ImuSimOptions (sim/) take their defaults here.
+struct DefaultImuNoise {
+  static constexpr double kGyroNoiseDensity = 1.6968e-04;  ///< [rad/s/sqrt(Hz)]
+  static constexpr double kGyroRandomWalk = 1.9393e-05;    ///< [rad/s^2/sqrt(Hz)]
+  static constexpr double kAccNoiseDensity = 2.0000e-3;    ///< [m/s^2/sqrt(Hz)]
+  static constexpr double kAccRandomWalk = 3.0000e-3;      ///< [m/s^3/sqrt(Hz)]
 };
 
 /// IMU noise model (continuous-time densities as in EuRoC sensor.yaml).
 struct ImuCalibration {
   std::string name = "imu0";
-  double gyro_noise_density = 1.6968e-04;     ///< [rad/s/sqrt(Hz)]
-  double gyro_random_walk = 1.9393e-05;       ///< [rad/s^2/sqrt(Hz)]
-  double acc_noise_density = 2.0000e-3;       ///< [m/s^2/sqrt(Hz)]
-  double acc_random_walk = 3.0000e-3;         ///< [m/s^3/sqrt(Hz)]
+  double gyro_noise_density = DefaultImuNoise::kGyroNoiseDensity;  ///< [rad/s/sqrt(Hz)]
+  double gyro_random_walk = DefaultImuNoise::kGyroRandomWalk;      ///< [rad/s^2/sqrt(Hz)]
+  double acc_noise_density = DefaultImuNoise::kAccNoiseDensity;    ///< [m/s^2/sqrt(Hz)]
+  double acc_random_walk = DefaultImuNoise::kAccRandomWalk;        ///< [m/s^3/sqrt(Hz)]
   double rate_hz = 200.0;                     ///< [Hz]
-  Pose T_bi;                                  ///< IMU pose in the body frame
+  Pose T_bi;                                  ///< IMU pose in the body frame: x_b = T_bi x_i
 };
 
 /// Depth camera aligned with a colour/grey camera.

@@ -24,10 +24,10 @@ namespace msvio::sim {
 
 struct ImuSimOptions {
   double rate_hz = 200.0;                      ///< [Hz]
-  double gyro_noise_density = 1.6968e-04;      ///< [rad/s/sqrt(Hz)]
-  double gyro_random_walk = 1.9393e-05;        ///< [rad/s^2/sqrt(Hz)]
-  double acc_noise_density = 2.0000e-3;        ///< [m/s^2/sqrt(Hz)]
-  double acc_random_walk = 3.0000e-3;          ///< [m/s^3/sqrt(Hz)]
+  double gyro_noise_density = DefaultImuNoise::kGyroNoiseDensity;  ///< [rad/s/sqrt(Hz)]
+  double gyro_random_walk = DefaultImuNoise::kGyroRandomWalk;      ///< [rad/s^2/sqrt(Hz)]
+  double acc_noise_density = DefaultImuNoise::kAccNoiseDensity;    ///< [m/s^2/sqrt(Hz)]
+  double acc_random_walk = DefaultImuNoise::kAccRandomWalk;        ///< [m/s^3/sqrt(Hz)]
   bool noise = true;                           ///< false: exact (noise- and drift-free) samples
   Eigen::Vector3d initial_gyro_bias = Eigen::Vector3d::Zero();  ///< [rad/s]
   Eigen::Vector3d initial_acc_bias = Eigen::Vector3d::Zero();   ///< [m/s^2]

@@ -1,0 +1,131 @@
+#pragma once
+/// @file Options of the estimator (config section `estimator`): the pipeline's own settings,
+/// the failure thresholds, and the sections of the modules it wires (front-end, keyframes, IMU,
+/// initialization, window).
+
+#include "msvio/backend/sliding_window.h"
+#include "msvio/core/params.h"
+#include "msvio/frontend/feature_tracker.h"
+#include "msvio/frontend/frontend_options.h"
+#include "msvio/frontend/keyframe_selector.h"
+#include "msvio/imu/imu_options.h"
+#include "msvio/init/initializer.h"
+
+namespace msvio {
+
+/// Failure thresholds checked after every optimization (thesis 4.4, Table 4.2).
+struct FailureOptions {
+  double max_position_jump_m = 1.0;      ///< newest-keyframe position change per optimization [m]
+  double max_rotation_jump_deg = 50.0;   ///< newest-keyframe rotation change per optimization [deg]
+  double max_acc_bias = 2.5;             ///< |b_a| [m/s^2]
+  double max_gyro_bias = 1.0;            ///< |b_ω| [rad/s]
+  double max_reprojection_rms_px = 5.0;  ///< persistent large reprojection error [px]
+  int max_bad_reprojection_solves = 5;   ///< consecutive solves above the RMS limit [-]
+  int min_tracked_features = 8;          ///< fewer trails in the window is a failure [-]
+  /// Coasting on the IMU alone: while fewer than min_tracked_features features are tracked
+  /// from the previous frame (lights off, lens covered, a blank wall) the window keeps its
+  /// keyframes and the IMU-rate output continues; after this long it is a failure [s].
+  double max_visual_outage_s = 1.5;
+  /// Frames whose intensity standard deviation is below this carry no usable texture (dark or
+  /// blank): the tracker is not run on them, so sensor noise never becomes features [DN].
+  double min_image_contrast_dn = 2.0;
+  /// An initialization whose first window solve needs a larger horizontal (world-frame)
+  /// accelerometer bias is rejected and retried: over a short window a gravity-direction error
+  /// and a horizontal bias are nearly indistinguishable, and the alignment (3.7.3) assumes
+  /// b_a = 0, so a large one here is likely a tilted world frame (0.5 m/s^2 ≈ 2.9 deg; seen as
+  /// 0.6-4.9 m/s^2 on rendered flights whose true bias is < 0.1 m/s^2, with 4-11 deg roll/pitch
+  /// errors when accepted) [m/s^2].
+  double max_init_acc_bias = 0.5;
+  /// An initialization whose first window solve reprojects worse than this × the SfM bundle
+  /// adjustment's RMS (and worse than max_init_rms_floor_px) is rejected and retried: vision
+  /// alone fits the same observations at the SfM RMS, so a much larger RMS once the metric
+  /// states are in means the alignment's scale or gravity (3.228-3.234) conflicts with the
+  /// images. Seen on a rendered flight: SfM 0.34 px, window 1.55 px, scale 0.086, followed by
+  /// 0.74 m / 6.5 deg errors; accepted attempts on five such flights have ratios of 0.7-1.3 [-].
+  double max_init_rms_ratio = 3.0;
+  double max_init_rms_floor_px = 1.0;  ///< window RMS always accepted up to this [px]
+
+  template <class V>
+  void visitFields(V& v) {
+    v("max_position_jump_m", max_position_jump_m, "[m] position change per optimization", Constraint::positive());
+    v("max_rotation_jump_deg", max_rotation_jump_deg, "[deg] rotation change per optimization",
+      Constraint::positive());
+    v("max_acc_bias", max_acc_bias, "[m/s^2] largest plausible accelerometer bias", Constraint::positive());
+    v("max_gyro_bias", max_gyro_bias, "[rad/s] largest plausible gyroscope bias", Constraint::positive());
+    v("max_reprojection_rms_px", max_reprojection_rms_px, "[px] reprojection RMS regarded as failing",
+      Constraint::positive());
+    v("max_bad_reprojection_solves", max_bad_reprojection_solves, "[-] consecutive failing solves tolerated",
+      Constraint::range(1, 1000));
+    v("min_tracked_features", min_tracked_features, "[-] fewest trails in the window", Constraint::nonNegative());
+    v("max_visual_outage_s", max_visual_outage_s, "[s] longest IMU-only coast with too few tracked features",
+      Constraint::positive());
+    v("min_image_contrast_dn", min_image_contrast_dn, "[DN] image std-dev below which a frame is dark/blank",
+      Constraint::nonNegative());
+    v("max_init_acc_bias", max_init_acc_bias, "[m/s^2] largest horizontal |b_a| accepted from the first window solve",
+      Constraint::positive());
+    v("max_init_rms_ratio", max_init_rms_ratio,
+      "[-] first window solve's reprojection RMS rejected above this times the SfM RMS (and the floor)",
+      Constraint::positive());
+    v("max_init_rms_floor_px", max_init_rms_floor_px, "[px] first window solve's RMS always accepted up to this",
+      Constraint::nonNegative());
+  }
+};
+
+struct EstimatorOptions {
+  int master_camera = 0;   ///< index of the camera that drives keyframes [-]
+  int init_keyframes = 10; ///< keyframes in an initialization attempt [-]
+  /// IMU gaps up to this long are bridged (preintegration interpolates across them); a longer
+  /// gap cannot be trusted to connect the keyframes on either side, so the estimator resets and
+  /// re-initializes after it, and the output marks the gap [s].
+  double max_imu_gap_s = 1.0;
+  double imu_gap_notice_s = 0.05;  ///< bridged gaps longer than this are reported as events [s]
+  /// Real-time mode: the back-end (initialization, optimization, marginalization) runs on its
+  /// own thread, so addImu()/addImage() return after the front-end work; a keyframe that finds
+  /// the back-end busy waits, and a newer one replaces it. Not deterministic. false (default):
+  /// everything on the caller's thread, bit for bit deterministic.
+  bool realtime = false;
+  /// Offline mode only: the back-end (IMU bookkeeping, visual health, keyframe optimization)
+  /// runs on a second thread, at most one image behind the caller's front-end, fed by a
+  /// blocking queue that never drops. Results are identical to false (sequential) bit for bit:
+  /// the only back-end → front-end feedback, the gyro bias of the rotation prediction, is always
+  /// taken from the back-end as it stood two images earlier (docs/pipeline.md).
+  bool pipelined = true;
+  /// Publish every tracking segment in the first one's frame (thesis 4.4.2): at a
+  /// re-initialization a 4-DOF transform (yaw + translation) puts the new segment's pose onto
+  /// the IMU dead-reckoned pose from the end of the previous segment (after an IMU gap, which
+  /// dead reckoning cannot cross, onto the last published pose). false: each segment in its own
+  /// level frame.
+  bool chain_segments = true;
+  FrontendOptions frontend;
+  KeyframeOptions keyframes;
+  ImuOptions imu;
+  InitializerOptions init;
+  SlidingWindowOptions window;
+  FailureOptions failure;
+
+  template <class V>
+  void visitFields(V& v) {
+    v("master_camera", master_camera, "[-] camera that drives keyframes", Constraint::range(0, 15));
+    v("init_keyframes", init_keyframes, "[-] keyframes per initialization attempt", Constraint::range(4, 100));
+    v("max_imu_gap_s", max_imu_gap_s, "[s] longest IMU gap bridged; longer gaps reset and re-initialize",
+      Constraint::positive());
+    v("imu_gap_notice_s", imu_gap_notice_s, "[s] bridged IMU gaps longer than this are reported",
+      Constraint::positive());
+    v("chain_segments", chain_segments,
+      "[bool] re-initialized segments continue the previous segment's frame (4-DOF, dead-reckoned)");
+    v("realtime", realtime,
+      "[bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: "
+      "synchronous, bit-for-bit deterministic");
+    v("pipelined", pipelined,
+      "[bool] offline: back-end on a second thread one image behind the front-end (same results as "
+      "false, faster on two cores)");
+    v.section("frontend", frontend, "visual front-end (3.1)");
+    v.section("keyframes", keyframes, "keyframe selection");
+    v.section("imu", imu, "IMU noise and preintegration (3.2)");
+    v.section("init", init, "visual-inertial initialization (3.7)");
+    v.section("window", window, "sliding-window optimization (3.5-3.6)");
+    v.section("failure", failure, "failure detection (4.4)");
+  }
+};
+
+}  // namespace msvio

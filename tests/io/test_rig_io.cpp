@@ -1,0 +1,162 @@
+// Loading the sensor rig: from a dataset's sensor.yaml files and from Kalibr's YAML.
+#include <gtest/gtest.h>
+
+#include "io_test_util.h"
+#include "msvio/io/euroc_reader.h"
+#include "msvio/io/rig_io.h"
+#include "msvio/io/sensor_yaml.h"
+
+namespace msvio {
+namespace {
+
+using testing_io::contains;
+using testing_io::eurocStatic;
+using testing_io::TempDir;
+using testing_io::writeFile;
+
+std::string kalibrData(const std::string& name) { return std::string(MSVIO_SOURCE_DIR) + "/tests/io/data/" + name; }
+
+TEST(RigIo, FromTheRealEurocFolder) {
+  auto reader = openEuroc(eurocStatic());
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  const Rig rig = rigFromDataset(*reader);
+  ASSERT_EQ(rig.cameras.size(), 2u);
+  EXPECT_EQ(rig.cameras[1].name, "cam1");
+  EXPECT_EQ(rig.cameras[0].fx, 458.654);
+  EXPECT_EQ(rig.imu.gyro_noise_density, 1.6968e-04);
+  EXPECT_EQ(rig.imu.acc_random_walk, 3.0e-3);
+  EXPECT_TRUE(rig.imuIsBody());  // EuRoC's imu0 T_BS is the identity
+  EXPECT_TRUE(contains(rig.imu_source, "imu0/sensor.yaml")) << rig.imu_source;
+  EXPECT_TRUE(rig.depth.empty());
+  EXPECT_FALSE(rig.rangefinder);
+  EXPECT_TRUE(rig.validate().ok());
+  // The camera extrinsics in the IMU frame are the body-frame ones when IMU = body.
+  EXPECT_LT((rig.T_ic(0).matrix() - rig.cameras[0].T_bc.matrix()).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+TEST(RigIo, DatasetWithoutImuCalibrationHasTheDefaults) {
+  auto reader = openEuroc(eurocStatic(), [] {
+    DatasetOptions o;
+    o.use_imu = false;
+    return o;
+  }());
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  const Rig rig = rigFromDataset(*reader);
+  EXPECT_TRUE(rig.imu_source.empty());
+  EXPECT_EQ(rig.imu.acc_noise_density, DefaultImuNoise::kAccNoiseDensity);
+}
+
+TEST(RigIo, KalibrCamchainAndImu) {
+  auto rig = readKalibrRig(kalibrData("kalibr_camchain.yaml"), kalibrData("kalibr_imu.yaml"));
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  ASSERT_EQ(rig->cameras.size(), 2u);
+  const CameraCalibration& c0 = rig->cameras[0];
+  const CameraCalibration& c1 = rig->cameras[1];
+  EXPECT_EQ(c0.name, "cam0");
+  EXPECT_EQ(c0.width, 752);
+  EXPECT_EQ(c0.height, 480);
+  EXPECT_EQ(c0.fx, 458.654);
+  EXPECT_EQ(c0.cy, 248.375);
+  EXPECT_EQ(c0.distortion, DistortionModel::kRadialTangential);
+  ASSERT_EQ(c0.distortion_coeffs.size(), 4u);
+  EXPECT_EQ(c0.distortion_coeffs[3], 1.76187114e-05);
+  EXPECT_EQ(c1.distortion, DistortionModel::kEquidistant);
+  // timeshift_cam_imu [s] → time_offset_ns, same sign (t_imu = t_cam + shift).
+  EXPECT_EQ(c0.time_offset_ns, 1'500'000);
+  EXPECT_EQ(c1.time_offset_ns, -700'000);
+  EXPECT_EQ(rig->imuTime(0, 1'000'000'000), 1'001'500'000);
+  // T_cam_imu is the inverse of the camera pose in the IMU (= body) frame: the example was
+  // made by inverting EuRoC's T_BS, so the EuRoC sensor.yaml poses come back.
+  for (int k = 0; k < 2; ++k) {
+    auto euroc = readCameraSensorYaml(eurocStatic() + "/mav0/cam" + std::to_string(k) + "/sensor.yaml");
+    ASSERT_TRUE(euroc.ok()) << euroc.status().message();
+    EXPECT_LT((rig->cameras[k].T_bc.matrix() - euroc->T_bc.matrix()).cwiseAbs().maxCoeff(), 1e-9) << k;
+  }
+  EXPECT_TRUE(rig->imuIsBody());
+  EXPECT_EQ(rig->imu.acc_noise_density, 1.86e-03);
+  EXPECT_EQ(rig->imu.acc_random_walk, 4.33e-04);
+  EXPECT_EQ(rig->imu.gyro_noise_density, 1.87e-04);
+  EXPECT_EQ(rig->imu.gyro_random_walk, 2.66e-05);
+  EXPECT_EQ(rig->imu.rate_hz, 400.0);
+  EXPECT_EQ(rig->imu_source, kalibrData("kalibr_imu.yaml"));
+}
+
+TEST(RigIo, KalibrMultiImuLayoutWithBodyTransform) {
+  TempDir dir;
+  // Kalibr's multi-IMU layout: the IMU inside imu0, with T_i_b (x_i = T_i_b x_b). A camera at
+  // the IMU origin: its body pose is then the IMU's, T_bi = T_i_b⁻¹.
+  writeFile(dir.path() / "imu.yaml",
+            "imu0:\n  T_i_b:\n  - [0.0, 1.0, 0.0, 0.05]\n  - [-1.0, 0.0, 0.0, 0.0]\n  - [0.0, 0.0, 1.0, 0.0]\n"
+            "  - [0.0, 0.0, 0.0, 1.0]\n  accelerometer_noise_density: 0.01\n  accelerometer_random_walk: 0.0002\n"
+            "  gyroscope_noise_density: 0.0005\n  gyroscope_random_walk: 4.0e-06\n  update_rate: 200.0\n");
+  writeFile(dir.path() / "camchain.yaml",
+            "cam0:\n  T_cam_imu: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n  camera_model: pinhole\n"
+            "  distortion_model: none\n  intrinsics: [400, 400, 320, 240]\n  resolution: [640, 480]\n");
+  auto rig = readKalibrRig(dir.str("camchain.yaml"), dir.str("imu.yaml"));
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  EXPECT_FALSE(rig->imuIsBody());
+  EXPECT_EQ(rig->imu.acc_noise_density, 0.01);
+  EXPECT_LT((rig->cameras[0].T_bc.matrix() - rig->imu.T_bi.matrix()).cwiseAbs().maxCoeff(), 1e-15);
+  // T_i_b maps body to IMU: the body origin sits at (0.05, 0, 0) in the IMU frame.
+  EXPECT_LT((rig->imu.T_bi.inverse().p - Eigen::Vector3d(0.05, 0, 0)).norm(), 1e-15);
+  EXPECT_LT((rig->T_ic(0).matrix() - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(rig->cameras[0].time_offset_ns, 0);
+}
+
+TEST(RigIo, KalibrErrorsNameFileLineAndKey) {
+  TempDir dir;
+  const std::string good_cam =
+      "  camera_model: pinhole\n  distortion_model: radtan\n  distortion_coeffs: [0, 0, 0, 0]\n"
+      "  intrinsics: [400, 400, 320, 240]\n  resolution: [640, 480]\n";
+  const std::string identity = "  T_cam_imu: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
+  struct Case {
+    std::string text, expect;
+  };
+  const Case cases[] = {
+      {"cam0:\n" + good_cam, "required key 'T_cam_imu' is missing"},
+      {"cam0:\n  camera_model: omni\n" + identity, "cam0.camera_model': unsupported model 'omni'"},
+      {"cam0:\n" + good_cam + "  T_cam_imu: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]\n", "expected 4 rows"},
+      {"cam0:\n" + good_cam + "  T_cam_imu: [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n",
+       "not a rotation"},
+      {"cam0:\n" + good_cam + identity + "  timeshift_cam_imu: 5.0\n", "timeshift_cam_imu': 5 s is not a plausible"},
+      {"cam0:\n  camera_model: pinhole\n  distortion_model: fov\n  intrinsics: [1, 1, 1, 1]\n"
+       "  resolution: [640, 480]\n" + identity,
+       "unsupported model 'fov'"},
+      {"cam1:\n" + good_cam + identity, "no camera (expected keys cam0"},
+  };
+  for (const Case& c : cases) {
+    writeFile(dir.path() / "camchain.yaml", c.text);
+    auto rig = readKalibrRig(dir.str("camchain.yaml"));
+    ASSERT_FALSE(rig.ok()) << c.text;
+    EXPECT_TRUE(contains(rig.status().message(), c.expect)) << rig.status().message();
+    EXPECT_TRUE(contains(rig.status().message(), dir.str("camchain.yaml"))) << rig.status().message();
+  }
+  // A line number where the problem has one.
+  writeFile(dir.path() / "camchain.yaml", "cam0:\n  camera_model: omni\n" + identity);
+  EXPECT_TRUE(contains(readKalibrRig(dir.str("camchain.yaml")).status().message(), "camchain.yaml:2"));
+  // The IMU file: a missing noise key.
+  writeFile(dir.path() / "camchain.yaml", "cam0:\n" + good_cam + identity);
+  writeFile(dir.path() / "imu.yaml", "accelerometer_noise_density: 0.01\nupdate_rate: 200\n");
+  auto rig = readKalibrRig(dir.str("camchain.yaml"), dir.str("imu.yaml"));
+  ASSERT_FALSE(rig.ok());
+  EXPECT_TRUE(contains(rig.status().message(), "accelerometer_random_walk")) << rig.status().message();
+}
+
+TEST(RigIo, ValidateNamesTheSensor) {
+  Rig rig = Rig::fromCameras({CameraCalibration()});
+  EXPECT_TRUE(rig.validate().ok());
+  rig.cameras[0].time_offset_ns = 2'000'000'000;
+  EXPECT_TRUE(contains(rig.validate().message(), "camera 0 'cam0': time offset")) << rig.validate().message();
+  rig.cameras[0].time_offset_ns = 0;
+  rig.imu.gyro_random_walk = 0.0;
+  EXPECT_TRUE(contains(rig.validate().message(), "IMU 'imu0'")) << rig.validate().message();
+  rig.imu.gyro_random_walk = 1e-5;
+  DepthCalibration d;
+  d.camera_index = 3;
+  rig.depth.push_back(d);
+  EXPECT_TRUE(contains(rig.validate().message(), "registered to camera 3")) << rig.validate().message();
+  EXPECT_FALSE(Rig().validate().ok());
+}
+
+}  // namespace
+}  // namespace msvio

@@ -1,0 +1,268 @@
+// The estimator on rigs that are not the simulator's default: a camera clock offset, an IMU away
+// from the body origin and rotated, and the IMU noise precedence (docs/architecture.md, "Rig").
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <random>
+
+#include "msvio/core/so3.h"
+#include "msvio/eval/evaluate.h"
+#include "msvio/io/config.h"
+#include "msvio/io/euroc_reader.h"
+#include "msvio/io/rig_io.h"
+#include "msvio/io/sensor_yaml.h"
+#include "msvio/io/trajectory_io.h"
+#include "msvio/pipeline/body_output.h"
+#include "msvio/pipeline/dataset_runner.h"
+#include "msvio/sim/dataset.h"
+
+namespace msvio {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// IMU → body output: the first-order covariance map of body_output.h against central differences.
+
+/// The tangent difference b ⊟ a of two states in the [δp, δθ, δv, δb_a, δb_ω] convention.
+Eigen::Matrix<double, 15, 1> boxminus(const NavState& b, const NavState& a) {
+  Eigen::Matrix<double, 15, 1> d;
+  d.segment<3>(0) = b.p - a.p;
+  d.segment<3>(3) = logQuat(Eigen::Quaterniond(a.q.conjugate() * b.q));
+  d.segment<3>(6) = b.v - a.v;
+  d.segment<3>(9) = b.b_a - a.b_a;
+  d.segment<3>(12) = b.b_w - a.b_w;
+  return d;
+}
+
+NavState boxplus(const NavState& x, const Eigen::Matrix<double, 15, 1>& d) {
+  NavState y = x;
+  y.p += d.segment<3>(0);
+  y.q = (x.q * expQuat(Eigen::Vector3d(d.segment<3>(3)))).normalized();
+  y.v += d.segment<3>(6);
+  y.b_a += d.segment<3>(9);
+  y.b_w += d.segment<3>(12);
+  return y;
+}
+
+TEST(ImuToBody, JacobianMatchesCentralDifferences) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  auto vec = [&](double s) { return Eigen::Vector3d(s * n01(rng), s * n01(rng), s * n01(rng)); };
+  for (int trial = 0; trial < 50; ++trial) {
+    const Pose T_bi(expQuat(vec(1.0)), vec(0.1));
+    Eigen::Matrix3d L_w = Eigen::Matrix3d::Identity() + 0.01 * Eigen::Matrix3d::Random();
+    const ImuToBody to_body(T_bi, L_w, false);
+    NavState x;
+    x.p = vec(2.0);
+    x.q = expQuat(vec(1.0));
+    x.v = vec(1.0);
+    x.b_a = vec(0.05);
+    x.b_w = vec(0.01);
+    const Eigen::Vector3d gyro = vec(1.0);
+    // ω_i depends on the state through b_ω: ω_i = L_ω (ω̂ − b_ω).
+    auto f = [&](const NavState& s) { return to_body.apply(s, correctGyro(L_w, gyro, s.b_w)); };
+    const NavState y0 = f(x);
+    Eigen::Matrix<double, 15, 15> J_num;
+    const double h = 1e-6;
+    for (int k = 0; k < 15; ++k) {
+      Eigen::Matrix<double, 15, 1> e = Eigen::Matrix<double, 15, 1>::Zero();
+      e(k) = h;
+      J_num.col(k) = (boxminus(f(boxplus(x, e)), y0) - boxminus(f(boxplus(x, -e)), y0)) / (2 * h);
+    }
+    const auto J = to_body.jacobian(x, correctGyro(L_w, gyro, x.b_w));
+    EXPECT_LT((J - J_num).cwiseAbs().maxCoeff(), 1e-7) << "trial " << trial << "\n" << J - J_num;
+  }
+  // Identity: nothing changes, bit for bit.
+  const ImuToBody id(Pose(), Eigen::Matrix3d::Identity(), true);
+  NavState x;
+  x.p = vec(1.0);
+  x.q = expQuat(vec(1.0));
+  const NavState y = id.apply(x, vec(1.0));
+  EXPECT_EQ(y.q.coeffs(), x.q.coeffs());
+  EXPECT_EQ(y.p, x.p);
+}
+
+// ---------------------------------------------------------------------------------------------
+// IMU noise precedence: the rig's (dataset sensor.yaml), then keys a config file sets.
+
+struct NoiseConfig {
+  EstimatorOptions estimator;
+  template <class V>
+  void visitFields(V& v) {
+    v.section("estimator", estimator, "");
+  }
+};
+
+TEST(ImuNoisePrecedence, DatasetThenExplicitConfigKeys) {
+  ImuCalibration calib;
+  calib.acc_noise_density = 0.01;
+  calib.gyro_noise_density = 0.001;
+  calib.acc_random_walk = 0.0004;
+  calib.gyro_random_walk = 2e-6;
+  Rig rig = Rig::fromCameras({CameraCalibration()});
+  rig.imu = calib;
+  rig.imu_source = "mav0/imu0/sensor.yaml";
+  // No configuration: the dataset's four values.
+  {
+    auto est = Estimator::create(EstimatorOptions{}, rig);
+    ASSERT_TRUE(est.ok()) << est.status().message();
+    const ImuOptions& used = (*est)->imuOptions();
+    EXPECT_EQ(used.acc_noise_density, 0.01);
+    EXPECT_EQ(used.gyro_noise_density, 0.001);
+    EXPECT_EQ(used.acc_random_walk, 0.0004);
+    EXPECT_EQ(used.gyro_random_walk, 2e-6);
+    EXPECT_EQ(used.describeNoise(rig.imu_source),
+              "acc_noise_density 0.01 (mav0/imu0/sensor.yaml), gyro_noise_density 0.001 (mav0/imu0/sensor.yaml), "
+              "acc_random_walk 0.0004 (mav0/imu0/sensor.yaml), gyro_random_walk 2e-06 (mav0/imu0/sensor.yaml)");
+  }
+  // A config file that sets one key: that one wins, even when it equals the built-in default;
+  // the other three stay the dataset's. Keys of other sections do not count.
+  NoiseConfig cfg;
+  const std::string yaml =
+      "estimator:\n  imu:\n    gyro_noise_density: 0.00016968\n    gravity_magnitude: 9.8\n  init_keyframes: 8\n";
+  ASSERT_TRUE(loadOptions(YAML::Load(yaml), cfg, "cfg.yaml").ok());
+  EXPECT_TRUE(cfg.estimator.imu.noise_overrides.gyro_noise_density);
+  EXPECT_FALSE(cfg.estimator.imu.noise_overrides.acc_noise_density);
+  EXPECT_FALSE(cfg.estimator.imu.noise_overrides.acc_random_walk);
+  EXPECT_FALSE(cfg.estimator.imu.noise_overrides.gyro_random_walk);
+  {
+    auto est = Estimator::create(cfg.estimator, rig);
+    ASSERT_TRUE(est.ok()) << est.status().message();
+    const ImuOptions& used = (*est)->imuOptions();
+    EXPECT_EQ(used.gyro_noise_density, 0.00016968);
+    EXPECT_EQ(used.acc_noise_density, 0.01);
+    EXPECT_EQ(used.gravity_magnitude, 9.8);
+    EXPECT_NE(used.describeNoise(rig.imu_source).find("gyro_noise_density 0.00016968 (config)"), std::string::npos);
+  }
+  // A second file overlaid keeps the first one's overrides and adds its own.
+  ASSERT_TRUE(loadOptions(YAML::Load("estimator:\n  imu:\n    acc_random_walk: 0.005\n"), cfg, "b.yaml").ok());
+  EXPECT_TRUE(cfg.estimator.imu.noise_overrides.gyro_noise_density);
+  EXPECT_TRUE(cfg.estimator.imu.noise_overrides.acc_random_walk);
+  // A rejected file changes nothing, overrides included.
+  NoiseConfig bad;
+  EXPECT_FALSE(loadOptions(YAML::Load("estimator:\n  imu:\n    acc_noise_density: -1\n"), bad, "c.yaml").ok());
+  EXPECT_FALSE(bad.estimator.imu.noise_overrides.any());
+  // Programmatic override; an unknown name is an error.
+  ImuOptions o;
+  EXPECT_TRUE(o.overrideNoise("acc_noise_density", 0.02).ok());
+  EXPECT_EQ(o.withNoiseFrom(calib).acc_noise_density, 0.02);
+  EXPECT_EQ(o.withNoiseFrom(calib).gyro_noise_density, 0.001);
+  EXPECT_FALSE(o.overrideNoise("acc_noise", 0.02).ok());
+  // No sensor.yaml: the defaults, named as such.
+  EXPECT_NE(ImuOptions().describeNoise("").find("acc_noise_density 0.002 (default)"), std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Simulated flights on modified rigs.
+
+/// Renders a 20 s room flight (cam0 only, no landmark files) with `edit` applied to the scenario.
+std::string renderFlight(const std::string& name, const std::function<void(sim::Scenario&)>& edit) {
+  auto scenario = sim::loadScenario("scenarios/euroc_room.yaml");
+  EXPECT_TRUE(scenario.ok()) << scenario.status().message();
+  if (!scenario.ok()) return "";
+  scenario->opts.duration_s = 20.0;
+  scenario->opts.landmarks.enabled = false;
+  scenario->cameras.resize(1);
+  scenario->depth.clear();
+  edit(*scenario);
+  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/" + name;
+  std::filesystem::remove_all(dir);
+  auto stats = sim::writeSimDataset(*scenario, dir);
+  EXPECT_TRUE(stats.ok()) << stats.status().message();
+  return stats.ok() ? dir : "";
+}
+
+struct FlightResult {
+  double ate_m = 1e9, ate_deg = 1e9;          // keyframes, 4-DOF aligned
+  double imu_ate_m = 1e9, imu_ate_deg = 1e9;  // IMU-rate outputs, same alignment method
+  int resets = -1;
+  size_t keyframes = 0;
+};
+
+FlightResult runFlight(const std::string& dir) {
+  FlightResult out;
+  auto reader = openEuroc(dir + "/mav0");
+  EXPECT_TRUE(reader.ok()) << reader.status().message();
+  if (!reader.ok()) return out;
+  auto run = runEstimatorOnDataset(*reader, EstimatorOptions{});
+  EXPECT_TRUE(run.ok()) << run.status().message();
+  if (!run.ok() || run->keyframes.empty()) return out;
+  auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
+  EXPECT_TRUE(gt.ok()) << gt.status().message();
+  if (!gt.ok()) return out;
+  eval::EvalOptions eo;
+  eo.alignment.method = "4dof";
+  auto ev = eval::evaluateTrajectory(run->keyframes, *gt, nullptr, eo);
+  auto ev_imu = eval::evaluateTrajectory(run->imu_rate, *gt, nullptr, eo);
+  EXPECT_TRUE(ev.ok() && ev_imu.ok());
+  if (!ev.ok() || !ev_imu.ok()) return out;
+  out.ate_m = ev->ate.translation.rmse;
+  out.ate_deg = ev->ate.rotation.rmse;
+  out.imu_ate_m = ev_imu->ate.translation.rmse;
+  out.imu_ate_deg = ev_imu->ate.rotation.rmse;
+  out.resets = run->resets;
+  out.keyframes = run->keyframes.size();
+  return out;
+}
+
+void print(const char* what, const FlightResult& r) {
+  std::printf("%-34s keyframes %4zu resets %d  ATE %.4f m %.3f deg  (IMU rate %.4f m %.3f deg)\n", what, r.keyframes,
+              r.resets, r.ate_m, r.ate_deg, r.imu_ate_m, r.imu_ate_deg);
+}
+
+// One test (ctest runs tests in parallel processes): the zero-delay, aligned-IMU flight is the
+// reference of both parts.
+//
+// Part 1. A camera that stamps its images 10 ms late relative to the IMU (t_imu = t_cam + 10 ms;
+// the simulator writes t_cam = t_imu − offset and the offset into sensor.yaml): with the offset
+// applied the flight is as accurate as the zero-delay one; with it withheld (sensor.yaml
+// rewritten with 0) every image is paired with the IMU state 10 ms off.
+//
+// Part 2. The IMU 5 cm from the body origin and turned 90 deg about z (the simulator measures at
+// the IMU: lever-arm accelerations, rotated axes, and writes T_BS into imu0/sensor.yaml): the
+// estimator works in the IMU frame and publishes the body pose, so the accuracy against the
+// body-frame ground truth matches the aligned rig's, keyframes and IMU-rate outputs alike.
+TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
+  const std::string base_dir = renderFlight("rig_base", [](sim::Scenario&) {});
+  ASSERT_FALSE(base_dir.empty());
+  const FlightResult base = runFlight(base_dir);
+  print("zero-delay, aligned IMU", base);
+  EXPECT_EQ(base.resets, 0);
+
+  const std::string dir = renderFlight("rig_delay", [](sim::Scenario& s) { s.cameras[0].time_offset_s = 0.010; });
+  ASSERT_FALSE(dir.empty());
+  const std::string yaml = dir + "/mav0/cam0/sensor.yaml";
+  auto calib = readCameraSensorYaml(yaml);
+  ASSERT_TRUE(calib.ok()) << calib.status().message();
+  ASSERT_EQ(calib->time_offset_ns, 10'000'000);
+  const FlightResult with = runFlight(dir);
+  calib->time_offset_ns = 0;
+  ASSERT_TRUE(writeCameraSensorYaml(yaml, *calib).ok());
+  const FlightResult without = runFlight(dir);
+  print("10 ms delay, offset in sensor.yaml", with);
+  print("10 ms delay, offset withheld", without);
+  EXPECT_EQ(with.resets, 0);
+  EXPECT_LT(with.ate_m, 1.1 * base.ate_m);
+  EXPECT_LT(with.ate_deg, 1.1 * base.ate_deg);
+  EXPECT_GT(without.ate_m, 1.5 * with.ate_m);
+
+  const std::string imu_dir = renderFlight("rig_imu_offset", [](sim::Scenario& s) {
+    s.opts.imu.p_bi = Eigen::Vector3d(0.05, 0.0, 0.0);
+    s.opts.imu.rpy_bi = Eigen::Vector3d(0.0, 0.0, M_PI / 2);
+  });
+  ASSERT_FALSE(imu_dir.empty());
+  auto reader = openEuroc(imu_dir + "/mav0");
+  ASSERT_TRUE(reader.ok());
+  ASSERT_FALSE(rigFromDataset(*reader).imuIsBody());
+  const FlightResult off = runFlight(imu_dir);
+  print("IMU 5 cm off, yawed 90 deg", off);
+  EXPECT_EQ(off.resets, 0);
+  EXPECT_LT(off.ate_m, 1.1 * base.ate_m);
+  EXPECT_LT(off.ate_deg, 1.1 * base.ate_deg);
+  EXPECT_LT(off.imu_ate_m, 1.1 * base.imu_ate_m);
+  EXPECT_LT(off.imu_ate_deg, 1.1 * base.imu_ate_deg);
+}
+
+}  // namespace
+}  // namespace msvio
