@@ -229,26 +229,33 @@ DatasetReader::~DatasetReader() = default;
 
 bool DatasetReader::next(Measurement& out) {
   Impl& d = *impl_;
-  // Candidates in priority order; the first with the smallest stamp wins (stable ties).
+  // Candidates in priority order; the first with the smallest IMU-clock stamp wins (stable
+  // ties). Camera and depth stamps stay on their camera's clock in the output; they are merged
+  // at t_imu = t_cam + time_offset_ns, where they belong among the IMU samples.
   enum Source { kNone, kImu, kRange, kCam, kDepth };
   Source best = kNone;
   size_t best_stream = 0;
   Timestamp best_t = std::numeric_limits<Timestamp>::max();
-  auto consider = [&](Source s, size_t stream, Timestamp t) {
-    if (best == kNone || t < best_t) {
+  Timestamp best_key = best_t;
+  auto consider = [&](Source s, size_t stream, Timestamp t, Timestamp offset) {
+    if (best == kNone || t + offset < best_key) {
       best = s;
       best_stream = stream;
       best_t = t;
+      best_key = t + offset;
     }
   };
-  if (d.imu_pos < d.imu_samples.size()) consider(kImu, 0, d.imu_samples[d.imu_pos].t_ns);
-  if (d.range_pos < d.range_samples.size()) consider(kRange, 0, d.range_samples[d.range_pos].t_ns);
+  if (d.imu_pos < d.imu_samples.size()) consider(kImu, 0, d.imu_samples[d.imu_pos].t_ns, 0);
+  if (d.range_pos < d.range_samples.size()) consider(kRange, 0, d.range_samples[d.range_pos].t_ns, 0);
   for (size_t i = 0; i < d.cam_streams.size(); ++i) {
-    if (d.cam_pos[i] < d.cam_streams[i].t_ns.size()) consider(kCam, i, d.cam_streams[i].t_ns[d.cam_pos[i]]);
+    if (d.cam_pos[i] < d.cam_streams[i].t_ns.size()) {
+      consider(kCam, i, d.cam_streams[i].t_ns[d.cam_pos[i]], d.cameras[i].time_offset_ns);
+    }
   }
   for (size_t i = 0; i < d.depth_streams.size(); ++i) {
-    if (d.depth_pos[i] < d.depth_streams[i].t_ns.size())
-      consider(kDepth, i, d.depth_streams[i].t_ns[d.depth_pos[i]]);
+    const int cam = d.depth_cams[i].camera_index;
+    const Timestamp offset = cam >= 0 ? d.cameras[static_cast<size_t>(cam)].time_offset_ns : 0;
+    if (d.depth_pos[i] < d.depth_streams[i].t_ns.size()) consider(kDepth, i, d.depth_streams[i].t_ns[d.depth_pos[i]], offset);
   }
   switch (best) {
     case kNone:

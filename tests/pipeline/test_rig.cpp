@@ -157,12 +157,17 @@ TEST(ImuNoisePrecedence, DatasetThenExplicitConfigKeys) {
 // Simulated flights on modified rigs.
 
 /// Renders a 20 s room flight (cam0 only, no landmark files) with `edit` applied to the scenario.
+/// The IMU is noise-free (its constant biases stay): the rigs compared below then measure the
+/// same physical motion, so the comparison shows the estimator's handling of the rig and not a
+/// different noise realization (with noise, each rig draws its own; seed-to-seed the ATE of this
+/// flight varies by ~30 %).
 std::string renderFlight(const std::string& name, const std::function<void(sim::Scenario&)>& edit) {
   auto scenario = sim::loadScenario("scenarios/euroc_room.yaml");
   EXPECT_TRUE(scenario.ok()) << scenario.status().message();
   if (!scenario.ok()) return "";
   scenario->opts.duration_s = 20.0;
   scenario->opts.landmarks.enabled = false;
+  scenario->opts.imu.noise = false;
   scenario->cameras.resize(1);
   scenario->depth.clear();
   edit(*scenario);
@@ -219,10 +224,15 @@ void print(const char* what, const FlightResult& r) {
 // applied the flight is as accurate as the zero-delay one; with it withheld (sensor.yaml
 // rewritten with 0) every image is paired with the IMU state 10 ms off.
 //
+// The dataset reader merges camera frames at their IMU-clock time and the estimator applies the
+// offset to the stamp, so with the offset known the run is the zero-delay run exactly.
+//
 // Part 2. The IMU 5 cm from the body origin and turned 90 deg about z (the simulator measures at
-// the IMU: lever-arm accelerations, rotated axes, and writes T_BS into imu0/sensor.yaml): the
-// estimator works in the IMU frame and publishes the body pose, so the accuracy against the
-// body-frame ground truth matches the aligned rig's, keyframes and IMU-rate outputs alike.
+// the IMU: lever-arm accelerations, rotated axes, and writes T_BS into imu0/sensor.yaml; its
+// biases are turned with it, so that the sensor is the aligned rig's): the estimator works in the
+// IMU frame and publishes the body pose, so the accuracy against the body-frame ground truth
+// matches the aligned rig's, keyframes and IMU-rate outputs alike. (Publishing the IMU pose
+// instead would leave a 90 deg rotation and a 5 cm lever arm in the outputs.)
 TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
   const std::string base_dir = renderFlight("rig_base", [](sim::Scenario&) {});
   ASSERT_FALSE(base_dir.empty());
@@ -250,6 +260,10 @@ TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
   const std::string imu_dir = renderFlight("rig_imu_offset", [](sim::Scenario& s) {
     s.opts.imu.p_bi = Eigen::Vector3d(0.05, 0.0, 0.0);
     s.opts.imu.rpy_bi = Eigen::Vector3d(0.0, 0.0, M_PI / 2);
+    // The same sensor turned: biases in its own axes, b_i = R_bi^T b_b (R_bi = Rz(90 deg)).
+    const Eigen::Matrix3d R_ib = rotZ(M_PI / 2).transpose();
+    s.opts.imu.initial_gyro_bias = R_ib * s.opts.imu.initial_gyro_bias;
+    s.opts.imu.initial_acc_bias = R_ib * s.opts.imu.initial_acc_bias;
   });
   ASSERT_FALSE(imu_dir.empty());
   auto reader = openEuroc(imu_dir + "/mav0");

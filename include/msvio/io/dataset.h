@@ -8,8 +8,9 @@
 /// is skipped or dropped with a DatasetWarning that names file and line, logged through the
 /// reader's spdlog logger and kept in warnings() for the caller (tests, CLI summaries).
 ///
-/// Merge order: by time stamp; at equal stamps IMU first (so the IMU covers the image time),
-/// then range, cameras, depth, each in stream order.
+/// Merge order: by time stamp on the IMU clock (a camera's or its depth stream's stamps plus the
+/// camera's time_offset_ns; the stamps handed out stay the sensor's own); at equal stamps IMU
+/// first (so the IMU covers the image time), then range, cameras, depth, each in stream order.
 
 #include <Eigen/Core>
 #include <cstdint>
