@@ -15,6 +15,11 @@ option(MSVIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MSVIO_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(MSVIO_WERROR "Treat warnings in project sources as errors" ON)
 option(MSVIO_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+set(MSVIO_TEST_TIMEOUT 600 CACHE STRING "Default per-test timeout [s] (sanitizer builds raise it)")
+option(MSVIO_SANITIZE_THREAD "Build with ThreadSanitizer (scripts/sanitize.sh)" OFF)
+if(MSVIO_SANITIZE AND MSVIO_SANITIZE_THREAD)
+  message(FATAL_ERROR "MSVIO_SANITIZE (ASan+UBSan) and MSVIO_SANITIZE_THREAD (TSan) cannot be combined")
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

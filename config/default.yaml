@@ -145,6 +145,10 @@ estimator:
     L_w: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     # [samples] IMU samples buffered for re-propagation (in [16, 1000000])
     propagator_buffer_size: 4000
+    # [m/s^2] accelerometer readings beyond this on any axis are rejected (in [10.5, 1000000])
+    max_acc_m_s2: 160.0
+    # [rad/s] gyroscope readings beyond this on any axis are rejected (in [0.1, 1000000])
+    max_gyro_rad_s: 35.0
   # visual-inertial initialization (3.7)
   init:
     # [m/s^2] acceleration std-dev needed to initialize (>= 0)

@@ -47,7 +47,7 @@ for s in $seeds; do
   echo "seed $s: simulating ${duration} s ..." >&2
   "$msvio" sim --scenario "$scenario" --seed "$s" --duration "$duration" --out "$d/dataset" --no-landmarks >"$d.sim.log" 2>&1
   echo "seed $s: running ..." >&2
-  "$msvio" run --quiet --config "$root/config/sim_rig.yaml" --dataset "$d/dataset" --out "$d/run" 2>"$d.run.log"
+  "$msvio" run --quiet --config "$root/config/sim_rig.yaml" --dataset "$d/dataset" --out "$d/run" --force 2>"$d.run.log"
   "$msvio" eval -q --no-series --align 4dof --est "$d/run/trajectory_keyframes.tum" --gt "$d/dataset" \
     --json "$d/eval.json" 2>"$d.eval.log"
 done

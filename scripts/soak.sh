@@ -8,10 +8,18 @@
 #
 #   scripts/soak.sh [--duration 600] [--dataset DIR] [--work DIR] [--interval 5] [--keep]
 #                   [--msvio build/bin/msvio] [--config config/sim_rig.yaml] [--realtime]
+#                   [--png-compression N] [--max-growth 1.0]
 #
 # --dataset reuses a rendered dataset (else one is simulated into WORK/dataset and deleted at
 # the end unless --keep). --realtime plays it back at the recorded rate instead (wall = data).
-# Output: WORK/rss.csv (wall_s, data_s, rss_kb), WORK/time.txt, WORK/run/ (msvio's outputs).
+# --png-compression N renders the PNGs at zlib level N (default 0: ~0.36 MB per frame, 26 GB per
+# hour of data; level 1 roughly halves that at a slower render and decode). A 1-hour soak:
+#   scripts/soak.sh --duration 3600 --png-compression 1 --interval 10
+# (rendering takes about as long as the flight on 2 cores; check the free disk space first).
+# --max-growth M: exit 1 if the RSS grows by more than M MB per 10 minutes of data over the
+# second half of the run (default 1.0, the issue-11 limit; the verdict is printed either way).
+# Output: WORK/rss.csv (wall_s, data_s, rss_kb), WORK/time.txt, WORK/run/ (msvio's outputs,
+# replaced when WORK is reused).
 set -euo pipefail
 
 duration=600
@@ -22,6 +30,8 @@ keep=0
 msvio=""
 config=""
 realtime=""
+png_level=""
+max_growth=1.0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --duration) duration="$2"; shift 2 ;;
@@ -32,7 +42,9 @@ while [[ $# -gt 0 ]]; do
     --msvio) msvio="$2"; shift 2 ;;
     --config) config="$2"; shift 2 ;;
     --realtime) realtime="--realtime"; shift ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    --png-compression) png_level="$2"; shift 2 ;;
+    --max-growth) max_growth="$2"; shift 2 ;;
+    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
     *) echo "soak.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -50,8 +62,15 @@ if [[ -z "$dataset" ]]; then
   dataset="$work/dataset"
   simulated=1
   echo "soak: simulating ${duration} s (cam0 only) into $dataset ..."
+  need_kb=$(awk -v d="$duration" -v l="${png_level:-0}" 'BEGIN { printf "%d", d * 20 * (l > 0 ? 200 : 360) }')
+  free_kb=$(df -Pk "$work" | awk 'NR == 2 { print $4 }')
+  if ((free_kb < need_kb)); then
+    echo "soak.sh: ${duration} s of images need ~$((need_kb / 1000000)) GB, $work has $((free_kb / 1000000)) GB free" >&2
+    exit 2
+  fi
+  rm -rf "$dataset"
   "$msvio" sim --scenario "$root/scenarios/euroc_room.yaml" --duration "$duration" --cameras 1 --no-landmarks \
-    --out "$dataset" >/dev/null
+    ${png_level:+--png-compression "$png_level"} --out "$dataset" >/dev/null
 fi
 cleanup() { if [[ $simulated == 1 && $keep == 0 ]]; then rm -rf "$dataset"; fi; }
 trap cleanup EXIT
@@ -63,7 +82,7 @@ echo "soak: $data_s s of data, $((image_bytes / 1000000)) MB of cam0 images; run
 
 rss_csv="$work/rss.csv"
 echo "wall_s,data_s,rss_kb" >"$rss_csv"
-/usr/bin/time -v "$msvio" run --dataset "$dataset" --config "$config" --out "$work/run" --quiet $realtime \
+/usr/bin/time -v "$msvio" run --dataset "$dataset" --config "$config" --out "$work/run" --force --quiet $realtime \
   2>"$work/time.txt" &
 time_pid=$!
 pid=""
@@ -89,7 +108,8 @@ wait "$time_pid" || rc=$?
 
 peak_kb=$(awk -F: '/Maximum resident set size/ { gsub(/ /, "", $2); print $2 }' "$work/time.txt")
 wall=$(awk '/Elapsed \(wall clock\)/ { print $NF }' "$work/time.txt")
-python3 - "$rss_csv" "$work/run/summary.json" "$peak_kb" "$wall" <<'EOF'
+growth_rc=0
+python3 - "$rss_csv" "$work/run/summary.json" "$peak_kb" "$wall" "$max_growth" <<'EOF' || growth_rc=$?
 import csv, json, sys
 rows = [(float(r["wall_s"]), float(r["data_s"]), int(r["rss_kb"])) for r in csv.DictReader(open(sys.argv[1]))]
 summary = json.load(open(sys.argv[2]))
@@ -104,11 +124,16 @@ for minute in (1, 2, 5, 8, 10, 20, 30, 60):
         print(f"  data {d / 60:5.2f} min (wall {w:6.1f} s): RSS {k / 1024:7.1f} MB")
 # Growth: least squares over the second half of the run (after start-up and the first window).
 half = [r for r in rows if r[1] >= data_s / 2]
+growth_ok = True
 if len(half) >= 3:
     n = len(half); mx = sum(r[1] for r in half) / n; my = sum(r[2] for r in half) / n
     sxx = sum((r[1] - mx) ** 2 for r in half)
     slope = sum((r[1] - mx) * (r[2] - my) for r in half) / sxx if sxx > 0 else 0.0
-    print(f"  growth over the second half: {slope * 60 / 1024:.2f} MB per minute of data")
+    per10 = slope * 600 / 1024
+    limit = float(sys.argv[5])
+    print(f"  growth over the second half: {slope * 60 / 1024:.2f} MB per minute of data = {per10:.2f} MB per 10 min "
+          f"({'within' if per10 <= limit else 'ABOVE'} the {limit:g} MB per 10 min limit)")
+    growth_ok = per10 <= limit
 first = [r[2] for r in rows if 60 <= r[1] <= 120]  # the second minute: after start-up
 last = [r[2] for r in rows if r[1] >= data_s - 60]
 if first and last and data_s >= 180:
@@ -117,5 +142,7 @@ if first and last and data_s >= 180:
 print(f"  peak RSS {peak_mb:.1f} MB; wall {wall} (msvio: {summary['wall_time_s']:.1f} s for {data_s:.1f} s of data, "
       f"{summary['real_time_factor']:.2f}x real time); keyframes {summary['keyframes_published']}, "
       f"resets {summary['resets']}, final status {summary['final_status']}")
+sys.exit(0 if growth_ok else 3)
 EOF
 echo "soak: samples in $rss_csv"
+[[ $growth_rc == 0 ]] || exit 1

@@ -18,7 +18,7 @@ target_include_directories(msvio_demo_scenario
 target_link_libraries(msvio_demo_scenario PUBLIC msvio::msvio)
 msvio_target_flags(msvio_demo_scenario)
 
-add_executable(msvio_cli main.cpp ${MSVIO_CMD_SOURCES})
+add_executable(msvio_cli main.cpp interrupt.cpp ${MSVIO_CMD_SOURCES})
 set_target_properties(msvio_cli PROPERTIES OUTPUT_NAME msvio)
 target_link_libraries(msvio_cli PRIVATE msvio::msvio msvio_demo_scenario CLI11::CLI11)
 msvio_target_flags(msvio_cli)

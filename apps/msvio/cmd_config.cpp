@@ -4,9 +4,8 @@
 #include <memory>
 #include <string>
 
-#include "app_config.h"
 #include "commands.h"
-#include "msvio/io/config.h"
+#include "msvio/pipeline/app_config.h"
 
 namespace msvio::cli {
 
@@ -25,7 +24,7 @@ int runConfig(const ConfigArgs& args) {
     return 2;
   }
   if (!args.check_file.empty()) {
-    const Status s = loadOptionsFile(args.check_file, config);
+    const Status s = loadAppConfig(args.check_file, config);
     if (!s.ok()) {
       std::fprintf(stderr, "msvio config: %s\n", s.message().c_str());
       return 2;
@@ -34,7 +33,7 @@ int runConfig(const ConfigArgs& args) {
     return 0;
   }
   if (!args.config_file.empty()) {
-    const Status s = loadOptionsFile(args.config_file, config);
+    const Status s = loadAppConfig(args.config_file, config);
     if (!s.ok()) {
       std::fprintf(stderr, "msvio config: %s\n", s.message().c_str());
       return 2;
@@ -43,7 +42,7 @@ int runConfig(const ConfigArgs& args) {
   std::cout << "# msvio effective configuration"
             << (args.config_file.empty() ? " (defaults)" : " (defaults overlaid by " + args.config_file + ")")
             << "\n\n"
-            << dumpOptions(config);
+            << dumpAppConfig(config);
   return 0;
 }
 

@@ -4,16 +4,18 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include "app_config.h"
 #include "commands.h"
 #include "demo_scenario.h"
 #include "msvio/eval/eval_files.h"
 #include "msvio/sim/dataset.h"
 #include "msvio/sim/scenario.h"
+#include "msvio/pipeline/app_config.h"
+#include "msvio/pipeline/run_outputs.h"
 
 namespace msvio::cli {
 namespace {
@@ -24,9 +26,31 @@ struct DemoArgs {
   int seed = 1;
   double duration = 30.0;
   bool no_report = false;
+  bool force = false;
 };
 
+/// What the demo writes into its folder (with --force, exactly these are replaced).
+std::vector<std::string> demoEntries() {
+  return {"scenario.yaml", "dataset", "run", "eval.json", "aligned_estimate.tum", "report.html"};
+}
+
+/// A previous demo's entries go before anything is written, so the folder never mixes two demos.
+Status clearOutFolder(const DemoArgs& a) {
+  const std::vector<std::string> entries = demoEntries();
+  if (Status s = OutputFolder::checkTarget(a.out_dir, a.force, entries); !s.ok()) return s;
+  std::error_code ec;
+  for (const auto& name : entries) {
+    std::filesystem::remove_all(std::filesystem::path(a.out_dir) / name, ec);
+    if (ec) return Status::Errorf("cannot remove '{}/{}': {}", a.out_dir, name, ec.message());
+  }
+  return Status::Ok();
+}
+
 int run(const DemoArgs& a) {
+  if (Status s = clearOutFolder(a); !s.ok()) {
+    std::fprintf(stderr, "msvio demo: %s\n", s.message().c_str());
+    return 2;
+  }
   auto scenario = loadDemoScenario(a.scenario, a.out_dir);
   if (!scenario.ok()) {
     std::fprintf(stderr, "msvio demo: %s\n", scenario.status().message().c_str());
@@ -37,8 +61,6 @@ int run(const DemoArgs& a) {
   scenario->cameras.resize(std::min<size_t>(scenario->cameras.size(), 1));  // monocular estimator
   scenario->depth.clear();
   const std::string data_dir = a.out_dir + "/dataset", run_dir = a.out_dir + "/run";
-  std::error_code ec;
-  std::filesystem::remove_all(data_dir, ec);
   std::printf("msvio demo 1/3: simulating %.0f s of '%s' (seed %d) into %s ...\n", a.duration,
               scenario->opts.name.c_str(), a.seed, data_dir.c_str());
   auto stats = sim::writeSimDataset(*scenario, data_dir);
@@ -49,7 +71,7 @@ int run(const DemoArgs& a) {
   std::printf("msvio demo 2/3: running the estimator (config: defaults) ...\n");
   AppConfig config;
   config.dataset.cameras = {"cam0"};
-  if (int rc = runDatasetCommand(data_dir, config, run_dir, false, nullptr); rc != 0) return rc;
+  if (int rc = runDatasetCommand(data_dir, config, run_dir, RunCommandOptions{}); rc != 0) return rc;
 
   std::printf("\nmsvio demo 3/3: evaluating against the simulator's ground truth (4-DOF alignment, H.3.2)\n");
   eval::ReportInputs in;
@@ -86,7 +108,8 @@ Command registerDemoCommand(CLI::App& root) {
       "demo",
       "Simulate an EuRoC-like room flight (rendered images + IMU + ground truth), run the estimator on it, and "
       "evaluate the trajectory (table, JSON and an offline HTML report).");
-  app->add_option("--out", args->out_dir, "output folder (dataset/, run/, eval.json, report.html)")
+  app->add_option("--out", args->out_dir,
+                  "output folder (dataset/, run/, eval.json, report.html); must be new or empty unless --force")
       ->capture_default_str();
   app->add_option("--scenario", args->scenario,
                   fmt::format("simulator scenario file (scenarios/*.yaml); default: {}, built into msvio "
@@ -97,6 +120,8 @@ Command registerDemoCommand(CLI::App& root) {
       ->check(CLI::Range(5.0, 600.0))
       ->capture_default_str();
   app->add_flag("--no-report", args->no_report, "do not write the HTML report");
+  app->add_flag("--force", args->force,
+                "replace a previous demo in --out (a folder holding files the demo does not write is never touched)");
   return Command{app, [args]() { return run(*args); }};
 }
 

@@ -1,20 +1,23 @@
 // `msvio run`: the estimator on a dataset, offline (timestamp order, deterministic).
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
-#include "app_config.h"
 #include "commands.h"
-#include "msvio/io/config.h"
+#include "interrupt.h"
 #include "msvio/io/trajectory_io.h"
 #include "msvio/io/tum_rgbd_reader.h"
+#include "msvio/pipeline/app_config.h"
 #include "msvio/pipeline/dataset_runner.h"
+#include "msvio/pipeline/run_outputs.h"
 
 namespace msvio::cli {
 namespace {
@@ -25,8 +28,13 @@ struct RunArgs {
   std::string out_dir = "msvio_out";
   bool quiet = false;
   bool realtime = false;
+  bool force = false;
   double speed = 1.0;
 };
+
+const char* const kKeyframesFile = "trajectory_keyframes.tum";
+const char* const kImuFile = "trajectory_imu.tum";
+const char* const kCovarianceFile = "covariance_keyframes.txt";
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -34,133 +42,268 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-}  // namespace
+const char* signalName(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"; }
 
-int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir, bool quiet,
-                      DatasetRunResult* result_out, double realtime_speed) {
-  auto reader = openDataset(dataset, config.dataset);
-  if (!reader.ok()) {
-    std::fprintf(stderr, "msvio run: %s\n", reader.status().message().c_str());
-    return 2;
-  }
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) {
-    std::fprintf(stderr, "msvio run: cannot create '%s': %s\n", out_dir.c_str(), ec.message().c_str());
-    return 1;
-  }
-  // The bar redraws one line with '\r': only on a terminal, not into logs or pipes.
-  const bool show_bar = !quiet && isatty(fileno(stderr));
-  auto progress = [show_bar](double f) {
-    if (!show_bar) return;
-    const int width = 40, filled = static_cast<int>(f * width);
-    std::fprintf(stderr, "\r[%s%s] %3d %%", std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
-                 static_cast<int>(100 * f));
-  };
-  // The trajectories and covariances are written as they are produced (memory stays flat over
-  // a long run); a file that cannot be opened fails the command before the run starts.
-  const std::string kf_path = out_dir + "/trajectory_keyframes.tum";
-  const std::string imu_path = out_dir + "/trajectory_imu.tum";
-  const std::string cov_path = out_dir + "/covariance_keyframes.txt";
-  auto kf_writer = io::TumTrajectoryWriter::open(kf_path, "msvio keyframe trajectory (T_world_body)");
-  auto imu_writer = io::TumTrajectoryWriter::open(imu_path, "msvio IMU-rate trajectory (T_world_body)");
-  auto cov_writer = io::CovarianceWriter::open(cov_path, "msvio latest-state covariance [dp, dtheta]");
-  for (const Status& s : {kf_writer.status(), imu_writer.status(), cov_writer.status()}) {
-    if (!s.ok()) {
-      std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
-      return 1;
+/// A dataset without IMU samples or without images of the master camera gives no state at all:
+/// said before anything is written, naming the stream's file.
+Status checkStreams(const DatasetReader& reader, int master) {
+  const std::vector<StreamSummary> streams = reader.streams();
+  if (reader.imuSamples().empty()) {
+    for (const auto& s : streams) {
+      if (reader.imu() && s.name == reader.imu()->name) {
+        return Status::Errorf("{}: no IMU samples ({} data rows read): the estimator needs the IMU", s.file,
+                              s.rows_read);
+      }
     }
+    return Status::Errorf("{}: the dataset has no IMU stream: the estimator needs the IMU", reader.root());
   }
-  DatasetRunSinks sinks;
-  sinks.keyframe = [&](const OdometryOutput& o) {
-    kf_writer->write({o.t_ns, Pose(o.state.q, o.state.p)});
-    if (o.covariance.rows() >= 6) cov_writer->write(o.t_ns, o.covariance.topLeftCorner<6, 6>());
-  };
-  sinks.imu_rate = [&](const OdometryOutput& o) { imu_writer->write({o.t_ns, Pose(o.state.q, o.state.p)}); };
-  const auto t0 = std::chrono::steady_clock::now();
-  auto run = runEstimatorOnDataset(*reader, config.estimator, progress, realtime_speed, sinks);
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (show_bar) std::fprintf(stderr, "\n");
-  for (const Status& s : {kf_writer->close(), imu_writer->close(), cov_writer->close()}) {
-    if (!s.ok()) {
-      std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
-      return 1;
+  if (master >= static_cast<int>(reader.cameras().size())) return Status::Ok();  // Estimator::create says why
+  if (reader.imageTimes(master).empty()) {
+    const std::string& name = reader.cameras()[master].name;
+    for (const auto& s : streams) {
+      if (s.name == name) return Status::Errorf("{}: no images ({} data rows read)", s.file, s.rows_read);
     }
+    return Status::Errorf("{}: camera {} has no images", reader.root(), name);
   }
-  if (!run.ok()) {
-    std::fprintf(stderr, "msvio run: %s\n", run.status().message().c_str());
-    return 2;
+  return Status::Ok();
+}
+
+/// The streamed outputs. Each file is flushed at keyframe rate (and every 32 IMU-rate poses), so
+/// that what is on disk is always a valid prefix — header first, whole lines — even if the
+/// process dies; between two flushes less than a stream buffer accumulates.
+struct StreamedOutputs {
+  std::optional<io::TumTrajectoryWriter> keyframes, imu;
+  std::optional<io::CovarianceWriter> covariance;
+  int imu_unflushed = 0;
+
+  Status open(const OutputFolder& folder) {
+    auto kf = io::TumTrajectoryWriter::open(folder.file(kKeyframesFile), "msvio keyframe trajectory (T_world_body)");
+    auto im = io::TumTrajectoryWriter::open(folder.file(kImuFile), "msvio IMU-rate trajectory (T_world_body)");
+    auto cov = io::CovarianceWriter::open(folder.file(kCovarianceFile), "msvio latest-state covariance [dp, dtheta]");
+    for (const Status& s : {kf.status(), im.status(), cov.status()}) {
+      if (!s.ok()) return s;
+    }
+    keyframes.emplace(std::move(*kf));
+    imu.emplace(std::move(*im));
+    covariance.emplace(std::move(*cov));
+    keyframes->flush();
+    imu->flush();
+    covariance->flush();
+    return Status::Ok();
   }
-  std::ofstream timing(out_dir + "/timing.csv");
-  timing << "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],"
-            "tracked\n";
+
+  DatasetRunSinks sinks() {
+    DatasetRunSinks s;
+    s.keyframe = [this](const OdometryOutput& o) {
+      keyframes->write({o.t_ns, Pose(o.state.q, o.state.p)});
+      if (o.covariance.rows() >= 6) covariance->write(o.t_ns, o.covariance.topLeftCorner<6, 6>());
+      keyframes->flush();
+      covariance->flush();
+    };
+    s.imu_rate = [this](const OdometryOutput& o) {
+      imu->write({o.t_ns, Pose(o.state.q, o.state.p)});
+      if (++imu_unflushed >= 32) {
+        imu->flush();
+        imu_unflushed = 0;
+      }
+    };
+    return s;
+  }
+
+  Status close() {
+    Status first;
+    for (Status s : {keyframes->close(), imu->close(), covariance->close()}) {
+      if (first.ok() && !s.ok()) first = s;
+    }
+    return first;
+  }
+};
+
+nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, const DatasetReader& reader,
+                           const DatasetRunResult& run, double realtime_speed, double wall_s, int signal) {
   std::vector<double> fe, opt, marg, total;
-  for (const auto& t : run->timings) {
-    timing << t.t_ns << ',' << t.frontend_ms << ',' << t.optimize_ms << ',' << t.marginalize_ms << ',' << t.total_ms
-           << ',' << t.features << ',' << t.reprojection_rms_px << ',' << t.tracked << '\n';
+  for (const auto& t : run.timings) {
     fe.push_back(t.frontend_ms);
     opt.push_back(t.optimize_ms);
     marg.push_back(t.marginalize_ms);
     total.push_back(t.total_ms);
   }
-  // Tracking segments: each (re-)initialization starts one; the gaps between them have no
-  // odometry and each segment has its own level world frame (docs/pipeline.md).
-  std::ofstream seg_file(out_dir + "/segments.csv");
-  seg_file << "#segment,t_begin [ns],t_end [ns],t_reset [ns],keyframes,end_reason\n";
   nlohmann::json segments = nlohmann::json::array();
-  for (const auto& sg : run->segments) {
-    seg_file << sg.index << ',' << sg.t_begin_ns << ',' << sg.t_end_ns << ',' << sg.t_reset_ns << ',' << sg.keyframes
-             << ",\""
-             << sg.end_reason << "\"\n";
+  for (const auto& sg : run.segments) {
     segments.push_back({{"index", sg.index}, {"t_begin_s", toSec(sg.t_begin_ns)}, {"t_end_s", toSec(sg.t_end_ns)},
                         {"t_reset_s", toSec(sg.t_reset_ns)},
                         {"keyframes", sg.keyframes}, {"end_reason", sg.end_reason}});
   }
   const double duration_s =
-      reader->imuSamples().empty() ? 0.0 : toSec(reader->imuSamples().back().t_ns - reader->imuSamples().front().t_ns);
+      reader.imuSamples().empty() ? 0.0 : toSec(reader.imuSamples().back().t_ns - reader.imuSamples().front().t_ns);
   nlohmann::json summary = {
       {"dataset", dataset},
-      {"images", run->images},
-      {"imu_samples", run->imu_samples},
-      {"keyframes_published", run->keyframes_published},
-      {"imu_rate_poses", run->imu_rate_published},
-      {"resets", run->resets},
-      {"input_errors", run->input_errors},
+      {"images", run.images},
+      {"imu_samples", run.imu_samples},
+      {"keyframes_published", run.keyframes_published},
+      {"imu_rate_poses", run.imu_rate_published},
+      {"resets", run.resets},
+      {"input_errors", run.input_errors},
+      {"images_after_imu_end", run.images_after_imu_end},
+      {"interrupted", run.interrupted},
       {"realtime", config.estimator.realtime},
       {"realtime_speed", config.estimator.realtime ? realtime_speed : 0.0},
-      {"dropped_keyframes", run->dropped_keyframes},
-      {"max_call_ms", run->max_call_ms},
-      {"median_image_call_ms", run->median_image_call_ms},
-      {"time_s", {{"image_decode_prefetch_thread", run->image_load_s},
-                  {"add_image", run->image_calls_s},
-                  {"add_imu", run->imu_calls_s},
-                  {"wait_for_images", run->reader_wait_s},
-                  {"final_flush", run->flush_s}}},
-      {"thread_cpu_s", {{"caller", run->caller_cpu_s}, {"backend", run->backend_cpu_s},
-                        {"prefetch", run->prefetch_cpu_s}}},
-      {"final_status", toString(run->final_status)},
+      {"dropped_keyframes", run.dropped_keyframes},
+      {"max_call_ms", run.max_call_ms},
+      {"median_image_call_ms", run.median_image_call_ms},
+      {"time_s", {{"image_decode_prefetch_thread", run.image_load_s},
+                  {"add_image", run.image_calls_s},
+                  {"add_imu", run.imu_calls_s},
+                  {"wait_for_images", run.reader_wait_s},
+                  {"final_flush", run.flush_s}}},
+      {"thread_cpu_s", {{"caller", run.caller_cpu_s}, {"backend", run.backend_cpu_s},
+                        {"prefetch", run.prefetch_cpu_s}}},
+      {"final_status", toString(run.final_status)},
       {"dataset_duration_s", duration_s},
       {"wall_time_s", wall_s},
       {"real_time_factor", wall_s > 0 ? duration_s / wall_s : 0.0},
       {"median_ms", {{"frontend", median(fe)}, {"optimize", median(opt)}, {"marginalize", median(marg)},
                      {"total", median(total)}}},
       {"segments", segments},
-      {"events", run->events},
-      {"reader_warnings", reader->warnings().size()},
+      {"events", run.events},
+      {"reader_warnings", reader.warnings().size()},
   };
-  std::ofstream(out_dir + "/summary.json") << summary.dump(2) << '\n';
-  if (!quiet) {
-    std::printf("msvio run: %d images, %zu keyframe states, %d resets, %zu tracking segments, final status %s\n",
-                run->images, run->keyframes_published, run->resets, run->segments.size(), toString(run->final_status));
-    std::printf("  %.1f s of data in %.1f s (%.1fx real time); median per keyframe: front-end %.2f ms, "
-                "optimize %.2f ms, marginalize %.2f ms\n",
-                duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, median(fe), median(opt), median(marg));
-    for (const auto& e : run->events) std::printf("  event %s\n", e.c_str());
-    std::printf("  wrote %s, %s, %s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", kf_path.c_str(),
-                imu_path.c_str(), cov_path.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());
+  if (run.interrupted) summary["interrupted_by"] = signalName(signal);
+  if (!run.stream_failure.empty()) summary["stream_failure"] = run.stream_failure;
+  return summary;
+}
+
+/// What a run that finished needs to tell on stderr (also with --quiet): problems with the input
+/// and runs that estimated nothing. Returns the exit code.
+int reportProblems(const DatasetReader& reader, const DatasetRunResult& run, const std::string& out_dir, int signal) {
+  for (const auto& e : run.events) {
+    if (run.images_after_imu_end > 0 && e.find("input: the IMU stream ends at") == 0) {
+      std::fprintf(stderr, "msvio run: warning: %s\n", e.c_str() + 7);
+    }
   }
-  if (result_out) *result_out = std::move(*run);
+  if (run.input_errors > 0) {
+    std::fprintf(stderr, "msvio run: warning: %d measurement(s) rejected (listed in %s/summary.json, 'events')",
+                 run.input_errors, out_dir.c_str());
+    // The rejections are the "input: " events that are not the reader's warnings (those were
+    // logged when it opened the dataset) nor the IMU-end notice above.
+    auto fromReader = [&](const std::string& e) {
+      if (e.rfind("input: the IMU stream ends at", 0) == 0 || e.rfind("input: ... ", 0) == 0) return true;
+      return std::any_of(reader.warnings().begin(), reader.warnings().end(),
+                         [&](const DatasetWarning& w) { return e.compare(7, std::string::npos, w.message) == 0; });
+    };
+    int listed = 0;
+    for (const auto& e : run.events) {
+      if (listed >= 3 || e.rfind("input: ", 0) != 0 || fromReader(e)) continue;
+      std::fprintf(stderr, "%s %s", listed++ == 0 ? ", the first:\n " : "\n ", e.c_str() + 7);
+    }
+    std::fprintf(stderr, "\n");
+  }
+  if (run.interrupted) {
+    std::fprintf(stderr, "msvio run: interrupted by %s: the outputs in %s cover the data up to there\n",
+                 signalName(signal), out_dir.c_str());
+    return InterruptGuard::exitCode(signal);
+  }
+  if (!run.stream_failure.empty()) {
+    std::fprintf(stderr, "msvio run: error: %s; the outputs in %s cover the data before it\n",
+                 run.stream_failure.c_str(), out_dir.c_str());
+    return 1;
+  }
+  if (run.keyframes_published == 0) {
+    std::fprintf(stderr,
+                 "msvio run: error: no state was estimated (%d images, %d IMU samples used; final status '%s'%s): "
+                 "see the events in %s/summary.json\n",
+                 run.images, run.imu_samples, toString(run.final_status),
+                 run.final_status == EstimatorStatus::kWaitingForMotion ? ", the data shows too little motion" : "",
+                 out_dir.c_str());
+    return 1;
+  }
   return 0;
+}
+
+void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, const std::string& out_dir) {
+  const double duration_s = summary["dataset_duration_s"], wall_s = summary["wall_time_s"];
+  const auto& med = summary["median_ms"];
+  std::printf("msvio run: %d images, %zu keyframe states, %d resets, %zu tracking segments, final status %s\n",
+              run.images, run.keyframes_published, run.resets, run.segments.size(), toString(run.final_status));
+  std::printf("  %.1f s of data in %.1f s (%.1fx real time); median per keyframe: front-end %.2f ms, "
+              "optimize %.2f ms, marginalize %.2f ms\n",
+              duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, med["frontend"].get<double>(),
+              med["optimize"].get<double>(), med["marginalize"].get<double>());
+  for (const auto& e : run.events) std::printf("  event %s\n", e.c_str());
+  const char* d = out_dir.c_str();
+  std::printf("  wrote %s/%s, %s/%s, %s/%s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", d, kKeyframesFile, d,
+              kImuFile, d, kCovarianceFile, d, d, d);
+}
+
+}  // namespace
+
+std::vector<std::string> runOutputFiles() {
+  return {kKeyframesFile, kImuFile, kCovarianceFile, "timing.csv", "segments.csv", "summary.json"};
+}
+
+int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir,
+                      const RunCommandOptions& opt, DatasetRunResult* result_out) {
+  auto reader = openDataset(dataset, config.dataset);
+  if (!reader.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", reader.status().message().c_str());
+    return 2;
+  }
+  if (Status s = checkStreams(*reader, config.estimator.master_camera); !s.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
+    return 2;
+  }
+  if (Status s = OutputFolder::checkTarget(out_dir, opt.force, runOutputFiles()); !s.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
+    return 2;
+  }
+  const InterruptGuard interrupt;  // from here SIGINT/SIGTERM stop the run and keep its outputs
+  // Everything is written into a staging folder next to out_dir that takes its place at the end:
+  // out_dir never holds half a run or two runs mixed (run_outputs.h).
+  auto folder = OutputFolder::stage(out_dir);
+  if (!folder.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", folder.status().message().c_str());
+    return 1;
+  }
+  StreamedOutputs streamed;
+  if (Status s = streamed.open(*folder); !s.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
+    return 1;
+  }
+  // The bar redraws one line with '\r': only on a terminal, not into logs or pipes.
+  const bool show_bar = !opt.quiet && isatty(fileno(stderr));
+  auto progress = [show_bar](double f) {
+    if (!show_bar) return;
+    const int width = 40, filled = static_cast<int>(f * width);
+    std::fprintf(stderr, "\r[%s%s] %3d %%", std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+                 static_cast<int>(100 * f));
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  auto run = runEstimatorOnDataset(*reader, config.estimator, progress, opt.realtime_speed, streamed.sinks(),
+                                   [] { return InterruptGuard::received() != 0; });
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (show_bar) std::fprintf(stderr, "\n");
+  const Status closed = streamed.close();
+  if (!run.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", run.status().message().c_str());
+    return 2;
+  }
+  const int signal = InterruptGuard::received();
+  const nlohmann::json summary = summaryJson(dataset, config, *reader, *run, opt.realtime_speed, wall_s, signal);
+  // In this order, each only if everything before it succeeded: out_dir changes only at the
+  // commit, and only to a complete folder.
+  Status s = closed;
+  if (s.ok()) s = writeTimingCsv(folder->file("timing.csv"), run->timings);
+  if (s.ok()) s = writeSegmentsCsv(folder->file("segments.csv"), run->segments);
+  if (s.ok()) s = writeTextFile(folder->file("summary.json"), summary.dump(2) + "\n");
+  if (s.ok()) s = folder->commit();
+  if (!s.ok()) {
+    std::fprintf(stderr, "msvio run: error: %s; '%s' was left as it was\n", s.message().c_str(), out_dir.c_str());
+    return 1;
+  }
+  if (!opt.quiet) printSummary(*run, summary, out_dir);
+  const int rc = reportProblems(*reader, *run, out_dir, signal);
+  if (result_out) *result_out = std::move(*run);
+  return rc;
 }
 
 Command registerRunCommand(CLI::App& root) {
@@ -169,9 +312,14 @@ Command registerRunCommand(CLI::App& root) {
   app->add_option("--dataset", args->dataset, "dataset folder (EuRoC/ASL mav0 or its parent, or TUM RGB-D)")
       ->required();
   app->add_option("--config", args->config_file, "YAML configuration overlaid on the defaults (msvio config --dump)");
-  app->add_option("--out", args->out_dir, "output folder: trajectories (TUM), covariances, timing.csv, summary.json")
+  app->add_option("--out", args->out_dir,
+                  "output folder: trajectories (TUM), covariances, timing.csv, segments.csv, summary.json; must be "
+                  "new or empty unless --force")
       ->capture_default_str();
-  app->add_flag("--quiet", args->quiet, "no progress bar or summary on the terminal");
+  app->add_flag("--force", args->force,
+                "replace the outputs of a previous run in --out (only once this run is complete; a folder holding "
+                "other files is never replaced)");
+  app->add_flag("--quiet", args->quiet, "no progress bar or summary on the terminal (warnings and errors still)");
   app->add_flag("--realtime", args->realtime,
                 "real-time mode: play the dataset back at its recorded rate, back-end on its own thread "
                 "(= estimator.realtime: true; not deterministic)");
@@ -179,16 +327,23 @@ Command registerRunCommand(CLI::App& root) {
                   "real-time mode: playback rate relative to the recording (2: twice as fast; implies --realtime)")
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
+  app->footer(
+      "Exit status: 0 success; 1 a runtime failure or no state estimated; 2 bad input or usage; 130/143 stopped by "
+      "SIGINT/SIGTERM (the outputs so far are written, summary.json has \"interrupted\": true).");
   return {app, [args, speed]() {
             AppConfig config;
             if (!args->config_file.empty()) {
-              if (Status s = loadOptionsFile(args->config_file, config); !s.ok()) {
+              if (Status s = loadAppConfig(args->config_file, config); !s.ok()) {
                 std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
                 return 2;
               }
             }
             if (args->realtime || speed->count() > 0) config.estimator.realtime = true;
-            return runDatasetCommand(args->dataset, config, args->out_dir, args->quiet, nullptr, args->speed);
+            RunCommandOptions opt;
+            opt.quiet = args->quiet;
+            opt.force = args->force;
+            opt.realtime_speed = args->speed;
+            return runDatasetCommand(args->dataset, config, args->out_dir, opt, nullptr);
           }};
 }
 

@@ -10,19 +10,29 @@
 #include <CLI/CLI.hpp>
 
 namespace msvio {
+struct AppConfig;
 struct DatasetRunResult;
 }  // namespace msvio
 
 namespace msvio::cli {
 
-struct AppConfig;
+/// How runDatasetCommand runs and reports.
+struct RunCommandOptions {
+  bool quiet = false;           ///< no progress bar or summary on stdout (warnings and errors still go to stderr)
+  bool force = false;           ///< replace a previous run's outputs in out_dir
+  double realtime_speed = 1.0;  ///< real-time mode: playback rate (2 = twice the recorded rate)
+};
 
 /// Runs the estimator on `dataset` with `config` and writes the outputs of `msvio run` into
-/// `out_dir`; fills `result` (optional). realtime_speed: playback rate in real-time mode (2 =
-/// twice the recorded rate). Returns the exit code (cmd_run.cpp).
-int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir, bool quiet,
-                      DatasetRunResult* result, double realtime_speed = 1.0);
+/// `out_dir` (runOutputFiles(); staged next to it and moved into place when complete: see
+/// pipeline/run_outputs.h); fills `result` (optional). SIGINT/SIGTERM stop the run with its
+/// outputs written. Returns the exit code: 0; 1 runtime failure or no state estimated; 2 bad
+/// input or a non-empty out_dir without `force`; 130/143 interrupted (cmd_run.cpp).
+int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir,
+                      const RunCommandOptions& options, DatasetRunResult* result = nullptr);
 
+/// The files runDatasetCommand writes into its folder.
+std::vector<std::string> runOutputFiles();
 
 /// A registered subcommand: its CLI11 node and the action run when it is selected.
 /// The action returns the process exit code (0 success, 1 runtime failure, 2 bad input).

@@ -44,7 +44,14 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(log_level));
   try {
     for (const auto& c : commands) {
-      if (c.app->parsed()) return c.run();
+      if (!c.app->parsed()) continue;
+      const int rc = c.run();
+      // A report or table on stdout is an output too: `msvio ... > /dev/full` is a failure.
+      if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+        std::fprintf(stderr, "msvio: error: writing to standard output failed\n");
+        return rc == 0 ? 1 : rc;
+      }
+      return rc;
     }
   } catch (const std::exception& e) {
     // Library code reports bad input through Status; this is the last line of defence.

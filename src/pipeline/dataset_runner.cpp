@@ -1,12 +1,15 @@
 #include "msvio/pipeline/dataset_runner.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <condition_variable>
 #include <ctime>
 #include <deque>
+#include <exception>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <utility>
 #include <variant>
@@ -25,6 +28,14 @@ double threadCpuSeconds() {
 
 Timestamp stampOf(const Measurement& m) {
   return std::visit([](const auto& x) { return x.t_ns; }, m);
+}
+
+/// Master-camera frames after the last IMU sample: no IMU covers them, so none can be used.
+int imagesAfterImuEnd(const DatasetReader& reader, int camera) {
+  if (camera >= static_cast<int>(reader.cameras().size()) || reader.imuSamples().empty()) return 0;
+  const std::vector<Timestamp>& t = reader.imageTimes(camera);
+  const Timestamp imu_end = reader.imuSamples().back().t_ns;
+  return static_cast<int>(t.end() - std::upper_bound(t.begin(), t.end(), imu_end));
 }
 
 /// Reads the dataset's merged stream and decodes the master camera's images on its own thread,
@@ -76,26 +87,55 @@ class Prefetcher {
   double loadSeconds() const { return load_s_; }  // call after the stream ended
   double cpuSeconds() const { return cpu_s_; }     // call after the stream ended
   double waitSeconds() const { return wait_s_; }
+  /// Why the stream ended early (reading it threw); empty when it was read to its end.
+  const std::string& failure() const { return failure_; }  // call after the stream ended
 
  private:
   static constexpr int kImagesAhead = 3;        // 752×480 grey: ~1 MB in flight
   static constexpr size_t kItemsAhead = 4096;  // an image-less stretch of IMU samples
 
+  // An exception must not leave this thread (std::terminate, nothing written): one from
+  // decoding an image skips that frame like any undecodable image; one from reading the stream
+  // ends the stream, and the run reports it (DatasetRunResult::stream_failure).
   void run() {
+    try {
+      readAll();
+    } catch (const std::exception& e) {
+      failure_ = e.what();
+    } catch (...) {
+      failure_ = "unknown exception";
+    }
+    std::lock_guard<std::mutex> lk(mu_);
+    cpu_s_ = threadCpuSeconds();
+    done_ = true;
+    cv_.notify_all();
+  }
+
+  void load(const CameraFrameRef& ref, Item& item) {
+    const auto t = std::chrono::steady_clock::now();
+    try {
+      auto img = reader_.loadImage(ref);
+      if (img.ok()) {
+        item.image = std::move(img).value();
+      } else {
+        item.status = img.status();
+      }
+    } catch (const std::exception& e) {
+      std::string what = e.what();  // OpenCV's messages end in a newline
+      while (!what.empty() && std::isspace(static_cast<unsigned char>(what.back()))) what.pop_back();
+      item.status = Status::Errorf("image {} cannot be decoded ({}): frame skipped", reader_.imagePath(ref), what);
+    }
+    load_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  }
+
+  void readAll() {
     for (;;) {
       Item item;
       if (!reader_.next(item.m)) break;
       if (const auto* ref = std::get_if<CameraFrameRef>(&item.m); ref && ref->cam_id == camera_) {
         // Only the camera the estimator uses is decoded.
         item.has_image = true;
-        const auto t = std::chrono::steady_clock::now();
-        auto img = reader_.loadImage(*ref);
-        load_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-        if (img.ok()) {
-          item.image = std::move(img).value();
-        } else {
-          item.status = img.status();
-        }
+        load(*ref, item);
       }
       std::unique_lock<std::mutex> lk(mu_);
       cv_.wait(lk, [&] {
@@ -107,10 +147,6 @@ class Prefetcher {
       lk.unlock();
       cv_.notify_all();
     }
-    std::lock_guard<std::mutex> lk(mu_);
-    cpu_s_ = threadCpuSeconds();
-    done_ = true;
-    cv_.notify_all();
   }
 
   DatasetReader& reader_;
@@ -121,6 +157,7 @@ class Prefetcher {
   int images_queued_ = 0;
   bool done_ = false, stop_ = false;
   double load_s_ = 0.0, wait_s_ = 0.0, cpu_s_ = 0.0;  // load_s_, cpu_s_: prefetch thread until done_
+  std::string failure_;                               // prefetch thread until done_
   std::thread thread_;
 };
 
@@ -128,7 +165,8 @@ class Prefetcher {
 
 Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const EstimatorOptions& options,
                                                const std::function<void(double)>& progress,
-                                               double realtime_speed, const DatasetRunSinks& sinks) {
+                                               double realtime_speed, const DatasetRunSinks& sinks,
+                                               const std::function<bool()>& stop_requested) {
   if (options.realtime && !(realtime_speed > 0.0)) {
     return Status::Errorf("runEstimatorOnDataset: realtime_speed {} must be positive", realtime_speed);
   }
@@ -186,6 +224,13 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   if (warnings.size() > kMaxListedWarnings) {
     out.events.push_back(fmt::format("input: ... {} more reader warnings", warnings.size() - kMaxListedWarnings));
   }
+  out.images_after_imu_end = imagesAfterImuEnd(reader, options.master_camera);
+  if (out.images_after_imu_end > 0) {
+    out.events.push_back(fmt::format("input: the IMU stream ends at {:.3f} s, before the last {} images (up to {:.3f} s): "
+                                     "they cannot be used",
+                                     toSec(reader.imuSamples().back().t_ns), out.images_after_imu_end,
+                                     toSec(reader.imageTimes(options.master_camera).back())));
+  }
   const size_t total = std::max<size_t>(reader.size(), 1);
   size_t done = 0, next_report = 0;
   using Clock = std::chrono::steady_clock;
@@ -200,18 +245,26 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
     return std::make_pair(st, ms);
   };
   const double cpu0 = threadCpuSeconds();
+  auto stopping = [&] {
+    if (stop_requested && !out.interrupted && stop_requested()) out.interrupted = true;
+    return out.interrupted;
+  };
   {
     Prefetcher prefetch(reader, options.master_camera);
     Prefetcher::Item item;
-    while (prefetch.pop(item)) {
+    while (!stopping() && prefetch.pop(item)) {
       const Measurement& m = item.m;
       if (options.realtime) {
-        // Live playback: a measurement is handed over when its time has come.
+        // Live playback: a measurement is handed over when its time has come (in short sleeps,
+        // so that a stop request is seen within 50 ms even across a long pause in the data).
         const Timestamp t = stampOf(m);
         if (!data0) data0 = t;
         const auto due = wall0 + std::chrono::nanoseconds(static_cast<int64_t>(static_cast<double>(t - *data0) /
                                                                                 realtime_speed));
-        std::this_thread::sleep_until(due);
+        while (Clock::now() < due && !stopping()) {
+          std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(50)));
+        }
+        if (out.interrupted) break;
       }
       Status s;
       if (const auto* imu = std::get_if<ImuSample>(&m)) {
@@ -247,6 +300,10 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
     out.image_load_s = prefetch.loadSeconds();
     out.reader_wait_s = prefetch.waitSeconds();
     out.prefetch_cpu_s = prefetch.cpuSeconds();
+    if (!out.interrupted && !prefetch.failure().empty()) {
+      out.stream_failure = "reading " + reader.root() + " failed: " + prefetch.failure();
+      out.events.push_back("input: " + out.stream_failure + ": the run ends here");
+    }
   }
   const Clock::time_point t_flush = Clock::now();
   (*est)->flush();

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <exception>
 #include <mutex>
 
 #include <fmt/format.h>
@@ -108,151 +109,21 @@ void Estimator::setStatus(EstimatorStatus s, Timestamp t_ns, const std::string& 
   status_ = s;
 }
 
-void Estimator::submit(BackendJob job) {
-  if (!options_.realtime) {
-    runJob(job);  // offline: synchronous, in measurement order
-    return;
-  }
-  {
-    std::lock_guard<std::recursive_mutex> lk(mu_);
-    if (job.kind == BackendJob::Kind::kKeyframe) {
-      // At most one keyframe waits: the newest replaces it (its IMU factor spans both).
-      for (auto it = jobs_.begin(); it != jobs_.end(); ++it) {
-        if (it->kind != BackendJob::Kind::kKeyframe) continue;
-        ++dropped_keyframes_;
-        emit(it->frame.t_ns, fmt::format("keyframe at {} ns dropped: the back-end is still busy", it->frame.t_ns));
-        jobs_.erase(it);
-        break;
-      }
-    } else {
-      // A reset makes the keyframes queued before it obsolete.
-      jobs_.erase(std::remove_if(jobs_.begin(), jobs_.end(),
-                                 [](const BackendJob& j) { return j.kind == BackendJob::Kind::kKeyframe; }),
-                  jobs_.end());
-    }
-    jobs_.push_back(std::move(job));
-  }
-  cv_.notify_all();
-}
-
-void Estimator::runJob(BackendJob& job) {
-  switch (job.kind) {
-    case BackendJob::Kind::kKeyframe:
-      finishKeyframe(job.frame, job.timing, job.t0);
-      break;
-    case BackendJob::Kind::kImuGap:
-      {
-        std::lock_guard<std::recursive_mutex> lk(mu_);
-        coast_.reset();  // dead reckoning cannot cross the gap
-      }
-      if (window_) {
-        reset(job.t_ns, job.why, false);
-      } else {
-        init_frames_.clear();
-        emit(job.t_ns, job.why + ": initialization restarts after it");
-      }
-      break;
-    case BackendJob::Kind::kVisualOutage:
-      if (window_ && static_cast<int>(segments_.size()) - 1 == job.segment) reset(job.t_ns, job.why);
-      break;
-  }
-}
-
-void Estimator::workerLoop() {
-  for (;;) {
-    BackendJob job;
-    {
-      std::unique_lock<std::recursive_mutex> lk(mu_);
-      cv_.wait(lk, [this] { return stop_ || !jobs_.empty(); });
-      if (stop_) return;
-      job = std::move(jobs_.front());
-      jobs_.pop_front();
-      busy_ = true;
-    }
-    runJob(job);
-    {
-      std::lock_guard<std::recursive_mutex> lk(mu_);
-      busy_ = false;
-    }
-    cv_.notify_all();
-  }
-}
-
-void Estimator::pipelineLoop() {
-  for (;;) {
-    StageItem item;
-    {
-      std::unique_lock<std::mutex> lk(pipe_mu_);
-      pipe_cv_.wait(lk, [this] { return pipe_stop_ || !pipe_queue_.empty(); });
-      if (pipe_stop_) return;
-      const bool was_full = pipe_queue_.size() >= kPipeQueueCapacity;
-      item = std::move(pipe_queue_.front());
-      pipe_queue_.pop_front();
-      pipe_busy_ = true;
-      if (was_full) {
-        lk.unlock();
-        pipe_cv_.notify_all();  // addImu() may be waiting for room
-      }
-    }
-    bool drained = false;
-    {
-      std::lock_guard<std::recursive_mutex> lk(mu_);
-      if (auto* imu = std::get_if<ImuSample>(&item)) {
-        backendImu(*imu);
-      } else {
-        backendImage(std::get<FrameResult>(item));
-      }
-    }
-    {
-      std::lock_guard<std::mutex> lk(pipe_mu_);
-      pipe_busy_ = false;
-      drained = pipe_queue_.empty();
-      if (drained) {
-        // Reported only (DatasetRunResult), and read after flush(), which returns only once the
-        // queue is empty: reading the clock (a system call) when the queue runs dry is enough.
-        timespec cpu{};
-        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
-        pipe_cpu_s_ = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
-      }
-    }
-    // Waiters on pipe_cv_: flush() (an empty queue, notified here), addImu() (room, notified at
-    // the pop above) and predictionGyroBias() (frames_begun_, notified by backendImage()).
-    // Waking them after every IMU sample would only make them re-check and sleep again.
-    if (drained) pipe_cv_.notify_all();
-  }
-}
-
-void Estimator::flush() {
-  if (pipelined()) {
-    std::unique_lock<std::mutex> lk(pipe_mu_);
-    pipe_cv_.wait(lk, [this] { return pipe_queue_.empty() && !pipe_busy_; });
-    return;
-  }
-  if (!options_.realtime) return;
-  std::unique_lock<std::recursive_mutex> lk(mu_);
-  cv_.wait(lk, [this] { return jobs_.empty() && !busy_; });
-}
-
-Eigen::Vector3d Estimator::predictionGyroBias() {
-  if (options_.realtime) {
-    std::lock_guard<std::recursive_mutex> lk(mu_);
-    return latest_b_w_;  // live: whatever the back-end has published
-  }
-  // Image n (frames_handed_) takes the bias the back-end had when it began image n - L. The
-  // back-end's work on images n - L .. n - 1 (their keyframes' optimizations) comes after that
-  // point in the stream, so it runs while the front-end tracks image n; sequentially the wait
-  // returns at once. Same rule in both modes, so the same results.
-  const int64_t n = frames_handed_, want = n - kPredictionLagImages;
-  if (want < 0) return Eigen::Vector3d::Zero();
-  std::unique_lock<std::mutex> lk(pipe_mu_);
-  pipe_cv_.wait(lk, [&] { return frames_begun_ > want; });
-  const int64_t first = frames_begun_ - static_cast<int64_t>(views_b_w_.size());
-  return views_b_w_[static_cast<size_t>(want - first)];
-}
-
 Status Estimator::frontendImu(const ImuSample& s) {
   if (!s.acc.allFinite() || !s.gyro.allFinite()) {
     return Status::Errorf("IMU sample at {} ns is not finite: ignored", s.t_ns);
+  }
+  // Beyond any sensor's range: a corrupt reading, not motion (one such sample integrated would
+  // throw the state far off and cost a reset).
+  if (s.acc.cwiseAbs().maxCoeff() > options_.imu.max_acc_m_s2) {
+    return Status::Errorf("IMU sample at {} ns: accelerometer ({:g}, {:g}, {:g}) m/s^2 exceeds imu.max_acc_m_s2 = "
+                          "{:g} on an axis: ignored",
+                          s.t_ns, s.acc.x(), s.acc.y(), s.acc.z(), options_.imu.max_acc_m_s2);
+  }
+  if (s.gyro.cwiseAbs().maxCoeff() > options_.imu.max_gyro_rad_s) {
+    return Status::Errorf("IMU sample at {} ns: gyroscope ({:g}, {:g}, {:g}) rad/s exceeds imu.max_gyro_rad_s = "
+                          "{:g} on an axis: ignored",
+                          s.t_ns, s.gyro.x(), s.gyro.y(), s.gyro.z(), options_.imu.max_gyro_rad_s);
   }
   if (!fe_imu_.empty() && s.t_ns <= fe_imu_.back().t_ns) {
     return Status::Errorf("IMU sample at {} ns is not after the previous one ({} ns): ignored", s.t_ns,
@@ -289,7 +160,7 @@ Status Estimator::addImu(const ImuSample& s) {
     return Status::Ok();
   }
   std::lock_guard<std::recursive_mutex> lk(mu_);
-  backendImu(s);
+  guardedBackendImu(s);
   return Status::Ok();
 }
 
@@ -392,7 +263,13 @@ void Estimator::updateVisualHealth(Timestamp t_ns, int tracked, bool dark, doubl
 Status Estimator::addImage(const ImageFrame& frame) {
   if (frame.cam_id != options_.master_camera) return Status::Ok();  // secondary cameras: later (Ch. 5)
   FrameResult r;
-  Status st = frontendImage(frame, r);
+  Status st;
+  try {
+    st = frontendImage(frame, r);
+  } catch (const std::exception& e) {
+    // OpenCV and Eigen report some failures by throwing: the frame is rejected like bad input.
+    return Status::Errorf("image at {} ns: front-end error: {}: ignored", frame.t_ns, e.what());
+  }
   if (!r.accepted) return st;  // rejected before the back-end needs to know about it
   if (pipelined()) {
     {
@@ -407,7 +284,7 @@ Status Estimator::addImage(const ImageFrame& frame) {
     // Real-time mode: the back-end thread waits for this lock only between its steps.
     std::lock_guard<std::recursive_mutex> lk(mu_);
     ++frames_handed_;
-    backendImage(r);
+    guardedBackendImage(r);
   }
   return st;
 }
@@ -463,14 +340,7 @@ Status Estimator::frontendImage(const ImageFrame& frame, FrameResult& r) {
 }
 
 void Estimator::backendImage(FrameResult& r) {
-  {
-    // The view the front-end's next image predicts with (see predictionGyroBias()).
-    std::lock_guard<std::mutex> lk(pipe_mu_);
-    views_b_w_.push_back(latest_b_w_);
-    while (views_b_w_.size() > static_cast<size_t>(kPredictionLagImages) + 1) views_b_w_.pop_front();
-    ++frames_begun_;
-  }
-  pipe_cv_.notify_all();
+  beginBackendImage();
   be_last_image_t_ = r.t_ns;
   updateVisualHealth(r.t_ns, r.tracked, r.dark, r.contrast);
   if (!r.is_keyframe) return;

@@ -1,6 +1,6 @@
 // The shipped configuration files: config/default.yaml is the dump of AppConfig's defaults and
 // every preset in config/ loads and validates.
-#include "app_config.h"
+#include "msvio/pipeline/app_config.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include "io_test_util.h"
 #include "msvio/io/config.h"
 
-namespace msvio::cli {
+namespace msvio {
 namespace {
 
 const std::string kConfigDir = std::string(MSVIO_SOURCE_DIR) + "/config";
@@ -54,4 +54,4 @@ TEST(AppConfig, TypoInASectionIsReported) {
 }
 
 }  // namespace
-}  // namespace msvio::cli
+}  // namespace msvio

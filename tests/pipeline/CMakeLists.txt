@@ -6,9 +6,10 @@ if(TARGET pipeline_test_demo)
   add_dependencies(pipeline_test_demo msvio_cli)
 endif()
 
-# Tests that load configuration files as `msvio` does use its AppConfig (apps/msvio/app_config.h).
-foreach(t pipeline_test_failure_recovery pipeline_test_pipelined)
+# The command-line bad-input and crash-safety suites run the msvio binary (cli_test_util.h).
+foreach(t pipeline_test_cli_bad_input pipeline_test_cli_interrupt)
   if(TARGET ${t})
-    target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/apps/msvio)
+    target_link_libraries(${t} PRIVATE nlohmann_json::nlohmann_json)
+    add_dependencies(${t} msvio_cli)
   endif()
 endforeach()

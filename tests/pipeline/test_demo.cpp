@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <filesystem>
 #include <fstream>
@@ -84,6 +85,20 @@ TEST(Demo, RunsOutsideTheRepository) {
   std::printf("demo from %s: %d poses, ATE %.4f m\n", tmp.path.c_str(), poses, ate);
   EXPECT_GT(poses, 20);
   EXPECT_LT(ate, 0.10);
+
+  // Again into the same folder: refused without --force (nothing touched), replaced with it; a
+  // folder holding anything the demo does not write is never replaced.
+  const std::string again = "cd '" + tmp.path.string() + "' && '" + MSVIO_BINARY_DIR +
+                            "/bin/msvio' demo --duration 5 --no-report --out d";
+  const std::string eval_before = slurp(tmp.path / "d/eval.json");
+  EXPECT_EQ(WEXITSTATUS(std::system((again + " > again.log 2>&1").c_str())), 2);
+  EXPECT_NE(slurp(tmp.path / "again.log").find("--force"), std::string::npos) << slurp(tmp.path / "again.log");
+  EXPECT_EQ(slurp(tmp.path / "d/eval.json"), eval_before);
+  ASSERT_EQ(std::system((again + " --force > again.log 2>&1").c_str()), 0) << slurp(tmp.path / "again.log");
+  EXPECT_EQ(slurp(tmp.path / "d/eval.json"), eval_before);  // deterministic: the same result
+  std::ofstream(tmp.path / "d/notes.txt") << "mine\n";
+  EXPECT_EQ(WEXITSTATUS(std::system((again + " --force > again.log 2>&1").c_str())), 2);
+  EXPECT_EQ(slurp(tmp.path / "d/notes.txt"), "mine\n");
 }
 
 }  // namespace

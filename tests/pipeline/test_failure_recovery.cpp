@@ -5,7 +5,7 @@
 //  - the aggressive-stops square (thesis 5.4.1): hard accelerations and stops, no divergence.
 #include <gtest/gtest.h>
 
-#include "app_config.h"
+#include "msvio/pipeline/app_config.h"
 
 #include <algorithm>
 #include <cmath>
@@ -28,7 +28,7 @@ constexpr Timestamp kT0 = 1'000'000'000;  // the simulator's time origin [ns]
 Timestamp at(double t_s) { return kT0 + static_cast<Timestamp>(std::llround(t_s * 1e9)); }
 
 // The `msvio` configuration file layout (dataset + estimator sections), as the CLI reads it.
-using RunConfig = cli::AppConfig;
+using RunConfig = AppConfig;
 
 struct Flight {
   std::string dir;

@@ -6,7 +6,7 @@
 // re-initialization and segment chaining; plus bad input of every kind.
 #include <gtest/gtest.h>
 
-#include "app_config.h"
+#include "msvio/pipeline/app_config.h"
 
 #include <algorithm>
 #include <cmath>
@@ -28,7 +28,7 @@ namespace msvio {
 namespace {
 
 // The `msvio` configuration file layout (dataset + estimator sections), as the CLI reads it.
-using RunConfig = cli::AppConfig;
+using RunConfig = AppConfig;
 
 /// Renders the lights-off flight (14 s: light out 4.5-5.2 s and 7.5-10.5 s; the long blackout
 /// is a failure, the estimator re-initializes after it) into a folder of this test's own (ctest

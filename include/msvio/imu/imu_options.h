@@ -34,6 +34,12 @@ struct ImuOptions {
   Eigen::Matrix3d L_w = Eigen::Matrix3d::Identity();
   /// Samples kept by the IMU-rate propagator for re-propagation (3.5.3) [samples].
   int propagator_buffer_size = 4000;
+  /// Physical limits of a reading: a sample with any axis beyond them is rejected as corrupt
+  /// input (Estimator::addImu), like a non-finite one. The defaults are the widest ranges of
+  /// common MEMS IMUs, ±16 g (160 m/s^2) and ±2000 deg/s (35 rad/s); a sensor with a wider
+  /// range needs them raised [m/s^2], [rad/s].
+  double max_acc_m_s2 = 160.0;
+  double max_gyro_rad_s = 35.0;
 
   template <class V>
   void visitFields(V& v) {
@@ -54,6 +60,10 @@ struct ImuOptions {
     v("L_w", L_w, "[-] gyroscope scale/misalignment (full), thesis 3.9");
     v("propagator_buffer_size", propagator_buffer_size, "[samples] IMU samples buffered for re-propagation",
       Constraint::range(16, 1e6));
+    v("max_acc_m_s2", max_acc_m_s2, "[m/s^2] accelerometer readings beyond this on any axis are rejected",
+      Constraint::range(10.5, 1e6));  // at least gravity
+    v("max_gyro_rad_s", max_gyro_rad_s, "[rad/s] gyroscope readings beyond this on any axis are rejected",
+      Constraint::range(0.1, 1e6));
   }
 
   /// Cross-field checks: L_a lower triangular, both intrinsics well conditioned.

@@ -74,6 +74,9 @@ class TumTrajectoryWriter {
   /// Creates (truncates) `path` and writes the header lines.
   static Result<TumTrajectoryWriter> open(const std::string& path, const std::string& header_comment = "");
   void write(const StampedPose& pose);
+  /// Hands the lines written so far to the operating system, so that the file on disk is a
+  /// valid prefix (header and whole lines) should the process die; errors show at close().
+  void flush() { out_.flush(); }
   /// Flushes and closes; an error names the file when any write failed.
   Status close();
 
@@ -89,6 +92,7 @@ class CovarianceWriter {
  public:
   static Result<CovarianceWriter> open(const std::string& path, const std::string& header_comment = "");
   void write(Timestamp t_ns, const Eigen::Matrix<double, 6, 6>& cov);
+  void flush() { out_.flush(); }  ///< as TumTrajectoryWriter::flush()
   Status close();
 
  private:

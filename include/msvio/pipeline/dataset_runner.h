@@ -60,6 +60,14 @@ struct DatasetRunResult {
   /// estimator's pipeline thread (back-end, pipelined mode), the prefetch thread (decoding). On
   /// an idle machine with enough cores the wall time approaches the largest of them.
   double caller_cpu_s = 0.0, backend_cpu_s = 0.0, prefetch_cpu_s = 0.0;
+  /// The run was stopped early by `stop_requested`: everything read until then was processed
+  /// and flushed, the rest of the dataset was not read.
+  bool interrupted = false;
+  /// Reading the dataset failed part-way (the reader threw): why; the outputs cover the data
+  /// before it. Empty when the stream was read to its end (or the run was interrupted).
+  std::string stream_failure;
+  /// Master-camera images after the last IMU sample (none of them can be used; also an event).
+  int images_after_imu_end = 0;
 };
 
 /// Feeds every measurement of `reader` (from its current position) to a new Estimator. A
@@ -68,10 +76,17 @@ struct DatasetRunResult {
 /// `progress` (optional) is called with the fraction done every ~1 %. With options.realtime the
 /// measurements are played back at `realtime_speed` × their recorded rate (wall clock), as a
 /// live sensor would deliver them, and the run ends with Estimator::flush(). `sinks`: see
-/// DatasetRunSinks.
+/// DatasetRunSinks. `stop_requested` (optional) is polled on the calling thread before every
+/// measurement (and every 50 ms while real-time playback waits): once it returns true nothing
+/// more is read, what was handed over is processed, and the result has `interrupted` set
+/// (`msvio run` stops on SIGINT/SIGTERM this way; the library installs no signal handler).
+/// An exception on the prefetch or estimator threads never escapes them: an image whose
+/// decoder throws is skipped like an undecodable one, a throwing stream ends the run early
+/// (`stream_failure`), a throwing back-end step resets the estimator (estimator.h).
 Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const EstimatorOptions& options,
                                                const std::function<void(double)>& progress = nullptr,
                                                double realtime_speed = 1.0,
-                                               const DatasetRunSinks& sinks = {});
+                                               const DatasetRunSinks& sinks = {},
+                                               const std::function<bool()>& stop_requested = nullptr);
 
 }  // namespace msvio

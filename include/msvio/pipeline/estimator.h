@@ -280,6 +280,12 @@ class Estimator {
   Status frontendImage(const ImageFrame& frame, FrameResult& out);
   void backendImu(const ImuSample& s);
   void backendImage(FrameResult& r);
+  // The back-end stage as every thread runs it: an exception becomes a reset with its message
+  // (event "reset: back-end error: ..."), never an escape from the thread.
+  void guardedBackendImu(const ImuSample& s);
+  void guardedBackendImage(FrameResult& r);
+  void beginBackendImage();  // records the prediction view of the image the back-end begins
+  void recoverFromException(Timestamp t_ns, const std::string& what);
   bool pipelined() const { return options_.pipelined && !options_.realtime; }
   /// The gyro bias for the next image's rotation prediction (offline): the back-end's value as
   /// it began the image kPredictionLagImages before (a lag fixed by the data, not by threads).

@@ -1,16 +1,21 @@
 #pragma once
 /// @file The msvio application configuration: one Options section per module, loaded from
 /// YAML by io/config.h (defaults overlaid by the user's file) and printed by
-/// `msvio config --dump`. config/default.yaml is the dump of the defaults.
+/// `msvio config --dump`. config/default.yaml is the dump of the defaults. Part of the library
+/// (not of apps/) so that tests and other programs load configuration files exactly as `msvio`
+/// does.
 ///
 /// Adding a module's options is one line in visitFields (plus its member):
 ///   v.section("imu", imu, "IMU preintegration");
 
+#include <string>
+
 #include "msvio/core/params.h"
+#include "msvio/core/status.h"
 #include "msvio/io/dataset.h"
 #include "msvio/pipeline/estimator.h"
 
-namespace msvio::cli {
+namespace msvio {
 
 struct AppConfig {
   DatasetOptions dataset;
@@ -23,4 +28,11 @@ struct AppConfig {
   }
 };
 
-}  // namespace msvio::cli
+/// Overlays the YAML file `path` on `config` (io/config.h loadOptionsFile: unknown keys, types,
+/// constraints and cross-field checks are errors naming file, line and key).
+Status loadAppConfig(const std::string& path, AppConfig& config);
+
+/// The effective configuration as commented YAML (io/config.h dumpOptions).
+std::string dumpAppConfig(const AppConfig& config);
+
+}  // namespace msvio
