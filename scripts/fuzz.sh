@@ -4,7 +4,8 @@
 # committed). Not part of CI: a run is CPU-heavy. Usage:
 #   scripts/fuzz.sh [SECONDS_PER_TARGET (default 60)] [TARGET ...]
 # Environment: CXX (default clang++), JOBS (default 2), FUZZ_DIR (default build-fuzz).
-# Findings (crash-*, oom-*, timeout-* reproducers) are kept in $FUZZ_DIR/findings/<target>/;
+# Findings (crash-*, oom-*, timeout-* reproducers) are kept in $FUZZ_DIR/findings/<target>/
+# and replayed by later runs;
 # the corpora in $FUZZ_DIR/corpus/<target>/ grow across runs. Exit status 1 when any target
 # found something. Reproduce one with: $FUZZ_DIR/bin/<target> <file>.
 set -euo pipefail
@@ -74,18 +75,20 @@ for t in "${TARGETS[@]}"; do
   # -rss_limit_mb / -malloc_limit_mb: any single allocation or RSS beyond 2 GB is a finding
   # (a memory bomb); -timeout: one input taking over 10 s is a finding (a hang).
   set +e
-  "$FUZZ_DIR/bin/$t" "$corpus" "$FUZZ_DIR/seeds/$t" -max_total_time="$SECONDS_PER_TARGET" \
+  # Earlier findings are inputs too: a reproducer that still fails is found again at once.
+  touch "$FUZZ_DIR/run_start"
+  "$FUZZ_DIR/bin/$t" "$corpus" "$FUZZ_DIR/seeds/$t" "$findings" -max_total_time="$SECONDS_PER_TARGET" \
     -max_len=$max_len -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=2048 \
     -artifact_prefix="$findings/" -print_final_stats=1 > "$log" 2>&1
   rc=$?
   set -e
-  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
-  found=$(find "$findings" -type f | wc -l)
+  execs=$(grep -a -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+  found=$(find "$findings" -type f -newer "$FUZZ_DIR/run_start" | wc -l)
   line="$t: ${SECONDS_PER_TARGET} s, $execs executions, exit $rc, $found finding(s), corpus $(ls "$corpus" | wc -l) files"
   echo "$line" | tee -a "$summary"
   if [ "$rc" -ne 0 ] || [ "$found" -ne 0 ]; then
     status=1
-    grep -m 5 -E 'ERROR|invariant failed|SUMMARY' "$log" || true
+    grep -a -m 5 -E 'ERROR|invariant failed|SUMMARY' "$log" || true
   fi
 done
 rm -rf "$MSVIO_FUZZ_TMP"

@@ -92,6 +92,25 @@ bool readPngHeader(const uint8_t* data, size_t size, PngHeader& h) {
   return true;
 }
 
+std::string pngChunkError(const uint8_t* data, size_t size) {
+  size_t pos = 8;
+  while (pos + 8 <= size) {
+    const uint32_t len = be32(data + pos);
+    const size_t left = size - pos - 8;  // bytes after this chunk's length and type
+    if (len > left || left - len < 4) {
+      std::string type(reinterpret_cast<const char*>(data + pos + 4), 4);
+      for (char& c : type) {
+        if (c < 32 || c > 126) c = '?';
+      }
+      return fmt::format("truncated or damaged: chunk '{}' at byte {} declares {} bytes, {} remain", type, pos,
+                         len, left >= 4 ? left - 4 : 0);
+    }
+    if (std::memcmp(data + pos + 4, "IEND", 4) == 0) break;
+    pos += 12 + static_cast<size_t>(len);
+  }
+  return "";
+}
+
 std::string libpngError(const uint8_t* data, size_t size) {
   png_image img;
   std::memset(&img, 0, sizeof img);
@@ -149,6 +168,9 @@ std::string ImageLoader::decode(const Expect& expect, int flags, cv::Mat& out) {
     if (flags == cv::IMREAD_GRAYSCALE && png_.decode(data, size, out) == PngGray8Reader::Outcome::kDecoded) {
       return "";
     }
+    // libpng allocates a chunk's declared length before reading it (found by fuzz_png: an
+    // 84-byte file whose tEXt claims 1.9 GB); such a file fails there anyway.
+    if (std::string why = pngChunkError(data, size); !why.empty()) return "cannot be decoded: " + why;
   }
   out = cv::imdecode(cv::Mat(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data)), flags);
   if (!out.empty()) return "";

@@ -41,6 +41,12 @@ struct PngHeader {
 /// True when `data` starts with the PNG signature and an IHDR chunk; fills `h` (no CRC check).
 bool readPngHeader(const uint8_t* data, size_t size, PngHeader& h);
 
+/// Why the chunk sequence of this PNG cannot be read: a chunk whose declared length runs past
+/// the end of the data (truncated, or a length field that would make libpng allocate it), as
+/// "truncated or damaged: chunk 'IDAT' at byte 41 declares 2000 bytes, 13 remain"; "" when
+/// every chunk up to IEND (or the end) fits.
+std::string pngChunkError(const uint8_t* data, size_t size);
+
 /// Why libpng does not read this PNG (its own message, e.g. "IDAT: CRC error"), or "" when it
 /// does. Allocates the decoded image, so call it only after the header size was checked.
 std::string libpngError(const uint8_t* data, size_t size);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "../../src/io/image_file.h"
 #include "io_test_util.h"
 #include "msvio/io/euroc_reader.h"
 #include "msvio/io/sensor_yaml.h"
@@ -124,10 +125,31 @@ TEST(BadImages, ChunkCrcIsCheckedAndTheReasonIsLibpngs) {
   ASSERT_TRUE(r.ok());
   const std::string e1 = loadError(*r, 1), e2 = loadError(*r, 2);
   EXPECT_TRUE(contains(e1, " cannot be decoded: libpng: ") && contains(e1, "CRC")) << e1;
-  EXPECT_TRUE(contains(e2, " cannot be decoded: libpng: ")) << e2;
+  EXPECT_TRUE(contains(e2, " cannot be decoded: truncated or damaged: chunk 'IDAT' at byte ")) << e2;
   ASSERT_EQ(r->warningCount(WarningKind::kBadImage), 2u);
   EXPECT_TRUE(contains(r->warnings()[0].message, "CRC")) << r->warnings()[0].message;
   EXPECT_TRUE(contains(r->warnings()[0].message, ": frame skipped")) << r->warnings()[0].message;
+}
+
+TEST(BadImages, ChunkLengthBeyondTheFileIsRefusedBeforeLibpngAllocatesIt) {
+  // fuzz_png's finding: 84 bytes, a 1x1 grey PNG whose tEXt chunk declares 1950701684 bytes;
+  // cv::imdecode (libpng's png_read_info) allocated 1.9 GB for it. Here at cam0's size.
+  std::string png = pngClaiming(16, 12);
+  const std::string tail = png.substr(33);  // IDAT, IEND
+  png = png.substr(0, 33) + std::string("\x74\x45\x58\x74tEXtiTXt", 12) + tail;
+  Cam0 f;
+  writeFile(f.png(1), png);
+  auto r = f.open();
+  ASSERT_TRUE(r.ok());
+  for (int flags : {cv::IMREAD_GRAYSCALE, cv::IMREAD_UNCHANGED}) {
+    io_detail::ImageLoader loader;
+    cv::Mat out;
+    const std::string why = loader.load(f.png(1), {}, flags, out);
+    EXPECT_EQ(why, "cannot be decoded: truncated or damaged: chunk 'tEXt' at byte 33 declares 1950701684 bytes, " +
+                       std::to_string(png.size() - 33 - 8 - 4) + " remain");
+  }
+  const std::string e = loadError(*r, 1);
+  EXPECT_TRUE(contains(e, "chunk 'tEXt' at byte 33 declares 1950701684 bytes")) << e;
 }
 
 TEST(BadImages, EmptyImageNameIsNamedAsSuch) {

@@ -371,7 +371,8 @@ TEST(EurocReader, CorruptImagesAreSkippedAtLoadTime) {
   const auto bad = warningsOf(*r, WarningKind::kBadImage);
   ASSERT_EQ(bad.size(), 3u) << r->warningSummary();
   EXPECT_EQ(bad[0]->line, 3);
-  EXPECT_TRUE(contains(bad[0]->message, png1 + " cannot be decoded: libpng: ")) << bad[0]->message;
+  EXPECT_TRUE(contains(bad[0]->message, png1 + " cannot be decoded: truncated or damaged: chunk 'IDAT'"))
+      << bad[0]->message;
   EXPECT_EQ(bad[1]->line, 5);
   EXPECT_TRUE(contains(bad[1]->message, png3 + " cannot be decoded: the file is empty")) << bad[1]->message;
   EXPECT_TRUE(contains(bad[2]->message, "is 16x10 but cam0 says 16x12")) << bad[2]->message;
