@@ -13,7 +13,7 @@
 # --dataset reuses a rendered dataset (else one is simulated into WORK/dataset and deleted at
 # the end unless --keep). --realtime plays it back at the recorded rate instead (wall = data).
 # --png-compression N renders the PNGs at zlib level N (default 0: ~0.36 MB per frame, 26 GB per
-# hour of data; level 1 roughly halves that at a slower render and decode). A 1-hour soak:
+# hour of data; level 1: ~0.21 MB, 15 GB per hour, at a slower render and decode). A 1-hour soak:
 #   scripts/soak.sh --duration 3600 --png-compression 1 --interval 10
 # (rendering takes about as long as the flight on 2 cores; check the free disk space first).
 # --max-growth M: exit 1 if the RSS grows by more than M MB per 10 minutes of data over the
@@ -62,7 +62,7 @@ if [[ -z "$dataset" ]]; then
   dataset="$work/dataset"
   simulated=1
   echo "soak: simulating ${duration} s (cam0 only) into $dataset ..."
-  need_kb=$(awk -v d="$duration" -v l="${png_level:-0}" 'BEGIN { printf "%d", d * 20 * (l > 0 ? 200 : 360) }')
+  need_kb=$(awk -v d="$duration" -v l="${png_level:-0}" 'BEGIN { printf "%d", d * 20 * (l > 0 ? 220 : 370) }')
   free_kb=$(df -Pk "$work" | awk 'NR == 2 { print $4 }')
   if ((free_kb < need_kb)); then
     echo "soak.sh: ${duration} s of images need ~$((need_kb / 1000000)) GB, $work has $((free_kb / 1000000)) GB free" >&2

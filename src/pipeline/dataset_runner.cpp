@@ -237,6 +237,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   const Clock::time_point wall0 = Clock::now();
   std::optional<Timestamp> data0;
   std::vector<double> image_call_ms;
+  image_call_ms.reserve(master_frames);  // no regrowth (and left-behind buffers) over a long run
   auto timed = [&out](auto&& call) {
     const Clock::time_point t = Clock::now();
     Status st = call();
