@@ -80,7 +80,9 @@ TEST(TrailSelector, CustomSelectorSeesTheCandidatesAndItsChoiceIsOptimized) {
   ASSERT_GT(sel->seen.size(), 100u);
   for (size_t i = 0; i < sel->seen.size(); ++i) {
     const TrailCandidate& c = sel->seen[i];
-    if (i > 0) EXPECT_LT(sel->seen[i - 1].feature_id, c.feature_id);
+    if (i > 0) {
+      EXPECT_LT(sel->seen[i - 1].feature_id, c.feature_id);
+    }
     ASSERT_GE(static_cast<int>(c.observers.size()), wo.min_feature_keyframes);
     EXPECT_TRUE(std::is_sorted(c.observers.begin(), c.observers.end()));
     EXPECT_GE(c.observers.front(), 0);
