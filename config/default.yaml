@@ -202,7 +202,7 @@ estimator:
     # [s] IMU factors spanning longer are dropped (> 0)
     max_imu_factor_dt_s: 10.0
     # [px] parallax to marginalize the oldest keyframe (>= 0)
-    keyframe_parallax_px: 10.0
+    keyframe_parallax_px: 3.0
     # [px] reprojection error that removes an observation (> 0)
     outlier_threshold_px: 3.0
     # [px] reprojection error that excludes an observation from triangulation (> 0)

@@ -42,7 +42,11 @@ struct SlidingWindowOptions {
   double min_depth_m = 0.1;            ///< triangulated depths outside are not used [m]
   double max_depth_m = 200.0;          ///< [m]
   double max_imu_factor_dt_s = 10.0;   ///< IMU factors spanning longer are left out (3.5.3) [s]
-  double keyframe_parallax_px = 10.0;  ///< two-way marginalization threshold (3.6.3) [px]
+  /// Two-way marginalization threshold (3.6.3) on the mean translation parallax between the two
+  /// newest keyframes (rotation removed) [px]. 3 px: well above the noise of a hover (~1.8 px
+  /// mean with 1 px noise), below the 5-20 px of a keyframe step in flight; the former 10 px on
+  /// raw parallax dropped ~40 % of flight keyframes once the rotation was removed (NEES 8/4).
+  double keyframe_parallax_px = 3.0;
   double outlier_threshold_px = 3.0;   ///< observations reprojecting farther are removed after a solve [px]
   /// Triangulation drops observations reprojecting farther [px]; looser than the post-solve
   /// threshold because the poses it uses are not yet optimized (IMU-propagated guesses).
