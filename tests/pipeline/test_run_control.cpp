@@ -106,7 +106,7 @@ TEST(RunControl, ImuReadingsBeyondThePhysicalRangeAreRejected) {
   CameraCalibration cam;
   EstimatorOptions opt;
   opt.pipelined = false;
-  auto est = Estimator::create(opt, {cam});
+  auto est = Estimator::create(opt, Rig::fromCameras({cam}));
   ASSERT_TRUE(est.ok()) << est.status().message();
   ImuSample s;
   s.t_ns = 1'000'000'000;
@@ -131,12 +131,12 @@ TEST(RunControl, ImuReadingsBeyondThePhysicalRangeAreRejected) {
 
   // The bound is a configuration value: a sensor with a wider range raises it.
   opt.imu.max_acc_m_s2 = 2000;
-  auto wide = Estimator::create(opt, {cam});
+  auto wide = Estimator::create(opt, Rig::fromCameras({cam}));
   ASSERT_TRUE(wide.ok());
   s.acc.y() = 1000;
   EXPECT_TRUE((*wide)->addImu(s).ok());
   opt.imu.max_acc_m_s2 = 5;  // below gravity: a sensor that could not measure it at rest
-  EXPECT_FALSE(Estimator::create(opt, {cam}).ok());
+  EXPECT_FALSE(Estimator::create(opt, Rig::fromCameras({cam})).ok());
 }
 
 }  // namespace
