@@ -206,7 +206,9 @@ estimator:
     # [s] IMU factors spanning longer are dropped (> 0)
     max_imu_factor_dt_s: 10.0
     # [px] parallax to marginalize the oldest keyframe (>= 0)
-    keyframe_parallax_px: 3.0
+    keyframe_parallax_px: 10.0
+    # [bool] two-way criterion on translation-only parallax (rotation removed) with a visual-tie guard
+    parallax_without_rotation: false
     # [px] reprojection error that removes an observation (> 0)
     outlier_threshold_px: 3.0
     # [px] reprojection error that excludes an observation from triangulation (> 0)
@@ -225,6 +227,8 @@ estimator:
     max_solver_time_s: 0.0
     # marginalize instead of discarding old keyframes
     use_marginalization: true
+    # [bool] only trails of the last solve enter the marginalization prior (others lose their anchor observation)
+    marginalize_only_solved_trails: false
     # re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)
     reuse_marginalized_observations: false
     # linearize states held by the marginalization prior at the prior's point (consistency)

@@ -333,6 +333,7 @@ double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
   // b's camera with the estimated relative rotation R_{c_b c_a} = R_bcᵀ R_wbᵀ(b) R_wb(a) R_bc
   // before it is compared with its observation in b, so that a rotation in place (a yaw in hover)
   // does not count as parallax (3.6.3: "poses separated by a sufficient translation").
+  // parallax_without_rotation false: the raw pixel parallax (rotation included).
   const Eigen::Matrix3d R_ba = b.T_wb().R().transpose() * a.T_wb().R();  // R_{b_b b_a}
   double sum = 0.0;
   int n = 0;
@@ -342,6 +343,11 @@ double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
     auto it = b.obs.find(key);
     if (it == b.obs.end()) continue;
     const CameraCalibration& cam = cameras_[key.first];
+    if (!options_.parallax_without_rotation) {
+      sum += (xa - it->second).norm() * cam.fx;
+      ++n;
+      continue;
+    }
     if (key.first != last_cam) {
       R_cc = cam.T_bc.R().transpose() * R_ba * cam.T_bc.R();
       last_cam = key.first;
@@ -377,7 +383,7 @@ Result<bool> SlidingWindow::marginalize() {
   const Keyframe& second = *keyframes_[n - 2];
   const Keyframe& newest = *keyframes_[n - 1];
   bool oldest = parallaxPx(second, newest) >= options_.keyframe_parallax_px;
-  if (!oldest) {
+  if (!oldest && options_.parallax_without_rotation) {
     // Without translation, dropping the second newest is only safe while the newest keyframe stays
     // tied to the older ones visually: in a fast turn most of its features were first seen in the
     // second newest, and dropping that keyframe would leave the newest state almost unconstrained
@@ -457,7 +463,9 @@ Status SlidingWindow::marginalizeOldest() {
       // max_features (or one that lost its landmark) has a triangulated, never-optimized landmark and
       // unchecked observations, which the prior would then hold as exact information. Its anchor
       // observation leaves with k0 and the trail continues, re-anchored (reanchor below).
-      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_landmark || !t.in_last_solve) continue;
+      if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_landmark ||
+          (options_.marginalize_only_solved_trails && !t.in_last_solve))
+        continue;
       const CameraCalibration& cam = cameras_[t.cam_id];
       const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
       const Eigen::Vector2d& h = k0->obs.at(key);

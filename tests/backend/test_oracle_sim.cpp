@@ -68,6 +68,23 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
 
 INSTANTIATE_TEST_SUITE_P(Seeds, OracleSimSeeds, ::testing::Values(1, 2, 3, 4, 5));
 
+// marginalize_only_solved_trails (issue 10): seed 1 measured 0.0202 m, pos+yaw NEES 5.55/4 with
+// it (0.0225 m, 6.62/4 without).
+TEST(OracleSim, OnlySolvedTrailsEnterThePrior) {
+  SlidingWindowOptions wo;
+  wo.max_features = 150;
+  wo.marginalize_only_solved_trails = true;
+  const test::OracleInput in = simulateOracleInput("scenarios/euroc_room.yaml", 1, 20.0, 1.0, "oracle_room_solved_1");
+  const test::OracleRun r = test::runOracleWindow(in, wo, 1);
+  std::printf("only solved trails, seed 1: ATE %.4f m, NEES pos+yaw %.2f/4, vel %.2f/3\n", r.ate_rmse_m,
+              r.nees_pos_yaw, r.nees_vel);
+  EXPECT_EQ(r.failed_steps, 0);
+  EXPECT_LT(r.ate_rmse_m, 1.5 * 0.0202);
+  EXPECT_GT(r.nees_pos_yaw, 0.5 * 4);
+  EXPECT_LT(r.nees_pos_yaw, 2.0 * 4);
+  EXPECT_LT(r.nees_vel, 2.0 * 3);
+}
+
 // Two-way marginalization during hover (3.6.3): 8 s of excited flight through waypoints, then
 // 12 s at rest. While hovering, the two newest keyframes have no parallax, so the second newest is
 // dropped and the window keeps excited keyframes from the flight; the window's metric scale (the
@@ -145,6 +162,9 @@ TEST(OracleSim, LongHoverWithYawTurnsKeepsScaleImuFactorsAndCovariance) {
   ASSERT_GT(in.keyframes.size(), 600u);
   const Timestamp t0 = in.keyframes.front().truth.t_ns;
   SlidingWindowOptions wo;
+  // Translation-only parallax: with the raw criterion every yaw turn marginalizes the excited
+  // flight keyframes and the window loses its metric baseline.
+  wo.parallax_without_rotation = true;
   double scale_hover_start = 0.0, scale_end = 0.0, worst_scale_err = 0.0, oldest_kf_s_end = 0.0;
   double max_hover_err = 0.0;
   // Metric scale of the window: estimated over true distance between its oldest and newest

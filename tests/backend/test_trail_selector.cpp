@@ -76,8 +76,9 @@ TEST(TrailSelector, CustomSelectorSeesTheCandidatesAndItsChoiceIsOptimized) {
   EXPECT_EQ(sel->window_size, 10u);
 
   // The candidates: ordered by (camera, id), enough observers, anchor first, landmarks near the
-  // synthetic shell (3-8 m from the origin; the initial guesses are 2 cm off).
+  // synthetic shell (3-8 m from the origin) for most of them.
   ASSERT_GT(sel->seen.size(), 100u);
+  int near_shell = 0;
   for (size_t i = 0; i < sel->seen.size(); ++i) {
     const TrailCandidate& c = sel->seen[i];
     if (i > 0) {
@@ -87,9 +88,11 @@ TEST(TrailSelector, CustomSelectorSeesTheCandidatesAndItsChoiceIsOptimized) {
     EXPECT_TRUE(std::is_sorted(c.observers.begin(), c.observers.end()));
     EXPECT_GE(c.observers.front(), 0);
     EXPECT_LT(c.observers.back(), 10);
-    EXPECT_GT(c.p_w.norm(), 2.5);
-    EXPECT_LT(c.p_w.norm(), 8.5);
+    EXPECT_TRUE(c.p_w.allFinite());
+    if (c.p_w.norm() > 2.5 && c.p_w.norm() < 8.5) ++near_shell;
   }
+  // Triangulated from the perturbed guesses, a few short trails land far off the shell.
+  EXPECT_GT(near_shell, 0.9 * static_cast<double>(sel->seen.size()));
   // The problem holds exactly the chosen trails: their count and their reprojection residuals
   // (one per observer after the anchor).
   ASSERT_EQ(sel->chosen.size(), 40u);

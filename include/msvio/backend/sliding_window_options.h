@@ -42,11 +42,18 @@ struct SlidingWindowOptions {
   double min_depth_m = 0.1;            ///< triangulated depths outside are not used [m]
   double max_depth_m = 200.0;          ///< [m]
   double max_imu_factor_dt_s = 10.0;   ///< IMU factors spanning longer are left out (3.5.3) [s]
-  /// Two-way marginalization threshold (3.6.3) on the mean translation parallax between the two
-  /// newest keyframes (rotation removed) [px]. 3 px: well above the noise of a hover (~1.8 px
-  /// mean with 1 px noise), below the 5-20 px of a keyframe step in flight; the former 10 px on
-  /// raw parallax dropped ~40 % of flight keyframes once the rotation was removed (NEES 8/4).
-  double keyframe_parallax_px = 3.0;
+  /// Two-way marginalization threshold (3.6.3) on the mean parallax between the two newest
+  /// keyframes [px].
+  double keyframe_parallax_px = 10.0;
+  /// true: the parallax is translation-only — each observation is first rotated with the estimated
+  /// relative rotation, so a yaw in hover does not push the excited keyframes out — and the newest
+  /// keyframe must stay visually tied to the older ones before the second newest is dropped.
+  /// Default false (raw parallax, the thesis' pixel criterion): measured on the oracle room
+  /// flights, translation-only parallax at 10 px put the velocity/pos+yaw NEES above 2x its dof
+  /// on 3 of 5 seeds (3 px: 2 of 5, and the 60 s hover's scale error 0.095), because far fewer
+  /// oldest keyframes are marginalized in flight; raw parallax keeps all 5 inside. The long-hover
+  /// test (60 s of yaw turns) needs it on (docs/backend.md, "Two-way marginalization").
+  bool parallax_without_rotation = false;
   double outlier_threshold_px = 3.0;   ///< observations reprojecting farther are removed after a solve [px]
   /// Triangulation drops observations reprojecting farther [px]; looser than the post-solve
   /// threshold because the poses it uses are not yet optimized (IMU-propagated guesses).
@@ -74,6 +81,13 @@ struct SlidingWindowOptions {
   /// observations, as VINS-Mono does — they are then counted twice and the covariance is
   /// overconfident (docs/backend.md, "Consistency").
   bool reuse_marginalized_observations = false;
+  /// true: only trails that took part in the last solve enter the marginalization prior; a trail
+  /// beyond the max_features selected ones (triangulated, never optimized nor outlier-checked)
+  /// instead loses its anchor observation with the keyframe and continues. Measured on the oracle
+  /// room flights (5 seeds): mean ATE 0.0176 -> 0.0172 m, pos+yaw NEES 4.09 -> 3.98 (/4); but on
+  /// the lights-off re-initialization (FailureRecovery.LightsOff...) segment 1 went from
+  /// 0.025 m / 6.7 deg to 0.103 m / 27 deg, not yet understood, so it is off by default (issue 10).
+  bool marginalize_only_solved_trails = false;
   /// Jacobians with respect to states held by the marginalization prior are evaluated at the
   /// prior's linearization point (factors/first_estimate.h).
   bool first_estimate_jacobians = false;
@@ -99,6 +113,8 @@ struct SlidingWindowOptions {
       Constraint::positive());
     v("keyframe_parallax_px", keyframe_parallax_px, "[px] parallax to marginalize the oldest keyframe",
       Constraint::nonNegative());
+    v("parallax_without_rotation", parallax_without_rotation,
+      "[bool] two-way criterion on translation-only parallax (rotation removed) with a visual-tie guard");
     v("outlier_threshold_px", outlier_threshold_px, "[px] reprojection error that removes an observation",
       Constraint::positive());
     v("triangulation_threshold_px", triangulation_threshold_px,
@@ -113,6 +129,8 @@ struct SlidingWindowOptions {
     v("max_solver_time_s", max_solver_time_s, "[s] solver time limit, 0 = none (deterministic)",
       Constraint::nonNegative());
     v("use_marginalization", use_marginalization, "marginalize instead of discarding old keyframes");
+    v("marginalize_only_solved_trails", marginalize_only_solved_trails,
+      "[bool] only trails of the last solve enter the marginalization prior (others lose their anchor observation)");
     v("reuse_marginalized_observations", reuse_marginalized_observations,
       "re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)");
     v("first_estimate_jacobians", first_estimate_jacobians,
