@@ -333,21 +333,24 @@ double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
   // b's camera with the estimated relative rotation R_{c_b c_a} = R_bcᵀ R_wbᵀ(b) R_wb(a) R_bc
   // before it is compared with its observation in b, so that a rotation in place (a yaw in hover)
   // does not count as parallax (3.6.3: "poses separated by a sufficient translation").
-  // parallax_without_rotation false: the raw pixel parallax (rotation included).
-  const Eigen::Matrix3d R_ba = b.T_wb().R().transpose() * a.T_wb().R();  // R_{b_b b_a}
   double sum = 0.0;
   int n = 0;
+  if (!options_.parallax_without_rotation) {  // the raw pixel parallax (rotation included)
+    for (const auto& [key, xa] : a.obs) {
+      auto it = b.obs.find(key);
+      if (it == b.obs.end()) continue;
+      sum += (xa - it->second).norm() * cameras_[key.first].fx;
+      ++n;
+    }
+    return n > 0 ? sum / n : 0.0;
+  }
+  const Eigen::Matrix3d R_ba = b.T_wb().R().transpose() * a.T_wb().R();  // R_{b_b b_a}
   int last_cam = -1;
   Eigen::Matrix3d R_cc;
   for (const auto& [key, xa] : a.obs) {
     auto it = b.obs.find(key);
     if (it == b.obs.end()) continue;
     const CameraCalibration& cam = cameras_[key.first];
-    if (!options_.parallax_without_rotation) {
-      sum += (xa - it->second).norm() * cam.fx;
-      ++n;
-      continue;
-    }
     if (key.first != last_cam) {
       R_cc = cam.T_bc.R().transpose() * R_ba * cam.T_bc.R();
       last_cam = key.first;

@@ -25,6 +25,18 @@ namespace {
 
 using test::simulateOracleInput;
 
+/// Metric scale of the window after keyframe k: estimated over true distance between its oldest
+/// and newest keyframe positions (0 when the window spans less than 5 cm, i.e. no baseline at all;
+/// -1 when the oldest keyframe is not in the input).
+double windowScale(const test::OracleInput& in, const SlidingWindow& w, size_t k) {
+  const NavState first = w.state(0), last = w.latest();
+  const auto it = std::find_if(in.keyframes.begin(), in.keyframes.end(),
+                               [&](const test::OracleKeyframe& f) { return f.truth.t_ns == first.t_ns; });
+  if (it == in.keyframes.end()) return -1.0;
+  const double d_gt = (in.keyframes[k].truth.p - it->truth.p).norm();
+  return d_gt > 0.05 ? (last.p - first.p).norm() / d_gt : 0.0;
+}
+
 // Issue acceptance: EuRoC-like room flight, 1 px noise, ~150 features, 5 seeds: ATE (4-DOF)
 // ≤ 0.05 m and ≤ 1°, no divergence, NEES of position + yaw and of velocity within [0.5, 2] × dim
 // (docs/backend.md, "Consistency").
@@ -107,16 +119,7 @@ TEST(OracleSim, HoverKeepsExcitedKeyframesAndScale) {
     SlidingWindowOptions wo;
     if (!two_way) wo.keyframe_parallax_px = 0.0;
     double scale_hover_start = 0.0, scale_end = 0.0, oldest_kf_s_end = 0.0;
-    auto scaleOf = [&](const SlidingWindow& w, size_t k) {
-      // Metric scale of the window: estimated over true distance between its oldest and newest
-      // keyframe positions (0 when the window spans less than 5 cm, i.e. no baseline at all).
-      const NavState first = w.state(0), last = w.latest();
-      const auto it = std::find_if(in.keyframes.begin(), in.keyframes.end(),
-                                   [&](const test::OracleKeyframe& f) { return f.truth.t_ns == first.t_ns; });
-      if (it == in.keyframes.end()) return -1.0;
-      const double d_gt = (in.keyframes[k].truth.p - it->truth.p).norm();
-      return d_gt > 0.05 ? (last.p - first.p).norm() / d_gt : 0.0;
-    };
+    auto scaleOf = [&](const SlidingWindow& w, size_t k) { return windowScale(in, w, k); };
     const test::OracleRun r = test::runOracleWindow(in, wo, 3, {}, 20, [&](const SlidingWindow& w, size_t k) {
       const double t = toSec(in.keyframes[k].truth.t_ns - t0);
       if (std::abs(t - 9.0) < 0.05) scale_hover_start = scaleOf(w, k);
@@ -167,16 +170,7 @@ TEST(OracleSim, LongHoverWithYawTurnsKeepsScaleImuFactorsAndCovariance) {
   wo.parallax_without_rotation = true;
   double scale_hover_start = 0.0, scale_end = 0.0, worst_scale_err = 0.0, oldest_kf_s_end = 0.0;
   double max_hover_err = 0.0;
-  // Metric scale of the window: estimated over true distance between its oldest and newest
-  // keyframe positions (0 when the window spans less than 5 cm, i.e. no baseline at all).
-  auto scaleOf = [&](const SlidingWindow& w, size_t k) {
-    const NavState first = w.state(0), last = w.latest();
-    const auto it = std::find_if(in.keyframes.begin(), in.keyframes.end(),
-                                 [&](const test::OracleKeyframe& f) { return f.truth.t_ns == first.t_ns; });
-    if (it == in.keyframes.end()) return -1.0;
-    const double d_gt = (in.keyframes[k].truth.p - it->truth.p).norm();
-    return d_gt > 0.05 ? (last.p - first.p).norm() / d_gt : 0.0;
-  };
+  auto scaleOf = [&](const SlidingWindow& w, size_t k) { return windowScale(in, w, k); };
   const test::OracleRun r = test::runOracleWindow(in, wo, 4, {}, 20, [&](const SlidingWindow& w, size_t k) {
     const double t = toSec(in.keyframes[k].truth.t_ns - t0);
     if (t < 9.0) return;
