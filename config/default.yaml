@@ -229,6 +229,8 @@ estimator:
     use_marginalization: true
     # [bool] only trails of the last solve enter the marginalization prior (others lose their anchor observation)
     marginalize_only_solved_trails: false
+    # [-] trails kept in the window at a marginalization (the longest tracked ones drop their anchor observation instead of entering the prior); 0 = none (in [0, 10000])
+    min_trails_after_marginalization: 20
     # re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)
     reuse_marginalized_observations: false
     # linearize states held by the marginalization prior at the prior's point (consistency)

@@ -1,6 +1,18 @@
-# Preset: EuRoC / ASL (or TUM-VI) with the left camera only. Load with --config; keys not
+# Preset: EuRoC / ASL MAV datasets with the left camera only. Load with --config; keys not
 # given keep their defaults (msvio config --dump --config config/euroc_mono.yaml).
 dataset:
   cameras: [cam0]
   use_depth: false
   use_range: false
+estimator:
+  imu:
+    # In-flight noise of the EuRoC MAV's ADIS16448 (set here, these win over imu0/sensor.yaml's
+    # static datasheet/Kalibr values, which are 4-30x smaller than the errors seen in flight):
+    # measured with scripts/imu_noise_vs_gt.py, preintegrated deltas of the real V1_01 IMU against
+    # its ground truth over 0.1-4 s, fitted to sigma^2(T) = sigma_w^2 T + sigma_rw^2 T^3/3
+    # (docs/backend.md, "A real IMU"). Another vehicle or IMU (TUM-VI: a handheld BMI160) needs
+    # its own measurement; delete these four keys to use the dataset's sensor.yaml.
+    acc_noise_density: 0.0151   # [m/s^2/sqrt(Hz)]  sensor.yaml: 0.002
+    acc_random_walk: 0.0243     # [m/s^3/sqrt(Hz)]  sensor.yaml: 0.003
+    gyro_noise_density: 0.000954  # [rad/s/sqrt(Hz)]  sensor.yaml: 0.00016968
+    gyro_random_walk: 0.00069   # [rad/s^2/sqrt(Hz)]  sensor.yaml: 1.9393e-05

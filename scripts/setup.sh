@@ -11,6 +11,8 @@ PACKAGES=(
   libeigen3-dev libceres-dev libopencv-dev libyaml-cpp-dev zlib1g-dev libpng-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # The hybrid real-IMU test renders its images with ../shared/tools/render_hybrid.py (tests/hybrid).
+  python3-numpy python3-scipy python3-opencv
 )
 
 missing=()

@@ -35,6 +35,23 @@ struct RunArgs {
 const char* const kKeyframesFile = "trajectory_keyframes.tum";
 const char* const kImuFile = "trajectory_imu.tum";
 const char* const kCovarianceFile = "covariance_keyframes.txt";
+const char* const kStatesFile = "states.csv";
+
+/// states.csv row of a keyframe output: σ from the covariance of [δp, δθ, δv, δb_a, δb_ω]
+/// (OdometryOutput), written in the file's [p, θ, v, b_ω, b_a] order.
+io::StampedState stampedState(const OdometryOutput& o) {
+  io::StampedState s;
+  s.t_ns = o.t_ns;
+  s.pose = Pose(o.state.q, o.state.p);
+  s.v = o.state.v;
+  s.b_w = o.state.b_w;
+  s.b_a = o.state.b_a;
+  if (o.covariance.rows() >= 15) {
+    const Eigen::VectorXd sd = o.covariance.diagonal().head<15>().cwiseMax(0.0).cwiseSqrt();
+    s.sigma << sd.segment<9>(0), sd.segment<3>(12), sd.segment<3>(9);
+  }
+  return s;
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -74,21 +91,25 @@ Status checkStreams(const DatasetReader& reader, int master) {
 struct StreamedOutputs {
   std::optional<io::TumTrajectoryWriter> keyframes, imu;
   std::optional<io::CovarianceWriter> covariance;
+  std::optional<io::StateWriter> states;
   int imu_unflushed = 0;
 
   Status open(const OutputFolder& folder) {
     auto kf = io::TumTrajectoryWriter::open(folder.file(kKeyframesFile), "msvio keyframe trajectory (T_world_body)");
     auto im = io::TumTrajectoryWriter::open(folder.file(kImuFile), "msvio IMU-rate trajectory (T_world_body)");
     auto cov = io::CovarianceWriter::open(folder.file(kCovarianceFile), "msvio latest-state covariance [dp, dtheta]");
-    for (const Status& s : {kf.status(), im.status(), cov.status()}) {
+    auto st = io::StateWriter::open(folder.file(kStatesFile));
+    for (const Status& s : {kf.status(), im.status(), cov.status(), st.status()}) {
       if (!s.ok()) return s;
     }
     keyframes.emplace(std::move(*kf));
     imu.emplace(std::move(*im));
     covariance.emplace(std::move(*cov));
+    states.emplace(std::move(*st));
     keyframes->flush();
     imu->flush();
     covariance->flush();
+    states->flush();
     return Status::Ok();
   }
 
@@ -97,8 +118,10 @@ struct StreamedOutputs {
     s.keyframe = [this](const OdometryOutput& o) {
       keyframes->write({o.t_ns, Pose(o.state.q, o.state.p)});
       if (o.covariance.rows() >= 6) covariance->write(o.t_ns, o.covariance.topLeftCorner<6, 6>());
+      states->write(stampedState(o));
       keyframes->flush();
       covariance->flush();
+      states->flush();
     };
     s.imu_rate = [this](const OdometryOutput& o) {
       imu->write({o.t_ns, Pose(o.state.q, o.state.p)});
@@ -112,7 +135,7 @@ struct StreamedOutputs {
 
   Status close() {
     Status first;
-    for (Status s : {keyframes->close(), imu->close(), covariance->close()}) {
+    for (Status s : {keyframes->close(), imu->close(), covariance->close(), states->close()}) {
       if (first.ok() && !s.ok()) first = s;
     }
     return first;
@@ -233,14 +256,14 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
   std::printf("  IMU noise: %s\n", run.imu_noise.c_str());
   for (const auto& e : run.events) std::printf("  event %s\n", e.c_str());
   const char* d = out_dir.c_str();
-  std::printf("  wrote %s/%s, %s/%s, %s/%s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", d, kKeyframesFile, d,
-              kImuFile, d, kCovarianceFile, d, d, d);
+  std::printf("  wrote %s/%s, %s/%s, %s/%s, %s/%s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", d,
+              kKeyframesFile, d, kImuFile, d, kCovarianceFile, d, kStatesFile, d, d, d);
 }
 
 }  // namespace
 
 std::vector<std::string> runOutputFiles() {
-  return {kKeyframesFile, kImuFile, kCovarianceFile, "timing.csv", "segments.csv", "summary.json"};
+  return {kKeyframesFile, kImuFile, kCovarianceFile, kStatesFile, "timing.csv", "segments.csv", "summary.json"};
 }
 
 int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include <ceres/ceres.h>
 
@@ -415,6 +416,42 @@ Result<bool> SlidingWindow::marginalize() {
   return oldest;
 }
 
+std::set<std::pair<int, int64_t>> SlidingWindow::trailsKeptOutOfThePrior(const Keyframe& k0) const {
+  // A trail anchored in the leaving keyframe normally takes all its observations into the prior
+  // (3.6.4), so the window loses it. Right after an initialization nearly every trail is anchored
+  // in the first keyframe: marginalizing it would leave the window without a single trail
+  // (measured on the rendered real-IMU flight: 148 trails -> 0, a reset 0.2 s after the first
+  // initialization). So the window keeps at least min_trails_after_marginalization trails: if
+  // fewer would remain, the longest trails still tracked in the newest keyframe instead drop their
+  // anchor observation (discarded, not double counted) and continue from the next keyframe.
+  using Key = std::pair<int, int64_t>;
+  std::set<Key> keep;
+  const int wanted = options_.min_trails_after_marginalization;
+  if (wanted <= 0 || keyframes_.size() < 2) return keep;
+  const Keyframe* newest = keyframes_.back().get();
+  int remaining = 0;
+  std::vector<std::pair<int, Key>> candidates;  // (observers without k0, key)
+  for (const auto& [key, t] : trails_) {
+    const bool anchored_here = !t.observers.empty() && t.observers.front() == &k0;
+    const int others = static_cast<int>(t.observers.size()) - (k0.obs.count(key) > 0 ? 1 : 0);
+    if (!anchored_here || !t.has_landmark || t.observers.size() < 2) {
+      if (others >= options_.min_feature_keyframes) ++remaining;
+      continue;
+    }
+    if (others >= options_.min_feature_keyframes && newest->obs.count(key) > 0) candidates.emplace_back(others, key);
+  }
+  if (remaining >= wanted) return keep;
+  // Longest first, ties in key order (trails_ is ordered): deterministic.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (const auto& [n, key] : candidates) {
+    if (remaining >= wanted) break;
+    keep.insert(key);
+    ++remaining;
+  }
+  return keep;
+}
+
 Status SlidingWindow::marginalizeOldest() {
   Keyframe* k0 = keyframes_.front().get();
   std::vector<TrailKey> marginalized_trails;
@@ -461,7 +498,9 @@ Status SlidingWindow::marginalizeOldest() {
       }
     }
     std::unique_ptr<ceres::LossFunction> loss(makeReprojectionLoss(options_.cauchy_scale));
+    const std::set<std::pair<int, int64_t>> continuing = trailsKeptOutOfThePrior(*k0);
     for (auto& [key, t] : trails_) {
+      if (continuing.count(key) > 0) continue;  // loses its anchor observation, re-anchored below
       // Only trails the last solve optimized and outlier-checked enter the prior: a trail beyond
       // max_features (or one that lost its landmark) has a triangulated, never-optimized landmark and
       // unchecked observations, which the prior would then hold as exact information. Its anchor

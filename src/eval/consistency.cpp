@@ -81,7 +81,7 @@ Result<ConsistencyResult> computeConsistency(const Association& assoc, const Tra
   if (aligned.size() != assoc.gt.size()) return Status::Error("consistency: aligned estimate and association differ");
   const Timestamp tol = fromSec(options.stamp_tolerance);
   ConsistencyResult r;
-  std::vector<double> np, nr, ny, n6;
+  std::vector<double> np, nr, ny, nt, n6;
   for (std::size_t i = 0; i < assoc.gt.size(); ++i) {
     const Timestamp t = est_stamps.at(assoc.est_index[i]);
     auto it = std::lower_bound(covariances.begin(), covariances.end(), t - tol,
@@ -106,6 +106,12 @@ Result<ConsistencyResult> computeConsistency(const Association& assoc, const Tra
       const double e_y = wrapAngle(yawOf(gt.R()) - yawOf(al.R()));
       const double var_y = W.row(2) * S_rr * W.row(2).transpose();
       ny.push_back(var_y > 0.0 ? e_y * e_y / var_y : std::numeric_limits<double>::quiet_NaN());
+      // Tilt: roll and pitch (the attitude gravity makes observable), same ZYX Euler angles.
+      const Eigen::Vector3d eu_gt = eulerZyx(gt.R()), eu_al = eulerZyx(al.R());
+      const Eigen::Vector2d e_t(wrapAngle(eu_gt.x() - eu_al.x()), wrapAngle(eu_gt.y() - eu_al.y()));
+      const Eigen::Matrix<double, 2, 3> W_t = W.topRows<2>();
+      const Eigen::Matrix2d S_t = W_t * S_rr * W_t.transpose();
+      nt.push_back(mahalanobisSq<2>(e_t, S_t));
       Vec6 e6;
       e6 << e_p, e_r;
       n6.push_back(mahalanobisSq<6>(e6, S));
@@ -120,6 +126,7 @@ Result<ConsistencyResult> computeConsistency(const Association& assoc, const Tra
   if (assoc.gt_has_rotation) {
     r.rotation = summarizeNees(nr, 3, options.confidence);
     r.yaw = summarizeNees(ny, 1, options.confidence);
+    r.tilt = summarizeNees(nt, 2, options.confidence);
     r.pose = summarizeNees(n6, 6, options.confidence);
   }
   return r;

@@ -97,6 +97,7 @@ std::string formatTable(const EvaluationResult& r) {
     };
     nees("position", c.position);
     nees("yaw", c.yaw);
+    nees("tilt", c.tilt);
     nees("rotation", c.rotation);
     nees("pose", c.pose);
   }
@@ -158,6 +159,7 @@ std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool inclu
     Json cj{{"matched", c.matched}, {"unmatched", c.unmatched}, {"position", neesJson(c.position, include_series)}};
     if (c.yaw.dof > 0) {
       cj["yaw"] = neesJson(c.yaw, include_series);
+      cj["tilt"] = neesJson(c.tilt, include_series);
       cj["rotation"] = neesJson(c.rotation, include_series);
       cj["pose"] = neesJson(c.pose, include_series);
     }

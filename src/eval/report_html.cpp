@@ -120,6 +120,9 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
     if (r.consistency->yaw.count > 0) {
       o += htmlRow("NEES yaw (1 DOF)", fmt::format("mean {:.3f}, {:.1f} % inside the bound", r.consistency->yaw.mean,
                                                    100 * r.consistency->yaw.fraction_inside));
+      o += htmlRow("NEES tilt (roll, pitch; 2 DOF)",
+                   fmt::format("mean {:.3f}, {:.1f} % inside the bound", r.consistency->tilt.mean,
+                               100 * r.consistency->tilt.fraction_inside));
     }
   }
   o += "</table>\n";

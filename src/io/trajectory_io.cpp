@@ -379,6 +379,31 @@ void CovarianceWriter::write(Timestamp t_ns, const Eigen::Matrix<double, 6, 6>& 
 
 Status CovarianceWriter::close() { return closeStream(out_, path_); }
 
+Result<StateWriter> StateWriter::open(const std::string& path) {
+  std::ofstream out(path);
+  if (!out) return Status::Errorf("{}: cannot open for writing", path);
+  out << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
+         "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+         "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2], "
+         "sigma_p_x [m], sigma_p_y [m], sigma_p_z [m], sigma_theta_x [rad], sigma_theta_y [rad], sigma_theta_z [rad], "
+         "sigma_v_x [m s^-1], sigma_v_y [m s^-1], sigma_v_z [m s^-1], sigma_b_w_x [rad s^-1], sigma_b_w_y [rad s^-1], "
+         "sigma_b_w_z [rad s^-1], sigma_b_a_x [m s^-2], sigma_b_a_y [m s^-2], sigma_b_a_z [m s^-2]\n";
+  return StateWriter(path, std::move(out));
+}
+
+void StateWriter::write(const StampedState& s) {
+  line_.clear();
+  auto out = std::back_inserter(line_);
+  fmt::format_to(out, "{},{},{},{},{},{},{},{}", s.t_ns, s.pose.p.x(), s.pose.p.y(), s.pose.p.z(), s.pose.q.w(),
+                 s.pose.q.x(), s.pose.q.y(), s.pose.q.z());
+  for (const Eigen::Vector3d* v : {&s.v, &s.b_w, &s.b_a}) fmt::format_to(out, ",{},{},{}", v->x(), v->y(), v->z());
+  for (int i = 0; i < 15; ++i) fmt::format_to(out, ",{}", s.sigma(i));
+  line_.push_back('\n');
+  out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
+}
+
+Status StateWriter::close() { return closeStream(out_, path_); }
+
 Status writeCovariance(const std::string& path, const CovarianceSeries& covariances,
                        const std::string& header_comment) {
   auto w = CovarianceWriter::open(path, header_comment);
@@ -392,7 +417,7 @@ Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* re
   std::ifstream in;
   if (Status s = openForRead(path, in); !s.ok()) return s;
   GroundTruth gt;
-  std::size_t columns = 0;  // 17 state, 8 vicon, 4 leica; 0 = not known yet
+  std::size_t columns = 0;  // 17 state (32: msvio states.csv), 8 vicon, 4 leica; 0 = not known yet
   std::string line;
   std::size_t line_no = 0;
   while (std::getline(in, line)) {
@@ -401,7 +426,9 @@ Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* re
     if (t.empty()) continue;
     if (t[0] == '#') {
       if (columns == 0 && gt.poses.empty()) {
-        if (t.find("v_RS_R_x") != std::string::npos) {
+        if (t.find("sigma_p_x") != std::string::npos) {
+          columns = 32;  // msvio states.csv: the state layout plus 15 σ columns
+        } else if (t.find("v_RS_R_x") != std::string::npos) {
           columns = 17;
         } else if (t.find("q_RS_w") != std::string::npos) {
           columns = 8;
@@ -435,7 +462,7 @@ Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* re
     double v[16];
     std::string why;
     Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-    if (!parseDoubles(f, 1, columns - 1, v, &why) ||
+    if (!parseDoubles(f, 1, std::min<std::size_t>(columns - 1, 16), v, &why) ||
         (columns >= 8 && !makeQuaternion(v[3], v[4], v[5], v[6], &q, &why))) {
       ++sink.counts().rows_malformed;
       sink.warn(line_no, why + "; line skipped");
@@ -445,12 +472,18 @@ Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* re
       continue;
     }
     gt.poses.push_back({stamp, Pose(q, Eigen::Vector3d(v[0], v[1], v[2]))});
-    if (columns == 17) gt.velocity.emplace_back(v[7], v[8], v[9]);
+    if (columns >= 17) {
+      gt.velocity.emplace_back(v[7], v[8], v[9]);
+      gt.gyro_bias.emplace_back(v[10], v[11], v[12]);
+      gt.acc_bias.emplace_back(v[13], v[14], v[15]);
+    }
   }
   if (in.bad()) return Status::Errorf("{}: read error after line {}", path, line_no);
   if (gt.poses.empty()) return Status::Errorf("{}: no valid ground-truth row", path);
   gt.has_rotation = columns != 4;
-  gt.format = columns == 17 ? "euroc-state" : (columns == 8 ? "euroc-vicon" : "euroc-leica");
+  gt.format = columns == 32   ? "msvio-states"
+              : columns == 17 ? "euroc-state"
+                              : (columns == 8 ? "euroc-vicon" : "euroc-leica");
   sink.counts().rows_accepted = gt.poses.size();
   return gt;
 }

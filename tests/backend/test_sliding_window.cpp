@@ -186,6 +186,78 @@ OracleRun runOracle(uint32_t seed, double duration_s, double outlier_fraction = 
   return out;
 }
 
+// Right after an initialization every trail is anchored in the first keyframe. Marginalizing it
+// takes them all into the prior (3.6.4) and leaves the window without one trail — seen on the
+// real-IMU hybrid flight as "0 features in the window" 0.2 s after the first initialization.
+// min_trails_after_marginalization keeps the longest tracked ones instead (anchor observation
+// dropped, not double counted).
+int trailsAfterMarginalizingAnInitialWindow(int min_trails) {
+  test::AnalyticTrajectory traj;
+  const CameraCalibration cam = forwardCamera();
+  const ImuOptions imu_opts;
+  auto samples = traj.samples(0.0, 1.5, 200.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), r(3.0, 8.0);
+  std::vector<Eigen::Vector3d> landmarks;
+  for (int i = 0; i < 1500; ++i) landmarks.push_back(Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized() * r(rng));
+  auto visible = [&](double t, size_t id, Eigen::Vector2d* xn) {
+    const Eigen::Vector3d pc = (Pose(traj.q(t), traj.p(t)) * cam.T_bc).inverse() * landmarks[id];
+    if (pc.z() < 0.5) return false;
+    *xn = pc.head<2>() / pc.z();
+    return std::abs(xn->x()) < 0.7 && std::abs(xn->y()) < 0.45;
+  };
+  SlidingWindowOptions wo;
+  wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest
+  wo.min_trails_after_marginalization = min_trails;
+  SlidingWindow window(wo, imu_opts, {cam});
+  // Only features seen in the first keyframe: each trail is anchored there, as after an initialization.
+  std::vector<NavState> states;
+  std::vector<std::vector<WindowObservation>> obs;
+  std::vector<Preintegrator> pre;
+  Eigen::Vector2d xn;
+  for (int k = 0; k <= wo.window_size + 1; ++k) {
+    const double t = 0.1 * k;
+    NavState x;
+    x.t_ns = fromSec(t);
+    x.p = traj.p(t);
+    x.q = traj.q(t);
+    x.v = traj.v(t);
+    states.push_back(x);
+    std::vector<WindowObservation> o;
+    for (size_t id = 0; id < landmarks.size(); ++id) {
+      Eigen::Vector2d x0;
+      if (visible(0.0, id, &x0) && visible(t, id, &xn)) o.push_back({0, static_cast<int64_t>(id), xn});
+    }
+    obs.push_back(std::move(o));
+    if (k > 0) {
+      pre.push_back(*Preintegrator::fromBuffer(imu_opts, samples, fromSec(t - 0.1), fromSec(t), Eigen::Vector3d::Zero(),
+                                               Eigen::Vector3d::Zero()));
+    }
+  }
+  NavState newest = states.back();
+  std::vector<WindowObservation> newest_obs = obs.back();
+  Preintegrator newest_pre = pre.back();
+  states.pop_back();
+  obs.pop_back();
+  pre.pop_back();
+  EXPECT_TRUE(window.initialize(states, obs, std::move(pre), {}).ok());
+  EXPECT_TRUE(window.optimize().ok());
+  EXPECT_TRUE(window.marginalize().ok());
+  EXPECT_TRUE(window.addKeyframe(newest, newest_obs, std::move(newest_pre)).ok());
+  auto summary = window.optimize();
+  EXPECT_TRUE(summary.ok()) << summary.status().message();
+  return summary.ok() ? summary->num_features : -1;
+}
+
+TEST(SlidingWindow, MarginalizingTheInitialAnchorKeepsTrailsInTheWindow) {
+  const int thesis_rule = trailsAfterMarginalizingAnInitialWindow(0);
+  const int kept = trailsAfterMarginalizingAnInitialWindow(20);
+  std::printf("trails in the next optimization: %d (thesis rule), %d (min_trails_after_marginalization 20)\n",
+              thesis_rule, kept);
+  EXPECT_EQ(thesis_rule, 0);
+  EXPECT_GE(kept, 20);
+}
+
 TEST(SlidingWindow, OracleFlightIsAccurate) {
   for (uint32_t seed : {1u, 2u}) {
     const OracleRun r = runOracle(seed, 20.0);

@@ -81,6 +81,8 @@ TEST(Consistency, NeesOfConsistentEstimateMatchesDof) {
   EXPECT_NEAR(c.position.mean, 3.0, 4 * std::sqrt(6.0 / N));
   EXPECT_NEAR(c.rotation.mean, 3.0, 4 * std::sqrt(6.0 / N));
   EXPECT_NEAR(c.yaw.mean, 1.0, 4 * std::sqrt(2.0 / N));
+  EXPECT_NEAR(c.tilt.mean, 2.0, 4 * std::sqrt(4.0 / N));  // roll and pitch: the first-order Euler map
+  EXPECT_NEAR(c.tilt.fraction_inside, 0.95, 0.015);
   EXPECT_NEAR(c.pose.mean, 6.0, 4 * std::sqrt(12.0 / N));
   EXPECT_NEAR(c.position.fraction_inside, 0.95, 0.015);
   EXPECT_NEAR(c.yaw.fraction_inside, 0.95, 0.015);
@@ -91,6 +93,7 @@ TEST(Consistency, NeesOfConsistentEstimateMatchesDof) {
   Result<EvaluationResult> over = evaluateTrajectory(est, g, &cov, opt);
   ASSERT_TRUE(over.ok());
   EXPECT_NEAR(over->consistency->position.mean, 12.0, 1.0);
+  EXPECT_NEAR(over->consistency->tilt.mean, 8.0, 1.0);
   EXPECT_LT(over->consistency->position.fraction_inside, 0.7);
 }
 

@@ -258,6 +258,10 @@ TEST_F(TrajectoryIoTest, EurocStateGroundTruthRealFile) {
   EXPECT_NEAR(s.pose.q.x(), -0.824237 / norm, 1e-15);
   EXPECT_NEAR(s.pose.q.z(), -0.551702 / norm, 1e-15);
   EXPECT_DOUBLE_EQ(gt->velocity.front().x(), 0.00157587);
+  ASSERT_EQ(gt->gyro_bias.size(), 98u);
+  ASSERT_EQ(gt->acc_bias.size(), 98u);
+  EXPECT_DOUBLE_EQ(gt->gyro_bias.front().z(), 0.0770299);
+  EXPECT_DOUBLE_EQ(gt->acc_bias.front().y(), 0.0659796);
   for (std::size_t i = 1; i < gt->poses.size(); ++i) EXPECT_GT(gt->poses[i].t_ns, gt->poses[i - 1].t_ns);
   // Auto-detection from the file, mav0/ and the dataset root.
   for (const std::string& p : {kEurocGt, std::string("../shared/data/euroc_v101_static/mav0"),
@@ -267,6 +271,47 @@ TEST_F(TrajectoryIoTest, EurocStateGroundTruthRealFile) {
     EXPECT_EQ(a->format, "euroc-state") << p;
     EXPECT_EQ(a->poses.size(), 98u);
   }
+}
+
+// states.csv reads back as an EuRoC state ground truth, exactly (round-trip doubles, ns stamps).
+TEST_F(TrajectoryIoTest, StatesCsvRoundTripsThroughTheGroundTruthReader) {
+  const std::string path = (dir_ / "states.csv").string();
+  auto w = StateWriter::open(path);
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  std::vector<StampedState> in;
+  for (int k = 0; k < 3; ++k) {
+    StampedState s;
+    s.t_ns = 1403715273262142976LL + k * 100000000LL;
+    s.pose = Pose(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 + k, Eigen::Vector3d(1, 2, 3).normalized())),
+                  Eigen::Vector3d(0.1 * k, -1.0 / 3.0, 2.5));
+    s.v = Eigen::Vector3d(0.5, -0.25, 1.0 / 7.0 + k);
+    s.b_w = Eigen::Vector3d(-0.002, 0.021, 0.078);
+    s.b_a = Eigen::Vector3d(-0.02, 0.14, 0.09 + 1e-3 * k);
+    if (k > 0) s.sigma.setConstant(0.01 * k);  // the first row has no covariance: NaN
+    w->write(s);
+    in.push_back(s);
+  }
+  ASSERT_TRUE(w->close().ok());
+  ReadReport r;
+  Result<GroundTruth> gt = readEurocGroundTruth(path, &r);
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+  EXPECT_EQ(gt->format, "msvio-states");
+  ASSERT_EQ(gt->poses.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(gt->poses[k].t_ns, in[k].t_ns);
+    EXPECT_EQ(gt->poses[k].pose.p, in[k].pose.p);
+    EXPECT_NEAR(gt->poses[k].pose.q.angularDistance(in[k].pose.q), 0.0, 1e-15);
+    EXPECT_EQ(gt->velocity[k], in[k].v);
+    EXPECT_EQ(gt->gyro_bias[k], in[k].b_w);
+    EXPECT_EQ(gt->acc_bias[k], in[k].b_a);
+  }
+  std::ifstream f(path);
+  std::string header, row0;
+  std::getline(f, header);
+  std::getline(f, row0);
+  EXPECT_NE(header.find("sigma_b_a_z"), std::string::npos);
+  EXPECT_NE(row0.find(",nan"), std::string::npos) << row0;  // no covariance: said, not zero
 }
 
 TEST_F(TrajectoryIoTest, EurocViconLeicaAndBadRows) {

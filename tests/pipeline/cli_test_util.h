@@ -104,8 +104,8 @@ inline std::vector<fs::path> stagingFolders(const fs::path& out) {
 
 /// The files of a finished `msvio run`.
 inline std::set<std::string> runFiles() {
-  return {"trajectory_keyframes.tum", "trajectory_imu.tum", "covariance_keyframes.txt", "timing.csv", "segments.csv",
-          "summary.json"};
+  return {"trajectory_keyframes.tum", "trajectory_imu.tum", "covariance_keyframes.txt", "states.csv", "timing.csv",
+          "segments.csv", "summary.json"};
 }
 
 /// A failed run leaves nothing: no output folder, no staging folder.
@@ -151,6 +151,15 @@ inline nlohmann::json expectValidRun(const fs::path& out) {
     auto cov = io::readCovariance((out / "covariance_keyframes.txt").string(), &report);
     EXPECT_TRUE(cov.ok()) << cov.status().message();
     EXPECT_EQ(report.rows_malformed, 0u);
+  }
+  const std::string states = slurp(out / "states.csv");
+  EXPECT_EQ(states.rfind("#timestamp", 0), 0u) << "states.csv has no header";
+  EXPECT_TRUE(states.empty() || states.back() == '\n') << "states.csv ends inside a line";
+  if (hasDataLine(states)) {
+    io::ReadReport report;
+    auto st = io::readEurocGroundTruth((out / "states.csv").string(), &report);
+    EXPECT_TRUE(st.ok()) << st.status().message();
+    EXPECT_EQ(report.rows_malformed, 0u) << "states.csv";
   }
   return summary;
 }

@@ -23,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -144,6 +145,9 @@ class SlidingWindow {
   void reanchor(Trail& trail, const Keyframe* leaving);
   double parallaxPx(const Keyframe& a, const Keyframe& b) const;
   Status marginalizeOldest();
+  /// Trails anchored in k0 (the leaving keyframe) that stay out of the prior so that the window
+  /// keeps SlidingWindowOptions::min_trails_after_marginalization trails (marginalizeOldest).
+  std::set<std::pair<int, int64_t>> trailsKeptOutOfThePrior(const Keyframe& k0) const;
   Status dropSecondNewest();
   /// The trails of the next optimization: the candidates, then the selector's choice.
   Result<std::vector<Trail*>> selectTrails();

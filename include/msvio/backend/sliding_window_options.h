@@ -88,6 +88,13 @@ struct SlidingWindowOptions {
   /// the lights-off re-initialization (FailureRecovery.LightsOff...) segment 1 went from
   /// 0.025 m / 6.7 deg to 0.103 m / 27 deg, not yet understood, so it is off by default (issue 10).
   bool marginalize_only_solved_trails = false;
+  /// Marginalizing the oldest keyframe takes the trails anchored in it into the prior (3.6.4);
+  /// when fewer than this many trails (>= min_feature_keyframes observers) would stay in the
+  /// window, the longest ones still tracked instead drop their anchor observation and continue.
+  /// 0: the thesis' rule always — after an initialization, which anchors nearly every trail in the
+  /// first keyframe, the window then loses all of them (hybrid real-IMU flight: 148 -> 0 trails,
+  /// a reset 0.2 s after the first initialization, ATE 0.084 m; with 20: no reset, 0.037 m) [-].
+  int min_trails_after_marginalization = 20;
   /// Jacobians with respect to states held by the marginalization prior are evaluated at the
   /// prior's linearization point (factors/first_estimate.h).
   bool first_estimate_jacobians = false;
@@ -131,6 +138,9 @@ struct SlidingWindowOptions {
     v("use_marginalization", use_marginalization, "marginalize instead of discarding old keyframes");
     v("marginalize_only_solved_trails", marginalize_only_solved_trails,
       "[bool] only trails of the last solve enter the marginalization prior (others lose their anchor observation)");
+    v("min_trails_after_marginalization", min_trails_after_marginalization,
+      "[-] trails kept in the window at a marginalization (the longest tracked ones drop their anchor observation "
+      "instead of entering the prior); 0 = none", Constraint::range(0, 10000));
     v("reuse_marginalized_observations", reuse_marginalized_observations,
       "re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)");
     v("first_estimate_jacobians", first_estimate_jacobians,

@@ -9,6 +9,7 @@
 ///   position (3 DOF): e = p_gt − p_al, Σ = Σpp,al;
 ///   rotation (3 DOF): e = Log(R_al^T R_gt), Σ = Σθθ;
 ///   yaw      (1 DOF): e = wrap(ψ_gt − ψ_al), σψ² = J_ψ Σθθ J_ψ^T (ZYX Euler yaw);
+///   tilt     (2 DOF): e = wrap([φ, θ]_gt − [φ, θ]_al) (ZYX roll, pitch), Σ = W_rp Σθθ W_rp^T;
 ///   pose     (6 DOF): e = [e_p, e_θ], Σ = Σal.
 /// For a consistent estimator E[ε] = DOF and ε ~ χ²(DOF).
 
@@ -59,7 +60,7 @@ struct ConsistencyResult {
   std::vector<std::size_t> pose_index;          ///< index into the association, per matched pose
   std::vector<Eigen::Vector3d> sigma_position;  ///< sqrt(diag Σpp,al) [m]
   std::vector<Eigen::Vector3d> sigma_euler;     ///< sqrt(diag(W Σθθ W^T)) roll, pitch, yaw [rad]
-  NeesResult position, rotation, yaw, pose;     ///< rotation/yaw/pose empty without gt rotation
+  NeesResult position, rotation, yaw, tilt, pose;  ///< all but position empty without gt rotation
 };
 
 /// ZYX Euler angles [roll φ, pitch θ, yaw ψ] of R = Rz(ψ) Ry(θ) Rx(φ) [rad] (A.4).

@@ -12,6 +12,7 @@
 /// Warnings are logged through the "io" logger (the first few per file) and all of them are
 /// returned in the optional ReadReport.
 
+#include <cmath>
 #include <cstddef>
 #include <fstream>
 #include <string>
@@ -48,6 +49,8 @@ struct GroundTruth {
   Trajectory poses;                       ///< T_world_body; q = identity when !has_rotation
   bool has_rotation = true;               ///< false for position-only data (leica0)
   std::vector<Eigen::Vector3d> velocity;  ///< v_world [m/s], parallel to poses, or empty
+  std::vector<Eigen::Vector3d> gyro_bias;  ///< b_ω [rad/s], parallel to poses, or empty
+  std::vector<Eigen::Vector3d> acc_bias;   ///< b_a [m/s^2], parallel to poses, or empty
   std::string format;                     ///< "euroc-state", "euroc-vicon", "euroc-leica", "tum"
 };
 
@@ -90,6 +93,36 @@ class TumTrajectoryWriter {
   std::string line_;  // reused: no allocation per pose once grown
 };
 
+/// One full estimator state for states.csv: pose, velocity and the IMU biases, with the 1σ of
+/// each component from the latest-state covariance (NaN where none was computed).
+struct StampedState {
+  Timestamp t_ns = 0;
+  Pose pose;                                             ///< T_world_body
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();           ///< body velocity in the world frame [m/s]
+  Eigen::Vector3d b_w = Eigen::Vector3d::Zero();         ///< gyroscope bias [rad/s]
+  Eigen::Vector3d b_a = Eigen::Vector3d::Zero();         ///< accelerometer bias [m/s^2]
+  /// σ of [δp world (m), δθ body (rad), δv (m/s), δb_w (rad/s), δb_a (m/s^2)].
+  Eigen::Matrix<double, 15, 1> sigma = Eigen::Matrix<double, 15, 1>::Constant(std::nan(""));
+};
+
+/// Writes states.csv one keyframe at a time: the first 17 columns are EuRoC's
+/// state_groundtruth_estimate0 layout (t [ns], p, q wxyz, v, b_w, b_a), so the file reads as an
+/// EuRoC ground truth (readEurocGroundTruth); 15 σ columns follow (docs/formats.md). Flushed like
+/// TumTrajectoryWriter: the file on disk is always a valid prefix.
+class StateWriter {
+ public:
+  static Result<StateWriter> open(const std::string& path);
+  void write(const StampedState& s);
+  void flush() { out_.flush(); }
+  Status close();
+
+ private:
+  StateWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
+  std::string path_;
+  std::ofstream out_;
+  std::string line_;
+};
+
 /// Writes a covariance side file (the format of writeCovariance) one entry at a time.
 class CovarianceWriter {
  public:
@@ -117,7 +150,8 @@ Status writeCovariance(const std::string& path, const CovarianceSeries& covarian
 
 /// Reads an EuRoC / ASL ground-truth data.csv: state_groundtruth_estimate0 (17 columns:
 /// t [ns], p, q_wxyz, v, b_w, b_a), vicon0 (8 columns: t, p, q_wxyz) or leica0 (4 columns:
-/// t, p). The kind is taken from the header line, else from the first row's column count.
+/// t, p), or msvio's states.csv (those 17 columns, then 15 σ columns, which are not read). The
+/// kind is taken from the header line, else from the first row's column count.
 /// Note the quaternion is stored w first.
 Result<GroundTruth> readEurocGroundTruth(const std::string& path, ReadReport* report = nullptr);
 

@@ -1,0 +1,152 @@
+// Accuracy and consistency on a real IMU, on data msvio did not make: the EuRoC V1_01 ADIS16448
+// stream and trajectory (first 60 s) with images rendered by ../shared/tools/render_hybrid.py
+// (fixture hybrid.render). `msvio run --config config/euroc_mono.yaml`, the README's command.
+// Figures and their analysis: docs/backend.md, "A real IMU".
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "msvio/core/so3.h"
+#include "msvio/eval/evaluate.h"
+#include "msvio/io/trajectory_io.h"
+
+namespace msvio {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+struct HybridRun {
+  fs::path dir;
+  Trajectory keyframes;
+  io::CovarianceSeries covariances;
+  io::GroundTruth gt;
+  io::GroundTruth states;      ///< states.csv, read as an EuRoC ground truth (its first 17 columns)
+  io::GroundTruth gt_biases;   ///< the source trajectory with its biases (hybrid_sources groundtruth.csv)
+};
+
+/// Runs msvio once for all tests of this file.
+const HybridRun& monoRun() {
+  static HybridRun run = [] {
+    HybridRun r;
+    r.dir = fs::temp_directory_path() / ("msvio_hybrid_mono_" + std::to_string(::getpid()));
+    fs::remove_all(r.dir);
+    const std::string cmd = std::string("'") + MSVIO_BINARY_DIR + "/bin/msvio' run --quiet --config config/euroc_mono.yaml --dataset '" +
+                            MSVIO_HYBRID_DIR + "' --out '" + r.dir.string() + "' > '" + r.dir.string() + ".log' 2>&1";
+    const int rc = std::system(cmd.c_str());
+    EXPECT_EQ(rc, 0) << cmd << "\n" << slurp(r.dir.string() + ".log");
+    auto kf = io::readTumTrajectory((r.dir / "trajectory_keyframes.tum").string());
+    auto cov = io::readCovariance((r.dir / "covariance_keyframes.txt").string());
+    auto gt = io::readGroundTruth(std::string(MSVIO_HYBRID_DIR) + "/gt.txt");
+    auto st = io::readEurocGroundTruth((r.dir / "states.csv").string());
+    auto gb = io::readEurocGroundTruth("../shared/data/hybrid_sources/euroc_v101_first60s/groundtruth.csv");
+    EXPECT_TRUE(kf.ok() && cov.ok() && gt.ok() && st.ok() && gb.ok())
+        << (kf.ok() ? "" : kf.status().message()) << (cov.ok() ? "" : cov.status().message())
+        << (gt.ok() ? "" : gt.status().message()) << (st.ok() ? "" : st.status().message())
+        << (gb.ok() ? "" : gb.status().message());
+    if (kf.ok()) r.keyframes = std::move(*kf);
+    if (cov.ok()) r.covariances = std::move(*cov);
+    if (gt.ok()) r.gt = std::move(*gt);
+    if (st.ok()) r.states = std::move(*st);
+    if (gb.ok()) r.gt_biases = std::move(*gb);
+    return r;
+  }();
+  return run;
+}
+
+eval::EvaluationResult evaluate(const HybridRun& r, const std::string& alignment) {
+  eval::EvalOptions eo;
+  eo.alignment.method = alignment;
+  auto ev = eval::evaluateTrajectory(r.keyframes, r.gt, &r.covariances, eo);
+  EXPECT_TRUE(ev.ok()) << ev.status().message();
+  return ev.ok() ? std::move(*ev) : eval::EvaluationResult{};
+}
+
+// Measured at this commit: 0.0269 m / 0.73 deg (posyaw), the reference peer 0.0327 m
+// (../shared/data/README.md); bounds ~1.5x.
+TEST(HybridRealImu, MonoAccuracyPosYaw) {
+  const HybridRun& r = monoRun();
+  ASSERT_GT(r.keyframes.size(), 400u);
+  const eval::EvaluationResult ev = evaluate(r, "4dof");
+  std::printf("hybrid real IMU, mono, posyaw ATE %.4f m / %.3f deg over %zu keyframes (%.1f s)\n",
+              ev.ate.translation.rmse, ev.ate.rotation.rmse, r.keyframes.size(),
+              toSec(r.keyframes.back().t_ns - r.keyframes.front().t_ns));
+  EXPECT_LT(ev.ate.translation.rmse, 0.040);
+  EXPECT_LT(ev.ate.rotation.rmse, 1.1);
+  // The vehicle takes off ~5.4 s after the first IMU sample; tracking starts at the takeoff and
+  // covers the flight without a reset (before: a reset 0.2 s after the first initialization).
+  const std::string summary = slurp(r.dir / "summary.json");
+  EXPECT_NE(summary.find("\"resets\": 0"), std::string::npos) << summary.substr(0, 400);
+  EXPECT_LT(toSec(r.keyframes.front().t_ns - r.gt.poses.front().t_ns), 6.5);
+}
+
+// NEES against the first pose's alignment (4dof-initial): the covariance's gauge is the first
+// keyframe (gauge prior, 4.2.3), so a whole-trajectory fit would hide the drift the covariance
+// describes. Measured: position 1.93 / 3, yaw 1.65 / 1, rotation 4.88 / 3, tilt 4.76 / 2. The
+// tilt block is out of [0.5, 2] x dof because the ground truth's world frame is itself tilted
+// 0.2-0.5 deg from gravity (docs/backend.md), which no estimator aligned in 4 DOF can remove.
+TEST(HybridRealImu, MonoConsistencyPerBlock) {
+  const HybridRun& r = monoRun();
+  const eval::EvaluationResult ev = evaluate(r, "4dof-initial");
+  ASSERT_TRUE(ev.consistency.has_value());
+  const eval::ConsistencyResult& c = *ev.consistency;
+  std::printf("hybrid real IMU, mono, NEES (4dof-initial): position %.2f/3, yaw %.2f/1, tilt %.2f/2, rotation %.2f/3\n",
+              c.position.mean, c.yaw.mean, c.tilt.mean, c.rotation.mean);
+  EXPECT_GT(c.position.mean, 0.5 * 3);
+  EXPECT_LT(c.position.mean, 2.0 * 3);
+  EXPECT_GT(c.yaw.mean, 0.5 * 1);
+  EXPECT_LT(c.yaw.mean, 2.0 * 1);
+  EXPECT_GT(c.rotation.mean, 0.5 * 3);
+  EXPECT_LT(c.rotation.mean, 2.0 * 3);
+  EXPECT_LT(c.tilt.mean, 1.5 * 4.76);
+}
+
+// states.csv: velocity and biases against the source trajectory's (its biases are the
+// re-generated ground truth's estimates). Measured: velocity 0.016 m/s RMS; b_a 0.020-0.038 m/s^2
+// and b_w 0.6-1.2 mrad/s RMS per axis; per-axis NEES with the file's σ about 2 of 3.
+TEST(HybridRealImu, StatesVelocityAndBiases) {
+  const HybridRun& r = monoRun();
+  ASSERT_EQ(r.states.poses.size(), r.keyframes.size());
+  ASSERT_FALSE(r.states.velocity.empty());
+  ASSERT_FALSE(r.gt_biases.acc_bias.empty());
+  const auto& g = r.gt_biases;
+  double ba_sq = 0, bw_sq = 0, speed_sq = 0;
+  int n = 0;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < r.states.poses.size(); ++i) {
+    const Timestamp t = r.states.poses[i].t_ns;
+    while (j + 1 < g.poses.size() && g.poses[j + 1].t_ns <= t) ++j;
+    if (j + 1 >= g.poses.size()) break;
+    const double f = static_cast<double>(t - g.poses[j].t_ns) / static_cast<double>(g.poses[j + 1].t_ns - g.poses[j].t_ns);
+    const Eigen::Vector3d ba = (1 - f) * g.acc_bias[j] + f * g.acc_bias[j + 1];
+    const Eigen::Vector3d bw = (1 - f) * g.gyro_bias[j] + f * g.gyro_bias[j + 1];
+    const Eigen::Vector3d v = (1 - f) * g.velocity[j] + f * g.velocity[j + 1];
+    const Eigen::Vector3d e_ba = r.states.acc_bias[i] - ba;
+    ba_sq += e_ba.squaredNorm();
+    bw_sq += (r.states.gyro_bias[i] - bw).squaredNorm();
+    speed_sq += std::pow(r.states.velocity[i].norm() - v.norm(), 2);  // frame-free: the speed
+    ++n;
+  }
+  ASSERT_GT(n, 400);
+  const double ba_rms = std::sqrt(ba_sq / n), bw_rms = std::sqrt(bw_sq / n), speed_rms = std::sqrt(speed_sq / n);
+  std::printf("hybrid real IMU, states.csv vs ground truth: |b_a| err %.4f m/s^2, |b_w| err %.5f rad/s, speed err %.4f m/s RMS\n",
+              ba_rms, bw_rms, speed_rms);
+  EXPECT_LT(ba_rms, 0.085);
+  EXPECT_LT(bw_rms, 0.0022);
+  EXPECT_LT(speed_rms, 0.025);
+}
+
+}  // namespace
+}  // namespace msvio
