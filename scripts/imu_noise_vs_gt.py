@@ -73,6 +73,7 @@ def main():
 
     intervals = [float(x) for x in args.intervals.split(",")]
     rows = []
+    scale_rows = []  # (motion part of the ground truth's delta, IMU velocity-delta error) at T = 1 s
     print(f"{'T [s]':>6} {'n':>4}  rotation error RMS per axis [rad]        velocity error RMS per axis [m/s]")
     for T in intervals:
         e_r, e_v = [], []
@@ -85,6 +86,8 @@ def main():
             R_a, R_b = slerp(a).as_matrix(), slerp(b).as_matrix()
             e_r.append(Rotation.from_matrix(dR.T @ R_a.T @ R_b).as_rotvec())
             e_v.append(R_a.T @ (col(b, (8, 9, 10)) - col(a, (8, 9, 10)) - g_w * (b - a)) - dv)
+            if T == 1.0:
+                scale_rows.append((R_a.T @ (col(b, (8, 9, 10)) - col(a, (8, 9, 10))), -R_a.T @ g_w * (b - a), e_v[-1]))
         if len(e_r) < 3:
             sys.exit(f"imu_noise_vs_gt: too few intervals of {T} s in the ground truth's moving part")
         e_r, e_v = np.array(e_r), np.array(e_v)
@@ -107,6 +110,19 @@ def main():
     print(f"  acc_noise_density:  {fits['acc'][0]:.3g}   # [m/s^2/sqrt(Hz)]")
     print(f"  acc_random_walk:    {fits['acc'][1]:.3g}   # [m/s^3/sqrt(Hz)]")
     print(f"mean velocity error / T (ground-truth accelerometer bias error) [m/s^2]: {rows[-1][3]}")
+    if scale_rows:
+        # A scale error of the accelerometer against the trajectory makes the 1 s velocity-delta error
+        # proportional to the delta: fit e = k_motion * motion + k_gravity * gravity part + c per axis.
+        # A true accelerometer scale factor scales both parts alike; a larger motion coefficient
+        # means the trajectory's motion itself is larger than the IMU's (its scale, or a lever arm).
+        mot = np.array([r[0] for r in scale_rows])
+        grav = np.array([r[1] for r in scale_rows])
+        err = np.array([r[2] for r in scale_rows])
+        print("velocity-delta error vs the delta (T = 1 s), per IMU axis: k_motion, k_gravity [-]")
+        for i, axis in enumerate("xyz"):
+            A = np.stack([mot[:, i], grav[:, i], np.ones(len(mot))], 1)
+            c = np.linalg.lstsq(A, err[:, i], rcond=None)[0]
+            print(f"  {axis}: {c[0]:+.4f} {c[1]:+.4f}")
 
 
 if __name__ == "__main__":
