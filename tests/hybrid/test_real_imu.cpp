@@ -35,6 +35,8 @@ struct HybridRun {
   io::GroundTruth gt;
   io::GroundTruth states;      ///< states.csv, read as an EuRoC ground truth (its first 17 columns)
   io::GroundTruth gt_biases;   ///< the source trajectory with its biases (hybrid_sources groundtruth.csv)
+  std::string summary;         ///< summary.json
+  int resets = -1;
 };
 
 /// Runs msvio once for all tests of this file.
@@ -47,6 +49,8 @@ const HybridRun& monoRun() {
                             MSVIO_HYBRID_DIR + "' --out '" + r.dir.string() + "' > '" + r.dir.string() + ".log' 2>&1";
     const int rc = std::system(cmd.c_str());
     EXPECT_EQ(rc, 0) << cmd << "\n" << slurp(r.dir.string() + ".log");
+    r.summary = slurp(r.dir / "summary.json");
+    if (const auto at = r.summary.find("\"resets\": "); at != std::string::npos) r.resets = std::atoi(r.summary.c_str() + at + 10);
     auto kf = io::readTumTrajectory((r.dir / "trajectory_keyframes.tum").string());
     auto cov = io::readCovariance((r.dir / "covariance_keyframes.txt").string());
     auto gt = io::readGroundTruth(std::string(MSVIO_HYBRID_DIR) + "/gt.txt");
@@ -61,6 +65,9 @@ const HybridRun& monoRun() {
     if (gt.ok()) r.gt = std::move(*gt);
     if (st.ok()) r.states = std::move(*st);
     if (gb.ok()) r.gt_biases = std::move(*gb);
+    std::error_code ec;
+    fs::remove_all(r.dir, ec);  // everything needed is in memory now
+    fs::remove(r.dir.string() + ".log", ec);
     return r;
   }();
   return run;
@@ -87,8 +94,7 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
   EXPECT_LT(ev.ate.rotation.rmse, 1.1);
   // The vehicle takes off ~5.4 s after the first IMU sample; tracking starts at the takeoff and
   // covers the flight without a reset (before: a reset 0.2 s after the first initialization).
-  const std::string summary = slurp(r.dir / "summary.json");
-  EXPECT_NE(summary.find("\"resets\": 0"), std::string::npos) << summary.substr(0, 400);
+  EXPECT_EQ(r.resets, 0) << r.summary.substr(0, 400);
   EXPECT_LT(toSec(r.keyframes.front().t_ns - r.gt.poses.front().t_ns), 6.5);
 }
 
