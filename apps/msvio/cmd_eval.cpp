@@ -110,6 +110,9 @@ Command registerEvalCommand(CLI::App& root) {
   app->add_option("--cov", args->inputs.cov_path,
                   "pose covariance side file: 't' + 21 upper-triangle entries of the 6x6 covariance of "
                   "[dp_world, dtheta_body] (docs/eval.md); enables 3-sigma plots and NEES");
+  app->add_option("--states", args->inputs.states_path,
+                  "msvio run's states.csv: velocity and IMU biases with sigma, compared with a ground truth that has "
+                  "them (EuRoC state_groundtruth_estimate0): RMS, NEES and bias plots in the report");
   app->add_option("--align", o.alignment.method,
                   "alignment: 4dof-initial (first pose, H.4-H.6), 4dof (position+yaw least squares, H.7-H.12), se3, "
                   "sim3 (Umeyama), none")

@@ -38,6 +38,15 @@ Result<FileEvaluation> evaluateFiles(const ReportInputs& inputs, const EvalOptio
   Result<EvaluationResult> res = evaluateTrajectory(*est, *gt, cov ? &*cov : nullptr, options);
   if (!res.ok()) return res.status();
   fe.result = std::move(res).value();
+  if (!inputs.states_path.empty()) {
+    io::ReadReport states_report;
+    Result<std::vector<io::StampedState>> states = io::readStates(inputs.states_path, &states_report);
+    if (!states.ok()) return states.status().withContext("reading the states");
+    fe.read_warnings.insert(fe.read_warnings.end(), states_report.warnings.begin(), states_report.warnings.end());
+    Result<StateComparison> cmp = compareStates(*states, *gt, fe.result.time_offset, options.association.max_gt_gap);
+    if (!cmp.ok()) return cmp.status().withContext(inputs.states_path);
+    fe.result.states = std::move(cmp).value();
+  }
   if (!fe.read_warnings.empty()) {
     fe.result.notes.push_back(std::to_string(fe.read_warnings.size()) +
                               " input rows were skipped or dropped (malformed, NaN, unsorted or duplicate); first: " +

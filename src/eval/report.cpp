@@ -101,13 +101,23 @@ std::string formatTable(const EvaluationResult& r) {
     nees("rotation", c.rotation);
     nees("pose", c.pose);
   }
+  if (r.states) {
+    const StateComparison& s = *r.states;
+    o += fmt::format("\nStates ({} matched; NEES with the file's per-axis sigma)\n", s.t.size());
+    o += fmt::format("{:<12}{:>30}{:>12}\n", "block", "rmse x y z", "NEES");
+    o += fmt::format("{:<12}{:>10.4f}{:>10.4f}{:>10.4f}{:>9.2f}/3  [m/s^2]\n", "acc bias", s.acc_bias.rmse.x(),
+                     s.acc_bias.rmse.y(), s.acc_bias.rmse.z(), s.acc_bias.nees_diagonal);
+    o += fmt::format("{:<12}{:>10.5f}{:>10.5f}{:>10.5f}{:>9.2f}/3  [rad/s]\n", "gyro bias", s.gyro_bias.rmse.x(),
+                     s.gyro_bias.rmse.y(), s.gyro_bias.rmse.z(), s.gyro_bias.nees_diagonal);
+    o += fmt::format("{:<12}{:>10.4f}{:>20}{:>9.2f}/1  [m/s]\n", "speed", s.speed.rmse.x(), "", s.speed.nees_diagonal);
+  }
   for (const auto& n : r.notes) o += "note: " + n + "\n";
   return o;
 }
 
 std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool include_series) {
   Json j;
-  j["inputs"] = {{"estimate", in.est_path}, {"ground_truth", in.gt_path}, {"covariance", in.cov_path},
+  j["inputs"] = {{"estimate", in.est_path}, {"ground_truth", in.gt_path}, {"covariance", in.cov_path}, {"states", in.states_path},
                  {"ground_truth_format", r.gt_format}, {"estimate_poses", r.est_poses},
                  {"ground_truth_poses", r.gt_poses}};
   const EvalOptions& op = r.options;
@@ -154,6 +164,16 @@ std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool inclu
                    {"rotation_deg", statsJson(s.rotation)}, {"rotation_deg_per_m", statsJson(s.rotation_per_m)}});
   }
   j["rpe"] = rpe;
+  if (r.states) {
+    const auto block = [](const StateBlock& b) {
+      return Json{{"rmse", {b.rmse.x(), b.rmse.y(), b.rmse.z()}}, {"nees_diagonal", b.nees_diagonal},
+                  {"nees_count", b.nees_count}};
+    };
+    Json sj{{"matched", r.states->t.size()}, {"acc_bias", block(r.states->acc_bias)},
+            {"gyro_bias", block(r.states->gyro_bias)}, {"speed", block(r.states->speed)}};
+    sj["speed"]["rmse"] = r.states->speed.rmse.x();
+    j["states"] = sj;
+  }
   if (r.consistency) {
     const ConsistencyResult& c = *r.consistency;
     Json cj{{"matched", c.matched}, {"unmatched", c.unmatched}, {"position", neesJson(c.position, include_series)}};
@@ -164,7 +184,7 @@ std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool inclu
       cj["pose"] = neesJson(c.pose, include_series);
     }
     if (include_series) {
-      Json sp = Json::array(), se = Json::array(), idx = Json::array();
+      Json sp = Json::array(), se = Json::array(), idx = Json::array();  // consistency series
       for (std::size_t i = 0; i < c.matched; ++i) {
         idx.push_back(c.pose_index[i]);
         sp.push_back(vec3Json(c.sigma_position[i]));

@@ -97,6 +97,7 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
   o += htmlRow("estimate", in.est_path);
   o += htmlRow("ground truth", fmt::format("{} ({})", in.gt_path, r.gt_format));
   if (!in.cov_path.empty()) o += htmlRow("covariance", in.cov_path);
+  if (!in.states_path.empty()) o += htmlRow("states", in.states_path);
   o += htmlRow("pose pairs", fmt::format("{} of {} estimate poses", r.association.est.size(), r.est_poses));
   o += htmlRow("time offset", r.time_offset_estimate
                                   ? fmt::format("{:+.6f} s (estimated, correlation {:.3f})", r.time_offset,
@@ -231,6 +232,39 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
       p.series.push_back(line({t.front(), t.back()}, {double(block->dof), double(block->dof)}, "#1f77b4", "DOF",
                               true, true));
       o += svg::renderLinePlot(p);
+    }
+    o += "</div>\n";
+  }
+
+  if (r.states) {
+    // Bias estimates against the ground truth's, with the estimate's ±3σ (issue 12).
+    const StateComparison& st = *r.states;
+    o += "<h2>IMU biases: estimate (±3&#963;) vs ground truth</h2>\n<div class=\"plots\">\n";
+    for (int which = 0; which < 2; ++which) {
+      const StateBlock& b = which == 0 ? st.acc_bias : st.gyro_bias;
+      for (int k = 0; k < 3; ++k) {
+        std::vector<double> est(st.t.size()), gt(st.t.size()), lo(st.t.size()), hi(st.t.size());
+        for (std::size_t i = 0; i < st.t.size(); ++i) {
+          est[i] = b.estimate[i](k);
+          gt[i] = b.truth[i](k);
+          const double s3 = std::isfinite(b.sigma[i](k)) ? 3.0 * b.sigma[i](k) : 0.0;
+          lo[i] = est[i] - s3;
+          hi[i] = est[i] + s3;
+        }
+        svg::LinePlot p;
+        p.id = fmt::format("bias-{}{}", which == 0 ? "a" : "w", k);
+        p.title = fmt::format("{} bias {} (RMS error {:.3g})", which == 0 ? "Accelerometer" : "Gyroscope", kAxisName[k],
+                              b.rmse(k));
+        p.xlabel = "t [s]";
+        p.ylabel = which == 0 ? "[m/s²]" : "[rad/s]";
+        p.width = 390;
+        p.height = 260;
+        p.series.push_back(line(st.t, gt, "#000", "ground truth"));
+        p.series.push_back(line(st.t, est, kAxisColor[k], "estimate"));
+        p.series.push_back(line(st.t, lo, kAxisColor[k], "±3σ", true, true));
+        p.series.push_back(line(st.t, hi, kAxisColor[k], "", true, true));
+        o += svg::renderLinePlot(p);
+      }
     }
     o += "</div>\n";
   }

@@ -404,6 +404,57 @@ void StateWriter::write(const StampedState& s) {
 
 Status StateWriter::close() { return closeStream(out_, path_); }
 
+Result<std::vector<StampedState>> readStates(const std::string& path, ReadReport* report) {
+  WarningSink sink(path, report);
+  std::ifstream in;
+  if (Status s = openForRead(path, in); !s.ok()) return s;
+  std::vector<StampedState> out;
+  std::string line;
+  std::size_t line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const std::vector<std::string> f = splitFields(t);
+    if (f.size() != 32) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line_no, fmt::format("expected 32 columns (states.csv), got {}; line skipped", f.size()));
+      continue;
+    }
+    StampedState s;
+    double v[16];
+    std::string why;
+    Eigen::Quaterniond q;
+    if (!parseInt64(f[0], &s.t_ns)) {
+      why = fmt::format("time stamp '{}' is not an integer [ns]", f[0]);
+    } else if (parseDoubles(f, 1, 16, v, &why) && makeQuaternion(v[3], v[4], v[5], v[6], &q, &why)) {
+      for (int i = 0; i < 15 && why.empty(); ++i) {
+        const std::string& x = f[17 + static_cast<std::size_t>(i)];
+        if (x == "nan" || x == "NaN") {
+          s.sigma(i) = std::nan("");
+        } else if (!parseDouble(x, &s.sigma(i)) || s.sigma(i) < 0) {
+          why = fmt::format("column {}: '{}' is not a standard deviation", 18 + i, x);
+        }
+      }
+    }
+    if (!why.empty()) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line_no, why + "; line skipped");
+      continue;
+    }
+    if (!acceptStamp(s.t_ns, !out.empty(), out.empty() ? 0 : out.back().t_ns, line_no, sink)) continue;
+    s.pose = Pose(q, Eigen::Vector3d(v[0], v[1], v[2]));
+    s.v = Eigen::Vector3d(v[7], v[8], v[9]);
+    s.b_w = Eigen::Vector3d(v[10], v[11], v[12]);
+    s.b_a = Eigen::Vector3d(v[13], v[14], v[15]);
+    out.push_back(s);
+  }
+  if (in.bad()) return Status::Errorf("{}: read error after line {}", path, line_no);
+  if (out.empty()) return Status::Errorf("{}: no valid states.csv row", path);
+  sink.counts().rows_accepted = out.size();
+  return out;
+}
+
 Status writeCovariance(const std::string& path, const CovarianceSeries& covariances,
                        const std::string& header_comment) {
   auto w = CovarianceWriter::open(path, header_comment);

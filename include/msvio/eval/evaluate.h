@@ -16,6 +16,7 @@
 #include "msvio/eval/association.h"
 #include "msvio/eval/consistency.h"
 #include "msvio/eval/metrics.h"
+#include "msvio/eval/states.h"
 #include "msvio/eval/time_offset.h"
 #include "msvio/io/trajectory_io.h"
 
@@ -64,6 +65,7 @@ struct EvaluationResult {
   std::vector<RpeSegment> rpe;
   PoseErrorSeries series;
   std::optional<ConsistencyResult> consistency;  ///< when a covariance was given
+  std::optional<StateComparison> states;         ///< when a states.csv was given (eval_files.h)
   std::vector<std::string> notes;  ///< choices made on the way (e.g. a signal switch), for the report
 };
 

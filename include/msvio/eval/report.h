@@ -14,6 +14,7 @@ struct ReportInputs {
   std::string est_path;
   std::string gt_path;
   std::string cov_path;  ///< empty when no covariance was given
+  std::string states_path;  ///< msvio run's states.csv; empty when not given
   std::string title = "msvio trajectory evaluation";
 };
 

@@ -123,6 +123,10 @@ class StateWriter {
   std::string line_;
 };
 
+/// Reads states.csv (StateWriter's format), σ columns included ("nan" = no covariance). Rows
+/// with a wrong column count, a bad number or an unsorted stamp are skipped with a warning.
+Result<std::vector<StampedState>> readStates(const std::string& path, ReadReport* report = nullptr);
+
 /// Writes a covariance side file (the format of writeCovariance) one entry at a time.
 class CovarianceWriter {
  public:
