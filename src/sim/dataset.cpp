@@ -14,6 +14,7 @@
 #include "msvio/core/logging.h"
 #include "msvio/io/config.h"
 #include "msvio/io/euroc_writer.h"
+#include "msvio/io/sensor_yaml.h"
 #include "msvio/io/trajectory_io.h"
 #include "msvio/sim/random.h"
 #include "msvio/sim/recorded_imu.h"
@@ -266,8 +267,15 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
     if (!c.ok()) return c.status();
     auto r = CameraRenderer::create(*c, sc.cameras[i].render);
     if (!r.ok()) return r.status().withContext(fmt::format("{}: cameras[{}].render", sc.source, i));
-    auto idx = w.addCamera(*c);
+    // sensor.yaml gets the nominal calibration, sensor_truth.yaml the true one that renders.
+    auto nominal = sc.cameras[i].nominalCalibration(static_cast<int>(i), seed);
+    if (!nominal.ok()) return nominal.status();
+    auto idx = w.addCamera(*nominal);
     if (!idx.ok()) return idx.status();
+    if (Status s = writeCameraSensorYaml((fs::path(out_dir) / "mav0" / c->name / "sensor_truth.yaml").string(), *c);
+        !s.ok()) {
+      return s;
+    }
     calibs.push_back(*c);
     renderers.push_back(std::move(r).value());
   }

@@ -1,6 +1,7 @@
 #include "msvio/sim/imu_sim.h"
 
 #include <cmath>
+#include <optional>
 
 #include "msvio/sim/random.h"
 
@@ -69,12 +70,22 @@ std::vector<ImuSimSample> simulateImu(const SimTrajectory& traj, const ImuSimOpt
   const double sba = opts.acc_random_walk * std::sqrt(dt);
   Rng rng(mixSeed(seed ^ 0x1A2B3C4DULL));
   Eigen::Vector3d bg = opts.initial_gyro_bias, ba = opts.initial_acc_bias;
+  // Vibration has its own generators (sim/vibration.h), so the white-noise and bias draws
+  // are the same with and without it, and zero RMS leaves every sample unchanged.
+  std::optional<VibrationModel> vib;
+  if (opts.vibration.enabled()) vib.emplace(opts.vibration, opts.rate_hz, seed);
   out.reserve(static_cast<size_t>((t1_ns - t0_ns) / dt_ns + 1));
   for (Timestamp t = t0_ns; t <= t1_ns; t += dt_ns) {
     ImuSimSample s;
     s.truth = traj.evaluate(toSec(t));
     Eigen::Vector3d f_i, w_i;
     idealImu(s.truth, opts, &f_i, &w_i);
+    if (vib) {
+      Eigen::Vector3d va, vw;
+      vib->next(toSec(t - t0_ns), &va, &vw);
+      f_i += va;
+      w_i += vw;
+    }
     s.meas.t_ns = t;
     s.gyro_bias = bg;
     s.acc_bias = ba;

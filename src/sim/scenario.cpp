@@ -7,6 +7,7 @@
 #include "msvio/io/config.h"
 #include "msvio/io/sensor_yaml.h"
 #include "msvio/io/trajectory_io.h"
+#include "msvio/sim/random.h"
 
 namespace msvio::sim {
 namespace fs = std::filesystem;
@@ -138,6 +139,25 @@ Result<CameraCalibration> CameraSpec::calibration(int index) const {
   c.time_offset_ns = fromSec(time_offset_s);
   auto cam = Camera::create(c);
   if (!cam.ok()) return cam.status().withContext("camera '" + c.name + "'");
+  return c;
+}
+
+Result<CameraCalibration> CameraSpec::nominalCalibration(int index, uint64_t seed) const {
+  auto c = calibration(index);
+  if (!c.ok() || !calibration_error.any()) return c;
+  const CalibrationErrorSpec& e = calibration_error;
+  // Random directions: normalized N(0, I) draws, axis first, from a stream of their own.
+  Rng rng(mixSeed(seed ^ (0xCA11B7A7ULL + 0x10001ULL * static_cast<uint64_t>(index))));
+  auto direction = [&rng](const Eigen::Vector3d& given) -> Eigen::Vector3d {
+    Eigen::Vector3d d(rng.normal(), rng.normal(), rng.normal());
+    if (given.norm() > 0.0) d = given;
+    return d.normalized();
+  };
+  const Eigen::Vector3d axis = direction(e.rotation_axis);
+  const Eigen::Vector3d dir = direction(e.translation_dir);
+  const Eigen::Quaterniond dq(Eigen::AngleAxisd(e.rotation_deg * M_PI / 180.0, axis));
+  c->T_bc = Pose((dq * c->T_bc.q).normalized(), c->T_bc.p + e.translation_m * dir);
+  c->time_offset_ns += fromSec(e.time_offset_s);
   return c;
 }
 

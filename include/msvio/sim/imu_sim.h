@@ -7,6 +7,9 @@
 /// where (R_bi, p_bi) is the IMU pose in the body frame (identity by default: IMU = body).
 /// Discrete noise (EuRoC/Kalibr convention): white noise σ_d = density / sqrt(Δt) per sample,
 /// bias random walk b_{k+1} = b_k + rw · sqrt(Δt) · ξ, ξ ~ N(0, I).
+/// Optional band-limited vibration v_a, v_ω (sim/vibration.h) is added to f_i and ω_i before L^-1:
+/// it is motion of the sensor (µm, µrad amplitudes at these frequencies), not of the body, so the
+/// ground truth does not contain it.
 /// Defaults: EuRoC's ADIS16448 values (../shared/data/euroc_v101_static/mav0/imu0/sensor.yaml).
 
 #include <cstdint>
@@ -19,6 +22,7 @@
 #include "msvio/core/params.h"
 #include "msvio/sensors/calibration.h"
 #include "msvio/sim/trajectory.h"
+#include "msvio/sim/vibration.h"
 
 namespace msvio::sim {
 
@@ -39,6 +43,7 @@ struct ImuSimOptions {
   /// (sim/recorded_imu.h); the noise, bias, rate and L options then only describe the sensor in
   /// sensor.yaml (its rate_hz is the file's). Relative paths: see loadScenario().
   std::string recorded;
+  VibrationOptions vibration;  ///< band-limited vibration (zero RMS: none, output unchanged)
 
   template <class V>
   void visitFields(V& v) {
@@ -63,6 +68,7 @@ struct ImuSimOptions {
     v("p_bi", p_bi, "[m] IMU position in the body frame");
     v("rpy_bi", rpy_bi, "[rad] IMU orientation in the body frame (roll, pitch, yaw; ZYX)");
     v("recorded", recorded, "[path] EuRoC/ASL imu0 data.csv to copy instead of simulating the IMU");
+    v.section("vibration", vibration, "band-limited vibration (rotor lines + band-pass noise)");
   }
   Status validate() const;
 

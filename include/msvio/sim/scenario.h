@@ -7,6 +7,7 @@
 /// DepthSpec), rangefinder (RangeSpec), landmarks (LandmarkSpec). Unknown keys and bad values are
 /// errors "file:line: key 'k': why" (io/config.h); list items are named "cameras[i]".
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -89,6 +90,28 @@ struct TrajectorySpec {
   Status validate() const;
 };
 
+/// Error of a camera's nominal calibration (what sensor.yaml says) against the true one used to
+/// render: R_bc,nom = Exp(θ a) R_bc, p_bc,nom = p_bc + t d (a, d unit vectors in the body frame),
+/// time_offset_nom = time_offset + δt. The true calibration goes to camN/sensor_truth.yaml.
+struct CalibrationErrorSpec {
+  double rotation_deg = 0.0;                                   ///< θ [deg]
+  Eigen::Vector3d rotation_axis = Eigen::Vector3d::Zero();     ///< a (any length; zero: random from the seed)
+  double translation_m = 0.0;                                  ///< t [m]
+  Eigen::Vector3d translation_dir = Eigen::Vector3d::Zero();   ///< d (any length; zero: random from the seed)
+  double time_offset_s = 0.0;                                  ///< δt [s]
+
+  template <class V>
+  void visitFields(V& v) {
+    // Bounds: half a turn; 1 m and 0.5 s are far beyond any calibration an estimator starts from.
+    v("rotation_deg", rotation_deg, "[deg] rotation error of the nominal R_bc", Constraint::range(0.0, 180.0));
+    v("rotation_axis", rotation_axis, "[-] its axis in the body frame (zero: random unit axis from the seed)");
+    v("translation_m", translation_m, "[m] position error of the nominal p_bc", Constraint::range(0.0, 1.0));
+    v("translation_dir", translation_dir, "[-] its direction in the body frame (zero: random from the seed)");
+    v("time_offset_s", time_offset_s, "[s] nominal minus true time_offset_s", Constraint::range(-0.5, 0.5));
+  }
+  bool any() const { return rotation_deg != 0.0 || translation_m != 0.0 || time_offset_s != 0.0; }
+};
+
 struct CameraSpec {
   std::string name;                 ///< folder name (default camN)
   int width = 752, height = 480;    ///< [px]
@@ -102,6 +125,7 @@ struct CameraSpec {
   double phase_s = 0.0;             ///< first trigger time (IMU clock, from the start) [s]
   double time_offset_s = 0.0;       ///< t_imu = t_cam + offset [s]
   RenderOptions render;
+  CalibrationErrorSpec calibration_error;  ///< nominal (sensor.yaml) vs true calibration
 
   template <class V>
   void visitFields(V& v) {
@@ -123,9 +147,14 @@ struct CameraSpec {
     v("phase_s", phase_s, "[s] first trigger time", Constraint::nonNegative());
     v("time_offset_s", time_offset_s, "[s] t_imu = t_cam + offset", Constraint::range(-1.0, 1.0));
     v.section("render", render, "image formation");
+    v.section("calibration_error", calibration_error, "nominal (sensor.yaml) minus true calibration");
   }
-  /// The calibration written to sensor.yaml.
+  /// The true calibration (rendering, stamps, observations; camN/sensor_truth.yaml).
   Result<CameraCalibration> calibration(int index) const;
+  /// The nominal calibration written to camN/sensor.yaml: calibration(index) with
+  /// calibration_error applied (random axes drawn from `seed` and `index`); equal to it when the
+  /// error is zero.
+  Result<CameraCalibration> nominalCalibration(int index, uint64_t seed) const;
 };
 
 struct DepthSpec {
