@@ -272,10 +272,8 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
     if (!nominal.ok()) return nominal.status();
     auto idx = w.addCamera(*nominal);
     if (!idx.ok()) return idx.status();
-    if (Status s = writeCameraSensorYaml((fs::path(out_dir) / "mav0" / c->name / "sensor_truth.yaml").string(), *c);
-        !s.ok()) {
-      return s;
-    }
+    const fs::path truth_yaml = fs::path(out_dir) / "mav0" / c->name / "sensor_truth.yaml";
+    if (Status s = writeCameraSensorYaml(truth_yaml.string(), *c); !s.ok()) return s;
     calibs.push_back(*c);
     renderers.push_back(std::move(r).value());
   }

@@ -19,8 +19,8 @@ Status VibrationOptions::validate() const {
   if (harmonic_fraction > 0.0 &&
       (rotor_freq_hz - rotor_drift_hz < band_low_hz || rotor_freq_hz + rotor_drift_hz > band_high_hz)) {
     return Status::Errorf(
-        "the rotor fundamental rotor_freq_hz +- rotor_drift_hz = {} +- {} Hz must lie inside the band [{}, {}] Hz "
-        "(or set harmonic_fraction: 0)",
+        "the rotor fundamental rotor_freq_hz +- rotor_drift_hz = {} +- {} Hz must lie inside the band "
+        "[{}, {}] Hz (or set harmonic_fraction: 0)",
         rotor_freq_hz, rotor_drift_hz, band_low_hz, band_high_hz);
   }
   return Status::Ok();
@@ -76,7 +76,7 @@ VibrationModel::VibrationModel(const VibrationOptions& opts, double rate_hz, uin
   const double h = lines.empty() ? 0.0 : o_.harmonic_fraction;
 
   // Noise gain Σ g_n² of the cascade from its impulse response, run until the slowest section
-  // (the high-pass at band_low, Q 1.31: time constant Q / (π band_low)) has decayed by ~e^-100.
+  // (the high-pass at band_low, Q 1.31: time constant Q / (π band_low)) has decayed by ~e^-120.
   std::vector<Biquad> proto = bandPass(fs);
   const long long n_imp = 1000 + static_cast<long long>(std::ceil(50.0 * fs / o_.band_low_hz));
   double gain2 = 0.0;
@@ -114,8 +114,9 @@ VibrationModel::VibrationModel(const VibrationOptions& opts, double rate_hz, uin
 
 void VibrationModel::next(double t_s, Eigen::Vector3d* acc, Eigen::Vector3d* gyro) {
   const double T = o_.rotor_drift_period_s;
-  const double theta = 2.0 * M_PI * o_.rotor_freq_hz * t_s +
-                       o_.rotor_drift_hz * T * (std::cos(drift_phase_) - std::cos(2.0 * M_PI * t_s / T + drift_phase_));
+  const double theta =
+      2.0 * M_PI * o_.rotor_freq_hz * t_s +
+      o_.rotor_drift_hz * T * (std::cos(drift_phase_) - std::cos(2.0 * M_PI * t_s / T + drift_phase_));
   for (int j = 0; j < 6; ++j) {
     Axis& a = axes_[static_cast<size_t>(j)];
     double v = 0.0;

@@ -68,7 +68,8 @@ TEST(CalibrationError, NominalDiffersFromTruthByExactlyTheError) {
   // and camera indices other directions.
   cam.calibration_error.rotation_axis.setZero();
   cam.calibration_error.translation_dir.setZero();
-  auto r1 = cam.nominalCalibration(0, 1), r2 = cam.nominalCalibration(0, 2), r3 = cam.nominalCalibration(1, 1);
+  auto r1 = cam.nominalCalibration(0, 1), r2 = cam.nominalCalibration(0, 2);
+  auto r3 = cam.nominalCalibration(1, 1);
   ASSERT_TRUE(r1.ok() && r2.ok() && r3.ok());
   for (const auto* r : {&*r1, &*r2}) {
     EXPECT_NEAR(angleDeg(r->T_bc.q, truth->T_bc.q), 0.5, 1e-9);
@@ -108,7 +109,8 @@ TEST(CalibrationError, DatasetWritesNominalAndTruthAndChangesNothingElse) {
 
   // Without the error sensor.yaml is the truth; with it, only sensor.yaml differs: images, IMU,
   // stamps, ground truth and observations come from the true calibration either way.
-  EXPECT_EQ(readAll(fs::path(without) / cam / "sensor.yaml"), readAll(fs::path(without) / cam / "sensor_truth.yaml"));
+  EXPECT_EQ(readAll(fs::path(without) / cam / "sensor.yaml"),
+            readAll(fs::path(without) / cam / "sensor_truth.yaml"));
   int files = 0;
   for (const auto& e : fs::recursive_directory_iterator(with)) {
     if (!e.is_regular_file()) continue;
@@ -159,12 +161,13 @@ TEST(RealisticPreset, ImuResidualAgainstTruthHasTheExpectedRms) {
   }
   sa = (sa / static_cast<double>(s.size())).cwiseSqrt();
   sg = (sg / static_cast<double>(s.size())).cwiseSqrt();
-  const double wa = o.acc_noise_density * std::sqrt(o.rate_hz), wg = o.gyro_noise_density * std::sqrt(o.rate_hz);
+  const double wa = o.acc_noise_density * std::sqrt(o.rate_hz);
+  const double wg = o.gyro_noise_density * std::sqrt(o.rate_hz);
   for (int j = 0; j < 3; ++j) {
     const double want_a = std::hypot(o.vibration.acc_rms[j], wa);  // 0.1136 m/s^2
     const double want_g = std::hypot(o.vibration.gyro_rms[j], wg);  // 0.0056 rad/s
-    std::printf("axis %d: acc residual %.4f m/s^2 (expected %.4f), gyro %.5f rad/s (expected %.5f)\n", j, sa[j],
-                want_a, sg[j], want_g);
+    std::printf("axis %d: acc residual %.4f m/s^2 (expected %.4f), gyro %.5f rad/s (expected %.5f)\n", j,
+                sa[j], want_a, sg[j], want_g);
     EXPECT_NEAR(sa[j] / want_a, 1.0, 0.04) << j;
     EXPECT_NEAR(sg[j] / want_g, 1.0, 0.04) << j;
   }

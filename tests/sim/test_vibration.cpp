@@ -54,7 +54,9 @@ double rms(const std::vector<double>& x) {
 std::vector<double> powerSpectrum(const std::vector<double>& x) {
   const size_t n = x.size();
   std::vector<std::complex<double>> tw(n);
-  for (size_t i = 0; i < n; ++i) tw[i] = std::polar(1.0, -2.0 * M_PI * static_cast<double>(i) / static_cast<double>(n));
+  for (size_t i = 0; i < n; ++i) {
+    tw[i] = std::polar(1.0, -2.0 * M_PI * static_cast<double>(i) / static_cast<double>(n));
+  }
   std::vector<double> xw(n);
   for (size_t i = 0; i < n; ++i) {
     xw[i] = x[i] * (0.5 - 0.5 * std::cos(2.0 * M_PI * static_cast<double>(i) / static_cast<double>(n)));

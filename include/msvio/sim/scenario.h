@@ -103,8 +103,9 @@ struct CalibrationErrorSpec {
   template <class V>
   void visitFields(V& v) {
     // Bounds: half a turn; 1 m and 0.5 s are far beyond any calibration an estimator starts from.
-    v("rotation_deg", rotation_deg, "[deg] rotation error of the nominal R_bc", Constraint::range(0.0, 180.0));
-    v("rotation_axis", rotation_axis, "[-] its axis in the body frame (zero: random unit axis from the seed)");
+    v("rotation_deg", rotation_deg, "[deg] rotation error of the nominal R_bc",
+      Constraint::range(0.0, 180.0));
+    v("rotation_axis", rotation_axis, "[-] its axis in the body frame (zero: random from the seed)");
     v("translation_m", translation_m, "[m] position error of the nominal p_bc", Constraint::range(0.0, 1.0));
     v("translation_dir", translation_dir, "[-] its direction in the body frame (zero: random from the seed)");
     v("time_offset_s", time_offset_s, "[s] nominal minus true time_offset_s", Constraint::range(-0.5, 0.5));

@@ -5,7 +5,7 @@
 ///
 /// Per axis j of each sensor (accelerometer, gyroscope), with total RMS r_j:
 ///   v_j(t) = Σ_k A_jk sin(k θ(t) + φ_jk) + n_j(t)
-///   θ(t)   = 2π f0 t + Δf T (cos ψ − cos(2π t / T + ψ))     (rotor frequency f0 + Δf sin(2π t/T + ψ))
+///   θ(t)   = 2π f0 t + Δf T (cos ψ − cos(2π t / T + ψ))   (rotor frequency f0 + Δf sin(2π t/T + ψ))
 /// The lines k = 1..K (only those with k (f0 + Δf) <= band_high_hz) carry the share h =
 /// harmonic_fraction of the variance r_j², split ∝ 1/k² (A_jk² / 2 = h r_j² w_k, Σ w_k = 1); the rest,
 /// (1 − h) r_j², is Gaussian white noise through a 4th-order Butterworth high-pass at band_low_hz
@@ -42,16 +42,21 @@ struct VibrationOptions {
   void visitFields(V& v) {
     // Bounds: 50 m/s^2 and 5 rad/s RMS are far beyond a mounted MEMS IMU (a real ADIS16448 on a
     // MAV: ~1 m/s^2 and 0.04 rad/s above 20 Hz, docs/sim.md); 20 kHz covers any rotor or gear.
-    v("acc_rms", acc_rms, "[m/s^2] vibration RMS per accelerometer axis (0: none)", Constraint::range(0.0, 50.0));
-    v("gyro_rms", gyro_rms, "[rad/s] vibration RMS per gyroscope axis (0: none)", Constraint::range(0.0, 5.0));
+    v("acc_rms", acc_rms, "[m/s^2] vibration RMS per accelerometer axis (0: none)",
+      Constraint::range(0.0, 50.0));
+    v("gyro_rms", gyro_rms, "[rad/s] vibration RMS per gyroscope axis (0: none)",
+      Constraint::range(0.0, 5.0));
     v("band_low_hz", band_low_hz, "[Hz] lower band edge (continuous time)", Constraint::range(1.0, 20000.0));
     v("band_high_hz", band_high_hz, "[Hz] upper band edge (may exceed the IMU's Nyquist rate: aliases)",
       Constraint::range(1.0, 20000.0));
-    v("rotor_freq_hz", rotor_freq_hz, "[Hz] mean rotor frequency (fundamental line)", Constraint::range(1.0, 20000.0));
-    v("rotor_drift_hz", rotor_drift_hz, "[Hz] amplitude of the slow rotor-frequency drift", Constraint::nonNegative());
+    v("rotor_freq_hz", rotor_freq_hz, "[Hz] mean rotor frequency (fundamental line)",
+      Constraint::range(1.0, 20000.0));
+    v("rotor_drift_hz", rotor_drift_hz, "[Hz] amplitude of the slow rotor-frequency drift",
+      Constraint::nonNegative());
     v("rotor_drift_period_s", rotor_drift_period_s, "[s] period of the rotor-frequency drift",
       Constraint::range(1e-3, 1e6));
-    v("harmonics", harmonics, "[-] rotor harmonics 1..K (those below band_high_hz)", Constraint::range(1, 16));
+    v("harmonics", harmonics, "[-] rotor harmonics 1..K (those below band_high_hz)",
+      Constraint::range(1, 16));
     v("harmonic_fraction", harmonic_fraction, "[-] share of the vibration variance in the rotor lines",
       Constraint::range(0.0, 1.0));
   }
