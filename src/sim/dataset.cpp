@@ -241,6 +241,11 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
     imu = std::move(rec).value();
   }
   if (Status s = w.setImu(imu_calib); !s.ok()) return s;
+  if (o.imu.recorded.empty()) {
+    // The simulated noise values next to the stated ones (a recorded IMU's truth is unknown).
+    const fs::path truth_yaml = fs::path(out_dir) / "mav0" / imu_calib.name / "sensor_truth.yaml";
+    if (Status s = writeImuSensorYaml(truth_yaml.string(), o.imu.trueCalibration()); !s.ok()) return s;
+  }
   Trajectory tum;
   tum.reserve(imu.size());
   for (const ImuSimSample& s : imu) {

@@ -33,6 +33,16 @@ Status ImuSimOptions::validate() const {
 }
 
 ImuCalibration ImuSimOptions::calibration() const {
+  ImuCalibration c = trueCalibration();
+  auto stated = [](double nominal, double simulated) { return nominal > 0.0 ? nominal : simulated; };
+  c.gyro_noise_density = stated(nominal_noise.gyro_noise_density, gyro_noise_density);
+  c.gyro_random_walk = stated(nominal_noise.gyro_random_walk, gyro_random_walk);
+  c.acc_noise_density = stated(nominal_noise.acc_noise_density, acc_noise_density);
+  c.acc_random_walk = stated(nominal_noise.acc_random_walk, acc_random_walk);
+  return c;
+}
+
+ImuCalibration ImuSimOptions::trueCalibration() const {
   ImuCalibration c;
   c.gyro_noise_density = gyro_noise_density;
   c.gyro_random_walk = gyro_random_walk;

@@ -123,6 +123,40 @@ TEST(CalibrationError, DatasetWritesNominalAndTruthAndChangesNothingElse) {
   EXPECT_GT(files, 10);
 }
 
+TEST(CalibrationError, ImuSensorYamlStatesTheNominalNoiseAndTruthTheSimulated) {
+  ImuSimOptions o;
+  EXPECT_EQ(imuSensorYamlString(o.calibration()), imuSensorYamlString(o.trueCalibration()));  // 0: simulated
+  o.nominal_noise.acc_noise_density = 4e-3;  // e.g. Kalibr-style inflation of one value
+  o.nominal_noise.gyro_random_walk = 1e-4;
+  ASSERT_TRUE(validateOptions(o).ok());
+  const ImuCalibration nom = o.calibration(), truth = o.trueCalibration();
+  EXPECT_EQ(nom.acc_noise_density, 4e-3);
+  EXPECT_EQ(nom.gyro_random_walk, 1e-4);
+  EXPECT_EQ(nom.gyro_noise_density, o.gyro_noise_density);
+  EXPECT_EQ(nom.acc_random_walk, o.acc_random_walk);
+  EXPECT_EQ(truth.acc_noise_density, o.acc_noise_density);
+  EXPECT_EQ(truth.gyro_random_walk, o.gyro_random_walk);
+  o.nominal_noise.acc_random_walk = 5;  // same bounds as the simulated values
+  EXPECT_NE(validateOptions(o).message().find("nominal_noise.acc_random_walk"), std::string::npos)
+      << validateOptions(o).message();
+
+  // In a dataset: imu0/sensor.yaml states the nominal values, sensor_truth.yaml the simulated ones.
+  auto sc = preset();
+  ASSERT_TRUE(sc.ok()) << sc.status().message();
+  sc->opts.duration_s = 0.1;
+  sc->opts.landmarks.enabled = false;
+  sc->cameras.clear();
+  sc->opts.imu.nominal_noise.acc_noise_density = 4e-3;
+  const std::string out = tmpDir("imu_nominal");
+  ASSERT_TRUE(writeSimDataset(*sc, out).ok());
+  auto stated = readImuSensorYaml((fs::path(out) / "mav0" / "imu0" / "sensor.yaml").string());
+  auto simulated = readImuSensorYaml((fs::path(out) / "mav0" / "imu0" / "sensor_truth.yaml").string());
+  ASSERT_TRUE(stated.ok() && simulated.ok());
+  EXPECT_EQ(stated->acc_noise_density, 4e-3);
+  EXPECT_EQ(simulated->acc_noise_density, sc->opts.imu.acc_noise_density);
+  EXPECT_EQ(stated->gyro_noise_density, simulated->gyro_noise_density);
+}
+
 TEST(RealisticPreset, LoadsWithTheIssueMagnitudes) {
   auto sc = preset();
   ASSERT_TRUE(sc.ok()) << sc.status().message();

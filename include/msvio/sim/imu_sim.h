@@ -26,6 +26,29 @@
 
 namespace msvio::sim {
 
+/// Noise values imu0/sensor.yaml states when they should differ from the simulated ones (a
+/// datasheet value next to a worse true sensor, or an inflated value as Kalibr users write);
+/// 0 = the simulated value. The simulated values go to imu0/sensor_truth.yaml.
+struct ImuNominalNoise {
+  double gyro_noise_density = 0.0;  ///< [rad/s/sqrt(Hz)]
+  double gyro_random_walk = 0.0;    ///< [rad/s^2/sqrt(Hz)]
+  double acc_noise_density = 0.0;   ///< [m/s^2/sqrt(Hz)]
+  double acc_random_walk = 0.0;     ///< [m/s^3/sqrt(Hz)]
+
+  template <class V>
+  void visitFields(V& v) {
+    // Same bounds as the simulated values (ImuSimOptions).
+    v("gyro_noise_density", gyro_noise_density, "[rad/s/sqrt(Hz)] stated gyro white noise (0: simulated)",
+      Constraint::range(0.0, 1.0));
+    v("gyro_random_walk", gyro_random_walk, "[rad/s^2/sqrt(Hz)] stated gyro bias walk (0: simulated)",
+      Constraint::range(0.0, 1.0));
+    v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] stated accel white noise (0: simulated)",
+      Constraint::range(0.0, 1.0));
+    v("acc_random_walk", acc_random_walk, "[m/s^3/sqrt(Hz)] stated accel bias walk (0: simulated)",
+      Constraint::range(0.0, 1.0));
+  }
+};
+
 struct ImuSimOptions {
   double rate_hz = 200.0;                      ///< [Hz]
   double gyro_noise_density = DefaultImuNoise::kGyroNoiseDensity;  ///< [rad/s/sqrt(Hz)]
@@ -44,6 +67,7 @@ struct ImuSimOptions {
   /// sensor.yaml (its rate_hz is the file's). Relative paths: see loadScenario().
   std::string recorded;
   VibrationOptions vibration;  ///< band-limited vibration (zero RMS: none, output unchanged)
+  ImuNominalNoise nominal_noise;  ///< what sensor.yaml states (0: the simulated values)
 
   template <class V>
   void visitFields(V& v) {
@@ -69,11 +93,15 @@ struct ImuSimOptions {
     v("rpy_bi", rpy_bi, "[rad] IMU orientation in the body frame (roll, pitch, yaw; ZYX)");
     v("recorded", recorded, "[path] EuRoC/ASL imu0 data.csv to copy instead of simulating the IMU");
     v.section("vibration", vibration, "band-limited vibration (rotor lines + band-pass noise)");
+    v.section("nominal_noise", nominal_noise, "noise values imu0/sensor.yaml states (0: the simulated ones)");
   }
   Status validate() const;
 
-  /// The EuRoC sensor.yaml view of these options.
+  /// The EuRoC sensor.yaml view of these options: the nominal noise values (nominal_noise where
+  /// set, else the simulated ones).
   ImuCalibration calibration() const;
+  /// The same with the simulated (true) noise values (imu0/sensor_truth.yaml).
+  ImuCalibration trueCalibration() const;
 };
 
 /// One simulated sample with its truth.
