@@ -7,6 +7,9 @@
 /// where (R_bi, p_bi) is the IMU pose in the body frame (identity by default: IMU = body).
 /// Discrete noise (EuRoC/Kalibr convention): white noise σ_d = density / sqrt(Δt) per sample,
 /// bias random walk b_{k+1} = b_k + rw · sqrt(Δt) · ξ, ξ ~ N(0, I).
+/// Optional band-limited vibration v_a, v_ω (sim/vibration.h) is added to f_i and ω_i before L^-1:
+/// it is motion of the sensor (µm, µrad amplitudes at these frequencies), not of the body, so the
+/// ground truth does not contain it.
 /// Defaults: EuRoC's ADIS16448 values (../shared/data/euroc_v101_static/mav0/imu0/sensor.yaml).
 
 #include <cstdint>
@@ -19,8 +22,32 @@
 #include "msvio/core/params.h"
 #include "msvio/sensors/calibration.h"
 #include "msvio/sim/trajectory.h"
+#include "msvio/sim/vibration.h"
 
 namespace msvio::sim {
+
+/// Noise values imu0/sensor.yaml states when they should differ from the simulated ones (a
+/// datasheet value next to a worse true sensor, or an inflated value as Kalibr users write);
+/// 0 = the simulated value. The simulated values go to imu0/sensor_truth.yaml.
+struct ImuNominalNoise {
+  double gyro_noise_density = 0.0;  ///< [rad/s/sqrt(Hz)]
+  double gyro_random_walk = 0.0;    ///< [rad/s^2/sqrt(Hz)]
+  double acc_noise_density = 0.0;   ///< [m/s^2/sqrt(Hz)]
+  double acc_random_walk = 0.0;     ///< [m/s^3/sqrt(Hz)]
+
+  template <class V>
+  void visitFields(V& v) {
+    // Same bounds as the simulated values (ImuSimOptions).
+    v("gyro_noise_density", gyro_noise_density, "[rad/s/sqrt(Hz)] stated gyro white noise (0: simulated)",
+      Constraint::range(0.0, 1.0));
+    v("gyro_random_walk", gyro_random_walk, "[rad/s^2/sqrt(Hz)] stated gyro bias walk (0: simulated)",
+      Constraint::range(0.0, 1.0));
+    v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] stated accel white noise (0: simulated)",
+      Constraint::range(0.0, 1.0));
+    v("acc_random_walk", acc_random_walk, "[m/s^3/sqrt(Hz)] stated accel bias walk (0: simulated)",
+      Constraint::range(0.0, 1.0));
+  }
+};
 
 struct ImuSimOptions {
   double rate_hz = 200.0;                      ///< [Hz]
@@ -39,6 +66,8 @@ struct ImuSimOptions {
   /// (sim/recorded_imu.h); the noise, bias, rate and L options then only describe the sensor in
   /// sensor.yaml (its rate_hz is the file's). Relative paths: see loadScenario().
   std::string recorded;
+  VibrationOptions vibration;  ///< band-limited vibration (zero RMS: none, output unchanged)
+  ImuNominalNoise nominal_noise;  ///< what sensor.yaml states (0: the simulated values)
 
   template <class V>
   void visitFields(V& v) {
@@ -63,11 +92,16 @@ struct ImuSimOptions {
     v("p_bi", p_bi, "[m] IMU position in the body frame");
     v("rpy_bi", rpy_bi, "[rad] IMU orientation in the body frame (roll, pitch, yaw; ZYX)");
     v("recorded", recorded, "[path] EuRoC/ASL imu0 data.csv to copy instead of simulating the IMU");
+    v.section("vibration", vibration, "band-limited vibration (rotor lines + band-pass noise)");
+    v.section("nominal_noise", nominal_noise, "noise values imu0/sensor.yaml states (0: the simulated ones)");
   }
   Status validate() const;
 
-  /// The EuRoC sensor.yaml view of these options.
+  /// The EuRoC sensor.yaml view of these options: the nominal noise values (nominal_noise where
+  /// set, else the simulated ones).
   ImuCalibration calibration() const;
+  /// The same with the simulated (true) noise values (imu0/sensor_truth.yaml).
+  ImuCalibration trueCalibration() const;
 };
 
 /// One simulated sample with its truth.
