@@ -36,12 +36,6 @@ const char* const kKeyframesFile = "trajectory_keyframes.tum";
 const char* const kImuFile = "trajectory_imu.tum";
 const char* const kCovarianceFile = "covariance_keyframes.txt";
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 const char* signalName(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal"; }
 
 /// A dataset without IMU samples or without images of the master camera gives no state at all:
@@ -68,27 +62,32 @@ Status checkStreams(const DatasetReader& reader, int master) {
   return Status::Ok();
 }
 
-/// The streamed outputs. Each file is flushed at keyframe rate (and every 32 IMU-rate poses), so
-/// that what is on disk is always a valid prefix — header first, whole lines — even if the
-/// process dies; between two flushes less than a stream buffer accumulates.
+/// The streamed outputs (timing.csv too: nothing per keyframe is kept in memory). Each file is
+/// flushed at keyframe rate (and every 32 IMU-rate poses), so that what is on disk is always a
+/// valid prefix — header first, whole lines — even if the process dies; between two flushes less
+/// than a stream buffer accumulates.
 struct StreamedOutputs {
   std::optional<io::TumTrajectoryWriter> keyframes, imu;
   std::optional<io::CovarianceWriter> covariance;
+  std::optional<TimingCsvWriter> timing;
   int imu_unflushed = 0;
 
   Status open(const OutputFolder& folder) {
     auto kf = io::TumTrajectoryWriter::open(folder.file(kKeyframesFile), "msvio keyframe trajectory (T_world_body)");
     auto im = io::TumTrajectoryWriter::open(folder.file(kImuFile), "msvio IMU-rate trajectory (T_world_body)");
     auto cov = io::CovarianceWriter::open(folder.file(kCovarianceFile), "msvio latest-state covariance [dp, dtheta]");
-    for (const Status& s : {kf.status(), im.status(), cov.status()}) {
+    auto tm = TimingCsvWriter::open(folder.file("timing.csv"));
+    for (const Status& s : {kf.status(), im.status(), cov.status(), tm.status()}) {
       if (!s.ok()) return s;
     }
     keyframes.emplace(std::move(*kf));
     imu.emplace(std::move(*im));
     covariance.emplace(std::move(*cov));
+    timing.emplace(std::move(*tm));
     keyframes->flush();
     imu->flush();
     covariance->flush();
+    timing->flush();
     return Status::Ok();
   }
 
@@ -99,6 +98,10 @@ struct StreamedOutputs {
       if (o.covariance.rows() >= 6) covariance->write(o.t_ns, o.covariance.topLeftCorner<6, 6>());
       keyframes->flush();
       covariance->flush();
+    };
+    s.timing = [this](const KeyframeTiming& t) {
+      timing->write(t);
+      timing->flush();
     };
     s.imu_rate = [this](const OdometryOutput& o) {
       imu->write({o.t_ns, Pose(o.state.q, o.state.p)});
@@ -112,7 +115,7 @@ struct StreamedOutputs {
 
   Status close() {
     Status first;
-    for (Status s : {keyframes->close(), imu->close(), covariance->close()}) {
+    for (Status s : {keyframes->close(), imu->close(), covariance->close(), timing->close()}) {
       if (first.ok() && !s.ok()) first = s;
     }
     return first;
@@ -121,13 +124,7 @@ struct StreamedOutputs {
 
 nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, const DatasetReader& reader,
                            const DatasetRunResult& run, double realtime_speed, double wall_s, int signal) {
-  std::vector<double> fe, opt, marg, total;
-  for (const auto& t : run.timings) {
-    fe.push_back(t.frontend_ms);
-    opt.push_back(t.optimize_ms);
-    marg.push_back(t.marginalize_ms);
-    total.push_back(t.total_ms);
-  }
+  const KeyframeTimingStats& ts = run.timing_stats;
   nlohmann::json segments = nlohmann::json::array();
   for (const auto& sg : run.segments) {
     segments.push_back({{"index", sg.index}, {"t_begin_s", toSec(sg.t_begin_ns)}, {"t_end_s", toSec(sg.t_end_ns)},
@@ -162,8 +159,8 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
       {"dataset_duration_s", duration_s},
       {"wall_time_s", wall_s},
       {"real_time_factor", wall_s > 0 ? duration_s / wall_s : 0.0},
-      {"median_ms", {{"frontend", median(fe)}, {"optimize", median(opt)}, {"marginalize", median(marg)},
-                     {"total", median(total)}}},
+      {"median_ms", {{"frontend", ts.frontend_ms.median()}, {"optimize", ts.optimize_ms.median()},
+                     {"marginalize", ts.marginalize_ms.median()}, {"total", ts.total_ms.median()}}},
       {"segments", segments},
       {"events", run.events},
       {"reader_warnings", reader.warnings().size()},
@@ -294,7 +291,6 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
   // In this order, each only if everything before it succeeded: out_dir changes only at the
   // commit, and only to a complete folder.
   Status s = closed;
-  if (s.ok()) s = writeTimingCsv(folder->file("timing.csv"), run->timings);
   if (s.ok()) s = writeSegmentsCsv(folder->file("segments.csv"), run->segments);
   if (s.ok()) s = writeTextFile(folder->file("summary.json"), summary.dump(2) + "\n");
   if (s.ok()) s = folder->commit();

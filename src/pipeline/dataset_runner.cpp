@@ -203,6 +203,14 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
     out.velocities.push_back(o.state.v);
     out.keyframe_segments.push_back(o.segment);
   });
+  (*est)->setTimingCallback([&out, &sinks](const KeyframeTiming& t) {
+    out.timing_stats.add(t);
+    if (sinks.timing) {
+      sinks.timing(t);
+    } else {
+      out.timings.push_back(t);
+    }
+  });
   (*est)->setImuRateCallback([&out, &sinks](const OdometryOutput& o) {
     ++out.imu_rate_published;
     if (sinks.imu_rate) {
@@ -239,8 +247,8 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   using Clock = std::chrono::steady_clock;
   const Clock::time_point wall0 = Clock::now();
   std::optional<Timestamp> data0;
-  std::vector<double> image_call_ms;
-  image_call_ms.reserve(master_frames);  // no regrowth (and left-behind buffers) over a long run
+  // A histogram, not one value per image: memory stays flat however long the run.
+  MedianHistogram image_call_ms;
   auto timed = [&out](auto&& call) {
     const Clock::time_point t = Clock::now();
     Status st = call();
@@ -281,7 +289,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
         if (item.status.ok()) {
           auto [st, ms] = timed([&] { return (*est)->addImage(item.image); });
           s = st;
-          image_call_ms.push_back(ms);
+          image_call_ms.add(ms);
           out.image_calls_s += ms * 1e-3;
         } else {
           s = item.status;
@@ -314,13 +322,8 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   out.flush_s = std::chrono::duration<double>(Clock::now() - t_flush).count();
   out.caller_cpu_s = threadCpuSeconds() - cpu0;
   out.backend_cpu_s = (*est)->backendThreadCpuSeconds();
-  if (!image_call_ms.empty()) {
-    std::nth_element(image_call_ms.begin(), image_call_ms.begin() + static_cast<long>(image_call_ms.size() / 2),
-                     image_call_ms.end());
-    out.median_image_call_ms = image_call_ms[image_call_ms.size() / 2];
-  }
+  out.median_image_call_ms = image_call_ms.median();
   out.dropped_keyframes = (*est)->droppedKeyframes();
-  out.timings = (*est)->timings();
   out.resets = (*est)->resets();
   out.segments = (*est)->segments();
   out.final_status = (*est)->status();

@@ -383,7 +383,11 @@ void Estimator::finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing
   processKeyframe(frame, timing);
   std::lock_guard<std::recursive_mutex> lk(mu_);
   timing.total_ms = msSince(t0);  // real-time mode: includes the wait for the back-end
-  timings_.push_back(timing);
+  if (on_timing_) {
+    on_timing_(timing);
+  } else {
+    timings_.push_back(timing);
+  }
   trimImuBuffer();
 }
 

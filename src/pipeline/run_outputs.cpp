@@ -127,14 +127,46 @@ Status writeTextFile(const std::string& path, const std::string& text) {
   return Status::Ok();
 }
 
+namespace {
+
+const char* const kTimingHeader =
+    "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],tracked\n";
+
+/// One timing.csv row; the stream's default format (6 significant digits) is the file's.
+void writeTimingRow(std::ostream& s, const KeyframeTiming& t) {
+  s << t.t_ns << ',' << t.frontend_ms << ',' << t.optimize_ms << ',' << t.marginalize_ms << ',' << t.total_ms << ','
+    << t.features << ',' << t.reprojection_rms_px << ',' << t.tracked << '\n';
+}
+
+}  // namespace
+
 Status writeTimingCsv(const std::string& path, const std::vector<KeyframeTiming>& timings) {
   std::ostringstream s;
-  s << "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],tracked\n";
-  for (const auto& t : timings) {
-    s << t.t_ns << ',' << t.frontend_ms << ',' << t.optimize_ms << ',' << t.marginalize_ms << ',' << t.total_ms << ','
-      << t.features << ',' << t.reprojection_rms_px << ',' << t.tracked << '\n';
-  }
+  s << kTimingHeader;
+  for (const auto& t : timings) writeTimingRow(s, t);
   return writeTextFile(path, s.str());
+}
+
+Result<TimingCsvWriter> TimingCsvWriter::open(const std::string& path) {
+  errno = 0;
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return Status::Errorf("{}: cannot open for writing{}", path, systemReason());
+  out << kTimingHeader;
+  return TimingCsvWriter(path, std::move(out));
+}
+
+void TimingCsvWriter::write(const KeyframeTiming& t) { writeTimingRow(out_, t); }
+
+Status TimingCsvWriter::close() {
+  // errno is read right after the first failed operation is seen (flush or close): the reason of
+  // a write that failed earlier is gone by then, so the message may lack it.
+  errno = 0;
+  out_.flush();
+  const bool ok = static_cast<bool>(out_);
+  const std::string reason = systemReason();
+  out_.close();
+  if (!ok || out_.fail()) return Status::Errorf("{}: write failed{}", path_, reason);
+  return Status::Ok();
 }
 
 Status writeSegmentsCsv(const std::string& path, const std::vector<TrackingSegment>& segments) {

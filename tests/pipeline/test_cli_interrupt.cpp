@@ -2,10 +2,11 @@
 // run with everything it has estimated written — exit 143 / 130, summary.json with
 // "interrupted": true, every file complete up to its last line — and `msvio eval` reads the
 // outputs. Until the run has finished, what is on disk (the staging folder next to --out) is a
-// valid prefix at every moment: the keyframe file has its header from the start and only ever
-// whole lines.
+// valid prefix at every moment: the keyframe file and timing.csv (streamed, one row per finished
+// keyframe) have their headers from the start and only ever whole lines.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <string>
 #include <thread>
@@ -26,6 +27,22 @@ int tumLines(const fs::path& p) {
   if (text.rfind("# ", 0) != 0 || text.back() != '\n') return -1;
   int n = 0;
   for (size_t i = 0; i < text.size(); i = text.find('\n', i) + 1) n += text[i] != '#';
+  return n;
+}
+
+/// Rows of timing.csv; -1 if it is not a valid prefix (no header, a last line without its
+/// newline, or a row without its 8 fields). An empty file (just created, header not yet
+/// flushed) is a prefix too: 0.
+int timingRows(const fs::path& p) {
+  const std::string text = slurp(p);
+  if (text.empty()) return 0;
+  if (text.rfind("#t [ns],", 0) != 0 || text.back() != '\n') return -1;
+  int n = 0;
+  for (size_t i = text.find('\n') + 1; i < text.size(); i = text.find('\n', i) + 1) {
+    const std::string row = text.substr(i, text.find('\n', i) - i);
+    if (std::count(row.begin(), row.end(), ',') != 7) return -1;
+    ++n;
+  }
   return n;
 }
 
@@ -69,6 +86,10 @@ TEST_P(CliInterrupt, SignalMidFlightKeepsValidOutputsThatEvalReads) {
       const int n = tumLines(kf);
       EXPECT_GE(n, 0) << kf << " is not a valid prefix";  // header first, whole lines only
       lines = std::max(lines, n);
+      const fs::path timing = staging / "timing.csv";
+      if (fs::exists(timing)) {
+        EXPECT_GE(timingRows(timing), 0) << timing << " is not a valid prefix";
+      }
     }
   }
   ASSERT_FALSE(exited_early) << slurp(log + ".err");
@@ -86,6 +107,8 @@ TEST_P(CliInterrupt, SignalMidFlightKeepsValidOutputsThatEvalReads) {
   const int kf = summary["keyframes_published"].get<int>();
   EXPECT_GE(kf, 5);
   EXPECT_EQ(tumLines(out / "trajectory_keyframes.tum"), kf);
+  // One timing row per finished keyframe, the initialization's (no state published) included.
+  EXPECT_GE(timingRows(out / "timing.csv"), kf);
   EXPECT_LT(summary["images"].get<int>(), 71) << "the whole flight was read";
 
   const Exec ev = runMsvio({"eval", "-q", "--no-series", "--align", "4dof", "--est",

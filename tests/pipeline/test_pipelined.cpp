@@ -176,11 +176,23 @@ TEST(Pipelined, DatasetRunnerSameAsSequentialWithADamagedImage) {
   const DatasetRunResult seq = runOnce(false), piped = runOnce(true);
   // Streamed to sinks (what `msvio run` does): the same outputs, none kept in the result.
   std::vector<OdometryOutput> streamed_kf, streamed_imu;
+  std::vector<KeyframeTiming> streamed_timing;
   DatasetRunSinks sinks;
   sinks.keyframe = [&](const OdometryOutput& o) { streamed_kf.push_back(o); };
   sinks.imu_rate = [&](const OdometryOutput& o) { streamed_imu.push_back(o); };
+  sinks.timing = [&](const KeyframeTiming& t) { streamed_timing.push_back(t); };
   const DatasetRunResult streamed = runOnce(true, sinks);
   EXPECT_TRUE(streamed.keyframes.empty() && streamed.covariances.empty() && streamed.imu_rate.empty());
+  EXPECT_TRUE(streamed.timings.empty());
+  ASSERT_EQ(streamed_timing.size(), piped.timings.size());
+  for (size_t i = 0; i < streamed_timing.size(); ++i) {
+    EXPECT_EQ(streamed_timing[i].t_ns, piped.timings[i].t_ns);
+    EXPECT_EQ(streamed_timing[i].features, piped.timings[i].features);
+  }
+  // The medians are kept either way, over every keyframe.
+  EXPECT_EQ(streamed.timing_stats.total_ms.count(), streamed_timing.size());
+  EXPECT_EQ(piped.timing_stats.total_ms.count(), piped.timings.size());
+  EXPECT_GT(streamed.timing_stats.total_ms.median(), 0.0);
   EXPECT_EQ(streamed.keyframes_published, piped.keyframes.size());
   EXPECT_EQ(streamed.imu_rate_published, piped.imu_rate.size());
   EXPECT_EQ(piped.keyframes_published, piped.keyframes.size());

@@ -106,6 +106,11 @@ TEST(RunOutputs, WriteFailuresNameTheFile) {
   t.t_ns = 5;
   s = writeTimingCsv("/dev/full", std::vector<KeyframeTiming>(2000, t));
   EXPECT_NE(s.message().find("/dev/full: write failed"), std::string::npos) << s.message();
+  auto w = TimingCsvWriter::open("/dev/full");
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  for (int i = 0; i < 2000; ++i) w->write(t);
+  s = w->close();
+  EXPECT_NE(s.message().find("/dev/full: write failed"), std::string::npos) << s.message();
   s = writeSegmentsCsv("/dev/full", std::vector<TrackingSegment>(2000));
   EXPECT_NE(s.message().find("/dev/full: write failed"), std::string::npos) << s.message();
   s = writeTextFile((freshDir("nodir") / "missing/x.json").string(), "{}");
@@ -124,6 +129,22 @@ TEST(RunOutputs, TimingAndSegmentsFormat) {
   EXPECT_EQ(slurp(base / "timing.csv"),
             "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],tracked\n"
             "1500000000,2.5,0,0,0,120,0,90\n");
+  // Streamed row by row: the same bytes; after each flush the file is the header and whole rows.
+  KeyframeTiming t2 = t;
+  t2.t_ns = 1600000000;
+  t2.optimize_ms = 12.345678;
+  auto w = TimingCsvWriter::open((base / "streamed.csv").string());
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  w->flush();
+  const std::string one_row = slurp(base / "timing.csv");
+  EXPECT_EQ(slurp(base / "streamed.csv"), one_row.substr(0, one_row.find('\n') + 1));  // the header
+  w->write(t);
+  w->flush();
+  EXPECT_EQ(slurp(base / "streamed.csv"), one_row);
+  w->write(t2);
+  ASSERT_TRUE(w->close().ok());
+  ASSERT_TRUE(writeTimingCsv((base / "timing2.csv").string(), {t, t2}).ok());
+  EXPECT_EQ(slurp(base / "streamed.csv"), slurp(base / "timing2.csv"));
   TrackingSegment sg;
   sg.index = 1;
   sg.t_begin_ns = 10;

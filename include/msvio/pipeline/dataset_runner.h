@@ -12,6 +12,7 @@
 #include "msvio/core/status.h"
 #include "msvio/io/dataset.h"
 #include "msvio/pipeline/estimator.h"
+#include "msvio/pipeline/timing_stats.h"
 
 namespace msvio {
 
@@ -26,6 +27,9 @@ struct DatasetRunSinks {
   std::function<void(const OdometryOutput&)> keyframe;
   /// Every IMU-rate state while tracking; DatasetRunResult::imu_rate stays empty.
   std::function<void(const OdometryOutput&)> imu_rate;
+  /// Each keyframe's timing as it finishes (from the keyframe thread); DatasetRunResult::timings
+  /// stays empty (timing_stats has their medians either way).
+  std::function<void(const KeyframeTiming&)> timing;
 };
 
 struct DatasetRunResult {
@@ -44,7 +48,8 @@ struct DatasetRunResult {
   std::vector<std::string> events;
   /// The IMU noise the estimator used and where each value came from (ImuOptions::describeNoise).
   std::string imu_noise;
-  std::vector<KeyframeTiming> timings;
+  std::vector<KeyframeTiming> timings;      ///< per keyframe, unless given to DatasetRunSinks::timing
+  KeyframeTimingStats timing_stats;         ///< medians over every keyframe's timing (bounded memory)
   int images = 0;
   int imu_samples = 0;
   int input_errors = 0;                     ///< measurements the estimator rejected
@@ -53,7 +58,7 @@ struct DatasetRunResult {
   int dropped_keyframes = 0;                ///< real-time mode: keyframes the busy back-end skipped
   /// Longest addImu()/addImage() call [ms] (steady clock; reported, never used in a decision).
   double max_call_ms = 0.0;
-  double median_image_call_ms = 0.0;        ///< median addImage() call [ms]
+  double median_image_call_ms = 0.0;        ///< median addImage() call [ms] (to ±0.5 %, MedianHistogram)
   /// Where the time went [s] (steady clock; reported only): decoding images (on the prefetch
   /// thread), the caller's thread in addImage() / addImu(), waiting for the prefetch thread, and
   /// waiting at the end for the back-end (pipelined and real-time modes).

@@ -102,6 +102,10 @@ class Estimator {
   void setImuRateCallback(OutputCallback cb) { on_imu_ = std::move(cb); }
   /// Called with a message whenever the status changes or a failure/reset happens.
   void setEventCallback(std::function<void(Timestamp, const std::string&)> cb) { on_event_ = std::move(cb); }
+  /// Called with each keyframe's timing as the keyframe finishes (from the thread that calls
+  /// the keyframe callback). Once set, timings() stays empty: a long run keeps no row per
+  /// keyframe in memory (`msvio run` streams them to timing.csv).
+  void setTimingCallback(std::function<void(const KeyframeTiming&)> cb) { on_timing_ = std::move(cb); }
 
   /// IMU samples in time order; an out-of-order or duplicate sample is rejected (error, ignored).
   /// A gap longer than max_imu_gap_s resets the estimator (event), shorter ones are bridged.
@@ -126,6 +130,7 @@ class Estimator {
 
   // In real-time and pipelined mode call these after flush() (not synchronized with the back-end).
   EstimatorStatus status() const { return status_; }
+  /// Every keyframe's timing, unless a timing callback takes them (setTimingCallback).
   const std::vector<KeyframeTiming>& timings() const { return timings_; }
   int resets() const { return resets_; }
   int initializationAttempts() const { return init_attempts_; }
@@ -275,8 +280,9 @@ class Estimator {
   int bad_reprojection_solves_ = 0;
   int resets_ = 0;
   int init_attempts_ = 0;
-  std::vector<KeyframeTiming> timings_;
+  std::vector<KeyframeTiming> timings_;  // empty when on_timing_ takes them
   OutputCallback on_keyframe_, on_imu_;
+  std::function<void(const KeyframeTiming&)> on_timing_;
   std::function<void(Timestamp, const std::string&)> on_event_;
 };
 

@@ -4,6 +4,7 @@
 /// which replaces the target only once every file is complete and closed without error; each
 /// file is written through a checked stream whose failure names the file.
 
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,24 @@ Status writeTextFile(const std::string& path, const std::string& text);
 
 /// timing.csv: one row per keyframe (KeyframeTiming), with its header line.
 Status writeTimingCsv(const std::string& path, const std::vector<KeyframeTiming>& timings);
+
+/// timing.csv written row by row as keyframes finish (`msvio run`), in writeTimingCsv's format:
+/// nothing per keyframe stays in memory, and after flush() the file on disk is a valid prefix
+/// (header and whole rows) should the process die.
+class TimingCsvWriter {
+ public:
+  /// Creates (truncates) `path` and writes the header line.
+  static Result<TimingCsvWriter> open(const std::string& path);
+  void write(const KeyframeTiming& t);
+  void flush() { out_.flush(); }
+  /// Flushes and closes; an error names the file and the system's reason when any write failed.
+  Status close();
+
+ private:
+  TimingCsvWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
+  std::string path_;
+  std::ofstream out_;
+};
 
 /// segments.csv: one row per tracking segment (TrackingSegment), with its header line.
 Status writeSegmentsCsv(const std::string& path, const std::vector<TrackingSegment>& segments);
