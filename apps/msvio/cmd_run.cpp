@@ -306,8 +306,10 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
 
 Command registerRunCommand(CLI::App& root) {
   auto args = std::make_shared<RunArgs>();
-  CLI::App* app = root.add_subcommand("run", "Run the estimator on a dataset (EuRoC/ASL or TUM RGB-D folder)");
-  app->add_option("--dataset", args->dataset, "dataset folder (EuRoC/ASL mav0 or its parent, or TUM RGB-D)")
+  CLI::App* app = root.add_subcommand("run", "Run the estimator on a dataset (EuRoC/ASL folder with an IMU)");
+  app->add_option("--dataset", args->dataset,
+                  "dataset folder: EuRoC/ASL mav0 or its parent, with imu0 and images of the master camera (a "
+                  "folder without IMU samples, e.g. TUM RGB-D, is refused with exit 2)")
       ->required();
   app->add_option("--config", args->config_file, "YAML configuration overlaid on the defaults (msvio config --dump)");
   app->add_option("--out", args->out_dir,
