@@ -5,9 +5,12 @@
 # only if every selected build compiled and every selected test passed without a report.
 #
 #   scripts/sanitize.sh [--only asan|tsan] [--targets "t1 t2 ..."] [--tests REGEX] [--jobs N]
+#                       [--test-jobs M]
 #
 # --targets builds only those targets (default: everything); --tests passes -R REGEX to ctest
-# (default: every test). E.g. the estimator's threads under TSan, quickly:
+# (default: every test). --jobs: build jobs (default: the cores); --test-jobs: ctest jobs
+# (default: --jobs; the build needs ~1.5 GB per job, the tests far less). E.g. the estimator's
+# threads under TSan, quickly:
 #   scripts/sanitize.sh --only tsan --targets "msvio_cli pipeline_test_pipelined" --tests Pipelined
 # Environment: ASAN_BUILD_DIR (build-asan), TSAN_BUILD_DIR (build-tsan), CCACHE_DIR etc. as for
 # the normal build. Sanitized code runs 2-3x (ASan) to 5-15x (TSan) slower: the per-test timeout
@@ -21,13 +24,15 @@ only=""
 targets=""
 tests=""
 jobs="${JOBS:-$(nproc)}"
+test_jobs=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --only) only="$2"; shift 2 ;;
     --targets) targets="$2"; shift 2 ;;
     --tests) tests="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    --test-jobs) test_jobs="$2"; shift 2 ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "sanitize.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -67,7 +72,7 @@ run_one() {  # name build_dir cmake_flag
   local sel=()
   [[ -n "$tests" ]] && sel=(-R "$tests")
   local rc=0
-  ctest --test-dir "$dir" -j "$jobs" --output-on-failure "${sel[@]}" >>"$log" 2>&1 || rc=$?
+  ctest --test-dir "$dir" -j "${test_jobs:-$jobs}" --output-on-failure "${sel[@]}" >>"$log" 2>&1 || rc=$?
   local summary reports
   summary=$(grep -E "tests passed|No tests were found" "$log" | tail -1 || true)
   # Sanitizer reports in the test output (ctest keeps it in LastTest.log).

@@ -8,7 +8,7 @@
 #
 #   scripts/soak.sh [--duration 600] [--dataset DIR] [--work DIR] [--interval 5] [--keep]
 #                   [--msvio build/bin/msvio] [--config config/sim_rig.yaml] [--realtime]
-#                   [--png-compression N] [--max-growth 1.0]
+#                   [--png-compression N] [--camera-scale S] [--max-growth 1.0]
 #
 # --dataset reuses a rendered dataset (else one is simulated into WORK/dataset and deleted at
 # the end unless --keep). --realtime plays it back at the recorded rate instead (wall = data).
@@ -16,6 +16,13 @@
 # hour of data; level 1: ~0.21 MB, 15 GB per hour, at a slower render and decode). A 1-hour soak:
 #   scripts/soak.sh --duration 3600 --png-compression 1 --interval 10
 # (rendering takes about as long as the flight on 2 cores; check the free disk space first).
+# --camera-scale S renders cam0 at S times its size (width, height, fx, fy, cx, cy scaled; the
+# distortion, in normalized coordinates, unchanged): S = 0.5 gives 376x240 images, about 4x
+# cheaper to render, write and decode and 4x less disk. The memory that could grow over a long
+# run is the estimator's state, not the image size (images are decoded a few frames ahead and
+# freed), so a scaled soak tests the same thing; the front-end sees the same scene at half the
+# resolution (its pixel thresholds are not scaled). The 1-hour soak as run for issue 11:
+#   scripts/soak.sh --duration 3600 --png-compression 1 --camera-scale 0.5 --interval 10
 # --max-growth M: exit 1 if the RSS grows by more than M MB per 10 minutes of data over the
 # second half of the run (default 1.0, the issue-11 limit; the verdict is printed either way).
 # Output: WORK/rss.csv (wall_s, data_s, rss_kb), WORK/time.txt, WORK/run/ (msvio's outputs,
@@ -32,6 +39,7 @@ config=""
 realtime=""
 png_level=""
 max_growth=1.0
+camera_scale=1
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --duration) duration="$2"; shift 2 ;;
@@ -44,7 +52,8 @@ while [[ $# -gt 0 ]]; do
     --realtime) realtime="--realtime"; shift ;;
     --png-compression) png_level="$2"; shift 2 ;;
     --max-growth) max_growth="$2"; shift 2 ;;
-    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
+    --camera-scale) camera_scale="$2"; shift 2 ;;
+    -h|--help) sed -n '2,29p' "$0"; exit 0 ;;
     *) echo "soak.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -62,14 +71,35 @@ if [[ -z "$dataset" ]]; then
   dataset="$work/dataset"
   simulated=1
   echo "soak: simulating ${duration} s (cam0 only) into $dataset ..."
-  need_kb=$(awk -v d="$duration" -v l="${png_level:-0}" 'BEGIN { printf "%d", d * 20 * (l > 0 ? 220 : 370) }')
+  need_kb=$(awk -v d="$duration" -v l="${png_level:-0}" -v s="$camera_scale" \
+    'BEGIN { printf "%d", d * 20 * (l > 0 ? 220 : 370) * s * s }')
   free_kb=$(df -Pk "$work" | awk 'NR == 2 { print $4 }')
   if ((free_kb < need_kb)); then
     echo "soak.sh: ${duration} s of images need ~$((need_kb / 1000000)) GB, $work has $((free_kb / 1000000)) GB free" >&2
     exit 2
   fi
   rm -rf "$dataset"
-  "$msvio" sim --scenario "$root/scenarios/euroc_room.yaml" --duration "$duration" --cameras 1 --no-landmarks \
+  scenario="$root/scenarios/euroc_room.yaml"
+  if [[ "$camera_scale" != 1 ]]; then
+    # A variant of the scenario with cam0's size and intrinsics scaled (pixel centres kept:
+    # c' = (c + 0.5) s - 0.5); the defaults are EuRoC cam0's (sim/scenario.h).
+    scenario="$work/euroc_room_scaled.yaml"
+    python3 - "$root/scenarios/euroc_room.yaml" "$scenario" "$camera_scale" <<'EOF'
+import sys
+src, dst, s = sys.argv[1], sys.argv[2], float(sys.argv[3])
+if not 0.1 <= s <= 1.0:
+    sys.exit(f"soak.sh: --camera-scale {s:g} must be in [0.1, 1]")
+w, h = round(752 * s), round(480 * s)
+fx, fy, cx, cy = 458.654 * s, 457.296 * s, (367.215 + 0.5) * s - 0.5, (248.375 + 0.5) * s - 0.5
+lines = open(src).read().split("\n")
+i = lines.index("  - name: cam0")  # fails loudly if the scenario's layout changed
+lines[i + 1:i + 1] = [f"    width: {w}", f"    height: {h}", f"    fx: {fx!r}", f"    fy: {fy!r}", f"    cx: {cx!r}",
+                      f"    cy: {cy!r}"]
+open(dst, "w").write("\n".join(lines))
+print(f"soak: cam0 scaled by {s:g}: {w}x{h}, fx {fx:.3f} fy {fy:.3f} cx {cx:.3f} cy {cy:.3f}")
+EOF
+  fi
+  "$msvio" sim --scenario "$scenario" --duration "$duration" --cameras 1 --no-landmarks \
     ${png_level:+--png-compression "$png_level"} --out "$dataset" >/dev/null
 fi
 cleanup() { if [[ $simulated == 1 && $keep == 0 ]]; then rm -rf "$dataset"; fi; }
