@@ -158,8 +158,6 @@ Result<TimingCsvWriter> TimingCsvWriter::open(const std::string& path) {
 void TimingCsvWriter::write(const KeyframeTiming& t) { writeTimingRow(out_, t); }
 
 Status TimingCsvWriter::close() {
-  // errno is read right after the first failed operation is seen (flush or close): the reason of
-  // a write that failed earlier is gone by then, so the message may lack it.
   errno = 0;
   out_.flush();
   const bool ok = static_cast<bool>(out_);

@@ -72,7 +72,8 @@ class TimingCsvWriter {
   static Result<TimingCsvWriter> open(const std::string& path);
   void write(const KeyframeTiming& t);
   void flush() { out_.flush(); }
-  /// Flushes and closes; an error names the file and the system's reason when any write failed.
+  /// Flushes and closes; an error names the file when any write failed (and the system's reason
+  /// when the failure shows at this last flush: an earlier one leaves only the stream's state).
   Status close();
 
  private:
