@@ -56,13 +56,18 @@ class Prefetcher {
   Prefetcher(DatasetReader& reader, int camera) : reader_(reader), camera_(camera) {
     thread_ = std::thread([this] { run(); });
   }
-  ~Prefetcher() {
+  ~Prefetcher() { stop(); }
+
+  /// Stops the reader thread (at once if it waits for room, else after the item it is reading)
+  /// and waits for it to end. An interrupted run stops it before the stream ended: only after
+  /// this may the statistics below be read (the thread writes them until it ends).
+  void stop() {
     {
       std::lock_guard<std::mutex> lk(mu_);
       stop_ = true;
     }
     cv_.notify_all();
-    thread_.join();
+    if (thread_.joinable()) thread_.join();
   }
 
   /// The next item in stream order; false at the end of the stream.
@@ -86,11 +91,11 @@ class Prefetcher {
     return true;
   }
 
-  double loadSeconds() const { return load_s_; }  // call after the stream ended
-  double cpuSeconds() const { return cpu_s_; }     // call after the stream ended
+  double loadSeconds() const { return load_s_; }  // call after stop()
+  double cpuSeconds() const { return cpu_s_; }     // call after stop()
   double waitSeconds() const { return wait_s_; }
   /// Why the stream ended early (reading it threw); empty when it was read to its end.
-  const std::string& failure() const { return failure_; }  // call after the stream ended
+  const std::string& failure() const { return failure_; }  // call after stop()
 
  private:
   static constexpr int kImagesAhead = 3;        // 752×480 grey: ~1 MB in flight
@@ -158,8 +163,8 @@ class Prefetcher {
   std::deque<Item> queue_;
   int images_queued_ = 0;
   bool done_ = false, stop_ = false;
-  double load_s_ = 0.0, wait_s_ = 0.0, cpu_s_ = 0.0;  // load_s_, cpu_s_: prefetch thread until done_
-  std::string failure_;                               // prefetch thread until done_
+  double load_s_ = 0.0, wait_s_ = 0.0, cpu_s_ = 0.0;  // load_s_, cpu_s_: prefetch thread until it ends
+  std::string failure_;                               // prefetch thread until it ends
   std::thread thread_;
 };
 
@@ -309,6 +314,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
         next_report = done + total / 100 + 1;
       }
     }
+    prefetch.stop();  // before reading its statistics (still running if the run was interrupted)
     out.image_load_s = prefetch.loadSeconds();
     out.reader_wait_s = prefetch.waitSeconds();
     out.prefetch_cpu_s = prefetch.cpuSeconds();
