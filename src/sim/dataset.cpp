@@ -8,6 +8,7 @@
 #include <fstream>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -73,8 +74,8 @@ class AsyncImageWriter {
   AsyncImageWriter(const AsyncImageWriter&) = delete;
   AsyncImageWriter& operator=(const AsyncImageWriter&) = delete;
 
-  /// Queues an image (depth = false: camera `index`, else depth camera `index`); the Mat must not
-  /// be written to afterwards. Returns the first write error so far.
+  /// Queues an image (depth = false: camera `index`, else depth camera `index`); pass it moved
+  /// (the writer thread then owns the buffer alone). Returns the first write error so far.
   Status push(bool depth, int index, Timestamp stamp, cv::Mat img) {
     if (!thread_.joinable()) return depth ? w_->writeDepth(index, stamp, img) : w_->writeImage(index, stamp, img);
     std::unique_lock<std::mutex> lock(m_);
@@ -329,11 +330,15 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
     const int di = depth_of_cam[static_cast<size_t>(e.cam)];
     r.render(scene, sub_poses, cs.render.gainAt(t), frame_seed, &image, di >= 0 ? &depth : nullptr);
     const Timestamp stamp = origin + e.t_ns - calib.time_offset_ns;
-    if (Status s = image_writer.push(false, e.cam, stamp, image); !s.ok()) return s;
+    // Moved, not shared: the writer thread holds the only reference, so the buffer is freed on
+    // the thread that encodes it. (Sharing it is correct too — cv::Mat's reference count is
+    // atomic — but the count is dropped inside libopencv_core, where ThreadSanitizer cannot see
+    // it, and it reports the free as a race with the encoder's read.)
+    if (Status s = image_writer.push(false, e.cam, stamp, std::move(image)); !s.ok()) return s;
     ++stats.frames[static_cast<size_t>(e.cam)];
     if (di >= 0) {
       depthSensorModel(depth, sc.depth[static_cast<size_t>(di)], frame_seed, &depth16);
-      if (Status s = image_writer.push(true, di, stamp, depth16); !s.ok()) return s;
+      if (Status s = image_writer.push(true, di, stamp, std::move(depth16)); !s.ok()) return s;
       ++stats.depth_frames;
     }
     if (!landmarks.empty()) {

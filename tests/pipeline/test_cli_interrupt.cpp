@@ -21,9 +21,11 @@ namespace {
 using namespace msvio::test;
 
 /// Data lines (not comments) in a TUM file; -1 if it is not a valid prefix (no header, or a
-/// last line without its newline).
+/// last line without its newline). An empty file is a prefix too (0): the writers create their
+/// files one after the other and flush the headers together once all are open.
 int tumLines(const fs::path& p) {
   const std::string text = slurp(p);
+  if (text.empty()) return 0;
   if (text.rfind("# ", 0) != 0 || text.back() != '\n') return -1;
   int n = 0;
   for (size_t i = 0; i < text.size(); i = text.find('\n', i) + 1) n += text[i] != '#';
@@ -31,8 +33,7 @@ int tumLines(const fs::path& p) {
 }
 
 /// Rows of timing.csv; -1 if it is not a valid prefix (no header, a last line without its
-/// newline, or a row without its 8 fields). An empty file (just created, header not yet
-/// flushed) is a prefix too: 0.
+/// newline, or a row without its 8 fields). An empty file is a prefix too (0), as in tumLines.
 int timingRows(const fs::path& p) {
   const std::string text = slurp(p);
   if (text.empty()) return 0;

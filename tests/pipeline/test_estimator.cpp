@@ -211,8 +211,10 @@ TEST(Estimator, BadInputIsRejectedWithAMessage) {
   (*est)->flush();
   ASSERT_FALSE(events.empty());
   EXPECT_NE(events.front().find("dark/blank"), std::string::npos) << events.front();
-  // Good data still goes through afterwards.
+  // Good data still goes through afterwards. flush(): the back-end may still call the event
+  // callback for this image, and `events` is destroyed before the estimator (TSan found it).
   EXPECT_TRUE((*est)->addImage({t0 + 700'000'000, 0, image}).ok());
+  (*est)->flush();
   EXPECT_EQ((*est)->resets(), 0);
 }
 
