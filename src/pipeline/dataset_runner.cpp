@@ -56,13 +56,18 @@ class Prefetcher {
   Prefetcher(DatasetReader& reader, int camera) : reader_(reader), camera_(camera) {
     thread_ = std::thread([this] { run(); });
   }
-  ~Prefetcher() {
+  ~Prefetcher() { stop(); }
+
+  /// Stops the reader thread (at once if it waits for room, else after the item it is reading)
+  /// and waits for it to end. An interrupted run stops it before the stream ended: only after
+  /// this may the statistics below be read (the thread writes them until it ends).
+  void stop() {
     {
       std::lock_guard<std::mutex> lk(mu_);
       stop_ = true;
     }
     cv_.notify_all();
-    thread_.join();
+    if (thread_.joinable()) thread_.join();
   }
 
   /// The next item in stream order; false at the end of the stream.
@@ -86,11 +91,11 @@ class Prefetcher {
     return true;
   }
 
-  double loadSeconds() const { return load_s_; }  // call after the stream ended
-  double cpuSeconds() const { return cpu_s_; }     // call after the stream ended
+  double loadSeconds() const { return load_s_; }  // call after stop()
+  double cpuSeconds() const { return cpu_s_; }     // call after stop()
   double waitSeconds() const { return wait_s_; }
   /// Why the stream ended early (reading it threw); empty when it was read to its end.
-  const std::string& failure() const { return failure_; }  // call after the stream ended
+  const std::string& failure() const { return failure_; }  // call after stop()
 
  private:
   static constexpr int kImagesAhead = 3;        // 752×480 grey: ~1 MB in flight
@@ -158,8 +163,8 @@ class Prefetcher {
   std::deque<Item> queue_;
   int images_queued_ = 0;
   bool done_ = false, stop_ = false;
-  double load_s_ = 0.0, wait_s_ = 0.0, cpu_s_ = 0.0;  // load_s_, cpu_s_: prefetch thread until done_
-  std::string failure_;                               // prefetch thread until done_
+  double load_s_ = 0.0, wait_s_ = 0.0, cpu_s_ = 0.0;  // load_s_, cpu_s_: prefetch thread until it ends
+  std::string failure_;                               // prefetch thread until it ends
   std::thread thread_;
 };
 
@@ -203,6 +208,14 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
     out.velocities.push_back(o.state.v);
     out.keyframe_segments.push_back(o.segment);
   });
+  (*est)->setTimingCallback([&out, &sinks](const KeyframeTiming& t) {
+    out.timing_stats.add(t);
+    if (sinks.timing) {
+      sinks.timing(t);
+    } else {
+      out.timings.push_back(t);
+    }
+  });
   (*est)->setImuRateCallback([&out, &sinks](const OdometryOutput& o) {
     ++out.imu_rate_published;
     if (sinks.imu_rate) {
@@ -239,8 +252,8 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   using Clock = std::chrono::steady_clock;
   const Clock::time_point wall0 = Clock::now();
   std::optional<Timestamp> data0;
-  std::vector<double> image_call_ms;
-  image_call_ms.reserve(master_frames);  // no regrowth (and left-behind buffers) over a long run
+  // A histogram, not one value per image: memory stays flat however long the run.
+  MedianHistogram image_call_ms;
   auto timed = [&out](auto&& call) {
     const Clock::time_point t = Clock::now();
     Status st = call();
@@ -281,7 +294,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
         if (item.status.ok()) {
           auto [st, ms] = timed([&] { return (*est)->addImage(item.image); });
           s = st;
-          image_call_ms.push_back(ms);
+          image_call_ms.add(ms);
           out.image_calls_s += ms * 1e-3;
         } else {
           s = item.status;
@@ -301,6 +314,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
         next_report = done + total / 100 + 1;
       }
     }
+    prefetch.stop();  // before reading its statistics (still running if the run was interrupted)
     out.image_load_s = prefetch.loadSeconds();
     out.reader_wait_s = prefetch.waitSeconds();
     out.prefetch_cpu_s = prefetch.cpuSeconds();
@@ -314,13 +328,8 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   out.flush_s = std::chrono::duration<double>(Clock::now() - t_flush).count();
   out.caller_cpu_s = threadCpuSeconds() - cpu0;
   out.backend_cpu_s = (*est)->backendThreadCpuSeconds();
-  if (!image_call_ms.empty()) {
-    std::nth_element(image_call_ms.begin(), image_call_ms.begin() + static_cast<long>(image_call_ms.size() / 2),
-                     image_call_ms.end());
-    out.median_image_call_ms = image_call_ms[image_call_ms.size() / 2];
-  }
+  out.median_image_call_ms = image_call_ms.median();
   out.dropped_keyframes = (*est)->droppedKeyframes();
-  out.timings = (*est)->timings();
   out.resets = (*est)->resets();
   out.segments = (*est)->segments();
   out.final_status = (*est)->status();
