@@ -29,6 +29,16 @@ CameraCalibration forwardCamera() {
   return cam;
 }
 
+/// The analytic trajectory's state at t (biases zero).
+NavState trueState(const test::AnalyticTrajectory& traj, double t) {
+  NavState x;
+  x.t_ns = fromSec(t);
+  x.p = traj.p(t);
+  x.q = traj.q(t);
+  x.v = traj.v(t);
+  return x;
+}
+
 struct OracleRun {
   double ate_rmse_m = 0.0;
   double max_err_m = 0.0;
@@ -217,11 +227,7 @@ int trailsAfterMarginalizingAnInitialWindow(int min_trails) {
   Eigen::Vector2d xn;
   for (int k = 0; k <= wo.window_size + 1; ++k) {
     const double t = 0.1 * k;
-    NavState x;
-    x.t_ns = fromSec(t);
-    x.p = traj.p(t);
-    x.q = traj.q(t);
-    x.v = traj.v(t);
+    const NavState x = trueState(traj, t);
     states.push_back(x);
     std::vector<WindowObservation> o;
     for (size_t id = 0; id < landmarks.size(); ++id) {
@@ -306,11 +312,7 @@ std::unique_ptr<SlidingWindow> makeSmallWindow(const std::string& landmark_model
   std::map<int64_t, Eigen::Vector3d> lm;
   for (int k = 0; k < 8; ++k) {
     const double t = 0.1 * k;
-    NavState x;
-    x.t_ns = fromSec(t);
-    x.p = traj.p(t);
-    x.q = traj.q(t);
-    x.v = traj.v(t);
+    const NavState x = trueState(traj, t);
     states.push_back(x);
     std::vector<WindowObservation> o;
     const Pose T_cw = (Pose(x.q, x.p) * cam.T_bc).inverse();
