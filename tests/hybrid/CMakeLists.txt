@@ -7,7 +7,7 @@ add_test(NAME hybrid.render COMMAND ${PROJECT_SOURCE_DIR}/scripts/render_hybrid.
 set_tests_properties(hybrid.render PROPERTIES FIXTURES_SETUP hybrid_data TIMEOUT 3600 LABELS hybrid)
 
 add_executable(hybrid_test_real_imu test_real_imu.cpp)
-target_link_libraries(hybrid_test_real_imu PRIVATE msvio::eval msvio::io GTest::gtest GTest::gtest_main)
+target_link_libraries(hybrid_test_real_imu PRIVATE msvio::eval msvio::io nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_include_directories(hybrid_test_real_imu PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(hybrid_test_real_imu PRIVATE MSVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MSVIO_BINARY_DIR="${PROJECT_BINARY_DIR}" MSVIO_HYBRID_DIR="${MSVIO_HYBRID_DIR}")

@@ -17,16 +17,14 @@
 #include "msvio/core/so3.h"
 #include "msvio/eval/evaluate.h"
 #include "msvio/io/trajectory_io.h"
+#include "pipeline/cli_test_util.h"  // slurp
 
 namespace msvio {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
+using test::slurp;
 
 struct HybridRun {
   fs::path dir;
@@ -50,7 +48,11 @@ const HybridRun& monoRun() {
     const int rc = std::system(cmd.c_str());
     EXPECT_EQ(rc, 0) << cmd << "\n" << slurp(r.dir.string() + ".log");
     r.summary = slurp(r.dir / "summary.json");
-    if (const auto at = r.summary.find("\"resets\": "); at != std::string::npos) r.resets = std::atoi(r.summary.c_str() + at + 10);
+    try {
+      r.resets = nlohmann::json::parse(r.summary).at("resets").get<int>();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << r.dir / "summary.json" << ": " << e.what();
+    }
     auto kf = io::readTumTrajectory((r.dir / "trajectory_keyframes.tum").string());
     auto cov = io::readCovariance((r.dir / "covariance_keyframes.txt").string());
     auto gt = io::readGroundTruth(std::string(MSVIO_HYBRID_DIR) + "/gt.txt");
