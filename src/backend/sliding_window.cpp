@@ -26,7 +26,13 @@ SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptio
       imu_options_(imu_options),
       cameras_(std::move(cameras)),
       selector_(std::make_unique<LongestTrailsFirst>()),
-      anchored_bearing_(options.landmark_model == LandmarkModel::kAnchoredBearing) {}
+      anchored_bearing_(options.landmark_model == LandmarkModel::kAnchoredBearing) {
+  // The calibration starts at the rig's values (setCalibration() may replace them).
+  calib_.resize(cameras_.size());
+  for (size_t cam = 0; cam < cameras_.size(); ++cam) {
+    (void)setCalibration(static_cast<int>(cam), {cameras_[cam].T_bc, toSec(cameras_[cam].time_offset_ns)});
+  }
+}
 
 bool SlidingWindow::hasTrail(int cam_id, int64_t feature_id) const {
   return trails_.count(TrailKey(cam_id, feature_id)) > 0;
@@ -69,7 +75,7 @@ std::map<int64_t, Eigen::Vector3d> SlidingWindow::landmarks() const {
   for (const auto& [key, t] : trails_) {
     if (!t.has_landmark || t.observers.empty()) continue;
     const Keyframe* a = t.observers.front();
-    const Pose T_wc = a->T_wb() * cameras_[t.cam_id].T_bc;
+    const Pose T_wc = a->T_wb() * extrinsic(t.cam_id);
     out[key.second] = T_wc * t.anchorPoint();
   }
   return out;
@@ -100,7 +106,7 @@ Status SlidingWindow::initialize(const std::vector<NavState>& states,
     auto it = landmarks_w.find(key.second);
     const Keyframe* a = trail.observers.front();
     if (it != landmarks_w.end()) {
-      const Pose T_cw = (a->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
+      const Pose T_cw = (a->T_wb() * extrinsic(trail.cam_id)).inverse();
       const Eigen::Vector3d p_ci = T_cw * it->second;
       if (p_ci.z() > options_.min_depth_m && p_ci.z() < options_.max_depth_m) {
         setLandmark(trail, p_ci);
@@ -113,7 +119,7 @@ Status SlidingWindow::initialize(const std::vector<NavState>& states,
 }
 
 Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<WindowObservation>& obs,
-                                  std::optional<Preintegrator> imu_from_prev) {
+                                  std::optional<Preintegrator> imu_from_prev, std::optional<double> time_offset_s) {
   if (!keyframes_.empty() && guess.t_ns <= keyframes_.back()->t_ns) {
     return Status::Errorf("SlidingWindow: keyframe at {} ns is not after the newest ({} ns)", guess.t_ns,
                           keyframes_.back()->t_ns);
@@ -124,6 +130,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
   auto kf = std::make_unique<Keyframe>();
   kf->setState(guess);
   kf->imu_from_prev = std::move(imu_from_prev);
+  kf->time_offset_s = time_offset_s ? *time_offset_s : calib_.front().time_offset_s[0];
   for (const auto& o : obs) {
     if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size())) {
       return Status::Errorf("SlidingWindow: observation of unknown camera {}", o.cam_id);
@@ -131,6 +138,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     if (!o.xn.allFinite()) continue;
     const TrailKey key(o.cam_id, o.feature_id);
     kf->obs[key] = o.xn;
+    if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
     Trail& t = trails_[key];
     t.cam_id = o.cam_id;
     t.id = o.feature_id;
@@ -151,9 +159,10 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   if (n < 2) return false;
   const TrailKey key(trail.cam_id, trail.id);
   const CameraCalibration& cam = cameras_[trail.cam_id];
-  const Pose T_wa = trail.observers.front()->T_wb() * cam.T_bc;
+  const Pose T_ic = extrinsic(trail.cam_id);
+  const Pose T_wa = trail.observers.front()->T_wb() * T_ic;
   std::vector<Pose> T_ja(n);
-  for (size_t j = 0; j < n; ++j) T_ja[j] = (trail.observers[j]->T_wb() * cam.T_bc).inverse() * T_wa;
+  for (size_t j = 0; j < n; ++j) T_ja[j] = (trail.observers[j]->T_wb() * T_ic).inverse() * T_wa;
   std::vector<char> use(n, 1);
   Eigen::Vector3d p_a = Eigen::Vector3d::Zero();
   for (int pass = 0; pass < 2; ++pass) {
@@ -231,7 +240,7 @@ Result<std::vector<SlidingWindow::Trail*>> SlidingWindow::selectTrails() {
       while (keyframes_[static_cast<size_t>(k)].get() != kf) ++k;
       c.observers.push_back(k);
     }
-    c.p_w = t.observers.front()->T_wb() * cameras_[t.cam_id].T_bc * t.anchorPoint();
+    c.p_w = t.observers.front()->T_wb() * extrinsic(t.cam_id) * t.anchorPoint();
   }
   const std::vector<size_t> chosen = selector_->select(*this, candidates_, options_.max_features);
   if (static_cast<int>(chosen.size()) > options_.max_features) {
@@ -278,9 +287,16 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
     const CameraCalibration& cam = cameras_[t->cam_id];
     const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
     Keyframe* anchor = t->observers.front();
-    const double anchor_err_px = (Eigen::Vector2d(t->lm[0], t->lm[1]) - anchor->obs.at(key))
-                                     .cwiseProduct(Eigen::Vector2d(cam.fx, cam.fy))
-                                     .norm();
+    // With the time offset estimated, every observation is compared at its keyframe's time (E.19).
+    const double d_now = calib_[static_cast<size_t>(t->cam_id)].time_offset_s[0];
+    auto shifted = [&](const Keyframe& kf) -> Eigen::Vector2d {
+      const Eigen::Vector2d& z = kf.obs.at(key);
+      if (!options_.calibration.estimate_time_offset) return z;
+      const auto v = kf.velocity.find(key);
+      return v == kf.velocity.end() ? z : Eigen::Vector2d(z - (d_now - kf.time_offset_s) * v->second);
+    };
+    const double anchor_err_px =
+        (Eigen::Vector2d(t->lm[0], t->lm[1]) - shifted(*anchor)).cwiseProduct(Eigen::Vector2d(cam.fx, cam.fy)).norm();
     if (anchor_err_px > options_.outlier_threshold_px) {
       ++out.num_outliers;
       rejected_trails.push_back(key);  // the anchor observation disagrees with the trail's landmark
@@ -290,7 +306,8 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
     std::vector<Keyframe*> bad;
     for (size_t j = 1; j < t->observers.size(); ++j) {
       // [x, y] equals the anchor observation in the inverse-depth model: one factor serves both.
-      AnchoredReprojectionFactor g(t->observers[j]->obs.at(key), cam.T_bc, cam.T_bc, S);
+      const Pose T_ic = extrinsic(t->cam_id);
+      AnchoredReprojectionFactor g(shifted(*t->observers[j]), T_ic, T_ic, S);
       const double* params[3] = {anchor->pose, t->observers[j]->pose, t->lm};
       Eigen::Vector2d r;
       g.Evaluate(params, r.data(), nullptr);
@@ -353,7 +370,8 @@ double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
     if (it == b.obs.end()) continue;
     const CameraCalibration& cam = cameras_[key.first];
     if (key.first != last_cam) {
-      R_cc = cam.T_bc.R().transpose() * R_ba * cam.T_bc.R();
+      const Eigen::Matrix3d R_ic = extrinsic(key.first).R();
+      R_cc = R_ic.transpose() * R_ba * R_ic;
       last_cam = key.first;
     }
     const Eigen::Vector3d f = R_cc * Eigen::Vector3d(xa.x(), xa.y(), 1.0);
@@ -369,13 +387,13 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
   const bool was_anchor = !trail.observers.empty() && trail.observers.front() == leaving;
   std::optional<Eigen::Vector3d> p_w;
   if (was_anchor && trail.has_landmark)
-    p_w = leaving->T_wb() * cameras_[trail.cam_id].T_bc * trail.anchorPoint();
+    p_w = leaving->T_wb() * extrinsic(trail.cam_id) * trail.anchorPoint();
   trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving),
                         trail.observers.end());
   if (!was_anchor || trail.observers.empty()) return;
   trail.has_landmark = false;
   if (p_w) {
-    const Pose T_cw = (trail.observers.front()->T_wb() * cameras_[trail.cam_id].T_bc).inverse();
+    const Pose T_cw = (trail.observers.front()->T_wb() * extrinsic(trail.cam_id)).inverse();
     const Eigen::Vector3d p_ci = T_cw * *p_w;
     if (p_ci.z() > options_.min_depth_m && p_ci.z() < options_.max_depth_m) setLandmark(trail, p_ci);
   }
@@ -456,89 +474,38 @@ Status SlidingWindow::marginalizeOldest() {
   Keyframe* k0 = keyframes_.front().get();
   std::vector<TrailKey> marginalized_trails;
   if (options_.use_marginalization) {
-    MarginalizationBuilder builder;
-    const auto pose_info = [](double* a) { return makeBlockInfo(a, BlockManifold::kPose); };
-    const auto vec_info = [](double* a, int n) { return makeBlockInfo(a, BlockManifold::kEuclidean, n); };
-    builder.addParameterBlock(pose_info(k0->pose));
-    builder.addParameterBlock(vec_info(k0->sb, 9));
-    std::vector<const double*> marginalized = {k0->pose, k0->sb};
-    std::vector<std::shared_ptr<const MarginalizationPrior>> untouched;
-    for (const auto& prior : priors_) {
-      bool touches = false;
-      for (const auto& b : prior->blocks) touches = touches || b.address == k0->pose || b.address == k0->sb;
-      if (!touches) {
-        untouched.push_back(prior);
-        continue;
-      }
-      for (const auto& b : prior->blocks) builder.addParameterBlock(b);
-      if (Status s = builder.addPrior(*prior); !s.ok()) return s;
-    }
-    if (priors_.empty() && gauge_pose_) {
-      // The first marginalization carries the gauge prior into the marginalization prior
-      // (4.2.3, footnote 2): afterwards the prior alone fixes position and yaw.
-      GaugePriorFactor gauge(*gauge_pose_, options_.gauge);
-      if (Status s = builder.addResidualBlock(&gauge, nullptr, {k0->pose}); !s.ok()) return s;
-      if (options_.bias_prior.enabled()) {
-        BiasPriorFactor bias(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior);
-        if (Status s = builder.addResidualBlock(&bias, nullptr, {k0->sb}); !s.ok()) return s;
-      }
-    }
-    const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
-    Keyframe* k1 = keyframes_[1].get();
-    if (k1->imu_from_prev && k1->imu_from_prev->deltaT() <= options_.max_imu_factor_dt_s) {
-      auto factor = ImuFactor::create(*k1->imu_from_prev, g_w);
-      if (factor.ok()) {
-        builder.addParameterBlock(pose_info(k1->pose));
-        builder.addParameterBlock(vec_info(k1->sb, 9));
-        const auto cost = withFirstEstimates(std::move(*factor), {k0->pose, k0->sb, k1->pose, k1->sb});
-        if (Status s = builder.addResidualBlock(cost.get(), nullptr, {k0->pose, k0->sb, k1->pose, k1->sb});
-            !s.ok()) {
-          return s;
-        }
-      }
-    }
-    std::unique_ptr<ceres::LossFunction> loss(makeReprojectionLoss(options_.cauchy_scale));
+    // The trails whose landmark and observations enter the prior: anchored in k0, with a landmark,
+    // not kept in the window (trailsKeptOutOfThePrior) and, with marginalize_only_solved_trails,
+    // optimized and outlier-checked by the last solve. A trail beyond max_features (or one that
+    // lost its landmark) has a triangulated, never-optimized landmark and unchecked observations,
+    // which the prior would then hold as exact information; its anchor observation leaves with k0
+    // and the trail continues, re-anchored (reanchor below).
     const std::set<std::pair<int, int64_t>> continuing = trailsKeptOutOfThePrior(*k0);
+    std::vector<Trail*> into_prior;
     for (auto& [key, t] : trails_) {
       if (continuing.count(key) > 0) continue;  // loses its anchor observation, re-anchored below
-      // Only trails the last solve optimized and outlier-checked enter the prior: a trail beyond
-      // max_features (or one that lost its landmark) has a triangulated, never-optimized landmark and
-      // unchecked observations, which the prior would then hold as exact information. Its anchor
-      // observation leaves with k0 and the trail continues, re-anchored (reanchor below).
       if (t.observers.size() < 2 || t.observers.front() != k0 || !t.has_landmark ||
           (options_.marginalize_only_solved_trails && !t.in_last_solve))
         continue;
-      const CameraCalibration& cam = cameras_[t.cam_id];
-      const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
-      const Eigen::Vector2d& h = k0->obs.at(key);
-      double* block = anchored_bearing_ ? t.lm : t.lm + 2;
-      builder.addParameterBlock(vec_info(block, anchored_bearing_ ? 3 : 1));
-      marginalized.push_back(block);
+      into_prior.push_back(&t);
       marginalized_trails.push_back(key);
-      if (anchored_bearing_) {
-        const AnchorObservationFactor f(h, S);
-        if (Status s = builder.addResidualBlock(&f, loss.get(), {block}); !s.ok()) return s;
-      }
-      for (size_t j = 1; j < t.observers.size(); ++j) {
-        builder.addParameterBlock(pose_info(t.observers[j]->pose));
-        const Eigen::Vector2d& z_j = t.observers[j]->obs.at(key);
-        std::unique_ptr<ceres::CostFunction> factor;
-        if (anchored_bearing_) {
-          factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, S);
-        } else {
-          factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, S);
-        }
-        const auto f = withFirstEstimates(std::move(factor), {k0->pose, t.observers[j]->pose, nullptr});
-        if (Status s = builder.addResidualBlock(f.get(), loss.get(), {k0->pose, t.observers[j]->pose, block});
-            !s.ok()) {
-          return s;
-        }
-      }
     }
+    Problem p;
+    if (Status s = describeMarginalization(p, into_prior); !s.ok()) return s;
+    MarginalizationBuilder builder;
+    if (Status s = toMarginalizationBuilder(p, builder); !s.ok()) return s;
+    std::vector<const double*> marginalized = {k0->pose, k0->sb};
+    for (const int b : p.landmark_block) marginalized.push_back(p.blocks[static_cast<size_t>(b)].info.address);
     auto prior = builder.marginalize(marginalized, options_.marginalization);
     if (!prior.ok()) return prior.status();
-    untouched.push_back(std::make_shared<const MarginalizationPrior>(std::move(*prior)));
-    priors_ = std::move(untouched);
+    std::vector<std::shared_ptr<const MarginalizationPrior>> kept;
+    for (const auto& old : priors_) {
+      bool touches = false;
+      for (const auto& b : old->blocks) touches = touches || b.address == k0->pose || b.address == k0->sb;
+      if (!touches) kept.push_back(old);  // shares no block with k0: carried over unchanged
+    }
+    kept.push_back(std::make_shared<const MarginalizationPrior>(std::move(*prior)));
+    priors_ = std::move(kept);
   }
   if (!options_.reuse_marginalized_observations) {
     // Every observation of these trails is now inside the prior: using any of them again would

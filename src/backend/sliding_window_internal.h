@@ -7,6 +7,8 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
+#include <array>
+#include <initializer_list>
 #include <map>
 #include <memory>
 #include <optional>
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "msvio/backend/manifold.h"
+#include "msvio/backend/marginalization.h"
 #include "msvio/backend/sliding_window.h"
 
 namespace msvio {
@@ -26,6 +29,11 @@ struct SlidingWindow::Keyframe {
   double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // v, b_a, b_ω
   std::optional<Preintegrator> imu_from_prev;
   std::map<TrailKey, Eigen::Vector2d> obs;
+  /// Normalized-plane velocities of the observations (E.16), kept only while the time offset is
+  /// estimated.
+  std::map<TrailKey, Eigen::Vector2d> velocity;
+  /// The time-offset estimate t_ns was fixed with (d_i of E.19) [s].
+  double time_offset_s = 0.0;
 
   Pose T_wb() const {
     return Pose(Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]).normalized(),
@@ -58,40 +66,89 @@ struct SlidingWindow::Trail {
   Eigen::Vector3d anchorPoint() const { return Eigen::Vector3d(lm[0], lm[1], 1.0) / lm[2]; }  ///< p_ci [m]
 };
 
+/// One description of the window's least-squares problem (the solve's, or the part that
+/// marginalization takes): parameter blocks and residual blocks, built once by the describe*
+/// functions (sliding_window_solve.cpp) and consumed by the Ceres problem, the native WindowSolver
+/// and the MarginalizationBuilder.
 struct SlidingWindow::Problem {
-  /// with_ceres = false: only the cost functions are kept here (the native solver refers to them).
-  explicit Problem(bool with_ceres) {
-    if (with_ceres) problem = std::make_unique<ceres::Problem>(makeOptions());
-  }
-  static ceres::Problem::Options makeOptions() {
+  enum class BlockKind { kPose, kSpeedBias, kGlobal, kLandmark };
+  struct Block {
+    BlockKind kind;
+    int index;  // keyframe, global block (per problem, in order), or landmark (landmark_trails)
+    ParameterBlockInfo info;  // info.address: the values (keyframe arrays, calibration, landmark_values)
+    double* address() const { return const_cast<double*>(info.address); }
+  };
+  /// Which term a residual belongs to (marginalization takes them in its own order).
+  enum class Term { kImu, kTrail, kFirstWindowPrior };
+  struct Residual {
+    const ceres::CostFunction* cost;
+    const ceres::LossFunction* loss;
+    std::array<int, 5> blocks;  // indices into Problem::blocks, in the cost function's block order
+    int num_blocks;
+    int landmark;  // index into landmark_trails, −1: none
+    Term term;
+  };
+  struct PriorTerm {
+    std::shared_ptr<const MarginalizationPrior> prior;
+    std::vector<int> blocks;  // Problem::blocks of prior->blocks
+  };
+
+  Problem() = default;
+  static ceres::Problem::Options ceresOptions() {
     ceres::Problem::Options o;
+    o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // `owned` holds them
     o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one shared Cauchy loss below
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one shared Cauchy loss
     return o;
   }
-  PoseManifold pose_manifold;
+  Problem(const Problem&) = delete;
+  Problem& operator=(const Problem&) = delete;
+
+  std::vector<Block> blocks;
+  std::vector<Residual> residuals;
+  std::vector<PriorTerm> priors;
+  int num_globals = 0;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;  // every cost function of the description
   std::unique_ptr<ceres::LossFunction> reprojection_loss;   // shared by every reprojection residual
-  std::unique_ptr<ceres::Problem> problem;                  // Ceres path only
-  std::vector<std::unique_ptr<ceres::CostFunction>> owned;  // native path: the cost functions
   // The landmarks are solved in this contiguous copy (3 values per trail, Trail::lm), not in the
   // trails: Ceres orders the blocks of one ordering group by address, so blocks in heap nodes
   // would make the elimination order (and the last bits of the solution) depend on allocation
-  // history. Values 3i..3i+2 belong to landmark_trails[i]; landmark_blocks[i] is the block Ceres sees
-  // (all 3 values, or only ρ for the inverse-depth model); optimize() writes the solution back.
+  // history. Values 3i..3i+2 belong to landmark_trails[i]; landmark block i is all 3 values or
+  // only ρ (inverse-depth model); the solves write the solution back.
   std::vector<double> landmark_values;
   std::vector<Trail*> landmark_trails;
-  std::vector<double*> landmark_blocks;
-  /// A residual of landmark i, with the window indices of its two poses (anchor residual of the
-  /// anchored-bearing model: observer = −1, no pose).
-  struct LandmarkResidual {
-    ceres::ResidualBlockId id;
-    int anchor;
-    int observer;
-  };
-  std::vector<std::vector<LandmarkResidual>> landmark_residuals;  // parallel to landmark_values (Ceres path)
-  std::vector<ceres::ResidualBlockId> state_residuals;      // IMU, priors, gauge: keyframe states only
+  std::vector<int> landmark_block;  // per landmark: its index in blocks
   int num_reprojection = 0;
   int num_long_imu_skipped = 0;  // IMU factors left out for spanning more than max_imu_factor_dt_s
+
+  // Ceres consumer (toCeres): the problem and the residual block ids, parallel to residuals, then
+  // one per prior.
+  PoseManifold pose_manifold;
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<ceres::ResidualBlockId> residual_ids;
+  std::vector<ceres::ResidualBlockId> prior_ids;
+
+  int addBlock(BlockKind kind, int index, const ParameterBlockInfo& info) {
+    blocks.push_back({kind, index, info});
+    return static_cast<int>(blocks.size()) - 1;
+  }
+  int findBlock(const double* address) const {
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      if (blocks[i].info.address == address) return static_cast<int>(i);
+    }
+    return -1;
+  }
+  void addResidual(std::unique_ptr<ceres::CostFunction> cost, const ceres::LossFunction* loss, const int* block_ids,
+                   int num_blocks, int landmark, Term term) {
+    Residual r{cost.get(), loss, {}, num_blocks, landmark, term};
+    std::copy(block_ids, block_ids + num_blocks, r.blocks.begin());
+    residuals.push_back(r);
+    owned.push_back(std::move(cost));
+  }
+  void addResidual(std::unique_ptr<ceres::CostFunction> cost, const ceres::LossFunction* loss,
+                   std::initializer_list<int> block_ids, int landmark, Term term) {
+    addResidual(std::move(cost), loss, block_ids.begin(), static_cast<int>(block_ids.size()), landmark, term);
+  }
 };
 
 }  // namespace msvio

@@ -9,6 +9,9 @@
 #include "msvio/backend/covariance.h"
 #include "msvio/backend/factors/anchored_reprojection_factor.h"
 #include "msvio/backend/factors/bias_prior.h"
+#include "msvio/backend/factors/calibrated_reprojection_factor.h"
+#include "msvio/backend/factors/calibration_prior.h"
+#include "msvio/backend/factors/gauge_prior.h"
 #include "msvio/backend/factors/first_estimate.h"
 #include "msvio/backend/factors/imu_factor.h"
 #include "msvio/backend/factors/reprojection_factor.h"
@@ -20,168 +23,390 @@
 
 namespace msvio {
 
-Status SlidingWindow::buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior,
-                                   WindowSolver* native) {
-  const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
-  const int num_kf = static_cast<int>(keyframes_.size());
-  auto windowIndex = [this](const Keyframe* kf) {
-    for (size_t k = 0; k < keyframes_.size(); ++k) {
-      if (keyframes_[k].get() == kf) return static_cast<int>(k);
-    }
-    return -1;
-  };
-  auto address = [this](const KeyframeBlock& b) {
-    Keyframe& kf = *keyframes_[static_cast<size_t>(b.keyframe)];
-    return b.pose ? kf.pose : kf.sb;
-  };
-  // A residual on keyframe blocks: into the native solver (p keeps the cost function) or Ceres.
-  auto addState = [&](std::unique_ptr<ceres::CostFunction> cost, const std::vector<KeyframeBlock>& blocks) {
-    if (native != nullptr) {
-      const Status s = native->addStateResidual(cost.get(), nullptr, blocks);
-      p.owned.push_back(std::move(cost));
-      return s;
-    }
-    std::vector<double*> ptrs;
-    for (const auto& b : blocks) ptrs.push_back(address(b));
-    p.state_residuals.push_back(p.problem->AddResidualBlock(cost.release(), nullptr, ptrs));
-    return Status::Ok();
-  };
-  if (native != nullptr) {
-    native->reset(num_kf, anchored_bearing_ ? 3 : 1);
-    for (int k = 0; k < num_kf; ++k) {
-      std::copy_n(keyframes_[k]->pose, 7, native->pose(k));
-      std::copy_n(keyframes_[k]->sb, 9, native->speedBias(k));
-    }
-  } else {
-    for (auto& kf : keyframes_) {
-      p.problem->AddParameterBlock(kf->pose, 7, &p.pose_manifold);
-      p.problem->AddParameterBlock(kf->sb, 9);
-    }
+Pose SlidingWindow::extrinsic(int cam) const {
+  if (!options_.calibration.estimate_extrinsics) return cameras_[static_cast<size_t>(cam)].T_bc;
+  const double* x = calib_[static_cast<size_t>(cam)].T_ic;
+  return Pose(Eigen::Quaterniond(x[6], x[3], x[4], x[5]), Eigen::Vector3d(x[0], x[1], x[2]));
+}
+
+CameraCalibrationEstimate SlidingWindow::calibration(int cam) const {
+  return {extrinsic(cam), calib_.at(static_cast<size_t>(cam)).time_offset_s[0]};
+}
+
+Status SlidingWindow::setCalibration(int cam, const CameraCalibrationEstimate& c) {
+  if (cam < 0 || cam >= static_cast<int>(calib_.size()))
+    return Status::Errorf("SlidingWindow::setCalibration: no camera {}", cam);
+  if (!keyframes_.empty()) return Status::Error("SlidingWindow::setCalibration: the window is already running");
+  if (!c.T_ic.p.allFinite() || !c.T_ic.q.coeffs().allFinite() || !std::isfinite(c.time_offset_s))
+    return Status::Errorf("SlidingWindow::setCalibration: camera {}: not finite", cam);
+  CalibrationState& st = calib_[static_cast<size_t>(cam)];
+  const Eigen::Quaterniond q = c.T_ic.q.normalized();
+  const double v[7] = {c.T_ic.p.x(), c.T_ic.p.y(), c.T_ic.p.z(), q.x(), q.y(), q.z(), q.w()};
+  std::copy(v, v + 7, st.T_ic);
+  st.time_offset_s[0] = c.time_offset_s;
+  st.prior_mean = {Pose(q, c.T_ic.p), c.time_offset_s};
+  return Status::Ok();
+}
+
+// ---- The terms of the window problem (3.168)-(3.173) ------------------------------------------
+
+void SlidingWindow::describeKeyframeBlocks(Problem& p) const {
+  // Block 2k: keyframe k's pose, 2k + 1: its speed/bias.
+  for (size_t k = 0; k < keyframes_.size(); ++k) {
+    p.addBlock(Problem::BlockKind::kPose, static_cast<int>(k), makeBlockInfo(keyframes_[k]->pose, BlockManifold::kPose));
+    p.addBlock(Problem::BlockKind::kSpeedBias, static_cast<int>(k),
+               makeBlockInfo(keyframes_[k]->sb, BlockManifold::kEuclidean, 9));
   }
-  for (int k = 1; k < num_kf; ++k) {
-    Keyframe& kj = *keyframes_[k];
-    Keyframe& ki = *keyframes_[k - 1];
-    if (!kj.imu_from_prev) continue;
-    if (kj.imu_from_prev->deltaT() > options_.max_imu_factor_dt_s) {
-      ++p.num_long_imu_skipped;
-      continue;
-    }
+}
+
+int SlidingWindow::calibrationBlock(Problem& p, int cam, bool extrinsic_block) {
+  CalibrationState& st = calib_[static_cast<size_t>(cam)];
+  double* address = extrinsic_block ? st.T_ic : st.time_offset_s;
+  const int found = p.findBlock(address);
+  if (found >= 0) return found;
+  ++p.num_globals;
+  return p.addBlock(Problem::BlockKind::kGlobal, p.num_globals - 1,
+                    extrinsic_block ? makeBlockInfo(address, BlockManifold::kPose)
+                                    : makeBlockInfo(address, BlockManifold::kEuclidean, 1));
+}
+
+void SlidingWindow::describeImuFactor(Problem& p, int k, bool repropagate) {
+  // IMU factor (3.169) between keyframes k − 1 and k.
+  const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
+  Keyframe& kj = *keyframes_[static_cast<size_t>(k)];
+  Keyframe& ki = *keyframes_[static_cast<size_t>(k - 1)];
+  if (!kj.imu_from_prev) return;
+  if (kj.imu_from_prev->deltaT() > options_.max_imu_factor_dt_s) {
+    ++p.num_long_imu_skipped;
+    return;
+  }
+  if (repropagate) {
     kj.imu_from_prev->repropagateIfNeeded(Eigen::Map<const Eigen::Vector3d>(ki.sb + 3),
                                           Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
-    auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
-    if (!factor.ok()) continue;
-    if (Status s = addState(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}),
-                            {{k - 1, true}, {k - 1, false}, {k, true}, {k, false}});
-        !s.ok()) {
-      return s;
+  }
+  auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
+  if (!factor.ok()) return;
+  p.addResidual(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}), nullptr,
+                {2 * (k - 1), 2 * (k - 1) + 1, 2 * k, 2 * k + 1}, -1, Problem::Term::kImu);
+}
+
+Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
+  // One landmark and its observations (3.170-3.171): the anchor observation (anchored bearing)
+  // and one reprojection per other observer, with the camera's calibration blocks when estimated.
+  const TrailKey key(t.cam_id, t.id);
+  const CameraCalibration& cam = cameras_[static_cast<size_t>(t.cam_id)];
+  const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
+  Keyframe* anchor = t.observers.front();
+  const Eigen::Vector2d& h = anchor->obs.at(key);
+  if (p.landmark_values.size() + 3 > p.landmark_values.capacity())
+    return Status::Error("SlidingWindow: landmark buffer too small");  // would move the blocks
+  double* lm = p.landmark_values.data() + p.landmark_values.size();
+  p.landmark_values.insert(p.landmark_values.end(), t.lm, t.lm + 3);
+  const int landmark = static_cast<int>(p.landmark_trails.size());
+  p.landmark_trails.push_back(&t);
+  // Inverse-depth model (3.136): only ρ is a parameter; anchored bearing: all of λ, with the
+  // anchor observation as a residual of its own.
+  const int lm_block = p.addBlock(Problem::BlockKind::kLandmark, landmark,
+                                  anchored_bearing_ ? makeBlockInfo(lm, BlockManifold::kEuclidean, 3)
+                                                    : makeBlockInfo(lm + 2, BlockManifold::kEuclidean, 1));
+  p.landmark_block.push_back(lm_block);
+  const OnlineCalibrationOptions& oc = options_.calibration;
+  const CalibrationBlocks cal{oc.estimate_extrinsics, oc.estimate_time_offset};
+  int globals[2];
+  int num_globals = 0;
+  if (cal.extrinsic) globals[num_globals++] = calibrationBlock(p, t.cam_id, true);
+  const int offset_block = cal.time_offset ? calibrationBlock(p, t.cam_id, false) : -1;
+  if (cal.time_offset) globals[num_globals++] = offset_block;
+  if (anchored_bearing_) {
+    if (cal.time_offset) {
+      const auto v = anchor->velocity.find(key);
+      p.addResidual(std::make_unique<TimeShiftedAnchorFactor>(
+                        h, v != anchor->velocity.end() ? v->second : Eigen::Vector2d::Zero(), anchor->time_offset_s,
+                        sqrt_info),
+                    p.reprojection_loss.get(), {lm_block, offset_block}, landmark, Problem::Term::kTrail);
+    } else {
+      p.addResidual(std::make_unique<AnchorObservationFactor>(h, sqrt_info), p.reprojection_loss.get(), {lm_block},
+                    landmark, Problem::Term::kTrail);
     }
   }
-  p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
-  p.landmark_values.clear();
-  p.landmark_values.reserve(3 * trails.size());  // no reallocation below: the block addresses stay valid
-  for (Trail* t : trails) {
-    const TrailKey key(t->cam_id, t->id);
-    const CameraCalibration& cam = cameras_[t->cam_id];
-    const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
-    Keyframe* anchor = t->observers.front();
-    const Eigen::Vector2d& h = anchor->obs.at(key);
-    double* lm = p.landmark_values.data() + p.landmark_values.size();
-    p.landmark_values.insert(p.landmark_values.end(), t->lm, t->lm + 3);
-    p.landmark_trails.push_back(t);
-    const int anchor_index = windowIndex(anchor);
-    // Inverse-depth model (3.136): only ρ is a parameter; anchored bearing: all of λ, with the
-    // anchor observation as a residual of its own.
-    double* block = anchored_bearing_ ? lm : lm + 2;
-    int landmark_index = -1;
-    if (native != nullptr) {
-      landmark_index = native->addLandmark(block);
-      if (anchored_bearing_) {
-        auto anchor_obs = std::make_unique<AnchorObservationFactor>(h, sqrt_info);
-        if (Status s =
-                native->addLandmarkOnlyResidual(anchor_obs.get(), p.reprojection_loss.get(), landmark_index);
-            !s.ok()) {
-          return s;
-        }
-        p.owned.push_back(std::move(anchor_obs));
-      }
+  const int anchor_index = static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),
+                                                         [anchor](const auto& kf) { return kf.get() == anchor; }) -
+                                            keyframes_.begin());
+  for (size_t j = 1; j < t.observers.size(); ++j) {
+    Keyframe* obs = t.observers[j];
+    const Eigen::Vector2d& z_j = obs->obs.at(key);
+    std::unique_ptr<ceres::CostFunction> factor;
+    if (cal.any()) {
+      const auto v = obs->velocity.find(key);
+      factor = std::make_unique<CalibratedReprojectionFactor>(
+          z_j, v != obs->velocity.end() ? v->second : Eigen::Vector2d::Zero(), obs->time_offset_s, extrinsic(t.cam_id),
+          sqrt_info, cal);
+    } else if (anchored_bearing_) {
+      factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, sqrt_info);
     } else {
-      p.problem->AddParameterBlock(block, anchored_bearing_ ? 3 : 1);
-      p.landmark_blocks.push_back(block);
-      p.landmark_residuals.emplace_back();
-      if (anchored_bearing_) {
-        const ceres::ResidualBlockId id = p.problem->AddResidualBlock(
-            new AnchorObservationFactor(h, sqrt_info), p.reprojection_loss.get(), block);
-        p.landmark_residuals.back().push_back({id, anchor_index, -1});
+      factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, sqrt_info);
+    }
+    auto cost = withFirstEstimates(std::move(factor), {anchor->pose, obs->pose, nullptr});
+    const int observer_index = static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),
+                                                             [obs](const auto& kf) { return kf.get() == obs; }) -
+                                                keyframes_.begin());
+    int ids[5] = {2 * anchor_index, 2 * observer_index, lm_block, -1, -1};
+    for (int g = 0; g < num_globals; ++g) ids[3 + g] = globals[g];
+    p.addResidual(std::move(cost), p.reprojection_loss.get(), ids, 3 + num_globals, landmark, Problem::Term::kTrail);
+    ++p.num_reprojection;
+  }
+  return Status::Ok();
+}
+
+void SlidingWindow::describeFirstWindowPriors(Problem& p, bool refresh_gauge) {
+  // Until the first marginalization: the gauge prior on the first pose (4.2.3), the bias prior
+  // and the calibration prior; the first marginalization carries them into its prior.
+  if (refresh_gauge) gauge_pose_ = keyframes_.front()->T_wb();  // at its value before this solve
+  if (!gauge_pose_) return;
+  p.addResidual(std::make_unique<GaugePriorFactor>(*gauge_pose_, options_.gauge), nullptr, {0}, -1,
+                Problem::Term::kFirstWindowPrior);
+  if (options_.bias_prior.enabled()) {
+    p.addResidual(std::make_unique<BiasPriorFactor>(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior), nullptr,
+                  {1}, -1, Problem::Term::kFirstWindowPrior);
+  }
+  // Calibration priors on the blocks this problem holds (cameras with trails in it).
+  const OnlineCalibrationOptions& oc = options_.calibration;
+  for (size_t cam = 0; cam < calib_.size(); ++cam) {
+    const CalibrationState& st = calib_[cam];
+    const int ext = p.findBlock(st.T_ic), off = p.findBlock(st.time_offset_s);
+    if (ext >= 0) {
+      p.addResidual(std::make_unique<ExtrinsicPriorFactor>(st.prior_mean.T_ic, oc.prior_translation_m,
+                                                           oc.prior_rotation_rad),
+                    nullptr, {ext}, -1, Problem::Term::kFirstWindowPrior);
+    }
+    if (off >= 0) {
+      p.addResidual(std::make_unique<TimeOffsetPriorFactor>(st.prior_mean.time_offset_s, oc.prior_time_offset_s),
+                    nullptr, {off}, -1, Problem::Term::kFirstWindowPrior);
+    }
+  }
+}
+
+Status SlidingWindow::describePrior(Problem& p, const std::shared_ptr<const MarginalizationPrior>& prior) {
+  Problem::PriorTerm term{prior, {}};
+  for (const auto& b : prior->blocks) {
+    int id = p.findBlock(b.address);
+    if (id < 0) {
+      // A calibration block that no residual of this problem uses (its camera lost its trails).
+      for (size_t cam = 0; cam < calib_.size() && id < 0; ++cam) {
+        if (b.address == calib_[cam].T_ic) id = calibrationBlock(p, static_cast<int>(cam), true);
+        if (b.address == calib_[cam].time_offset_s) id = calibrationBlock(p, static_cast<int>(cam), false);
       }
     }
-    for (size_t j = 1; j < t->observers.size(); ++j) {
-      const Eigen::Vector2d& z_j = t->observers[j]->obs.at(key);
-      std::unique_ptr<ceres::CostFunction> factor;
-      if (anchored_bearing_) {
-        factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, sqrt_info);
-      } else {
-        factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, sqrt_info);
-      }
-      auto cost = withFirstEstimates(std::move(factor), {anchor->pose, t->observers[j]->pose, nullptr});
-      const int observer_index = windowIndex(t->observers[j]);
-      if (native != nullptr) {
-        if (Status s = native->addLandmarkResidual(cost.get(), p.reprojection_loss.get(), anchor_index,
-                                                   observer_index, landmark_index);
-            !s.ok()) {
-          return s;
-        }
-        p.owned.push_back(std::move(cost));
-      } else {
-        const ceres::ResidualBlockId id = p.problem->AddResidualBlock(
-            cost.release(), p.reprojection_loss.get(), anchor->pose, t->observers[j]->pose, block);
-        p.landmark_residuals.back().push_back({id, anchor_index, observer_index});
-      }
-      ++p.num_reprojection;
+    if (id < 0) return Status::Error("SlidingWindow: a marginalization prior holds a block outside the window");
+    term.blocks.push_back(id);
+  }
+  p.priors.push_back(std::move(term));
+  return Status::Ok();
+}
+
+Status SlidingWindow::describeSolve(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior) {
+  describeKeyframeBlocks(p);
+  // Calibration blocks come before any landmark (their values live in calib_).
+  if (estimatesCalibration()) {
+    std::vector<char> used(calib_.size(), 0);
+    for (const Trail* t : trails) used[static_cast<size_t>(t->cam_id)] = 1;
+    for (size_t cam = 0; cam < calib_.size(); ++cam) {
+      if (!used[cam]) continue;
+      if (options_.calibration.estimate_extrinsics) calibrationBlock(p, static_cast<int>(cam), true);
+      if (options_.calibration.estimate_time_offset) calibrationBlock(p, static_cast<int>(cam), false);
     }
+  }
+  for (int k = 1; k < static_cast<int>(keyframes_.size()); ++k) describeImuFactor(p, k, true);
+  p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
+  p.landmark_values.reserve(3 * trails.size());  // no reallocation: the block addresses stay valid
+  for (Trail* t : trails) {
+    if (Status s = describeTrail(p, *t); !s.ok()) return s;
   }
   for (const auto& prior : priors_) {
-    if (native != nullptr) {
-      std::vector<KeyframeBlock> blocks;
-      for (const auto& b : prior->blocks) {
-        KeyframeBlock kb{-1, true};
-        for (int k = 0; k < num_kf; ++k) {
-          if (b.address == keyframes_[k]->pose) kb = {k, true};
-          if (b.address == keyframes_[k]->sb) kb = {k, false};
-        }
-        if (kb.keyframe < 0)
-          return Status::Error("SlidingWindow: a marginalization prior holds a block outside the window");
-        blocks.push_back(kb);
+    if (Status s = describePrior(p, prior); !s.ok()) return s;
+  }
+  if (priors_.empty() && gauge_prior) describeFirstWindowPriors(p, true);
+  return Status::Ok();
+}
+
+Status SlidingWindow::describeMarginalization(Problem& p, const std::vector<Trail*>& trails) {
+  describeKeyframeBlocks(p);
+  const Keyframe* k0 = keyframes_.front().get();
+  for (const auto& prior : priors_) {
+    bool touches = false;
+    for (const auto& b : prior->blocks) touches = touches || b.address == k0->pose || b.address == k0->sb;
+    if (!touches) continue;
+    if (Status s = describePrior(p, prior); !s.ok()) return s;
+  }
+  if (estimatesCalibration()) {
+    // The calibration blocks of the trails' cameras exist before the first-window priors look
+    // for them (the first marginalization carries the calibration prior).
+    for (const Trail* t : trails) {
+      if (options_.calibration.estimate_extrinsics) calibrationBlock(p, t->cam_id, true);
+      if (options_.calibration.estimate_time_offset) calibrationBlock(p, t->cam_id, false);
+    }
+  }
+  if (priors_.empty()) describeFirstWindowPriors(p, false);
+  if (keyframes_.size() > 1) describeImuFactor(p, 1, false);
+  p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
+  p.landmark_values.reserve(3 * trails.size());
+  for (Trail* t : trails) {
+    if (Status s = describeTrail(p, *t); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+// ---- Consumers --------------------------------------------------------------------------------
+
+Status SlidingWindow::toCeres(Problem& p) {
+  p.problem = std::make_unique<ceres::Problem>(Problem::ceresOptions());
+  ceres::Problem& problem = *p.problem;
+  for (const auto& b : p.blocks) {
+    if (b.kind == Problem::BlockKind::kLandmark) continue;  // added with their residuals, in trail order
+    problem.AddParameterBlock(b.address(), b.info.ambient_size,
+                              b.info.manifold == BlockManifold::kPose ? &p.pose_manifold : nullptr);
+  }
+  std::vector<double*> ptrs;
+  auto add = [&](const Problem::Residual& r) {
+    ptrs.clear();
+    for (int i = 0; i < r.num_blocks; ++i) {
+      const Problem::Block& b = p.blocks[static_cast<size_t>(r.blocks[static_cast<size_t>(i)])];
+      if (b.kind == Problem::BlockKind::kLandmark && !problem.HasParameterBlock(b.address()))
+        problem.AddParameterBlock(b.address(), b.info.ambient_size);
+      ptrs.push_back(b.address());
+    }
+    return problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost),
+                                    const_cast<ceres::LossFunction*>(r.loss), ptrs);
+  };
+  // Order: IMU factors and trails, the marginalization priors, then the first-window priors.
+  p.residual_ids.assign(p.residuals.size(), nullptr);
+  for (size_t i = 0; i < p.residuals.size(); ++i) {
+    if (p.residuals[i].term != Problem::Term::kFirstWindowPrior) p.residual_ids[i] = add(p.residuals[i]);
+  }
+  for (const auto& prior : p.priors) {
+    ptrs.clear();
+    for (int id : prior.blocks) ptrs.push_back(p.blocks[static_cast<size_t>(id)].address());
+    p.owned.push_back(std::make_unique<MarginalizationFactor>(prior.prior));
+    p.prior_ids.push_back(problem.AddResidualBlock(p.owned.back().get(), nullptr, ptrs));
+  }
+  for (size_t i = 0; i < p.residuals.size(); ++i) {
+    if (p.residuals[i].term == Problem::Term::kFirstWindowPrior) p.residual_ids[i] = add(p.residuals[i]);
+  }
+  return Status::Ok();
+}
+
+Status SlidingWindow::toNative(Problem& p, WindowSolver& solver) {
+  const int num_kf = static_cast<int>(keyframes_.size());
+  solver.reset(num_kf, anchored_bearing_ ? 3 : 1);
+  for (int k = 0; k < num_kf; ++k) {
+    std::copy_n(keyframes_[static_cast<size_t>(k)]->pose, 7, solver.pose(k));
+    std::copy_n(keyframes_[static_cast<size_t>(k)]->sb, 9, solver.speedBias(k));
+  }
+  // Description block → solver block (keyframes and globals) or landmark index.
+  std::vector<SolverBlock> state(p.blocks.size());
+  for (size_t i = 0; i < p.blocks.size(); ++i) {
+    const Problem::Block& b = p.blocks[i];
+    switch (b.kind) {
+      case Problem::BlockKind::kPose: state[i] = SolverBlock::pose(b.index); break;
+      case Problem::BlockKind::kSpeedBias: state[i] = SolverBlock::speedBias(b.index); break;
+      case Problem::BlockKind::kGlobal: {
+        auto g = solver.addGlobalBlock(b.info.address, b.info.manifold, b.info.ambient_size);
+        if (!g.ok()) return g.status();
+        state[i] = SolverBlock::global(*g);
+        break;
       }
-      if (Status s = native->addPrior(prior, blocks); !s.ok()) return s;
+      case Problem::BlockKind::kLandmark: break;
+    }
+  }
+  // Landmark i of the description is the solver's landmark i.
+  for (const int lm_block : p.landmark_block) solver.addLandmark(p.blocks[static_cast<size_t>(lm_block)].info.address);
+  std::vector<int> globals;
+  std::vector<SolverBlock> blocks;
+  for (const Problem::Residual& r : p.residuals) {
+    if (r.landmark >= 0) {
+      const int l = r.landmark;
+      const bool on_poses = p.blocks[static_cast<size_t>(r.blocks[0])].kind == Problem::BlockKind::kPose;
+      globals.clear();
+      for (int i = on_poses ? 3 : 1; i < r.num_blocks; ++i)
+        globals.push_back(state[static_cast<size_t>(r.blocks[static_cast<size_t>(i)])].index);
+      const Status s = on_poses ? solver.addLandmarkResidual(r.cost, r.loss,
+                                                             p.blocks[static_cast<size_t>(r.blocks[0])].index,
+                                                             p.blocks[static_cast<size_t>(r.blocks[1])].index, l, globals)
+                                : solver.addLandmarkOnlyResidual(r.cost, r.loss, l, globals);
+      if (!s.ok()) return s;
       continue;
     }
-    std::vector<double*> blocks;
-    for (const auto& b : prior->blocks) blocks.push_back(const_cast<double*>(b.address));
-    p.state_residuals.push_back(
-        p.problem->AddResidualBlock(new MarginalizationFactor(prior), nullptr, blocks));
+    blocks.clear();
+    for (int i = 0; i < r.num_blocks; ++i) blocks.push_back(state[static_cast<size_t>(r.blocks[static_cast<size_t>(i)])]);
+    if (Status s = solver.addStateResidual(r.cost, r.loss, blocks); !s.ok()) return s;
   }
-  if (priors_.empty() && gauge_prior) {
-    // Gauge prior on the first window pose at its value before this optimization (4.2.3).
-    gauge_pose_ = keyframes_.front()->T_wb();
-    if (Status s = addState(std::make_unique<GaugePriorFactor>(*gauge_pose_, options_.gauge), {{0, true}});
-        !s.ok()) {
-      return s;
-    }
-    if (options_.bias_prior.enabled()) {
-      if (Status s = addState(
-              std::make_unique<BiasPriorFactor>(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior),
-              {{0, false}});
-          !s.ok()) {
-        return s;
-      }
+  for (const auto& prior : p.priors) {
+    blocks.clear();
+    for (int id : prior.blocks) blocks.push_back(state[static_cast<size_t>(id)]);
+    if (Status s = solver.addPrior(prior.prior, blocks); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+Status SlidingWindow::toMarginalizationBuilder(const Problem& p, MarginalizationBuilder& builder) const {
+  // Blocks are declared in the order residuals first use them (the prior's column order), after
+  // the leaving keyframe's two blocks; the builder evaluates each residual at once.
+  builder.addParameterBlock(p.blocks[0].info);
+  builder.addParameterBlock(p.blocks[1].info);
+  auto declare = [&](const Problem::Residual& r) {
+    for (int i = 0; i < r.num_blocks; ++i) builder.addParameterBlock(p.blocks[static_cast<size_t>(r.blocks[static_cast<size_t>(i)])].info);
+  };
+  auto add = [&](const Problem::Residual& r) {
+    declare(r);
+    std::vector<const double*> ptrs;
+    for (int i = 0; i < r.num_blocks; ++i) ptrs.push_back(p.blocks[static_cast<size_t>(r.blocks[static_cast<size_t>(i)])].info.address);
+    return builder.addResidualBlock(r.cost, r.loss, ptrs);
+  };
+  // Order: the priors, the first-window priors, the IMU factor, the trails.
+  for (const auto& prior : p.priors) {
+    for (const auto& b : prior.prior->blocks) builder.addParameterBlock(b);
+    if (Status s = builder.addPrior(*prior.prior); !s.ok()) return s;
+  }
+  for (const Problem::Term term : {Problem::Term::kFirstWindowPrior, Problem::Term::kImu, Problem::Term::kTrail}) {
+    for (const auto& r : p.residuals) {
+      if (r.term != term) continue;
+      if (Status s = add(r); !s.ok()) return s;
     }
   }
   return Status::Ok();
 }
 
+void SlidingWindow::readSolution(const Problem& p, const WindowSolver* native) {
+  if (native != nullptr) {
+    for (size_t k = 0; k < keyframes_.size(); ++k) {
+      std::copy_n(native->pose(static_cast<int>(k)), 7, keyframes_[k]->pose);
+      std::copy_n(native->speedBias(static_cast<int>(k)), 9, keyframes_[k]->sb);
+    }
+    int g = 0;
+    for (const auto& b : p.blocks) {
+      if (b.kind != Problem::BlockKind::kGlobal) continue;
+      std::copy_n(native->global(g++), b.info.ambient_size, b.address());
+    }
+    for (size_t i = 0; i < p.landmark_trails.size(); ++i) {
+      const double* l = native->landmark(static_cast<int>(i));
+      if (anchored_bearing_) {
+        std::copy_n(l, 3, p.landmark_trails[i]->lm);
+      } else {
+        p.landmark_trails[i]->lm[2] = l[0];
+      }
+    }
+    return;
+  }
+  for (size_t i = 0; i < p.landmark_trails.size(); ++i) {
+    std::copy(p.landmark_values.begin() + 3 * static_cast<long>(i), p.landmark_values.begin() + 3 * static_cast<long>(i) + 3,
+              p.landmark_trails[i]->lm);
+  }
+}
+
 Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveSummary& out) {
-  Problem p(true);
-  if (Status s = buildProblem(p, trails, true, nullptr); !s.ok()) return s;
+  Problem p;
+  if (Status s = describeSolve(p, trails, true); !s.ok()) return s;
+  if (Status s = toCeres(p); !s.ok()) return s;
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
   so.trust_region_strategy_type = options_.trust_region == TrustRegionStrategy::kLevenbergMarquardt
@@ -193,22 +418,24 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
   if (options_.max_solver_time_s > 0) so.max_solver_time_in_seconds = options_.max_solver_time_s;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
-  // Schur elimination order: the inverse depths (group 0, contiguous, so in trail order), then
-  // each keyframe block in its own group in window order — never address order (deterministic).
+  // Schur elimination order: the landmarks (group 0, contiguous, so in trail order), then each
+  // keyframe block in its own group in window order, then the calibration blocks — never address
+  // order (deterministic).
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (double* d : p.landmark_blocks) ordering->AddElementToGroup(d, 0);
+  for (const int b : p.landmark_block) ordering->AddElementToGroup(p.blocks[static_cast<size_t>(b)].address(), 0);
   int group = 1;
-  for (auto& kf : keyframes_) {
-    ordering->AddElementToGroup(kf->pose, group++);
-    ordering->AddElementToGroup(kf->sb, group++);
+  for (const auto& b : p.blocks) {
+    if (b.kind == Problem::BlockKind::kPose || b.kind == Problem::BlockKind::kSpeedBias)
+      ordering->AddElementToGroup(b.address(), group++);
+  }
+  for (const auto& b : p.blocks) {
+    if (b.kind == Problem::BlockKind::kGlobal) ordering->AddElementToGroup(b.address(), group++);
   }
   so.linear_solver_ordering = ordering;
   ceres::Solver::Summary summary;
   ceres::Solve(so, p.problem.get(), &summary);
   if (!summary.IsSolutionUsable()) return Status::Error("SlidingWindow: solver failed: " + summary.message);
-  for (size_t i = 0; i < p.landmark_trails.size(); ++i) {
-    std::copy(p.landmark_values.begin() + 3 * i, p.landmark_values.begin() + 3 * i + 3, p.landmark_trails[i]->lm);
-  }
+  readSolution(p, nullptr);
 
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
   out.initial_cost = summary.initial_cost;
@@ -219,7 +446,7 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
   out.solve_time_s = summary.total_time_in_seconds;
 
   // Latest-state covariance (4.1) from the final Jacobian — before any trail is removed:
-  // the Schur complement of the inverse depths, then the newest keyframe's 15 states last.
+  // the Schur complement of the landmarks, then the newest keyframe's 15 states last.
   const auto t_cov = std::chrono::steady_clock::now();
   if (auto S = reducedStateInformation(p); S.ok()) {
     auto cov = blockCovariance(*S, static_cast<int>(S->cols()) - 15, 15);
@@ -235,8 +462,9 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
 Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolveSummary& out) {
   if (!native_) native_ = std::make_unique<WindowSolver>();
   WindowSolver& solver = *native_;
-  Problem p(false);
-  if (Status s = buildProblem(p, trails, true, &solver); !s.ok()) return s;
+  Problem p;
+  if (Status s = describeSolve(p, trails, true); !s.ok()) return s;
+  if (Status s = toNative(p, solver); !s.ok()) return s;
   WindowSolverOptions so;
   so.trust_region = options_.trust_region;
   so.max_iterations = options_.max_iterations;
@@ -245,18 +473,7 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
   so.max_time_s = options_.max_solver_time_s;
   auto summary = solver.solve(so);
   if (!summary.ok()) return Status::Error("SlidingWindow: solver failed: " + summary.status().message());
-  for (size_t k = 0; k < keyframes_.size(); ++k) {
-    std::copy_n(solver.pose(static_cast<int>(k)), 7, keyframes_[k]->pose);
-    std::copy_n(solver.speedBias(static_cast<int>(k)), 9, keyframes_[k]->sb);
-  }
-  for (size_t i = 0; i < p.landmark_trails.size(); ++i) {
-    const double* l = solver.landmark(static_cast<int>(i));
-    if (anchored_bearing_) {
-      std::copy_n(l, 3, p.landmark_trails[i]->lm);
-    } else {
-      p.landmark_trails[i]->lm[2] = l[0];
-    }
-  }
+  readSolution(p, &solver);
   out.iterations = summary->iterations;
   out.initial_cost = summary->initial_cost;
   out.final_cost = summary->final_cost;
@@ -278,10 +495,13 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
 Result<Eigen::MatrixXd> SlidingWindow::hessian(Problem& p) const {
   if (!p.problem) return Status::Error("SlidingWindow::hessian: no Ceres problem");
   ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = p.landmark_blocks;
-  for (const auto& kf : keyframes_) {
-    eo.parameter_blocks.push_back(kf->pose);
-    eo.parameter_blocks.push_back(kf->sb);
+  for (const int b : p.landmark_block) eo.parameter_blocks.push_back(p.blocks[static_cast<size_t>(b)].address());
+  for (const auto& b : p.blocks) {
+    if (b.kind == Problem::BlockKind::kPose || b.kind == Problem::BlockKind::kSpeedBias)
+      eo.parameter_blocks.push_back(b.address());
+  }
+  for (const auto& b : p.blocks) {
+    if (b.kind == Problem::BlockKind::kGlobal) eo.parameter_blocks.push_back(b.address());
   }
   ceres::CRSMatrix crs;
   if (!p.problem->Evaluate(eo, nullptr, nullptr, nullptr, &crs)) {
@@ -318,100 +538,101 @@ std::unique_ptr<ceres::CostFunction> SlidingWindow::withFirstEstimates(
 }
 
 Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const {
-  // Information of the keyframe states with the landmarks eliminated (3.188 with m = the
-  // landmarks), built from the residual blocks' tangent Jacobians (robust loss applied as in the
-  // solver): each landmark touches only the poses that observe it, so its elimination is a
-  // low-rank update of those poses' blocks — O(Σ observers²) instead of forming and reducing the
-  // full sparse JᵀJ (bench: the full path was ~40 % of one window optimization).
+  // Information of the states with the landmarks eliminated (3.188 with m = the landmarks), in
+  // the native solver's order [calibration blocks | 15 per keyframe], built from the residual
+  // blocks' tangent Jacobians (robust loss applied as in the solver): each landmark touches only
+  // the states that observe it, so its elimination is a low-rank update of their blocks —
+  // O(Σ observers²) instead of forming and reducing the full sparse JᵀJ.
   const ceres::Problem& problem = *p.problem;
-  const int num_kf = static_cast<int>(keyframes_.size());
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(15 * num_kf, 15 * num_kf);
-  auto offsetOf = [this](const double* block) {
-    for (size_t k = 0; k < keyframes_.size(); ++k) {
-      if (block == keyframes_[k]->pose) return static_cast<int>(15 * k);
-      if (block == keyframes_[k]->sb) return static_cast<int>(15 * k + 6);
-    }
-    return -1;
-  };
+  std::vector<int> offset(p.blocks.size(), -1);
+  int global_dim = 0;
+  for (size_t i = 0; i < p.blocks.size(); ++i) {
+    if (p.blocks[i].kind != Problem::BlockKind::kGlobal) continue;
+    offset[i] = global_dim;
+    global_dim += p.blocks[i].info.tangent_size;
+  }
+  for (size_t i = 0; i < p.blocks.size(); ++i) {
+    const Problem::Block& b = p.blocks[i];
+    if (b.kind == Problem::BlockKind::kPose) offset[i] = global_dim + 15 * b.index;
+    if (b.kind == Problem::BlockKind::kSpeedBias) offset[i] = global_dim + 15 * b.index + 6;
+  }
+  const int n = global_dim + 15 * static_cast<int>(keyframes_.size());
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(n, n);
   using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   std::vector<double*> blocks;
   std::vector<RowMatrix> J;
   std::vector<double*> jac;
   std::vector<int> offsets;
   double cost = 0.0;
-  for (ceres::ResidualBlockId id : p.state_residuals) {
+  // Residual blocks on states only (IMU, priors): JᵀJ into S. Landmark residuals: grouped by
+  // landmark, with H_ll and the state couplings u accumulated, then the rank-ld update.
+  std::vector<std::pair<ceres::ResidualBlockId, int>> state_ids;  // (id, −1) or (id, landmark)
+  for (size_t i = 0; i < p.residuals.size(); ++i) state_ids.emplace_back(p.residual_ids[i], p.residuals[i].landmark);
+  for (ceres::ResidualBlockId id : p.prior_ids) state_ids.emplace_back(id, -1);
+  auto evaluate = [&](ceres::ResidualBlockId id, int landmark_block_address_index) -> Status {
     problem.GetParameterBlocksForResidualBlock(id, &blocks);
     const int rows = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
     J.resize(blocks.size());
     jac.resize(blocks.size());
     offsets.resize(blocks.size());
     for (size_t k = 0; k < blocks.size(); ++k) {
-      offsets[k] = offsetOf(blocks[k]);
-      if (offsets[k] < 0)
-        return Status::Error("SlidingWindow: a state residual uses a block outside the window");
+      const int bi = p.findBlock(blocks[k]);
+      offsets[k] = bi >= 0 && bi != landmark_block_address_index ? offset[static_cast<size_t>(bi)] : -1;
+      if (bi < 0) return Status::Error("SlidingWindow: a residual uses a block outside the window");
       J[k].resize(rows, problem.ParameterBlockTangentSize(blocks[k]));
       jac[k] = J[k].data();
     }
     if (!problem.EvaluateResidualBlock(id, true, &cost, nullptr, jac.data())) {
       return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
     }
+    return Status::Ok();
+  };
+  for (const auto& [id, landmark] : state_ids) {
+    if (landmark >= 0) continue;
+    if (Status s = evaluate(id, -1); !s.ok()) return s;
     for (size_t a = 0; a < blocks.size(); ++a) {
       for (size_t c = 0; c < blocks.size(); ++c) {
         S.block(offsets[a], offsets[c], J[a].cols(), J[c].cols()).noalias() += J[a].transpose() * J[c];
       }
     }
   }
-  // Landmarks: 1-D (inverse depth) or 3-D (anchored bearing). Each touches only the poses that
-  // observe it, so its elimination is a rank-ld update of those poses' blocks (3.188).
-  using LandmarkJacobian = Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor, 2, 3>;
-  using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
-  using PoseLandmarkBlock = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 3>;
-  Eigen::Matrix<double, 2, 6, Eigen::RowMajor> Ja, Jo;
-  LandmarkJacobian Jl;
-  double* jac3[3] = {Ja.data(), Jo.data(), nullptr};
-  std::vector<PoseLandmarkBlock> u(num_kf);  // H_pose,landmark of the current landmark
-  std::vector<int> touched;
   const double eps = options_.marginalization.eigenvalue_threshold;
-  for (size_t i = 0; i < p.landmark_residuals.size(); ++i) {
-    const int ld = problem.ParameterBlockTangentSize(p.landmark_blocks[i]);
-    Jl.resize(2, ld);
-    SmallMatrix H_ll = SmallMatrix::Zero(ld, ld);
-    touched.clear();
-    auto touch = [&](int k) {
-      if (std::find(touched.begin(), touched.end(), k) == touched.end()) {
-        touched.push_back(k);
-        u[k].setZero(6, ld);
+  std::vector<std::vector<size_t>> of_landmark(p.landmark_trails.size());
+  for (size_t i = 0; i < p.residuals.size(); ++i) {
+    if (p.residuals[i].landmark >= 0) of_landmark[static_cast<size_t>(p.residuals[i].landmark)].push_back(i);
+  }
+  std::vector<std::pair<int, Eigen::MatrixXd>> u;  // (state offset, H_state,landmark)
+  for (size_t l = 0; l < of_landmark.size(); ++l) {
+    const int lm_block = p.landmark_block[l];
+    const int ld = p.blocks[static_cast<size_t>(lm_block)].info.tangent_size;
+    Eigen::MatrixXd H_ll = Eigen::MatrixXd::Zero(ld, ld);
+    u.clear();
+    for (const size_t ri : of_landmark[l]) {
+      if (Status s = evaluate(p.residual_ids[ri], lm_block); !s.ok()) return s;
+      size_t lk = 0;
+      for (size_t k = 0; k < blocks.size(); ++k) {
+        if (offsets[k] < 0) lk = k;
       }
-    };
-    for (const auto& r : p.landmark_residuals[i]) {
-      if (r.observer < 0) {  // anchor residual: landmark only
-        double* jl[1] = {Jl.data()};
-        if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jl)) {
-          return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
+      H_ll.noalias() += J[lk].transpose() * J[lk];
+      for (size_t a = 0; a < blocks.size(); ++a) {
+        if (a == lk) continue;
+        for (size_t c = 0; c < blocks.size(); ++c) {
+          if (c == lk) continue;
+          S.block(offsets[a], offsets[c], J[a].cols(), J[c].cols()).noalias() += J[a].transpose() * J[c];
         }
-        H_ll.noalias() += Jl.transpose() * Jl;
-        continue;
+        auto it = std::find_if(u.begin(), u.end(), [&](const auto& e) { return e.first == offsets[a]; });
+        if (it == u.end()) {
+          u.emplace_back(offsets[a], Eigen::MatrixXd::Zero(J[a].cols(), ld));
+          it = u.end() - 1;
+        }
+        it->second.noalias() += J[a].transpose() * J[lk];
       }
-      jac3[2] = Jl.data();
-      if (!problem.EvaluateResidualBlock(r.id, true, &cost, nullptr, jac3)) {
-        return Status::Error("SlidingWindow: residual evaluation failed (covariance)");
-      }
-      const int a = 15 * r.anchor, o = 15 * r.observer;
-      S.block<6, 6>(a, a).noalias() += Ja.transpose() * Ja;
-      S.block<6, 6>(o, o).noalias() += Jo.transpose() * Jo;
-      S.block<6, 6>(a, o).noalias() += Ja.transpose() * Jo;
-      S.block<6, 6>(o, a).noalias() += Jo.transpose() * Ja;
-      touch(r.anchor);
-      touch(r.observer);
-      H_ll.noalias() += Jl.transpose() * Jl;
-      u[r.anchor].noalias() += Ja.transpose() * Jl;
-      u[r.observer].noalias() += Jo.transpose() * Jl;
     }
     // Pseudo-inverse of H_ll (an unconstrained landmark direction contributes nothing).
-    const SmallMatrix H_ll_inv = thresholdedPseudoInverse(H_ll, eps);
-    for (int a : touched) {
-      const PoseLandmarkBlock uH = u[a] * H_ll_inv;
-      for (int c : touched) S.block<6, 6>(15 * a, 15 * c).noalias() -= uH * u[c].transpose();
+    const Eigen::MatrixXd H_ll_inv = thresholdedPseudoInverse(H_ll, eps);
+    for (const auto& [oa, ua] : u) {
+      const Eigen::MatrixXd uH = ua * H_ll_inv;
+      for (const auto& [oc, uc] : u) S.block(oa, oc, ua.rows(), uc.rows()).noalias() -= uH * uc.transpose();
     }
   }
   return S;
@@ -420,14 +641,15 @@ Result<Eigen::MatrixXd> SlidingWindow::reducedStateInformation(Problem& p) const
 Result<WindowInformation> SlidingWindow::information(bool with_gauge_prior) {
   auto trails = selectTrails();
   if (!trails.ok()) return trails.status();
-  Problem p(true);
-  if (Status s = buildProblem(p, *trails, with_gauge_prior, nullptr); !s.ok()) return s;
+  Problem p;
+  if (Status s = describeSolve(p, *trails, with_gauge_prior); !s.ok()) return s;
+  if (Status s = toCeres(p); !s.ok()) return s;
   auto H = hessian(p);
   if (!H.ok()) return H.status();
   WindowInformation out;
   out.H = std::move(*H);
   out.num_landmark_params = 0;
-  for (const double* block : p.landmark_blocks) out.num_landmark_params += p.problem->ParameterBlockTangentSize(block);
+  for (const int b : p.landmark_block) out.num_landmark_params += p.blocks[static_cast<size_t>(b)].info.tangent_size;
   return out;
 }
 

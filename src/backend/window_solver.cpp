@@ -58,10 +58,64 @@ void copyLowerToUpper(Eigen::MatrixXd& A) {
   }
 }
 
-int tangentSize(const KeyframeBlock& b) { return b.pose ? 6 : 9; }
-int reducedOffset(const KeyframeBlock& b) { return 15 * b.keyframe + (b.pose ? 0 : 6); }
-
 }  // namespace
+
+int WindowSolver::tangentSize(const SolverBlock& b) const {
+  switch (b.kind) {
+    case SolverBlock::Kind::kPose: return 6;
+    case SolverBlock::Kind::kSpeedBias: return 9;
+    case SolverBlock::Kind::kGlobal: break;
+  }
+  return globals_[static_cast<size_t>(b.index)].tangent;
+}
+
+int WindowSolver::ambientSize(const SolverBlock& b) const {
+  switch (b.kind) {
+    case SolverBlock::Kind::kPose: return 7;
+    case SolverBlock::Kind::kSpeedBias: return 9;
+    case SolverBlock::Kind::kGlobal: break;
+  }
+  return globals_[static_cast<size_t>(b.index)].ambient;
+}
+
+int WindowSolver::reducedOffset(const SolverBlock& b) const {
+  switch (b.kind) {
+    case SolverBlock::Kind::kPose: return global_dim_ + 15 * b.index;
+    case SolverBlock::Kind::kSpeedBias: return global_dim_ + 15 * b.index + 6;
+    case SolverBlock::Kind::kGlobal: break;
+  }
+  return globals_[static_cast<size_t>(b.index)].reduced_offset;
+}
+
+bool WindowSolver::onPoseManifold(const SolverBlock& b) const {
+  return b.kind == SolverBlock::Kind::kPose ||
+         (b.kind == SolverBlock::Kind::kGlobal &&
+          globals_[static_cast<size_t>(b.index)].manifold == BlockManifold::kPose);
+}
+
+bool WindowSolver::validBlock(const SolverBlock& b) const {
+  const int limit = b.kind == SolverBlock::Kind::kGlobal ? numGlobalBlocks() : num_kf_;
+  return b.index >= 0 && b.index < limit;
+}
+
+size_t WindowSolver::poseBlockCount(const std::vector<SolverBlock>& blocks) const {
+  return static_cast<size_t>(
+      std::count_if(blocks.begin(), blocks.end(), [this](const SolverBlock& b) { return onPoseManifold(b); }));
+}
+
+const double* WindowSolver::value(const double* x, const double* g, const SolverBlock& b) const {
+  switch (b.kind) {
+    case SolverBlock::Kind::kPose: return x + kStride * b.index;
+    case SolverBlock::Kind::kSpeedBias: return x + kStride * b.index + 7;
+    case SolverBlock::Kind::kGlobal: break;
+  }
+  return g + globals_[static_cast<size_t>(b.index)].x_offset;
+}
+
+const Eigen::Matrix<double, 4, 3>& WindowSolver::quaternionJacobian(const SolverBlock& b) const {
+  return b.kind == SolverBlock::Kind::kGlobal ? global_plus_jac_[static_cast<size_t>(b.index)]
+                                              : plus_jac_[static_cast<size_t>(b.index)];
+}
 
 WindowSolver::WindowSolver() = default;
 WindowSolver::~WindowSolver() = default;
@@ -71,11 +125,34 @@ void WindowSolver::reset(int num_keyframes, int landmark_dim) {
   dim_ = landmark_dim == 3 ? 3 : 1;
   x_.assign(static_cast<size_t>(kStride * num_kf_), 0.0);
   for (int k = 0; k < num_kf_; ++k) pose(k)[6] = 1.0;
+  globals_.clear();
+  global_dim_ = 0;
+  gx_.clear();
   landmarks_.clear();
   lm_res_.clear();
   state_res_.clear();
   priors_.clear();
   linearized_ = false;
+}
+
+Result<int> WindowSolver::addGlobalBlock(const double* value, BlockManifold manifold, int euclidean_size) {
+  if (!lm_res_.empty() || !state_res_.empty() || !priors_.empty()) {
+    return Status::Error("WindowSolver::addGlobalBlock: global blocks must be added before any residual");
+  }
+  GlobalBlock b{manifold, 7, 6, static_cast<int>(gx_.size()), global_dim_};
+  if (manifold == BlockManifold::kEuclidean) {
+    if (euclidean_size < 1 || euclidean_size > kMaxGlobalTangent) {
+      return Status::Errorf("WindowSolver::addGlobalBlock: a Euclidean global block has 1 to {} values, not {}",
+                            kMaxGlobalTangent, euclidean_size);
+    }
+    b.ambient = b.tangent = euclidean_size;
+  } else if (manifold != BlockManifold::kPose) {
+    return Status::Error("WindowSolver::addGlobalBlock: only pose and Euclidean global blocks are supported");
+  }
+  gx_.insert(gx_.end(), value, value + b.ambient);
+  global_dim_ += b.tangent;
+  globals_.push_back(b);
+  return static_cast<int>(globals_.size()) - 1;
 }
 
 int WindowSolver::addLandmark(const double* value) {
@@ -84,36 +161,62 @@ int WindowSolver::addLandmark(const double* value) {
 }
 
 Status WindowSolver::addLandmarkResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
-                                         int anchor, int observer, int landmark) {
+                                         int anchor, int observer, int landmark, const std::vector<int>& globals) {
   const auto& sizes = cost->parameter_block_sizes();
-  if (cost->num_residuals() != 2 || sizes.size() != 3 || sizes[0] != 7 || sizes[1] != 7 || sizes[2] != dim_) {
-    return Status::Errorf("WindowSolver::addLandmarkResidual: expected 2 residuals over blocks (7, 7, {})",
-                          dim_);
+  const size_t ng = globals.size();
+  bool sizes_ok = cost->num_residuals() == 2 && sizes.size() == 3 + ng && sizes[0] == 7 && sizes[1] == 7 &&
+                  sizes[2] == dim_ && ng <= static_cast<size_t>(kMaxGlobalsPerLandmarkResidual);
+  for (size_t i = 0; sizes_ok && i < ng; ++i) {
+    sizes_ok = globals[i] >= 0 && globals[i] < numGlobalBlocks() &&
+               sizes[3 + i] == globals_[static_cast<size_t>(globals[i])].ambient &&
+               (i == 0 || globals[i] != globals[0]);
+  }
+  if (!sizes_ok) {
+    return Status::Errorf(
+        "WindowSolver::addLandmarkResidual: expected 2 residuals over blocks (7, 7, {}) and {} distinct global "
+        "blocks of matching sizes",
+        dim_, ng);
   }
   if (anchor < 0 || anchor >= num_kf_ || observer < 0 || observer >= num_kf_ || landmark < 0 ||
       landmark >= numLandmarks()) {
     return Status::Error("WindowSolver::addLandmarkResidual: keyframe or landmark index out of range");
   }
-  lm_res_.push_back({cost, loss, anchor, observer, landmark});
+  LandmarkResidual r{cost, loss, anchor, observer, landmark};
+  r.num_globals = static_cast<int>(ng);
+  for (size_t i = 0; i < ng; ++i) r.globals[i] = globals[i];
+  lm_res_.push_back(r);
   return Status::Ok();
 }
 
 Status WindowSolver::addLandmarkOnlyResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
-                                             int landmark) {
+                                             int landmark, const std::vector<int>& globals) {
   const auto& sizes = cost->parameter_block_sizes();
-  if (cost->num_residuals() != 2 || sizes.size() != 1 || sizes[0] != dim_) {
-    return Status::Errorf("WindowSolver::addLandmarkOnlyResidual: expected 2 residuals over one block of {}",
-                          dim_);
+  const size_t ng = globals.size();
+  bool sizes_ok = cost->num_residuals() == 2 && sizes.size() == 1 + ng && sizes[0] == dim_ &&
+                  ng <= static_cast<size_t>(kMaxGlobalsPerLandmarkResidual);
+  for (size_t i = 0; sizes_ok && i < ng; ++i) {
+    sizes_ok = globals[i] >= 0 && globals[i] < numGlobalBlocks() &&
+               sizes[1 + i] == globals_[static_cast<size_t>(globals[i])].ambient &&
+               (i == 0 || globals[i] != globals[0]);
+  }
+  if (!sizes_ok) {
+    return Status::Errorf(
+        "WindowSolver::addLandmarkOnlyResidual: expected 2 residuals over one block of {} and {} distinct global "
+        "blocks of matching sizes",
+        dim_, ng);
   }
   if (landmark < 0 || landmark >= numLandmarks()) {
     return Status::Error("WindowSolver::addLandmarkOnlyResidual: landmark index out of range");
   }
-  lm_res_.push_back({cost, loss, -1, -1, landmark});
+  LandmarkResidual r{cost, loss, -1, -1, landmark};
+  r.num_globals = static_cast<int>(ng);
+  for (size_t i = 0; i < ng; ++i) r.globals[i] = globals[i];
+  lm_res_.push_back(r);
   return Status::Ok();
 }
 
 Status WindowSolver::addStateResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
-                                      const std::vector<KeyframeBlock>& blocks) {
+                                      const std::vector<SolverBlock>& blocks) {
   const auto& sizes = cost->parameter_block_sizes();
   if (cost->num_residuals() > 32)
     return Status::Error("WindowSolver::addStateResidual: more than 32 residuals");
@@ -124,7 +227,7 @@ Status WindowSolver::addStateResidual(const ceres::CostFunction* cost, const cer
   }
   StateResidual res{cost, loss, static_cast<int>(blocks.size()), {}, cost->num_residuals(), 0, 0};
   for (size_t i = 0; i < blocks.size(); ++i) {
-    if (blocks[i].keyframe < 0 || blocks[i].keyframe >= num_kf_ || sizes[i] != (blocks[i].pose ? 7 : 9)) {
+    if (!validBlock(blocks[i]) || sizes[i] != ambientSize(blocks[i])) {
       return Status::Error("WindowSolver::addStateResidual: block out of range or of the wrong size");
     }
     res.blocks[i] = blocks[i];
@@ -139,18 +242,19 @@ Status WindowSolver::addStateResidual(const ceres::CostFunction* cost, const cer
 }
 
 Status WindowSolver::addPrior(std::shared_ptr<const MarginalizationPrior> prior,
-                              const std::vector<KeyframeBlock>& blocks) {
+                              const std::vector<SolverBlock>& blocks) {
   if (!prior || blocks.size() != prior->blocks.size()) {
-    return Status::Error("WindowSolver::addPrior: one keyframe block per prior block needed");
+    return Status::Error("WindowSolver::addPrior: one state block per prior block needed");
   }
   PriorTerm t;
   int col = 0;
   for (size_t i = 0; i < blocks.size(); ++i) {
     const ParameterBlockInfo& info = prior->blocks[i];
-    const bool ok = blocks[i].keyframe >= 0 && blocks[i].keyframe < num_kf_ &&
-                    (blocks[i].pose ? info.manifold == BlockManifold::kPose
-                                    : info.manifold == BlockManifold::kEuclidean && info.tangent_size == 9);
-    if (!ok) return Status::Error("WindowSolver::addPrior: prior block does not match its keyframe block");
+    const bool ok = validBlock(blocks[i]) &&
+                    (onPoseManifold(blocks[i]) ? info.manifold == BlockManifold::kPose
+                                               : info.manifold == BlockManifold::kEuclidean &&
+                                                     info.tangent_size == tangentSize(blocks[i]));
+    if (!ok) return Status::Error("WindowSolver::addPrior: prior block does not match its state block");
     t.col.push_back(col);
     t.reduced.push_back(reducedOffset(blocks[i]));
     col += info.tangent_size;
@@ -168,9 +272,7 @@ Status WindowSolver::addPrior(std::shared_ptr<const MarginalizationPrior> prior,
     const PriorTerm& b = priors_.back();
     t.r_offset = b.r_offset + static_cast<size_t>(b.prior->r0.size());
     t.dx_offset = b.dx_offset + static_cast<size_t>(b.prior->tangentDim());
-    t.rot_offset =
-        b.rot_offset + static_cast<size_t>(std::count_if(b.blocks.begin(), b.blocks.end(),
-                                                         [](const KeyframeBlock& k) { return k.pose; }));
+    t.rot_offset = b.rot_offset + poseBlockCount(b.blocks);
   }
   t.prior = std::move(prior);
   priors_.push_back(std::move(t));
@@ -179,8 +281,8 @@ Status WindowSolver::addPrior(std::shared_ptr<const MarginalizationPrior> prior,
 
 void WindowSolver::prepare() {
   const int M = numLandmarks();
-  // Residuals of each landmark in insertion order (counting sort), and the distinct keyframes they
-  // touch.
+  // Residuals of each landmark in insertion order (counting sort), and the distinct state blocks
+  // (poses, globals) they touch.
   res_begin_.assign(static_cast<size_t>(M) + 1, 0);
   for (const auto& r : lm_res_) ++res_begin_[static_cast<size_t>(r.landmark) + 1];
   for (int i = 0; i < M; ++i) res_begin_[i + 1] += res_begin_[i];
@@ -191,43 +293,58 @@ void WindowSolver::prepare() {
     for (size_t k = 0; k < lm_res_.size(); ++k) res_index_[fill[lm_res_[k].landmark]++] = static_cast<int>(k);
   }
   touch_begin_.assign(static_cast<size_t>(M) + 1, 0);
-  touch_kf_.clear();
-  res_touch_.assign(2 * lm_res_.size(), -1);
+  touch_offset_.clear();
+  touch_dim_.clear();
+  res_touch_.assign(kTouchSlots * lm_res_.size(), -1);
+  int num_global_jacobians = 0;
+  for (auto& r : lm_res_) {
+    r.global_jacobians = r.num_globals > 0 ? num_global_jacobians : -1;
+    num_global_jacobians += r.num_globals;
+  }
   for (int i = 0; i < M; ++i) {
-    touch_begin_[i] = static_cast<int>(touch_kf_.size());
+    touch_begin_[i] = static_cast<int>(touch_offset_.size());
     for (int j = res_begin_[i]; j < res_begin_[i + 1]; ++j) {
       const LandmarkResidual& r = lm_res_[res_index_[j]];
-      if (r.anchor < 0) continue;  // on the landmark alone
-      for (int side = 0; side < 2; ++side) {
-        const int kf = side == 0 ? r.anchor : r.observer;
+      for (int slot = 0; slot < kTouchSlots; ++slot) {
+        SolverBlock b;
+        if (slot < 2) {
+          if (r.anchor < 0) continue;  // on the landmark (and globals) alone
+          b = SolverBlock::pose(slot == 0 ? r.anchor : r.observer);
+        } else {
+          if (slot - 2 >= r.num_globals) break;
+          b = SolverBlock::global(r.globals[slot - 2]);
+        }
+        const int offset = reducedOffset(b);
         int t = touch_begin_[i];
-        while (t < static_cast<int>(touch_kf_.size()) && touch_kf_[t] != kf) ++t;
-        if (t == static_cast<int>(touch_kf_.size())) touch_kf_.push_back(kf);
-        res_touch_[2 * static_cast<size_t>(res_index_[j]) + side] = t;
+        while (t < static_cast<int>(touch_offset_.size()) && touch_offset_[t] != offset) ++t;
+        if (t == static_cast<int>(touch_offset_.size())) {
+          touch_offset_.push_back(offset);
+          touch_dim_.push_back(tangentSize(b));
+        }
+        res_touch_[kTouchSlots * static_cast<size_t>(res_index_[j]) + slot] = t;
       }
     }
   }
-  touch_begin_[M] = static_cast<int>(touch_kf_.size());
-  u_.resize(touch_kf_.size());
+  touch_begin_[M] = static_cast<int>(touch_offset_.size());
+  u_.resize(touch_offset_.size());
 
   size_t state_size = 0, max_amb = 0;
   for (const auto& r : state_res_) {
     state_size = r.offset + static_cast<size_t>(r.rows) * static_cast<size_t>(r.cols + 1);
     size_t amb = 0;
-    for (int b = 0; b < r.num_blocks; ++b) amb += r.blocks[b].pose ? 7 : 9;
+    for (int b = 0; b < r.num_blocks; ++b) amb += static_cast<size_t>(ambientSize(r.blocks[b]));
     max_amb = std::max(max_amb, amb * static_cast<size_t>(r.rows));
   }
   size_t prior_r = 0, prior_dx = 0, prior_rot = 0, max_np = 0;
   for (const auto& p : priors_) {
     prior_r = p.r_offset + static_cast<size_t>(p.prior->r0.size());
     prior_dx = p.dx_offset + static_cast<size_t>(p.prior->tangentDim());
-    prior_rot =
-        p.rot_offset + static_cast<size_t>(std::count_if(p.blocks.begin(), p.blocks.end(),
-                                                         [](const KeyframeBlock& k) { return k.pose; }));
+    prior_rot = p.rot_offset + poseBlockCount(p.blocks);
     max_np = std::max(max_np, static_cast<size_t>(p.prior->tangentDim()));
   }
   for (Evaluation* e : {&cur_, &cand_}) {
     e->lm.resize(lm_res_.size());
+    e->lm_global.resize(static_cast<size_t>(num_global_jacobians));
     e->state.resize(state_size);
     e->prior_r.resize(prior_r);
     e->prior_dx.resize(prior_dx);
@@ -237,42 +354,58 @@ void WindowSolver::prepare() {
   prior_M_.resize(max_np * max_np);
   prior_v_.resize(max_np);
   prior_w_.resize(std::max(max_np, prior_r));
-  const int n = 15 * num_kf_;
+  const int n = reducedDim();
   Hpp_.resize(n, n);
   gp_.resize(n);
   gl_.resize(dim_ * M);
   Hll_.resize(static_cast<size_t>(M));
   Wll_.resize(static_cast<size_t>(M));
   plus_jac_.resize(static_cast<size_t>(num_kf_));
+  global_plus_jac_.resize(globals_.size());
   x_new_.resize(x_.size());
+  gx_new_.resize(gx_.size());
   landmarks_new_.resize(landmarks_.size());
 }
 
-bool WindowSolver::evaluate(const double* x, const double* l, bool jacobians, Evaluation& e) {
+bool WindowSolver::evaluate(const double* x, const double* l, const double* g, bool jacobians, Evaluation& e) {
   double cost = 0.0;
   if (jacobians) {
     for (int k = 0; k < num_kf_; ++k) {
       const double* q = x + kStride * k + 3;
       plus_jac_[k] = quaternionPlusJacobian(Eigen::Quaterniond(q[3], q[0], q[1], q[2]));
     }
+    for (size_t k = 0; k < globals_.size(); ++k) {
+      if (globals_[k].manifold != BlockManifold::kPose) continue;
+      const double* q = g + globals_[k].x_offset + 3;
+      global_plus_jac_[k] = quaternionPlusJacobian(Eigen::Quaterniond(q[3], q[0], q[1], q[2]));
+    }
   }
-  // Landmark residuals (pose_a, pose_o, λ) or (λ).
+  // Landmark residuals (pose_a, pose_o, λ, globals...) or (λ, globals...).
+  constexpr int kMaxBlocks = 3 + kMaxGlobalsPerLandmarkResidual;
   for (size_t i = 0; i < lm_res_.size(); ++i) {
     const LandmarkResidual& res = lm_res_[i];
     LandmarkEval& ev = e.lm[i];
     const double* lm = l + static_cast<ptrdiff_t>(dim_) * res.landmark;
     Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja, Jo;
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Jg_amb[kMaxGlobalsPerLandmarkResidual];
     double jl[6];  // 2 × dim_, row-major (Ceres' layout)
     const bool on_poses = res.anchor >= 0;
+    const double* params[kMaxBlocks];
+    double* jac[kMaxBlocks];
+    int nb = 0;
     if (on_poses) {
-      const double* params[3] = {x + kStride * res.anchor, x + kStride * res.observer, lm};
-      double* jac[3] = {Ja.data(), Jo.data(), jl};
-      if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
-    } else {
-      const double* params[1] = {lm};
-      double* jac[1] = {jl};
-      if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
+      params[nb] = x + kStride * res.anchor;
+      jac[nb++] = Ja.data();
+      params[nb] = x + kStride * res.observer;
+      jac[nb++] = Jo.data();
     }
+    params[nb] = lm;
+    jac[nb++] = jl;
+    for (int k = 0; k < res.num_globals; ++k) {
+      params[nb] = g + globals_[static_cast<size_t>(res.globals[k])].x_offset;
+      jac[nb++] = Jg_amb[k].data();
+    }
+    if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
     if (!jacobians) {
       cost += applyLoss(res.loss, ev.r.data(), 2, nullptr, nullptr, 0);
       continue;
@@ -281,21 +414,37 @@ bool WindowSolver::evaluate(const double* x, const double* l, bool jacobians, Ev
       ev.Jl(0, c) = jl[c];
       ev.Jl(1, c) = jl[dim_ + c];
     }
+    double* tj[kMaxBlocks];
+    int cols[kMaxBlocks];
+    int nt = 0;
     if (on_poses) {
       ev.Ja.leftCols<3>() = Ja.leftCols<3>();
       ev.Ja.rightCols<3>().noalias() = Ja.rightCols<4>() * plus_jac_[res.anchor];
       ev.Jo.leftCols<3>() = Jo.leftCols<3>();
       ev.Jo.rightCols<3>().noalias() = Jo.rightCols<4>() * plus_jac_[res.observer];
-      double* tj[3] = {ev.Ja.data(), ev.Jo.data(), ev.Jl.data()};
-      const int cols[3] = {6, 6, dim_};
-      cost += applyLoss(res.loss, ev.r.data(), 2, tj, cols, 3);
-    } else {
-      double* tj[1] = {ev.Jl.data()};
-      const int cols[1] = {dim_};
-      cost += applyLoss(res.loss, ev.r.data(), 2, tj, cols, 1);
+      tj[nt] = ev.Ja.data();
+      cols[nt++] = 6;
+      tj[nt] = ev.Jo.data();
+      cols[nt++] = 6;
     }
+    tj[nt] = ev.Jl.data();
+    cols[nt++] = dim_;
+    for (int k = 0; k < res.num_globals; ++k) {
+      const GlobalBlock& gb = globals_[static_cast<size_t>(res.globals[k])];
+      auto& T = e.lm_global[static_cast<size_t>(res.global_jacobians + k)];
+      if (gb.manifold == BlockManifold::kPose) {
+        T.leftCols<3>() = Jg_amb[k].leftCols<3>();
+        T.block<2, 3>(0, 3).noalias() =
+            Jg_amb[k].block<2, 4>(0, 3) * global_plus_jac_[static_cast<size_t>(res.globals[k])];
+      } else {
+        for (int c = 0; c < gb.tangent; ++c) T.col(c) = Jg_amb[k].col(c);
+      }
+      tj[nt] = T.data();
+      cols[nt++] = gb.tangent;
+    }
+    cost += applyLoss(res.loss, ev.r.data(), 2, tj, cols, nt);
   }
-  // Residuals on keyframe blocks.
+  // Residuals on state blocks.
   for (const StateResidual& res : state_res_) {
     const double* params[kMaxStateBlocks];
     double* amb[kMaxStateBlocks];
@@ -306,10 +455,10 @@ bool WindowSolver::evaluate(const double* x, const double* l, bool jacobians, Ev
     size_t amb_off = 0;
     int col = 0;
     for (int b = 0; b < res.num_blocks; ++b) {
-      const KeyframeBlock& kb = res.blocks[b];
-      params[b] = x + kStride * kb.keyframe + (kb.pose ? 0 : 7);
+      const SolverBlock& kb = res.blocks[b];
+      params[b] = value(x, g, kb);
       amb[b] = amb_scratch_.data() + amb_off;
-      amb_off += static_cast<size_t>(res.rows) * (kb.pose ? 7 : 9);
+      amb_off += static_cast<size_t>(res.rows) * static_cast<size_t>(ambientSize(kb));
       cols[b] = tangentSize(kb);
       tan[b] = J + static_cast<ptrdiff_t>(col) * res.rows;
       col += cols[b];
@@ -317,12 +466,12 @@ bool WindowSolver::evaluate(const double* x, const double* l, bool jacobians, Ev
     if (!res.cost->Evaluate(params, r, jacobians ? amb : nullptr)) return false;
     if (jacobians) {
       for (int b = 0; b < res.num_blocks; ++b) {
-        const KeyframeBlock& kb = res.blocks[b];
-        const RowMajorMap A(amb[b], res.rows, kb.pose ? 7 : 9);
+        const SolverBlock& kb = res.blocks[b];
+        const RowMajorMap A(amb[b], res.rows, ambientSize(kb));
         ColMap T(tan[b], res.rows, cols[b]);
-        if (kb.pose) {
+        if (onPoseManifold(kb)) {
           T.leftCols(3) = A.leftCols(3);
-          T.rightCols(3).noalias() = A.rightCols(4) * plus_jac_[kb.keyframe];
+          T.rightCols(3).noalias() = A.rightCols(4) * quaternionJacobian(kb);
         } else {
           T = A;
         }
@@ -338,11 +487,11 @@ bool WindowSolver::evaluate(const double* x, const double* l, bool jacobians, Ev
     double* dx = e.prior_dx.data() + t.dx_offset;
     size_t rot = t.rot_offset;
     for (size_t b = 0; b < t.blocks.size(); ++b) {
-      const KeyframeBlock& kb = t.blocks[b];
-      const double* xb = x + kStride * kb.keyframe + (kb.pose ? 0 : 7);
+      const SolverBlock& kb = t.blocks[b];
+      const double* xb = value(x, g, kb);
       const double* x0 = p.x0[b].data();
       double* o = dx + t.col[b];
-      if (kb.pose) {
+      if (onPoseManifold(kb)) {
         for (int i = 0; i < 3; ++i) o[i] = xb[i] - x0[i];
         const Eigen::Quaterniond err = Eigen::Map<const Eigen::Quaterniond>(x0 + 3).normalized().conjugate() *
                                        Eigen::Map<const Eigen::Quaterniond>(xb + 3).normalized();
@@ -351,7 +500,8 @@ bool WindowSolver::evaluate(const double* x, const double* l, bool jacobians, Ev
         if (jacobians) e.prior_D[rot] = rightJacobianInverse(th);
         ++rot;
       } else {
-        for (int i = 0; i < 9; ++i) o[i] = xb[i] - x0[i];
+        const int n = tangentSize(kb);
+        for (int i = 0; i < n; ++i) o[i] = xb[i] - x0[i];
       }
     }
     Eigen::Map<Eigen::VectorXd> r(e.prior_r.data() + t.r_offset, p.r0.size());
@@ -379,9 +529,10 @@ void WindowSolver::linearizeLandmarks() {
       const JlD Jl = ev.Jl.template leftCols<D>();
       H.noalias() += Jl.transpose() * Jl;
       g.noalias() += Jl.transpose() * ev.r;
+      if (res.num_globals > 0) linearizeGlobalTerms<D>(ri);
       if (res.anchor < 0) continue;
       // Only the lower triangle of Hpp_ is kept (diagonal blocks in full).
-      const int a = 15 * res.anchor, o = 15 * res.observer;
+      const int a = global_dim_ + 15 * res.anchor, o = global_dim_ + 15 * res.observer;
       Hpp_.block<6, 6>(a, a).noalias() += ev.Ja.transpose() * ev.Ja;
       Hpp_.block<6, 6>(o, o).noalias() += ev.Jo.transpose() * ev.Jo;
       if (a > o) {
@@ -394,12 +545,47 @@ void WindowSolver::linearizeLandmarks() {
       }
       gp_.segment<6>(a).noalias() += ev.Ja.transpose() * ev.r;
       gp_.segment<6>(o).noalias() += ev.Jo.transpose() * ev.r;
-      u_[res_touch_[2 * static_cast<size_t>(ri)]].template leftCols<D>().noalias() += ev.Ja.transpose() * Jl;
-      u_[res_touch_[2 * static_cast<size_t>(ri) + 1]].template leftCols<D>().noalias() +=
+      u_[res_touch_[kTouchSlots * static_cast<size_t>(ri)]].template leftCols<D>().noalias() +=
+          ev.Ja.transpose() * Jl;
+      u_[res_touch_[kTouchSlots * static_cast<size_t>(ri) + 1]].template leftCols<D>().noalias() +=
           ev.Jo.transpose() * Jl;
     }
     Hll_[i].topLeftCorner<D, D>() = H;
     gl_.segment<D>(D * i) = g;
+  }
+}
+
+template <int D>
+void WindowSolver::linearizeGlobalTerms(int ri) {
+  // The residual's blocks: its poses (if any), then its globals; every pair with at least one
+  // global enters the lower triangle of Hpp_ (globals come first in the reduced state, so a
+  // pose–global block sits at (pose row, global column)), each global its gradient and its
+  // landmark coupling u.
+  const LandmarkResidual& res = lm_res_[static_cast<size_t>(ri)];
+  const LandmarkEval& ev = cur_.lm[static_cast<size_t>(ri)];
+  const auto Jl = ev.Jl.template leftCols<D>();
+  for (int k = 0; k < res.num_globals; ++k) {
+    const GlobalBlock& gb = globals_[static_cast<size_t>(res.globals[k])];
+    const int og = gb.reduced_offset, tg = gb.tangent;
+    const auto Jg = cur_.lm_global[static_cast<size_t>(res.global_jacobians + k)].leftCols(tg);
+    Hpp_.block(og, og, tg, tg).noalias() += Jg.transpose() * Jg;
+    gp_.segment(og, tg).noalias() += Jg.transpose() * ev.r;
+    u_[res_touch_[kTouchSlots * static_cast<size_t>(ri) + 2 + k]].topLeftCorner(tg, D).noalias() +=
+        Jg.transpose() * Jl;
+    if (res.anchor >= 0) {
+      const int a = global_dim_ + 15 * res.anchor, o = global_dim_ + 15 * res.observer;
+      Hpp_.block(a, og, 6, tg).noalias() += ev.Ja.transpose() * Jg;
+      Hpp_.block(o, og, 6, tg).noalias() += ev.Jo.transpose() * Jg;
+    }
+    for (int m = 0; m < k; ++m) {
+      const GlobalBlock& gm = globals_[static_cast<size_t>(res.globals[m])];
+      const auto Jm = cur_.lm_global[static_cast<size_t>(res.global_jacobians + m)].leftCols(gm.tangent);
+      if (og > gm.reduced_offset) {
+        Hpp_.block(og, gm.reduced_offset, tg, gm.tangent).noalias() += Jg.transpose() * Jm;
+      } else {
+        Hpp_.block(gm.reduced_offset, og, gm.tangent, tg).noalias() += Jm.transpose() * Jg;
+      }
+    }
   }
 }
 
@@ -443,7 +629,7 @@ void WindowSolver::linearize() {
         p.J.transpose() * Eigen::Map<const Eigen::VectorXd>(cur_.prior_r.data() + t.r_offset, p.r0.size());
     size_t rot = t.rot_offset;
     for (size_t b = 0; b < t.blocks.size(); ++b) {
-      if (!t.blocks[b].pose) continue;
+      if (!onPoseManifold(t.blocks[b])) continue;
       const Eigen::Matrix3d& D = cur_.prior_D[rot++];
       const int c = t.col[b] + 3;
       // A ← A D on columns c..c+2, then Dᵀ A on those rows (fixed-size temporaries only).
@@ -505,12 +691,21 @@ void WindowSolver::eliminateLandmarks(bool with_rhs) {
     const Eigen::Matrix<double, D, D> W = Wll_[i].topLeftCorner<D, D>();
     const Eigen::Matrix<double, D, 1> g = gl_.segment<D>(D * i);
     for (int t1 = touch_begin_[i]; t1 < touch_begin_[i + 1]; ++t1) {
-      const int k1 = 15 * touch_kf_[t1];
-      const Eigen::Matrix<double, 6, D> uW = u_[t1].template leftCols<D>() * W;
-      if (with_rhs) rhs_.segment<6>(k1).noalias() += uW * g;
+      const int k1 = touch_offset_[t1], d1 = touch_dim_[t1];
+      const Eigen::Matrix<double, 6, D> uW = u_[t1].template leftCols<D>() * W;  // rows ≥ d1: zero
+      if (d1 == 6) {
+        if (with_rhs) rhs_.segment<6>(k1).noalias() += uW * g;
+      } else if (with_rhs) {
+        rhs_.segment(k1, d1).noalias() += uW.topRows(d1) * g;
+      }
       for (int t2 = touch_begin_[i]; t2 < touch_begin_[i + 1]; ++t2) {
-        const int k2 = 15 * touch_kf_[t2];
-        if (k1 >= k2) S_.block<6, 6>(k1, k2).noalias() -= uW * u_[t2].template leftCols<D>().transpose();
+        const int k2 = touch_offset_[t2], d2 = touch_dim_[t2];
+        if (k1 < k2) continue;
+        if (d1 == 6 && d2 == 6) {
+          S_.block<6, 6>(k1, k2).noalias() -= uW * u_[t2].template leftCols<D>().transpose();
+        } else {
+          S_.block(k1, k2, d1, d2).noalias() -= uW.topRows(d1) * u_[t2].template leftCols<D>().topRows(d2).transpose();
+        }
       }
     }
   }
@@ -523,7 +718,12 @@ void WindowSolver::backSubstitute(const Eigen::VectorXd& dp, Eigen::VectorXd& dl
   for (int i = 0; i < M; ++i) {
     Eigen::Matrix<double, D, 1> s = gl_.segment<D>(D * i);
     for (int t = touch_begin_[i]; t < touch_begin_[i + 1]; ++t) {
-      s.noalias() += u_[t].template leftCols<D>().transpose() * dp.segment<6>(15 * touch_kf_[t]);
+      if (touch_dim_[t] == 6) {
+        s.noalias() += u_[t].template leftCols<D>().transpose() * dp.segment<6>(touch_offset_[t]);
+      } else {
+        s.noalias() += u_[t].template leftCols<D>().topRows(touch_dim_[t]).transpose() *
+                       dp.segment(touch_offset_[t], touch_dim_[t]);
+      }
     }
     dl.segment<D>(D * i).noalias() = -(Wll_[i].topLeftCorner<D, D>() * s);
   }
@@ -566,8 +766,13 @@ void WindowSolver::landmarkProducts(const Eigen::VectorXd& vp, const Eigen::Vect
     const LandmarkEval& ev = cur_.lm[i];
     Eigen::Vector2d Jv = ev.Jl.template leftCols<D>() * vl.segment<D>(D * res.landmark);
     if (res.anchor >= 0) {
-      Jv.noalias() += ev.Ja * vp.segment<6>(15 * res.anchor);
-      Jv.noalias() += ev.Jo * vp.segment<6>(15 * res.observer);
+      Jv.noalias() += ev.Ja * vp.segment<6>(global_dim_ + 15 * res.anchor);
+      Jv.noalias() += ev.Jo * vp.segment<6>(global_dim_ + 15 * res.observer);
+    }
+    for (int k = 0; k < res.num_globals; ++k) {
+      const GlobalBlock& gb = globals_[static_cast<size_t>(res.globals[k])];
+      Jv.noalias() += cur_.lm_global[static_cast<size_t>(res.global_jacobians + k)].leftCols(gb.tangent) *
+                      vp.segment(gb.reduced_offset, gb.tangent);
     }
     sq += Jv.squaredNorm();
     dot_r += Jv.dot(ev.r);
@@ -607,7 +812,7 @@ void WindowSolver::jacobianProducts(const Eigen::VectorXd& vp, const Eigen::Vect
     for (size_t b = 0; b < t.blocks.size(); ++b) {
       const int tb = tangentSize(t.blocks[b]);
       w.segment(t.col[b], tb) = vp.segment(t.reduced[b], tb);
-      if (t.blocks[b].pose)
+      if (onPoseManifold(t.blocks[b]))
         w.segment<3>(t.col[b] + 3) = cur_.prior_D[rot++] * vp.segment<3>(t.reduced[b] + 3);
     }
     Eigen::Map<Eigen::VectorXd> Jv(prior_w_.data(), p.r0.size());
@@ -621,8 +826,18 @@ void WindowSolver::plus(const Eigen::VectorXd& dp, const Eigen::VectorXd& dl) {
   for (int k = 0; k < num_kf_; ++k) {
     const double* x = x_.data() + kStride * k;
     double* y = x_new_.data() + kStride * k;
-    pose_manifold_.Plus(x, dp.data() + 15 * k, y);
-    for (int i = 0; i < 9; ++i) y[7 + i] = x[7 + i] + dp[15 * k + 6 + i];
+    const int o = global_dim_ + 15 * k;
+    pose_manifold_.Plus(x, dp.data() + o, y);
+    for (int i = 0; i < 9; ++i) y[7 + i] = x[7 + i] + dp[o + 6 + i];
+  }
+  for (const GlobalBlock& gb : globals_) {
+    const double* x = gx_.data() + gb.x_offset;
+    double* y = gx_new_.data() + gb.x_offset;
+    if (gb.manifold == BlockManifold::kPose) {
+      pose_manifold_.Plus(x, dp.data() + gb.reduced_offset, y);
+    } else {
+      for (int i = 0; i < gb.tangent; ++i) y[i] = x[i] + dp[gb.reduced_offset + i];
+    }
   }
   for (size_t i = 0; i < landmarks_.size(); ++i)
     landmarks_new_[i] = landmarks_[i] + dl[static_cast<Eigen::Index>(i)];
@@ -643,8 +858,8 @@ const Eigen::MatrixXd& WindowSolver::reducedInformation(double landmark_informat
 
 Status WindowSolver::latestCovariance(double landmark_information_threshold,
                                       Eigen::Matrix<double, 15, 15>& cov) {
-  const int n = 15 * num_kf_;
-  if (n < 15) return Status::Error("WindowSolver::latestCovariance: no keyframe");
+  const int n = reducedDim();
+  if (num_kf_ < 1) return Status::Error("WindowSolver::latestCovariance: no keyframe");
   C_ = reducedInformation(landmark_information_threshold);
   // Jacobi scaling C̃ = D^-½ C D^-½ (covariance.cpp: the window mixes ~1e11 bias weights with
   // ~1e-4 weak directions), then (C⁻¹)_22 = D_22^-½ L_22^-ᵀ L_22^-1 D_22^-½ with C̃ = L Lᵀ.
@@ -672,7 +887,7 @@ Status WindowSolver::latestCovariance(double landmark_information_threshold,
 
 Result<double> WindowSolver::cost() {
   prepare();
-  if (!evaluate(x_.data(), landmarks_.data(), false, cand_))
+  if (!evaluate(x_.data(), landmarks_.data(), gx_.data(), false, cand_))
     return Status::Error("WindowSolver: evaluation failed");
   return cand_.cost;
 }

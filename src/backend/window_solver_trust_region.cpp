@@ -27,7 +27,7 @@ double WindowSolver::landmarkDiagonal(int j) const {
 
 void WindowSolver::dampingDiagonal(const WindowSolverOptions& options) {
   // Damping diagonal in the unscaled variables: clamp(s_j² H_jj) / s_j².
-  const int n = 15 * num_kf_;
+  const int n = reducedDim();
   const int M = dim_ * numLandmarks();
   diag_p_.resize(n);
   diag_l_.resize(M);
@@ -51,6 +51,7 @@ double WindowSolver::stateNorm() const {
   double s = 0.0;
   for (double v : x_) s += v * v;
   for (double v : landmarks_) s += v * v;
+  for (double v : gx_) s += v * v;
   return std::sqrt(s);
 }
 
@@ -160,9 +161,9 @@ void WindowSolver::updateTrustRegion(const WindowSolverOptions& options, TrustRe
 
 Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& options) {
   prepare();
-  const int n = 15 * num_kf_;
+  const int n = reducedDim();
   const int M = dim_ * numLandmarks();  // landmark coordinates
-  if (!evaluate(x_.data(), landmarks_.data(), true, cur_)) {
+  if (!evaluate(x_.data(), landmarks_.data(), gx_.data(), true, cur_)) {
     return Status::Error("WindowSolver: residual evaluation failed at the initial values");
   }
   linearize();
@@ -218,7 +219,7 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
       break;
     }
     plus(dp_, dl_);
-    const bool evaluated = evaluate(x_new_.data(), landmarks_new_.data(), true, cand_);
+    const bool evaluated = evaluate(x_new_.data(), landmarks_new_.data(), gx_new_.data(), true, cand_);
     const double cost_change = evaluated ? cur_.cost - cand_.cost : 0.0;
     const double quality = evaluated ? cost_change / model_change : -1.0;
     const bool function_converged =
@@ -226,6 +227,7 @@ Result<WindowSolverSummary> WindowSolver::solve(const WindowSolverOptions& optio
     if (quality > options.min_relative_decrease) {
       std::swap(x_, x_new_);
       std::swap(landmarks_, landmarks_new_);
+      std::swap(gx_, gx_new_);
       std::swap(cur_, cand_);
       linearize();
       ++summary.successful_steps;

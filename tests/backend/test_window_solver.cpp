@@ -352,9 +352,9 @@ void checkHandMadeProblem(bool anchored) {
     }
     for (int k = 0; k < K; ++k) {
       ASSERT_TRUE(
-          native.addStateResidual(costs[num_landmark_residuals + 2 * k].get(), nullptr, {{k, true}}).ok());
+          native.addStateResidual(costs[num_landmark_residuals + 2 * k].get(), nullptr, {SolverBlock::pose(k)}).ok());
       ASSERT_TRUE(
-          native.addStateResidual(costs[num_landmark_residuals + 2 * k + 1].get(), nullptr, {{k, false}})
+          native.addStateResidual(costs[num_landmark_residuals + 2 * k + 1].get(), nullptr, {SolverBlock::speedBias(k)})
               .ok());
     }
     WindowSolverOptions wso;

@@ -50,6 +50,15 @@ struct WindowObservation {
   int cam_id = 0;
   int64_t feature_id = 0;
   Eigen::Vector2d xn = Eigen::Vector2d::Zero();  ///< undistorted normalized-plane point
+  /// Normalized-plane velocity (E.16) [1/s]; used only when the time offset is estimated.
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
+};
+
+/// A camera's calibration as the window estimates it (App. E): the extrinsic in the window's
+/// body frame (the IMU) and the camera–IMU time offset, t_imu = t_cam + d.
+struct CameraCalibrationEstimate {
+  Pose T_ic;
+  double time_offset_s = 0.0;
 };
 
 /// Per-optimization diagnostics.
@@ -98,8 +107,10 @@ class SlidingWindow {
 
   /// Appends a keyframe: its observations, the preintegration from the previous keyframe, and an
   /// initial guess (e.g. IMU-propagated). Then the caller runs optimize() and marginalize().
+  /// time_offset_s: the master camera's time-offset estimate the keyframe's stamp was fixed with
+  /// (d_i of E.19); default: the window's current estimate.
   Status addKeyframe(const NavState& guess, const std::vector<WindowObservation>& obs,
-                     std::optional<Preintegrator> imu_from_prev);
+                     std::optional<Preintegrator> imu_from_prev, std::optional<double> time_offset_s = std::nullopt);
 
   /// One optimization of the whole window.
   Result<WindowSolveSummary> optimize();
@@ -134,6 +145,12 @@ class SlidingWindow {
   /// True while the gauge prior is in use (before the first marginalization).
   bool usesGaugePrior() const { return priors_.empty(); }
 
+  /// Camera `cam`'s calibration: the rig's, or the online estimate (options().calibration).
+  CameraCalibrationEstimate calibration(int cam) const;
+  /// Starts camera `cam` from `c` (e.g. the previous window's estimate after a reset): the value
+  /// and the centre of the first window's calibration prior. Before initialize().
+  Status setCalibration(int cam, const CameraCalibrationEstimate& c);
+
  private:
   struct Keyframe;
   struct Trail;
@@ -151,11 +168,31 @@ class SlidingWindow {
   Status dropSecondNewest();
   /// The trails of the next optimization: the candidates, then the selector's choice.
   Result<std::vector<Trail*>> selectTrails();
-  /// Builds the window's problem into p's Ceres problem, or into `native` when given.
-  Status buildProblem(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior, WindowSolver* native);
+  // The window problem (sliding_window_solve.cpp): its terms, the two descriptions (the solve's and
+  // marginalization's), and the three consumers.
+  void describeKeyframeBlocks(Problem& p) const;
+  int calibrationBlock(Problem& p, int cam, bool extrinsic);
+  void describeImuFactor(Problem& p, int k, bool repropagate);
+  Status describeTrail(Problem& p, Trail& t);
+  void describeFirstWindowPriors(Problem& p, bool refresh_gauge);
+  Status describePrior(Problem& p, const std::shared_ptr<const MarginalizationPrior>& prior);
+  /// The solve's problem: every IMU factor, the trails, the priors; first-window priors
+  /// (gauge, bias, calibration) while there is no marginalization prior.
+  Status describeSolve(Problem& p, const std::vector<Trail*>& trails, bool gauge_prior);
+  /// What marginalizing k0 = keyframes_.front() takes: the priors that hold k0, the first-window
+  /// priors (first marginalization), the IMU factor k0 → k1 and the trails (anchored in k0).
+  Status describeMarginalization(Problem& p, const std::vector<Trail*>& trails);
+  Status toCeres(Problem& p);
+  Status toNative(Problem& p, WindowSolver& solver);
+  Status toMarginalizationBuilder(const Problem& p, MarginalizationBuilder& builder) const;
+  /// Writes the solution back: landmarks (and, from the native solver, states and calibration).
+  void readSolution(const Problem& p, const WindowSolver* native);
+  Pose extrinsic(int cam) const;  ///< the current T_ic of camera cam (estimate or rig value)
+  bool estimatesCalibration() const { return options_.calibration.any(); }
   Status solveCeres(const std::vector<Trail*>& trails, WindowSolveSummary& out);
   Status solveNative(const std::vector<Trail*>& trails, WindowSolveSummary& out);
   Result<Eigen::MatrixXd> hessian(Problem& p) const;
+  /// Ceres path: the state information with the landmarks eliminated, [globals | 15 per keyframe].
   Result<Eigen::MatrixXd> reducedStateInformation(Problem& p) const;
   std::unique_ptr<ceres::CostFunction> withFirstEstimates(std::unique_ptr<ceres::CostFunction> cost,
                                                           const std::vector<const double*>& blocks) const;
@@ -175,6 +212,14 @@ class SlidingWindow {
   std::unique_ptr<TrailSelector> selector_;
   std::vector<TrailCandidate> candidates_;  ///< selectTrails' candidate list (buffers reused)
   std::unique_ptr<WindowSolver> native_;  ///< kept between optimizations (buffers reused)
+  /// Per camera: the calibration blocks' storage (stable addresses: the vector is never resized)
+  /// and the centre of the first window's calibration prior.
+  struct CalibrationState {
+    double T_ic[7] = {0, 0, 0, 0, 0, 0, 1};  // p, q (x y z w)
+    double time_offset_s[1] = {0.0};
+    CameraCalibrationEstimate prior_mean;
+  };
+  std::vector<CalibrationState> calib_;
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
   bool anchored_bearing_ = true;  ///< options_.landmark_model is "anchored_bearing"

@@ -4,6 +4,7 @@
 #include <array>
 
 #include "msvio/backend/factors/bias_prior_options.h"
+#include "msvio/backend/factors/calibration_prior_options.h"
 #include "msvio/backend/factors/gauge_prior_options.h"
 #include "msvio/backend/marginalization_options.h"
 #include "msvio/backend/window_solver_options.h"
@@ -105,6 +106,7 @@ struct SlidingWindowOptions {
   MarginalizationOptions marginalization;
   GaugePriorOptions gauge;
   BiasPriorOptions bias_prior;
+  OnlineCalibrationOptions calibration;
 
   template <class V>
   void visitFields(V& v) {
@@ -151,9 +153,14 @@ struct SlidingWindowOptions {
     v.section("gauge", gauge, "gauge prior (4.2)");
     v.section("bias_prior", bias_prior,
               "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");
+    v.section("calibration", calibration, "online camera-IMU calibration (App. E)");
   }
   Status validate() const {
     if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");
+    if (calibration.any() && landmark_model != LandmarkModel::kAnchoredBearing) {
+      return Status::Error(
+          "calibration.estimate_extrinsics / estimate_time_offset need landmark_model: anchored_bearing");
+    }
     return Status::Ok();
   }
 };

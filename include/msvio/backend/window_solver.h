@@ -51,10 +51,16 @@ struct WindowSolverSummary {
   bool converged = false;  ///< a tolerance was reached (else: iteration limit)
 };
 
-/// Identifies a keyframe block: its pose [p, q] (7 → 6) or its speed/bias [v, b_a, b_ω] (9).
-struct KeyframeBlock {
-  int keyframe = 0;
-  bool pose = true;
+/// A parameter block of the window's state as the solver sees it: a keyframe's pose [p, q] (7 → 6)
+/// or speed/bias [v, b_a, b_ω] (9), or a global block — a parameter shared by residuals of many
+/// keyframes (a camera extrinsic, a time offset, IMU intrinsics; addGlobalBlock).
+struct SolverBlock {
+  enum class Kind { kPose, kSpeedBias, kGlobal };
+  Kind kind = Kind::kPose;
+  int index = 0;  ///< the keyframe, or the global block
+  static SolverBlock pose(int keyframe) { return {Kind::kPose, keyframe}; }
+  static SolverBlock speedBias(int keyframe) { return {Kind::kSpeedBias, keyframe}; }
+  static SolverBlock global(int g) { return {Kind::kGlobal, g}; }
 };
 
 class WindowSolver {
@@ -68,6 +74,18 @@ class WindowSolver {
   /// coordinates (1: inverse depth, 3: anchored bearing); residuals and landmarks are cleared,
   /// buffers kept.
   void reset(int num_keyframes, int landmark_dim = 1);
+  /// Adds a global block after reset() and before any residual, and returns its index: a pose
+  /// [p, q] (kPose, 7 values, 6 tangent) or a vector of at most kMaxGlobalTangent values
+  /// (kEuclidean). Global blocks come first in the reduced state (the newest keyframe stays last,
+  /// latestCovariance), in the order added.
+  Result<int> addGlobalBlock(const double* value, BlockManifold manifold, int euclidean_size = 0);
+  /// Global block g's value (ambient); the solution after solve().
+  const double* global(int g) const { return gx_.data() + globals_[static_cast<size_t>(g)].x_offset; }
+  int numGlobalBlocks() const { return static_cast<int>(globals_.size()); }
+  /// Tangent dimension of the reduced state: the global blocks, then 15 per keyframe.
+  int reducedDim() const { return global_dim_ + 15 * num_kf_; }
+  static constexpr int kMaxGlobalTangent = 6;
+  static constexpr int kMaxGlobalsPerLandmarkResidual = 2;
   /// Keyframe k's pose [p (3), q (4: x y z w)] and speed/bias [v, b_a, b_ω]: set before solve(),
   /// read the solution after.
   double* pose(int k) { return x_.data() + kStride * k; }
@@ -83,34 +101,37 @@ class WindowSolver {
   int numKeyframes() const { return num_kf_; }
 
   /// A residual (2 rows) of landmark `landmark` with parameter blocks (pose of `anchor`, pose of
-  /// `observer`, landmark), e.g. ReprojectionFactor or AnchoredReprojectionFactor. `cost` and
-  /// `loss` (may be null) must outlive the solve. The residuals of one landmark need not be
-  /// consecutive.
+  /// `observer`, landmark, then the global blocks `globals`, at most
+  /// kMaxGlobalsPerLandmarkResidual), e.g. ReprojectionFactor, AnchoredReprojectionFactor or
+  /// CalibratedReprojectionFactor. `cost` and `loss` (may be null) must outlive the solve. The
+  /// residuals of one landmark need not be consecutive.
   Status addLandmarkResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss, int anchor,
-                             int observer, int landmark);
-  /// A residual (2 rows) on the landmark block alone, e.g. AnchorObservationFactor.
+                             int observer, int landmark, const std::vector<int>& globals = {});
+  /// A residual (2 rows) on the landmark block (and global blocks) alone, e.g.
+  /// AnchorObservationFactor.
   Status addLandmarkOnlyResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
-                                 int landmark);
-  /// A residual on keyframe blocks only (IMU factor, gauge and bias priors; at most 4 blocks).
+                                 int landmark, const std::vector<int>& globals = {});
+  /// A residual on state blocks only (IMU factor, gauge and bias priors; at most 4 blocks).
   Status addStateResidual(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
-                          const std::vector<KeyframeBlock>& blocks);
-  /// A marginalization prior; `blocks[i]` is the keyframe block of prior->blocks[i] (a kPose or a
-  /// 9-D kEuclidean block). The prior must outlive the solve.
+                          const std::vector<SolverBlock>& blocks);
+  /// A marginalization prior; `blocks[i]` is the state block of prior->blocks[i] (a kPose block,
+  /// or a kEuclidean block of the same size: 9 for a speed/bias). The prior must outlive the solve.
   Status addPrior(std::shared_ptr<const MarginalizationPrior> prior,
-                  const std::vector<KeyframeBlock>& blocks);
+                  const std::vector<SolverBlock>& blocks);
 
   /// Minimizes the total cost from the current values. Fails only if the cost cannot be evaluated
   /// at the initial values; a step whose evaluation fails is rejected.
   Result<WindowSolverSummary> solve(const WindowSolverOptions& options);
 
-  /// Information of the keyframe states at the final estimate with every landmark eliminated
-  /// (3.188), 15N × 15N in [δp δθ δv δb_a δb_ω] per keyframe — the undamped reduced system of the
-  /// last linearization (4.1). A landmark's information is pseudo-inverted: eigenvalues at or
+  /// Information of the state at the final estimate with every landmark eliminated (3.188),
+  /// reducedDim() square: the global blocks' tangents in the order added, then [δp δθ δv δb_a δb_ω]
+  /// per keyframe — the undamped reduced system of the last linearization (4.1). A landmark's information is pseudo-inverted: eigenvalues at or
   /// below `landmark_information_threshold` count as zero (as schurComplement does), so an
   /// unconstrained landmark direction adds nothing. Valid after a successful solve().
   const Eigen::MatrixXd& reducedInformation(double landmark_information_threshold);
 
-  /// Covariance of the newest keyframe's 15 states, ((JᵀJ)⁻¹) restricted to them, from
+  /// Covariance of the newest keyframe's 15 states, ((JᵀJ)⁻¹) restricted to them (so with the
+  /// global blocks' uncertainty marginalized, not conditioned on), from
   /// reducedInformation(): Jacobi-scaled Cholesky of the reduced system with the newest
   /// keyframe last, and only its 15×15 triangle inverted (as covariance.h's blockCovariance).
   /// Fails when the reduced system is not positive definite.
@@ -127,18 +148,27 @@ class WindowSolver {
     const ceres::CostFunction* cost;
     const ceres::LossFunction* loss;
     int anchor, observer, landmark;  // anchor = observer = −1: on the landmark alone
+    int num_globals = 0;
+    int globals[kMaxGlobalsPerLandmarkResidual] = {-1, -1};
+    int global_jacobians = -1;  // with globals: index of its first Jacobian in Evaluation::lm_global
   };
   struct StateResidual {
     const ceres::CostFunction* cost;
     const ceres::LossFunction* loss;
     int num_blocks;
-    KeyframeBlock blocks[kMaxStateBlocks];
+    SolverBlock blocks[kMaxStateBlocks];
     int rows, cols;  // residuals, tangent columns
     size_t offset;   // into Evaluation::state: r (rows), then J (rows × cols, column-major)
   };
+  struct GlobalBlock {
+    BlockManifold manifold;
+    int ambient, tangent;
+    int x_offset;        // into gx_
+    int reduced_offset;  // its first column in the reduced state
+  };
   struct PriorTerm {
     std::shared_ptr<const MarginalizationPrior> prior;
-    std::vector<KeyframeBlock> blocks;
+    std::vector<SolverBlock> blocks;
     std::vector<int> col;      // tangent column of block i in the prior
     std::vector<int> reduced;  // its offset in the 15N reduced state
     Eigen::MatrixXd JtJ;       // only when the prior carries none
@@ -153,6 +183,7 @@ class WindowSolver {
   };
   struct Evaluation {
     std::vector<LandmarkEval> lm;
+    std::vector<Eigen::Matrix<double, 2, kMaxGlobalTangent>> lm_global;  // tangent, loss-corrected
     std::vector<double> state;
     std::vector<double> prior_r, prior_dx;
     std::vector<Eigen::Matrix3d> prior_D;  // J_r⁻¹ of each pose block of each prior
@@ -183,7 +214,20 @@ class WindowSolver {
   double gradientMaxNorm() const;
   double stateNorm() const;  ///< |x| over every parameter (ambient)
 
-  bool evaluate(const double* x, const double* l, bool jacobians, Evaluation& e);
+  bool evaluate(const double* x, const double* l, const double* g, bool jacobians, Evaluation& e);
+  // Sizes, offsets and values of state blocks (keyframe or global).
+  int tangentSize(const SolverBlock& b) const;
+  int ambientSize(const SolverBlock& b) const;
+  int reducedOffset(const SolverBlock& b) const;
+  bool onPoseManifold(const SolverBlock& b) const;
+  bool validBlock(const SolverBlock& b) const;
+  size_t poseBlockCount(const std::vector<SolverBlock>& blocks) const;
+  const double* value(const double* x, const double* g, const SolverBlock& b) const;
+  const Eigen::Matrix<double, 4, 3>& quaternionJacobian(const SolverBlock& b) const;
+  /// Hpp_, gp_ and u_ terms of a landmark residual's global blocks (their pairs with each other
+  /// and with the residual's poses), D: landmark dimension.
+  template <int D>
+  void linearizeGlobalTerms(int residual);
   void linearize();
   template <int D>
   void linearizeLandmarks();
@@ -208,6 +252,10 @@ class WindowSolver {
 
   int num_kf_ = 0;
   int dim_ = 1;  // landmark dimension
+  std::vector<GlobalBlock> globals_;
+  int global_dim_ = 0;  // Σ tangent sizes of the global blocks
+  std::vector<double> gx_, gx_new_;
+  std::vector<Eigen::Matrix<double, 4, 3>> global_plus_jac_;  // per global block (pose manifold only)
   std::vector<double> x_, x_new_;
   std::vector<double> landmarks_, landmarks_new_;
   std::vector<LandmarkResidual> lm_res_;
@@ -215,8 +263,12 @@ class WindowSolver {
   std::vector<PriorTerm> priors_;
   // Per landmark: its residuals (indices into lm_res_) and the keyframes they touch.
   std::vector<int> res_begin_, res_index_;
-  std::vector<int> touch_begin_, touch_kf_;
-  std::vector<int> res_touch_;  // per landmark residual: touch index of its anchor, then of its observer
+  // Touches: the distinct state blocks a landmark's residuals use (poses, globals), as their
+  // reduced-state column offset and dimension (6 for a pose, ≤ kMaxGlobalTangent for a global).
+  std::vector<int> touch_begin_, touch_offset_, touch_dim_;
+  // Per landmark residual, kTouchSlots entries: touch index of its anchor, observer, globals.
+  static constexpr int kTouchSlots = 2 + kMaxGlobalsPerLandmarkResidual;
+  std::vector<int> res_touch_;
   std::vector<int> scratch_int_;
   Evaluation cur_, cand_;
   // Linear system at cur_ (undamped): pose part of JᵀJ (lower triangle), gradient, and per
@@ -225,7 +277,7 @@ class WindowSolver {
   Eigen::MatrixXd Hpp_;
   Eigen::VectorXd gp_, gl_;
   std::vector<Eigen::Matrix3d> Hll_, Wll_;      // per landmark; W: inverse of the damped H_ll
-  std::vector<Eigen::Matrix<double, 6, 3>> u_;  // parallel to touch_kf_
+  std::vector<Eigen::Matrix<double, 6, 3>> u_;  // parallel to touch_offset_: top touch_dim_ rows used
   Eigen::MatrixXd S_, C_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::VectorXd rhs_;

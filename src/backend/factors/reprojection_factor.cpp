@@ -7,18 +7,6 @@
 
 namespace msvio {
 
-namespace {
-// Depth below which the projection (3.131) is treated as a numerical failure [m].
-constexpr double kMinDepth = 1e-9;
-
-// dz/da (3.144).
-Eigen::Matrix<double, 2, 3> projectionJacobian(const Eigen::Vector3d& a) {
-  const double iz = 1.0 / a.z();
-  Eigen::Matrix<double, 2, 3> J;
-  J << iz, 0.0, -a.x() * iz * iz, 0.0, iz, -a.y() * iz * iz;
-  return J;
-}
-}  // namespace
 
 ReprojectionFactor::ReprojectionFactor(const Eigen::Vector2d& h_i, const Eigen::Vector2d& z_j, const Pose& T_b_ci,
                                        const Pose& T_b_cj, const Eigen::Matrix2d& sqrt_info)
@@ -45,7 +33,7 @@ bool evaluateReprojection(const Eigen::Vector3d& h, double rho, const double* po
   g.p_w = R_i * g.p_bi + p_i;                          // (3.138)
   g.p_bj = R_j.transpose() * (g.p_w - p_j);            // (3.139)
   g.a = R_b_cj.transpose() * (g.p_bj - p_b_cj);        // (3.140)
-  if (!(std::abs(g.a.z()) > kMinDepth)) return false;
+  if (!(std::abs(g.a.z()) > kMinProjectionDepth)) return false;
   Eigen::Map<Eigen::Vector2d> r(residuals);
   r = sqrt_info * (g.a.head<2>() / g.a.z() - z_j);     // (3.142)
   const bool any_pose = pose_jacobians != nullptr && (pose_jacobians[0] != nullptr || pose_jacobians[1] != nullptr);
@@ -100,7 +88,7 @@ bool ReprojectionFactorSameFrame::Evaluate(double const* const* parameters, doub
   const double rho = parameters[0][0];
   if (!(std::abs(rho) > 1e-12)) return false;
   const Eigen::Vector3d a = d_ / rho + e_;
-  if (!(std::abs(a.z()) > kMinDepth)) return false;
+  if (!(std::abs(a.z()) > kMinProjectionDepth)) return false;
   Eigen::Map<Eigen::Vector2d> r(residuals);
   r = sqrt_info_ * (a.head<2>() / a.z() - z_2_);
   if (jacobians != nullptr && jacobians[0] != nullptr) {

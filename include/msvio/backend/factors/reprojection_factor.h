@@ -37,6 +37,17 @@ inline Eigen::Matrix2d normalizedPlaneSqrtInfo(double sigma_px, double fx, doubl
 inline ceres::LossFunction* makeReprojectionLoss(double scale = 1.0) { return new ceres::CauchyLoss(scale); }
 
 /// Intermediate quantities of the reprojection geometry (3.136)-(3.141).
+/// Depth below which the projection (3.131) is treated as a numerical failure [m].
+constexpr double kMinProjectionDepth = 1e-9;
+
+/// dz/da of z = [a_x / a_z, a_y / a_z] (3.144).
+inline Eigen::Matrix<double, 2, 3> projectionJacobian(const Eigen::Vector3d& a) {
+  const double iz = 1.0 / a.z();
+  Eigen::Matrix<double, 2, 3> J;
+  J << iz, 0.0, -a.x() * iz * iz, 0.0, iz, -a.y() * iz * iz;
+  return J;
+}
+
 struct ReprojectionGeometry {
   Eigen::Vector3d p_bi;  ///< feature in body frame i [m]
   Eigen::Vector3d p_w;   ///< feature in the world [m]
