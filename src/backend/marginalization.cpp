@@ -199,6 +199,14 @@ void MarginalizationBuilder::addParameterBlock(const ParameterBlockInfo& info) {
   values_.push_back(Eigen::Map<const Eigen::VectorXd>(info.address, info.ambient_size));
 }
 
+Status MarginalizationBuilder::addCarriedResidualBlock(const ceres::CostFunction* cost,
+                                                       const ceres::LossFunction* loss,
+                                                       const std::vector<const double*>& blocks) {
+  if (Status s = addResidualBlock(cost, loss, blocks); !s.ok()) return s;
+  residuals_.back().carried = true;
+  return Status::Ok();
+}
+
 Status MarginalizationBuilder::addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
                                                 const std::vector<const double*>& blocks) {
   const auto& sizes = cost->parameter_block_sizes();
@@ -347,7 +355,7 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
     return touches;
   };
   for (const auto& res : residuals_) {
-    if (!checkTouches(res.ids.data(), static_cast<size_t>(res.num_blocks))) {
+    if (!checkTouches(res.ids.data(), static_cast<size_t>(res.num_blocks)) && !res.carried) {
       return Status::Error("MarginalizationBuilder::marginalize: a residual touches no marginalized block (3.182)");
     }
   }

@@ -359,8 +359,14 @@ Status SlidingWindow::toMarginalizationBuilder(const Problem& p, Marginalization
   auto add = [&](const Problem::Residual& r) {
     declare(r);
     std::vector<const double*> ptrs;
-    for (int i = 0; i < r.num_blocks; ++i) ptrs.push_back(p.blocks[static_cast<size_t>(r.blocks[static_cast<size_t>(i)])].info.address);
-    return builder.addResidualBlock(r.cost, r.loss, ptrs);
+    bool touches_k0 = r.landmark >= 0;  // trails: their landmark is marginalized
+    for (int i = 0; i < r.num_blocks; ++i) {
+      const int id = r.blocks[static_cast<size_t>(i)];
+      touches_k0 = touches_k0 || id < 2;
+      ptrs.push_back(p.blocks[static_cast<size_t>(id)].info.address);
+    }
+    // A first-window calibration prior touches only kept blocks: carried into the prior as is.
+    return touches_k0 ? builder.addResidualBlock(r.cost, r.loss, ptrs) : builder.addCarriedResidualBlock(r.cost, r.loss, ptrs);
   };
   // Order: the priors, the first-window priors, the IMU factor, the trails.
   for (const auto& prior : p.priors) {

@@ -387,7 +387,7 @@ bool WindowSolver::evaluate(const double* x, const double* l, const double* g, b
     LandmarkEval& ev = e.lm[i];
     const double* lm = l + static_cast<ptrdiff_t>(dim_) * res.landmark;
     Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja, Jo;
-    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Jg_amb[kMaxGlobalsPerLandmarkResidual];
+    double Jg_amb[kMaxGlobalsPerLandmarkResidual][2 * 7];  // 2 × ambient, row-major (Ceres' layout)
     double jl[6];  // 2 × dim_, row-major (Ceres' layout)
     const bool on_poses = res.anchor >= 0;
     const double* params[kMaxBlocks];
@@ -403,7 +403,7 @@ bool WindowSolver::evaluate(const double* x, const double* l, const double* g, b
     jac[nb++] = jl;
     for (int k = 0; k < res.num_globals; ++k) {
       params[nb] = g + globals_[static_cast<size_t>(res.globals[k])].x_offset;
-      jac[nb++] = Jg_amb[k].data();
+      jac[nb++] = Jg_amb[k];
     }
     if (!res.cost->Evaluate(params, ev.r.data(), jacobians ? jac : nullptr)) return false;
     if (!jacobians) {
@@ -432,12 +432,12 @@ bool WindowSolver::evaluate(const double* x, const double* l, const double* g, b
     for (int k = 0; k < res.num_globals; ++k) {
       const GlobalBlock& gb = globals_[static_cast<size_t>(res.globals[k])];
       auto& T = e.lm_global[static_cast<size_t>(res.global_jacobians + k)];
+      const RowMajorMap A(Jg_amb[k], 2, gb.ambient);
       if (gb.manifold == BlockManifold::kPose) {
-        T.leftCols<3>() = Jg_amb[k].leftCols<3>();
-        T.block<2, 3>(0, 3).noalias() =
-            Jg_amb[k].block<2, 4>(0, 3) * global_plus_jac_[static_cast<size_t>(res.globals[k])];
+        T.leftCols<3>() = A.leftCols<3>();
+        T.block<2, 3>(0, 3).noalias() = A.rightCols<4>() * global_plus_jac_[static_cast<size_t>(res.globals[k])];
       } else {
-        for (int c = 0; c < gb.tangent; ++c) T.col(c) = Jg_amb[k].col(c);
+        T.leftCols(gb.tangent) = A;
       }
       tj[nt] = T.data();
       cols[nt++] = gb.tangent;

@@ -12,6 +12,9 @@ namespace msvio::test {
 
 // A 1 m/s sweep with gentle yaw past a shell of landmarks: 10 Hz keyframes, 200 Hz IMU, 1 px
 // observation noise; the initial guesses from keyframe 1 on are 2 cm off in position.
+// camera_delay_s: each image shows the scene camera_delay_s after its keyframe's (IMU-clock) time,
+// as a camera whose time offset is under-estimated by that much; observations then carry their
+// normalized-plane velocity (E.16, by differentiating the projection).
 struct SyntheticFlight {
   std::vector<NavState> states;
   std::vector<std::vector<WindowObservation>> obs;
@@ -19,7 +22,11 @@ struct SyntheticFlight {
   CameraCalibration cam;
   ImuOptions imu_opts;
 
-  explicit SyntheticFlight(int keyframes, uint32_t seed = 3) {
+  /// tilt_rad: amplitude of a roll and pitch oscillation on top of the yaw (0: yaw only), the
+  /// rotational excitation that makes a camera's extrinsic translation observable.
+  /// pixel_noise_px: σ of the observation noise [px].
+  explicit SyntheticFlight(int keyframes, uint32_t seed = 3, double camera_delay_s = 0.0, double tilt_rad = 0.0,
+                           double pixel_noise_px = 1.0) {
     Eigen::Matrix3d R_bc;
     R_bc.col(0) = Eigen::Vector3d(0, -1, 0);
     R_bc.col(1) = Eigen::Vector3d(0, 0, -1);
@@ -36,16 +43,36 @@ struct SyntheticFlight {
       return Eigen::Vector3d(-std::sin(t), -0.648 * std::cos(0.9 * t), -0.578 * std::sin(1.7 * t));
     };
     const double wz = 0.3;  // yaw rate [rad/s]
-    auto q = [wz](double t) { return Eigen::Quaterniond(rotZ(wz * t)); };
+    // R(t) = Rz(wz t) Rx(β(t)) Ry(γ(t)), β = tilt sin(1.3 t), γ = 0.8 tilt sin(1.7 t); body rate
+    // ω = Ryᵀ Rxᵀ [0, 0, wz] + Ryᵀ [β̇, 0, 0] + [0, γ̇, 0].
+    auto beta = [tilt_rad](double t) { return tilt_rad * std::sin(1.3 * t); };
+    auto gamma = [tilt_rad](double t) { return 0.8 * tilt_rad * std::sin(1.7 * t); };
+    auto q = [wz, tilt_rad, beta, gamma](double t) {
+      if (tilt_rad == 0.0) return Eigen::Quaterniond(rotZ(wz * t));
+      return Eigen::Quaterniond(rotZ(wz * t) * Eigen::AngleAxisd(beta(t), Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                                Eigen::AngleAxisd(gamma(t), Eigen::Vector3d::UnitY()).toRotationMatrix());
+    };
+    auto omega = [wz, tilt_rad, beta, gamma](double t) -> Eigen::Vector3d {
+      if (tilt_rad == 0.0) return Eigen::Vector3d(0, 0, wz);
+      const Eigen::Matrix3d Rx = Eigen::AngleAxisd(beta(t), Eigen::Vector3d::UnitX()).toRotationMatrix();
+      const Eigen::Matrix3d Ry = Eigen::AngleAxisd(gamma(t), Eigen::Vector3d::UnitY()).toRotationMatrix();
+      const double db = 1.3 * tilt_rad * std::cos(1.3 * t), dg = 1.7 * 0.8 * tilt_rad * std::cos(1.7 * t);
+      return Ry.transpose() * Rx.transpose() * Eigen::Vector3d(0, 0, wz) + Ry.transpose() * Eigen::Vector3d(db, 0, 0) +
+             Eigen::Vector3d(0, dg, 0);
+    };
     const double t_end = 0.1 * (keyframes - 1);
     for (int k = 0; k <= static_cast<int>(t_end * 200) + 1; ++k) {
       const double t = k / 200.0;
       ImuSample s;
       s.t_ns = fromSec(t);
-      s.gyro = Eigen::Vector3d(0, 0, wz);
+      s.gyro = omega(t);
       s.acc = q(t).conjugate() * (a(t) - Eigen::Vector3d(0, 0, -9.81));
       imu.push_back(s);
     }
+    auto project = [&](double t, const Eigen::Vector3d& l) {
+      const Eigen::Vector3d pc = (Pose(q(t), p(t)) * cam.T_bc).inverse() * l;
+      return Eigen::Vector3d(pc.x() / pc.z(), pc.y() / pc.z(), pc.z());
+    };
     for (int k = 0; k < keyframes; ++k) {
       const double t = 0.1 * k;
       NavState x;
@@ -55,11 +82,16 @@ struct SyntheticFlight {
       x.v = v(t);
       states.push_back(x);
       std::vector<WindowObservation> o;
-      const Pose T_cw = (Pose(q(t), p(t)) * cam.T_bc).inverse();
+      const double t_image = t + camera_delay_s;
       for (size_t id = 0; id < lm.size(); ++id) {
-        const Eigen::Vector3d pc = T_cw * lm[id];
-        if (pc.z() < 0.5 || std::abs(pc.x() / pc.z()) > 0.7 || std::abs(pc.y() / pc.z()) > 0.45) continue;
-        o.push_back({0, static_cast<int64_t>(id), pc.head<2>() / pc.z() + Eigen::Vector2d(n(rng), n(rng)) / cam.fx});
+        const Eigen::Vector3d pc = project(t_image, lm[id]);
+        if (pc.z() < 0.5 || std::abs(pc.x()) > 0.7 || std::abs(pc.y()) > 0.45) continue;
+        WindowObservation w{0, static_cast<int64_t>(id), pc.head<2>() + pixel_noise_px * Eigen::Vector2d(n(rng), n(rng)) / cam.fx};
+        if (camera_delay_s != 0.0) {
+          const double h = 1e-4;
+          w.velocity = (project(t_image + h, lm[id]) - project(t_image - h, lm[id])).head<2>() / (2.0 * h);
+        }
+        o.push_back(w);
       }
       obs.push_back(std::move(o));
     }

@@ -121,6 +121,12 @@ class MarginalizationBuilder {
   Status addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
                           const std::vector<const double*>& blocks);
 
+  /// Like addResidualBlock, for a residual on kept blocks only that the prior takes over unchanged
+  /// (e.g. the first window's calibration prior): exempt from the rule that every residual
+  /// touches a marginalized block.
+  Status addCarriedResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                                 const std::vector<const double*>& blocks);
+
   /// Adds a marginalization prior (3.202) over its blocks (all declared before), evaluated at
   /// their current values. Same result as addResidualBlock(MarginalizationFactor(prior), ...) but
   /// enters as the quadratic form Dᵀ(J_pᵀJ_p)D, Dᵀ J_pᵀ r (D: ⊟ Jacobian, 3.209) — O(n²) with the
@@ -139,6 +145,7 @@ class MarginalizationBuilder {
   struct Residual {
     int rows = 0;
     int num_blocks = 0;
+    bool carried = false;  // on kept blocks only (addCarriedResidualBlock)
     std::array<int, 16> ids{};
     std::vector<double> data;
   };

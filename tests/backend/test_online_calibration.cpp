@@ -1,0 +1,171 @@
+// Online camera–IMU calibration in the window (App. E): the calibration priors' Jacobians, the
+// native solver against Ceres with calibration blocks (and them inside marginalization priors),
+// and recovery of a wrong extrinsic (2°, 3 cm) and an unknown time offset (15 ms) on synthetic
+// flights with both solvers.
+#include <ceres/autodiff_cost_function.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "backend/jacobian_check.h"
+#include "backend/synthetic_window.h"
+#include "msvio/backend/factors/calibration_prior.h"
+#include "msvio/backend/sliding_window.h"
+#include "msvio/core/so3.h"
+
+namespace msvio {
+namespace {
+
+using test::SyntheticFlight;
+
+TEST(CalibrationPrior, JacobiansMatchCentralDifferences) {
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Pose mean = test::randomPose(rng, 0.1, 1.0);
+    const Pose x(mean.q * expQuat(test::randVec(rng, 0.1)), mean.p + test::randVec(rng, 0.05));
+    ExtrinsicPriorFactor f(mean, 0.03, 0.035);
+    EXPECT_FACTOR_JACOBIANS(f, nullptr, {test::poseVec(x)}, {BlockManifold::kPose});
+    Eigen::Matrix<double, 6, 1> r;
+    const std::vector<double> xv = test::poseVec(x);
+    const double* params[1] = {xv.data()};
+    ASSERT_TRUE(f.Evaluate(params, r.data(), nullptr));
+    EXPECT_NEAR(r.head<3>().norm(), (x.p - mean.p).norm() / 0.03, 1e-9);
+    EXPECT_NEAR(r.tail<3>().norm(), logQuat(mean.q.conjugate() * x.q).norm() / 0.035, 1e-9);
+    TimeOffsetPriorFactor g(0.004, 0.02);
+    EXPECT_FACTOR_JACOBIANS(g, nullptr, {{0.004 + 0.001 * trial}}, {BlockManifold::kEuclidean});
+  }
+}
+
+// Converged options, as test_window_solver's.
+SlidingWindowOptions calibratingOptions(WindowSolverType solver, bool extrinsics, bool time_offset) {
+  SlidingWindowOptions wo;
+  wo.solver = solver;
+  wo.max_iterations = 100;
+  wo.function_tolerance = 1e-14;
+  wo.parameter_tolerance = 1e-14;
+  wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest keyframe
+  wo.calibration.estimate_extrinsics = extrinsics;
+  wo.calibration.estimate_time_offset = time_offset;
+  return wo;
+}
+
+double extrinsicAngleDeg(const Pose& a, const Pose& b) { return logQuat(a.q.conjugate() * b.q).norm() * 180.0 / M_PI; }
+
+// A nominal extrinsic 2° and 3 cm off the true one.
+Pose wrongExtrinsic(const Pose& truth) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(1.0, -2.0, 0.5).normalized();
+  return Pose(truth.q * expQuat(axis * (2.0 * M_PI / 180.0)), truth.p + Eigen::Vector3d(0.02, -0.02, 0.01));
+}
+
+TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) {
+  const SyntheticFlight flight(14, 3, 0.01);
+  for (const auto& [ext, off] : {std::pair{true, false}, std::pair{false, true}, std::pair{true, true}}) {
+    std::unique_ptr<SlidingWindow> w[2];
+    const WindowSolverType types[2] = {WindowSolverType::kCeres, WindowSolverType::kNative};
+    for (int i = 0; i < 2; ++i) {
+      w[i] = std::make_unique<SlidingWindow>(calibratingOptions(types[i], ext, off), flight.imu_opts,
+                                             std::vector<CameraCalibration>{flight.cam});
+      ASSERT_TRUE(w[i]->setCalibration(0, {wrongExtrinsic(flight.cam.T_bc), 0.0}).ok());
+      std::vector<Preintegrator> pre;
+      for (size_t k = 1; k < 11; ++k) pre.push_back(flight.preintegration(k));
+      ASSERT_TRUE(w[i]->initialize({flight.states.begin(), flight.states.begin() + 11},
+                                   {flight.obs.begin(), flight.obs.begin() + 11}, std::move(pre), {})
+                      .ok());
+      for (size_t k = 11; k <= 13; ++k) {
+        const auto o = w[i]->optimize();
+        ASSERT_TRUE(o.ok()) << o.status().message();
+        auto m = w[i]->marginalize();
+        ASSERT_TRUE(m.ok() && *m) << (m.ok() ? "kept the oldest" : m.status().message());
+        ASSERT_TRUE(flight.add(*w[i], k).ok());
+      }
+      EXPECT_FALSE(w[i]->usesGaugePrior());  // the calibration blocks are in the prior now
+    }
+    const auto sc = w[0]->optimize();
+    const auto sn = w[1]->optimize();
+    ASSERT_TRUE(sc.ok() && sn.ok());
+    const CameraCalibrationEstimate cc = w[0]->calibration(0), cn = w[1]->calibration(0);
+    double d = 0.0;
+    for (size_t k = 0; k < w[0]->size(); ++k) {
+      const NavState a = w[0]->state(k), b = w[1]->state(k);
+      d = std::max({d, (a.p - b.p).norm(), (a.v - b.v).norm(), logQuat(a.q.conjugate() * b.q).norm()});
+    }
+    const double dcov = (*w[1]->latestCovariance() - *w[0]->latestCovariance()).norm() / w[0]->latestCovariance()->norm();
+    std::printf("extrinsic %d, offset %d: cost ceres %.10g native %.10g | states %.2e, extrinsic %.2e m %.2e deg, "
+                "offset %.2e s, covariance %.2e\n",
+                ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
+                extrinsicAngleDeg(cc.T_ic, cn.T_ic), std::abs(cc.time_offset_s - cn.time_offset_s), dcov);
+    EXPECT_NEAR(sn->final_cost, sc->final_cost, 1e-7 * sc->final_cost);
+    EXPECT_LT(d, 1e-6);
+    EXPECT_LT((cc.T_ic.p - cn.T_ic.p).norm(), 1e-7);
+    EXPECT_LT(extrinsicAngleDeg(cc.T_ic, cn.T_ic), 1e-5);
+    EXPECT_LT(std::abs(cc.time_offset_s - cn.time_offset_s), 1e-8);
+    EXPECT_LT(dcov, 1e-5);
+  }
+}
+
+struct Recovery {
+  double angle_deg, translation_m, offset_s;
+};
+
+// Runs a window over the flight from a wrong calibration and reports the final errors.
+Recovery recover(const SyntheticFlight& flight, WindowSolverType solver, bool ext, bool off, double true_delay_s,
+                 int keyframes) {
+  SlidingWindowOptions wo;  // default iterations, as in a run
+  wo.solver = solver;
+  wo.calibration.estimate_extrinsics = ext;
+  wo.calibration.estimate_time_offset = off;
+  SlidingWindow w(wo, flight.imu_opts, {flight.cam});
+  EXPECT_TRUE(w.setCalibration(0, {ext ? wrongExtrinsic(flight.cam.T_bc) : flight.cam.T_bc, 0.0}).ok());
+  std::vector<Preintegrator> pre;
+  for (size_t k = 1; k < 10; ++k) pre.push_back(flight.preintegration(k));
+  EXPECT_TRUE(w.initialize({flight.states.begin(), flight.states.begin() + 10}, {flight.obs.begin(), flight.obs.begin() + 10},
+                           std::move(pre), {})
+                  .ok());
+  for (int k = 10; k < keyframes; ++k) {
+    const auto o = w.optimize();
+    EXPECT_TRUE(o.ok()) << o.status().message();
+    const auto m = w.marginalize();
+    EXPECT_TRUE(m.ok()) << m.status().message();
+    // The keyframe is made with the current estimate (E.2.6 step 5); the synthetic flight's
+    // keyframe times are the true IMU times, so the estimate only moves the observations.
+    EXPECT_TRUE(w.addKeyframe(flight.states[static_cast<size_t>(k)], flight.obs[static_cast<size_t>(k)],
+                              flight.preintegration(static_cast<size_t>(k)), 0.0)
+                    .ok());
+  }
+  const auto o = w.optimize();
+  EXPECT_TRUE(o.ok()) << o.status().message();
+  const CameraCalibrationEstimate c = w.calibration(0);
+  return {extrinsicAngleDeg(c.T_ic, flight.cam.T_bc), (c.T_ic.p - flight.cam.T_bc.p).norm(),
+          std::abs(c.time_offset_s - true_delay_s)};
+}
+
+// From 2°, 3 cm and 15 ms off (the figures) on a 15 s flight with roll/pitch excitation.
+// Noise-free, the recovery is exact to the time-shift model's first order (E.18); with 1 px of
+// noise the translation — the weakly observable part (D.2) — is left at about a centimetre.
+TEST(OnlineCalibration, RecoversAWrongExtrinsicAndAnUnknownTimeOffsetWithBothSolvers) {
+  const double delay = 0.015;
+  const int n = 150;
+  const SyntheticFlight exact(n, 5, delay, 0.3, 0.0);
+  for (const WindowSolverType solver : {WindowSolverType::kNative, WindowSolverType::kCeres}) {
+    const char* name = solver == WindowSolverType::kNative ? "native" : "ceres";
+    const Recovery r = recover(exact, solver, true, true, delay, n);
+    std::printf("%s, noise-free: start 2.00 deg / 0.030 m / 15.0 ms off -> %.4f deg / %.4f m / %.3f ms\n", name,
+                r.angle_deg, r.translation_m, 1e3 * r.offset_s);
+    EXPECT_LT(r.angle_deg, 0.005) << name;  // measured 0.0034° / 1.8 mm / 0.003 ms
+    EXPECT_LT(r.translation_m, 0.0027) << name;
+    EXPECT_LT(r.offset_s, 5e-6) << name;
+  }
+  const SyntheticFlight noisy(n, 5, delay, 0.3, 1.0);
+  const Recovery r = recover(noisy, WindowSolverType::kNative, true, true, delay, n);
+  std::printf("native, 1 px noise: -> %.4f deg / %.4f m / %.3f ms\n", r.angle_deg, r.translation_m, 1e3 * r.offset_s);
+  EXPECT_LT(r.angle_deg, 0.066);  // measured 0.044° / 12.3 mm / 0.24 ms
+  EXPECT_LT(r.translation_m, 0.018);
+  EXPECT_LT(r.offset_s, 3.6e-4);
+  // Without estimation the same flight keeps the errors it started with (what the test measures).
+  const Recovery fixed = recover(noisy, WindowSolverType::kNative, false, false, delay, n);
+  EXPECT_NEAR(fixed.offset_s, delay, 1e-12);
+}
+
+}  // namespace
+}  // namespace msvio
