@@ -16,3 +16,10 @@ estimator:
     acc_random_walk: 0.0243     # [m/s^3/sqrt(Hz)]  sensor.yaml: 0.003
     gyro_noise_density: 0.000954  # [rad/s/sqrt(Hz)]  sensor.yaml: 0.00016968
     gyro_random_walk: 0.00069   # [rad/s^2/sqrt(Hz)]  sensor.yaml: 1.9393e-05
+  # Online camera-IMU calibration (App. E) is off: EuRoC's Kalibr calibration is good, and on the
+  # hybrid real-IMU flight (exact extrinsic) estimating the extrinsic cost 12 % ATE, the time
+  # offset changed it by -1 % (docs/backend.md, "Online calibration"). For a rig you do not trust:
+  # window:
+  #   calibration:
+  #     estimate_extrinsics: true
+  #     estimate_time_offset: true

@@ -13,6 +13,8 @@
 
 #include "commands.h"
 #include "interrupt.h"
+#include "msvio/core/so3.h"
+#include "msvio/io/rig_io.h"
 #include "msvio/io/trajectory_io.h"
 #include "msvio/io/tum_rgbd_reader.h"
 #include "msvio/pipeline/app_config.h"
@@ -189,6 +191,27 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
       {"reader_warnings", reader.warnings().size()},
       {"imu_noise", run.imu_noise},
   };
+  // Camera calibration used at the end (online estimate when window.calibration estimates it),
+  // body frame, with its change from the dataset's sensor.yaml.
+  const OnlineCalibrationOptions& oc = config.estimator.window.calibration;
+  nlohmann::json calibration = nlohmann::json::array();
+  const Rig rig = rigFromDataset(reader);
+  for (size_t k = 0; k < run.calibration.size() && k < rig.cameras.size(); ++k) {
+    const CameraCalibrationEstimate& c = run.calibration[k];
+    const CameraCalibration& nominal = rig.cameras[k];
+    const Eigen::Quaterniond q = c.T_ic.q.normalized();
+    calibration.push_back(
+        {{"camera", nominal.name},
+         {"estimated_extrinsic", oc.estimate_extrinsics},
+         {"estimated_time_offset", oc.estimate_time_offset},
+         {"p_bc_m", {c.T_ic.p.x(), c.T_ic.p.y(), c.T_ic.p.z()}},
+         {"q_bc_xyzw", {q.x(), q.y(), q.z(), q.w()}},
+         {"time_offset_s", c.time_offset_s},
+         {"change_rotation_deg", logQuat(nominal.T_bc.q.conjugate() * q).norm() * 180.0 / M_PI},
+         {"change_translation_m", (c.T_ic.p - nominal.T_bc.p).norm()},
+         {"change_time_offset_ms", 1e3 * (c.time_offset_s - toSec(nominal.time_offset_ns))}});
+  }
+  summary["calibration"] = calibration;
   if (run.interrupted) summary["interrupted_by"] = signalName(signal);
   if (!run.stream_failure.empty()) summary["stream_failure"] = run.stream_failure;
   return summary;
@@ -251,6 +274,14 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
               duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, med["frontend"].get<double>(),
               med["optimize"].get<double>(), med["marginalize"].get<double>());
   std::printf("  IMU noise: %s\n", run.imu_noise.c_str());
+  for (const auto& c : summary["calibration"]) {
+    if (!c["estimated_extrinsic"].get<bool>() && !c["estimated_time_offset"].get<bool>()) continue;
+    std::printf("  %s calibration estimated online: extrinsic changed by %.3f deg / %.4f m, time offset %.2f ms "
+                "(changed by %+.2f ms)\n",
+                c["camera"].get<std::string>().c_str(), c["change_rotation_deg"].get<double>(),
+                c["change_translation_m"].get<double>(), 1e3 * c["time_offset_s"].get<double>(),
+                c["change_time_offset_ms"].get<double>());
+  }
   for (const auto& e : run.events) std::printf("  event %s\n", e.c_str());
   const char* d = out_dir.c_str();
   std::printf("  wrote %s/%s, %s/%s, %s/%s, %s/%s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", d,

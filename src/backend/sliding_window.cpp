@@ -271,6 +271,16 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   has_latest_cov_ = false;
   const Status solved = options_.solver == WindowSolverType::kCeres ? solveCeres(trails, out) : solveNative(trails, out);
   if (!solved.ok()) return solved;
+  if (options_.calibration.estimate_time_offset) {
+    for (size_t cam = 0; cam < calib_.size(); ++cam) {
+      const double change = calib_[cam].time_offset_s[0] - calib_[cam].prior_mean.time_offset_s;
+      if (!(std::abs(change) <= options_.calibration.max_time_offset_change_s)) {
+        return Status::Errorf("SlidingWindow: camera {} time offset estimate diverged ({:.1f} ms from its prior, "
+                              "more than calibration.max_time_offset_change_s {:.1f} ms)",
+                              cam, 1e3 * change, 1e3 * options_.calibration.max_time_offset_change_s);
+      }
+    }
+  }
   // Reprojection RMS [px] without the robust loss; trails whose depth left the valid range lose
   // it; observations far off their trail are removed (the Cauchy loss bounds their influence on
   // this solve, removal keeps them out of triangulation, marginalization and later solves).

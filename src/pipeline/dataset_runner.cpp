@@ -331,6 +331,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   out.median_image_call_ms = image_call_ms.median();
   out.dropped_keyframes = (*est)->droppedKeyframes();
   out.resets = (*est)->resets();
+  out.calibration = (*est)->calibration();
   out.segments = (*est)->segments();
   out.final_status = (*est)->status();
   return out;

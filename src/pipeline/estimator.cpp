@@ -85,6 +85,7 @@ Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<Camer
       tracker_(std::move(tracker)),
       selector_(std::move(selector)),
       propagator_(options.imu) {
+  for (const CameraCalibration& c : cameras_) calibration_.push_back({c.T_bc, toSec(c.time_offset_ns)});
   if (options_.realtime) worker_ = std::thread([this] { workerLoop(); });
   if (pipelined()) pipe_worker_ = std::thread([this] { pipelineLoop(); });
 }
@@ -216,10 +217,32 @@ void Estimator::backendImu(const ImuSample& s) {
   }
 }
 
+std::vector<CameraCalibrationEstimate> Estimator::calibration() const {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  std::vector<CameraCalibrationEstimate> out = calibration_;
+  for (auto& c : out) c.T_ic = rig_.imu.T_bi * c.T_ic;
+  return out;
+}
+
+void Estimator::keepCalibration() {
+  if (!options_.window.calibration.any() || !window_) return;
+  std::lock_guard<std::recursive_mutex> lk(mu_);  // backendImage reads it (real-time: another thread)
+  for (size_t cam = 0; cam < calibration_.size(); ++cam) calibration_[cam] = window_->calibration(static_cast<int>(cam));
+}
+
+std::optional<double> Estimator::frameTimeOffset(const FeatureFrame& /*frame*/) const {
+  // The offset backendImage placed the keyframe with: the current estimate (it changes only in
+  // processKeyframe, after the keyframe was added; real-time mode may have placed it one
+  // optimization earlier, a difference below the estimate's own uncertainty).
+  if (!options_.window.calibration.estimate_time_offset) return std::nullopt;
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  return calibration_[static_cast<size_t>(options_.master_camera)].time_offset_s;
+}
+
 std::vector<WindowObservation> Estimator::toObservations(const FeatureFrame& f) const {
   std::vector<WindowObservation> out;
   out.reserve(f.features.size());
-  for (const auto& o : f.features) out.push_back({f.cam_id, o.id, o.xn});
+  for (const auto& o : f.features) out.push_back({f.cam_id, o.id, o.xn, o.velocity});
   return out;
 }
 
@@ -362,6 +385,15 @@ void Estimator::backendImage(FrameResult& r) {
   be_last_image_t_ = r.t_ns;
   updateVisualHealth(r.t_ns, r.tracked, r.dark, r.contrast);
   if (!r.is_keyframe) return;
+  if (options_.window.calibration.estimate_time_offset) {
+    // The keyframe's state is placed at the current estimate of the camera time offset (App. E.2.6
+    // step 5): addImage applied the rig's offset; the change estimated since moves the keyframe.
+    const int cam = options_.master_camera;
+    const double change_s =
+        calibration_[static_cast<size_t>(cam)].time_offset_s - toSec(rig_.cameras[static_cast<size_t>(cam)].time_offset_ns);
+    r.frame.t_ns += static_cast<Timestamp>(std::llround(change_s * 1e9));
+    r.t_ns = r.frame.t_ns;
+  }
   if (imu_.back().t_ns < r.t_ns) {
     // The IMU sample that closes the interval has not arrived: the keyframe waits for it.
     if (pending_) {
@@ -408,7 +440,8 @@ void Estimator::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timin
     return;
   }
   const NavState guess = predict(last, *pre, options_.imu.gravity_magnitude);
-  if (Status s = window_->addKeyframe(guess, toObservations(frame), std::move(*pre)); !s.ok()) {
+  if (Status s = window_->addKeyframe(guess, toObservations(frame), std::move(*pre), frameTimeOffset(frame));
+      !s.ok()) {
     reset(frame.t_ns, s.message());
     return;
   }
@@ -421,6 +454,7 @@ void Estimator::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timin
   }
   timing.features = summary->num_features;
   timing.reprojection_rms_px = summary->reprojection_rms_px;
+  keepCalibration();
   const NavState est = window_->latest();
   std::string why;
   if (checkFailure(guess, est, *summary, why)) {
@@ -458,7 +492,7 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
     }
   }
   lk.unlock();
-  const Pose& T_bc = cameras_[options_.master_camera].T_bc;
+  const Pose T_bc = calibration_[static_cast<size_t>(options_.master_camera)].T_ic;  // the current estimate
   InitResult r = initialize(kfs, pre, T_bc, master_.calibration().fx, options_.init);
   const Timestamp t = kfs.back().t_ns;
   if (!r.success) {
@@ -471,6 +505,8 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
   std::vector<std::vector<WindowObservation>> obs;
   for (const auto& f : init_frames_) obs.push_back(toObservations(f));
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
+  // The calibration estimated so far carries over a re-initialization (it is not motion state).
+  for (size_t cam = 0; cam < calibration_.size(); ++cam) (void)window_->setCalibration(static_cast<int>(cam), calibration_[cam]);
   if (Status s = window_->initialize(r.states, obs, std::move(pre), r.landmarks_w); !s.ok()) {
     reset(t, "window initialization failed: " + s.message());
     return;
@@ -512,6 +548,7 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
     return;
   }
   init_frames_.clear();
+  keepCalibration();
   const NavState est = window_->latest();
   setStatus(EstimatorStatus::kTracking, t,
             fmt::format("{}; window solve: {} features, {:.2f} px RMS, |b_a| {:.3f} m/s^2 ({:.3f} horizontal), "

@@ -17,6 +17,7 @@
 #include "msvio/pipeline/body_output.h"
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
+#include "msvio/sim/scenario.h"
 
 namespace msvio {
 namespace {
@@ -183,14 +184,15 @@ struct FlightResult {
   double imu_ate_m = 1e9, imu_ate_deg = 1e9;  // IMU-rate outputs, same alignment method
   int resets = -1;
   size_t keyframes = 0;
+  std::vector<CameraCalibrationEstimate> calibration;  // at the end, body frame
 };
 
-FlightResult runFlight(const std::string& dir) {
+FlightResult runFlight(const std::string& dir, const EstimatorOptions& options = {}) {
   FlightResult out;
   auto reader = openEuroc(dir + "/mav0");
   EXPECT_TRUE(reader.ok()) << reader.status().message();
   if (!reader.ok()) return out;
-  auto run = runEstimatorOnDataset(*reader, EstimatorOptions{});
+  auto run = runEstimatorOnDataset(*reader, options);
   EXPECT_TRUE(run.ok()) << run.status().message();
   if (!run.ok() || run->keyframes.empty()) return out;
   auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
@@ -208,6 +210,7 @@ FlightResult runFlight(const std::string& dir) {
   out.imu_ate_deg = ev_imu->ate.rotation.rmse;
   out.resets = run->resets;
   out.keyframes = run->keyframes.size();
+  out.calibration = run->calibration;
   return out;
 }
 
@@ -276,6 +279,51 @@ TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
   EXPECT_LT(off.ate_deg, 1.1 * base.ate_deg);
   EXPECT_LT(off.imu_ate_m, 1.1 * base.imu_ate_m);
   EXPECT_LT(off.imu_ate_deg, 1.1 * base.imu_ate_deg);
+}
+
+// Online camera–IMU calibration (App. E) on a flight whose cam0/sensor.yaml is 2 deg, 3 cm and
+// 15 ms off the calibration the images were rendered with (the simulator's calibration_error;
+// the truth is in cam0/sensor_truth.yaml): estimated, the extrinsic and the time offset move to
+// the truth and the flight is far more accurate than with the nominal calibration kept.
+TEST(RigFlight, OnlineCalibrationRecoversAMiscalibratedCamera) {
+  const std::string dir = renderFlight("rig_miscalibrated", [](sim::Scenario& s) {
+    s.opts.duration_s = 30.0;
+    sim::CalibrationErrorSpec& e = s.cameras[0].calibration_error;
+    e.rotation_deg = 2.0;
+    e.rotation_axis = Eigen::Vector3d(1.0, -2.0, 0.5);
+    e.translation_m = 0.03;
+    e.translation_dir = Eigen::Vector3d(1.0, -1.0, 0.5);
+    e.time_offset_s = 0.015;
+  });
+  ASSERT_FALSE(dir.empty());
+  auto truth = readCameraSensorYaml(dir + "/mav0/cam0/sensor_truth.yaml");
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  EstimatorOptions calibrating;
+  calibrating.window.calibration.estimate_extrinsics = true;
+  calibrating.window.calibration.estimate_time_offset = true;
+  const FlightResult fixed = runFlight(dir);
+  const FlightResult online = runFlight(dir, calibrating);
+  print("nominal calibration kept", fixed);
+  print("calibration estimated online", online);
+  ASSERT_EQ(online.calibration.size(), 1u);
+  auto errors = [&](const CameraCalibrationEstimate& c) {
+    return Eigen::Vector3d(logQuat(truth->T_bc.q.conjugate() * c.T_ic.q).norm() * 180.0 / M_PI,
+                           (c.T_ic.p - truth->T_bc.p).norm(), 1e3 * std::abs(c.time_offset_s - toSec(truth->time_offset_ns)));
+  };
+  const Eigen::Vector3d e0 = errors(fixed.calibration[0]), e1 = errors(online.calibration[0]);
+  std::printf("calibration error: nominal %.3f deg / %.4f m / %.2f ms -> estimated %.3f deg / %.4f m / %.2f ms\n",
+              e0.x(), e0.y(), e0.z(), e1.x(), e1.y(), e1.z());
+  EXPECT_NEAR(e0.x(), 2.0, 1e-6);
+  EXPECT_NEAR(e0.y(), 0.03, 1e-6);
+  EXPECT_NEAR(e0.z(), 15.0, 1e-6);
+  // Measured: 0.068 deg / 3.8 mm / 5.7 ms left after 30 s; ATE 0.387 m kept, 0.162 m estimated.
+  // The time offset converges slowly: it is observable only through the IMU's relative-motion
+  // constraints (a constant shift of every pose is otherwise absorbed), and this flight
+  // accelerates gently (docs/backend.md, "Online calibration").
+  EXPECT_LT(e1.x(), 0.1);
+  EXPECT_LT(e1.y(), 0.006);
+  EXPECT_LT(e1.z(), 8.5);
+  EXPECT_GT(fixed.ate_m, 2.0 * online.ate_m);
 }
 
 }  // namespace

@@ -48,6 +48,8 @@ struct DatasetRunResult {
   std::vector<std::string> events;
   /// The IMU noise the estimator used and where each value came from (ImuOptions::describeNoise).
   std::string imu_noise;
+  /// Each camera's calibration at the end of the run, body frame (Estimator::calibration()).
+  std::vector<CameraCalibrationEstimate> calibration;
   std::vector<KeyframeTiming> timings;      ///< per keyframe, unless given to DatasetRunSinks::timing
   KeyframeTimingStats timing_stats;         ///< medians over every keyframe's timing (bounded memory)
   int images = 0;

@@ -127,6 +127,9 @@ class Estimator {
   /// The IMU options in use: the configuration with the rig's noise applied (see create()).
   const ImuOptions& imuOptions() const { return options_.imu; }
   const Rig& rig() const { return rig_; }
+  /// Each camera's calibration as the estimator uses it now, in the body frame (T_bc = T_bi T_ic):
+  /// the rig's values, or the online estimate (window.calibration, App. E).
+  std::vector<CameraCalibrationEstimate> calibration() const;
 
   // In real-time and pipelined mode call these after flush() (not synchronized with the back-end).
   EstimatorStatus status() const { return status_; }
@@ -238,6 +241,11 @@ class Estimator {
     std::chrono::steady_clock::time_point t0;
   };
   std::optional<PendingKeyframe> pending_;
+  // Each camera's calibration (App. E): the rig's values in the IMU frame, or the online estimate
+  // of the last successful optimization; carried over re-initializations. Under mu_.
+  std::vector<CameraCalibrationEstimate> calibration_;
+  void keepCalibration();  // after an optimization: the window's estimate becomes the current one
+  std::optional<double> frameTimeOffset(const FeatureFrame& frame) const;
   std::optional<Timestamp> starved_since_;  // first frame of the current visual outage
   bool dark_ = false;                        // the last frame was dark/blank
   std::vector<TrackingSegment> segments_;
