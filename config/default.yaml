@@ -253,6 +253,20 @@ estimator:
       sigma_acc_bias: 0.2
       # [rad/s] prior std of the first gyroscope bias (0 = none) (>= 0)
       sigma_gyro_bias: 0.05
+    # online camera-IMU calibration (App. E)
+    calibration:
+      # [bool] estimate each camera's extrinsic T_ic online (App. E.1)
+      estimate_extrinsics: false
+      # [bool] estimate each camera's time offset online (App. E.2; needs the anchored_bearing landmark model)
+      estimate_time_offset: false
+      # [rad] prior std of the extrinsic rotation (> 0)
+      prior_rotation_rad: 0.035
+      # [m] prior std of the extrinsic translation (> 0)
+      prior_translation_m: 0.03
+      # [s] prior std of the time offset (> 0)
+      prior_time_offset_s: 0.02
+      # [s] a time-offset estimate this far from its prior is a divergence (> 0)
+      max_time_offset_change_s: 0.1
   # failure detection (4.4)
   failure:
     # [m] position change per optimization (> 0)
