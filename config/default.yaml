@@ -267,6 +267,10 @@ estimator:
       prior_time_offset_s: 0.02
       # [s] a time-offset estimate this far from its prior is a divergence (> 0)
       max_time_offset_change_s: 0.1
+      # [bool] estimate the accelerometer's per-axis scale online (App. B.3, diagonal of L_a)
+      estimate_acc_scale: false
+      # [-] prior std of the accelerometer scale correction (> 0)
+      prior_acc_scale: 0.02
   # failure detection (4.4)
   failure:
     # [m] position change per optimization (> 0)

@@ -212,6 +212,8 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
          {"change_time_offset_ms", 1e3 * (c.time_offset_s - toSec(nominal.time_offset_ns))}});
   }
   summary["calibration"] = calibration;
+  summary["imu_acc_scale"] = {{"estimated", oc.estimate_acc_scale},
+                              {"correction", {run.acc_scale.x(), run.acc_scale.y(), run.acc_scale.z()}}};
   if (run.interrupted) summary["interrupted_by"] = signalName(signal);
   if (!run.stream_failure.empty()) summary["stream_failure"] = run.stream_failure;
   return summary;
@@ -274,6 +276,11 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
               duration_s, wall_s, wall_s > 0 ? duration_s / wall_s : 0.0, med["frontend"].get<double>(),
               med["optimize"].get<double>(), med["marginalize"].get<double>());
   std::printf("  IMU noise: %s\n", run.imu_noise.c_str());
+  if (summary["imu_acc_scale"]["estimated"].get<bool>()) {
+    const auto& s = summary["imu_acc_scale"]["correction"];
+    std::printf("  accelerometer scale estimated online: %+.2f %% / %+.2f %% / %+.2f %% (x / y / z)\n",
+                100.0 * s[0].get<double>(), 100.0 * s[1].get<double>(), 100.0 * s[2].get<double>());
+  }
   for (const auto& c : summary["calibration"]) {
     if (!c["estimated_extrinsic"].get<bool>() && !c["estimated_time_offset"].get<bool>()) continue;
     std::printf("  %s calibration estimated online: extrinsic changed by %.3f deg / %.4f m, time offset %.2f ms "

@@ -70,6 +70,22 @@ int SlidingWindow::calibrationBlock(Problem& p, int cam, bool extrinsic_block) {
                                     : makeBlockInfo(address, BlockManifold::kEuclidean, 1));
 }
 
+Status SlidingWindow::setAccScale(const Eigen::Vector3d& s) {
+  if (!keyframes_.empty()) return Status::Error("SlidingWindow::setAccScale: the window is already running");
+  if (!s.allFinite()) return Status::Error("SlidingWindow::setAccScale: not finite");
+  Eigen::Map<Eigen::Vector3d>{acc_scale_} = s;
+  acc_scale_prior_mean_ = s;
+  return Status::Ok();
+}
+
+int SlidingWindow::accScaleBlock(Problem& p) {
+  const int found = p.findBlock(acc_scale_);
+  if (found >= 0) return found;
+  ++p.num_globals;
+  return p.addBlock(Problem::BlockKind::kGlobal, p.num_globals - 1,
+                    makeBlockInfo(acc_scale_, BlockManifold::kEuclidean, 3));
+}
+
 void SlidingWindow::describeImuFactor(Problem& p, int k, bool repropagate) {
   // IMU factor (3.169) between keyframes k − 1 and k.
   const Eigen::Vector3d g_w(0, 0, -imu_options_.gravity_magnitude);
@@ -84,8 +100,14 @@ void SlidingWindow::describeImuFactor(Problem& p, int k, bool repropagate) {
     kj.imu_from_prev->repropagateIfNeeded(Eigen::Map<const Eigen::Vector3d>(ki.sb + 3),
                                           Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
   }
-  auto factor = ImuFactor::create(*kj.imu_from_prev, g_w);
+  const bool scale = options_.calibration.estimate_acc_scale;
+  auto factor = ImuFactor::create(*kj.imu_from_prev, g_w, scale);
   if (!factor.ok()) return;
+  if (scale) {
+    p.addResidual(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb, nullptr}), nullptr,
+                  {2 * (k - 1), 2 * (k - 1) + 1, 2 * k, 2 * k + 1, accScaleBlock(p)}, -1, Problem::Term::kImu);
+    return;
+  }
   p.addResidual(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}), nullptr,
                 {2 * (k - 1), 2 * (k - 1) + 1, 2 * k, 2 * k + 1}, -1, Problem::Term::kImu);
 }
@@ -169,8 +191,12 @@ void SlidingWindow::describeFirstWindowPriors(Problem& p, bool refresh_gauge) {
     p.addResidual(std::make_unique<BiasPriorFactor>(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior), nullptr,
                   {1}, -1, Problem::Term::kFirstWindowPrior);
   }
-  // Calibration priors on the blocks this problem holds (cameras with trails in it).
+  // Calibration priors on the blocks this problem holds (cameras with trails in it, the IMU).
   const OnlineCalibrationOptions& oc = options_.calibration;
+  if (const int s = p.findBlock(acc_scale_); s >= 0) {
+    p.addResidual(std::make_unique<ScalePriorFactor>(acc_scale_prior_mean_, oc.prior_acc_scale), nullptr, {s}, -1,
+                  Problem::Term::kFirstWindowPrior);
+  }
   for (size_t cam = 0; cam < calib_.size(); ++cam) {
     const CalibrationState& st = calib_[cam];
     const int ext = p.findBlock(st.T_ic), off = p.findBlock(st.time_offset_s);
@@ -197,6 +223,7 @@ Status SlidingWindow::describePrior(Problem& p, const std::shared_ptr<const Marg
         if (b.address == calib_[cam].time_offset_s) id = calibrationBlock(p, static_cast<int>(cam), false);
       }
     }
+    if (id < 0 && b.address == acc_scale_) id = accScaleBlock(p);
     if (id < 0) return Status::Error("SlidingWindow: a marginalization prior holds a block outside the window");
     term.blocks.push_back(id);
   }
@@ -216,6 +243,7 @@ Status SlidingWindow::describeSolve(Problem& p, const std::vector<Trail*>& trail
       if (options_.calibration.estimate_time_offset) calibrationBlock(p, static_cast<int>(cam), false);
     }
   }
+  if (options_.calibration.estimate_acc_scale) accScaleBlock(p);
   for (int k = 1; k < static_cast<int>(keyframes_.size()); ++k) describeImuFactor(p, k, true);
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
   p.landmark_values.reserve(3 * trails.size());  // no reallocation: the block addresses stay valid
@@ -246,6 +274,7 @@ Status SlidingWindow::describeMarginalization(Problem& p, const std::vector<Trai
       if (options_.calibration.estimate_time_offset) calibrationBlock(p, t->cam_id, false);
     }
   }
+  if (options_.calibration.estimate_acc_scale) accScaleBlock(p);
   if (priors_.empty()) describeFirstWindowPriors(p, false);
   if (keyframes_.size() > 1) describeImuFactor(p, 1, false);
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));

@@ -105,6 +105,7 @@ void Preintegrator::start(const ImuSample& first) {
   delta_ = ImuDelta();
   P_.setZero();  // (3.66)
   J_bias_.setZero();
+  J_acc_scale_.setZero();
   sum_dt_ = 0.0;
   samples_.clear();
   samples_.push_back(first);
@@ -161,6 +162,16 @@ void Preintegrator::integrateStep(const ImuSample& s0, const ImuSample& s1, doub
   MidpointStepJacobians jac;
   ImuDelta next;
   midpointStep(delta_, s0, s1, dt, b_a_, b_w_, options_.L_a, options_.L_w, &next, &jac);
+  // Accelerometer scale (B.3, diagonal part): with L_a' = (I + diag(s)) L_a the deltas are linear
+  // in s (γ does not depend on it), ∂ā/∂s = ½ [R(γ_{k−1}) diag(L_a(â_{k−1} − b̄_a)) +
+  // R(γ_k) diag(L_a(â_k − b̄_a))], ∂α_k = ∂α_{k−1} + ∂β_{k−1} Δt + ½ ∂ā Δt², ∂β_k = ∂β_{k−1} + ∂ā Δt.
+  {
+    const Eigen::Vector3d a0 = options_.L_a * (s0.acc - b_a_), a1 = options_.L_a * (s1.acc - b_a_);
+    const Eigen::Matrix3d dA = 0.5 * (delta_.gamma.toRotationMatrix() * a0.asDiagonal().toDenseMatrix() +
+                                      next.gamma.toRotationMatrix() * a1.asDiagonal().toDenseMatrix());
+    J_acc_scale_.topRows<3>() += dt * J_acc_scale_.bottomRows<3>() + (0.5 * dt * dt) * dA;
+    J_acc_scale_.bottomRows<3>() += dt * dA;
+  }
   delta_ = next;
   sum_dt_ += dt;
 
@@ -242,6 +253,7 @@ void Preintegrator::repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3
   delta_ = ImuDelta();
   P_.setZero();
   J_bias_.setZero();
+  J_acc_scale_.setZero();
   sum_dt_ = 0.0;
   for (size_t k = 1; k < samples_.size(); ++k) {
     integrateStep(samples_[k - 1], samples_[k], toSec(samples_[k].t_ns - samples_[k - 1].t_ns));

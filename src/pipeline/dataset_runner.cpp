@@ -332,6 +332,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
   out.dropped_keyframes = (*est)->droppedKeyframes();
   out.resets = (*est)->resets();
   out.calibration = (*est)->calibration();
+  out.acc_scale = (*est)->accScale();
   out.segments = (*est)->segments();
   out.final_status = (*est)->status();
   return out;

@@ -224,10 +224,16 @@ std::vector<CameraCalibrationEstimate> Estimator::calibration() const {
   return out;
 }
 
+Eigen::Vector3d Estimator::accScale() const {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  return acc_scale_;
+}
+
 void Estimator::keepCalibration() {
   if (!options_.window.calibration.any() || !window_) return;
   std::lock_guard<std::recursive_mutex> lk(mu_);  // backendImage reads it (real-time: another thread)
   for (size_t cam = 0; cam < calibration_.size(); ++cam) calibration_[cam] = window_->calibration(static_cast<int>(cam));
+  acc_scale_ = window_->accScale();
 }
 
 std::optional<double> Estimator::frameTimeOffset(const FeatureFrame& /*frame*/) const {
@@ -507,6 +513,7 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
   // The calibration estimated so far carries over a re-initialization (it is not motion state).
   for (size_t cam = 0; cam < calibration_.size(); ++cam) (void)window_->setCalibration(static_cast<int>(cam), calibration_[cam]);
+  (void)window_->setAccScale(acc_scale_);
   if (Status s = window_->initialize(r.states, obs, std::move(pre), r.landmarks_w); !s.ok()) {
     reset(t, "window initialization failed: " + s.message());
     return;

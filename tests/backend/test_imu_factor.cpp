@@ -120,6 +120,45 @@ TEST(ImuFactor, JacobiansMatchAutodiffAndCentralDifferences) {
   RecordProperty("worst_numeric", toSci(worst_nd));
 }
 
+// The accelerometer-scale block (B.3, diagonal part): Jacobians against central differences, and
+// the first-order correction against re-integrating the samples with the scaled L_a (the deltas
+// are linear in the scale, so only the tiny s × bias-correction cross term differs).
+TEST(ImuFactor, AccelerometerScaleBlockIsExactAndItsJacobianMatchesCentralDifferences) {
+  std::mt19937 rng(11);
+  const Eigen::Vector3d g(0, 0, -9.81);
+  std::vector<BlockManifold> kinds = kKinds;
+  kinds.push_back(BlockManifold::kEuclidean);
+  for (int trial = 0; trial < 40; ++trial) {
+    Case c = randomCase(rng, trial < 20 ? 0.05 : 0.3);
+    auto f = ImuFactor::create(c.pre, g, true);
+    ASSERT_TRUE(f.ok()) << f.status().message();
+    ASSERT_EQ((*f)->parameter_block_sizes().size(), 5u);
+    const Eigen::Vector3d s = randVec(rng, 0.03);
+    std::vector<std::vector<double>> x = c.x;
+    x.push_back({s.x(), s.y(), s.z()});
+    EXPECT_FACTOR_JACOBIANS(**f, nullptr, x, kinds, {1e-5, 1e-9, 1e-9, 1e-6}) << "trial " << trial;
+    // Re-integrated with L_a' = (I + diag(s)) L_a at the linearization biases.
+    ImuOptions scaled = c.pre.options();
+    scaled.L_a = (Eigen::Matrix3d::Identity() + Eigen::Matrix3d(s.asDiagonal())) * scaled.L_a;
+    Preintegrator re(scaled, c.pre.linearizationAccBias(), c.pre.linearizationGyroBias());
+    re.start(c.pre.samples().front());
+    for (size_t k = 1; k < c.pre.samples().size(); ++k) ASSERT_TRUE(re.addSample(c.pre.samples()[k]).ok());
+    const Eigen::Matrix<double, 6, 3>& J = c.pre.accScaleJacobian();
+    EXPECT_LT((c.pre.delta().alpha + J.topRows<3>() * s - re.delta().alpha).norm(), 1e-12);
+    EXPECT_LT((c.pre.delta().beta + J.bottomRows<3>() * s - re.delta().beta).norm(), 1e-12);
+    EXPECT_GT((J * s).norm(), 1e-3);  // the scale moves the deltas visibly
+    // With s = 0 the factor is the 4-block one.
+    auto plain = ImuFactor::create(c.pre, g);
+    ASSERT_TRUE(plain.ok());
+    const std::vector<double> zero = {0.0, 0.0, 0.0};
+    const double* p5[5] = {c.x[0].data(), c.x[1].data(), c.x[2].data(), c.x[3].data(), zero.data()};
+    Eigen::Matrix<double, 15, 1> r5, r4;
+    ASSERT_TRUE((*f)->Evaluate(p5, r5.data(), nullptr));
+    ASSERT_TRUE((*plain)->Evaluate(p5, r4.data(), nullptr));
+    EXPECT_EQ(r5, r4);
+  }
+}
+
 TEST(ImuFactor, RejectsEmptyPreintegration) {
   ImuOptions opt;
   Preintegrator pre(opt, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <tuple>
 #include <random>
 
 #include "backend/jacobian_check.h"
@@ -38,7 +39,8 @@ TEST(CalibrationPrior, JacobiansMatchCentralDifferences) {
 }
 
 // Converged options, as test_window_solver's.
-SlidingWindowOptions calibratingOptions(WindowSolverType solver, bool extrinsics, bool time_offset) {
+SlidingWindowOptions calibratingOptions(WindowSolverType solver, bool extrinsics, bool time_offset,
+                                        bool acc_scale = false) {
   SlidingWindowOptions wo;
   wo.solver = solver;
   wo.max_iterations = 100;
@@ -47,6 +49,7 @@ SlidingWindowOptions calibratingOptions(WindowSolverType solver, bool extrinsics
   wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest keyframe
   wo.calibration.estimate_extrinsics = extrinsics;
   wo.calibration.estimate_time_offset = time_offset;
+  wo.calibration.estimate_acc_scale = acc_scale;
   return wo;
 }
 
@@ -60,11 +63,13 @@ Pose wrongExtrinsic(const Pose& truth) {
 
 TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) {
   const SyntheticFlight flight(14, 3, 0.01);
-  for (const auto& [ext, off] : {std::pair{true, false}, std::pair{false, true}, std::pair{true, true}}) {
+  for (const auto& [ext, off, scale] : {std::tuple{true, false, false}, std::tuple{false, true, false},
+                                        std::tuple{true, true, false}, std::tuple{false, false, true},
+                                        std::tuple{true, true, true}}) {
     std::unique_ptr<SlidingWindow> w[2];
     const WindowSolverType types[2] = {WindowSolverType::kCeres, WindowSolverType::kNative};
     for (int i = 0; i < 2; ++i) {
-      w[i] = std::make_unique<SlidingWindow>(calibratingOptions(types[i], ext, off), flight.imu_opts,
+      w[i] = std::make_unique<SlidingWindow>(calibratingOptions(types[i], ext, off, scale), flight.imu_opts,
                                              std::vector<CameraCalibration>{flight.cam});
       ASSERT_TRUE(w[i]->setCalibration(0, {wrongExtrinsic(flight.cam.T_bc), 0.0}).ok());
       std::vector<Preintegrator> pre;
@@ -91,9 +96,11 @@ TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) 
       d = std::max({d, (a.p - b.p).norm(), (a.v - b.v).norm(), logQuat(a.q.conjugate() * b.q).norm()});
     }
     const double dcov = (*w[1]->latestCovariance() - *w[0]->latestCovariance()).norm() / w[0]->latestCovariance()->norm();
-    std::printf("extrinsic %d, offset %d: cost ceres %.10g native %.10g | states %.2e, extrinsic %.2e m %.2e deg, "
+    const double dscale = (w[0]->accScale() - w[1]->accScale()).norm();
+    EXPECT_LT(dscale, 1e-8);
+    std::printf("acc scale %d (difference %.2e), extrinsic %d, offset %d: cost ceres %.10g native %.10g | states %.2e, extrinsic %.2e m %.2e deg, "
                 "offset %.2e s, covariance %.2e\n",
-                ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
+                scale, dscale, ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
                 extrinsicAngleDeg(cc.T_ic, cn.T_ic), std::abs(cc.time_offset_s - cn.time_offset_s), dcov);
     EXPECT_NEAR(sn->final_cost, sc->final_cost, 1e-7 * sc->final_cost);
     EXPECT_LT(d, 1e-6);
@@ -165,6 +172,42 @@ TEST(OnlineCalibration, RecoversAWrongExtrinsicAndAnUnknownTimeOffsetWithBothSol
   // Without estimation the same flight keeps the errors it started with (what the test measures).
   const Recovery fixed = recover(noisy, WindowSolverType::kNative, false, false, delay, n);
   EXPECT_NEAR(fixed.offset_s, delay, 1e-12);
+}
+
+}  // namespace
+}  // namespace msvio
+
+namespace msvio {
+namespace {
+
+// The accelerometer scale (B.3, diagonal of L_a): an IMU that under-reads by 2 %, −1.5 % and 1 %
+// per axis (noise-free flight); the window starts from no correction and recovers it.
+TEST(OnlineCalibration, RecoversAnAccelerometerScaleWithBothSolvers) {
+  SyntheticFlight flight(100, 5, 0.0, 0.3, 0.0);
+  const Eigen::Vector3d k(0.02, -0.015, 0.01);
+  for (ImuSample& s : flight.imu) s.acc = s.acc.cwiseQuotient(Eigen::Vector3d::Ones() + k);
+  for (const WindowSolverType solver : {WindowSolverType::kNative, WindowSolverType::kCeres}) {
+    SlidingWindowOptions wo;
+    wo.solver = solver;
+    wo.calibration.estimate_acc_scale = true;
+    SlidingWindow w(wo, flight.imu_opts, {flight.cam});
+    std::vector<Preintegrator> pre;
+    for (size_t i = 1; i < 10; ++i) pre.push_back(flight.preintegration(i));
+    ASSERT_TRUE(w.initialize({flight.states.begin(), flight.states.begin() + 10},
+                             {flight.obs.begin(), flight.obs.begin() + 10}, std::move(pre), {})
+                    .ok());
+    for (size_t i = 10; i < 100; ++i) {
+      ASSERT_TRUE(w.optimize().ok());
+      ASSERT_TRUE(w.marginalize().ok());
+      ASSERT_TRUE(flight.add(w, i).ok());
+    }
+    ASSERT_TRUE(w.optimize().ok());
+    const Eigen::Vector3d e = w.accScale() - k;
+    std::printf("%s: accelerometer scale %+.4f %+.4f %+.4f (truth %+.4f %+.4f %+.4f), error %.2e\n",
+                solver == WindowSolverType::kNative ? "native" : "ceres", w.accScale().x(), w.accScale().y(),
+                w.accScale().z(), k.x(), k.y(), k.z(), e.norm());
+    EXPECT_LT(e.cwiseAbs().maxCoeff(), 8e-4);  // measured 5.4e-4
+  }
 }
 
 }  // namespace

@@ -150,6 +150,10 @@ class SlidingWindow {
   /// Starts camera `cam` from `c` (e.g. the previous window's estimate after a reset): the value
   /// and the centre of the first window's calibration prior. Before initialize().
   Status setCalibration(int cam, const CameraCalibrationEstimate& c);
+  /// The accelerometer scale correction s, L_a' = (I + diag(s)) L_a (zero unless estimated).
+  Eigen::Vector3d accScale() const { return Eigen::Map<const Eigen::Vector3d>(acc_scale_); }
+  /// Starts the scale at s (and centres its first-window prior there). Before initialize().
+  Status setAccScale(const Eigen::Vector3d& s);
 
  private:
   struct Keyframe;
@@ -172,6 +176,7 @@ class SlidingWindow {
   // marginalization's), and the three consumers.
   void describeKeyframeBlocks(Problem& p) const;
   int calibrationBlock(Problem& p, int cam, bool extrinsic);
+  int accScaleBlock(Problem& p);
   void describeImuFactor(Problem& p, int k, bool repropagate);
   Status describeTrail(Problem& p, Trail& t);
   void describeFirstWindowPriors(Problem& p, bool refresh_gauge);
@@ -220,6 +225,8 @@ class SlidingWindow {
     CameraCalibrationEstimate prior_mean;
   };
   std::vector<CalibrationState> calib_;
+  double acc_scale_[3] = {0.0, 0.0, 0.0};  ///< accelerometer scale block (B.3)
+  Eigen::Vector3d acc_scale_prior_mean_ = Eigen::Vector3d::Zero();
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
   bool anchored_bearing_ = true;  ///< options_.landmark_model is "anchored_bearing"

@@ -157,7 +157,8 @@ struct SlidingWindowOptions {
   }
   Status validate() const {
     if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");
-    if (calibration.any() && landmark_model != LandmarkModel::kAnchoredBearing) {
+    if ((calibration.estimate_extrinsics || calibration.estimate_time_offset) &&
+        landmark_model != LandmarkModel::kAnchoredBearing) {
       return Status::Error(
           "calibration.estimate_extrinsics / estimate_time_offset need landmark_model: anchored_bearing");
     }

@@ -142,7 +142,7 @@ class WindowSolver {
 
  private:
   static constexpr int kStride = 16;  // doubles per keyframe in x_: pose (7) + speed/bias (9)
-  static constexpr int kMaxStateBlocks = 4;
+  static constexpr int kMaxStateBlocks = 5;  // IMU factor with the accelerometer scale
 
   struct LandmarkResidual {
     const ceres::CostFunction* cost;

@@ -100,6 +100,9 @@ class Preintegrator {
   /// Covariance of [δα δβ δθ δb_a δb_ω] (3.64).
   const Matrix15d& covariance() const { return P_; }
   const BiasJacobian& biasJacobian() const { return J_bias_; }
+  /// ∂[α; β]/∂s for an accelerometer scale correction L_a' = (I + diag(s)) L_a at s = 0 (B.3,
+  /// diagonal part). Exact: the deltas are linear in s.
+  const Eigen::Matrix<double, 6, 3>& accScaleJacobian() const { return J_acc_scale_; }
   Eigen::Ref<const Eigen::Matrix3d> J_alpha_ba() const { return J_bias_.block<3, 3>(kIdxAlpha, 0); }
   Eigen::Ref<const Eigen::Matrix3d> J_alpha_bw() const { return J_bias_.block<3, 3>(kIdxAlpha, 3); }
   Eigen::Ref<const Eigen::Matrix3d> J_beta_ba() const { return J_bias_.block<3, 3>(kIdxBeta, 0); }
@@ -125,6 +128,7 @@ class Preintegrator {
   ImuDelta delta_;
   Matrix15d P_ = Matrix15d::Zero();
   BiasJacobian J_bias_ = BiasJacobian::Zero();
+  Eigen::Matrix<double, 6, 3> J_acc_scale_ = Eigen::Matrix<double, 6, 3>::Zero();
   double sum_dt_ = 0.0;
   std::vector<ImuSample> samples_;
   // Continuous-time noise variances [σ²], cached from options_.

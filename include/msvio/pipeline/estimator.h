@@ -130,6 +130,9 @@ class Estimator {
   /// Each camera's calibration as the estimator uses it now, in the body frame (T_bc = T_bi T_ic):
   /// the rig's values, or the online estimate (window.calibration, App. E).
   std::vector<CameraCalibrationEstimate> calibration() const;
+  /// The accelerometer scale correction s in use, L_a' = (I + diag(s)) L_a (zero unless
+  /// window.calibration.estimate_acc_scale).
+  Eigen::Vector3d accScale() const;
 
   // In real-time and pipelined mode call these after flush() (not synchronized with the back-end).
   EstimatorStatus status() const { return status_; }
@@ -244,6 +247,7 @@ class Estimator {
   // Each camera's calibration (App. E): the rig's values in the IMU frame, or the online estimate
   // of the last successful optimization; carried over re-initializations. Under mu_.
   std::vector<CameraCalibrationEstimate> calibration_;
+  Eigen::Vector3d acc_scale_ = Eigen::Vector3d::Zero();  // under mu_, like calibration_
   void keepCalibration();  // after an optimization: the window's estimate becomes the current one
   std::optional<double> frameTimeOffset(const FeatureFrame& frame) const;
   std::optional<Timestamp> starved_since_;  // first frame of the current visual outage

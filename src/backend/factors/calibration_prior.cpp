@@ -28,6 +28,14 @@ bool ExtrinsicPriorFactor::Evaluate(double const* const* parameters, double* res
   return true;
 }
 
+bool ScalePriorFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  Eigen::Map<Eigen::Vector3d>{residuals} = inv_sigma_ * (Eigen::Map<const Eigen::Vector3d>(parameters[0]) - mean_);
+  if (jacobians != nullptr && jacobians[0] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{jacobians[0]} = inv_sigma_ * Eigen::Matrix3d::Identity();
+  }
+  return true;
+}
+
 bool TimeOffsetPriorFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   residuals[0] = inv_sigma_ * (parameters[0][0] - mean_);
   if (jacobians != nullptr && jacobians[0] != nullptr) jacobians[0][0] = inv_sigma_;

@@ -7,7 +7,8 @@
 
 namespace msvio {
 
-Result<std::unique_ptr<ImuFactor>> ImuFactor::create(const Preintegrator& pre, const Eigen::Vector3d& g_w) {
+Result<std::unique_ptr<ImuFactor>> ImuFactor::create(const Preintegrator& pre, const Eigen::Vector3d& g_w,
+                                                     bool with_acc_scale) {
   if (pre.numSteps() < 1 || !(pre.deltaT() > 0.0)) {
     return Status::Error("ImuFactor::create: preintegration has no samples");
   }
@@ -18,6 +19,11 @@ Result<std::unique_ptr<ImuFactor>> ImuFactor::create(const Preintegrator& pre, c
   std::unique_ptr<ImuFactor> f(new ImuFactor());
   f->delta_ = pre.delta();
   f->J_bias_ = pre.biasJacobian();
+  f->J_scale_ = pre.accScaleJacobian();
+  f->with_acc_scale_ = with_acc_scale;
+  f->set_num_residuals(15);
+  *f->mutable_parameter_block_sizes() = {7, 9, 7, 9};
+  if (with_acc_scale) f->mutable_parameter_block_sizes()->push_back(3);
   f->b_a_lin_ = pre.linearizationAccBias();
   f->b_w_lin_ = pre.linearizationGyroBias();
   f->g_w_ = g_w;
@@ -54,8 +60,13 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
   const auto J_aba = J_bias_.block<3, 3>(kIdxAlpha, 0), J_abw = J_bias_.block<3, 3>(kIdxAlpha, 3);
   const auto J_bba = J_bias_.block<3, 3>(kIdxBeta, 0), J_bbw = J_bias_.block<3, 3>(kIdxBeta, 3);
   const auto J_tbw = J_bias_.block<3, 3>(kIdxTheta, 3);
-  const Eigen::Vector3d alpha_c = delta_.alpha + J_aba * dba + J_abw * dbw;  // (3.77)
-  const Eigen::Vector3d beta_c = delta_.beta + J_bba * dba + J_bbw * dbw;    // (3.78)
+  Eigen::Vector3d alpha_c = delta_.alpha + J_aba * dba + J_abw * dbw;  // (3.77)
+  Eigen::Vector3d beta_c = delta_.beta + J_bba * dba + J_bbw * dbw;    // (3.78)
+  if (with_acc_scale_) {  // B.3: L_a' = (I + diag(s)) L_a
+    const Eigen::Map<const Eigen::Vector3d> s(parameters[4]);
+    alpha_c.noalias() += J_scale_.topRows<3>() * s;
+    beta_c.noalias() += J_scale_.bottomRows<3>() * s;
+  }
   const Eigen::Vector3d phi_b = J_tbw * dbw;
   const Eigen::Quaterniond gamma_c = delta_.gamma * expQuat(phi_b);  // (3.79)
 
@@ -124,6 +135,12 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
     Jt.block<3, 3>(9, 3) = I;     // (3.99)
     Jt.block<3, 3>(12, 6) = I;    // (3.101)
     Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>> J(jacobians[3]);
+    J.noalias() = sqrt_info_.triangularView<Eigen::Lower>() * Jt;
+  }
+  if (with_acc_scale_ && jacobians[4] != nullptr) {  // accelerometer scale s
+    Eigen::Matrix<double, 15, 3> Jt = Eigen::Matrix<double, 15, 3>::Zero();
+    Jt.topRows<6>() = -J_scale_;
+    Eigen::Map<Eigen::Matrix<double, 15, 3, Eigen::RowMajor>> J(jacobians[4]);
     J.noalias() = sqrt_info_.triangularView<Eigen::Lower>() * Jt;
   }
   return true;

@@ -23,6 +23,17 @@ class ExtrinsicPriorFactor : public ceres::SizedCostFunction<6, 7> {
   double inv_sigma_p_, inv_sigma_r_;
 };
 
+/// r = (s − s̄) / σ on a 3-vector (the accelerometer scale correction).
+class ScalePriorFactor : public ceres::SizedCostFunction<3, 3> {
+ public:
+  ScalePriorFactor(const Eigen::Vector3d& mean, double sigma) : mean_(mean), inv_sigma_(1.0 / sigma) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d mean_;
+  double inv_sigma_;
+};
+
 class TimeOffsetPriorFactor : public ceres::SizedCostFunction<1, 1> {
  public:
   TimeOffsetPriorFactor(double mean_s, double sigma_s) : mean_(mean_s), inv_sigma_(1.0 / sigma_s) {}

@@ -19,6 +19,9 @@ struct OnlineCalibrationOptions {
   /// An estimate farther than this from the prior's centre is a divergence: the window fails
   /// (and the estimator resets, keeping the last good calibration) [s].
   double max_time_offset_change_s = 0.1;
+  /// The accelerometer's scale per axis (B.3, the diagonal of L_a): L_a' = (I + diag(s)) L_a.
+  bool estimate_acc_scale = false;
+  double prior_acc_scale = 0.02;  ///< σ of the scale prior [-] (2 %)
 
   template <class V>
   void visitFields(V& v) {
@@ -31,8 +34,12 @@ struct OnlineCalibrationOptions {
     v("prior_time_offset_s", prior_time_offset_s, "[s] prior std of the time offset", Constraint::positive());
     v("max_time_offset_change_s", max_time_offset_change_s,
       "[s] a time-offset estimate this far from its prior is a divergence", Constraint::positive());
+    v("estimate_acc_scale", estimate_acc_scale,
+      "[bool] estimate the accelerometer's per-axis scale online (App. B.3, diagonal of L_a)");
+    v("prior_acc_scale", prior_acc_scale, "[-] prior std of the accelerometer scale correction",
+      Constraint::positive());
   }
-  bool any() const { return estimate_extrinsics || estimate_time_offset; }
+  bool any() const { return estimate_extrinsics || estimate_time_offset || estimate_acc_scale; }
 };
 
 }  // namespace msvio

@@ -29,12 +29,17 @@
 
 namespace msvio {
 
-class ImuFactor : public ceres::SizedCostFunction<15, 7, 9, 7, 9> {
+/// Parameter blocks: pose_i (7), speed/bias_i (9), pose_j (7), speed/bias_j (9) and, with
+/// `with_acc_scale`, the accelerometer scale correction s (3, B.3 diagonal part): the deltas become
+/// α + J_αs s, β + J_βs s (Preintegrator::accScaleJacobian, exact), so ∂r_α/∂s = −J_αs,
+/// ∂r_β/∂s = −J_βs.
+class ImuFactor : public ceres::CostFunction {
  public:
   /// Copies what it needs from `pre` (deltas, bias Jacobian, linearization biases, ΔT) and the
   /// square-root information of its covariance. Fails if the covariance is not positive definite
   /// (e.g. no samples). Re-propagating `pre` later requires building a new factor.
-  static Result<std::unique_ptr<ImuFactor>> create(const Preintegrator& pre, const Eigen::Vector3d& g_w);
+  static Result<std::unique_ptr<ImuFactor>> create(const Preintegrator& pre, const Eigen::Vector3d& g_w,
+                                                   bool with_acc_scale = false);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
@@ -49,6 +54,8 @@ class ImuFactor : public ceres::SizedCostFunction<15, 7, 9, 7, 9> {
 
   ImuDelta delta_;
   Preintegrator::BiasJacobian J_bias_;
+  Eigen::Matrix<double, 6, 3> J_scale_ = Eigen::Matrix<double, 6, 3>::Zero();
+  bool with_acc_scale_ = false;
   Eigen::Vector3d b_a_lin_, b_w_lin_;
   Eigen::Vector3d g_w_;
   double dt_ = 0.0;
