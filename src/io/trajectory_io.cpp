@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,12 @@ namespace msvio::io {
 namespace {
 
 constexpr std::size_t kMaxLoggedWarnings = 10;
+
+/// The largest trajectory, covariance, states.csv or ground-truth file the readers here accept:
+/// 1 GiB (docs/formats.md, "Bad input"). An hour of EuRoC state ground truth (~183 B a row at
+/// 200 Hz) is ~130 MB, all of an hour-long `msvio run`'s trajectories and covariances ~60 MB; a
+/// larger regular file is refused before it is read rather than filling memory line by line.
+constexpr std::uintmax_t kMaxTrajectoryFileBytes = std::uintmax_t{1} << 30;
 
 /// Collects warnings for one file; logs the first few so a bad file does not flood stderr.
 class WarningSink {
@@ -145,9 +152,21 @@ bool acceptStamp(Timestamp t, bool have_last, Timestamp last, std::size_t line, 
 }
 
 Status openForRead(const std::string& path, std::ifstream& in) {
+  namespace fs = std::filesystem;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return Status::Errorf("{}: file does not exist", path);
-  if (std::filesystem::is_directory(path, ec)) return Status::Errorf("{}: is a directory, expected a file", path);
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) return Status::Errorf("{}: file does not exist", path);
+  if (fs::is_directory(st)) return Status::Errorf("{}: is a directory, expected a file", path);
+  if (fs::is_regular_file(st)) {
+    const std::uintmax_t size = fs::file_size(path, ec);
+    if (!ec && size > kMaxTrajectoryFileBytes) {
+      return Status::Errorf("{}: is {} bytes, more than the {} bytes (1 GiB) a trajectory or ground-truth file may have",
+                            path, size, kMaxTrajectoryFileBytes);
+    }
+  } else if (!fs::is_fifo(st)) {
+    // A device (/dev/zero) or socket has no size to check and may never end.
+    return Status::Errorf("{}: is not a regular file (a device or socket)", path);
+  }
   in.open(path);
   if (!in) return Status::Errorf("{}: cannot open for reading", path);
   return Status::Ok();

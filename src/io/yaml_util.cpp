@@ -5,7 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <string>
 
 namespace msvio::io_detail {
 
@@ -38,12 +38,23 @@ Result<YAML::Node> loadYamlFile(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     return Status::Errorf("{}: is a folder, not a YAML file", path);
+  auto tooLarge = [&](const std::string& is) {
+    return Status::Errorf("{}: is {} the {} bytes (8 MiB) a YAML file may have", path, is, kMaxYamlFileBytes);
+  };
+  if (std::filesystem::is_regular_file(path, ec)) {
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > kMaxYamlFileBytes) return tooLarge(fmt::format("{} bytes, more than", size));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::Errorf("{}: cannot open file", path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Read with the cap also where no size is known (a FIFO, /dev/zero), or the file grew.
+  std::string text;
+  char chunk[65536];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, static_cast<size_t>(in.gcount()));
+    if (text.size() > kMaxYamlFileBytes) return tooLarge("longer than");
+  }
   if (in.bad()) return Status::Errorf("{}: read error", path);
-  std::string text = ss.str();
   // OpenCV FileStorage writes "%YAML:1.0", which is not a valid YAML directive. Turn it into a
   // comment of the same length so that line numbers stay exact.
   if (text.rfind("%YAML:", 0) == 0) text[0] = '#';

@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -12,8 +13,14 @@
 
 namespace msvio::io_detail {
 
+/// The largest YAML file read (configuration, sensor.yaml, camchain, scenario): 8 MiB, ~650x
+/// config/default.yaml with every key documented. yaml-cpp's node tree takes tens of times a
+/// file's size in memory, so a larger file is refused before it is parsed.
+constexpr std::uintmax_t kMaxYamlFileBytes = std::uintmax_t{8} << 20;
+
 /// Parses a YAML file. Accepts the OpenCV-style "%YAML:1.0" first line of EuRoC files.
-/// Errors: missing/unreadable file, or a syntax error with its line and column.
+/// Errors: missing/unreadable file, a file over kMaxYamlFileBytes ("X: is N bytes, more than
+/// the 8388608 bytes (8 MiB) a YAML file may have"), or a syntax error with its line and column.
 Result<YAML::Node> loadYamlFile(const std::string& path);
 
 /// Parses YAML text; `source` names it in error messages.

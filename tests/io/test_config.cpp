@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "../../src/io/yaml_util.h"
 #include "io_test_util.h"
 #include "msvio/io/config.h"
 #include "msvio/io/dataset.h"
@@ -192,6 +193,26 @@ TEST(Config, FileErrors) {
   s = loadOptionsFile(dir.str("bad.yaml"), o);
   ASSERT_FALSE(s.ok());
   EXPECT_TRUE(contains(s.message(), dir.str("bad.yaml") + ":3: key 'noise'")) << s.message();
+}
+
+// A YAML file beyond io_detail::kMaxYamlFileBytes is refused before it is parsed, naming the
+// file and the limit; a device with no end (/dev/zero) stops at the limit instead of filling
+// memory.
+TEST(Config, OversizedFilesAreRefusedBeforeParsing) {
+  TempDir dir;
+  AllTypes o;
+  const std::filesystem::path big = dir.path() / "big.yaml";
+  writeFile(big, "count: 1\n");
+  std::filesystem::resize_file(big, io_detail::kMaxYamlFileBytes + 1);  // sparse: no disk space used
+  Status s = loadOptionsFile(big.string(), o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(contains(s.message(), big.string() + ": is 8388609 bytes, more than the 8388608 bytes (8 MiB) a YAML file may have"))
+      << s.message();
+  s = loadOptionsFile("/dev/zero", o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(contains(s.message(), "/dev/zero: is longer than the 8388608 bytes (8 MiB) a YAML file may have")) << s.message();
+  std::filesystem::resize_file(big, 9);  // "count: 1\n" again
+  EXPECT_TRUE(loadOptionsFile(big.string(), o).ok());
 }
 
 TEST(Config, DumpIsCommentedAndRoundTripsExactly) {

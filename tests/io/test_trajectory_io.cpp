@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -181,6 +182,29 @@ TEST_F(TrajectoryIoTest, MissingEmptyAndDirectoryAreErrors) {
   Result<GroundTruth> d = readGroundTruth(dir_.string());
   ASSERT_FALSE(d.ok());
   EXPECT_NE(d.status().message().find("state_groundtruth_estimate0"), std::string::npos);
+}
+
+// A file beyond the 1 GiB limit (docs/formats.md) is refused before a line is read, naming the
+// file and the limit (a sparse file: no disk space is used); a device is refused, never read
+// forever.
+TEST_F(TrajectoryIoTest, OversizedFileAndDeviceAreRefusedBeforeReading) {
+  constexpr std::uintmax_t kLimit = std::uintmax_t{1} << 30;
+  const std::string big = write("big.tum", "1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 0 1\n");
+  fs::resize_file(big, kLimit + 1);
+  const std::string limit = std::to_string(kLimit);
+  for (const Status& s : {readTumTrajectory(big).status(), readCovariance(big).status(), readStates(big).status(),
+                          readEurocGroundTruth(big).status(), readGroundTruth(big).status()}) {
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.message().find(big + ": is " + std::to_string(kLimit + 1) + " bytes, more than the " +
+                               limit + " bytes"),
+              std::string::npos)
+        << s.message();
+  }
+  fs::remove(big);
+  Result<Trajectory> dev = readTumTrajectory("/dev/zero");
+  ASSERT_FALSE(dev.ok());
+  EXPECT_NE(dev.status().message().find("/dev/zero: is not a regular file"), std::string::npos)
+      << dev.status().message();
 }
 
 // The streaming writers (used by `msvio run`) fail with the file's name: on open (no such

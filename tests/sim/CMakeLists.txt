@@ -26,4 +26,20 @@ if(TARGET msvio_cli)
      ${cli} eval --est ${far} --gt ${far} 2>&1 | grep -q '${far}:3: time stamp .9300000000.0. is out of range' || exit 1; \
      ${cli} eval --est ${far} --gt ${far} > /dev/null 2>&1; test $? -eq 2")
   set_tests_properties(sim.cli_exit_code.eval_stamp_out_of_range PROPERTIES LABELS sim)
+  # Files beyond the size caps (a sparse file: no disk space): exit 2 naming the file and the
+  # limit, before anything is read (trajectory and ground-truth files 1 GiB, YAML 8 MiB).
+  set(ok_tum ${PROJECT_BINARY_DIR}/sim_cli_ok.tum)
+  set(big_tum ${PROJECT_BINARY_DIR}/sim_cli_big.tum)
+  add_test(NAME sim.cli_exit_code.eval_file_over_size_cap COMMAND sh -c
+    "printf '1.0 0 0 0 0 0 0 1\\n2.0 0 0 0 0 0 0 1\\n3.0 0 0 0 0 0 0 1\\n' > ${ok_tum}; cp ${ok_tum} ${big_tum}; \
+     truncate -s 1073741825 ${big_tum} || exit 1; \
+     ${cli} eval --est ${ok_tum} --gt ${big_tum} 2>&1 | grep -q '${big_tum}: is 1073741825 bytes, more than the 1073741824 bytes' || exit 1; \
+     ${cli} eval --est ${ok_tum} --gt ${big_tum} > /dev/null 2>&1; rc=$?; rm -f ${big_tum}; test $rc -eq 2")
+  set(big_yaml ${PROJECT_BINARY_DIR}/sim_cli_big.yaml)
+  add_test(NAME sim.cli_exit_code.config_file_over_size_cap COMMAND sh -c
+    "echo 'estimator: {}' > ${big_yaml}; truncate -s 8388609 ${big_yaml} || exit 1; \
+     ${cli} config --check ${big_yaml} 2>&1 | grep -q '${big_yaml}: is 8388609 bytes, more than the 8388608 bytes' || exit 1; \
+     ${cli} config --check ${big_yaml} > /dev/null 2>&1; rc=$?; rm -f ${big_yaml}; test $rc -eq 2")
+  set_tests_properties(sim.cli_exit_code.eval_file_over_size_cap sim.cli_exit_code.config_file_over_size_cap
+    PROPERTIES LABELS sim)
 endif()
