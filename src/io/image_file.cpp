@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <climits>
 #include <cerrno>
 #include <cstring>
 #include <exception>
@@ -19,6 +21,128 @@ namespace {
 
 uint32_t be32(const uint8_t* p) {
   return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
+}
+
+uint32_t le32(const uint8_t* p) {
+  return (uint32_t{p[3]} << 24) | (uint32_t{p[2]} << 16) | (uint32_t{p[1]} << 8) | uint32_t{p[0]};
+}
+uint32_t be16(const uint8_t* p) { return (uint32_t{p[0]} << 8) | uint32_t{p[1]}; }
+uint32_t le16(const uint8_t* p) { return (uint32_t{p[1]} << 8) | uint32_t{p[0]}; }
+
+/// A header's unsigned size as an int: 0 stays 0 (invalid), values beyond int become -1.
+int sideOf(uint64_t v) { return v > 0x7fffffffu ? -1 : static_cast<int>(v); }
+
+/// JPEG: the first SOFn segment's height and width, walking the marker segments as libjpeg does
+/// (bytes before a marker and 0xFF fill bytes are skipped).
+void jpegSize(const uint8_t* d, size_t n, ImageHeader& h) {
+  size_t pos = 2;
+  while (pos < n) {
+    if (d[pos] != 0xFF) {
+      ++pos;  // garbage between segments (libjpeg: "extraneous bytes before marker")
+      continue;
+    }
+    while (pos < n && d[pos] == 0xFF) ++pos;  // fill bytes
+    if (pos >= n) return;
+    const uint8_t m = d[pos++];
+    if (m == 0x00 || m == 0x01 || m == 0xD8 || (m >= 0xD0 && m <= 0xD7)) continue;  // no length
+    if (m == 0xD9 || m == 0xDA) return;  // EOI or the scan before any frame header
+    if (pos + 2 > n) return;
+    const size_t len = be16(d + pos);
+    if (len < 2) return;
+    const bool sof = m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
+    if (sof) {
+      if (len < 8 || pos + 7 > n) return;
+      h.height = static_cast<int>(be16(d + pos + 3));
+      h.width = static_cast<int>(be16(d + pos + 5));
+      return;
+    }
+    pos += len;
+  }
+}
+
+/// TIFF / BigTIFF: ImageWidth (256) and ImageLength (257) of the first IFD.
+void tiffSize(const uint8_t* d, size_t n, ImageHeader& h) {
+  const bool le = d[0] == 'I';
+  auto u16 = [&](size_t at) -> uint64_t { return le ? le16(d + at) : be16(d + at); };
+  auto u32 = [&](size_t at) -> uint64_t { return le ? le32(d + at) : be32(d + at); };
+  auto u64 = [&](size_t at) -> uint64_t {
+    return le ? (u32(at + 4) << 32) | u32(at) : (u32(at) << 32) | u32(at + 4);
+  };
+  const bool big = u16(2) == 43;
+  uint64_t ifd = 0, count = 0;
+  size_t entry = 12, first = 0;
+  if (big) {
+    if (n < 16 || u16(4) != 8) return;
+    ifd = u64(8);
+    if (ifd > n || n - ifd < 8) return;
+    count = u64(static_cast<size_t>(ifd));
+    entry = 20;
+    first = static_cast<size_t>(ifd) + 8;
+  } else {
+    ifd = u32(4);
+    if (ifd > n || n - ifd < 2) return;
+    count = u16(static_cast<size_t>(ifd));
+    first = static_cast<size_t>(ifd) + 2;
+  }
+  uint64_t w = 0, hgt = 0;
+  for (uint64_t i = 0; i < count; ++i) {
+    if (first > n || (n - first) / entry <= i) break;  // entry i runs past the end
+    const size_t e = first + static_cast<size_t>(i) * entry;
+    const uint64_t tag = u16(e), type = u16(e + 2);
+    const size_t value = e + (big ? 12 : 8);
+    uint64_t v = 0;
+    if (type == 3) {
+      v = u16(value);  // SHORT (left-justified in the value field)
+    } else if (type == 4) {
+      v = u32(value);  // LONG
+    } else if (type == 16 && big) {
+      v = u64(value);  // LONG8
+    } else {
+      continue;
+    }
+    if (tag == 256) w = v;
+    if (tag == 257) hgt = v;
+  }
+  h.width = sideOf(w);
+  h.height = sideOf(hgt);
+}
+
+/// PNM (P1-P6, PAM P7, PFM Pf/PF): the ASCII width and height after the magic.
+void pnmSize(const uint8_t* d, size_t n, ImageHeader& h) {
+  size_t pos = 2;
+  // The next decimal token, skipping blanks and '#' comments; false when there is none.
+  auto number = [&](uint64_t& out) {
+    while (pos < n) {
+      if (d[pos] == '#') {
+        while (pos < n && d[pos] != '\n' && d[pos] != '\r') ++pos;
+      } else if (std::isspace(d[pos])) {
+        ++pos;
+      } else {
+        break;
+      }
+    }
+    if (pos >= n || !std::isdigit(d[pos])) return false;
+    out = 0;
+    while (pos < n && std::isdigit(d[pos])) {
+      out = std::min<uint64_t>(out * 10 + static_cast<uint64_t>(d[pos] - '0'), uint64_t{1} << 40);
+      ++pos;
+    }
+    return true;
+  };
+  uint64_t w = 0, hgt = 0;
+  if (d[1] == '7') {  // PAM: "WIDTH n" and "HEIGHT n" lines up to ENDHDR
+    const std::string text(reinterpret_cast<const char*>(d), std::min<size_t>(n, 4096));
+    for (const char* key : {"\nWIDTH", "\nHEIGHT"}) {
+      const size_t at = text.find(key);
+      if (at == std::string::npos || at > text.find("ENDHDR")) return;
+      pos = at + std::strlen(key);
+      if (!number(key[1] == 'W' ? w : hgt)) return;
+    }
+  } else if (!number(w) || !number(hgt)) {
+    return;
+  }
+  h.width = sideOf(w);
+  h.height = sideOf(hgt);
 }
 
 std::string errnoText(int e) { return std::error_code(e, std::generic_category()).message(); }
@@ -89,6 +213,84 @@ bool readPngHeader(const uint8_t* data, size_t size, PngHeader& h) {
   h.height = hgt > 0x7fffffffu ? -1 : static_cast<int>(hgt);
   h.bit_depth = data[24];
   h.color_type = data[25];
+  return true;
+}
+
+bool readImageHeader(const uint8_t* d, size_t n, ImageHeader& h) {
+  h = ImageHeader{};
+  if (n >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF) {
+    h.format = "JPEG";
+    jpegSize(d, n, h);
+  } else if (n >= 8 && ((d[0] == 'I' && d[1] == 'I' && (d[2] == 42 || d[2] == 43) && d[3] == 0) ||
+                        (d[0] == 'M' && d[1] == 'M' && d[2] == 0 && (d[3] == 42 || d[3] == 43)))) {
+    h.format = "TIFF";
+    tiffSize(d, n, h);
+  } else if (n >= 2 && d[0] == 'B' && d[1] == 'M') {
+    h.format = "BMP";
+    if (n < 26) return true;
+    const uint32_t header = le32(d + 14);
+    if (header == 12) {  // OS/2 BITMAPCOREHEADER: 16-bit sizes
+      h.width = static_cast<int>(le16(d + 18));
+      h.height = static_cast<int>(le16(d + 20));
+    } else {  // BITMAPINFOHEADER and later: signed 32-bit, a negative height is top-down
+      const auto w = static_cast<int32_t>(le32(d + 18));
+      const auto hgt = static_cast<int32_t>(le32(d + 22));
+      h.width = w;
+      h.height = hgt == INT32_MIN ? -1 : (hgt < 0 ? -hgt : hgt);
+    }
+  } else if (n >= 3 && d[0] == 'P' && ((d[1] >= '1' && d[1] <= '7') || d[1] == 'f' || d[1] == 'F') &&
+             std::isspace(d[2])) {
+    h.format = "PNM";
+    pnmSize(d, n, h);
+  } else if (n >= 16 && std::memcmp(d, "RIFF", 4) == 0 && std::memcmp(d + 8, "WEBP", 4) == 0) {
+    h.format = "WebP";
+    if (std::memcmp(d + 12, "VP8 ", 4) == 0 && n >= 30 && d[23] == 0x9d && d[24] == 0x01 && d[25] == 0x2a) {
+      h.width = static_cast<int>(le16(d + 26) & 0x3fff);
+      h.height = static_cast<int>(le16(d + 28) & 0x3fff);
+    } else if (std::memcmp(d + 12, "VP8L", 4) == 0 && n >= 25 && d[20] == 0x2f) {
+      const uint32_t bits = le32(d + 21);
+      h.width = static_cast<int>((bits & 0x3fff) + 1);
+      h.height = static_cast<int>(((bits >> 14) & 0x3fff) + 1);
+    } else if (std::memcmp(d + 12, "VP8X", 4) == 0 && n >= 30) {
+      auto le24 = [&](size_t at) { return uint32_t{d[at]} | (uint32_t{d[at + 1]} << 8) | (uint32_t{d[at + 2]} << 16); };
+      h.width = static_cast<int>(le24(24) + 1);
+      h.height = static_cast<int>(le24(27) + 1);
+    }
+  } else if (n >= 8 && le32(d) == 20000630u) {  // OpenEXR magic 76 2f 31 01
+    h.format = "OpenEXR";
+    // Attributes: name\0 type\0 int32 size, value; the header ends with an empty name.
+    size_t pos = 8;
+    while (pos < n && d[pos] != 0) {
+      const auto* name_end = static_cast<const uint8_t*>(std::memchr(d + pos, 0, n - pos));
+      if (name_end == nullptr) return true;
+      const std::string name(reinterpret_cast<const char*>(d + pos), static_cast<size_t>(name_end - (d + pos)));
+      pos = static_cast<size_t>(name_end - d) + 1;
+      if (pos >= n) return true;
+      const auto* type_end = static_cast<const uint8_t*>(std::memchr(d + pos, 0, n - pos));
+      if (type_end == nullptr) return true;
+      const std::string type(reinterpret_cast<const char*>(d + pos), static_cast<size_t>(type_end - (d + pos)));
+      pos = static_cast<size_t>(type_end - d) + 1;
+      if (n - pos < 4) return true;
+      const uint32_t len = le32(d + pos);
+      pos += 4;
+      if (len > n - pos) return true;
+      if (name == "dataWindow" && type == "box2i" && len == 16) {
+        const auto c = [&](size_t k) { return int64_t{static_cast<int32_t>(le32(d + pos + 4 * k))}; };
+        h.width = sideOf(static_cast<uint64_t>(std::max<int64_t>(c(2) - c(0) + 1, 0)));
+        h.height = sideOf(static_cast<uint64_t>(std::max<int64_t>(c(3) - c(1) + 1, 0)));
+        return true;
+      }
+      pos += len;
+    }
+  } else if (n >= 4 && be32(d) == 0x59a66a95u) {
+    h.format = "Sun raster";
+    if (n >= 12) {
+      h.width = sideOf(be32(d + 4));
+      h.height = sideOf(be32(d + 8));
+    }
+  } else {
+    return false;
+  }
   return true;
 }
 
@@ -171,6 +373,23 @@ std::string ImageLoader::decode(const Expect& expect, int flags, cv::Mat& out) {
     // libpng allocates a chunk's declared length before reading it (found by fuzz_png: an
     // 84-byte file whose tEXt claims 1.9 GB); such a file fails there anyway.
     if (std::string why = pngChunkError(data, size); !why.empty()) return "cannot be decoded: " + why;
+  } else if (ImageHeader ih; readImageHeader(data, size, ih)) {
+    // As for a PNG: a 30-byte JPEG may claim 30000x30000 pixels, which OpenCV would allocate
+    // (its own cap is 2^30 pixels). Swapped sides pass here: an EXIF orientation may turn them.
+    if (ih.width <= 0 || ih.height <= 0) {
+      return fmt::format("cannot be decoded: the {} header gives no valid size ({}x{})", ih.format, ih.width,
+                         ih.height);
+    }
+    if (expect.width > 0 && !(ih.width == expect.width && ih.height == expect.height) &&
+        !(ih.width == expect.height && ih.height == expect.width)) {
+      return fmt::format("is {}x{} ({} header) but {} says {}x{}", ih.width, ih.height, ih.format, expect.source,
+                         expect.width, expect.height);
+    }
+    if (ih.width > kMaxImageSide || ih.height > kMaxImageSide ||
+        static_cast<int64_t>(ih.width) * ih.height > kMaxImagePixels) {
+      return fmt::format("is {}x{} ({} header): beyond the limits of {} px a side and {} pixels", ih.width,
+                         ih.height, ih.format, kMaxImageSide, kMaxImagePixels);
+    }
   }
   out = cv::imdecode(cv::Mat(1, static_cast<int>(size), CV_8UC1, const_cast<uint8_t*>(data)), flags);
   if (!out.empty()) return "";

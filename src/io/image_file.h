@@ -2,7 +2,8 @@
 /// @file Loading one image file of a dataset without trusting it (docs/formats.md, "Bad input"):
 /// only regular files are opened (a directory, FIFO or device is an error at once, never a
 /// blocking open), the size a PNG header claims is checked against the camera's sensor.yaml
-/// resolution (or hard caps) before any pixel buffer is allocated, decoders never throw out of
+/// resolution (or hard caps) before any pixel buffer is allocated (so is the size of JPEG, TIFF,
+/// BMP, PNM, WebP, OpenEXR and Sun raster headers: readImageHeader), decoders never throw out of
 /// here, and every failure comes back as a reason (libpng's or OpenCV's message where there is
 /// one). Buffers are reused between frames but never keep an allocation far beyond the frame.
 
@@ -41,6 +42,19 @@ struct PngHeader {
 /// True when `data` starts with the PNG signature and an IHDR chunk; fills `h` (no CRC check).
 bool readPngHeader(const uint8_t* data, size_t size, PngHeader& h);
 
+/// The size a non-PNG image file's header states, read before any decoder sees the file.
+struct ImageHeader {
+  const char* format = "";    ///< "JPEG", "TIFF", "BMP", "PNM", "WebP", "OpenEXR", "Sun raster"
+  int width = 0, height = 0;  ///< [px] as the header states; <= 0: no valid size found in it
+};
+/// True when `data` has the signature of a format whose header this reads: JPEG (the first
+/// SOFn segment), TIFF and BigTIFF (the first IFD's ImageWidth and ImageLength), BMP, PNM (P1-P7
+/// and PFM), WebP (VP8, VP8L, VP8X), OpenEXR (the first part's dataWindow) and Sun raster; fills
+/// `h`, with width or height <= 0 when the header is truncated or gives no usable size. False
+/// for any other data (PNG: readPngHeader; JPEG 2000, Radiance HDR, ...: not read here, only
+/// the file-size bound applies before decoding). Reads only within [data, data + size).
+bool readImageHeader(const uint8_t* data, size_t size, ImageHeader& h);
+
 /// Why the chunk sequence of this PNG cannot be read: a chunk whose declared length runs past
 /// the end of the data (truncated, or a length field that would make libpng allocate it), as
 /// "truncated or damaged: chunk 'IDAT' at byte 41 declares 2000 bytes, 13 remain"; "" when
@@ -62,8 +76,9 @@ class ImageLoader {
   /// Decodes `path` into `out` with cv::imread flags `flags` (IMREAD_GRAYSCALE tries the fast
   /// path first). Returns "" on success, else why, phrased to follow "image <path> ": e.g.
   /// "cannot be decoded: libpng: IDAT: CRC error", "is 1000000x1000000 but cam0 says 752x480".
-  /// Never throws. A size mismatch is reported from the header when it is a PNG, else after
-  /// decoding.
+  /// Never throws. A size mismatch is reported from the header for the formats readPngHeader
+  /// and readImageHeader read (a non-PNG's width and height may also be swapped there, as an
+  /// EXIF orientation turns them; the decoded size is checked after), else after decoding.
   std::string load(const std::string& path, const Expect& expect, int flags, cv::Mat& out);
 
   PngGray8Reader& fastPath() { return png_; }
