@@ -27,6 +27,7 @@ namespace {
 struct RunArgs {
   std::string dataset;
   std::string config_file;
+  std::string kalibr_camchain, kalibr_imu;
   std::string out_dir = "msvio_out";
   bool quiet = false;
   bool realtime = false;
@@ -148,7 +149,8 @@ struct StreamedOutputs {
 };
 
 nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, const DatasetReader& reader,
-                           const DatasetRunResult& run, double realtime_speed, double wall_s, int signal) {
+                           const Rig& rig, const std::string& calibration_source, const DatasetRunResult& run,
+                           double realtime_speed, double wall_s, int signal) {
   const KeyframeTimingStats& ts = run.timing_stats;
   nlohmann::json segments = nlohmann::json::array();
   for (const auto& sg : run.segments) {
@@ -195,7 +197,6 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
   // body frame, with its change from the dataset's sensor.yaml.
   const OnlineCalibrationOptions& oc = config.estimator.window.calibration;
   nlohmann::json calibration = nlohmann::json::array();
-  const Rig rig = rigFromDataset(reader);
   for (size_t k = 0; k < run.calibration.size() && k < rig.cameras.size(); ++k) {
     const CameraCalibrationEstimate& c = run.calibration[k];
     const CameraCalibration& nominal = rig.cameras[k];
@@ -212,6 +213,7 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
          {"change_time_offset_ms", 1e3 * (c.time_offset_s - toSec(nominal.time_offset_ns))}});
   }
   summary["calibration"] = calibration;
+  summary["calibration_source"] = calibration_source;
   summary["imu_acc_scale"] = {{"estimated", oc.estimate_acc_scale},
                               {"correction", {run.acc_scale.x(), run.acc_scale.y(), run.acc_scale.z()}}};
   if (run.interrupted) summary["interrupted_by"] = signalName(signal);
@@ -312,6 +314,33 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 2;
   }
+  Rig rig = rigFromDataset(*reader);
+  if (!opt.kalibr_camchain.empty()) {
+    // A Kalibr calibration replaces the dataset's sensor.yaml cameras (and, with an IMU file, its
+    // IMU); without an IMU file the dataset's imu0 noise and T_BS stay.
+    auto kalibr = readKalibrRig(opt.kalibr_camchain, opt.kalibr_imu);
+    if (!kalibr.ok()) {
+      std::fprintf(stderr, "msvio run: %s\n", kalibr.status().message().c_str());
+      return 2;
+    }
+    if (opt.kalibr_imu.empty()) {
+      kalibr->imu = rig.imu;
+      kalibr->imu_source = rig.imu_source;
+    }
+    if (kalibr->cameras.size() < rig.cameras.size()) {
+      std::fprintf(stderr, "msvio run: %s: %zu camera(s), but the dataset has %zu\n", opt.kalibr_camchain.c_str(),
+                   kalibr->cameras.size(), rig.cameras.size());
+      return 2;
+    }
+    kalibr->cameras.resize(rig.cameras.size());
+    kalibr->depth = rig.depth;
+    kalibr->rangefinder = rig.rangefinder;
+    if (Status s = kalibr->validate(); !s.ok()) {
+      std::fprintf(stderr, "msvio run: %s: %s\n", opt.kalibr_camchain.c_str(), s.message().c_str());
+      return 2;
+    }
+    rig = std::move(*kalibr);
+  }
   if (Status s = OutputFolder::checkTarget(out_dir, opt.force, runOutputFiles()); !s.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 2;
@@ -338,7 +367,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
                  static_cast<int>(100 * f));
   };
   const auto t0 = std::chrono::steady_clock::now();
-  auto run = runEstimatorOnDataset(*reader, config.estimator, progress, opt.realtime_speed, streamed.sinks(),
+  auto run = runEstimatorOnDataset(*reader, rig, config.estimator, progress, opt.realtime_speed, streamed.sinks(),
                                    [] { return InterruptGuard::received() != 0; });
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (show_bar) std::fprintf(stderr, "\n");
@@ -348,7 +377,10 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     return 2;
   }
   const int signal = InterruptGuard::received();
-  const nlohmann::json summary = summaryJson(dataset, config, *reader, *run, opt.realtime_speed, wall_s, signal);
+  const nlohmann::json summary =
+      summaryJson(dataset, config, *reader, rig,
+                  opt.kalibr_camchain.empty() ? "dataset sensor.yaml" : "kalibr " + opt.kalibr_camchain, *run,
+                  opt.realtime_speed, wall_s, signal);
   // In this order, each only if everything before it succeeded: out_dir changes only at the
   // commit, and only to a complete folder.
   Status s = closed;
@@ -373,6 +405,13 @@ Command registerRunCommand(CLI::App& root) {
                   "folder without IMU samples, e.g. TUM RGB-D, is refused with exit 2)")
       ->required();
   app->add_option("--config", args->config_file, "YAML configuration overlaid on the defaults (msvio config --dump)");
+  CLI::Option* camchain = app->add_option(
+      "--kalibr-camchain", args->kalibr_camchain,
+      "Kalibr camchain YAML (camN: T_cam_imu, intrinsics, distortion, resolution, timeshift_cam_imu) used instead "
+      "of the dataset's camN/sensor.yaml");
+  app->add_option("--kalibr-imu", args->kalibr_imu,
+                  "Kalibr IMU YAML (noise densities, random walks, rate) used instead of imu0/sensor.yaml")
+      ->needs(camchain);
   app->add_option("--out", args->out_dir,
                   "output folder: trajectories (TUM), covariances, timing.csv, segments.csv, summary.json; must be "
                   "new or empty unless --force")
@@ -404,6 +443,8 @@ Command registerRunCommand(CLI::App& root) {
             opt.quiet = args->quiet;
             opt.force = args->force;
             opt.realtime_speed = args->speed;
+            opt.kalibr_camchain = args->kalibr_camchain;
+            opt.kalibr_imu = args->kalibr_imu;
             return runDatasetCommand(args->dataset, config, args->out_dir, opt, nullptr);
           }};
 }

@@ -21,6 +21,9 @@ struct RunCommandOptions {
   bool quiet = false;           ///< no progress bar or summary on stdout (warnings and errors still go to stderr)
   bool force = false;           ///< replace a previous run's outputs in out_dir
   double realtime_speed = 1.0;  ///< real-time mode: playback rate (2 = twice the recorded rate)
+  /// Kalibr calibration to use instead of the dataset's sensor.yaml files (io/rig_io.h
+  /// readKalibrRig): the camchain, and optionally the IMU YAML (else the dataset's imu0 noise).
+  std::string kalibr_camchain, kalibr_imu;
 };
 
 /// Runs the estimator on `dataset` with `config` and writes the outputs of `msvio run` into

@@ -174,10 +174,18 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
                                                const std::function<void(double)>& progress,
                                                double realtime_speed, const DatasetRunSinks& sinks,
                                                const std::function<bool()>& stop_requested) {
+  return runEstimatorOnDataset(reader, rigFromDataset(reader), options, progress, realtime_speed, sinks,
+                               stop_requested);
+}
+
+Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig& rig, const EstimatorOptions& options,
+                                               const std::function<void(double)>& progress,
+                                               double realtime_speed, const DatasetRunSinks& sinks,
+                                               const std::function<bool()>& stop_requested) {
   if (options.realtime && !(realtime_speed > 0.0)) {
     return Status::Errorf("runEstimatorOnDataset: realtime_speed {} must be positive", realtime_speed);
   }
-  auto est = Estimator::create(options, rigFromDataset(reader));
+  auto est = Estimator::create(options, rig);
   if (!est.ok()) return est.status();
   DatasetRunResult out;
   out.imu_noise = (*est)->imuOptions().describeNoise((*est)->rig().imu_source);

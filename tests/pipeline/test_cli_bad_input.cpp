@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli_test_util.h"
+#include "msvio/io/sensor_yaml.h"
 #include "msvio/sim/dataset.h"
 
 namespace msvio {
@@ -67,6 +68,51 @@ class CliBadInput : public ::testing::Test {
 
   fs::path work_;
 };
+
+// --- a Kalibr calibration instead of the dataset's sensor.yaml ----------------------------------
+
+// `--kalibr-camchain` replaces the dataset's camera calibration (issue 10: the rig from Kalibr
+// files at the command line): the run uses it — summary.json reports it as the source and its
+// time shift and extrinsic as the calibration used — and a missing or wrong file is refused
+// with exit 2 before anything is written.
+TEST_F(CliBadInput, KalibrCalibrationReplacesTheDatasetsOrIsRefused) {
+  const fs::path dir = flightCopy("kalibr");
+  auto cam = readCameraSensorYaml((dir / "mav0/cam0/sensor.yaml").string());
+  ASSERT_TRUE(cam.ok()) << cam.status().message();
+  // The simulator's IMU is the body frame, so T_cam_imu = T_bc⁻¹; a 2 ms time shift on top.
+  const Eigen::Matrix4d T_ci = cam->T_bc.inverse().matrix();
+  std::ostringstream y;
+  y.precision(17);
+  y << "cam0:\n  T_cam_imu:\n";
+  for (int r = 0; r < 4; ++r) y << "  - [" << T_ci(r, 0) << ", " << T_ci(r, 1) << ", " << T_ci(r, 2) << ", " << T_ci(r, 3) << "]\n";
+  y << "  camera_model: pinhole\n  distortion_model: radtan\n  distortion_coeffs: [" << cam->distortion_coeffs[0] << ", "
+    << cam->distortion_coeffs[1] << ", " << cam->distortion_coeffs[2] << ", " << cam->distortion_coeffs[3]
+    << "]\n  intrinsics: [" << cam->fx << ", " << cam->fy << ", " << cam->cx << ", " << cam->cy << "]\n  resolution: ["
+    << cam->width << ", " << cam->height << "]\n  timeshift_cam_imu: 0.002\n";
+  const fs::path camchain = work_ / "camchain.yaml";
+  writeLines(camchain, {y.str()});
+  Exec e = run(dir, "kalibr", {"--kalibr-camchain", camchain.string()});
+  ASSERT_EQ(e.code, 0) << e.err;
+  const auto summary = expectValidRun(out("kalibr"));
+  EXPECT_EQ(summary["calibration_source"], "kalibr " + camchain.string());
+  EXPECT_NEAR(summary["calibration"][0]["time_offset_s"].get<double>(), 0.002, 1e-12);
+  EXPECT_NEAR(summary["calibration"][0]["change_time_offset_ms"].get<double>(), 2.0, 1e-9);
+  EXPECT_LT(summary["calibration"][0]["change_translation_m"].get<double>(), 1e-12);
+  EXPECT_GT(summary["keyframes_published"].get<int>(), 0);
+
+  e = run(dir, "kalibr_missing", {"--kalibr-camchain", (work_ / "nope.yaml").string()});
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("nope.yaml"), std::string::npos) << e.err;
+  expectNoOutputs(out("kalibr_missing"));
+  writeLines(work_ / "bad.yaml", {"cam0:\n  camera_model: pinhole\n"});
+  e = run(dir, "kalibr_bad", {"--kalibr-camchain", (work_ / "bad.yaml").string()});
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("T_cam_imu"), std::string::npos) << e.err;
+  expectNoOutputs(out("kalibr_bad"));
+  e = run(dir, "kalibr_imu_alone", {"--kalibr-imu", camchain.string()});
+  EXPECT_EQ(e.code, 2);
+  expectNoOutputs(out("kalibr_imu_alone"));
+}
 
 // --- streams that give no state ---------------------------------------------------------------
 

@@ -100,5 +100,12 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Esti
                                                double realtime_speed = 1.0,
                                                const DatasetRunSinks& sinks = {},
                                                const std::function<bool()>& stop_requested = nullptr);
+/// The same with the sensors described by `rig` instead of the dataset's sensor.yaml files
+/// (e.g. a Kalibr calibration, readKalibrRig). Its cameras must match the dataset's images.
+Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig& rig, const EstimatorOptions& options,
+                                               const std::function<void(double)>& progress = nullptr,
+                                               double realtime_speed = 1.0,
+                                               const DatasetRunSinks& sinks = {},
+                                               const std::function<bool()>& stop_requested = nullptr);
 
 }  // namespace msvio
