@@ -194,7 +194,7 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
       {"imu_noise", run.imu_noise},
   };
   // Camera calibration used at the end (online estimate when window.calibration estimates it),
-  // body frame, with its change from the dataset's sensor.yaml.
+  // body frame, with its change from the calibration the run was given (sensor.yaml or Kalibr).
   const OnlineCalibrationOptions& oc = config.estimator.window.calibration;
   nlohmann::json calibration = nlohmann::json::array();
   for (size_t k = 0; k < run.calibration.size() && k < rig.cameras.size(); ++k) {

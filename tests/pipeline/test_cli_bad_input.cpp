@@ -96,7 +96,8 @@ TEST_F(CliBadInput, KalibrCalibrationReplacesTheDatasetsOrIsRefused) {
   const auto summary = expectValidRun(out("kalibr"));
   EXPECT_EQ(summary["calibration_source"], "kalibr " + camchain.string());
   EXPECT_NEAR(summary["calibration"][0]["time_offset_s"].get<double>(), 0.002, 1e-12);
-  EXPECT_NEAR(summary["calibration"][0]["change_time_offset_ms"].get<double>(), 2.0, 1e-9);
+  // Changes are reported against the calibration the run was given (here the camchain's).
+  EXPECT_NEAR(summary["calibration"][0]["change_time_offset_ms"].get<double>(), 0.0, 1e-9);
   EXPECT_LT(summary["calibration"][0]["change_translation_m"].get<double>(), 1e-12);
   EXPECT_GT(summary["keyframes_published"].get<int>(), 0);
 
@@ -107,7 +108,7 @@ TEST_F(CliBadInput, KalibrCalibrationReplacesTheDatasetsOrIsRefused) {
   writeLines(work_ / "bad.yaml", {"cam0:\n  camera_model: pinhole\n"});
   e = run(dir, "kalibr_bad", {"--kalibr-camchain", (work_ / "bad.yaml").string()});
   EXPECT_EQ(e.code, 2);
-  EXPECT_NE(e.err.find("T_cam_imu"), std::string::npos) << e.err;
+  EXPECT_NE(e.err.find("bad.yaml:2: required key 'intrinsics' is missing"), std::string::npos) << e.err;
   expectNoOutputs(out("kalibr_bad"));
   e = run(dir, "kalibr_imu_alone", {"--kalibr-imu", camchain.string()});
   EXPECT_EQ(e.code, 2);
