@@ -8,7 +8,7 @@
 # when msvio eval reports it], and the render and run times.
 #
 #   scripts/eval_realistic.sh [--seeds "1 2 3 4 5"] [--duration 60] [--out eval_realistic]
-#       [--config config/sim_rig.yaml] [--scenario scenarios/euroc_room_realistic.yaml]
+#       [--config config/sim_realistic.yaml] [--scenario scenarios/euroc_room_realistic.yaml]
 #       [--msvio build/bin/msvio] [--reuse]
 #
 # --reuse keeps a seed's rendered dataset when it was rendered from the same scenario file
@@ -39,7 +39,7 @@ while [[ $# -gt 0 ]]; do
 done
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
-config="${config:-$root/config/sim_rig.yaml}"
+config="${config:-$root/config/sim_realistic.yaml}"
 scenario="${scenario:-$root/scenarios/euroc_room_realistic.yaml}"
 if [[ -z "$msvio" ]]; then
   for c in "$root/build/bin/msvio" "$root/build-lead/bin/msvio"; do

@@ -237,9 +237,12 @@ void print(const char* what, const FlightResult& r) {
 // matches the aligned rig's, keyframes and IMU-rate outputs alike. (Publishing the IMU pose
 // instead would leave a 90 deg rotation and a 5 cm lever arm in the outputs.)
 TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
+  // The offset as given, not estimated online (whatever the default; estimating it is checked last).
+  EstimatorOptions given;
+  given.window.calibration.estimate_time_offset = false;
   const std::string base_dir = renderFlight("rig_base", [](sim::Scenario&) {});
   ASSERT_FALSE(base_dir.empty());
-  const FlightResult base = runFlight(base_dir);
+  const FlightResult base = runFlight(base_dir, given);
   print("zero-delay, aligned IMU", base);
   EXPECT_EQ(base.resets, 0);
 
@@ -249,16 +252,21 @@ TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
   auto calib = readCameraSensorYaml(yaml);
   ASSERT_TRUE(calib.ok()) << calib.status().message();
   ASSERT_EQ(calib->time_offset_ns, 10'000'000);
-  const FlightResult with = runFlight(dir);
+  const FlightResult with = runFlight(dir, given);
   calib->time_offset_ns = 0;
   ASSERT_TRUE(writeCameraSensorYaml(yaml, *calib).ok());
-  const FlightResult without = runFlight(dir);
+  const FlightResult without = runFlight(dir, given);
+  EstimatorOptions estimating;  // withheld, estimated online (App. E.2)
+  estimating.window.calibration.estimate_time_offset = true;
+  const FlightResult estimated = runFlight(dir, estimating);
   print("10 ms delay, offset in sensor.yaml", with);
   print("10 ms delay, offset withheld", without);
+  print("withheld, estimated online", estimated);
   EXPECT_EQ(with.resets, 0);
   EXPECT_LT(with.ate_m, 1.1 * base.ate_m);
   EXPECT_LT(with.ate_deg, 1.1 * base.ate_deg);
   EXPECT_GT(without.ate_m, 1.5 * with.ate_m);
+  EXPECT_LT(estimated.ate_m, without.ate_m);
 
   const std::string imu_dir = renderFlight("rig_imu_offset", [](sim::Scenario& s) {
     s.opts.imu.p_bi = Eigen::Vector3d(0.05, 0.0, 0.0);
@@ -272,7 +280,7 @@ TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
   auto reader = openEuroc(imu_dir + "/mav0");
   ASSERT_TRUE(reader.ok());
   ASSERT_FALSE(rigFromDataset(*reader).imuIsBody());
-  const FlightResult off = runFlight(imu_dir);
+  const FlightResult off = runFlight(imu_dir, given);
   print("IMU 5 cm off, yawed 90 deg", off);
   EXPECT_EQ(off.resets, 0);
   EXPECT_LT(off.ate_m, 1.1 * base.ate_m);
@@ -301,7 +309,9 @@ TEST(RigFlight, OnlineCalibrationRecoversAMiscalibratedCamera) {
   EstimatorOptions calibrating;
   calibrating.window.calibration.estimate_extrinsics = true;
   calibrating.window.calibration.estimate_time_offset = true;
-  const FlightResult fixed = runFlight(dir);
+  EstimatorOptions nominal;  // the nominal calibration kept, the time offset too (whatever the default)
+  nominal.window.calibration.estimate_time_offset = false;
+  const FlightResult fixed = runFlight(dir, nominal);
   const FlightResult online = runFlight(dir, calibrating);
   print("nominal calibration kept", fixed);
   print("calibration estimated online", online);

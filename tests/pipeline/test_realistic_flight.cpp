@@ -1,0 +1,95 @@
+// Accuracy and honest covariance with realistic IMU and calibration errors (issue 12), the
+// commands of scripts/eval_realistic.sh: `msvio sim` renders scenarios/euroc_room_realistic.yaml
+// (biases, bias walk, band-limited vibration, IMU scale/misalignment, a 3 ms camera–IMU offset and
+// a 0.5° / 1 cm extrinsic error that sensor.yaml does not know; docs/sim.md), `msvio run --config
+// config/sim_realistic.yaml` (in-flight IMU noise, online calibration), `msvio eval --align 4dof
+// --cov`. Seeds 1 and 2 of the 5-seed table in docs/backend.md ("Online camera–IMU calibration").
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "cli_test_util.h"
+
+namespace msvio {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SeedResult {
+  double ate_m = 1e9, ate_deg = 1e9;
+  double nees_position = -1, nees_yaw = -1, nees_rotation = -1, nees_tilt = -1;
+};
+
+SeedResult runSeed(int seed) {
+  SeedResult r;
+  const fs::path dir = fs::path(MSVIO_BINARY_DIR) / "test_data" / ("realistic_seed" + std::to_string(seed));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string log = (dir / "log").string();
+  const std::string dataset = (dir / "dataset").string(), run = (dir / "run").string();
+  test::Exec e = test::runMsvio({"sim", "--scenario", "scenarios/euroc_room_realistic.yaml", "--seed",
+                                 std::to_string(seed), "--duration", "60", "--out", dataset, "--no-landmarks"},
+                                log + "_sim");
+  EXPECT_EQ(e.code, 0) << e.err;
+  if (e.code != 0) return r;
+  e = test::runMsvio({"run", "--quiet", "--config", "config/sim_realistic.yaml", "--dataset", dataset, "--out", run},
+                     log + "_run");
+  EXPECT_EQ(e.code, 0) << e.err;
+  if (e.code != 0) return r;
+  const std::string json = (dir / "eval.json").string();
+  e = test::runMsvio({"eval", "-q", "--no-series", "--align", "4dof", "--est", run + "/trajectory_keyframes.tum",
+                      "--cov", run + "/covariance_keyframes.txt", "--gt", dataset, "--json", json},
+                     log + "_eval");
+  EXPECT_EQ(e.code, 0) << e.err;
+  if (e.code != 0) return r;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(test::slurp(json));
+    r.ate_m = j.at("ate").at("position_m").at("rmse").get<double>();
+    r.ate_deg = j.at("ate").at("rotation_deg").at("rmse").get<double>();
+    const nlohmann::json& c = j.at("consistency");
+    r.nees_position = c.at("position").at("mean").get<double>();
+    r.nees_yaw = c.at("yaw").at("mean").get<double>();
+    r.nees_rotation = c.at("rotation").at("mean").get<double>();
+    r.nees_tilt = c.at("tilt").at("mean").get<double>();
+  } catch (const std::exception& ex) {
+    ADD_FAILURE() << json << ": " << ex.what();
+  }
+  fs::remove_all(dir);  // 60 s of images: ~0.3 GB per seed
+  return r;
+}
+
+// Measured at this commit (docs/backend.md): seed 1 0.0354 m / 0.388°, NEES position 2.13 / 3,
+// yaw 1.10 / 1, rotation 3.29 / 3, tilt 2.18 / 2; seed 2 0.0309 m / 0.407°, 1.69 / 2.18 / 5.60 /
+// 3.18 (the 5-seed mean: 0.0346 m, 1.55 / 1.47 / 4.48 / 2.98). ATE bounds ~1.5x; the NEES of the
+// two seeds' mean within the issue's [0.5, 2] x dof (a single seed's yaw strays to 2.2).
+TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors) {
+  const std::vector<int> seeds = {1, 2};
+  const std::vector<double> measured_ate_m = {0.0354, 0.0309};
+  SeedResult mean;
+  mean.nees_position = mean.nees_yaw = mean.nees_rotation = mean.nees_tilt = 0.0;
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    const SeedResult r = runSeed(seeds[i]);
+    std::printf("realistic seed %d: ATE %.4f m / %.3f deg, NEES position %.2f/3 yaw %.2f/1 rotation %.2f/3 tilt %.2f/2\n",
+                seeds[i], r.ate_m, r.ate_deg, r.nees_position, r.nees_yaw, r.nees_rotation, r.nees_tilt);
+    EXPECT_LT(r.ate_m, 1.5 * measured_ate_m[i]) << "seed " << seeds[i];
+    EXPECT_LT(r.ate_deg, 0.65) << "seed " << seeds[i];
+    mean.nees_position += r.nees_position / seeds.size();
+    mean.nees_yaw += r.nees_yaw / seeds.size();
+    mean.nees_rotation += r.nees_rotation / seeds.size();
+    mean.nees_tilt += r.nees_tilt / seeds.size();
+  }
+  EXPECT_GT(mean.nees_position, 0.5 * 3);
+  EXPECT_LT(mean.nees_position, 2.0 * 3);
+  EXPECT_GT(mean.nees_yaw, 0.5 * 1);
+  EXPECT_LT(mean.nees_yaw, 2.0 * 1);
+  EXPECT_GT(mean.nees_rotation, 0.5 * 3);
+  EXPECT_LT(mean.nees_rotation, 2.0 * 3);
+  EXPECT_GT(mean.nees_tilt, 0.5 * 2);
+  EXPECT_LT(mean.nees_tilt, 2.0 * 2);
+}
+
+}  // namespace
+}  // namespace msvio
