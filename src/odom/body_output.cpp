@@ -1,4 +1,4 @@
-#include "msvio/pipeline/body_output.h"
+#include "msvio/odom/body_output.h"
 
 #include "msvio/core/so3.h"
 

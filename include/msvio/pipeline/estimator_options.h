@@ -10,6 +10,7 @@
 #include "msvio/frontend/keyframe_selector.h"
 #include "msvio/imu/imu_options.h"
 #include "msvio/init/initializer.h"
+#include "msvio/odom/odometry_options.h"
 
 namespace msvio {
 
@@ -90,12 +91,9 @@ struct EstimatorOptions {
   /// the only back-end → front-end feedback, the gyro bias of the rotation prediction, is always
   /// taken from the back-end as it stood two images earlier (docs/pipeline.md).
   bool pipelined = true;
-  /// Publish every tracking segment in the first one's frame (thesis 4.4.2): at a
-  /// re-initialization a 4-DOF transform (yaw + translation) puts the new segment's pose onto
-  /// the IMU dead-reckoned pose from the end of the previous segment (after an IMU gap, which
-  /// dead reckoning cannot cross, onto the last published pose). false: each segment in its own
-  /// level frame.
-  bool chain_segments = true;
+  /// The odometry manager's options (odom/): their keys sit directly in this section
+  /// (`estimator.chain_segments`), as before the manager had a module of its own.
+  OdometryOptions odometry;
   FrontendOptions frontend;
   KeyframeOptions keyframes;
   ImuOptions imu;
@@ -111,8 +109,7 @@ struct EstimatorOptions {
       Constraint::positive());
     v("imu_gap_notice_s", imu_gap_notice_s, "[s] bridged IMU gaps longer than this are reported",
       Constraint::positive());
-    v("chain_segments", chain_segments,
-      "[bool] re-initialized segments continue the previous segment's frame (4-DOF, dead-reckoned)");
+    odometry.visitFields(v);
     v("realtime", realtime,
       "[bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: "
       "synchronous, bit-for-bit deterministic");

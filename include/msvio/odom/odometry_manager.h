@@ -1,0 +1,121 @@
+#pragma once
+/// @file The odometry manager (thesis 4.4): the one place states become published odometry.
+/// Sources of states feed it — today the sliding window (the primary estimator); the auxiliary
+/// UKF (4.3) and the state machine that switches between them (4.4.1, Table 4.1) will plug in
+/// here (issue 14) — and it publishes one stream:
+///   - tracking segments: every (re-)initialization of a source opens one, a reset closes it;
+///   - segment chaining (4.4.2): a new segment's level frame is aligned (yaw + translation) with
+///     the odometry before it, the same 4-DOF level transform the thesis applies when it switches
+///     odometry sources;
+///   - coasting: after a failure the IMU keeps dead-reckoning from the last keyframe, which is
+///     what the next segment is chained onto;
+///   - IMU-rate publishing between keyframes (3.5.3 propagation) and keyframe-rate publishing
+///     with the covariance (4.1);
+///   - the IMU → body conversion of every output (odom/body_output.h).
+/// The manager does no locking of its own: its owner (the estimator's back-end stage) serializes
+/// every call (docs/architecture.md, "Stages and one threading shell").
+
+#include <Eigen/Core>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "msvio/core/measurements.h"
+#include "msvio/core/pose.h"
+#include "msvio/imu/imu_options.h"
+#include "msvio/imu/propagator.h"
+#include "msvio/odom/body_output.h"
+#include "msvio/odom/odometry_options.h"
+#include "msvio/odom/odometry_output.h"
+
+namespace msvio {
+
+/// Where a state comes from (4.4, Fig. 4.6). The sliding window is the only source today; the
+/// auxiliary estimator (4.3) becomes a second enumerator with issue 14, and the state machine
+/// (4.4.1) then decides, per state, whether its source is the one published.
+enum class OdometrySource { kWindow };
+
+/// A state handed to the manager by a source: the IMU's state in the source's own world frame
+/// (the current segment's level frame, 3.7.4).
+struct SourceState {
+  OdometrySource source = OdometrySource::kWindow;
+  NavState x;
+  /// Bias-corrected angular rate L_ω (ω̂ − b_ω) at x.t_ns, for the lever-arm velocity of the
+  /// body output; read only when OdometryManager::needsAngularRate() [rad/s].
+  Eigen::Vector3d omega_i = Eigen::Vector3d::Zero();
+  /// Covariance of [δp, δθ, δv, δb_a, δb_ω] (or of its first 6 or 9 blocks) at x; empty: none.
+  Eigen::MatrixXd covariance;
+};
+
+class OdometryManager {
+ public:
+  using OutputCallback = std::function<void(const OdometryOutput&)>;
+  using EventSink = std::function<void(Timestamp, const std::string&)>;
+
+  /// imu: noise and intrinsics for the propagation (3.5.3) and the gyro correction (3.12);
+  /// T_bi, imu_is_body: the IMU in the body frame, which the outputs are expressed in.
+  OdometryManager(const OdometryOptions& options, const ImuOptions& imu, const Pose& T_bi, bool imu_is_body);
+
+  void setKeyframeCallback(OutputCallback cb) { on_keyframe_ = std::move(cb); }
+  void setImuRateCallback(OutputCallback cb) { on_imu_ = std::move(cb); }
+  /// Where the manager's events go (segment chaining).
+  void setEventSink(EventSink sink) { emit_ = std::move(sink); }
+
+  // --- The IMU stream: every accepted sample, in time order. ---
+  /// Propagates the published state (and the dead reckoning of a lost segment) to s; true when
+  /// the published state was propagated.
+  bool propagate(const ImuSample& s);
+  /// The IMU-rate output at s (after propagate(s) returned `propagated`): published while
+  /// `status` is kTracking and a state exists.
+  void publishImuRate(const ImuSample& s, bool propagated, EstimatorStatus status);
+
+  // --- A source's life cycle. ---
+  /// A source (re-)initialized at `first`: opens a tracking segment, restarts the propagation
+  /// from first.x over the samples of `imu` from its time on, and chains the segment onto the
+  /// odometry before it (4.4.2; event "segment N continues the previous frame ...").
+  void beginSegment(const SourceState& first, const std::vector<ImuSample>& imu);
+  /// True when the outputs need SourceState::omega_i (the IMU is not the body).
+  bool needsAngularRate() const { return !to_body_.identity(); }
+  /// Publishes a keyframe state of the current segment with its covariance (4.1), mapped into
+  /// the published frame (chaining) and the body frame.
+  void publishKeyframe(SourceState kf, EstimatorStatus status);
+  /// The IMU-rate output continues from x (the newest optimized state).
+  void continueFrom(const NavState& x);
+  /// The source lost track at t_ns: the open segment ends with `why`. imu_continuous: the IMU
+  /// stream is intact, so the IMU keeps dead-reckoning from the last keyframe to anchor the next
+  /// segment (a failure while already dead-reckoning keeps the older, still valid anchor).
+  void endSegment(Timestamp t_ns, const std::string& why, bool imu_continuous);
+  /// Dead reckoning cannot cross an IMU gap: it stops, and the next segment is chained onto the
+  /// last published pose instead.
+  void stopDeadReckoning() { coast_.reset(); }
+
+  /// Tracking segments so far; the gaps between them are the times without odometry.
+  const std::vector<TrackingSegment>& segments() const { return segments_; }
+  /// Index of the newest segment (-1 before the first).
+  int currentSegment() const { return static_cast<int>(segments_.size()) - 1; }
+
+ private:
+  /// x (IMU frame, the source's world) in the published world frame (segment chaining, 4.4.2).
+  NavState chained(const NavState& x) const;
+  /// An output of the chained IMU-frame state xc, in the body frame; omega_i: its corrected rate.
+  OdometryOutput toOutput(const NavState& xc, const Eigen::Vector3d& omega_i, EstimatorStatus status) const;
+  void chainNewSegment(const NavState& first);
+
+  OdometryOptions options_;
+  ImuOptions imu_;
+  ImuToBody to_body_;         // IMU-frame states → published body-frame outputs
+  ImuPropagator propagator_;  // the published state between keyframes (IMU rate)
+  std::vector<TrackingSegment> segments_;
+  // Segment chaining (4.4.2): output pose = T_chain_ · source pose. coast_ dead-reckons from the
+  // last keyframe of a segment that ended in a failure; its states are in coast_chain_'s frame.
+  Pose T_chain_;
+  bool chained_ = false;  // T_chain_ is not the identity (outputs are transformed)
+  std::optional<ImuPropagator> coast_;
+  Pose coast_chain_;
+  std::optional<Pose> last_output_;  // last published keyframe pose: IMU frame, output world frame
+  OutputCallback on_keyframe_, on_imu_;
+  EventSink emit_;
+};
+
+}  // namespace msvio

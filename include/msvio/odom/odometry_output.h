@@ -1,0 +1,39 @@
+#pragma once
+/// @file What the odometry manager publishes (thesis 4.4): one stream of states, at keyframe
+/// rate (after an optimization, with a covariance) and at IMU rate (propagated), each tagged with
+/// the estimator status and the tracking segment it belongs to.
+
+#include <Eigen/Core>
+#include <string>
+
+#include "msvio/core/time.h"
+#include "msvio/imu/propagator.h"
+
+namespace msvio {
+
+enum class EstimatorStatus { kWaitingForMotion, kInitializing, kTracking, kLost };
+const char* toString(EstimatorStatus s);
+
+/// One published state: at keyframe rate (after an optimization) or IMU rate (propagated).
+struct OdometryOutput {
+  Timestamp t_ns = 0;
+  NavState state;
+  /// Covariance of [δp, δθ, δv, δb_a, δb_ω] of the newest keyframe (4.1); empty at IMU rate.
+  Eigen::MatrixXd covariance;
+  EstimatorStatus status = EstimatorStatus::kInitializing;
+  /// Tracking segment (0, 1, ...): a new one starts at every (re-)initialization. Each segment
+  /// has its own level world frame (origin and yaw of its first keyframe, 3.7.4).
+  int segment = 0;
+};
+
+/// A stretch of continuous tracking between two (re-)initializations.
+struct TrackingSegment {
+  int index = 0;
+  Timestamp t_begin_ns = 0;  ///< first published keyframe [ns]
+  Timestamp t_end_ns = 0;    ///< last published keyframe [ns]
+  int keyframes = 0;         ///< keyframe states published in it
+  Timestamp t_reset_ns = 0;  ///< when the failure was detected (0: not ended by a reset) [ns]
+  std::string end_reason;    ///< why it ended (the reset message); empty while open / at the end
+};
+
+}  // namespace msvio

@@ -1,0 +1,51 @@
+#pragma once
+/// @file The plain packets the estimator's stages hand each other (STYLE 3): the front-end
+/// stage's result for one image, and the back-end's jobs (docs/architecture.md, "Stages and one
+/// threading shell").
+
+#include <chrono>
+#include <string>
+
+#include "msvio/core/time.h"
+#include "msvio/frontend/feature_tracker.h"
+
+namespace msvio {
+
+/// Per-keyframe timing, from the steady clock: reported, never used in a decision.
+struct KeyframeTiming {
+  Timestamp t_ns = 0;
+  double frontend_ms = 0.0;
+  double optimize_ms = 0.0;
+  double marginalize_ms = 0.0;
+  double total_ms = 0.0;
+  int features = 0;  ///< feature trails in the optimization
+  int tracked = 0;   ///< features of the keyframe tracked from the previous frame
+  double reprojection_rms_px = 0.0;
+};
+
+/// What a camera's front-end stage hands the back-end stage for one image it accepted.
+struct FrontendResult {
+  bool accepted = false;   ///< false: rejected by the input checks, the back-end never sees it
+  Timestamp t_ns = 0;      ///< on the IMU clock [ns]
+  bool dark = false;       ///< too little contrast: the tracker did not run
+  double contrast = -1.0;  ///< intensity std-dev [DN]; -1: not measured (not 8-bit grey)
+  int tracked = 0;         ///< features tracked from the previous frame
+  bool is_keyframe = false;
+  FeatureFrame frame;  ///< keyframes only
+  KeyframeTiming timing;
+  std::chrono::steady_clock::time_point t0;  ///< when the front-end began the image
+};
+
+/// Work for the back-end's job runner: a keyframe, or a reset requested by the back-end's
+/// bookkeeping (which runs in stream order, so these carry the time they were decided at).
+struct BackendJob {
+  enum class Kind { kKeyframe, kImuGap, kVisualOutage } kind = Kind::kKeyframe;
+  FeatureFrame frame;
+  KeyframeTiming timing;
+  std::chrono::steady_clock::time_point t0;
+  Timestamp t_ns = 0;
+  std::string why;
+  int segment = -1;  ///< kVisualOutage: the segment it was detected in
+};
+
+}  // namespace msvio

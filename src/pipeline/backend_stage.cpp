@@ -1,0 +1,389 @@
+// The back-end stage (pipeline/backend_stage.h): the bookkeeping of the IMU stream and the
+// images in stream order, the jobs it hands on (keyframes, resets), keyframe processing, resets,
+// and the online calibration carried over resets. Initialization and the failure checks:
+// backend_stage_init.cpp.
+#include "msvio/pipeline/backend_stage.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+
+namespace msvio {
+namespace {
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Prior state propagated through preintegrated deltas (3.34)-(3.36): the new keyframe's guess.
+NavState predict(const NavState& x, const Preintegrator& pre, double g) {
+  NavState out = x;
+  const double dt = pre.deltaT();
+  const Eigen::Vector3d g_w(0, 0, -g);
+  const ImuDelta d = pre.corrected(x.b_a, x.b_w);
+  out.t_ns = pre.endTime();
+  out.p = x.p + x.v * dt + 0.5 * g_w * dt * dt + x.q * d.alpha;
+  out.v = x.v + g_w * dt + x.q * d.beta;
+  out.q = (x.q * d.gamma).normalized();
+  return out;
+}
+
+bool isKeyframeJob(const BackendJob& j) { return j.kind == BackendJob::Kind::kKeyframe; }
+
+}  // namespace
+
+BackendStage::BackendStage(const EstimatorOptions& options, const Rig& rig,
+                           std::vector<CameraCalibration> cameras, double master_fx, OdometryManager& odom)
+    : options_(options), rig_(rig), cameras_(std::move(cameras)), master_fx_(master_fx), odom_(odom) {
+  for (const CameraCalibration& c : cameras_) calibration_.push_back({c.T_bc, toSec(c.time_offset_ns)});
+  odom_.setEventSink([this](Timestamp t_ns, const std::string& what) { emit(t_ns, what); });
+}
+
+void BackendStage::emit(Timestamp t_ns, const std::string& what) {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  if (on_event_) on_event_(t_ns, what);
+}
+
+void BackendStage::setStatus(EstimatorStatus s, Timestamp t_ns, const std::string& why) {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  if (s != status_) emit(t_ns, fmt::format("{} -> {}: {}", toString(status_), toString(s), why));
+  status_ = s;
+}
+
+void BackendStage::addImu(const ImuSample& s) {
+  try {
+    imuStep(s);
+  } catch (const std::exception& e) {
+    recoverFromException(s.t_ns, e.what());
+  } catch (...) {
+    recoverFromException(s.t_ns, "unknown exception");
+  }
+}
+
+void BackendStage::addFrame(FrontendResult& r) {
+  image_begun_ = false;
+  try {
+    frameStep(r);
+  } catch (const std::exception& e) {
+    recoverFromException(r.t_ns, e.what());
+  } catch (...) {
+    recoverFromException(r.t_ns, "unknown exception");
+  }
+  // The front-end's prediction for a later image waits for this image's view.
+  if (!image_begun_ && on_image_begun_) on_image_begun_(latest_b_w_);
+}
+
+void BackendStage::recoverFromException(Timestamp t_ns, const std::string& what) {
+  // An exception must never leave a thread (std::terminate): whatever threw (a solver, an
+  // allocation, a user callback), the window may be half updated, so it is dropped as after a
+  // failure and the estimator re-initializes. Nothing may escape from here either.
+  try {
+    reset(t_ns, "back-end error: " + what, /*imu_continuous=*/false);
+  } catch (...) {
+    // Only a throwing event callback gets here: reset() changes the state before it reports,
+    // all but the status, and there is nobody left to tell.
+    std::lock_guard<std::recursive_mutex> lk(mu_);
+    status_ = EstimatorStatus::kLost;
+  }
+}
+
+void BackendStage::imuStep(const ImuSample& s) {
+  if (!imu_.empty()) {
+    const double gap_s = toSec(s.t_ns - imu_.back().t_ns);
+    if (gap_s > options_.max_imu_gap_s) {
+      // Nothing measured the motion across the gap: an IMU factor over it would be a guess, so
+      // the window on either side cannot be connected. Start over after the gap.
+      const std::string why =
+          fmt::format("IMU gap of {:.3f} s ({:.3f} s to {:.3f} s) > max_imu_gap_s {:.3f} s", gap_s,
+                      toSec(imu_.back().t_ns), toSec(s.t_ns), options_.max_imu_gap_s);
+      pending_.reset();
+      BackendJob job;
+      job.kind = BackendJob::Kind::kImuGap;
+      job.t_ns = s.t_ns;
+      job.why = why;
+      submit(std::move(job));
+      imu_.clear();  // no preintegration may span the gap
+    } else if (gap_s > options_.imu_gap_notice_s) {
+      emit(s.t_ns, fmt::format("IMU gap of {:.3f} s ({:.3f} s to {:.3f} s) bridged by interpolation", gap_s,
+                               toSec(imu_.back().t_ns), toSec(s.t_ns)));
+    }
+  }
+  imu_.push_back(s);
+  const bool propagated = odom_.propagate(s);
+  if (pending_ && s.t_ns >= pending_->frame.t_ns) {
+    BackendJob job;
+    job.frame = std::move(pending_->frame);
+    job.timing = pending_->timing;
+    job.t0 = pending_->t0;
+    pending_.reset();
+    submit(std::move(job));
+  }
+  odom_.publishImuRate(s, propagated, status_);
+}
+
+void BackendStage::frameStep(FrontendResult& r) {
+  if (on_image_begun_) on_image_begun_(latest_b_w_);
+  image_begun_ = true;
+  last_image_t_ = r.t_ns;
+  updateVisualHealth(r.t_ns, r.tracked, r.dark, r.contrast);
+  if (!r.is_keyframe) return;
+  if (options_.window.calibration.estimate_time_offset) {
+    // The keyframe's state is placed at the current estimate of the camera time offset (App. E.2.6
+    // step 5): the front-end applied the rig's offset; the change estimated since moves the keyframe.
+    const int cam = options_.master_camera;
+    const double change_s = calibration_[static_cast<size_t>(cam)].time_offset_s -
+                            toSec(rig_.cameras[static_cast<size_t>(cam)].time_offset_ns);
+    r.frame.t_ns += static_cast<Timestamp>(std::llround(change_s * 1e9));
+    r.t_ns = r.frame.t_ns;
+  }
+  if (imu_.back().t_ns < r.t_ns) {
+    // The IMU sample that closes the interval has not arrived: the keyframe waits for it.
+    if (pending_) {
+      emit(pending_->frame.t_ns, fmt::format("keyframe at {} ns dropped: the IMU stream stalled at {} ns",
+                                             pending_->frame.t_ns, imu_.back().t_ns));
+    }
+    pending_ = PendingKeyframe{std::move(r.frame), r.timing, r.t0};
+    return;
+  }
+  BackendJob job;
+  job.frame = std::move(r.frame);
+  job.timing = r.timing;
+  job.t0 = r.t0;
+  submit(std::move(job));
+}
+
+void BackendStage::updateVisualHealth(Timestamp t_ns, int tracked, bool dark, double contrast) {
+  const FailureOptions& f = options_.failure;
+  if (dark != dark_) {
+    emit(t_ns, dark ? fmt::format("image dark/blank (intensity std-dev {:.2f} DN < {:.2f}): not tracked",
+                                  contrast, f.min_image_contrast_dn)
+                    : fmt::format("image texture back (intensity std-dev {:.2f} DN)", contrast));
+  }
+  dark_ = dark;
+  if (tracked >= f.min_tracked_features) {
+    if (starved_since_ && status_ == EstimatorStatus::kTracking) {
+      emit(t_ns, fmt::format("visual tracking back after {:.2f} s of IMU-only coasting",
+                             toSec(t_ns - *starved_since_)));
+    }
+    starved_since_.reset();
+    return;
+  }
+  if (!starved_since_) {
+    starved_since_ = t_ns;
+    if (status_ == EstimatorStatus::kTracking) {
+      emit(t_ns, fmt::format("visual tracking lost ({} features tracked < {}): coasting on the IMU", tracked,
+                             f.min_tracked_features));
+    }
+  }
+  const double outage_s = toSec(t_ns - *starved_since_);
+  if (tracking_ && outage_s > f.max_visual_outage_s) {
+    BackendJob job;
+    job.kind = BackendJob::Kind::kVisualOutage;
+    job.t_ns = t_ns;
+    job.segment = odom_.currentSegment();
+    job.why =
+        fmt::format("failure detected: {} features tracked for {:.2f} s > max_visual_outage_s {:.2f} s{}",
+                    tracked, outage_s, f.max_visual_outage_s, dark ? " (images dark)" : "");
+    submit(std::move(job));
+  }
+}
+
+void BackendStage::submit(BackendJob job) {
+  // Real-time mode (a threaded job link): at most one keyframe waits, the newest replaces it (its
+  // IMU factor spans both); a reset makes the keyframes queued before it obsolete. Offline the
+  // link runs the job here and now, in measurement order, and removes nothing.
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  const bool keyframe = isKeyframeJob(job);
+  const std::vector<BackendJob> removed = jobs_->push(std::move(job), isKeyframeJob);
+  for (const BackendJob& d : removed) {
+    if (isKeyframeJob(d)) {
+      if (!keyframe) continue;  // superseded by a reset: not a loss worth reporting
+      ++dropped_keyframes_;
+      emit(d.frame.t_ns, fmt::format("keyframe at {} ns dropped: the back-end is still busy", d.frame.t_ns));
+    } else {
+      // Only when the queue is full of resets, i.e. the back-end is far behind a live input.
+      emit(d.t_ns,
+           fmt::format("back-end job at {} ns dropped: the real-time queue is full ({})", d.t_ns, d.why));
+    }
+  }
+}
+
+void BackendStage::runJob(BackendJob& job) {
+  switch (job.kind) {
+    case BackendJob::Kind::kKeyframe:
+      finishKeyframe(job.frame, job.timing, job.t0);
+      break;
+    case BackendJob::Kind::kImuGap: {
+      std::lock_guard<std::recursive_mutex> lk(mu_);
+      odom_.stopDeadReckoning();  // dead reckoning cannot cross the gap
+    }
+      if (window_) {
+        reset(job.t_ns, job.why, false);
+      } else {
+        init_frames_.clear();
+        emit(job.t_ns, job.why + ": initialization restarts after it");
+      }
+      break;
+    case BackendJob::Kind::kVisualOutage:
+      if (window_ && odom_.currentSegment() == job.segment) reset(job.t_ns, job.why);
+      break;
+  }
+}
+
+void BackendStage::finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing,
+                                  std::chrono::steady_clock::time_point t0) {
+  processKeyframe(frame, timing);
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  timing.total_ms = msSince(t0);  // real-time mode: includes the wait for the back-end
+  if (on_timing_) {
+    on_timing_(timing);
+  } else {
+    timings_.push_back(timing);
+  }
+  trimImuBuffer();
+}
+
+void BackendStage::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timing) {
+  if (!window_) {
+    if (status_ == EstimatorStatus::kLost)
+      setStatus(EstimatorStatus::kInitializing, frame.t_ns, "re-initializing");
+    init_frames_.push_back(frame);
+    while (static_cast<int>(init_frames_.size()) > options_.init_keyframes) init_frames_.pop_front();
+    if (static_cast<int>(init_frames_.size()) == options_.init_keyframes) tryInitialize(timing);
+    return;
+  }
+  const NavState last = window_->latest();
+  std::unique_lock<std::recursive_mutex> lk(mu_);
+  auto pre = Preintegrator::fromBuffer(options_.imu, imu_, last.t_ns, frame.t_ns, last.b_a, last.b_w);
+  lk.unlock();
+  if (!pre.ok()) {
+    reset(frame.t_ns, "cannot preintegrate to the new keyframe: " + pre.status().message());
+    return;
+  }
+  const NavState guess = predict(last, *pre, options_.imu.gravity_magnitude);
+  if (Status s = window_->addKeyframe(guess, toObservations(frame), std::move(*pre), frameTimeOffset(frame));
+      !s.ok()) {
+    reset(frame.t_ns, s.message());
+    return;
+  }
+  const auto t_opt = std::chrono::steady_clock::now();
+  auto summary = window_->optimize();
+  timing.optimize_ms = msSince(t_opt);
+  if (!summary.ok()) {
+    reset(frame.t_ns, summary.status().message());
+    return;
+  }
+  timing.features = summary->num_features;
+  timing.reprojection_rms_px = summary->reprojection_rms_px;
+  keepCalibration();
+  const NavState est = window_->latest();
+  std::string why;
+  if (checkFailure(guess, est, *summary, why)) {
+    reset(frame.t_ns, "failure detected: " + why);
+    return;
+  }
+  publish(est);
+  lk.lock();
+  odom_.continueFrom(est);
+  lk.unlock();
+  const auto t_marg = std::chrono::steady_clock::now();
+  if (auto m = window_->marginalize(); !m.ok())
+    reset(frame.t_ns, "marginalization failed: " + m.status().message());
+  timing.marginalize_ms = msSince(t_marg);
+}
+
+void BackendStage::publish(const NavState& est) {
+  SourceState kf;
+  kf.source = OdometrySource::kWindow;
+  kf.x = est;
+  if (auto c = window_->latestCovariance(); c.ok()) kf.covariance = std::move(*c);  // before the lock
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  if (odom_.needsAngularRate()) kf.omega_i = angularRate(est.t_ns, est.b_w);
+  latest_b_w_ = est.b_w;
+  odom_.publishKeyframe(std::move(kf), status_);
+}
+
+void BackendStage::reset(Timestamp t_ns, const std::string& why, bool imu_continuous) {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  ++resets_;
+  window_.reset();
+  tracking_ = false;
+  latest_b_w_.setZero();
+  init_frames_.clear();
+  bad_reprojection_solves_ = 0;
+  pending_.reset();
+  odom_.endSegment(t_ns, why, imu_continuous);
+  emit(t_ns, "reset: " + why);
+  setStatus(EstimatorStatus::kLost, t_ns, "no odometry until re-initialized");
+}
+
+Eigen::Vector3d BackendStage::angularRate(Timestamp t_ns, const Eigen::Vector3d& b_w) const {
+  if (imu_.empty()) return Eigen::Vector3d::Zero();
+  auto it = std::lower_bound(imu_.begin(), imu_.end(), t_ns,
+                             [](const ImuSample& s, Timestamp t) { return s.t_ns < t; });
+  Eigen::Vector3d gyro;
+  if (it == imu_.end()) {
+    gyro = imu_.back().gyro;
+  } else if (it == imu_.begin() || it->t_ns == t_ns) {
+    gyro = it->gyro;
+  } else {
+    const ImuSample& a = *(it - 1);
+    const double f = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(it->t_ns - a.t_ns);
+    gyro = (1.0 - f) * a.gyro + f * it->gyro;
+  }
+  return correctGyro(options_.imu.L_w, gyro, b_w);
+}
+
+std::vector<CameraCalibrationEstimate> BackendStage::calibration() const {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  std::vector<CameraCalibrationEstimate> out = calibration_;
+  for (auto& c : out) c.T_ic = rig_.imu.T_bi * c.T_ic;
+  return out;
+}
+
+Eigen::Vector3d BackendStage::accScale() const {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  return acc_scale_;
+}
+
+void BackendStage::keepCalibration() {
+  if (!options_.window.calibration.any() || !window_) return;
+  std::lock_guard<std::recursive_mutex> lk(mu_);  // frameStep reads it (real-time: another thread)
+  for (size_t cam = 0; cam < calibration_.size(); ++cam)
+    calibration_[cam] = window_->calibration(static_cast<int>(cam));
+  acc_scale_ = window_->accScale();
+}
+
+std::optional<double> BackendStage::frameTimeOffset(const FeatureFrame& /*frame*/) const {
+  // The offset frameStep placed the keyframe with: the current estimate (it changes only in
+  // processKeyframe, after the keyframe was added; real-time mode may have placed it one
+  // optimization earlier, a difference below the estimate's own uncertainty).
+  if (!options_.window.calibration.estimate_time_offset) return std::nullopt;
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  return calibration_[static_cast<size_t>(options_.master_camera)].time_offset_s;
+}
+
+std::vector<WindowObservation> BackendStage::toObservations(const FeatureFrame& f) const {
+  std::vector<WindowObservation> out;
+  out.reserve(f.features.size());
+  for (const auto& o : f.features) out.push_back({f.cam_id, o.id, o.xn, o.velocity});
+  return out;
+}
+
+void BackendStage::trimImuBuffer() {
+  // Keep what the window (or the initialization window) can still need, plus one second.
+  Timestamp needed = last_image_t_.value_or(0);
+  if (window_ && !window_->empty()) needed = std::min(needed, window_->state(0).t_ns);
+  if (!init_frames_.empty()) needed = std::min(needed, init_frames_.front().t_ns);
+  needed -= kNsPerSec;
+  // Erase in chunks so the cost is amortized over many samples.
+  if (imu_.size() < 4096 || imu_.front().t_ns >= needed) return;
+  auto it = std::lower_bound(imu_.begin(), imu_.end(), needed,
+                             [](const ImuSample& s, Timestamp t) { return s.t_ns < t; });
+  if (it - imu_.begin() > 1024) imu_.erase(imu_.begin(), it - 1);
+}
+
+}  // namespace msvio
