@@ -296,4 +296,4 @@ estimator:
     # [-] first window solve's reprojection RMS rejected above this times the SfM RMS (and the floor) (> 0)
     max_init_rms_ratio: 3.0
     # [px] first window solve's RMS always accepted up to this (>= 0)
-    max_init_rms_floor_px: 1.0
+    max_init_rms_floor_px: 0.3

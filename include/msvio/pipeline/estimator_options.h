@@ -44,7 +44,11 @@ struct FailureOptions {
   /// images. Seen on a rendered flight: SfM 0.34 px, window 1.55 px, scale 0.086, followed by
   /// 0.74 m / 6.5 deg errors; accepted attempts on five such flights have ratios of 0.7-1.3 [-].
   double max_init_rms_ratio = 3.0;
-  double max_init_rms_floor_px = 1.0;  ///< window RMS always accepted up to this [px]
+  /// Window RMS always accepted up to this [px]. 0.3 px, not 1 px: on the lights-off flight a
+  /// re-initialization with SfM 0.134 px and window 0.47 px (3.5x) passed a 1 px floor and gave
+  /// its segment 22 deg of rotation error; rejected, the next attempt 0.13 s later was good. Real
+  /// images track at 0.3-0.5 px, so their SfM RMS makes the ratio, not the floor, decide.
+  double max_init_rms_floor_px = 0.3;
 
   template <class V>
   void visitFields(V& v) {
