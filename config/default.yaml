@@ -271,6 +271,24 @@ estimator:
       estimate_acc_scale: false
       # [-] prior std of the accelerometer scale correction (> 0)
       prior_acc_scale: 0.02
+    # which trails enter each optimization, budget max_features (3.5.2, Ch. 6)
+    selection:
+      # trail selection: longest (3.5.2), information_gain (Ch. 6), even_split (5.3.3), random (one of {longest, information_gain, even_split, random})
+      strategy: "longest"
+      # [-] predicted future keyframes of the information gain (6.1) (in [1, 100])
+      horizon_keyframes: 10
+      # [s] time between predicted keyframes; 0 = mean spacing of the window's keyframes (in [0, 10])
+      keyframe_spacing_s: 0.3
+      # [m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3) (> 0)
+      sigma_imu_m: 0.1
+      # [bool] weight predicted observations by 1/(sigma_theta * distance)^2; false = unweighted (6.20)
+      weight_by_distance: true
+      # [bool] keep the previous optimization's trails that are still candidates (H of 6.1), choose the rest
+      keep_selected: true
+      # [bool] information_gain: lazy greedy (same result as Alg. 1, fewer evaluations)
+      lazy: true
+      # [-] seed of random / even_split (>= 0)
+      seed: 1
   # failure detection (4.4)
   failure:
     # [m] position change per optimization (> 0)

@@ -268,6 +268,8 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   const std::vector<Trail*>& trails = *selected;
   for (auto& [key, t] : trails_) t.in_last_solve = false;
   WindowSolveSummary out;
+  out.features_per_camera.assign(cameras_.size(), 0);
+  for (const Trail* t : trails) ++out.features_per_camera[static_cast<size_t>(t->cam_id)];
   has_latest_cov_ = false;
   const Status solved = options_.solver == WindowSolverType::kCeres ? solveCeres(trails, out) : solveNative(trails, out);
   if (!solved.ok()) return solved;

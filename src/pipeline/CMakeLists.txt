@@ -1,3 +1,3 @@
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 msvio_add_module(NAME pipeline SOURCES ${sources}
-  DEPS msvio::core msvio::sensors msvio::io msvio::imu msvio::frontend msvio::init msvio::backend)
+  DEPS msvio::core msvio::sensors msvio::io msvio::imu msvio::frontend msvio::init msvio::backend msvio::selection)

@@ -12,6 +12,7 @@
 
 #include "msvio/core/so3.h"
 #include "msvio/frontend/two_point_ransac.h"
+#include "msvio/selection/trail_selectors.h"
 
 namespace msvio {
 namespace {
@@ -459,6 +460,7 @@ void Estimator::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timin
     return;
   }
   timing.features = summary->num_features;
+  timing.features_per_camera = summary->features_per_camera;
   timing.reprojection_rms_px = summary->reprojection_rms_px;
   keepCalibration();
   const NavState est = window_->latest();
@@ -511,6 +513,7 @@ void Estimator::tryInitialize(KeyframeTiming& timing) {
   std::vector<std::vector<WindowObservation>> obs;
   for (const auto& f : init_frames_) obs.push_back(toObservations(f));
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
+  window_->setTrailSelector(selection::makeTrailSelector(options_.window, cameras_));  // window.selection
   // The calibration estimated so far carries over a re-initialization (it is not motion state).
   for (size_t cam = 0; cam < calibration_.size(); ++cam) (void)window_->setCalibration(static_cast<int>(cam), calibration_[cam]);
   (void)window_->setAccScale(acc_scale_);

@@ -7,6 +7,7 @@
 #include "msvio/backend/factors/calibration_prior_options.h"
 #include "msvio/backend/factors/gauge_prior_options.h"
 #include "msvio/backend/marginalization_options.h"
+#include "msvio/backend/trail_selection_options.h"
 #include "msvio/backend/window_solver_options.h"
 #include "msvio/core/params.h"
 #include "msvio/core/status.h"
@@ -107,6 +108,9 @@ struct SlidingWindowOptions {
   GaugePriorOptions gauge;
   BiasPriorOptions bias_prior;
   OnlineCalibrationOptions calibration;
+  /// Which max_features trails each optimization uses (trail_selection_options.h); the window
+  /// itself only knows `longest`, the owner installs the others (selection/make_trail_selector.h).
+  TrailSelectionOptions selection;
 
   template <class V>
   void visitFields(V& v) {
@@ -154,6 +158,7 @@ struct SlidingWindowOptions {
     v.section("bias_prior", bias_prior,
               "prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)");
     v.section("calibration", calibration, "online camera-IMU calibration (App. E)");
+    v.section("selection", selection, "which trails enter each optimization, budget max_features (3.5.2, Ch. 6)");
   }
   Status validate() const {
     if (min_depth_m >= max_depth_m) return Status::Error("min_depth_m must be < max_depth_m");

@@ -79,6 +79,7 @@ struct KeyframeTiming {
   double marginalize_ms = 0.0;
   double total_ms = 0.0;
   int features = 0;           ///< feature trails in the optimization
+  std::vector<int> features_per_camera;  ///< of them, per camera (index = cam_id; the selection, Ch. 6)
   int tracked = 0;            ///< features of the keyframe tracked from the previous frame
   double reprojection_rms_px = 0.0;
 };

@@ -1,0 +1,74 @@
+// Information-gain trail selection (selection/, thesis Ch. 6): 60 of 300 candidates over a
+// 10-keyframe horizon (issue 15 goal: ≤ 1 ms on one core, information and greedy together).
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "msvio/selection/logdet_greedy.h"
+
+namespace msvio::selection {
+namespace {
+
+/// 300 landmarks visible from a camera (optical axis = body z) at the origin, 2-8 m deep; the
+/// horizon: 10 poses 0.3 s apart moving at 1 m/s sideways and forward, yawing 0.3 rad/s.
+struct Problem {
+  PredictionCamera cam;
+  std::vector<Pose> future;
+  std::vector<Eigen::Vector3d> landmarks;
+  Problem() {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 1; k <= 10; ++k) {
+      const double t = 0.3 * k;
+      future.emplace_back(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitY())),
+                          Eigen::Vector3d(0.7 * t, 0.1 * t, 0.7 * t));
+    }
+    while (landmarks.size() < 300) {
+      const double z = 5.0 + 3.0 * u(rng);
+      const Eigen::Vector3d x(z * 0.75 * u(rng), z * 0.5 * u(rng), z);
+      landmarks.push_back(x);
+    }
+  }
+  std::vector<TrailInformation> information() const {
+    std::vector<TrailInformation> out;
+    out.reserve(landmarks.size());
+    for (const Eigen::Vector3d& l : landmarks) out.push_back(trailInformation(future, cam, l, InformationOptions{}));
+    return out;
+  }
+};
+
+void BM_TrailInformation300(benchmark::State& state) {
+  const Problem p;
+  for (auto _ : state) benchmark::DoNotOptimize(p.information());
+}
+BENCHMARK(BM_TrailInformation300)->Unit(benchmark::kMicrosecond);
+
+void BM_Greedy60Of300(benchmark::State& state) {
+  const Problem p;
+  const std::vector<TrailInformation> info = p.information();
+  const std::vector<double> w(info.size(), 1.0);
+  const LogdetObjective start(30, 0.1);
+  long evals = 0;
+  for (auto _ : state) {
+    const GreedyResult r = greedySelect(start, info, w, 60, state.range(0) == 1);
+    evals = r.evaluations;
+    benchmark::DoNotOptimize(r.value);
+  }
+  state.counters["evaluations"] = static_cast<double>(evals);
+}
+BENCHMARK(BM_Greedy60Of300)->Arg(1)->Arg(0)->ArgName("lazy")->Unit(benchmark::kMicrosecond);
+
+// The whole selection: information of every candidate, then lazy greedy.
+void BM_Select60Of300(benchmark::State& state) {
+  const Problem p;
+  const std::vector<double> w(p.landmarks.size(), 1.0);
+  const LogdetObjective start(30, 0.1);
+  for (auto _ : state) {
+    const GreedyResult r = greedySelect(start, p.information(), w, 60, true);
+    benchmark::DoNotOptimize(r.value);
+  }
+}
+BENCHMARK(BM_Select60Of300)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace msvio::selection

@@ -1,0 +1,71 @@
+#pragma once
+/// @file Which policy picks the trails of each window optimization (config section
+/// `estimator.window.selection`; the policies live in the `selection` module, selection/).
+///
+/// The budget is SlidingWindowOptions::max_features — the one number the window enforces — so a
+/// policy never has a second, disagreeing budget. The default, `longest`, is the window's own
+/// LongestTrailsFirst (trail_selector.h), bit for bit what it was before policies existed.
+
+#include <array>
+
+#include "msvio/core/params.h"
+#include "msvio/core/status.h"
+
+namespace msvio {
+
+/// Trail-selection policy (thesis 3.5.2, 5.3.3, Ch. 6).
+enum class TrailSelectionStrategy {
+  kLongest,          ///< the longest trails first (3.5.2; LongestTrailsFirst)
+  kInformationGain,  ///< greedy maximization of the predicted information f(G) (6.7, Alg. 1)
+  kEvenSplit,        ///< the budget split evenly across cameras, max-min-angle spread inside one (5.3.3, 6.3)
+  kRandom,           ///< uniformly at random (seeded: deterministic)
+};
+constexpr std::array<EnumName<TrailSelectionStrategy>, 4> enumNames(TrailSelectionStrategy) {
+  return {{{TrailSelectionStrategy::kLongest, "longest"},
+           {TrailSelectionStrategy::kInformationGain, "information_gain"},
+           {TrailSelectionStrategy::kEvenSplit, "even_split"},
+           {TrailSelectionStrategy::kRandom, "random"}}};
+}
+
+struct TrailSelectionOptions {
+  TrailSelectionStrategy strategy = TrailSelectionStrategy::kLongest;
+  /// Future keyframes n over which the information gain is predicted (6.1: the positions
+  /// p_1..p_n of the upcoming window) [-].
+  int horizon_keyframes = 10;
+  /// Time between two predicted keyframes [s]; 0: the mean spacing of the window's keyframes.
+  /// The thesis predicts n = window size poses spread over 3 s (6.4), 0.3 s apart for n = 10.
+  double keyframe_spacing_s = 0.3;
+  /// σ_imu of the IMU information approximation M_imu = I / σ_imu² (6.3) [m].
+  double sigma_imu_m = 0.1;
+  /// true: each predicted observation is weighted by 1 / (σ_θ d)², σ_θ = pixel noise / focal
+  /// length, d the predicted distance — the information of a bearing with pixel noise; false: the
+  /// thesis' unweighted linear model (6.20), in which a far landmark counts as much as a near one.
+  bool weight_by_distance = true;
+  /// Keep the trails chosen for the previous optimization that are still candidates (the set H of
+  /// 6.1) and choose only the rest of the budget (G ⊂ F, |G ∪ H| ≤ L); false: choose all anew.
+  /// Applies to information_gain, even_split and random.
+  bool keep_selected = true;
+  /// information_gain: lazy greedy (the objective is submodular, so a stale gain bounds the fresh
+  /// one) instead of Alg. 1's full rescan per pick; both choose the same trails.
+  bool lazy = true;
+  int seed = 1;  ///< random and even_split: seed of the deterministic generator [-]
+
+  template <class V>
+  void visitFields(V& v) {
+    v("strategy", strategy, "trail selection: longest (3.5.2), information_gain (Ch. 6), even_split (5.3.3), random");
+    v("horizon_keyframes", horizon_keyframes, "[-] predicted future keyframes of the information gain (6.1)",
+      Constraint::range(1, 100));
+    v("keyframe_spacing_s", keyframe_spacing_s,
+      "[s] time between predicted keyframes; 0 = mean spacing of the window's keyframes", Constraint::range(0.0, 10.0));
+    v("sigma_imu_m", sigma_imu_m, "[m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3)",
+      Constraint::positive());
+    v("weight_by_distance", weight_by_distance,
+      "[bool] weight predicted observations by 1/(sigma_theta * distance)^2; false = unweighted (6.20)");
+    v("keep_selected", keep_selected,
+      "[bool] keep the previous optimization's trails that are still candidates (H of 6.1), choose the rest");
+    v("lazy", lazy, "[bool] information_gain: lazy greedy (same result as Alg. 1, fewer evaluations)");
+    v("seed", seed, "[-] seed of random / even_split", Constraint::nonNegative());
+  }
+};
+
+}  // namespace msvio

@@ -1,0 +1,138 @@
+#include "msvio/selection/logdet_greedy.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+namespace msvio::selection {
+
+namespace {
+
+/// log det of the symmetric positive definite top-left k×k block of A, by an in-place Cholesky
+/// (6.8)-(6.14) on the lower triangle; -inf when it is not positive definite.
+double logdetInPlace(Eigen::MatrixXd& A, int k) {
+  double s = 0.0;
+  for (int j = 0; j < k; ++j) {
+    double d = A(j, j);
+    for (int p = 0; p < j; ++p) d -= A(j, p) * A(j, p);
+    if (!(d > 0.0)) return -std::numeric_limits<double>::infinity();
+    const double l = std::sqrt(d);
+    A(j, j) = l;
+    s += std::log(l);
+    for (int i = j + 1; i < k; ++i) {
+      double a = A(i, j);
+      for (int p = 0; p < j; ++p) a -= A(i, p) * A(j, p);
+      A(i, j) = a / l;
+    }
+  }
+  return 2.0 * s;
+}
+
+}  // namespace
+
+LogdetObjective::LogdetObjective(int dim, double sigma_imu_m)
+    : LogdetObjective(Eigen::MatrixXd::Identity(dim, dim) / (sigma_imu_m * sigma_imu_m)) {}  // (6.3)
+
+LogdetObjective::LogdetObjective(const Eigen::MatrixXd& M) : llt_(M) { ok_ = llt_.info() == Eigen::Success; }
+
+double LogdetObjective::value() const {
+  // (6.14): log det M = 2 Σ log l_ii.
+  return 2.0 * llt_.matrixLLT().diagonal().array().log().sum();
+}
+
+double LogdetObjective::gain(const Eigen::MatrixXd& U, double p) const {
+  const int k = static_cast<int>(U.cols());
+  if (k == 0 || !(p > 0.0)) return 0.0;
+  const int d = dim();
+  assert(U.rows() == d);
+  if (V_.rows() != d || V_.cols() < k) V_.resize(d, std::max<Eigen::Index>(k, V_.cols()));
+  if (C_.rows() < k) C_.resize(k, k);
+  // Matrix determinant lemma: det(M + p U Uᵀ) = det M · det(I + p Vᵀ V), V = L⁻¹ U.
+  auto V = V_.leftCols(k);
+  V = std::sqrt(p) * U;
+  llt_.matrixL().solveInPlace(V);
+  auto C = C_.topLeftCorner(k, k);
+  C.triangularView<Eigen::Lower>() = V.transpose() * V;
+  C.diagonal().array() += 1.0;
+  return std::max(0.0, logdetInPlace(C_, k));
+}
+
+void LogdetObjective::add(const Eigen::MatrixXd& U, double p) {
+  if (!(p > 0.0)) return;
+  const double s = std::sqrt(p);
+  for (Eigen::Index j = 0; j < U.cols(); ++j) llt_.rankUpdate(s * U.col(j), 1.0);
+}
+
+Eigen::MatrixXd LogdetObjective::matrix() const { return llt_.reconstructedMatrix(); }
+
+GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInformation>& candidates,
+                          const std::vector<double>& weights, int count, bool lazy) {
+  assert(candidates.size() == weights.size());
+  GreedyResult out;
+  const size_t n = candidates.size();
+  const size_t picks = std::min(n, static_cast<size_t>(std::max(count, 0)));
+  std::vector<char> taken(n, 0);
+  auto evaluate = [&](size_t i) {
+    ++out.evaluations;
+    return objective.gain(candidates[i].U, weights[i]);
+  };
+  if (!lazy) {
+    // Alg. 1: every remaining candidate is evaluated for every pick (line 8).
+    for (size_t it = 0; it < picks; ++it) {
+      double best = -1.0;
+      size_t best_i = n;
+      for (size_t i = 0; i < n; ++i) {
+        if (taken[i]) continue;
+        const double g = evaluate(i);
+        if (g > best) best = g, best_i = i;  // strict: equal gains keep the lower index
+      }
+      taken[best_i] = 1;
+      objective.add(candidates[best_i].U, weights[best_i]);
+      out.chosen.push_back(best_i);
+      out.gains.push_back(best);
+    }
+    out.value = objective.value();
+    return out;
+  }
+  // Lazy greedy: a max-heap of (bound, index); bound = the gain when last evaluated, at pick
+  // `stamp`. Submodularity makes a stale bound an upper bound of the fresh gain; the tolerance
+  // covers rounding, so every candidate that could equal or beat the best fresh gain is evaluated.
+  struct Entry {
+    double bound;
+    size_t index;
+    size_t stamp;
+  };
+  auto before = [](const Entry& a, const Entry& b) {  // heap order: larger bound, then lower index
+    return a.bound < b.bound || (a.bound == b.bound && a.index > b.index);
+  };
+  std::priority_queue<Entry, std::vector<Entry>, decltype(before)> heap(before);
+  constexpr size_t kNever = std::numeric_limits<size_t>::max();
+  for (size_t i = 0; i < n; ++i) heap.push({std::numeric_limits<double>::infinity(), i, kNever});
+  std::vector<Entry> fresh;
+  for (size_t it = 0; it < picks; ++it) {
+    fresh.clear();
+    double best = -1.0;
+    size_t best_i = n;
+    while (!heap.empty()) {
+      const Entry& top = heap.top();
+      if (best_i < n && top.bound < best - 1e-9 * std::max(1.0, best)) break;
+      Entry e = top;
+      heap.pop();
+      if (e.stamp != it) e.bound = evaluate(e.index), e.stamp = it;
+      if (e.bound > best || (e.bound == best && e.index < best_i)) best = e.bound, best_i = e.index;
+      fresh.push_back(e);
+    }
+    for (const Entry& e : fresh) {
+      if (e.index != best_i) heap.push(e);
+    }
+    objective.add(candidates[best_i].U, weights[best_i]);
+    out.chosen.push_back(best_i);
+    out.gains.push_back(best);
+  }
+  out.value = objective.value();
+  return out;
+}
+
+}  // namespace msvio::selection

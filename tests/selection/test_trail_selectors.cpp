@@ -1,0 +1,134 @@
+// The policies behind the window's TrailSelector seam (trail_selectors.h): built from the options,
+// inside a real window — budget, the kept set H of 6.1, per-camera counts — and the option checks.
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "backend/synthetic_window.h"
+#include "msvio/backend/sliding_window.h"
+#include "msvio/selection/trail_selectors.h"
+
+namespace msvio::selection {
+namespace {
+
+using test::SyntheticFlight;
+
+std::vector<double> stateBits(const SlidingWindow& w) {
+  std::vector<double> bits;
+  for (size_t k = 0; k < w.size(); ++k) {
+    const NavState x = w.state(k);
+    bits.insert(bits.end(), x.p.data(), x.p.data() + 3);
+    bits.insert(bits.end(), x.q.coeffs().data(), x.q.coeffs().data() + 4);
+  }
+  return bits;
+}
+
+// The default strategy builds the window's own LongestTrailsFirst: same solution, bit for bit.
+TEST(TrailSelectors, TheDefaultStrategyIsTheWindowsLongestFirst) {
+  const SyntheticFlight flight(12);
+  SlidingWindowOptions wo;
+  wo.max_features = 30;
+  ASSERT_EQ(wo.selection.strategy, TrailSelectionStrategy::kLongest);
+  auto a = flight.start(wo), b = flight.start(wo);
+  b->setTrailSelector(makeTrailSelector(wo, {flight.cam}));
+  ASSERT_TRUE(a->optimize().ok());
+  ASSERT_TRUE(b->optimize().ok());
+  EXPECT_EQ(stateBits(*a), stateBits(*b));
+}
+
+// Each policy fills the budget, keeps H across optimizations (|G ∪ H| ≤ L, 6.1) and reports the
+// per-camera count; it is deterministic (two windows, same choices, same bits).
+TEST(TrailSelectors, EveryPolicyFillsTheBudgetAndKeepsItsTrails) {
+  const SyntheticFlight flight(14);
+  for (const TrailSelectionStrategy s : {TrailSelectionStrategy::kInformationGain, TrailSelectionStrategy::kEvenSplit,
+                                         TrailSelectionStrategy::kRandom}) {
+    SCOPED_TRACE(enumName(s));
+    SlidingWindowOptions wo;
+    wo.max_features = 25;
+    wo.selection.strategy = s;
+    wo.selection.keyframe_spacing_s = 0.0;  // the window's own spacing
+    std::vector<double> bits[2];
+    for (int run = 0; run < 2; ++run) {
+      auto w = flight.start(wo, 10);
+      auto sel = makeTrailSelector(wo, {flight.cam});
+      auto* keeping = dynamic_cast<KeepingTrailSelector*>(sel.get());
+      ASSERT_NE(keeping, nullptr);
+      w->setTrailSelector(std::move(sel));
+      for (size_t k = 10; k < flight.states.size(); ++k) {
+        auto r = w->optimize();
+        ASSERT_TRUE(r.ok()) << r.status().message();
+        EXPECT_EQ(r->num_features, 25);
+        ASSERT_EQ(r->features_per_camera.size(), 1u);
+        EXPECT_EQ(r->features_per_camera[0], 25);
+        EXPECT_EQ(keeping->lastStats().kept + keeping->lastStats().chosen, 25);
+        if (k > 10) {
+          EXPECT_GT(keeping->lastStats().kept, 15);  // most trails continue
+        }
+        if (s == TrailSelectionStrategy::kInformationGain) {
+          if (keeping->lastStats().chosen > 0) {
+            EXPECT_GT(keeping->lastStats().evaluations, 0);
+          }
+          EXPECT_TRUE(std::isfinite(keeping->lastStats().value));
+        }
+        ASSERT_TRUE(w->marginalize().ok());
+        ASSERT_TRUE(flight.add(*w, k).ok());
+      }
+      bits[run] = stateBits(*w);
+    }
+    EXPECT_EQ(bits[0], bits[1]);
+  }
+}
+
+// Greedy and lazy greedy give the same window solution.
+TEST(TrailSelectors, LazyAndFullGreedyGiveTheSameWindow) {
+  const SyntheticFlight flight(12);
+  SlidingWindowOptions wo;
+  wo.max_features = 20;
+  wo.selection.strategy = TrailSelectionStrategy::kInformationGain;
+  std::vector<double> bits[2];
+  for (int lazy = 0; lazy < 2; ++lazy) {
+    wo.selection.lazy = lazy == 1;
+    auto w = flight.start(wo);
+    w->setTrailSelector(makeTrailSelector(wo, {flight.cam}));
+    ASSERT_TRUE(w->optimize().ok());
+    bits[lazy] = stateBits(*w);
+  }
+  EXPECT_EQ(bits[0], bits[1]);
+}
+
+// A reference trajectory callback replaces the extrapolation where it answers.
+TEST(TrailSelectors, AReferenceTrajectoryIsUsedWhereItAnswers) {
+  const SyntheticFlight flight(10);
+  SlidingWindowOptions wo;
+  auto w = flight.start(wo);
+  int asked = 0;
+  const Pose fixed(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1, 2, 3));
+  ReferenceTrajectoryPredictor ref([&](Timestamp t) -> std::optional<Pose> {
+    ++asked;
+    if (t > w->latest().t_ns + 250'000'000) return std::nullopt;
+    return fixed;
+  });
+  std::vector<Timestamp> times;
+  for (int j = 1; j <= 5; ++j) times.push_back(w->latest().t_ns + j * 100'000'000);
+  const std::vector<Pose> T = ref.predict(*w, times);
+  const std::vector<Pose> cv = ConstantVelocityPredictor().predict(*w, times);
+  ASSERT_EQ(T.size(), 5u);
+  EXPECT_EQ(asked, 5);
+  EXPECT_EQ(T[1].p, fixed.p);
+  EXPECT_EQ(T[4].p, cv[4].p);
+  EXPECT_LT((cv[0].p - (w->latest().p + 0.1 * w->latest().v)).norm(), 1e-12);
+}
+
+TEST(TrailSelectors, OptionsAreValidatedAndReadFromTheConfig) {
+  SlidingWindowOptions wo;
+  EXPECT_TRUE(validateOptions(wo).ok());
+  wo.selection.horizon_keyframes = 0;
+  EXPECT_NE(validateOptions(wo).message().find("selection.horizon_keyframes"), std::string::npos)
+      << validateOptions(wo).message();
+  wo.selection.horizon_keyframes = 10;
+  wo.selection.sigma_imu_m = 0.0;
+  EXPECT_NE(validateOptions(wo).message().find("selection.sigma_imu_m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace msvio::selection
