@@ -276,9 +276,9 @@ estimator:
       # trail selection: longest (3.5.2), information_gain (Ch. 6), even_split (5.3.3), random (one of {longest, information_gain, even_split, random})
       strategy: "longest"
       # [-] predicted future keyframes of the information gain (6.1) (in [1, 100])
-      horizon_keyframes: 10
+      horizon_keyframes: 5
       # [s] time between predicted keyframes; 0 = mean spacing of the window's keyframes (in [0, 10])
-      keyframe_spacing_s: 0.3
+      keyframe_spacing_s: 0.1
       # [m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3) (> 0)
       sigma_imu_m: 0.1
       # [bool] weight predicted observations by 1/(sigma_theta * distance)^2; false = unweighted (6.20)

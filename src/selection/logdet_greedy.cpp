@@ -35,11 +35,15 @@ double logdetInPlace(Eigen::MatrixXd& A, int k) {
 LogdetObjective::LogdetObjective(int dim, double sigma_imu_m)
     : LogdetObjective(Eigen::MatrixXd::Identity(dim, dim) / (sigma_imu_m * sigma_imu_m)) {}  // (6.3)
 
-LogdetObjective::LogdetObjective(const Eigen::MatrixXd& M) : llt_(M) { ok_ = llt_.info() == Eigen::Success; }
+LogdetObjective::LogdetObjective(const Eigen::MatrixXd& M) {
+  const Eigen::LLT<Eigen::MatrixXd> llt(M);  // (6.8)
+  ok_ = llt.info() == Eigen::Success;
+  L_ = llt.matrixL();
+}
 
 double LogdetObjective::value() const {
   // (6.14): log det M = 2 Σ log l_ii.
-  return 2.0 * llt_.matrixLLT().diagonal().array().log().sum();
+  return 2.0 * L_.diagonal().array().log().sum();
 }
 
 double LogdetObjective::gain(const Eigen::MatrixXd& U, double p) const {
@@ -49,23 +53,47 @@ double LogdetObjective::gain(const Eigen::MatrixXd& U, double p) const {
   assert(U.rows() == d);
   if (V_.rows() != d || V_.cols() < k) V_.resize(d, std::max<Eigen::Index>(k, V_.cols()));
   if (C_.rows() < k) C_.resize(k, k);
-  // Matrix determinant lemma: det(M + p U Uᵀ) = det M · det(I + p Vᵀ V), V = L⁻¹ U.
+  // Matrix determinant lemma: det(M + p U Uᵀ) = det M · det(I + p Vᵀ V), V = L⁻¹ U, by forward
+  // substitution column of L by column (contiguous; the problem is too small for blocked kernels).
   auto V = V_.leftCols(k);
   V = std::sqrt(p) * U;
-  llt_.matrixL().solveInPlace(V);
+  for (int j = 0; j < d; ++j) {
+    V.row(j) /= L_(j, j);
+    const int below = d - j - 1;
+    if (below > 0) V.bottomRows(below).noalias() -= L_.col(j).tail(below) * V.row(j);
+  }
   auto C = C_.topLeftCorner(k, k);
-  C.triangularView<Eigen::Lower>() = V.transpose() * V;
+  C.noalias() = V.transpose().lazyProduct(V);
   C.diagonal().array() += 1.0;
   return std::max(0.0, logdetInPlace(C_, k));
 }
 
 void LogdetObjective::add(const Eigen::MatrixXd& U, double p) {
   if (!(p > 0.0)) return;
+  const int d = dim();
   const double s = std::sqrt(p);
-  for (Eigen::Index j = 0; j < U.cols(); ++j) llt_.rankUpdate(s * U.col(j), 1.0);
+  // M + p U Uᵀ = Σ of k rank-1 updates; each keeps L lower triangular with Givens-like steps, O(d²).
+  for (Eigen::Index col = 0; col < U.cols(); ++col) {
+    Eigen::VectorXd x = s * U.col(col);
+    for (int j = 0; j < d; ++j) {
+      if (x(j) == 0.0) continue;
+      const double l = L_(j, j);
+      const double r = std::sqrt(l * l + x(j) * x(j));  // no under/overflow at these magnitudes
+      const double c = r / l, sn = x(j) / l;
+      L_(j, j) = r;
+      const int below = d - j - 1;
+      if (below > 0) {
+        L_.col(j).tail(below) = (L_.col(j).tail(below) + sn * x.tail(below)) / c;
+        x.tail(below) = c * x.tail(below) - sn * L_.col(j).tail(below);
+      }
+    }
+  }
 }
 
-Eigen::MatrixXd LogdetObjective::matrix() const { return llt_.reconstructedMatrix(); }
+Eigen::MatrixXd LogdetObjective::matrix() const {
+  const Eigen::MatrixXd L = L_.triangularView<Eigen::Lower>();
+  return L * L.transpose();
+}
 
 GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInformation>& candidates,
                           const std::vector<double>& weights, int count, bool lazy) {

@@ -31,10 +31,12 @@ struct TrailSelectionOptions {
   TrailSelectionStrategy strategy = TrailSelectionStrategy::kLongest;
   /// Future keyframes n over which the information gain is predicted (6.1: the positions
   /// p_1..p_n of the upcoming window) [-].
-  int horizon_keyframes = 10;
+  int horizon_keyframes = 5;
   /// Time between two predicted keyframes [s]; 0: the mean spacing of the window's keyframes.
-  /// The thesis predicts n = window size poses spread over 3 s (6.4), 0.3 s apart for n = 10.
-  double keyframe_spacing_s = 0.3;
+  /// The thesis spreads n = window size poses over 3 s (6.4) of ground-truth future; extrapolated
+  /// at constant velocity, a 0.5 s horizon (5 × 0.1 s) measured best on the room flights (3 s:
+  /// +33 % ATE at budget 20; docs/selection.md).
+  double keyframe_spacing_s = 0.1;
   /// σ_imu of the IMU information approximation M_imu = I / σ_imu² (6.3) [m].
   double sigma_imu_m = 0.1;
   /// true: each predicted observation is weighted by 1 / (σ_θ d)², σ_θ = pixel noise / focal

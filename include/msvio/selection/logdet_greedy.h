@@ -30,7 +30,7 @@ class LogdetObjective {
   explicit LogdetObjective(const Eigen::MatrixXd& M);
 
   bool ok() const { return ok_; }
-  int dim() const { return static_cast<int>(llt_.matrixLLT().rows()); }
+  int dim() const { return static_cast<int>(L_.rows()); }
   /// log det M = 2 Σ log l_ii (6.14).
   double value() const;
   /// f(G ∪ {l}) − f(G) for Λ_l = U Uᵀ weighted by p (6.7); ≥ 0.
@@ -41,7 +41,7 @@ class LogdetObjective {
   Eigen::MatrixXd matrix() const;
 
  private:
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8); the upper triangle is unused
   bool ok_ = false;
   mutable Eigen::MatrixXd V_, C_;  // gain() workspaces
 };
