@@ -83,8 +83,10 @@ TrailInformation trailInformation(const std::vector<Pose>& T_wb, const Predictio
   const int k = 2 * m - 3;
   out.U = Eigen::MatrixXd::Zero(3 * n, k);
   for (int i = 0; i < m; ++i) {
-    out.U.middleRows<3>(3 * seen[static_cast<size_t>(i)]) = Fc.block(3, 3 * i, k, 3).transpose();
+    out.U.middleRows<3>(TrailInformation::rowOf(seen[static_cast<size_t>(i)], n)) =
+        Fc.block(3, 3 * i, k, 3).transpose();
   }
+  out.first_row = TrailInformation::rowOf(seen.back(), n);
   return out;
 }
 

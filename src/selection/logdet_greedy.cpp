@@ -46,21 +46,23 @@ double LogdetObjective::value() const {
   return 2.0 * L_.diagonal().array().log().sum();
 }
 
-double LogdetObjective::gain(const Eigen::MatrixXd& U, double p) const {
+double LogdetObjective::gain(const Eigen::MatrixXd& U, double p, int first_row) const {
   const int k = static_cast<int>(U.cols());
   if (k == 0 || !(p > 0.0)) return 0.0;
-  const int d = dim();
-  assert(U.rows() == d);
-  if (V_.rows() != d || V_.cols() < k) V_.resize(d, std::max<Eigen::Index>(k, V_.cols()));
+  const int n = dim();
+  assert(U.rows() == n && first_row >= 0 && first_row < n);
+  const int d = n - first_row;  // L⁻¹U has the zero leading rows of U: solve with L's trailing block
+  if (V_.rows() != n || V_.cols() < k) V_.resize(n, std::max<Eigen::Index>(k, V_.cols()));
   if (C_.rows() < k) C_.resize(k, k);
   // Matrix determinant lemma: det(M + p U Uᵀ) = det M · det(I + p Vᵀ V), V = L⁻¹ U, by forward
   // substitution column of L by column (contiguous; the problem is too small for blocked kernels).
-  auto V = V_.leftCols(k);
-  V = std::sqrt(p) * U;
+  auto V = V_.topLeftCorner(d, k);
+  V = std::sqrt(p) * U.bottomRows(d);
   for (int j = 0; j < d; ++j) {
-    V.row(j) /= L_(j, j);
+    const int c = first_row + j;
+    V.row(j) /= L_(c, c);
     const int below = d - j - 1;
-    if (below > 0) V.bottomRows(below).noalias() -= L_.col(j).tail(below) * V.row(j);
+    if (below > 0) V.bottomRows(below).noalias() -= L_.col(c).tail(below) * V.row(j);
   }
   auto C = C_.topLeftCorner(k, k);
   C.noalias() = V.transpose().lazyProduct(V);
@@ -68,14 +70,14 @@ double LogdetObjective::gain(const Eigen::MatrixXd& U, double p) const {
   return std::max(0.0, logdetInPlace(C_, k));
 }
 
-void LogdetObjective::add(const Eigen::MatrixXd& U, double p) {
+void LogdetObjective::add(const Eigen::MatrixXd& U, double p, int first_row) {
   if (!(p > 0.0)) return;
   const int d = dim();
   const double s = std::sqrt(p);
   // M + p U Uᵀ = Σ of k rank-1 updates; each keeps L lower triangular with Givens-like steps, O(d²).
   for (Eigen::Index col = 0; col < U.cols(); ++col) {
     Eigen::VectorXd x = s * U.col(col);
-    for (int j = 0; j < d; ++j) {
+    for (int j = first_row; j < d; ++j) {
       if (x(j) == 0.0) continue;
       const double l = L_(j, j);
       const double r = std::sqrt(l * l + x(j) * x(j));  // no under/overflow at these magnitudes
@@ -104,7 +106,7 @@ GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInfo
   std::vector<char> taken(n, 0);
   auto evaluate = [&](size_t i) {
     ++out.evaluations;
-    return objective.gain(candidates[i].U, weights[i]);
+    return objective.gain(candidates[i].U, weights[i], candidates[i].first_row);
   };
   if (!lazy) {
     // Alg. 1: every remaining candidate is evaluated for every pick (line 8).
@@ -117,7 +119,7 @@ GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInfo
         if (g > best) best = g, best_i = i;  // strict: equal gains keep the lower index
       }
       taken[best_i] = 1;
-      objective.add(candidates[best_i].U, weights[best_i]);
+      objective.add(candidates[best_i].U, weights[best_i], candidates[best_i].first_row);
       out.chosen.push_back(best_i);
       out.gains.push_back(best);
     }
@@ -155,7 +157,7 @@ GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInfo
     for (const Entry& e : fresh) {
       if (e.index != best_i) heap.push(e);
     }
-    objective.add(candidates[best_i].U, weights[best_i]);
+    objective.add(candidates[best_i].U, weights[best_i], candidates[best_i].first_row);
     out.chosen.push_back(best_i);
     out.gains.push_back(best);
   }

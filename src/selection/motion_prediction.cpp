@@ -15,6 +15,8 @@ std::vector<Pose> extrapolateConstantVelocity(const NavState& newest, const Eige
                                               const std::vector<Timestamp>& times) {
   std::vector<Pose> out;
   out.reserve(times.size());
+  // The upcoming window's poses {R_k, p_k} of 6.1.3 when no planner reference is given: the newest
+  // state continued at constant velocity and body rate, p_k = p + v τ, R_k = R Exp(ω_b τ) (A.2.1).
   for (const Timestamp t : times) {
     const double tau = toSec(t - newest.t_ns);
     const Eigen::Vector3d phi = omega_b * tau;

@@ -122,7 +122,8 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
   std::vector<size_t> order;
   for (const size_t i : longestFirst(candidates)) {
     if (kept[i]) {
-      objective.add(info(candidates[i]).U, 1.0);
+      const TrailInformation h = info(candidates[i]);
+      objective.add(h.U, 1.0, h.first_row);
     } else {
       order.push_back(i);
     }

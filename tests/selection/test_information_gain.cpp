@@ -105,6 +105,7 @@ TEST(InformationGain, TrailInformationIsTheSchurComplementOfTheJointInformation)
     ASSERT_EQ(info.U.rows(), 3 * n);
     if (info.visible_keyframes < 2) continue;
     EXPECT_EQ(info.U.cols(), 2 * info.visible_keyframes - 3);
+    EXPECT_TRUE(info.U.topRows(info.first_row).isZero(0.0));
     // Dense reference: numeric Jacobians of every visible residual w.r.t. [p_1..p_n, l].
     const int m = info.visible_keyframes;
     Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2 * m, 3 * n + 3);
@@ -119,7 +120,7 @@ TEST(InformationGain, TrailInformationIsTheSchurComplementOfTheJointInformation)
       const double h = 1e-6;
       for (int i = 0; i < 3; ++i) {
         const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(i);
-        J.block<2, 1>(row, 3 * k + i) = (bearingResidual(R, p + e, cam, x_c.normalized(), s, l) -
+        J.block<2, 1>(row, TrailInformation::rowOf(k, n) + i) = (bearingResidual(R, p + e, cam, x_c.normalized(), s, l) -
                                          bearingResidual(R, p - e, cam, x_c.normalized(), s, l)) / (2 * h);
         J.block<2, 1>(row, 3 * n + i) = (bearingResidual(R, p, cam, x_c.normalized(), s, l + e) -
                                          bearingResidual(R, p, cam, x_c.normalized(), s, l - e)) / (2 * h);

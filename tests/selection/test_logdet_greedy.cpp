@@ -44,6 +44,15 @@ TEST(LogdetObjective, IncrementalUpdatesMatchTheDenseLogdet) {
       const Eigen::MatrixXd M_next = M + p * t.lambda();
       const double dense_gain = denseLogdet(M_next) - denseLogdet(M);
       EXPECT_NEAR(f.gain(t.U, p), dense_gain, 1e-8 * std::max(1.0, std::abs(dense_gain)));
+      // Leading zero rows skipped (first_row): the same gain and update.
+      TrailInformation z = t;
+      const int first = 3 * (step % (dim / 3));
+      z.U.topRows(first).setZero();
+      const double dense_z = denseLogdet(M + p * z.lambda()) - denseLogdet(M);
+      EXPECT_NEAR(f.gain(z.U, p, first), dense_z, 1e-8 * std::max(1.0, std::abs(dense_z)));
+      LogdetObjective fz = f;
+      fz.add(z.U, p, first);
+      EXPECT_NEAR(fz.value(), denseLogdet(M + p * z.lambda()), 1e-9 * std::abs(denseLogdet(M)));
       f.add(t.U, p);
       M = M_next;
       EXPECT_NEAR(f.value(), denseLogdet(M), 1e-9 * std::abs(denseLogdet(M))) << trial << " " << step;

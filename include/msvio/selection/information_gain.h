@@ -40,12 +40,17 @@ struct InformationOptions {
   bool weight_by_distance = true;  ///< whiten by 1/(σ_θ d) (see the file comment); false: (6.20)
 };
 
-/// Λ_l = U Uᵀ over the 3n positions [p_1; …; p_n] (6.21). U has no columns when fewer than two
-/// keyframes see the landmark or their rays do not fix it (Λ_l = 0).
+/// Λ_l = U Uᵀ over the 3n positions of the upcoming window (6.21), ordered latest first,
+/// [p_n; …; p_1]: a trail seen now that leaves the view after keyframe j has its first 3(n − j)
+/// rows zero, which the log-determinant updates skip (logdet_greedy.h). U has no columns when
+/// fewer than two keyframes see the landmark or their rays do not fix it (Λ_l = 0).
 struct TrailInformation {
-  Eigen::MatrixXd U;         ///< 3n × k, k = 2m − 3
-  int visible_keyframes = 0; ///< m: predicted keyframes that see the landmark
+  Eigen::MatrixXd U;          ///< 3n × k, k = 2m − 3
+  int visible_keyframes = 0;  ///< m: predicted keyframes that see the landmark
+  int first_row = 0;          ///< rows of U before this one are zero
   Eigen::MatrixXd lambda() const { return U * U.transpose(); }
+  /// Row block of future keyframe k (0 = the first after now) in U and Λ: 3 (n − 1 − k).
+  static int rowOf(int k, int n) { return 3 * (n - 1 - k); }
 };
 
 /// One predicted observation: the 2-row bearing residual's Jacobian F_k = ∂r_k/∂p_k (= −∂r_k/∂l),

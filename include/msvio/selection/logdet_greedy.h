@@ -33,10 +33,11 @@ class LogdetObjective {
   int dim() const { return static_cast<int>(L_.rows()); }
   /// log det M = 2 Σ log l_ii (6.14).
   double value() const;
-  /// f(G ∪ {l}) − f(G) for Λ_l = U Uᵀ weighted by p (6.7); ≥ 0.
-  double gain(const Eigen::MatrixXd& U, double p) const;
-  /// M ← M + p U Uᵀ (rank-k Cholesky update).
-  void add(const Eigen::MatrixXd& U, double p);
+  /// f(G ∪ {l}) − f(G) for Λ_l = U Uᵀ weighted by p (6.7); ≥ 0. Rows of U before `first_row` must
+  /// be zero (they are skipped: with L lower triangular, L⁻¹U keeps them zero).
+  double gain(const Eigen::MatrixXd& U, double p, int first_row = 0) const;
+  /// M ← M + p U Uᵀ (rank-k Cholesky update), rows before first_row zero as for gain().
+  void add(const Eigen::MatrixXd& U, double p, int first_row = 0);
   /// The current M = L Lᵀ (for tests).
   Eigen::MatrixXd matrix() const;
 
