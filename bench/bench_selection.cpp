@@ -15,15 +15,15 @@ struct Problem {
   PredictionCamera cam;
   std::vector<Pose> future;
   std::vector<Eigen::Vector3d> landmarks;
-  Problem() {
+  explicit Problem(int candidates = 300, int horizon = 10, double spacing_s = 0.3) {
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (int k = 1; k <= 10; ++k) {
-      const double t = 0.3 * k;
+    for (int k = 1; k <= horizon; ++k) {
+      const double t = spacing_s * k;
       future.emplace_back(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitY())),
                           Eigen::Vector3d(0.7 * t, 0.1 * t, 0.7 * t));
     }
-    while (landmarks.size() < 300) {
+    while (landmarks.size() < static_cast<size_t>(candidates)) {
       const double z = 5.0 + 3.0 * u(rng);
       const Eigen::Vector3d x(z * 0.75 * u(rng), z * 0.5 * u(rng), z);
       landmarks.push_back(x);
@@ -69,6 +69,18 @@ void BM_Select60Of300(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Select60Of300)->Unit(benchmark::kMicrosecond);
+
+// The window's default case: ~200 candidates, 5 keyframes 0.1 s apart (d = 15), budget 30.
+void BM_SelectWindowDefault(benchmark::State& state) {
+  const Problem p(200, 5, 0.1);
+  const std::vector<double> w(p.landmarks.size(), 1.0);
+  const LogdetObjective start(15, 0.1);
+  for (auto _ : state) {
+    const GreedyResult r = greedySelect(start, p.information(), w, static_cast<int>(state.range(0)), true);
+    benchmark::DoNotOptimize(r.value);
+  }
+}
+BENCHMARK(BM_SelectWindowDefault)->Arg(30)->Arg(150)->ArgName("picks")->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace msvio::selection
