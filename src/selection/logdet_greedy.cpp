@@ -64,9 +64,10 @@ double LogdetObjective::gain(const Eigen::MatrixXd& U, double p, int first_row) 
     const int below = d - j - 1;
     if (below > 0) V.bottomRows(below).noalias() -= L_.col(c).tail(below) * V.row(j);
   }
-  auto C = C_.topLeftCorner(k, k);
-  C.noalias() = V.transpose().lazyProduct(V);
-  C.diagonal().array() += 1.0;
+  for (int i = 0; i < k; ++i) {  // the lower half of I + Vᵀ V (all logdetInPlace reads)
+    for (int j = 0; j <= i; ++j) C_(i, j) = V.col(i).dot(V.col(j));
+    C_(i, i) += 1.0;
+  }
   return std::max(0.0, logdetInPlace(C_, k));
 }
 
