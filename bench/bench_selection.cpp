@@ -32,7 +32,8 @@ struct Problem {
   std::vector<TrailInformation> information() const {
     std::vector<TrailInformation> out;
     out.reserve(landmarks.size());
-    for (const Eigen::Vector3d& l : landmarks) out.push_back(trailInformation(future, cam, l, InformationOptions{}));
+    for (const Eigen::Vector3d& l : landmarks)
+      out.push_back(trailInformation(future, cam, l, InformationOptions{}));
     return out;
   }
 };

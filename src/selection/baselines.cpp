@@ -12,12 +12,14 @@ size_t uniformIndex(std::mt19937_64& rng, size_t n) {
   return std::min(n - 1, static_cast<size_t>(u * static_cast<double>(n)));
 }
 
-std::vector<size_t> evenSplitSelect(const std::vector<int>& cam_of, const std::vector<Eigen::Vector3d>& bearing,
+std::vector<size_t> evenSplitSelect(const std::vector<int>& cam_of,
+                                    const std::vector<Eigen::Vector3d>& bearing,
                                     const std::vector<char>& kept, int count, std::mt19937_64& rng) {
   int num_cams = 0;
   for (const int c : cam_of) num_cams = std::max(num_cams, c + 1);
   std::vector<std::vector<size_t>> free(static_cast<size_t>(num_cams)), chosen(static_cast<size_t>(num_cams));
-  for (size_t i = 0; i < cam_of.size(); ++i) (kept[i] ? chosen : free)[static_cast<size_t>(cam_of[i])].push_back(i);
+  for (size_t i = 0; i < cam_of.size(); ++i)
+    (kept[i] ? chosen : free)[static_cast<size_t>(cam_of[i])].push_back(i);
   // Per-camera budget (5.3.3): one slot at a time to the camera with the fewest trails (kept + new)
   // that still has candidates, ties to the lower camera — an even split whose unused share
   // goes to the other cameras (6.3).
@@ -28,7 +30,8 @@ std::vector<size_t> evenSplitSelect(const std::vector<int>& cam_of, const std::v
       const size_t cu = static_cast<size_t>(c);
       if (quota[cu] >= static_cast<int>(free[cu].size())) continue;
       if (best < 0 || chosen[cu].size() + static_cast<size_t>(quota[cu]) <
-                          chosen[static_cast<size_t>(best)].size() + static_cast<size_t>(quota[static_cast<size_t>(best)])) {
+                          chosen[static_cast<size_t>(best)].size() +
+                              static_cast<size_t>(quota[static_cast<size_t>(best)])) {
         best = c;
       }
     }

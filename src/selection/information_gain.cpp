@@ -1,9 +1,8 @@
 #include "msvio/selection/information_gain.h"
 
-#include <cmath>
-
 #include <Eigen/Householder>
 #include <Eigen/QR>
+#include <cmath>
 
 namespace msvio::selection {
 
@@ -17,8 +16,9 @@ Eigen::Matrix<double, 2, 3> tangentBasis(const Eigen::Vector3d& u) {
   return B;
 }
 
-Eigen::Vector2d bearingResidual(const Eigen::Matrix3d& R_wb, const Eigen::Vector3d& p_wb, const PredictionCamera& cam,
-                                const Eigen::Vector3d& u, double scale, const Eigen::Vector3d& p_w) {
+Eigen::Vector2d bearingResidual(const Eigen::Matrix3d& R_wb, const Eigen::Vector3d& p_wb,
+                                const PredictionCamera& cam, const Eigen::Vector3d& u, double scale,
+                                const Eigen::Vector3d& p_w) {
   // (6.15) with [u]× replaced by its rank-2 part B (same information): B (R_k R_bc)ᵀ (l − (p_k + R_k p_bc)).
   const Eigen::Matrix3d R_wc = R_wb * cam.T_bc.R();
   return scale * tangentBasis(u) * (R_wc.transpose() * (p_w - (p_wb + R_wb * cam.T_bc.p)));

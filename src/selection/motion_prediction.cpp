@@ -29,8 +29,8 @@ namespace {
 
 std::vector<Pose> constantVelocity(const SlidingWindow& window, const std::vector<Timestamp>& times) {
   const NavState newest = window.latest();
-  const Eigen::Vector3d w =
-      window.size() >= 2 ? constantBodyRate(window.state(window.size() - 2), newest) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d w = window.size() >= 2 ? constantBodyRate(window.state(window.size() - 2), newest)
+                                               : Eigen::Vector3d::Zero();
   return extrapolateConstantVelocity(newest, w, times);
 }
 

@@ -25,14 +25,16 @@ Pose bodyPose(const NavState& x) { return Pose(x.q, x.p); }
 
 }  // namespace
 
-KeepingTrailSelector::KeepingTrailSelector(const SlidingWindowOptions& options, std::vector<CameraCalibration> cameras)
+KeepingTrailSelector::KeepingTrailSelector(const SlidingWindowOptions& options,
+                                           std::vector<CameraCalibration> cameras)
     : options_(options.selection),
       pixel_noise_px_(options.pixel_noise_px),
       min_depth_m_(options.min_depth_m),
       cameras_(std::move(cameras)) {}
 
 std::vector<size_t> KeepingTrailSelector::select(const SlidingWindow& window,
-                                                 const std::vector<TrailCandidate>& candidates, int max_features) {
+                                                 const std::vector<TrailCandidate>& candidates,
+                                                 int max_features) {
   const size_t n = candidates.size();
   std::vector<char> kept(n, 0);
   int num_kept = 0;
@@ -79,7 +81,8 @@ PredictionCamera KeepingTrailSelector::predictionCamera(const SlidingWindow& win
   return p;
 }
 
-Eigen::Vector3d KeepingTrailSelector::newestBearing(const SlidingWindow& window, const TrailCandidate& c) const {
+Eigen::Vector3d KeepingTrailSelector::newestBearing(const SlidingWindow& window,
+                                                    const TrailCandidate& c) const {
   const Pose T_wc = bodyPose(window.latest()) * window.calibration(c.cam_id).T_ic;
   const Eigen::Vector3d x = T_wc.inverse() * c.p_w;
   return x.norm() > 0.0 ? Eigen::Vector3d(x.normalized()) : Eigen::Vector3d::UnitZ();
@@ -93,7 +96,8 @@ InformationGainSelector::InformationGainSelector(const SlidingWindowOptions& opt
 
 std::vector<Timestamp> InformationGainSelector::horizonTimes(const SlidingWindow& window) const {
   double dt = options_.keyframe_spacing_s;
-  if (!(dt > 0.0) && window.size() >= 2) dt = toSec(window.latest().t_ns - window.state(0).t_ns) / (window.size() - 1);
+  if (!(dt > 0.0) && window.size() >= 2)
+    dt = toSec(window.latest().t_ns - window.state(0).t_ns) / (window.size() - 1);
   if (!(dt > 0.0)) dt = 0.1;
   const Timestamp t0 = window.latest().t_ns;
   std::vector<Timestamp> times;
@@ -140,10 +144,13 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
   return out;
 }
 
-EvenSplitSelector::EvenSplitSelector(const SlidingWindowOptions& options, std::vector<CameraCalibration> cameras)
-    : KeepingTrailSelector(options, std::move(cameras)), rng_(static_cast<uint64_t>(options.selection.seed)) {}
+EvenSplitSelector::EvenSplitSelector(const SlidingWindowOptions& options,
+                                     std::vector<CameraCalibration> cameras)
+    : KeepingTrailSelector(options, std::move(cameras)),
+      rng_(static_cast<uint64_t>(options.selection.seed)) {}
 
-std::vector<size_t> EvenSplitSelector::choose(const SlidingWindow& window, const std::vector<TrailCandidate>& candidates,
+std::vector<size_t> EvenSplitSelector::choose(const SlidingWindow& window,
+                                              const std::vector<TrailCandidate>& candidates,
                                               const std::vector<char>& kept, int count) {
   std::vector<int> cam_of;
   std::vector<Eigen::Vector3d> bearing;
@@ -157,7 +164,8 @@ std::vector<size_t> EvenSplitSelector::choose(const SlidingWindow& window, const
 }
 
 RandomSelector::RandomSelector(const SlidingWindowOptions& options, std::vector<CameraCalibration> cameras)
-    : KeepingTrailSelector(options, std::move(cameras)), rng_(static_cast<uint64_t>(options.selection.seed)) {}
+    : KeepingTrailSelector(options, std::move(cameras)),
+      rng_(static_cast<uint64_t>(options.selection.seed)) {}
 
 std::vector<size_t> RandomSelector::choose(const SlidingWindow& /*window*/,
                                            const std::vector<TrailCandidate>& /*candidates*/,

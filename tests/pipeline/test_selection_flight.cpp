@@ -60,9 +60,10 @@ TEST(SelectionFlight, PoliciesAtBudget30OnTheRoomFlight) {
       EXPECT_EQ(t.features_per_camera[0], t.features);
       full += t.features == 30 ? 1 : 0;
     }
-    std::printf("%s: keyframes %zu, resets %d, ATE %.4f m, rot %.3f deg, %d of %d optimizations at the budget\n",
-                enumName(c.strategy), run->keyframes.size(), run->resets, ev->ate.translation.rmse,
-                ev->ate.rotation.rmse, full, optimized);
+    std::printf(
+        "%s: keyframes %zu, resets %d, ATE %.4f m, rot %.3f deg, %d of %d optimizations at the budget\n",
+        enumName(c.strategy), run->keyframes.size(), run->resets, ev->ate.translation.rmse,
+        ev->ate.rotation.rmse, full, optimized);
     EXPECT_EQ(run->resets, 0);
     EXPECT_GT(full, 0.9 * optimized);
     EXPECT_LT(ev->ate.translation.rmse, c.max_ate_m);

@@ -1,11 +1,10 @@
 #pragma once
 // Test helpers: random poses, and the thesis' 6.3 setting — a robot with a forward and a
 // downward camera flying down a 4 m × 2 m × 2 m hallway with features on every surface.
+#include <Eigen/Geometry>
 #include <cmath>
 #include <random>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "msvio/core/pose.h"
 #include "msvio/core/so3.h"
@@ -40,10 +39,10 @@ inline std::vector<Eigen::Vector3d> hallwayFeatures(std::mt19937& rng, double le
   const int n = static_cast<int>(per_m2 * length * 2.0);
   for (int i = 0; i < n; ++i) {
     const double x = length * u(rng);
-    out.emplace_back(x, -1.0 + 2.0 * u(rng), 0.0);        // floor
-    out.emplace_back(x, -1.0 + 2.0 * u(rng), 2.0);        // ceiling
-    out.emplace_back(x, -1.0, 2.0 * u(rng));              // right wall
-    out.emplace_back(x, 1.0, 2.0 * u(rng));               // left wall
+    out.emplace_back(x, -1.0 + 2.0 * u(rng), 0.0);  // floor
+    out.emplace_back(x, -1.0 + 2.0 * u(rng), 2.0);  // ceiling
+    out.emplace_back(x, -1.0, 2.0 * u(rng));        // right wall
+    out.emplace_back(x, 1.0, 2.0 * u(rng));         // left wall
   }
   return out;
 }
@@ -51,7 +50,8 @@ inline std::vector<Eigen::Vector3d> hallwayFeatures(std::mt19937& rng, double le
 /// n body poses down the hallway's centre line at height z, facing +x, `step` metres apart.
 inline std::vector<Pose> hallwayPoses(int n, double x0, double step, double z) {
   std::vector<Pose> out;
-  for (int k = 1; k <= n; ++k) out.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x0 + k * step, 0, z));
+  for (int k = 1; k <= n; ++k)
+    out.emplace_back(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x0 + k * step, 0, z));
   return out;
 }
 

@@ -52,9 +52,11 @@ TEST(InformationGain, BearingJacobiansMatchCentralDifferences) {
     for (int i = 0; i < 3; ++i) {
       const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(i);
       Jp.col(i) = (bearingResidual(R_wb, g.T_wb.p + e, g.cam, u, scale, g.l) -
-                   bearingResidual(R_wb, g.T_wb.p - e, g.cam, u, scale, g.l)) / (2 * h);
+                   bearingResidual(R_wb, g.T_wb.p - e, g.cam, u, scale, g.l)) /
+                  (2 * h);
       Jl.col(i) = (bearingResidual(R_wb, g.T_wb.p, g.cam, u, scale, g.l + e) -
-                   bearingResidual(R_wb, g.T_wb.p, g.cam, u, scale, g.l - e)) / (2 * h);
+                   bearingResidual(R_wb, g.T_wb.p, g.cam, u, scale, g.l - e)) /
+                  (2 * h);
     }
     EXPECT_LT((Jp - F).norm(), 1e-6 * F.norm()) << trial;
     EXPECT_LT((Jl + F).norm(), 1e-6 * F.norm()) << trial;
@@ -98,7 +100,8 @@ TEST(InformationGain, TrailInformationIsTheSchurComplementOfTheJointInformation)
       T_wb.push_back(Pose(T0.q * expQuat(Eigen::Vector3d(0.03 * k * Eigen::Vector3d(u(rng), u(rng), u(rng)))),
                           T0.p + k * dir));
     }
-    const Eigen::Vector3d l = (T_wb[0] * cam.T_bc) * Eigen::Vector3d(0.2 * u(rng), 0.2 * u(rng), 4.0 + u(rng));
+    const Eigen::Vector3d l =
+        (T_wb[0] * cam.T_bc) * Eigen::Vector3d(0.2 * u(rng), 0.2 * u(rng), 4.0 + u(rng));
     InformationOptions io;
     io.weight_by_distance = trial % 2 == 1;
     const TrailInformation info = trailInformation(T_wb, cam, l, io);
@@ -120,10 +123,13 @@ TEST(InformationGain, TrailInformationIsTheSchurComplementOfTheJointInformation)
       const double h = 1e-6;
       for (int i = 0; i < 3; ++i) {
         const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(i);
-        J.block<2, 1>(row, TrailInformation::rowOf(k, n) + i) = (bearingResidual(R, p + e, cam, x_c.normalized(), s, l) -
-                                         bearingResidual(R, p - e, cam, x_c.normalized(), s, l)) / (2 * h);
+        J.block<2, 1>(row, TrailInformation::rowOf(k, n) + i) =
+            (bearingResidual(R, p + e, cam, x_c.normalized(), s, l) -
+             bearingResidual(R, p - e, cam, x_c.normalized(), s, l)) /
+            (2 * h);
         J.block<2, 1>(row, 3 * n + i) = (bearingResidual(R, p, cam, x_c.normalized(), s, l + e) -
-                                         bearingResidual(R, p, cam, x_c.normalized(), s, l - e)) / (2 * h);
+                                         bearingResidual(R, p, cam, x_c.normalized(), s, l - e)) /
+                                        (2 * h);
       }
       row += 2;
     }
@@ -172,10 +178,12 @@ TEST(MotionPrediction, ConstantVelocityAndRateExtrapolation) {
     b.v = Eigen::Vector3d(u(rng), u(rng), u(rng));
     const Eigen::Vector3d w_est = constantBodyRate(a, b);
     EXPECT_LT((w_est - w).norm(), 1e-9);
-    const std::vector<Pose> T = extrapolateConstantVelocity(b, w_est, {b.t_ns + 200'000'000, b.t_ns + 500'000'000});
+    const std::vector<Pose> T =
+        extrapolateConstantVelocity(b, w_est, {b.t_ns + 200'000'000, b.t_ns + 500'000'000});
     ASSERT_EQ(T.size(), 2u);
     EXPECT_LT((T[1].p - (b.p + 0.5 * b.v)).norm(), 1e-12);
-    EXPECT_LT(Eigen::AngleAxisd(T[0].q.conjugate() * (b.q * expQuat(Eigen::Vector3d(w * 0.2)))).angle(), 1e-9);
+    EXPECT_LT(Eigen::AngleAxisd(T[0].q.conjugate() * (b.q * expQuat(Eigen::Vector3d(w * 0.2)))).angle(),
+              1e-9);
   }
 }
 

@@ -3,10 +3,9 @@
 // check that the information-gain choice beats every random even-split trial on f(G).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <random>
-
-#include <Eigen/Eigenvalues>
 
 #include "msvio/selection/baselines.h"
 #include "msvio/selection/logdet_greedy.h"
@@ -144,8 +143,8 @@ TEST(Greedy, InformationGainBeatsEveryRandomEvenSplitTrial) {
       worst_margin = std::min(worst_margin, greedy.value - f.value());
       mean_even += f.value() / 50;
     }
-    std::printf("height %.1f m: greedy f %.2f, even split mean %.2f, worst margin %.2f, forward %d of 10\n", z,
-                greedy.value, mean_even, worst_margin, forward);
+    std::printf("height %.1f m: greedy f %.2f, even split mean %.2f, worst margin %.2f, forward %d of 10\n",
+                z, greedy.value, mean_even, worst_margin, forward);
     EXPECT_GE(worst_margin, 0.0) << "height " << z;
     if (z < 1.0) {
       EXPECT_GE(forward, 7);

@@ -40,8 +40,9 @@ TEST(TrailSelectors, TheDefaultStrategyIsTheWindowsLongestFirst) {
 // per-camera count; it is deterministic (two windows, same choices, same bits).
 TEST(TrailSelectors, EveryPolicyFillsTheBudgetAndKeepsItsTrails) {
   const SyntheticFlight flight(14);
-  for (const TrailSelectionStrategy s : {TrailSelectionStrategy::kInformationGain, TrailSelectionStrategy::kEvenSplit,
-                                         TrailSelectionStrategy::kRandom}) {
+  for (const TrailSelectionStrategy s :
+       {TrailSelectionStrategy::kInformationGain, TrailSelectionStrategy::kEvenSplit,
+        TrailSelectionStrategy::kRandom}) {
     SCOPED_TRACE(enumName(s));
     SlidingWindowOptions wo;
     wo.max_features = 25;

@@ -54,11 +54,13 @@ struct TrailSelectionOptions {
 
   template <class V>
   void visitFields(V& v) {
-    v("strategy", strategy, "trail selection: longest (3.5.2), information_gain (Ch. 6), even_split (5.3.3), random");
+    v("strategy", strategy,
+      "trail selection: longest (3.5.2), information_gain (Ch. 6), even_split (5.3.3), random");
     v("horizon_keyframes", horizon_keyframes, "[-] predicted future keyframes of the information gain (6.1)",
       Constraint::range(1, 100));
     v("keyframe_spacing_s", keyframe_spacing_s,
-      "[s] time between predicted keyframes; 0 = mean spacing of the window's keyframes", Constraint::range(0.0, 10.0));
+      "[s] time between predicted keyframes; 0 = mean spacing of the window's keyframes",
+      Constraint::range(0.0, 10.0));
     v("sigma_imu_m", sigma_imu_m, "[m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3)",
       Constraint::positive());
     v("weight_by_distance", weight_by_distance,

@@ -11,12 +11,11 @@
 ///    each time the candidate whose smallest angle to the camera's chosen bearings is largest.
 ///  - Random: uniform without replacement (partial Fisher-Yates).
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <random>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace msvio::selection {
 
@@ -26,7 +25,8 @@ size_t uniformIndex(std::mt19937_64& rng, size_t n);
 /// Even split with max-min-angle choice inside each camera. cam_of[i] ≥ 0: candidate i's camera;
 /// bearing[i]: its unit bearing in that camera (e.g. at the newest keyframe); kept[i]: already in
 /// H. Returns the new picks (not kept), at most `count`, camera by camera.
-std::vector<size_t> evenSplitSelect(const std::vector<int>& cam_of, const std::vector<Eigen::Vector3d>& bearing,
+std::vector<size_t> evenSplitSelect(const std::vector<int>& cam_of,
+                                    const std::vector<Eigen::Vector3d>& bearing,
                                     const std::vector<char>& kept, int count, std::mt19937_64& rng);
 
 /// `count` candidates not kept, uniformly at random.

@@ -17,9 +17,8 @@
 /// predicted distance), the information of a bearing measured with pixel noise; the thesis' model
 /// weights every keyframe by 1 whatever the landmark's distance.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "msvio/core/pose.h"
 
@@ -28,11 +27,11 @@ namespace msvio::selection {
 /// What the prediction of one camera needs: intrinsics for the field-of-view test (pinhole,
 /// distortion ignored), its extrinsic T_bc and the bearing noise.
 struct PredictionCamera {
-  int width = 752, height = 480;  ///< [px]
+  int width = 752, height = 480;                                  ///< [px]
   double fx = 458.654, fy = 457.296, cx = 367.215, cy = 248.375;  ///< [px]
-  Pose T_bc;                        ///< camera pose in the body frame
-  double sigma_bearing_rad = 2e-3;  ///< σ_θ of one observation [rad]
-  double min_depth_m = 0.1;         ///< nearer (or behind) is not seen [m]
+  Pose T_bc;                                                      ///< camera pose in the body frame
+  double sigma_bearing_rad = 2e-3;                                ///< σ_θ of one observation [rad]
+  double min_depth_m = 0.1;                                       ///< nearer (or behind) is not seen [m]
 };
 
 /// Options of the per-trail information (TrailSelectionOptions holds the configured values).
@@ -60,8 +59,9 @@ bool predictObservation(const Pose& T_wb, const PredictionCamera& cam, const Eig
 
 /// The residual r_k(p_k, l) of (6.15) with the bearing u (unit, camera frame) held fixed, whitened
 /// by `scale`; B is the tangent basis of u used by predictObservation. For the Jacobian tests.
-Eigen::Vector2d bearingResidual(const Eigen::Matrix3d& R_wb, const Eigen::Vector3d& p_wb, const PredictionCamera& cam,
-                                const Eigen::Vector3d& u, double scale, const Eigen::Vector3d& p_w);
+Eigen::Vector2d bearingResidual(const Eigen::Matrix3d& R_wb, const Eigen::Vector3d& p_wb,
+                                const PredictionCamera& cam, const Eigen::Vector3d& u, double scale,
+                                const Eigen::Vector3d& p_w);
 
 /// Orthonormal rows spanning u⊥ (u unit), a continuous choice away from u = ±z.
 Eigen::Matrix<double, 2, 3> tangentBasis(const Eigen::Vector3d& u);

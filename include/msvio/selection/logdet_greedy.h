@@ -12,11 +12,10 @@
 /// re-evaluates only those whose bound reaches the best fresh gain (minus a rounding tolerance);
 /// with the same tie rule (equal gains: the lower candidate index) both pick the same trails.
 
-#include <cstddef>
-#include <vector>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <cstddef>
+#include <vector>
 
 #include "msvio/selection/information_gain.h"
 

@@ -8,11 +8,10 @@
 /// is given, ConstantVelocityPredictor, which continues the newest window state's velocity and
 /// body rate.
 
+#include <Eigen/Core>
 #include <functional>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "msvio/core/pose.h"
 #include "msvio/core/time.h"
@@ -38,7 +37,8 @@ class MotionPredictor {
   virtual ~MotionPredictor() = default;
   /// Body (window frame, i.e. IMU) poses T_wb in the window's world frame at `times` [ns], which
   /// follow the newest keyframe.
-  virtual std::vector<Pose> predict(const SlidingWindow& window, const std::vector<Timestamp>& times) const = 0;
+  virtual std::vector<Pose> predict(const SlidingWindow& window,
+                                    const std::vector<Timestamp>& times) const = 0;
 };
 
 /// The newest window state's velocity and the rate between the two newest keyframes, continued.

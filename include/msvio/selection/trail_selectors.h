@@ -29,10 +29,10 @@ namespace msvio::selection {
 
 /// Diagnostics of the last selection.
 struct SelectionStats {
-  int kept = 0;            ///< |H|
-  int chosen = 0;          ///< |G|
-  double value = 0.0;      ///< f(G ∪ H) (information_gain only)
-  long evaluations = 0;    ///< gain evaluations (information_gain only)
+  int kept = 0;          ///< |H|
+  int chosen = 0;        ///< |G|
+  double value = 0.0;    ///< f(G ∪ H) (information_gain only)
+  long evaluations = 0;  ///< gain evaluations (information_gain only)
 };
 
 /// The shared part: H bookkeeping, the final ordered list (candidate order).
@@ -45,7 +45,8 @@ class KeepingTrailSelector : public TrailSelector {
 
  protected:
   /// The new trails: at most `count` indices with kept[i] == 0.
-  virtual std::vector<size_t> choose(const SlidingWindow& window, const std::vector<TrailCandidate>& candidates,
+  virtual std::vector<size_t> choose(const SlidingWindow& window,
+                                     const std::vector<TrailCandidate>& candidates,
                                      const std::vector<char>& kept, int count) = 0;
   /// Camera `cam` as the prediction sees it, with the window's current extrinsic estimate.
   PredictionCamera predictionCamera(const SlidingWindow& window, int cam) const;
