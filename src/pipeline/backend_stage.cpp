@@ -277,6 +277,7 @@ void BackendStage::processKeyframe(const FeatureFrame& frame, KeyframeTiming& ti
     return;
   }
   timing.features = summary->num_features;
+  timing.features_per_camera = summary->features_per_camera;
   timing.reprojection_rms_px = summary->reprojection_rms_px;
   keepCalibration();
   const NavState est = window_->latest();

@@ -9,6 +9,7 @@
 
 #include "msvio/core/so3.h"
 #include "msvio/pipeline/backend_stage.h"
+#include "msvio/selection/trail_selectors.h"
 
 namespace msvio {
 namespace {
@@ -54,6 +55,7 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
   std::vector<std::vector<WindowObservation>> obs;
   for (const auto& f : init_frames_) obs.push_back(toObservations(f));
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
+  window_->setTrailSelector(selection::makeTrailSelector(options_.window, cameras_));  // window.selection
   // The calibration estimated so far carries over a re-initialization (it is not motion state).
   for (size_t cam = 0; cam < calibration_.size(); ++cam)
     (void)window_->setCalibration(static_cast<int>(cam), calibration_[cam]);
