@@ -3,9 +3,9 @@
 /// stage's result for one image, and the back-end's jobs (docs/architecture.md, "Stages and one
 /// threading shell").
 
-#include <vector>
 #include <chrono>
 #include <string>
+#include <vector>
 
 #include "msvio/core/time.h"
 #include "msvio/frontend/feature_tracker.h"
