@@ -168,6 +168,81 @@ class Prefetcher {
   std::thread thread_;
 };
 
+/// Connects the estimator's outputs to `out` (or to the sinks that take them) and sizes the kept
+/// outputs once from the dataset. `events_mu` guards out.events: in real-time mode back-end events
+/// arrive on the back-end thread, input errors on the caller's.
+void connectOutputs(Estimator& est, const DatasetReader& reader, const EstimatorOptions& options,
+                    const DatasetRunSinks& sinks, std::mutex& events_mu, DatasetRunResult& out) {
+  // Outputs not given to a sink are kept for the caller (~1.1 MB per minute of a 20 Hz / 200 Hz
+  // recording): sized once from the dataset, so a long run grows its memory linearly as they
+  // fill, without the copies and left-behind buffers of repeated vector growth.
+  const size_t master_frames = options.master_camera < static_cast<int>(reader.cameras().size())
+                                   ? reader.imageTimes(options.master_camera).size()
+                                   : 0;
+  if (!sinks.keyframe) {
+    out.keyframes.reserve(master_frames);
+    out.covariances.reserve(master_frames);
+    out.velocities.reserve(master_frames);
+    out.keyframe_segments.reserve(master_frames);
+  }
+  if (!sinks.imu_rate) out.imu_rate.reserve(reader.imuSamples().size());
+  est.setKeyframeCallback([&out, &sinks](const OdometryOutput& o) {
+    ++out.keyframes_published;
+    if (sinks.keyframe) {
+      sinks.keyframe(o);
+      return;
+    }
+    out.keyframes.push_back({o.t_ns, Pose(o.state.q, o.state.p)});
+    // Only the [δp, δθ] block is kept (what the covariance file holds): 288 instead of 1800
+    // bytes per keyframe over a long run.
+    out.covariances.push_back(o.covariance.rows() >= 6 ? Eigen::MatrixXd(o.covariance.topLeftCorner(6, 6))
+                                                       : Eigen::MatrixXd());
+    out.velocities.push_back(o.state.v);
+    out.keyframe_segments.push_back(o.segment);
+  });
+  est.setTimingCallback([&out, &sinks](const KeyframeTiming& t) {
+    out.timing_stats.add(t);
+    if (sinks.timing) {
+      sinks.timing(t);
+    } else {
+      out.timings.push_back(t);
+    }
+  });
+  est.setImuRateCallback([&out, &sinks](const OdometryOutput& o) {
+    ++out.imu_rate_published;
+    if (sinks.imu_rate) {
+      sinks.imu_rate(o);
+    } else {
+      out.imu_rate.push_back({o.t_ns, Pose(o.state.q, o.state.p)});
+    }
+  });
+  est.setEventCallback([&out, &events_mu](Timestamp t, const std::string& e) {
+    std::lock_guard<std::mutex> lk(events_mu);
+    out.events.push_back(fmt::format("{:.3f}: {}", toSec(t), e));
+  });
+}
+
+/// Lists, with the run's events, what the reader dropped while indexing (missing image files,
+/// out-of-order or duplicate stamps, malformed rows: they never reach the estimator) and the
+/// images that come after the IMU stream ends.
+void listInputProblems(const DatasetReader& reader, int master_camera, DatasetRunResult& out) {
+  constexpr size_t kMaxListedWarnings = 20;
+  const auto& warnings = reader.warnings();
+  for (size_t i = 0; i < std::min(warnings.size(), kMaxListedWarnings); ++i) {
+    out.events.push_back("input: " + warnings[i].message);
+  }
+  if (warnings.size() > kMaxListedWarnings) {
+    out.events.push_back(fmt::format("input: ... {} more reader warnings", warnings.size() - kMaxListedWarnings));
+  }
+  out.images_after_imu_end = imagesAfterImuEnd(reader, master_camera);
+  if (out.images_after_imu_end > 0) {
+    out.events.push_back(fmt::format("input: the IMU stream ends at {:.3f} s, before the last {} images (up to {:.3f} s): "
+                                     "they cannot be used",
+                                     toSec(reader.imuSamples().back().t_ns), out.images_after_imu_end,
+                                     toSec(reader.imageTimes(master_camera).back())));
+  }
+}
+
 }  // namespace
 
 Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const EstimatorOptions& options,
@@ -189,72 +264,9 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
   if (!est.ok()) return est.status();
   DatasetRunResult out;
   out.imu_noise = (*est)->imuOptions().describeNoise((*est)->rig().imu_source);
-  // Outputs not given to a sink are kept for the caller (~1.1 MB per minute of a 20 Hz / 200 Hz
-  // recording): sized once from the dataset, so a long run grows its memory linearly as they
-  // fill, without the copies and left-behind buffers of repeated vector growth.
-  const size_t master_frames = options.master_camera < static_cast<int>(reader.cameras().size())
-                                   ? reader.imageTimes(options.master_camera).size()
-                                   : 0;
-  if (!sinks.keyframe) {
-    out.keyframes.reserve(master_frames);
-    out.covariances.reserve(master_frames);
-    out.velocities.reserve(master_frames);
-    out.keyframe_segments.reserve(master_frames);
-  }
-  if (!sinks.imu_rate) out.imu_rate.reserve(reader.imuSamples().size());
-  (*est)->setKeyframeCallback([&out, &sinks](const OdometryOutput& o) {
-    ++out.keyframes_published;
-    if (sinks.keyframe) {
-      sinks.keyframe(o);
-      return;
-    }
-    out.keyframes.push_back({o.t_ns, Pose(o.state.q, o.state.p)});
-    // Only the [δp, δθ] block is kept (what the covariance file holds): 288 instead of 1800
-    // bytes per keyframe over a long run.
-    out.covariances.push_back(o.covariance.rows() >= 6 ? Eigen::MatrixXd(o.covariance.topLeftCorner(6, 6))
-                                                       : Eigen::MatrixXd());
-    out.velocities.push_back(o.state.v);
-    out.keyframe_segments.push_back(o.segment);
-  });
-  (*est)->setTimingCallback([&out, &sinks](const KeyframeTiming& t) {
-    out.timing_stats.add(t);
-    if (sinks.timing) {
-      sinks.timing(t);
-    } else {
-      out.timings.push_back(t);
-    }
-  });
-  (*est)->setImuRateCallback([&out, &sinks](const OdometryOutput& o) {
-    ++out.imu_rate_published;
-    if (sinks.imu_rate) {
-      sinks.imu_rate(o);
-    } else {
-      out.imu_rate.push_back({o.t_ns, Pose(o.state.q, o.state.p)});
-    }
-  });
-  // In real-time mode back-end events arrive on the back-end thread, input errors on this one.
-  std::mutex events_mu;
-  (*est)->setEventCallback([&out, &events_mu](Timestamp t, const std::string& e) {
-    std::lock_guard<std::mutex> lk(events_mu);
-    out.events.push_back(fmt::format("{:.3f}: {}", toSec(t), e));
-  });
-  // Rows the reader dropped while indexing (missing image files, out-of-order or duplicate
-  // stamps, malformed rows) never reach the estimator: list them with the run's events.
-  constexpr size_t kMaxListedWarnings = 20;
-  const auto& warnings = reader.warnings();
-  for (size_t i = 0; i < std::min(warnings.size(), kMaxListedWarnings); ++i) {
-    out.events.push_back("input: " + warnings[i].message);
-  }
-  if (warnings.size() > kMaxListedWarnings) {
-    out.events.push_back(fmt::format("input: ... {} more reader warnings", warnings.size() - kMaxListedWarnings));
-  }
-  out.images_after_imu_end = imagesAfterImuEnd(reader, options.master_camera);
-  if (out.images_after_imu_end > 0) {
-    out.events.push_back(fmt::format("input: the IMU stream ends at {:.3f} s, before the last {} images (up to {:.3f} s): "
-                                     "they cannot be used",
-                                     toSec(reader.imuSamples().back().t_ns), out.images_after_imu_end,
-                                     toSec(reader.imageTimes(options.master_camera).back())));
-  }
+  std::mutex events_mu;  // guards out.events (connectOutputs)
+  connectOutputs(**est, reader, options, sinks, events_mu, out);
+  listInputProblems(reader, options.master_camera, out);
   const size_t total = std::max<size_t>(reader.size(), 1);
   size_t done = 0, next_report = 0;
   using Clock = std::chrono::steady_clock;
