@@ -336,49 +336,7 @@ void MarginalizationBuilder::eliminateUncoupledBlock(LinearSystem& sys, int i, c
   }
 }
 
-Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vector<const double*>& marginalized,
-                                                                 const MarginalizationOptions& options) const {
-  const int nb = static_cast<int>(blocks_.size());
-  std::vector<int> is_marg(nb, 0);
-  for (const double* a : marginalized) {
-    const int id = findBlock(a);
-    if (id < 0) return Status::Error("MarginalizationBuilder::marginalize: unknown block to marginalize");
-    is_marg[id] = 1;
-  }
-  std::vector<int> used(nb, 0);
-  auto checkTouches = [&](const int* ids, size_t count) {
-    bool touches = false;
-    for (size_t i = 0; i < count; ++i) {
-      used[ids[i]] = 1;
-      touches = touches || is_marg[ids[i]];
-    }
-    return touches;
-  };
-  for (const auto& res : residuals_) {
-    if (!checkTouches(res.ids.data(), static_cast<size_t>(res.num_blocks)) && !res.carried) {
-      return Status::Error("MarginalizationBuilder::marginalize: a residual touches no marginalized block (3.182)");
-    }
-  }
-  for (const auto& term : dense_) {
-    if (!checkTouches(term.block_ids.data(), term.block_ids.size())) {
-      return Status::Error("MarginalizationBuilder::marginalize: a prior touches no marginalized block (3.182)");
-    }
-  }
-  // Column order: marginalized blocks first, then the kept ones, both in declaration order.
-  std::vector<int> order;
-  for (int i = 0; i < nb; ++i) {
-    if (is_marg[i]) order.push_back(i);
-  }
-  const size_t num_marg_blocks = order.size();
-  for (int i = 0; i < nb; ++i) {
-    if (!is_marg[i] && used[i]) order.push_back(i);
-  }
-  std::vector<int> offset(nb, -1);
-  int n = 0;
-  for (size_t k = 0; k < order.size(); ++k) {
-    offset[order[k]] = n;
-    n += blocks_[order[k]].tangent_size;
-  }
+LinearSystem MarginalizationBuilder::assembleSystem(const std::vector<int>& offset, int n) const {
   LinearSystem sys;
   sys.H = Eigen::MatrixXd::Zero(n, n);
   sys.b = Eigen::VectorXd::Zero(n);
@@ -421,7 +379,13 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
       ca += ta;
     }
   }
-  const double eps = options.eigenvalue_threshold;
+  return sys;
+}
+
+std::vector<int> MarginalizationBuilder::eliminateUncoupledBlocks(LinearSystem& sys, const std::vector<int>& order,
+                                                                size_t num_marg_blocks,
+                                                                const std::vector<int>& offset, double eps) const {
+  const int nb = static_cast<int>(blocks_.size());
   // Stage 1: marginalized blocks that share no residual with each other (landmarks: each touches
   // only poses) make H_mm block-diagonal on them, so they are eliminated one block at a time on
   // their neighbours' rows only (exact, O(Σ neighbours²) instead of a dense (m×m) pseudo-inverse).
@@ -469,6 +433,55 @@ Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vect
         break;
     }
   }
+  return stage1;
+}
+
+Result<MarginalizationPrior> MarginalizationBuilder::marginalize(const std::vector<const double*>& marginalized,
+                                                                 const MarginalizationOptions& options) const {
+  const int nb = static_cast<int>(blocks_.size());
+  std::vector<int> is_marg(nb, 0);
+  for (const double* a : marginalized) {
+    const int id = findBlock(a);
+    if (id < 0) return Status::Error("MarginalizationBuilder::marginalize: unknown block to marginalize");
+    is_marg[id] = 1;
+  }
+  std::vector<int> used(nb, 0);
+  auto checkTouches = [&](const int* ids, size_t count) {
+    bool touches = false;
+    for (size_t i = 0; i < count; ++i) {
+      used[ids[i]] = 1;
+      touches = touches || is_marg[ids[i]];
+    }
+    return touches;
+  };
+  for (const auto& res : residuals_) {
+    if (!checkTouches(res.ids.data(), static_cast<size_t>(res.num_blocks)) && !res.carried) {
+      return Status::Error("MarginalizationBuilder::marginalize: a residual touches no marginalized block (3.182)");
+    }
+  }
+  for (const auto& term : dense_) {
+    if (!checkTouches(term.block_ids.data(), term.block_ids.size())) {
+      return Status::Error("MarginalizationBuilder::marginalize: a prior touches no marginalized block (3.182)");
+    }
+  }
+  // Column order: marginalized blocks first, then the kept ones, both in declaration order.
+  std::vector<int> order;
+  for (int i = 0; i < nb; ++i) {
+    if (is_marg[i]) order.push_back(i);
+  }
+  const size_t num_marg_blocks = order.size();
+  for (int i = 0; i < nb; ++i) {
+    if (!is_marg[i] && used[i]) order.push_back(i);
+  }
+  std::vector<int> offset(nb, -1);
+  int n = 0;
+  for (size_t k = 0; k < order.size(); ++k) {
+    offset[order[k]] = n;
+    n += blocks_[order[k]].tangent_size;
+  }
+  LinearSystem sys = assembleSystem(offset, n);
+  const double eps = options.eigenvalue_threshold;
+  const std::vector<int> stage1 = eliminateUncoupledBlocks(sys, order, num_marg_blocks, offset, eps);
   // Stage 2: the remaining coordinates, marginalized ones first (3.188)-(3.189).
   std::vector<int> coords;
   coords.reserve(n);

@@ -161,6 +161,12 @@ class MarginalizationBuilder {
   template <int T>
   void eliminateUncoupledBlock(LinearSystem& sys, int i, const std::vector<int>& neighbours,
                                const std::vector<int>& offset, double eps) const;
+  /// H and b of every residual and dense term over the columns at `offset` (n coordinates).
+  LinearSystem assembleSystem(const std::vector<int>& offset, int n) const;
+  /// Stage 1 of marginalize() over the marginalized blocks order[0, num_marg_blocks): those that
+  /// share no residual with each other, smallest first; returns which blocks it eliminated.
+  std::vector<int> eliminateUncoupledBlocks(LinearSystem& sys, const std::vector<int>& order, size_t num_marg_blocks,
+                                            const std::vector<int>& offset, double eps) const;
   std::vector<ParameterBlockInfo> blocks_;
   std::vector<Eigen::VectorXd> values_;  // values at addResidualBlock time (linearization points)
   std::vector<Residual> residuals_;
