@@ -117,4 +117,16 @@ struct SyntheticFlight {
   Status add(SlidingWindow& w, size_t k) const { return w.addKeyframe(states[k], obs[k], preintegration(k)); }
 };
 
+/// The window's keyframe states (p, q, v), flattened: for bit-for-bit comparisons of two runs.
+inline std::vector<double> windowStateBits(const SlidingWindow& w) {
+  std::vector<double> bits;
+  for (size_t k = 0; k < w.size(); ++k) {
+    const NavState x = w.state(k);
+    bits.insert(bits.end(), x.p.data(), x.p.data() + 3);
+    bits.insert(bits.end(), x.q.coeffs().data(), x.q.coeffs().data() + 4);
+    bits.insert(bits.end(), x.v.data(), x.v.data() + 3);
+  }
+  return bits;
+}
+
 }  // namespace msvio::test

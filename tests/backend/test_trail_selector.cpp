@@ -52,17 +52,6 @@ class FixedSelector final : public TrailSelector {
   std::vector<size_t> answer_;
 };
 
-std::vector<double> stateBits(const SlidingWindow& w) {
-  std::vector<double> bits;
-  for (size_t k = 0; k < w.size(); ++k) {
-    const NavState x = w.state(k);
-    bits.insert(bits.end(), x.p.data(), x.p.data() + 3);
-    bits.insert(bits.end(), x.q.coeffs().data(), x.q.coeffs().data() + 4);
-    bits.insert(bits.end(), x.v.data(), x.v.data() + 3);
-  }
-  return bits;
-}
-
 TEST(TrailSelector, CustomSelectorSeesTheCandidatesAndItsChoiceIsOptimized) {
   const SyntheticFlight flight(10);
   SlidingWindowOptions wo;
@@ -114,7 +103,7 @@ TEST(TrailSelector, TheDefaultIsLongestFirstAndInstallingItChangesNothing) {
   b->setTrailSelector(std::make_unique<LongestTrailsFirst>());
   ASSERT_TRUE(a->optimize().ok());
   ASSERT_TRUE(b->optimize().ok());
-  const std::vector<double> ba = stateBits(*a), bb = stateBits(*b);
+  const std::vector<double> ba = test::windowStateBits(*a), bb = test::windowStateBits(*b);
   ASSERT_EQ(ba.size(), bb.size());
   EXPECT_EQ(std::memcmp(ba.data(), bb.data(), ba.size() * sizeof(double)), 0);
 

@@ -68,27 +68,26 @@ SeedResult runSeed(int seed) {
 TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors) {
   const std::vector<int> seeds = {1, 2};
   const std::vector<double> measured_ate_m = {0.0354, 0.0309};
-  SeedResult mean;
-  mean.nees_position = mean.nees_yaw = mean.nees_rotation = mean.nees_tilt = 0.0;
+  double nees_position = 0.0, nees_yaw = 0.0, nees_rotation = 0.0, nees_tilt = 0.0;  // means over the seeds
   for (size_t i = 0; i < seeds.size(); ++i) {
     const SeedResult r = runSeed(seeds[i]);
     std::printf("realistic seed %d: ATE %.4f m / %.3f deg, NEES position %.2f/3 yaw %.2f/1 rotation %.2f/3 tilt %.2f/2\n",
                 seeds[i], r.ate_m, r.ate_deg, r.nees_position, r.nees_yaw, r.nees_rotation, r.nees_tilt);
     EXPECT_LT(r.ate_m, 1.5 * measured_ate_m[i]) << "seed " << seeds[i];
     EXPECT_LT(r.ate_deg, 0.65) << "seed " << seeds[i];
-    mean.nees_position += r.nees_position / seeds.size();
-    mean.nees_yaw += r.nees_yaw / seeds.size();
-    mean.nees_rotation += r.nees_rotation / seeds.size();
-    mean.nees_tilt += r.nees_tilt / seeds.size();
+    nees_position += r.nees_position / seeds.size();
+    nees_yaw += r.nees_yaw / seeds.size();
+    nees_rotation += r.nees_rotation / seeds.size();
+    nees_tilt += r.nees_tilt / seeds.size();
   }
-  EXPECT_GT(mean.nees_position, 0.5 * 3);
-  EXPECT_LT(mean.nees_position, 2.0 * 3);
-  EXPECT_GT(mean.nees_yaw, 0.5 * 1);
-  EXPECT_LT(mean.nees_yaw, 2.0 * 1);
-  EXPECT_GT(mean.nees_rotation, 0.5 * 3);
-  EXPECT_LT(mean.nees_rotation, 2.0 * 3);
-  EXPECT_GT(mean.nees_tilt, 0.5 * 2);
-  EXPECT_LT(mean.nees_tilt, 2.0 * 2);
+  EXPECT_GT(nees_position, 0.5 * 3);
+  EXPECT_LT(nees_position, 2.0 * 3);
+  EXPECT_GT(nees_yaw, 0.5 * 1);
+  EXPECT_LT(nees_yaw, 2.0 * 1);
+  EXPECT_GT(nees_rotation, 0.5 * 3);
+  EXPECT_LT(nees_rotation, 2.0 * 3);
+  EXPECT_GT(nees_tilt, 0.5 * 2);
+  EXPECT_LT(nees_tilt, 2.0 * 2);
 }
 
 }  // namespace

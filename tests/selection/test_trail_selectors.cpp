@@ -13,16 +13,6 @@ namespace {
 
 using test::SyntheticFlight;
 
-std::vector<double> stateBits(const SlidingWindow& w) {
-  std::vector<double> bits;
-  for (size_t k = 0; k < w.size(); ++k) {
-    const NavState x = w.state(k);
-    bits.insert(bits.end(), x.p.data(), x.p.data() + 3);
-    bits.insert(bits.end(), x.q.coeffs().data(), x.q.coeffs().data() + 4);
-  }
-  return bits;
-}
-
 // The default strategy builds the window's own LongestTrailsFirst: same solution, bit for bit.
 TEST(TrailSelectors, TheDefaultStrategyIsTheWindowsLongestFirst) {
   const SyntheticFlight flight(12);
@@ -33,7 +23,7 @@ TEST(TrailSelectors, TheDefaultStrategyIsTheWindowsLongestFirst) {
   b->setTrailSelector(makeTrailSelector(wo, {flight.cam}));
   ASSERT_TRUE(a->optimize().ok());
   ASSERT_TRUE(b->optimize().ok());
-  EXPECT_EQ(stateBits(*a), stateBits(*b));
+  EXPECT_EQ(test::windowStateBits(*a), test::windowStateBits(*b));
 }
 
 // Each policy fills the budget, keeps H across optimizations (|G ∪ H| ≤ L, 6.1) and reports the
@@ -74,7 +64,7 @@ TEST(TrailSelectors, EveryPolicyFillsTheBudgetAndKeepsItsTrails) {
         ASSERT_TRUE(w->marginalize().ok());
         ASSERT_TRUE(flight.add(*w, k).ok());
       }
-      bits[run] = stateBits(*w);
+      bits[run] = test::windowStateBits(*w);
     }
     EXPECT_EQ(bits[0], bits[1]);
   }
@@ -92,7 +82,7 @@ TEST(TrailSelectors, LazyAndFullGreedyGiveTheSameWindow) {
     auto w = flight.start(wo);
     w->setTrailSelector(makeTrailSelector(wo, {flight.cam}));
     ASSERT_TRUE(w->optimize().ok());
-    bits[lazy] = stateBits(*w);
+    bits[lazy] = test::windowStateBits(*w);
   }
   EXPECT_EQ(bits[0], bits[1]);
 }
