@@ -3,9 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
-#include <condition_variable>
 #include <ctime>
-#include <deque>
 #include <exception>
 #include <mutex>
 #include <optional>
@@ -13,9 +11,11 @@
 #include <thread>
 #include <utility>
 #include <variant>
+#include <vector>
 
 #include <fmt/format.h>
 
+#include "msvio/core/bounded_queue.h"
 #include "msvio/io/rig_io.h"
 
 namespace msvio {
@@ -44,6 +44,12 @@ int imagesAfterImuEnd(const DatasetReader& reader, int camera) {
 /// a few images ahead of the estimator (PNG decoding is a large share of an offline run). The
 /// reader is used by this thread only while it runs; items come out in stream order, none is
 /// dropped, so the estimator sees exactly what a plain read loop would give it.
+///
+/// The items travel in batches through the project's one bounded queue (core/bounded_queue.h):
+/// a batch ends after a decoded image or after kBatchItems items, so a queue of kImagesAhead
+/// batches holds at most kImagesAhead decoded images (~1 MB of 752×480 grey) and at most
+/// kImagesAhead × kBatchItems measurements of an image-less stretch — and the two threads meet
+/// once per image instead of once per IMU sample.
 class Prefetcher {
  public:
   struct Item {
@@ -62,32 +68,23 @@ class Prefetcher {
   /// and waits for it to end. An interrupted run stops it before the stream ended: only after
   /// this may the statistics below be read (the thread writes them until it ends).
   void stop() {
-    {
-      std::lock_guard<std::mutex> lk(mu_);
-      stop_ = true;
-    }
-    cv_.notify_all();
+    batches_.close();
     if (thread_.joinable()) thread_.join();
   }
 
   /// The next item in stream order; false at the end of the stream.
   bool pop(Item& out) {
-    std::unique_lock<std::mutex> lk(mu_);
-    if (queue_.empty() && !done_) {
+    while (next_ >= current_.items.size()) {
+      if (current_.last) return false;
       const auto t = std::chrono::steady_clock::now();
-      cv_.wait(lk, [this] { return !queue_.empty() || done_; });
+      std::optional<Batch> b = batches_.pop();
       wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+      if (!b) return false;  // stopped
+      batches_.done();
+      current_ = std::move(*b);
+      next_ = 0;
     }
-    if (queue_.empty()) return false;
-    // The reader thread waits for room: fewer than kItemsAhead items and, for an image, fewer
-    // than kImagesAhead images. Only a pop that changes one of those can wake it (waking it for
-    // every IMU sample would make it re-check and sleep again, ten times per image).
-    const bool room = queue_.front().has_image || queue_.size() >= kItemsAhead;
-    out = std::move(queue_.front());
-    queue_.pop_front();
-    if (out.has_image) --images_queued_;
-    lk.unlock();
-    if (room) cv_.notify_all();
+    out = std::move(current_.items[next_++]);
     return true;
   }
 
@@ -98,24 +95,28 @@ class Prefetcher {
   const std::string& failure() const { return failure_; }  // call after stop()
 
  private:
-  static constexpr int kImagesAhead = 3;        // 752×480 grey: ~1 MB in flight
-  static constexpr size_t kItemsAhead = 4096;  // an image-less stretch of IMU samples
+  struct Batch {
+    std::vector<Item> items;
+    bool last = false;  // the stream ends after these items
+  };
+  static constexpr size_t kImagesAhead = 3;
+  static constexpr size_t kBatchItems = 1024;  // an image-less stretch of IMU samples
 
   // An exception must not leave this thread (std::terminate, nothing written): one from
   // decoding an image skips that frame like any undecodable image; one from reading the stream
   // ends the stream, and the run reports it (DatasetRunResult::stream_failure).
   void run() {
+    Batch batch;
     try {
-      readAll();
+      readAll(batch);
     } catch (const std::exception& e) {
       failure_ = e.what();
     } catch (...) {
       failure_ = "unknown exception";
     }
-    std::lock_guard<std::mutex> lk(mu_);
     cpu_s_ = threadCpuSeconds();
-    done_ = true;
-    cv_.notify_all();
+    batch.last = true;
+    batches_.push(std::move(batch));  // discarded when stopped
   }
 
   void load(const CameraFrameRef& ref, Item& item) {
@@ -135,37 +136,36 @@ class Prefetcher {
     load_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   }
 
-  void readAll() {
+  /// Reads into `batch`, handing each full one over; what is left in `batch` when the stream
+  /// ends (or reading throws) is the last batch.
+  void readAll(Batch& batch) {
     for (;;) {
       Item item;
-      if (!reader_.next(item.m)) break;
+      if (!reader_.next(item.m)) return;
+      bool ends_batch = false;
       if (const auto* ref = std::get_if<CameraFrameRef>(&item.m); ref && ref->cam_id == camera_) {
         // Only the camera the estimator uses is decoded.
         item.has_image = true;
         load(*ref, item);
+        ends_batch = true;
       }
-      std::unique_lock<std::mutex> lk(mu_);
-      cv_.wait(lk, [&] {
-        return stop_ || (queue_.size() < kItemsAhead && (!item.has_image || images_queued_ < kImagesAhead));
-      });
-      if (stop_) return;
-      if (item.has_image) ++images_queued_;
-      queue_.push_back(std::move(item));
-      lk.unlock();
-      cv_.notify_all();
+      batch.items.push_back(std::move(item));
+      if (ends_batch || batch.items.size() >= kBatchItems) {
+        batches_.push(std::move(batch));  // waits while kImagesAhead batches are queued
+        if (batches_.closed()) return;     // stopped
+        batch = Batch();
+      }
     }
   }
 
   DatasetReader& reader_;
   const int camera_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<Item> queue_;
-  int images_queued_ = 0;
-  bool done_ = false, stop_ = false;
+  BoundedQueue<Batch> batches_{kImagesAhead};
+  Batch current_;    // consumer: the batch being handed out, from items[next_]
+  size_t next_ = 0;  // consumer
   double load_s_ = 0.0, wait_s_ = 0.0, cpu_s_ = 0.0;  // load_s_, cpu_s_: prefetch thread until it ends
   std::string failure_;                               // prefetch thread until it ends
-  std::thread thread_;
+  std::thread thread_;                                // last member: started after the others exist
 };
 
 /// Connects the estimator's outputs to `out` (or to the sinks that take them) and sizes the kept

@@ -2,16 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <condition_variable>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <utility>
 
 #include <fmt/format.h>
 
+#include "msvio/core/bounded_queue.h"
 #include "msvio/core/logging.h"
 #include "msvio/io/config.h"
 #include "msvio/io/euroc_writer.h"
@@ -64,7 +64,8 @@ std::vector<Landmark> sampleLandmarks(const Scene& scene, int count, const Eigen
 
 /// Encodes and writes the PNGs on a second thread while the next frame renders (PNG encoding
 /// through EurocWriter costs about as much as rendering). One consumer in FIFO order, so the
-/// files and the data.csv rows are exactly those of writing inline; the queue is bounded.
+/// files and the data.csv rows are exactly those of writing inline; the queue is the project's
+/// one bounded queue (core/bounded_queue.h), blocking when full.
 class AsyncImageWriter {
  public:
   /// `threaded` = false writes inline in push() (the reference behaviour).
@@ -79,22 +80,18 @@ class AsyncImageWriter {
   /// (the writer thread then owns the buffer alone). Returns the first write error so far.
   Status push(bool depth, int index, Timestamp stamp, cv::Mat img) {
     if (!thread_.joinable()) return depth ? w_->writeDepth(index, stamp, img) : w_->writeImage(index, stamp, img);
-    std::unique_lock<std::mutex> lock(m_);
-    cv_.wait(lock, [this] { return jobs_.size() < kMaxQueued || !status_.ok(); });
-    if (!status_.ok()) return status_;
-    jobs_.push_back({depth, index, stamp, std::move(img)});
-    cv_.notify_all();
-    return Status::Ok();
+    if (Status s = status(); !s.ok()) return s;
+    jobs_.push({depth, index, stamp, std::move(img)});  // after a write error: closed, discarded
+    return status();
   }
   /// Writes what is queued, stops the thread; returns the first write error.
   Status finish() {
-    {
-      std::lock_guard<std::mutex> lock(m_);
-      done_ = true;
-      cv_.notify_all();
+    if (thread_.joinable()) {
+      jobs_.waitIdle();  // returns at once after a write error (the queue is closed)
+      jobs_.close();
+      thread_.join();
     }
-    if (thread_.joinable()) thread_.join();
-    return status_;
+    return status();
   }
 
  private:
@@ -106,34 +103,30 @@ class AsyncImageWriter {
   };
   static constexpr size_t kMaxQueued = 4;
 
+  Status status() {
+    std::lock_guard<std::mutex> lock(status_mu_);
+    return status_;
+  }
+
   void run() {
-    for (;;) {
-      Job job;
-      {
-        std::unique_lock<std::mutex> lock(m_);
-        cv_.wait(lock, [this] { return !jobs_.empty() || done_; });
-        if (jobs_.empty()) return;  // done_ and drained
-        job = std::move(jobs_.front());
-        jobs_.pop_front();
-        cv_.notify_all();
-      }
-      const Status s = job.depth ? w_->writeDepth(job.index, job.stamp, job.img)
-                                 : w_->writeImage(job.index, job.stamp, job.img);
+    while (std::optional<Job> job = jobs_.pop()) {
+      const Status s = job->depth ? w_->writeDepth(job->index, job->stamp, job->img)
+                                  : w_->writeImage(job->index, job->stamp, job->img);
       if (!s.ok()) {
-        std::lock_guard<std::mutex> lock(m_);
-        if (status_.ok()) status_ = s;
-        jobs_.clear();
-        cv_.notify_all();
+        {
+          std::lock_guard<std::mutex> lock(status_mu_);
+          status_ = s;
+        }
+        jobs_.close();  // wakes a blocked push() and finish(); later pushes are discarded
         return;
       }
+      jobs_.done();
     }
   }
 
   EurocWriter* w_;
-  std::mutex m_;
-  std::condition_variable cv_;
-  std::deque<Job> jobs_;
-  bool done_ = false;
+  BoundedQueue<Job> jobs_{kMaxQueued};
+  std::mutex status_mu_;
   Status status_ = Status::Ok();
   std::thread thread_;  ///< last member: started after the others exist
 };

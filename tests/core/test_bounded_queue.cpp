@@ -96,10 +96,12 @@ TEST(BoundedQueue, CloseWakesPopAndPushAndDiscards) {
   });
   popper.join();
   q.push(1);
+  EXPECT_FALSE(q.closed());
   std::thread pusher([&] { q.push(2); });  // blocks: full
   std::this_thread::sleep_for(20ms);
   q.close();
   pusher.join();
+  EXPECT_TRUE(q.closed());  // what tells a producer to stop producing
   EXPECT_EQ(q.size(), 0u);
   EXPECT_FALSE(q.pop().has_value());
   q.waitIdle();  // returns at once once closed

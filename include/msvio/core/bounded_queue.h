@@ -128,6 +128,12 @@ class BoundedQueue {
     changed_.notify_all();
   }
 
+  /// True after close(): a producer stops producing.
+  bool closed() const {
+    std::lock_guard<std::mutex> lk(mu_);
+    return closed_;
+  }
+
   size_t size() const {
     std::lock_guard<std::mutex> lk(mu_);
     return items_.size();
