@@ -228,7 +228,7 @@ estimator:
     # marginalize instead of discarding old keyframes
     use_marginalization: true
     # [bool] only trails of the last solve enter the marginalization prior (others lose their anchor observation)
-    marginalize_only_solved_trails: false
+    marginalize_only_solved_trails: true
     # [-] trails kept in the window at a marginalization (the longest tracked ones drop their anchor observation instead of entering the prior); 0 = none (in [0, 10000])
     min_trails_after_marginalization: 20
     # re-anchor marginalized trails and reuse their observations (VINS-Mono; double counts)

@@ -83,7 +83,7 @@ eval::EvaluationResult evaluate(const HybridRun& r, const std::string& alignment
   return ev.ok() ? std::move(*ev) : eval::EvaluationResult{};
 }
 
-// Measured at this commit: 0.0269 m / 0.73 deg (posyaw), the reference peer 0.0327 m
+// Measured at this commit: 0.0254 m / 0.74 deg (posyaw), the reference peer 0.0327 m
 // (../shared/data/README.md); bounds ~1.5x.
 TEST(HybridRealImu, MonoAccuracyPosYaw) {
   const HybridRun& r = monoRun();
@@ -92,7 +92,7 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
   std::printf("hybrid real IMU, mono, posyaw ATE %.4f m / %.3f deg over %zu keyframes (%.1f s)\n",
               ev.ate.translation.rmse, ev.ate.rotation.rmse, r.keyframes.size(),
               toSec(r.keyframes.back().t_ns - r.keyframes.front().t_ns));
-  EXPECT_LT(ev.ate.translation.rmse, 0.040);
+  EXPECT_LT(ev.ate.translation.rmse, 0.038);
   EXPECT_LT(ev.ate.rotation.rmse, 1.1);
   // The vehicle takes off ~5.4 s after the first IMU sample; tracking starts at the takeoff and
   // covers the flight without a reset (before: a reset 0.2 s after the first initialization).
@@ -102,7 +102,7 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
 
 // NEES against the first pose's alignment (4dof-initial): the covariance's gauge is the first
 // keyframe (gauge prior, 4.2.3), so a whole-trajectory fit would hide the drift the covariance
-// describes. Measured: position 1.93 / 3, yaw 1.65 / 1, rotation 4.88 / 3, tilt 4.76 / 2. The
+// describes. Measured: position 1.67 / 3, yaw 1.71 / 1, rotation 5.24 / 3, tilt 5.07 / 2. The
 // tilt block is out of [0.5, 2] x dof because the ground truth's world frame is itself tilted
 // 0.2-0.5 deg from gravity (docs/backend.md), which no estimator aligned in 4 DOF can remove.
 TEST(HybridRealImu, MonoConsistencyPerBlock) {
@@ -118,7 +118,7 @@ TEST(HybridRealImu, MonoConsistencyPerBlock) {
   EXPECT_LT(c.yaw.mean, 2.0 * 1);
   EXPECT_GT(c.rotation.mean, 0.5 * 3);
   EXPECT_LT(c.rotation.mean, 2.0 * 3);
-  EXPECT_LT(c.tilt.mean, 1.5 * 4.76);
+  EXPECT_LT(c.tilt.mean, 1.5 * 5.07);
 }
 
 // states.csv: velocity and biases against the source trajectory's (its biases are the

@@ -85,11 +85,11 @@ struct SlidingWindowOptions {
   bool reuse_marginalized_observations = false;
   /// true: only trails that took part in the last solve enter the marginalization prior; a trail
   /// beyond the max_features selected ones (triangulated, never optimized nor outlier-checked)
-  /// instead loses its anchor observation with the keyframe and continues. Measured on the oracle
-  /// room flights (5 seeds): mean ATE 0.0176 -> 0.0172 m, pos+yaw NEES 4.09 -> 3.98 (/4); but on
-  /// the lights-off re-initialization (FailureRecovery.LightsOff...) segment 1 went from
-  /// 0.025 m / 6.7 deg to 0.103 m / 27 deg, not yet understood, so it is off by default (issue 10).
-  bool marginalize_only_solved_trails = false;
+  /// instead loses its anchor observation with the keyframe and continues. On by default since
+  /// session 9 (docs/backend.md, "Two-way marginalization"): hybrid real-IMU flight 0.0269 ->
+  /// 0.0254 m, realistic-error simulator (3 seeds) 0.0344 -> 0.0325 m, ideal simulator (5 seeds)
+  /// 0.0163 -> 0.0164 m; the lights-off re-initialization's short second segment 0.034 -> 0.044 m.
+  bool marginalize_only_solved_trails = true;
   /// Marginalizing the oldest keyframe takes the trails anchored in it into the prior (3.6.4);
   /// when fewer than this many trails (>= min_feature_keyframes observers) would stay in the
   /// window, the longest ones still tracked instead drop their anchor observation and continue.
