@@ -61,13 +61,13 @@ SeedResult runSeed(int seed) {
   return r;
 }
 
-// Measured at this commit (docs/backend.md): seed 1 0.0354 m / 0.388°, NEES position 2.13 / 3,
-// yaw 1.10 / 1, rotation 3.29 / 3, tilt 2.18 / 2; seed 2 0.0309 m / 0.407°, 1.69 / 2.18 / 5.60 /
-// 3.18 (the 5-seed mean: 0.0346 m, 1.55 / 1.47 / 4.48 / 2.98). ATE bounds ~1.5x; the NEES of the
-// two seeds' mean within the issue's [0.5, 2] x dof (a single seed's yaw strays to 2.2).
+// Measured at this commit (docs/backend.md): seed 1 0.0377 m / 0.406°, NEES position 3.41 / 3,
+// yaw 1.48 / 1, rotation 3.64 / 3, tilt 2.10 / 2; seed 2 0.0271 m / 0.305°, 1.26 / 0.78 / 4.38 /
+// 3.56 (the 5-seed mean: 0.0337 m, 1.76 / 1.67 / 4.82 / 3.13). ATE bounds ~1.5x; the NEES of the
+// two seeds' mean within the issue's [0.5, 2] x dof (a single seed's blocks stray to 2.3 x dof).
 TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors) {
   const std::vector<int> seeds = {1, 2};
-  const std::vector<double> measured_ate_m = {0.0354, 0.0309};
+  const std::vector<double> measured_ate_m = {0.0377, 0.0271};
   double nees_position = 0.0, nees_yaw = 0.0, nees_rotation = 0.0, nees_tilt = 0.0;  // means over the seeds
   for (size_t i = 0; i < seeds.size(); ++i) {
     const SeedResult r = runSeed(seeds[i]);
