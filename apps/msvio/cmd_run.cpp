@@ -39,6 +39,7 @@ const char* const kKeyframesFile = "trajectory_keyframes.tum";
 const char* const kImuFile = "trajectory_imu.tum";
 const char* const kCovarianceFile = "covariance_keyframes.txt";
 const char* const kStatesFile = "states.csv";
+const char* const kCalibrationFile = "calibration.csv";  // only while the calibration is estimated online
 
 /// states.csv row of a keyframe output: σ from the covariance of [δp, δθ, δv, δb_a, δb_ω]
 /// (OdometryOutput), written in the file's [p, θ, v, b_ω, b_a] order.
@@ -91,9 +92,20 @@ struct StreamedOutputs {
   std::optional<io::CovarianceWriter> covariance;
   std::optional<io::StateWriter> states;
   std::optional<TimingCsvWriter> timing;
+  std::optional<io::CalibrationWriter> calibration;  // with window.calibration estimating anything
+  std::vector<std::string> camera_names;
   int imu_unflushed = 0;
 
-  Status open(const OutputFolder& folder) {
+  /// with_calibration: also calibration.csv (the online calibration per keyframe), rows named
+  /// after `cameras`.
+  Status open(const OutputFolder& folder, bool with_calibration, const std::vector<CameraCalibration>& cameras) {
+    if (with_calibration) {
+      auto cw = io::CalibrationWriter::open(folder.file(kCalibrationFile));
+      if (!cw.ok()) return cw.status();
+      calibration.emplace(std::move(*cw));
+      calibration->flush();
+      for (const CameraCalibration& c : cameras) camera_names.push_back(c.name);
+    }
     auto kf = io::TumTrajectoryWriter::open(folder.file(kKeyframesFile), "msvio keyframe trajectory (T_world_body)");
     auto im = io::TumTrajectoryWriter::open(folder.file(kImuFile), "msvio IMU-rate trajectory (T_world_body)");
     auto cov = io::CovarianceWriter::open(folder.file(kCovarianceFile), "msvio latest-state covariance [dp, dtheta]");
@@ -121,6 +133,14 @@ struct StreamedOutputs {
       keyframes->write({o.t_ns, Pose(o.state.q, o.state.p)});
       if (o.covariance.rows() >= 6) covariance->write(o.t_ns, o.covariance.topLeftCorner<6, 6>());
       states->write(stampedState(o));
+      if (calibration && o.calibration) {
+        const CalibrationOutput& c = *o.calibration;
+        for (size_t k = 0; k < c.cameras.size(); ++k) {
+          calibration->write(o.t_ns, k < camera_names.size() ? camera_names[k] : fmt::format("cam{}", k), c.cameras[k],
+                             c.acc_scale, c.acc_scale_sigma);
+        }
+        calibration->flush();
+      }
       keyframes->flush();
       covariance->flush();
       states->flush();
@@ -141,7 +161,8 @@ struct StreamedOutputs {
 
   Status close() {
     Status first;
-    for (Status s : {keyframes->close(), imu->close(), covariance->close(), states->close(), timing->close()}) {
+    for (Status s : {keyframes->close(), imu->close(), covariance->close(), states->close(), timing->close(),
+                     calibration ? calibration->close() : Status::Ok()}) {
       if (first.ok() && !s.ok()) first = s;
     }
     return first;
@@ -210,7 +231,12 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
          {"time_offset_s", c.time_offset_s},
          {"change_rotation_deg", logQuat(nominal.T_bc.q.conjugate() * q).norm() * 180.0 / M_PI},
          {"change_translation_m", (c.T_ic.p - nominal.T_bc.p).norm()},
-         {"change_time_offset_ms", 1e3 * (c.time_offset_s - toSec(nominal.time_offset_ns))}});
+         {"change_time_offset_ms", 1e3 * (c.time_offset_s - toSec(nominal.time_offset_ns))},
+         // σ of the last optimization (0 where not estimated): δp in the IMU frame, δθ about
+         // the camera's axes (CameraCalibrationEstimate::sigma).
+         {"sigma_p_m", {c.sigma(0), c.sigma(1), c.sigma(2)}},
+         {"sigma_theta_deg", {c.sigma(3) * 180.0 / M_PI, c.sigma(4) * 180.0 / M_PI, c.sigma(5) * 180.0 / M_PI}},
+         {"sigma_time_offset_ms", 1e3 * c.sigma(6)}});
   }
   summary["calibration"] = calibration;
   summary["calibration_source"] = calibration_source;
@@ -268,7 +294,8 @@ int reportProblems(const DatasetReader& reader, const DatasetRunResult& run, con
   return 0;
 }
 
-void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, const std::string& out_dir) {
+void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, const std::string& out_dir,
+                  bool wrote_calibration) {
   const double duration_s = summary["dataset_duration_s"], wall_s = summary["wall_time_s"];
   const auto& med = summary["median_ms"];
   std::printf("msvio run: %d images, %zu keyframe states, %d resets, %zu tracking segments, final status %s\n",
@@ -293,14 +320,16 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
   }
   for (const auto& e : run.events) std::printf("  event %s\n", e.c_str());
   const char* d = out_dir.c_str();
-  std::printf("  wrote %s/%s, %s/%s, %s/%s, %s/%s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", d,
-              kKeyframesFile, d, kImuFile, d, kCovarianceFile, d, kStatesFile, d, d, d);
+  std::printf("  wrote %s/%s, %s/%s, %s/%s, %s/%s, %s/timing.csv, %s/segments.csv, %s/summary.json%s%s%s\n", d,
+              kKeyframesFile, d, kImuFile, d, kCovarianceFile, d, kStatesFile, d, d, d,
+              wrote_calibration ? ", " : "", wrote_calibration ? d : "", wrote_calibration ? "/calibration.csv" : "");
 }
 
 }  // namespace
 
 std::vector<std::string> runOutputFiles() {
-  return {kKeyframesFile, kImuFile, kCovarianceFile, kStatesFile, "timing.csv", "segments.csv", "summary.json"};
+  return {kKeyframesFile, kImuFile,     kCovarianceFile, kStatesFile,
+          kCalibrationFile, "timing.csv", "segments.csv",  "summary.json"};
 }
 
 int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir,
@@ -354,7 +383,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     return 1;
   }
   StreamedOutputs streamed;
-  if (Status s = streamed.open(*folder); !s.ok()) {
+  if (Status s = streamed.open(*folder, config.estimator.window.calibration.any(), rig.cameras); !s.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 1;
   }
@@ -391,7 +420,7 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     std::fprintf(stderr, "msvio run: error: %s; '%s' was left as it was\n", s.message().c_str(), out_dir.c_str());
     return 1;
   }
-  if (!opt.quiet) printSummary(*run, summary, out_dir);
+  if (!opt.quiet) printSummary(*run, summary, out_dir, config.estimator.window.calibration.any());
   const int rc = reportProblems(*reader, *run, out_dir, signal);
   if (result_out) *result_out = std::move(*run);
   return rc;

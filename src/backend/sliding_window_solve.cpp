@@ -30,7 +30,26 @@ Pose SlidingWindow::extrinsic(int cam) const {
 }
 
 CameraCalibrationEstimate SlidingWindow::calibration(int cam) const {
-  return {extrinsic(cam), calib_.at(static_cast<size_t>(cam)).time_offset_s[0]};
+  const CalibrationState& st = calib_.at(static_cast<size_t>(cam));
+  return {extrinsic(cam), st.time_offset_s[0], st.sigma};
+}
+
+void SlidingWindow::readCalibrationSigma(const Problem& p, const Eigen::MatrixXd& global_cov) {
+  // The global blocks' tangents come first in the reduced state, in the description's block
+  // order (toNative adds them in that order; reducedStateInformation uses it too).
+  int offset = 0;
+  for (const Problem::Block& b : p.blocks) {
+    if (b.kind != Problem::BlockKind::kGlobal) continue;
+    const int n = b.info.tangent_size;
+    if (offset + n > global_cov.rows()) return;
+    const Eigen::VectorXd sigma = global_cov.diagonal().segment(offset, n).cwiseMax(0.0).cwiseSqrt();
+    for (CalibrationState& st : calib_) {
+      if (b.address() == st.T_ic) st.sigma.head<6>() = sigma;
+      if (b.address() == st.time_offset_s) st.sigma(6) = sigma(0);
+    }
+    if (b.address() == acc_scale_) acc_scale_sigma_ = sigma;
+    offset += n;
+  }
 }
 
 Status SlidingWindow::setCalibration(int cam, const CameraCalibrationEstimate& c) {
@@ -489,6 +508,10 @@ Status SlidingWindow::solveCeres(const std::vector<Trail*>& trails, WindowSolveS
       last_hessian_latest_cov_ = *cov;
       has_latest_cov_ = true;
     }
+    const int global_dim = static_cast<int>(S->cols()) - 15 * static_cast<int>(keyframes_.size());
+    if (global_dim > 0) {
+      if (auto gcov = blockCovariance(*S, 0, global_dim); gcov.ok()) readCalibrationSigma(p, *gcov);
+    }
   }
   out.covariance_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_cov).count();
   return Status::Ok();
@@ -519,9 +542,13 @@ Status SlidingWindow::solveNative(const std::vector<Trail*>& trails, WindowSolve
   // eliminated, undamped), the newest keyframe's 15 states last.
   const auto t_cov = std::chrono::steady_clock::now();
   Eigen::Matrix<double, 15, 15> cov;
-  if (solver.latestCovariance(options_.marginalization.eigenvalue_threshold, cov).ok()) {
+  Eigen::MatrixXd global_cov;  // the calibration blocks' (App. E), when estimated
+  if (solver.latestCovariance(options_.marginalization.eigenvalue_threshold, cov,
+                              p.num_globals > 0 ? &global_cov : nullptr)
+          .ok()) {
     last_hessian_latest_cov_ = cov;
     has_latest_cov_ = true;
+    if (p.num_globals > 0) readCalibrationSigma(p, global_cov);
   }
   out.covariance_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_cov).count();
   return Status::Ok();

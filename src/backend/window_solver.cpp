@@ -547,7 +547,7 @@ const Eigen::MatrixXd& WindowSolver::reducedInformation(double landmark_informat
 }
 
 Status WindowSolver::latestCovariance(double landmark_information_threshold,
-                                      Eigen::Matrix<double, 15, 15>& cov) {
+                                      Eigen::Matrix<double, 15, 15>& cov, Eigen::MatrixXd* global_cov) {
   const int n = reducedDim();
   if (num_kf_ < 1) return Status::Error("WindowSolver::latestCovariance: no keyframe");
   C_ = reducedInformation(landmark_information_threshold);
@@ -572,6 +572,16 @@ Status WindowSolver::latestCovariance(double landmark_information_threshold,
   L22.triangularView<Eigen::Lower>().solveInPlace(W);
   W = W * scale_p_.tail<15>().asDiagonal();
   cov.noalias() = W.transpose() * W;
+  if (global_cov != nullptr) {
+    // (C⁻¹)_gg = D_g^-½ (C̃⁻¹)_gg D_g^-½ with the global blocks first: C̃ X = [I_g; 0], top g rows.
+    global_cov->resize(global_dim_, global_dim_);
+    if (global_dim_ > 0) {
+      Eigen::MatrixXd X = Eigen::MatrixXd::Identity(n, global_dim_);
+      llt_.solveInPlace(X);
+      const auto s = scale_p_.head(global_dim_).asDiagonal();
+      *global_cov = s * X.topRows(global_dim_) * s;
+    }
+  }
   return Status::Ok();
 }
 

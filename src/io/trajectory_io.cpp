@@ -423,6 +423,31 @@ void StateWriter::write(const StampedState& s) {
 
 Status StateWriter::close() { return closeStream(out_, path_); }
 
+Result<CalibrationWriter> CalibrationWriter::open(const std::string& path) {
+  std::ofstream out(path);
+  if (!out) return Status::Errorf("{}: cannot open for writing", path);
+  out << "#timestamp [ns], camera, p_BC_x [m], p_BC_y [m], p_BC_z [m], q_BC_w [], q_BC_x [], q_BC_y [], q_BC_z [], "
+         "time_offset [s], sigma_p_x [m], sigma_p_y [m], sigma_p_z [m], sigma_theta_x [rad], sigma_theta_y [rad], "
+         "sigma_theta_z [rad], sigma_time_offset [s], acc_scale_x [], acc_scale_y [], acc_scale_z [], "
+         "sigma_acc_scale_x [], sigma_acc_scale_y [], sigma_acc_scale_z []\n";
+  return CalibrationWriter(path, std::move(out));
+}
+
+void CalibrationWriter::write(Timestamp t_ns, const std::string& camera, const CameraCalibrationEstimate& c,
+                              const Eigen::Vector3d& acc_scale, const Eigen::Vector3d& acc_scale_sigma) {
+  line_.clear();
+  auto out = std::back_inserter(line_);
+  const Eigen::Quaterniond q = c.T_ic.q.normalized();
+  fmt::format_to(out, "{},{},{},{},{},{},{},{},{},{}", t_ns, camera, c.T_ic.p.x(), c.T_ic.p.y(), c.T_ic.p.z(), q.w(),
+                 q.x(), q.y(), q.z(), c.time_offset_s);
+  for (int i = 0; i < 7; ++i) fmt::format_to(out, ",{}", c.sigma(i));
+  for (const Eigen::Vector3d* v : {&acc_scale, &acc_scale_sigma}) fmt::format_to(out, ",{},{},{}", v->x(), v->y(), v->z());
+  line_.push_back('\n');
+  out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
+}
+
+Status CalibrationWriter::close() { return closeStream(out_, path_); }
+
 Result<std::vector<StampedState>> readStates(const std::string& path, ReadReport* report) {
   WarningSink sink(path, report);
   std::ifstream in;

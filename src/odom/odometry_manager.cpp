@@ -146,6 +146,7 @@ void OdometryManager::publishKeyframe(SourceState kf, EstimatorStatus status) {
     cov = J * cov * J.transpose();
   }
   out.covariance = to_body_.covariance(cov, xc, w);
+  out.calibration = std::move(kf.calibration);
   last_output_ = Pose(xc.q, xc.p);
   segments_.back().t_end_ns = kf.x.t_ns;
   ++segments_.back().keyframes;

@@ -303,6 +303,14 @@ void BackendStage::publish(const NavState& est) {
   if (auto c = window_->latestCovariance(); c.ok()) kf.covariance = std::move(*c);  // before the lock
   std::lock_guard<std::recursive_mutex> lk(mu_);
   if (odom_.needsAngularRate()) kf.omega_i = angularRate(est.t_ns, est.b_w);
+  if (options_.window.calibration.any()) {  // the full-state output (issue 12), as keepCalibration left it
+    auto c = std::make_shared<CalibrationOutput>();
+    c->cameras = calibration_;
+    for (auto& cam : c->cameras) cam.T_ic = rig_.imu.T_bi * cam.T_ic;  // body frame, as calibration()
+    c->acc_scale = acc_scale_;
+    c->acc_scale_sigma = acc_scale_sigma_;
+    kf.calibration = std::move(c);
+  }
   latest_b_w_ = est.b_w;
   odom_.publishKeyframe(std::move(kf), status_);
 }
@@ -356,6 +364,7 @@ void BackendStage::keepCalibration() {
   for (size_t cam = 0; cam < calibration_.size(); ++cam)
     calibration_[cam] = window_->calibration(static_cast<int>(cam));
   acc_scale_ = window_->accScale();
+  acc_scale_sigma_ = window_->accScaleSigma();
 }
 
 std::optional<double> BackendStage::frameTimeOffset(const FeatureFrame& /*frame*/) const {

@@ -98,6 +98,17 @@ TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) 
     const double dcov = (*w[1]->latestCovariance() - *w[0]->latestCovariance()).norm() / w[0]->latestCovariance()->norm();
     const double dscale = (w[0]->accScale() - w[1]->accScale()).norm();
     EXPECT_LT(dscale, 1e-8);
+    // The calibration σ of both solvers agree, and exist exactly for the estimated parts.
+    const Eigen::Matrix<double, 7, 1> sc_sigma = cc.sigma, sn_sigma = cn.sigma;
+    for (int i = 0; i < 7; ++i) {
+      const bool estimated = i < 6 ? ext : off;
+      EXPECT_EQ(sn_sigma(i) > 0.0, estimated) << i;
+      EXPECT_NEAR(sn_sigma(i), sc_sigma(i), 1e-4 * sc_sigma(i) + 1e-15) << i;
+    }
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(w[1]->accScaleSigma()(i) > 0.0, scale);
+      EXPECT_NEAR(w[1]->accScaleSigma()(i), w[0]->accScaleSigma()(i), 1e-4 * w[0]->accScaleSigma()(i) + 1e-15);
+    }
     std::printf("acc scale %d (difference %.2e), extrinsic %d, offset %d: cost ceres %.10g native %.10g | states %.2e, extrinsic %.2e m %.2e deg, "
                 "offset %.2e s, covariance %.2e\n",
                 scale, dscale, ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
@@ -113,6 +124,8 @@ TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) 
 
 struct Recovery {
   double angle_deg, translation_m, offset_s;
+  Eigen::Matrix<double, 7, 1> error;  // [p_est − p_true, Log(q_true⁻¹ q_est), d_est − d_true]
+  Eigen::Matrix<double, 7, 1> sigma;  // the window's σ of the same (CameraCalibrationEstimate::sigma)
 };
 
 // Runs a window over the flight from a wrong calibration and reports the final errors.
@@ -143,8 +156,10 @@ Recovery recover(const SyntheticFlight& flight, WindowSolverType solver, bool ex
   const auto o = w.optimize();
   EXPECT_TRUE(o.ok()) << o.status().message();
   const CameraCalibrationEstimate c = w.calibration(0);
+  Eigen::Matrix<double, 7, 1> e;
+  e << c.T_ic.p - flight.cam.T_bc.p, logQuat(flight.cam.T_bc.q.conjugate() * c.T_ic.q), c.time_offset_s - true_delay_s;
   return {extrinsicAngleDeg(c.T_ic, flight.cam.T_bc), (c.T_ic.p - flight.cam.T_bc.p).norm(),
-          std::abs(c.time_offset_s - true_delay_s)};
+          std::abs(c.time_offset_s - true_delay_s), e, c.sigma};
 }
 
 // From 2°, 3 cm and 15 ms off (the issue's figures) on a 15 s flight with roll/pitch excitation.
@@ -169,9 +184,21 @@ TEST(OnlineCalibration, RecoversAWrongExtrinsicAndAnUnknownTimeOffsetWithBothSol
   EXPECT_LT(r.angle_deg, 0.066);  // measured 0.044° / 12.3 mm / 0.24 ms
   EXPECT_LT(r.translation_m, 0.018);
   EXPECT_LT(r.offset_s, 3.6e-4);
+  // The reported σ (full-state output, issue 12) describes that error: each of the 7 components
+  // within 3σ (the window's covariance of the calibration blocks, marginal over the window).
+  std::printf("native, 1 px noise: error / sigma per component (p xyz, theta xyz, d):");
+  for (int i = 0; i < 7; ++i) std::printf(" %+.2f", r.error(i) / r.sigma(i));
+  std::printf("\n  sigma: p %.4f %.4f %.4f m, theta %.4f %.4f %.4f deg, d %.3f ms\n", r.sigma(0), r.sigma(1),
+              r.sigma(2), r.sigma(3) * 180.0 / M_PI, r.sigma(4) * 180.0 / M_PI, r.sigma(5) * 180.0 / M_PI,
+              1e3 * r.sigma(6));
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_GT(r.sigma(i), 0.0) << i;
+    EXPECT_LT(std::abs(r.error(i)), 3.0 * r.sigma(i)) << i;
+  }
   // Without estimation the same flight keeps the errors it started with (what the test measures).
   const Recovery fixed = recover(noisy, WindowSolverType::kNative, false, false, delay, n);
   EXPECT_NEAR(fixed.offset_s, delay, 1e-12);
+  EXPECT_EQ(fixed.sigma.norm(), 0.0);  // nothing estimated: no σ
 }
 
 }  // namespace

@@ -54,13 +54,6 @@ struct WindowObservation {
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
 };
 
-/// A camera's calibration as the window estimates it (App. E): the extrinsic in the window's
-/// body frame (the IMU) and the camera–IMU time offset, t_imu = t_cam + d.
-struct CameraCalibrationEstimate {
-  Pose T_ic;
-  double time_offset_s = 0.0;
-};
-
 /// Per-optimization diagnostics.
 struct WindowSolveSummary {
   int iterations = 0;
@@ -153,6 +146,8 @@ class SlidingWindow {
   Status setCalibration(int cam, const CameraCalibrationEstimate& c);
   /// The accelerometer scale correction s, L_a' = (I + diag(s)) L_a (zero unless estimated).
   Eigen::Vector3d accScale() const { return Eigen::Map<const Eigen::Vector3d>(acc_scale_); }
+  /// σ of accScale() from the last optimization's covariance (zero unless estimated).
+  const Eigen::Vector3d& accScaleSigma() const { return acc_scale_sigma_; }
   /// Starts the scale at s (and centres its first-window prior there). Before initialize().
   Status setAccScale(const Eigen::Vector3d& s);
 
@@ -220,14 +215,19 @@ class SlidingWindow {
   std::unique_ptr<WindowSolver> native_;  ///< kept between optimizations (buffers reused)
   /// Per camera: the calibration blocks' storage (stable addresses: the vector is never resized)
   /// and the centre of the first window's calibration prior.
+  /// The calibration blocks' σ (CameraCalibrationEstimate::sigma, accScaleSigma) from the global
+  /// blocks' covariance of the last solve.
+  void readCalibrationSigma(const Problem& p, const Eigen::MatrixXd& global_cov);
   struct CalibrationState {
     double T_ic[7] = {0, 0, 0, 0, 0, 0, 1};  // p, q (x y z w)
     double time_offset_s[1] = {0.0};
     CameraCalibrationEstimate prior_mean;
+    Eigen::Matrix<double, 7, 1> sigma = Eigen::Matrix<double, 7, 1>::Zero();  // of the last solve
   };
   std::vector<CalibrationState> calib_;
   double acc_scale_[3] = {0.0, 0.0, 0.0};  ///< accelerometer scale block (B.3)
   Eigen::Vector3d acc_scale_prior_mean_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d acc_scale_sigma_ = Eigen::Vector3d::Zero();
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
   bool anchored_bearing_ = true;  ///< options_.landmark_model is "anchored_bearing"

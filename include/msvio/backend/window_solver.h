@@ -135,7 +135,12 @@ class WindowSolver {
   /// reducedInformation(): Jacobi-scaled Cholesky of the reduced system with the newest
   /// keyframe last, and only its 15×15 triangle inverted (as covariance.h's blockCovariance).
   /// Fails when the reduced system is not positive definite.
-  Status latestCovariance(double landmark_information_threshold, Eigen::Matrix<double, 15, 15>& cov);
+  /// global_cov (optional): also the global blocks' covariance (their tangents in the order
+  /// added, marginal over every keyframe state and landmark), from the same factorization by
+  /// solving for the first columns of the inverse — O(n² g) for g global coordinates; left empty
+  /// without global blocks.
+  Status latestCovariance(double landmark_information_threshold, Eigen::Matrix<double, 15, 15>& cov,
+                          Eigen::MatrixXd* global_cov = nullptr);
 
   /// Total cost ½Σρ(|r|²) at the current values (evaluates every residual).
   Result<double> cost();

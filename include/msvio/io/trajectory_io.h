@@ -23,6 +23,7 @@
 #include "msvio/core/pose.h"
 #include "msvio/core/status.h"
 #include "msvio/core/time.h"
+#include "msvio/sensors/calibration.h"
 
 namespace msvio::io {
 
@@ -118,6 +119,26 @@ class StateWriter {
 
  private:
   StateWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
+  std::string path_;
+  std::ofstream out_;
+  std::string line_;
+};
+
+/// calibration.csv (`msvio run` while the calibration is estimated online, issue 12's full-state
+/// output), written row by row: per keyframe, one row per camera — its extrinsic T_bc (body
+/// frame), time offset (t_imu = t_cam + d), their σ (CameraCalibrationEstimate::sigma: δp in the
+/// IMU frame, δθ about the camera's axes), and the accelerometer scale correction s (B.3) with its
+/// σ (zero when not estimated). Format: docs/formats.md.
+class CalibrationWriter {
+ public:
+  static Result<CalibrationWriter> open(const std::string& path);
+  void write(Timestamp t_ns, const std::string& camera, const CameraCalibrationEstimate& c,
+             const Eigen::Vector3d& acc_scale, const Eigen::Vector3d& acc_scale_sigma);
+  void flush() { out_.flush(); }
+  Status close();
+
+ private:
+  CalibrationWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
   std::string path_;
   std::ofstream out_;
   std::string line_;

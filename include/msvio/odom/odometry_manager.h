@@ -46,6 +46,9 @@ struct SourceState {
   Eigen::Vector3d omega_i = Eigen::Vector3d::Zero();
   /// Covariance of [δp, δθ, δv, δb_a, δb_ω] (or of its first 6 or 9 blocks) at x; empty: none.
   Eigen::MatrixXd covariance;
+  /// The source's online calibration at x (keyframe states only; null: none), passed through
+  /// to OdometryOutput::calibration.
+  std::shared_ptr<const CalibrationOutput> calibration;
 };
 
 class OdometryManager {

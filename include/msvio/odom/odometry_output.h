@@ -4,15 +4,28 @@
 /// the estimator status and the tracking segment it belongs to.
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "msvio/core/time.h"
 #include "msvio/imu/propagator.h"
+#include "msvio/sensors/calibration.h"
 
 namespace msvio {
 
 enum class EstimatorStatus { kWaitingForMotion, kInitializing, kTracking, kLost };
 const char* toString(EstimatorStatus s);
+
+/// The online calibration at a keyframe (App. E, B.3; issue 12's full-state output): each
+/// camera's extrinsic in the body frame (T_bc, in CameraCalibrationEstimate::T_ic's place) and
+/// time offset, with their σ, and the accelerometer scale correction with its σ (zero unless
+/// estimated).
+struct CalibrationOutput {
+  std::vector<CameraCalibrationEstimate> cameras;
+  Eigen::Vector3d acc_scale = Eigen::Vector3d::Zero();
+  Eigen::Vector3d acc_scale_sigma = Eigen::Vector3d::Zero();
+};
 
 /// One published state: at keyframe rate (after an optimization) or IMU rate (propagated).
 struct OdometryOutput {
@@ -24,6 +37,9 @@ struct OdometryOutput {
   /// Tracking segment (0, 1, ...): a new one starts at every (re-)initialization. Each segment
   /// has its own level world frame (origin and yaw of its first keyframe, 3.7.4).
   int segment = 0;
+  /// At keyframe rate while the camera calibration or the accelerometer scale is estimated
+  /// online; null otherwise (shared: the IMU-rate outputs never copy it).
+  std::shared_ptr<const CalibrationOutput> calibration;
 };
 
 /// A stretch of continuous tracking between two (re-)initializations.

@@ -135,6 +135,7 @@ class BackendStage {
   // of the last successful optimization; carried over re-initializations. Under mu_.
   std::vector<CameraCalibrationEstimate> calibration_;
   Eigen::Vector3d acc_scale_ = Eigen::Vector3d::Zero();   // under mu_, like calibration_
+  Eigen::Vector3d acc_scale_sigma_ = Eigen::Vector3d::Zero();  // its σ (last solve), under mu_
   std::optional<Timestamp> starved_since_;                // first frame of the current visual outage
   bool dark_ = false;                                     // the last frame was dark/blank
   bool tracking_ = false;                                 // a window exists (as the bookkeeping sees it)

@@ -33,6 +33,18 @@ struct CameraCalibration {
   Timestamp time_offset_ns = 0;           ///< t_imu = t_cam + time_offset_ns
 };
 
+/// A camera's calibration as the window estimates it (App. E): the extrinsic in the window's
+/// body frame (the IMU) and the camera–IMU time offset, t_imu = t_cam + d.
+struct CameraCalibrationEstimate {
+  Pose T_ic;
+  double time_offset_s = 0.0;
+  /// σ of the estimate from the last optimization's covariance (marginal over the window): the
+  /// extrinsic's tangent [δp (m, in the IMU frame: p_ic + δp), δθ (rad, about the camera's axes:
+  /// q_ic ⊗ Exp(δθ); docs/backend.md "Manifold convention")], then the time offset (s); 0 where
+  /// that part is not estimated.
+  Eigen::Matrix<double, 7, 1> sigma = Eigen::Matrix<double, 7, 1>::Zero();
+};
+
 /// msvio's default IMU noise, continuous-time densities: EuRoC's ADIS16448
 /// (../shared/data/euroc_v101_static/mav0/imu0/sensor.yaml). The one place these numbers are
 /// written: ImuCalibration, ImuOptions (imu/) and ImuSimOptions (sim/) take their defaults here.
