@@ -1,0 +1,124 @@
+#pragma once
+/// @file Secondary cameras' observations at the master camera's keyframes (thesis 5.1, 5.2, 5.3.1,
+/// Fig. 5.6): the assembly step between the per-camera front-ends and the back-end.
+///
+/// The master camera's keyframes drive the window; a secondary camera contributes, per master
+/// keyframe at (compensated, IMU-clock) time t_k, one **pseudo-keyframe**: its features' observations
+/// at t_k, with its cam_id —
+///  - synchronized cameras (5.1.1): the secondary frame stamped t_k (within sync_tolerance_s),
+///    taken as it is;
+///  - asynchronous cameras (5.1.2, 5.2): interpolated on the image plane from the secondary
+///    frames whose stamps bracket t_k, τ_j ≤ t_k < τ_{j+1} — linear (5.4) from those two, or
+///    quadratic (5.5) from τ_{j−1}, τ_j, τ_{j+1}; a feature not tracked in τ_{j−1} (new in τ_j) is
+///    interpolated linearly. Nothing is extrapolated: a pseudo-keyframe is made once its
+///    bracketing frame τ_{j+1} has arrived, and none when the bracket spans more than
+///    max_frame_gap_s (dropped or dark frames) or t_k precedes the buffered frames.
+/// Pseudo-keyframes are handed over as they complete (takeReady); the back-end uses those that
+/// arrived before its latest master keyframe (5.3.2), so the secondary camera never delays an
+/// optimization (asynchronous); synchronized frames of t_k normally follow the master frame at
+/// once in the stream, and the back-end may hold the keyframe for them (awaits()).
+/// Deterministic: stream order only.
+
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "msvio/core/params.h"
+#include "msvio/core/status.h"
+#include "msvio/core/time.h"
+#include "msvio/frontend/feature_frame.h"
+
+namespace msvio {
+
+/// How the secondary cameras' observations enter the window (thesis Ch. 5).
+enum class MultiCameraMode {
+  kOff,           ///< the master camera only (secondary images are ignored)
+  kSynchronized,  ///< same-stamp secondary frames at each master keyframe (5.1.1)
+  kAsynchronous,  ///< image-plane trail interpolation at each master keyframe (5.1.2, 5.2)
+};
+constexpr std::array<EnumName<MultiCameraMode>, 3> enumNames(MultiCameraMode) {
+  return {{{MultiCameraMode::kOff, "off"},
+           {MultiCameraMode::kSynchronized, "synchronized"},
+           {MultiCameraMode::kAsynchronous, "asynchronous"}}};
+}
+
+/// Image-plane trail interpolation (5.2.1).
+enum class TrailInterpolation {
+  kLinear,     ///< (5.4), two frames
+  kQuadratic,  ///< (5.5), three frames
+};
+constexpr std::array<EnumName<TrailInterpolation>, 2> enumNames(TrailInterpolation) {
+  return {{{TrailInterpolation::kLinear, "linear"}, {TrailInterpolation::kQuadratic, "quadratic"}}};
+}
+
+/// Config section `estimator.multicamera`.
+struct MultiCameraOptions {
+  MultiCameraMode mode = MultiCameraMode::kOff;
+  TrailInterpolation interpolation = TrailInterpolation::kLinear;
+  /// Synchronized: a secondary frame belongs to a master keyframe when their compensated stamps
+  /// differ by at most this [s].
+  double sync_tolerance_s = 0.001;
+  /// Asynchronous: the frames a pseudo-keyframe is interpolated from may be at most this far
+  /// apart (successive frames; more means frames were lost) [s].
+  double max_frame_gap_s = 0.15;
+
+  template <class V>
+  void visitFields(V& v) {
+    v("mode", mode,
+      "secondary cameras: off (master only), synchronized (5.1.1), asynchronous (trail interpolation, 5.2)");
+    v("interpolation", interpolation, "asynchronous: linear (5.4) or quadratic (5.5) trail interpolation");
+    v("sync_tolerance_s", sync_tolerance_s, "[s] synchronized: largest stamp difference of one instant",
+      Constraint::range(0.0, 0.1));
+    v("max_frame_gap_s", max_frame_gap_s, "[s] asynchronous: largest gap between the frames interpolated from",
+      Constraint::positive());
+  }
+};
+
+class PseudoKeyframeAssembler {
+ public:
+  /// secondary_cameras: the cam_ids of the secondary cameras (not the master).
+  PseudoKeyframeAssembler(const MultiCameraOptions& options, std::vector<int> secondary_cameras);
+
+  /// A secondary camera's frame, stamped on the IMU clock, in stream order per camera (a dark
+  /// frame: no features). Frames of other cameras are ignored.
+  void addFrame(const FeatureFrame& frame);
+  /// A master keyframe at t_ns (IMU clock): its pseudo-keyframes complete as the frames allow.
+  void addKeyframe(Timestamp t_ns);
+  /// Synchronized mode: a secondary camera has no frame at or after t_ns − sync_tolerance_s yet,
+  /// so its frame of that instant may still come. Always false when asynchronous.
+  bool awaits(Timestamp t_ns) const;
+  /// The pseudo-keyframes completed since the last call (t_ns = the master keyframe's time,
+  /// cam_id = the secondary camera; features sorted by id); keyframe order, then camera order.
+  std::vector<FeatureFrame> takeReady();
+  /// Forgets the keyframes still waiting (a back-end reset); the frames stay.
+  void clearKeyframes();
+
+  /// Buffered frames of camera index i (tests).
+  size_t bufferedFrames(size_t i) const { return cams_.at(i).frames.size(); }
+
+  /// The pseudo-keyframe at t from `frames` (stamps increasing) or why not: kWait (the bracket is
+  /// not complete yet) or kNone (it never will be).
+  enum class Outcome { kMade, kWait, kNone };
+  static Outcome make(const MultiCameraOptions& options, const std::deque<FeatureFrame>& frames, Timestamp t,
+                      FeatureFrame& out);
+
+ private:
+  struct Camera {
+    int cam_id = 0;
+    std::deque<FeatureFrame> frames;  // the latest frames, stamps increasing
+  };
+  struct Waiting {
+    Timestamp t_ns = 0;
+    std::vector<char> settled;  // per camera: made or given up
+  };
+  void update();
+  void trim();
+
+  MultiCameraOptions options_;
+  std::vector<Camera> cams_;
+  std::deque<Waiting> waiting_;
+  std::vector<FeatureFrame> ready_;
+};
+
+}  // namespace msvio
