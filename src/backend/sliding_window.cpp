@@ -149,6 +149,46 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
   return Status::Ok();
 }
 
+Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<WindowObservation>& obs) {
+  size_t k = 0;
+  while (k < keyframes_.size() && keyframes_[k]->t_ns != t_ns) ++k;
+  if (k == keyframes_.size()) return 0;  // marginalized or dropped meanwhile
+  Keyframe* kf = keyframes_[k].get();
+  auto index = [&](const Keyframe* x) {
+    size_t i = 0;
+    while (keyframes_[i].get() != x) ++i;
+    return i;
+  };
+  int added = 0;
+  for (const auto& o : obs) {
+    if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size())) {
+      return Status::Errorf("SlidingWindow: observation of unknown camera {}", o.cam_id);
+    }
+    if (!o.xn.allFinite()) continue;
+    const TrailKey key(o.cam_id, o.feature_id);
+    if (kf->obs.count(key) > 0) continue;
+    auto it = trails_.find(key);
+    if (it != trails_.end()) {
+      Trail& t = it->second;
+      // Observers stay in window order; a new anchor would invalidate the trail's landmark.
+      if (!t.observers.empty() && index(t.observers.front()) > k) continue;
+      auto pos = t.observers.begin();
+      while (pos != t.observers.end() && index(*pos) < k) ++pos;
+      t.observers.insert(pos, kf);
+      t.in_last_solve = false;
+    } else {
+      Trail& t = trails_[key];
+      t.cam_id = o.cam_id;
+      t.id = o.feature_id;
+      t.observers.push_back(kf);
+    }
+    kf->obs[key] = o.xn;
+    if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
+    ++added;
+  }
+  return added;
+}
+
 bool SlidingWindow::triangulate(Trail& trail) const {
   // Multi-view DLT in the anchor camera's frame: each observation x_j of camera pose T_{c_j c_a}
   // gives two rows of x (P_3 X) − P_1 X = 0, y (P_3 X) − P_2 X = 0 (X in the anchor camera).
@@ -365,8 +405,11 @@ double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
   // does not count as parallax (3.6.3: "poses separated by a sufficient translation").
   double sum = 0.0;
   int n = 0;
+  // With several cameras only the master camera's observations count (5.3.5).
+  const auto counted = [&](const TrailKey& key) { return parallax_camera_ < 0 || key.first == parallax_camera_; };
   if (!options_.parallax_without_rotation) {  // the raw pixel parallax (rotation included)
     for (const auto& [key, xa] : a.obs) {
+      if (!counted(key)) continue;
       auto it = b.obs.find(key);
       if (it == b.obs.end()) continue;
       sum += (xa - it->second).norm() * cameras_[key.first].fx;
@@ -378,6 +421,7 @@ double SlidingWindow::parallaxPx(const Keyframe& a, const Keyframe& b) const {
   int last_cam = -1;
   Eigen::Matrix3d R_cc;
   for (const auto& [key, xa] : a.obs) {
+    if (!counted(key)) continue;
     auto it = b.obs.find(key);
     if (it == b.obs.end()) continue;
     const CameraCalibration& cam = cameras_[key.first];
@@ -425,12 +469,14 @@ Result<bool> SlidingWindow::marginalize() {
     // marginalize the oldest, when fewer than kMinTiedFraction of the newest keyframe's trails are
     // also observed by a keyframe older than the second newest.
     constexpr double kMinTiedFraction = 0.5;
-    int tied = 0;
+    int tied = 0, counted = 0;
     for (const auto& [key, xn] : newest.obs) {
+      if (parallax_camera_ >= 0 && key.first != parallax_camera_) continue;  // master only (5.3.5)
+      ++counted;
       const auto it = trails_.find(key);
       if (it != trails_.end() && it->second.observers.size() >= 2 && it->second.observers.front() != &second) ++tied;
     }
-    oldest = tied < kMinTiedFraction * static_cast<double>(newest.obs.size());
+    oldest = tied < kMinTiedFraction * static_cast<double>(counted);
   }
   if (!oldest && second.imu_from_prev && newest.imu_from_prev) {
     // Dropping the second newest merges the preintegrations on either side of it. In a long hover

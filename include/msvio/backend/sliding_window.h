@@ -113,6 +113,12 @@ class SlidingWindow {
   Status addKeyframe(const NavState& guess, const std::vector<WindowObservation>& obs,
                      std::optional<Preintegrator> imu_from_prev, std::optional<double> time_offset_s = std::nullopt);
 
+  /// Adds observations to the window keyframe stamped t_ns (a secondary camera's pseudo-keyframe
+  /// that completed after the keyframe entered the window, thesis 5.3.2); new trails start there.
+  /// An observation that would precede its trail's anchor, or whose feature the keyframe already
+  /// holds, is skipped. Returns the observations added (0: no keyframe at t_ns any more).
+  Result<int> addObservations(Timestamp t_ns, const std::vector<WindowObservation>& obs);
+
   /// One optimization of the whole window.
   Result<WindowSolveSummary> optimize();
 
@@ -143,6 +149,10 @@ class SlidingWindow {
   /// Installs the policy that picks the trails of each optimization (trail_selector.h); null
   /// restores the default, LongestTrailsFirst.
   void setTrailSelector(std::unique_ptr<TrailSelector> selector);
+  /// The camera whose observations decide which keyframe leaves the window (two-way
+  /// marginalization's parallax, 3.6.3): with several cameras the master's (5.3.5); −1 (default):
+  /// every camera's observations.
+  void setParallaxCamera(int cam_id) { parallax_camera_ = cam_id; }
   /// True while the gauge prior is in use (before the first marginalization).
   bool usesGaugePrior() const { return priors_.empty(); }
 
@@ -231,6 +241,7 @@ class SlidingWindow {
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
   bool anchored_bearing_ = true;  ///< options_.landmark_model is "anchored_bearing"
+  int parallax_camera_ = -1;      ///< setParallaxCamera
 };
 
 }  // namespace msvio
