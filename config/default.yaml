@@ -315,3 +315,13 @@ estimator:
     max_init_rms_ratio: 3.0
     # [px] first window solve's RMS always accepted up to this (>= 0)
     max_init_rms_floor_px: 0.3
+  # secondary cameras: synchronized or asynchronous (Ch. 5)
+  multicamera:
+    # secondary cameras: off (master only), synchronized (5.1.1), asynchronous (trail interpolation, 5.2) (one of {off, synchronized, asynchronous})
+    mode: "off"
+    # asynchronous: linear (5.4) or quadratic (5.5) trail interpolation (one of {linear, quadratic})
+    interpolation: "linear"
+    # [s] synchronized: largest stamp difference of one instant (in [0, 0.1])
+    sync_tolerance_s: 0.001
+    # [s] asynchronous: largest gap between the frames interpolated from (> 0)
+    max_frame_gap_s: 0.15

@@ -39,6 +39,14 @@ BackendStage::BackendStage(const EstimatorOptions& options, const Rig& rig,
                            std::vector<CameraCalibration> cameras, double master_fx, OdometryManager& odom)
     : options_(options), rig_(rig), cameras_(std::move(cameras)), master_fx_(master_fx), odom_(odom) {
   for (const CameraCalibration& c : cameras_) calibration_.push_back({c.T_bc, toSec(c.time_offset_ns)});
+  tracked_by_camera_.assign(cameras_.size(), 0);
+  if (options_.multicamera.mode != MultiCameraMode::kOff) {
+    std::vector<int> secondary;
+    for (int c = 0; c < static_cast<int>(cameras_.size()); ++c) {
+      if (c != options_.master_camera) secondary.push_back(c);
+    }
+    assembler_.emplace(options_.multicamera, std::move(secondary));
+  }
   odom_.setEventSink([this](Timestamp t_ns, const std::string& what) { emit(t_ns, what); });
 }
 
@@ -113,22 +121,58 @@ void BackendStage::imuStep(const ImuSample& s) {
   }
   imu_.push_back(s);
   const bool propagated = odom_.propagate(s);
-  if (pending_ && s.t_ns >= pending_->frame.t_ns) {
-    BackendJob job;
-    job.frame = std::move(pending_->frame);
-    job.timing = pending_->timing;
-    job.t0 = pending_->t0;
-    pending_.reset();
-    submit(std::move(job));
-  }
+  if (pending_ && s.t_ns >= pending_->frame.t_ns && !awaitsSecondary(pending_->frame.t_ns)) submitPending();
   odom_.publishImuRate(s, propagated, status_);
+}
+
+void BackendStage::submitPending() {
+  PendingKeyframe p = std::move(*pending_);
+  pending_.reset();
+  submitKeyframe(std::move(p.frame), p.timing, p.t0);
+}
+
+void BackendStage::submitKeyframe(FeatureFrame frame, const KeyframeTiming& timing,
+                                  std::chrono::steady_clock::time_point t0) {
+  BackendJob job;
+  job.frame = std::move(frame);
+  job.timing = timing;
+  job.t0 = t0;
+  if (assembler_) job.secondary = assembler_->takeReady();  // what arrived before this keyframe (5.3.2)
+  submit(std::move(job));
+}
+
+void BackendStage::secondaryStep(FrontendResult& r) {
+  tracked_by_camera_[static_cast<size_t>(r.cam_id)] = r.dark ? 0 : r.tracked;
+  if (!assembler_) return;
+  assembler_->addFrame(r.frame);
+  // Synchronized: the master keyframe of this instant may have waited for this frame.
+  if (pending_ && !imu_.empty() && imu_.back().t_ns >= pending_->frame.t_ns && !awaitsSecondary(pending_->frame.t_ns))
+    submitPending();
 }
 
 void BackendStage::frameStep(FrontendResult& r) {
   if (on_image_begun_) on_image_begun_(latest_b_w_);
   image_begun_ = true;
+  if (r.cam_id != options_.master_camera) {
+    secondaryStep(r);
+    return;
+  }
+  if (pending_ && assembler_ && !imu_.empty() && imu_.back().t_ns >= pending_->frame.t_ns) {
+    // It waited only for synchronized secondary frames that did not come: the next master frame
+    // ends the wait (a secondary camera never holds the window longer).
+    submitPending();
+  }
   last_image_t_ = r.t_ns;
-  updateVisualHealth(r.t_ns, r.tracked, r.dark, r.contrast);
+  int tracked = r.tracked;
+  if (assembler_) {
+    // Several cameras: the window keeps its constraints while the cameras together track enough
+    // (the keyframes still need the master camera's frames: a dark master frame counts 0).
+    tracked_by_camera_[static_cast<size_t>(r.cam_id)] = r.tracked;
+    tracked = 0;
+    for (const int n : tracked_by_camera_) tracked += n;
+    if (r.dark) tracked = 0;
+  }
+  updateVisualHealth(r.t_ns, tracked, r.dark, r.contrast);
   if (!r.is_keyframe) return;
   if (options_.window.calibration.estimate_time_offset) {
     // The keyframe's state is placed at the current estimate of the camera time offset (App. E.2.6
@@ -139,8 +183,10 @@ void BackendStage::frameStep(FrontendResult& r) {
     r.frame.t_ns += static_cast<Timestamp>(std::llround(change_s * 1e9));
     r.t_ns = r.frame.t_ns;
   }
-  if (imu_.back().t_ns < r.t_ns) {
-    // The IMU sample that closes the interval has not arrived: the keyframe waits for it.
+  if (assembler_) assembler_->addKeyframe(r.t_ns);
+  if (imu_.back().t_ns < r.t_ns || awaitsSecondary(r.t_ns)) {
+    // The IMU sample that closes the interval has not arrived (or, synchronized cameras, their
+    // frames of this instant): the keyframe waits for it.
     if (pending_) {
       emit(pending_->frame.t_ns, fmt::format("keyframe at {} ns dropped: the IMU stream stalled at {} ns",
                                              pending_->frame.t_ns, imu_.back().t_ns));
@@ -148,11 +194,7 @@ void BackendStage::frameStep(FrontendResult& r) {
     pending_ = PendingKeyframe{std::move(r.frame), r.timing, r.t0};
     return;
   }
-  BackendJob job;
-  job.frame = std::move(r.frame);
-  job.timing = r.timing;
-  job.t0 = r.t0;
-  submit(std::move(job));
+  submitKeyframe(std::move(r.frame), r.timing, r.t0);
 }
 
 void BackendStage::updateVisualHealth(Timestamp t_ns, int tracked, bool dark, double contrast) {
@@ -214,7 +256,7 @@ void BackendStage::submit(BackendJob job) {
 void BackendStage::runJob(BackendJob& job) {
   switch (job.kind) {
     case BackendJob::Kind::kKeyframe:
-      finishKeyframe(job.frame, job.timing, job.t0);
+      finishKeyframe(job.frame, job.secondary, job.timing, job.t0);
       break;
     case BackendJob::Kind::kImuGap: {
       std::lock_guard<std::recursive_mutex> lk(mu_);
@@ -224,6 +266,7 @@ void BackendStage::runJob(BackendJob& job) {
         reset(job.t_ns, job.why, false);
       } else {
         init_frames_.clear();
+        init_secondary_.clear();
         emit(job.t_ns, job.why + ": initialization restarts after it");
       }
       break;
@@ -233,9 +276,9 @@ void BackendStage::runJob(BackendJob& job) {
   }
 }
 
-void BackendStage::finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing,
-                                  std::chrono::steady_clock::time_point t0) {
-  processKeyframe(frame, timing);
+void BackendStage::finishKeyframe(const FeatureFrame& frame, const std::vector<FeatureFrame>& secondary,
+                                  KeyframeTiming& timing, std::chrono::steady_clock::time_point t0) {
+  processKeyframe(frame, secondary, timing);
   std::lock_guard<std::recursive_mutex> lk(mu_);
   timing.total_ms = msSince(t0);  // real-time mode: includes the wait for the back-end
   if (on_timing_) {
@@ -246,12 +289,29 @@ void BackendStage::finishKeyframe(const FeatureFrame& frame, KeyframeTiming& tim
   trimImuBuffer();
 }
 
-void BackendStage::processKeyframe(const FeatureFrame& frame, KeyframeTiming& timing) {
+bool BackendStage::addLateSecondary(const std::vector<FeatureFrame>& secondary, Timestamp t_ns,
+                                    Timestamp skip_t_ns) {
+  for (const FeatureFrame& f : secondary) {
+    if (f.t_ns == skip_t_ns) continue;
+    if (auto n = window_->addObservations(f.t_ns, toObservations(f)); !n.ok()) {
+      reset(t_ns, n.status().message());
+      return false;
+    }
+  }
+  return true;
+}
+
+void BackendStage::processKeyframe(const FeatureFrame& frame, const std::vector<FeatureFrame>& secondary,
+                                   KeyframeTiming& timing) {
   if (!window_) {
     if (status_ == EstimatorStatus::kLost)
       setStatus(EstimatorStatus::kInitializing, frame.t_ns, "re-initializing");
     init_frames_.push_back(frame);
     while (static_cast<int>(init_frames_.size()) > options_.init_keyframes) init_frames_.pop_front();
+    // The pseudo-keyframes of the initialization's keyframes join the window after it (5.3.4).
+    for (const FeatureFrame& f : secondary) init_secondary_.push_back(f);
+    while (!init_secondary_.empty() && init_secondary_.front().t_ns < init_frames_.front().t_ns)
+      init_secondary_.pop_front();
     if (static_cast<int>(init_frames_.size()) == options_.init_keyframes) tryInitialize(timing);
     return;
   }
@@ -264,7 +324,16 @@ void BackendStage::processKeyframe(const FeatureFrame& frame, KeyframeTiming& ti
     return;
   }
   const NavState guess = predict(last, *pre, options_.imu.gravity_magnitude);
-  if (Status s = window_->addKeyframe(guess, toObservations(frame), std::move(*pre), frameTimeOffset(frame));
+  // Secondary cameras (Ch. 5): pseudo-keyframes of earlier keyframes join those keyframes, this
+  // keyframe's own join its observations (synchronized: usually; asynchronous: at the next one).
+  if (!addLateSecondary(secondary, frame.t_ns, frame.t_ns)) return;
+  std::vector<WindowObservation> obs = toObservations(frame);
+  for (const FeatureFrame& f : secondary) {
+    if (f.t_ns != frame.t_ns) continue;
+    const std::vector<WindowObservation> more = toObservations(f);
+    obs.insert(obs.end(), more.begin(), more.end());
+  }
+  if (Status s = window_->addKeyframe(guess, obs, std::move(*pre), frameTimeOffset(frame));
       !s.ok()) {
     reset(frame.t_ns, s.message());
     return;
@@ -314,6 +383,8 @@ void BackendStage::reset(Timestamp t_ns, const std::string& why, bool imu_contin
   tracking_ = false;
   latest_b_w_.setZero();
   init_frames_.clear();
+  init_secondary_.clear();
+  if (assembler_) assembler_->clearKeyframes();
   bad_reprojection_solves_ = 0;
   pending_.reset();
   odom_.endSegment(t_ns, why, imu_continuous);

@@ -56,6 +56,7 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
   for (const auto& f : init_frames_) obs.push_back(toObservations(f));
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
   window_->setTrailSelector(selection::makeTrailSelector(options_.window, cameras_));  // window.selection
+  if (assembler_) window_->setParallaxCamera(options_.master_camera);  // marginalization: master only (5.3.5)
   // The calibration estimated so far carries over a re-initialization (it is not motion state).
   for (size_t cam = 0; cam < calibration_.size(); ++cam)
     (void)window_->setCalibration(static_cast<int>(cam), calibration_[cam]);
@@ -103,6 +104,16 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
     return;
   }
   init_frames_.clear();
+  // The secondary cameras' pseudo-keyframes of the initialization's keyframes: their trails are
+  // triangulated from the initialized poses at the next optimization (5.3.4).
+  const std::deque<FeatureFrame> secondary = std::move(init_secondary_);
+  init_secondary_.clear();
+  for (const FeatureFrame& f : secondary) {
+    if (auto n = window_->addObservations(f.t_ns, toObservations(f)); !n.ok()) {
+      reset(t, n.status().message());
+      return;
+    }
+  }
   keepCalibration();
   const NavState est = window_->latest();
   setStatus(

@@ -13,6 +13,7 @@
 #include <thread>
 #include <utility>
 #include <variant>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -40,7 +41,8 @@ int imagesAfterImuEnd(const DatasetReader& reader, int camera) {
   return static_cast<int>(t.end() - std::upper_bound(t.begin(), t.end(), imu_end));
 }
 
-/// Reads the dataset's merged stream and decodes the master camera's images on its own thread,
+/// Reads the dataset's merged stream and decodes the images of the cameras the estimator uses (the
+/// master's; every camera's with multicamera.mode on) on its own thread,
 /// a few images ahead of the estimator (PNG decoding is a large share of an offline run). The
 /// reader is used by this thread only while it runs; items come out in stream order, none is
 /// dropped, so the estimator sees exactly what a plain read loop would give it.
@@ -48,12 +50,13 @@ class Prefetcher {
  public:
   struct Item {
     Measurement m;
-    bool has_image = false;  // a master-camera frame: image / status below
+    bool has_image = false;  // a frame of a camera in use: image / status below
     ImageFrame image;
     Status status;
   };
 
-  Prefetcher(DatasetReader& reader, int camera) : reader_(reader), camera_(camera) {
+  /// used[c]: camera c's images are decoded (the others are skipped).
+  Prefetcher(DatasetReader& reader, std::vector<char> used) : reader_(reader), used_(std::move(used)) {
     thread_ = std::thread([this] { run(); });
   }
   ~Prefetcher() { stop(); }
@@ -139,8 +142,9 @@ class Prefetcher {
     for (;;) {
       Item item;
       if (!reader_.next(item.m)) break;
-      if (const auto* ref = std::get_if<CameraFrameRef>(&item.m); ref && ref->cam_id == camera_) {
-        // Only the camera the estimator uses is decoded.
+      if (const auto* ref = std::get_if<CameraFrameRef>(&item.m);
+          ref && ref->cam_id >= 0 && ref->cam_id < static_cast<int>(used_.size()) && used_[static_cast<size_t>(ref->cam_id)]) {
+        // Only the cameras the estimator uses are decoded.
         item.has_image = true;
         load(*ref, item);
       }
@@ -157,7 +161,7 @@ class Prefetcher {
   }
 
   DatasetReader& reader_;
-  const int camera_;
+  const std::vector<char> used_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<Item> queue_;
@@ -287,7 +291,9 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
     return out.interrupted;
   };
   {
-    Prefetcher prefetch(reader, options.master_camera);
+    std::vector<char> used(reader.cameras().size(), 0);
+    for (size_t c = 0; c < used.size(); ++c) used[c] = (*est)->usesCamera(static_cast<int>(c)) ? 1 : 0;
+    Prefetcher prefetch(reader, std::move(used));
     Prefetcher::Item item;
     while (!stopping() && prefetch.pop(item)) {
       const Measurement& m = item.m;

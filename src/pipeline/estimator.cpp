@@ -28,22 +28,33 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
   if (!rig.imuIsBody()) {
     for (size_t k = 0; k < cameras.size(); ++k) cameras[k].T_bc = rig.T_ic(static_cast<int>(k));
   }
+  // One front-end stage per camera used: the master's, and with multicamera.mode on every other
+  // camera's (Ch. 5); off, secondary images are ignored as before multi-camera support.
   const int m = options.master_camera;
-  auto master = FrontendStage::create(options, cameras[static_cast<size_t>(m)],
-                                      rig.cameras[static_cast<size_t>(m)].time_offset_ns, m);
-  if (!master.ok()) return master.status();
-  return std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(*master)));
+  const bool all = options.multicamera.mode != MultiCameraMode::kOff;
+  std::vector<std::unique_ptr<FrontendStage>> stages(cameras.size());
+  for (size_t k = 0; k < cameras.size(); ++k) {
+    const int cam = static_cast<int>(k);
+    if (cam != m && !all) continue;
+    auto stage = FrontendStage::create(options, cameras[k], rig.cameras[k].time_offset_ns, cam, cam == m);
+    if (!stage.ok()) return stage.status();
+    stages[k] = std::move(*stage);
+  }
+  return std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(stages)));
 }
 
 Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
-                     std::unique_ptr<FrontendStage> master)
+                     std::vector<std::unique_ptr<FrontendStage>> stages)
     : options_(options),
       rig_(std::move(rig)),
-      frontends_(rig_.cameras.size()),
+      frontends_(std::move(stages)),
       odom_(options.odometry, options.imu, rig_.imu.T_bi, rig_.imuIsBody()),
-      backend_(options, rig_, std::move(cameras), master->calibration().fx, odom_),
-      shell_(StageShell::modeOf(options), backend_) {
-  frontends_[static_cast<size_t>(master->camId())] = std::move(master);
+      backend_(options, rig_, std::move(cameras),
+               frontends_[static_cast<size_t>(options.master_camera)]->calibration().fx, odom_),
+      shell_(StageShell::modeOf(options), backend_) {}
+
+bool Estimator::usesCamera(int cam_id) const {
+  return cam_id >= 0 && cam_id < static_cast<int>(frontends_.size()) && frontends_[static_cast<size_t>(cam_id)];
 }
 
 Estimator::~Estimator() = default;
@@ -61,7 +72,7 @@ Status Estimator::addImu(const ImuSample& s) {
 Status Estimator::addImage(const ImageFrame& frame_cam) {
   const bool known = frame_cam.cam_id >= 0 && frame_cam.cam_id < static_cast<int>(frontends_.size());
   FrontendStage* fe = known ? frontends_[static_cast<size_t>(frame_cam.cam_id)].get() : nullptr;
-  if (!fe) return Status::Ok();  // secondary cameras: later (Ch. 5)
+  if (!fe) return Status::Ok();  // a camera without a stage (multicamera.mode off): ignored
   // The one place a camera stamp enters: from here on (rotation prediction, preintegration
   // intervals, initialization, outputs) every stage sees the IMU clock, t_imu = t_cam + t_d.
   ImageFrame frame = frame_cam;

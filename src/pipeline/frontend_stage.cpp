@@ -41,20 +41,21 @@ Status checkImuSample(const ImuOptions& imu, const ImuSample& s) {
 
 Result<std::unique_ptr<FrontendStage>> FrontendStage::create(const EstimatorOptions& options,
                                                              const CameraCalibration& camera,
-                                                             Timestamp time_offset_ns, int cam_id) {
+                                                             Timestamp time_offset_ns, int cam_id, bool master) {
   auto cam = Camera::create(camera);
   if (!cam.ok()) return cam.status();
   auto tracker = FeatureTracker::create(options.frontend, *cam, cam_id);
   if (!tracker.ok()) return tracker.status();
   auto selector = KeyframeSelector::create(options.keyframes, cam->calibration().fx);
   if (!selector.ok()) return selector.status();
-  return std::unique_ptr<FrontendStage>(new FrontendStage(options, std::move(*cam), time_offset_ns, cam_id,
+  return std::unique_ptr<FrontendStage>(new FrontendStage(options, std::move(*cam), time_offset_ns, cam_id, master,
                                                           std::move(*tracker), std::move(*selector)));
 }
 
 FrontendStage::FrontendStage(const EstimatorOptions& options, Camera camera, Timestamp time_offset_ns,
-                             int cam_id, FeatureTracker tracker, KeyframeSelector selector)
+                             int cam_id, bool master, FeatureTracker tracker, KeyframeSelector selector)
     : cam_id_(cam_id),
+      master_(master),
       time_offset_ns_(time_offset_ns),
       max_imu_gap_s_(options.max_imu_gap_s),
       min_contrast_dn_(options.failure.min_image_contrast_dn),
@@ -130,10 +131,13 @@ Status FrontendStage::track(const ImageFrame& frame, const Eigen::Vector3d& b_w,
     cv::meanStdDev(frame.image, mean, stddev);
     contrast = stddev[0];
   }
+  r.cam_id = cam_id_;
   if (contrast >= 0.0 && contrast < min_contrast_dn_) {
     last_image_t_ = frame.t_ns;
     r.accepted = true;
     r.t_ns = frame.t_ns;
+    r.frame.t_ns = frame.t_ns;  // a secondary camera's dark frame: no features at this instant
+    r.frame.cam_id = cam_id_;
     r.dark = true;
     r.contrast = contrast;
     return Status::Ok();
@@ -146,6 +150,10 @@ Status FrontendStage::track(const ImageFrame& frame, const Eigen::Vector3d& b_w,
   r.t_ns = frame.t_ns;
   r.contrast = contrast;
   for (const auto& o : features->features) r.tracked += o.age >= 2 ? 1 : 0;
+  if (!master_) {  // every frame goes on to the pseudo-keyframes (Ch. 5); keyframes are the master's
+    r.frame = std::move(*features);
+    return Status::Ok();
+  }
   auto decision = selector_.decide(*features);
   if (!decision.ok()) return decision.status();  // still a tracked frame for the visual health
   if (!decision->is_keyframe) return Status::Ok();

@@ -24,6 +24,7 @@
 
 #include "msvio/backend/sliding_window.h"
 #include "msvio/core/measurements.h"
+#include "msvio/frontend/pseudo_keyframes.h"
 #include "msvio/odom/odometry_manager.h"
 #include "msvio/pipeline/estimator_options.h"
 #include "msvio/pipeline/stage_link.h"
@@ -86,11 +87,20 @@ class BackendStage {
  private:
   void imuStep(const ImuSample& s);
   void frameStep(FrontendResult& r);
+  /// A secondary camera's frame (Ch. 5): its tracked count, then the pseudo-keyframe assembly.
+  void secondaryStep(FrontendResult& r);
+  /// Synchronized secondary cameras may still deliver their frame of instant t_ns.
+  bool awaitsSecondary(Timestamp t_ns) const { return assembler_ && assembler_->awaits(t_ns); }
+  /// Hands the waiting keyframe on (with the pseudo-keyframes completed so far).
+  void submitPending();
+  void submitKeyframe(FeatureFrame frame, const KeyframeTiming& timing, std::chrono::steady_clock::time_point t0);
   void submit(BackendJob job);
   void updateVisualHealth(Timestamp t_ns, int tracked, bool dark, double contrast);
-  void finishKeyframe(const FeatureFrame& frame, KeyframeTiming& timing,
+  void finishKeyframe(const FeatureFrame& frame, const std::vector<FeatureFrame>& secondary, KeyframeTiming& timing,
                       std::chrono::steady_clock::time_point t0);
-  void processKeyframe(const FeatureFrame& frame, KeyframeTiming& timing);
+  void processKeyframe(const FeatureFrame& frame, const std::vector<FeatureFrame>& secondary, KeyframeTiming& timing);
+  /// Adds pseudo-keyframes of keyframes already in the window (5.3.2); false: reset done.
+  bool addLateSecondary(const std::vector<FeatureFrame>& secondary, Timestamp t_ns, Timestamp skip_t_ns);
   void tryInitialize(KeyframeTiming& timing);  // backend_stage_init.cpp
   bool checkFailure(const NavState& before, const NavState& after, const WindowSolveSummary& s,
                     std::string& why);
@@ -124,6 +134,12 @@ class BackendStage {
   std::vector<ImuSample> imu_;             // time-ordered buffer covering the window and the latest frames
   std::optional<Timestamp> last_image_t_;  // last image the stage processed
   std::deque<FeatureFrame> init_frames_;   // keyframes collected for initialization
+  // Ch. 5: the secondary cameras' pseudo-keyframes (multicamera.mode on; else empty). The
+  // initialization uses the master camera only (5.3.4); the pseudo-keyframes of its keyframes
+  // wait here and join the window once it exists (their trails triangulated from its poses).
+  std::optional<PseudoKeyframeAssembler> assembler_;
+  std::deque<FeatureFrame> init_secondary_;
+  std::vector<int> tracked_by_camera_;  // features tracked in each camera's latest frame
   // A keyframe decided before the IMU covers its time: processed by the next covering addImu().
   struct PendingKeyframe {
     FeatureFrame frame;

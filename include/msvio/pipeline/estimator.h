@@ -9,7 +9,8 @@
 /// image behind, with the same results; callbacks come from that thread. Real-time mode
 /// (EstimatorOptions::realtime): the caller's thread runs the front-end only and hands keyframes
 /// to a back-end thread. Time stamps must increase per stream; images are used from the master
-/// camera (others are ignored until multi-camera lands). Failure detection (4.4, Table 4.2) and
+/// camera, and with estimator.multicamera.mode on from every camera of the rig (Ch. 5: the master
+/// camera's keyframes drive the window, the others add pseudo-keyframes, docs/multicamera.md). Failure detection (4.4, Table 4.2) and
 /// long IMU gaps reset the estimator, which re-initializes; every (re-)initialization starts a
 /// new tracking segment (OdometryOutput::segment, segments()), which is how the gap is marked.
 /// States, events and thresholds: docs/pipeline.md.
@@ -73,7 +74,8 @@ class Estimator {
   /// A keyframe waiting for IMU coverage (see addImage) is processed here.
   Status addImu(const ImuSample& sample);
   /// An image, stamped on its camera's clock (the rig's time offset puts it on the IMU clock,
-  /// which every later stage and the outputs use); frames of non-master cameras are ignored for now. Out-of-order frames and frames
+  /// which every later stage and the outputs use); frames of a camera without a stage
+  /// (usesCamera) are ignored. Out-of-order frames and frames
   /// that precede the IMU stream are rejected with an error (the estimator is unchanged). A
   /// keyframe whose time the IMU does not cover yet (the IMU sample after it has not arrived)
   /// waits, and is processed with the IMU sample that covers it (a second one meanwhile drops
@@ -88,6 +90,9 @@ class Estimator {
   /// The IMU options in use: the configuration with the rig's noise applied (see create()).
   const ImuOptions& imuOptions() const { return options_.imu; }
   const Rig& rig() const { return rig_; }
+  /// Whether images of camera cam_id are used: the master's always, the others' with
+  /// multicamera.mode on (the dataset runner decodes only these).
+  bool usesCamera(int cam_id) const;
   /// Each camera's calibration as the estimator uses it now, in the body frame (T_bc = T_bi T_ic):
   /// the rig's values, or the online estimate (window.calibration, App. E).
   std::vector<CameraCalibrationEstimate> calibration() const { return backend_.calibration(); }
@@ -110,12 +115,12 @@ class Estimator {
 
  private:
   Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
-            std::unique_ptr<FrontendStage> master);
+            std::vector<std::unique_ptr<FrontendStage>> stages);
 
   EstimatorOptions options_;
   Rig rig_;  // as given: body-frame extrinsics, camera clocks
-  // One front-end stage per camera, indexed by camera; only the master camera has one until
-  // multi-camera lands (Ch. 5), the others are null.
+  // One front-end stage per camera, indexed by camera; null for a camera that is not used
+  // (every secondary camera while multicamera.mode is off).
   std::vector<std::unique_ptr<FrontendStage>> frontends_;
   OdometryManager odom_;
   BackendStage backend_;

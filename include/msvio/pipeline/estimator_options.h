@@ -8,6 +8,7 @@
 #include "msvio/frontend/feature_tracker.h"
 #include "msvio/frontend/frontend_options.h"
 #include "msvio/frontend/keyframe_selector.h"
+#include "msvio/frontend/pseudo_keyframes.h"
 #include "msvio/imu/imu_options.h"
 #include "msvio/init/initializer.h"
 #include "msvio/odom/odometry_options.h"
@@ -104,6 +105,20 @@ struct EstimatorOptions {
   InitializerOptions init;
   SlidingWindowOptions window;
   FailureOptions failure;
+  /// Secondary cameras (thesis Ch. 5, docs/multicamera.md); off: the master camera only.
+  MultiCameraOptions multicamera;
+
+  /// Cross-section checks: the online time-offset estimate (App. E.2) is the master camera's, its
+  /// observation shift (E.19) is not defined for a pseudo-keyframe (interpolated at the master's
+  /// time), so multicamera.mode needs window.calibration.estimate_time_offset false.
+  Status validate() const {
+    if (multicamera.mode != MultiCameraMode::kOff && window.calibration.estimate_time_offset) {
+      return Status::Error(
+          "estimator.multicamera.mode other than off needs estimator.window.calibration.estimate_time_offset: "
+          "false (the online time offset is estimated for the master camera only)");
+    }
+    return Status::Ok();
+  }
 
   template <class V>
   void visitFields(V& v) {
@@ -126,6 +141,7 @@ struct EstimatorOptions {
     v.section("init", init, "visual-inertial initialization (3.7)");
     v.section("window", window, "sliding-window optimization (3.5-3.6)");
     v.section("failure", failure, "failure detection (4.4)");
+    v.section("multicamera", multicamera, "secondary cameras: synchronized or asynchronous (Ch. 5)");
   }
 };
 

@@ -4,7 +4,9 @@
 /// offset, the dark-frame check, tracking (CLAHE, KLT, RANSAC) and the keyframe decision. It
 /// reads nothing of the back-end: the one back-end → front-end feedback, the gyro bias of the
 /// prediction, comes in as an argument (docs/pipeline.md, "Two stages"). One instance per camera
-/// is the multi-camera shape (Ch. 5); the estimator creates one for the master camera today.
+/// is the multi-camera shape (Ch. 5): the master camera's stage decides the keyframes, a secondary
+/// camera's stage tracks every frame and hands its features on for the pseudo-keyframes
+/// (frontend/pseudo_keyframes.h); each has its own tracker (CLAHE, KLT, RANSAC) and prediction.
 
 #include <Eigen/Core>
 #include <memory>
@@ -30,12 +32,14 @@ Status checkImuSample(const ImuOptions& imu, const ImuSample& s);
 class FrontendStage {
  public:
   /// camera: camera cam_id's calibration in the IMU frame (T_bc holding T_ic, the estimator's
-  /// body frame being the IMU); time_offset_ns: its clock offset, t_imu = t_cam + offset.
+  /// body frame being the IMU); time_offset_ns: its clock offset, t_imu = t_cam + offset;
+  /// master: the stage decides keyframes (else a secondary camera's, Ch. 5).
   static Result<std::unique_ptr<FrontendStage>> create(const EstimatorOptions& options,
                                                        const CameraCalibration& camera,
-                                                       Timestamp time_offset_ns, int cam_id);
+                                                       Timestamp time_offset_ns, int cam_id, bool master = true);
 
   int camId() const { return cam_id_; }
+  bool isMaster() const { return master_; }
   const CameraCalibration& calibration() const { return camera_.calibration(); }
   /// A stamp of this camera on the IMU clock (the one place a camera stamp is converted).
   Timestamp imuTime(Timestamp t_cam_ns) const { return t_cam_ns + time_offset_ns_; }
@@ -50,12 +54,13 @@ class FrontendStage {
   Status track(const ImageFrame& frame, const Eigen::Vector3d& b_w, FrontendResult& out);
 
  private:
-  FrontendStage(const EstimatorOptions& options, Camera camera, Timestamp time_offset_ns, int cam_id,
+  FrontendStage(const EstimatorOptions& options, Camera camera, Timestamp time_offset_ns, int cam_id, bool master,
                 FeatureTracker tracker, KeyframeSelector selector);
   std::optional<Eigen::Matrix3d> predictRotation(Timestamp t_ns, const Eigen::Vector3d& b_w) const;
   void trimImu();
 
   const int cam_id_;
+  const bool master_;
   const Timestamp time_offset_ns_;
   const double max_imu_gap_s_;    // EstimatorOptions::max_imu_gap_s [s]
   const double min_contrast_dn_;  // FailureOptions::min_image_contrast_dn [DN]

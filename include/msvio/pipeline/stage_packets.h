@@ -28,12 +28,15 @@ struct KeyframeTiming {
 /// What a camera's front-end stage hands the back-end stage for one image it accepted.
 struct FrontendResult {
   bool accepted = false;   ///< false: rejected by the input checks, the back-end never sees it
+  int cam_id = 0;          ///< the camera of the image
   Timestamp t_ns = 0;      ///< on the IMU clock [ns]
   bool dark = false;       ///< too little contrast: the tracker did not run
   double contrast = -1.0;  ///< intensity std-dev [DN]; -1: not measured (not 8-bit grey)
   int tracked = 0;         ///< features tracked from the previous frame
-  bool is_keyframe = false;
-  FeatureFrame frame;  ///< keyframes only
+  bool is_keyframe = false;  ///< master camera only: the keyframe decision
+  /// Master camera: keyframes only. A secondary camera (Ch. 5): every accepted frame, for the
+  /// pseudo-keyframes (no features when dark).
+  FeatureFrame frame;
   KeyframeTiming timing;
   std::chrono::steady_clock::time_point t0;  ///< when the front-end began the image
 };
@@ -43,6 +46,9 @@ struct FrontendResult {
 struct BackendJob {
   enum class Kind { kKeyframe, kImuGap, kVisualOutage } kind = Kind::kKeyframe;
   FeatureFrame frame;
+  /// Secondary cameras' pseudo-keyframes completed before this keyframe (Ch. 5, 5.3.2): at this
+  /// keyframe's time or at earlier ones (then added to those window keyframes).
+  std::vector<FeatureFrame> secondary;
   KeyframeTiming timing;
   std::chrono::steady_clock::time_point t0;
   Timestamp t_ns = 0;
