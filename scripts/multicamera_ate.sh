@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Master camera only versus both cameras (issue 13, thesis Ch. 5): renders a two-camera scenario
+# for several seeds, runs the estimator with config/sim_rig_multicamera.yaml and
+# estimator.multicamera.mode / interpolation per configuration, and prints a Markdown table of the
+# keyframe ATE (4-DOF alignment, H.3.2) per seed, the mean, the resets, the mean optimize time
+# per keyframe [ms] and the mean trails per optimization of each camera (timing.csv).
+#
+#   scripts/multicamera_ate.sh [--scenario scenarios/async_rig_forward_down.yaml] [--seeds "6 7 8"]
+#       [--duration 20] [--modes "off asynchronous:linear asynchronous:quadratic"]
+#       [--out multicamera_ate] [--msvio build/bin/msvio]
+#
+# A mode is off, synchronized, or asynchronous:linear / asynchronous:quadratic. A seed's dataset is
+# rendered once (OUT/seedN) and reused while its stamp matches.
+set -euo pipefail
+
+scenario=scenarios/async_rig_forward_down.yaml
+seeds="6 7 8"
+duration=20
+modes="off asynchronous:linear asynchronous:quadratic"
+out=multicamera_ate
+msvio=build/bin/msvio
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --scenario) scenario="$2"; shift 2 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    --duration) duration="$2"; shift 2 ;;
+    --modes) modes="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --msvio) msvio="$2"; shift 2 ;;
+    *) echo "unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+mkdir -p "$out"
+for s in $seeds; do
+  stamp="$(sha1sum "$scenario" | cut -c1-40) $s $duration"
+  if [[ ! -f "$out/seed$s/dataset.stamp" || "$(cat "$out/seed$s/dataset.stamp")" != "$stamp" ]]; then
+    rm -rf "$out/seed$s"
+    "$msvio" sim --scenario "$scenario" --out "$out/seed$s" --seed "$s" --duration "$duration" --no-landmarks > /dev/null
+    echo "$stamp" > "$out/seed$s/dataset.stamp"
+  fi
+done
+printf '| mode |'
+for s in $seeds; do printf ' seed %s ATE [m] |' "$s"; done
+printf ' mean ATE [m] | resets | optimize [ms] | trails cam0 / cam1 |\n|---|'
+for s in $seeds; do printf -- '---|'; done
+printf -- '---|---|---|---|\n'
+for m in $modes; do
+  mode=${m%%:*}
+  interp=linear
+  [[ "$m" == *:* ]] && interp=${m#*:}
+  cfg="$out/cfg_${mode}_$interp.yaml"
+  sed -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp/" \
+    config/sim_rig_multicamera.yaml > "$cfg"
+  row="| $m |"
+  sum=0; resets=0; opt=0; c0=0; c1=0
+  for s in $seeds; do
+    run="$out/run_${mode}_${interp}_seed$s"
+    rm -rf "$run" "$run.eval.json"
+    ate=nan
+    if "$msvio" run --quiet --dataset "$out/seed$s" --config "$cfg" --out "$run" > "$run.log" 2>&1 &&
+       "$msvio" eval --est "$run/trajectory_keyframes.tum" --gt "$out/seed$s" --align 4dof --json "$run.eval.json" \
+         --no-series > /dev/null 2>&1; then
+      ate=$(python3 -c "import json,sys; print('%.4f' % json.load(open(sys.argv[1]))['ate']['position_m']['rmse'])" \
+              "$run.eval.json")
+    fi
+    r=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['resets'])" "$run/summary.json" 2>/dev/null || echo 0)
+    read -r o a b < <(python3 - "$run/timing.csv" <<'PY' 2>/dev/null || echo "0 0 0"
+import sys
+rows = [l.strip().split(',') for l in open(sys.argv[1]) if not l.startswith('#')]
+rows = [r for r in rows if len(r) >= 9 and int(r[5]) > 0]  # columns: timing.csv header
+n = max(len(rows), 1)
+per = [[int(x) for x in r[8].split(';')] + [0, 0] for r in rows]
+print('%.2f %.1f %.1f' % (sum(float(r[2]) for r in rows) / n, sum(p[0] for p in per) / n, sum(p[1] for p in per) / n))
+PY
+)
+    row="$row $ate |"
+    sum=$(python3 -c "print($sum + float('$ate'))")
+    resets=$((resets + r))
+    opt=$(python3 -c "print($opt + $o)"); c0=$(python3 -c "print($c0 + $a)"); c1=$(python3 -c "print($c1 + $b)")
+  done
+  n=$(echo $seeds | wc -w)
+  printf '%s %.4f | %d | %.2f | %.0f / %.0f |\n' "$row" "$(python3 -c "print($sum / $n)")" "$resets" \
+    "$(python3 -c "print($opt / $n)")" "$(python3 -c "print($c0 / $n)")" "$(python3 -c "print($c1 / $n)")"
+done

@@ -1,0 +1,164 @@
+// Closed loop, thesis Ch. 5: the forward + downward rig with the real front-ends, master camera
+// (forward) only against both cameras — synchronized (5.1.1, same-stamp frames) and asynchronous
+// (5.1.2, 5.2: linear and quadratic trail interpolation). Each keeps tracking without a reset,
+// optimizes trails of both cameras within one budget split evenly (5.3.3, features_per_camera),
+// and stays within 1.5x of the ATE measured when the test was written (docs/multicamera.md). With
+// one camera the multi-camera modes give the master-only run bit for bit.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "msvio/eval/evaluate.h"
+#include "msvio/io/euroc_reader.h"
+#include "msvio/io/trajectory_io.h"
+#include "msvio/pipeline/dataset_runner.h"
+#include "msvio/sim/dataset.h"
+
+namespace msvio {
+namespace {
+
+// Measured when the test was written (4-DOF keyframe ATE [m], seed 6, 20 s; docs/multicamera.md).
+constexpr double kSyncMasterAte = 0.0132;
+constexpr double kSyncBothAte = 0.0122;
+constexpr double kAsyncMasterAte = 0.0132;
+constexpr double kAsyncLinearAte = 0.0099;
+constexpr double kAsyncQuadraticAte = 0.0112;
+
+struct Flight {
+  std::string dir;
+  io::GroundTruth gt;
+};
+
+/// Renders the scenario (its first `cameras` cameras; 0: all) into test_data/NAME.
+Flight render(const std::string& scenario_file, const std::string& name, size_t cameras = 0) {
+  Flight f;
+  auto scenario = sim::loadScenario(scenario_file);
+  EXPECT_TRUE(scenario.ok()) << scenario.status().message();
+  if (!scenario.ok()) return f;
+  if (cameras > 0) scenario->cameras.resize(cameras);
+  f.dir = std::string(MSVIO_BINARY_DIR) + "/test_data/" + name;
+  std::filesystem::remove_all(f.dir);
+  auto stats = sim::writeSimDataset(*scenario, f.dir);
+  EXPECT_TRUE(stats.ok()) << stats.status().message();
+  auto gt = io::readEurocGroundTruth(f.dir + "/mav0/state_groundtruth_estimate0/data.csv");
+  EXPECT_TRUE(gt.ok()) << gt.status().message();
+  if (gt.ok()) f.gt = std::move(*gt);
+  return f;
+}
+
+EstimatorOptions rigOptions(MultiCameraMode mode, TrailInterpolation interpolation) {
+  EstimatorOptions opt;  // as config/sim_rig_multicamera.yaml
+  opt.imu.gravity_magnitude = 9.81;
+  opt.window.selection.strategy = TrailSelectionStrategy::kEvenSplit;
+  opt.multicamera.mode = mode;
+  opt.multicamera.interpolation = interpolation;
+  return opt;
+}
+
+struct Outcome {
+  double ate_m = 0.0;
+  size_t keyframes = 0;
+  int resets = 0;
+  int optimized = 0;
+  int with_secondary = 0;  // optimizations with secondary-camera trails
+  double mean_secondary = 0.0;
+  Trajectory trajectory;
+};
+
+Outcome run(const Flight& f, const EstimatorOptions& opt, const char* label) {
+  Outcome o;
+  auto reader = openEuroc(f.dir + "/mav0");
+  EXPECT_TRUE(reader.ok()) << reader.status().message();
+  if (!reader.ok()) return o;
+  auto r = runEstimatorOnDataset(*reader, opt);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  if (!r.ok()) return o;
+  eval::EvalOptions eo;
+  eo.alignment.method = "4dof";
+  auto ev = eval::evaluateTrajectory(r->keyframes, f.gt, nullptr, eo);
+  EXPECT_TRUE(ev.ok()) << ev.status().message();
+  if (!ev.ok()) return o;
+  o.ate_m = ev->ate.translation.rmse;
+  o.keyframes = r->keyframes.size();
+  o.resets = r->resets;
+  int secondary = 0;
+  for (const KeyframeTiming& t : r->timings) {
+    if (t.features == 0) continue;
+    ++o.optimized;
+    EXPECT_LE(t.features, opt.window.max_features);
+    EXPECT_EQ(t.features_per_camera.size(), reader->cameras().size());
+    int sum = 0;
+    for (const int n : t.features_per_camera) sum += n;
+    EXPECT_EQ(sum, t.features);
+    if (t.features_per_camera.size() > 1 && t.features_per_camera[1] > 0) {
+      ++o.with_secondary;
+      secondary += t.features_per_camera[1];
+    }
+  }
+  o.mean_secondary = o.optimized > 0 ? static_cast<double>(secondary) / o.optimized : 0.0;
+  o.trajectory = r->keyframes;
+  std::printf("%s: keyframes %zu, resets %d, ATE %.4f m, %d of %d optimizations with cam1 trails (mean %.1f)\n",
+              label, o.keyframes, o.resets, o.ate_m, o.with_secondary, o.optimized, o.mean_secondary);
+  return o;
+}
+
+TEST(MultiCamera, SynchronizedForwardDownRig) {
+  const Flight f = render("scenarios/sync_rig_forward_down.yaml", "pipeline_multicamera_sync");
+  ASSERT_FALSE(f.gt.poses.empty());
+  const Outcome master = run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
+  const Outcome both =
+      run(f, rigOptions(MultiCameraMode::kSynchronized, TrailInterpolation::kLinear), "synchronized, both");
+  EXPECT_EQ(master.resets, 0);
+  EXPECT_EQ(both.resets, 0);
+  EXPECT_EQ(master.with_secondary, 0);
+  EXPECT_GT(both.with_secondary, 0.9 * both.optimized);
+  EXPECT_LT(master.ate_m, 1.5 * kSyncMasterAte);
+  EXPECT_LT(both.ate_m, 1.5 * kSyncBothAte);
+}
+
+TEST(MultiCamera, AsynchronousForwardDownRig) {
+  const Flight f = render("scenarios/async_rig_forward_down.yaml", "pipeline_multicamera_async");
+  ASSERT_FALSE(f.gt.poses.empty());
+  const Outcome master = run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
+  const Outcome linear =
+      run(f, rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kLinear), "asynchronous, linear");
+  const Outcome quadratic =
+      run(f, rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kQuadratic), "asynchronous, quadratic");
+  for (const Outcome* o : {&master, &linear, &quadratic}) EXPECT_EQ(o->resets, 0);
+  EXPECT_GT(linear.with_secondary, 0.9 * linear.optimized);
+  EXPECT_GT(quadratic.with_secondary, 0.9 * quadratic.optimized);
+  EXPECT_LT(master.ate_m, 1.5 * kAsyncMasterAte);
+  EXPECT_LT(linear.ate_m, 1.5 * kAsyncLinearAte);
+  EXPECT_LT(quadratic.ate_m, 1.5 * kAsyncQuadraticAte);
+}
+
+TEST(MultiCamera, OneCameraIsTheMasterOnlyRunBitForBit) {
+  // The synchronized flight with its forward camera only: the multi-camera modes have no secondary
+  // camera, and change nothing.
+  const Flight f = render("scenarios/sync_rig_forward_down.yaml", "pipeline_multicamera_one", 1);
+  ASSERT_FALSE(f.gt.poses.empty());
+  Trajectory ref;
+  for (const MultiCameraMode mode : {MultiCameraMode::kOff, MultiCameraMode::kSynchronized, MultiCameraMode::kAsynchronous}) {
+    auto reader = openEuroc(f.dir + "/mav0");
+    ASSERT_TRUE(reader.ok()) << reader.status().message();
+    EstimatorOptions opt = rigOptions(mode, TrailInterpolation::kQuadratic);
+    auto r = runEstimatorOnDataset(*reader, opt);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    if (mode == MultiCameraMode::kOff) {
+      ref = r->keyframes;
+      ASSERT_GT(ref.size(), 100u);
+      continue;
+    }
+    ASSERT_EQ(r->keyframes.size(), ref.size()) << enumName(mode);
+    for (size_t i = 0; i < ref.size(); ++i) {
+      ASSERT_EQ(r->keyframes[i].t_ns, ref[i].t_ns);
+      ASSERT_EQ(r->keyframes[i].pose.p, ref[i].pose.p) << enumName(mode) << " keyframe " << i;
+      ASSERT_EQ(r->keyframes[i].pose.q.coeffs(), ref[i].pose.q.coeffs());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace msvio
