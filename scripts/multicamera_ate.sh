@@ -7,9 +7,12 @@
 #
 #   scripts/multicamera_ate.sh [--scenario scenarios/async_rig_forward_down.yaml] [--seeds "6 7 8"]
 #       [--duration 20] [--modes "off asynchronous:linear asynchronous:quadratic"]
-#       [--out multicamera_ate] [--msvio build/bin/msvio]
+#       [--strategy even_split] [--out multicamera_ate] [--msvio build/bin/msvio]
 #
-# A mode is off, synchronized, or asynchronous:linear / asynchronous:quadratic. A seed's dataset is
+# --strategy replaces the preset's estimator.window.selection.strategy (longest, even_split, ...).
+# A mode is off (the master camera only), synchronized, or asynchronous:linear /
+# asynchronous:quadratic, optionally followed by @N for master_camera N (default 0): off@1 is the
+# downward camera alone, synchronized@1 both cameras with the downward one as the master. A seed's dataset is
 # rendered once (OUT/seedN) and reused while its stamp matches.
 set -euo pipefail
 
@@ -17,6 +20,7 @@ scenario=scenarios/async_rig_forward_down.yaml
 seeds="6 7 8"
 duration=20
 modes="off asynchronous:linear asynchronous:quadratic"
+strategy=even_split
 out=multicamera_ate
 msvio=build/bin/msvio
 while [[ $# -gt 0 ]]; do
@@ -25,6 +29,7 @@ while [[ $# -gt 0 ]]; do
     --seeds) seeds="$2"; shift 2 ;;
     --duration) duration="$2"; shift 2 ;;
     --modes) modes="$2"; shift 2 ;;
+    --strategy) strategy="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --msvio) msvio="$2"; shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
@@ -45,16 +50,19 @@ printf ' mean ATE [m] | resets | optimize [ms] | trails cam0 / cam1 |\n|---|'
 for s in $seeds; do printf -- '---|'; done
 printf -- '---|---|---|---|\n'
 for m in $modes; do
-  mode=${m%%:*}
+  spec=${m%%@*}
+  master=0
+  [[ "$m" == *@* ]] && master=${m#*@}
+  mode=${spec%%:*}
   interp=linear
-  [[ "$m" == *:* ]] && interp=${m#*:}
-  cfg="$out/cfg_${mode}_$interp.yaml"
-  sed -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp/" \
-    config/sim_rig_multicamera.yaml > "$cfg"
+  [[ "$spec" == *:* ]] && interp=${spec#*:}
+  cfg="$out/cfg_${mode}${master}_${interp}_$strategy.yaml"
+  sed -e "s/^  master_camera: .*/  master_camera: $master/" -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp/" \
+    -e "s/^      strategy: .*/      strategy: $strategy/" config/sim_rig_multicamera.yaml > "$cfg"
   row="| $m |"
   sum=0; resets=0; opt=0; c0=0; c1=0
   for s in $seeds; do
-    run="$out/run_${mode}_${interp}_seed$s"
+    run="$out/run_${mode}${master}_${interp}_${strategy}_seed$s"
     rm -rf "$run" "$run.eval.json"
     ate=nan
     if "$msvio" run --quiet --dataset "$out/seed$s" --config "$cfg" --out "$run" > "$run.log" 2>&1 &&
