@@ -37,41 +37,48 @@ struct HybridRun {
   int resets = -1;
 };
 
-/// Runs msvio once for all tests of this file.
+/// Runs msvio with a preset (config/NAME.yaml) on the hybrid data.
+HybridRun runPreset(const std::string& name) {
+  HybridRun r;
+  r.dir = fs::temp_directory_path() / ("msvio_hybrid_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(r.dir);
+  const std::string cmd = std::string("'") + MSVIO_BINARY_DIR + "/bin/msvio' run --quiet --config config/" + name + ".yaml --dataset '" +
+                          MSVIO_HYBRID_DIR + "' --out '" + r.dir.string() + "' > '" + r.dir.string() + ".log' 2>&1";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_EQ(rc, 0) << cmd << "\n" << slurp(r.dir.string() + ".log");
+  r.summary = slurp(r.dir / "summary.json");
+  try {
+    r.resets = nlohmann::json::parse(r.summary).at("resets").get<int>();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << r.dir / "summary.json" << ": " << e.what();
+  }
+  auto kf = io::readTumTrajectory((r.dir / "trajectory_keyframes.tum").string());
+  auto cov = io::readCovariance((r.dir / "covariance_keyframes.txt").string());
+  auto gt = io::readGroundTruth(std::string(MSVIO_HYBRID_DIR) + "/gt.txt");
+  auto st = io::readEurocGroundTruth((r.dir / "states.csv").string());
+  auto gb = io::readEurocGroundTruth("../shared/data/hybrid_sources/euroc_v101_first60s/groundtruth.csv");
+  EXPECT_TRUE(kf.ok() && cov.ok() && gt.ok() && st.ok() && gb.ok())
+      << (kf.ok() ? "" : kf.status().message()) << (cov.ok() ? "" : cov.status().message())
+      << (gt.ok() ? "" : gt.status().message()) << (st.ok() ? "" : st.status().message())
+      << (gb.ok() ? "" : gb.status().message());
+  if (kf.ok()) r.keyframes = std::move(*kf);
+  if (cov.ok()) r.covariances = std::move(*cov);
+  if (gt.ok()) r.gt = std::move(*gt);
+  if (st.ok()) r.states = std::move(*st);
+  if (gb.ok()) r.gt_biases = std::move(*gb);
+  std::error_code ec;
+  fs::remove_all(r.dir, ec);  // everything needed is in memory now
+  fs::remove(r.dir.string() + ".log", ec);
+  return r;
+}
+
+/// Runs msvio once for all tests of this file: the left camera, and both (Ch. 5).
 const HybridRun& monoRun() {
-  static HybridRun run = [] {
-    HybridRun r;
-    r.dir = fs::temp_directory_path() / ("msvio_hybrid_mono_" + std::to_string(::getpid()));
-    fs::remove_all(r.dir);
-    const std::string cmd = std::string("'") + MSVIO_BINARY_DIR + "/bin/msvio' run --quiet --config config/euroc_mono.yaml --dataset '" +
-                            MSVIO_HYBRID_DIR + "' --out '" + r.dir.string() + "' > '" + r.dir.string() + ".log' 2>&1";
-    const int rc = std::system(cmd.c_str());
-    EXPECT_EQ(rc, 0) << cmd << "\n" << slurp(r.dir.string() + ".log");
-    r.summary = slurp(r.dir / "summary.json");
-    try {
-      r.resets = nlohmann::json::parse(r.summary).at("resets").get<int>();
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << r.dir / "summary.json" << ": " << e.what();
-    }
-    auto kf = io::readTumTrajectory((r.dir / "trajectory_keyframes.tum").string());
-    auto cov = io::readCovariance((r.dir / "covariance_keyframes.txt").string());
-    auto gt = io::readGroundTruth(std::string(MSVIO_HYBRID_DIR) + "/gt.txt");
-    auto st = io::readEurocGroundTruth((r.dir / "states.csv").string());
-    auto gb = io::readEurocGroundTruth("../shared/data/hybrid_sources/euroc_v101_first60s/groundtruth.csv");
-    EXPECT_TRUE(kf.ok() && cov.ok() && gt.ok() && st.ok() && gb.ok())
-        << (kf.ok() ? "" : kf.status().message()) << (cov.ok() ? "" : cov.status().message())
-        << (gt.ok() ? "" : gt.status().message()) << (st.ok() ? "" : st.status().message())
-        << (gb.ok() ? "" : gb.status().message());
-    if (kf.ok()) r.keyframes = std::move(*kf);
-    if (cov.ok()) r.covariances = std::move(*cov);
-    if (gt.ok()) r.gt = std::move(*gt);
-    if (st.ok()) r.states = std::move(*st);
-    if (gb.ok()) r.gt_biases = std::move(*gb);
-    std::error_code ec;
-    fs::remove_all(r.dir, ec);  // everything needed is in memory now
-    fs::remove(r.dir.string() + ".log", ec);
-    return r;
-  }();
+  static HybridRun run = runPreset("euroc_mono");
+  return run;
+}
+const HybridRun& stereoRun() {
+  static HybridRun run = runPreset("euroc_stereo");
   return run;
 }
 
@@ -98,6 +105,27 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
   // covers the flight without a reset (before: a reset 0.2 s after the first initialization).
   EXPECT_EQ(r.resets, 0) << r.summary.substr(0, 400);
   EXPECT_LT(toSec(r.keyframes.front().t_ns - r.gt.poses.front().t_ns), 6.5);
+}
+
+// Both cameras as synchronized cameras (config/euroc_stereo.yaml, docs/multicamera.md; no
+// left-right matching: each camera's trails are their own landmarks). Measured at this commit:
+// 0.0147 m / 0.77 deg (posyaw), mono 0.0269 m; the reference peer's stereo 0.0335 m
+// (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial):
+// position 1.61 / 3, yaw 2.14 / 1, tilt 5.64 / 2, rotation 5.78 / 3. Bounds ~1.5x.
+TEST(HybridRealImu, StereoAccuracyPosYaw) {
+  const HybridRun& r = stereoRun();
+  ASSERT_GT(r.keyframes.size(), 400u);
+  const eval::EvaluationResult ev = evaluate(r, "4dof");
+  std::printf("hybrid real IMU, stereo (two synchronized cameras), posyaw ATE %.4f m / %.3f deg over %zu keyframes\n",
+              ev.ate.translation.rmse, ev.ate.rotation.rmse, r.keyframes.size());
+  EXPECT_LT(ev.ate.translation.rmse, 0.022);
+  EXPECT_LT(ev.ate.translation.rmse, 0.7 * 0.0335);
+  EXPECT_LT(ev.ate.rotation.rmse, 1.2);
+  EXPECT_EQ(r.resets, 0) << r.summary.substr(0, 400);
+  const eval::EvaluationResult nees = evaluate(r, "4dof-initial");
+  ASSERT_TRUE(nees.consistency.has_value());
+  EXPECT_LT(nees.consistency->position.mean, 2.0 * 3);
+  EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 5.78);
 }
 
 // NEES against the first pose's alignment (4dof-initial): the covariance's gauge is the first

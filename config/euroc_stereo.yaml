@@ -1,0 +1,22 @@
+# Preset: EuRoC / ASL MAV datasets with both cameras, cam0 + cam1 hardware-synchronized (thesis
+# 5.1.1, docs/multicamera.md): cam0 is the master camera whose keyframes drive the window; at each
+# keyframe cam1's frame of the same stamp adds its own feature trails (no left-right matching yet:
+# the two cameras' trails are separate landmarks). One trail budget split evenly (5.3.3). Load
+# with --config; keys not given keep their defaults (msvio config --dump --config
+# config/euroc_stereo.yaml). The IMU noise: as config/euroc_mono.yaml (in-flight values).
+dataset:
+  cameras: [cam0, cam1]
+  use_depth: false
+  use_range: false
+estimator:
+  master_camera: 0
+  imu:
+    acc_noise_density: 0.0151   # [m/s^2/sqrt(Hz)]  sensor.yaml: 0.002
+    acc_random_walk: 0.0243     # [m/s^3/sqrt(Hz)]  sensor.yaml: 0.003
+    gyro_noise_density: 0.000954  # [rad/s/sqrt(Hz)]  sensor.yaml: 0.00016968
+    gyro_random_walk: 0.00069   # [rad/s^2/sqrt(Hz)]  sensor.yaml: 1.9393e-05
+  window:
+    selection:
+      strategy: even_split
+  multicamera:
+    mode: synchronized
