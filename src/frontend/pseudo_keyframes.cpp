@@ -29,7 +29,8 @@ constexpr size_t kMaxWaiting = 16;
 
 }  // namespace
 
-PseudoKeyframeAssembler::PseudoKeyframeAssembler(const MultiCameraOptions& options, std::vector<int> secondary)
+PseudoKeyframeAssembler::PseudoKeyframeAssembler(const MultiCameraOptions& options,
+                                                 std::vector<int> secondary)
     : options_(options) {
   for (const int c : secondary) cams_.push_back({c, {}});
 }
@@ -77,8 +78,8 @@ void PseudoKeyframeAssembler::clearKeyframes() {
 }
 
 PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCameraOptions& options,
-                                                               const std::deque<FeatureFrame>& frames, Timestamp t,
-                                                               FeatureFrame& out) {
+                                                               const std::deque<FeatureFrame>& frames,
+                                                               Timestamp t, FeatureFrame& out) {
   out = FeatureFrame();
   out.t_ns = t;
   if (frames.empty()) return Outcome::kWait;
@@ -109,7 +110,8 @@ PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCamera
   const Timestamp max_gap = toNs(options.max_frame_gap_s);
   if (b.t_ns - a.t_ns > max_gap) return Outcome::kNone;  // frames lost or dark in between
   const FeatureFrame* p = nullptr;                       // τ_{j−1} for (5.5)
-  if (options.interpolation == TrailInterpolation::kQuadratic && j > 0 && a.t_ns - frames[j - 1].t_ns <= max_gap)
+  if (options.interpolation == TrailInterpolation::kQuadratic && j > 0 &&
+      a.t_ns - frames[j - 1].t_ns <= max_gap)
     p = &frames[j - 1];
   const Eigen::Vector2d w2 = linearTrailWeights(t, a.t_ns, b.t_ns);
   const Eigen::Vector3d w3 = p ? quadraticTrailWeights(t, p->t_ns, a.t_ns, b.t_ns) : Eigen::Vector3d::Zero();
@@ -150,7 +152,8 @@ void PseudoKeyframeAssembler::update() {
   }
   waiting_.erase(std::remove_if(waiting_.begin(), waiting_.end(),
                                 [](const Waiting& w) {
-                                  return std::all_of(w.settled.begin(), w.settled.end(), [](char s) { return s != 0; });
+                                  return std::all_of(w.settled.begin(), w.settled.end(),
+                                                     [](char s) { return s != 0; });
                                 }),
                  waiting_.end());
 }

@@ -19,11 +19,12 @@ Eigen::Vector2d linearTrailWeights(Timestamp t, Timestamp tau_j, Timestamp tau_j
 Eigen::Vector3d quadraticTrailWeights(Timestamp t, Timestamp tau_jm1, Timestamp tau_j, Timestamp tau_j1) {
   const double a = rel(tau_jm1, t), b = rel(tau_j, t), c = rel(tau_j1, t);
   // ℓ_{j−1}(t) = (t − τ_j)(t − τ_{j+1}) / ((τ_{j−1} − τ_j)(τ_{j−1} − τ_{j+1})), and cyclically (5.5).
-  return Eigen::Vector3d((b * c) / ((a - b) * (a - c)), (a * c) / ((b - a) * (b - c)), (a * b) / ((c - a) * (c - b)));
+  return Eigen::Vector3d((b * c) / ((a - b) * (a - c)), (a * c) / ((b - a) * (b - c)),
+                         (a * b) / ((c - a) * (c - b)));
 }
 
-Eigen::Vector2d interpolateTrailLinear(Timestamp t, Timestamp tau_j, const Eigen::Vector2d& h_j, Timestamp tau_j1,
-                                       const Eigen::Vector2d& h_j1) {
+Eigen::Vector2d interpolateTrailLinear(Timestamp t, Timestamp tau_j, const Eigen::Vector2d& h_j,
+                                       Timestamp tau_j1, const Eigen::Vector2d& h_j1) {
   const Eigen::Vector2d w = linearTrailWeights(t, tau_j, tau_j1);
   return w[0] * h_j + w[1] * h_j1;
 }

@@ -24,7 +24,8 @@ std::vector<WindowObservation> asCamera(std::vector<WindowObservation> obs, int 
 TEST(WindowSecondaryCamera, LateObservationsJoinTheirKeyframes) {
   const test::SyntheticFlight f(14);
   SlidingWindowOptions wo;
-  wo.max_features = 1000;  // every trail: the longest-first rule would otherwise fill the budget with camera 0's
+  wo.max_features =
+      1000;  // every trail: the longest-first rule would otherwise fill the budget with camera 0's
   SlidingWindow w(wo, f.imu_opts, {f.cam, f.cam});
   std::vector<Preintegrator> pre;
   for (size_t k = 1; k < 6; ++k) pre.push_back(f.preintegration(k));

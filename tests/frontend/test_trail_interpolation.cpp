@@ -50,11 +50,12 @@ TEST(TrailInterpolation, QuadraticExactForConstantImageAcceleration) {
     const Timestamp t = tj + static_cast<Timestamp>(u(rng) * static_cast<double>(tj1 - tj));
     auto s = [&](Timestamp x) { return toSec(x - kT0); };
     const Eigen::Vector2d truth = quadraticMotion(s(t));
-    const Eigen::Vector2d h = interpolateTrailQuadratic(t, tjm1, quadraticMotion(s(tjm1)), tj, quadraticMotion(s(tj)),
-                                                        tj1, quadraticMotion(s(tj1)));
+    const Eigen::Vector2d h = interpolateTrailQuadratic(t, tjm1, quadraticMotion(s(tjm1)), tj,
+                                                        quadraticMotion(s(tj)), tj1, quadraticMotion(s(tj1)));
     EXPECT_LT((h - truth).norm(), 1e-12);
     EXPECT_NEAR(quadraticTrailWeights(t, tjm1, tj, tj1).sum(), 1.0, 1e-13);
-    const Eigen::Vector2d hl = interpolateTrailLinear(t, tj, quadraticMotion(s(tj)), tj1, quadraticMotion(s(tj1)));
+    const Eigen::Vector2d hl =
+        interpolateTrailLinear(t, tj, quadraticMotion(s(tj)), tj1, quadraticMotion(s(tj1)));
     worst_linear = std::max(worst_linear, (hl - truth).norm());
   }
   // Linear interpolation is not exact under acceleration: the test motion discriminates.
@@ -105,7 +106,8 @@ TEST(PseudoKeyframes, AsynchronousQuadraticAtMasterKeyframes) {
     EXPECT_EQ(ready[0].cam_id, 1);
     ASSERT_EQ(ready[0].features.size(), 3u);
     for (const auto& o : ready[0].features) {
-      const Eigen::Vector2d truth = quadraticMotion(toSec(kf - kT0)) + Eigen::Vector2d(0.01 * static_cast<double>(o.id), 0.0);
+      const Eigen::Vector2d truth =
+          quadraticMotion(toSec(kf - kT0)) + Eigen::Vector2d(0.01 * static_cast<double>(o.id), 0.0);
       EXPECT_LT((o.xn - truth).norm(), 1e-11) << "keyframe " << kf << " track " << o.id;
     }
     ++made;

@@ -99,15 +99,17 @@ Outcome run(const Flight& f, const EstimatorOptions& opt, const char* label) {
   }
   o.mean_secondary = o.optimized > 0 ? static_cast<double>(secondary) / o.optimized : 0.0;
   o.trajectory = r->keyframes;
-  std::printf("%s: keyframes %zu, resets %d, ATE %.4f m, %d of %d optimizations with cam1 trails (mean %.1f)\n",
-              label, o.keyframes, o.resets, o.ate_m, o.with_secondary, o.optimized, o.mean_secondary);
+  std::printf(
+      "%s: keyframes %zu, resets %d, ATE %.4f m, %d of %d optimizations with cam1 trails (mean %.1f)\n",
+      label, o.keyframes, o.resets, o.ate_m, o.with_secondary, o.optimized, o.mean_secondary);
   return o;
 }
 
 TEST(MultiCamera, SynchronizedForwardDownRig) {
   const Flight f = render("scenarios/sync_rig_forward_down.yaml", "pipeline_multicamera_sync");
   ASSERT_FALSE(f.gt.poses.empty());
-  const Outcome master = run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
+  const Outcome master =
+      run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
   const Outcome both =
       run(f, rigOptions(MultiCameraMode::kSynchronized, TrailInterpolation::kLinear), "synchronized, both");
   EXPECT_EQ(master.resets, 0);
@@ -121,11 +123,12 @@ TEST(MultiCamera, SynchronizedForwardDownRig) {
 TEST(MultiCamera, AsynchronousForwardDownRig) {
   const Flight f = render("scenarios/async_rig_forward_down.yaml", "pipeline_multicamera_async");
   ASSERT_FALSE(f.gt.poses.empty());
-  const Outcome master = run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
+  const Outcome master =
+      run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
   const Outcome linear =
       run(f, rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kLinear), "asynchronous, linear");
-  const Outcome quadratic =
-      run(f, rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kQuadratic), "asynchronous, quadratic");
+  const Outcome quadratic = run(f, rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kQuadratic),
+                                "asynchronous, quadratic");
   for (const Outcome* o : {&master, &linear, &quadratic}) EXPECT_EQ(o->resets, 0);
   EXPECT_GT(linear.with_secondary, 0.9 * linear.optimized);
   EXPECT_GT(quadratic.with_secondary, 0.9 * quadratic.optimized);
@@ -140,7 +143,8 @@ TEST(MultiCamera, OneCameraIsTheMasterOnlyRunBitForBit) {
   const Flight f = render("scenarios/sync_rig_forward_down.yaml", "pipeline_multicamera_one", 1);
   ASSERT_FALSE(f.gt.poses.empty());
   Trajectory ref;
-  for (const MultiCameraMode mode : {MultiCameraMode::kOff, MultiCameraMode::kSynchronized, MultiCameraMode::kAsynchronous}) {
+  for (const MultiCameraMode mode :
+       {MultiCameraMode::kOff, MultiCameraMode::kSynchronized, MultiCameraMode::kAsynchronous}) {
     auto reader = openEuroc(f.dir + "/mav0");
     ASSERT_TRUE(reader.ok()) << reader.status().message();
     EstimatorOptions opt = rigOptions(mode, TrailInterpolation::kQuadratic);

@@ -70,8 +70,8 @@ struct MultiCameraOptions {
     v("interpolation", interpolation, "asynchronous: linear (5.4) or quadratic (5.5) trail interpolation");
     v("sync_tolerance_s", sync_tolerance_s, "[s] synchronized: largest stamp difference of one instant",
       Constraint::range(0.0, 0.1));
-    v("max_frame_gap_s", max_frame_gap_s, "[s] asynchronous: largest gap between the frames interpolated from",
-      Constraint::positive());
+    v("max_frame_gap_s", max_frame_gap_s,
+      "[s] asynchronous: largest gap between the frames interpolated from", Constraint::positive());
   }
 };
 

@@ -22,8 +22,8 @@ Eigen::Vector2d linearTrailWeights(Timestamp t, Timestamp tau_j, Timestamp tau_j
 Eigen::Vector3d quadraticTrailWeights(Timestamp t, Timestamp tau_jm1, Timestamp tau_j, Timestamp tau_j1);
 
 /// (5.4) evaluated at t.
-Eigen::Vector2d interpolateTrailLinear(Timestamp t, Timestamp tau_j, const Eigen::Vector2d& h_j, Timestamp tau_j1,
-                                       const Eigen::Vector2d& h_j1);
+Eigen::Vector2d interpolateTrailLinear(Timestamp t, Timestamp tau_j, const Eigen::Vector2d& h_j,
+                                       Timestamp tau_j1, const Eigen::Vector2d& h_j1);
 /// (5.5) evaluated at t.
 Eigen::Vector2d interpolateTrailQuadratic(Timestamp t, Timestamp tau_jm1, const Eigen::Vector2d& h_jm1,
                                           Timestamp tau_j, const Eigen::Vector2d& h_j, Timestamp tau_j1,
