@@ -5,9 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
+#include "msvio/core/so3.h"
 #include "msvio/frontend/pseudo_keyframes.h"
 #include "msvio/frontend/trail_interpolation.h"
 
@@ -60,6 +64,86 @@ TEST(TrailInterpolation, QuadraticExactForConstantImageAcceleration) {
   }
   // Linear interpolation is not exact under acceleration: the test motion discriminates.
   EXPECT_GT(worst_linear, 1e-4);
+}
+
+// The toy example of thesis 5.2.2 (eqs. 5.6-5.13): a camera at 45 Hz over a grid of 49 features,
+// keyframes every 0.1 s; feature observations predicted at t = 0.05 s and 0.43 s by the pose
+// interpolation of App. F (p linear, R = R_0 Exp(s Log(R_0^T R_1)) between the two keyframes; the
+// features' true positions, i.e. exact triangulation) and by linear (5.4) / quadratic (5.5)
+// image-plane trail interpolation of the 45 Hz frames around t. Reproduces the ranking of
+// Figs. 5.3-5.4: quadratic < linear < pose interpolation; prints the error distributions.
+struct ToyExample {
+  Eigen::Matrix3d R_bc;
+  Eigen::Vector3d p_bc{0.0615, 0.015, -0.093};  // (5.6)
+  std::vector<Eigen::Vector3d> features;
+  double fx = 458.0;  // EuRoC-like pinhole (the thesis does not list the intrinsics)
+
+  ToyExample() {
+    // (5.7)-(5.9): roll, pitch, yaw of the camera in the body frame (Z-Y-X)
+    R_bc = rotZ(-1.611) * Eigen::AngleAxisd(0.016, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+           Eigen::AngleAxisd(3.064, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    std::mt19937_64 rng(55);
+    std::normal_distribution<double> height(0.5, 0.3);
+    for (int i = 0; i < 7; ++i) {
+      for (int j = 0; j < 7; ++j) features.emplace_back(-1.5 + 0.5 * i, -1.5 + 0.5 * j, height(rng));
+    }
+  }
+  static Eigen::Vector3d p_wb(double t) {  // (5.10)
+    return Eigen::Vector3d(std::cos(2 * M_PI * t / 1.5), std::sin(2 * M_PI * t / 1.5), t + 3.0);
+  }
+  static Eigen::Matrix3d R_wb(double t) {  // (5.11)-(5.13)
+    return rotZ(M_PI / 2 + std::sin(2 * M_PI * t / 1.5)) *
+           Eigen::AngleAxisd(0.1 * std::sin(2 * M_PI * t / 0.3), Eigen::Vector3d::UnitY()).toRotationMatrix();
+  }
+  /// Normalized-plane observation of feature l from body pose (R, p).
+  Eigen::Vector2d project(const Eigen::Matrix3d& R, const Eigen::Vector3d& p,
+                          const Eigen::Vector3d& l) const {
+    const Eigen::Vector3d pc = R_bc.transpose() * (R.transpose() * (l - p) - p_bc);
+    return pc.head<2>() / pc.z();
+  }
+  Eigen::Vector2d project(double t, const Eigen::Vector3d& l) const { return project(R_wb(t), p_wb(t), l); }
+};
+
+TEST(TrailInterpolation, ThesisToyExampleRanking) {
+  const ToyExample toy;
+  const Timestamp frame_ns = 22'222'222;  // 45 Hz
+  auto sec = [](Timestamp x) { return toSec(x); };
+  for (const double t_eval : {0.05, 0.43}) {
+    const Timestamp t = fromSec(t_eval);
+    const Timestamp j = t / frame_ns;  // τ_j ≤ t < τ_{j+1}
+    const Timestamp tj = j * frame_ns, tj1 = (j + 1) * frame_ns, tjm1 = (j - 1) * frame_ns;
+    const double k0 = std::floor(t_eval / 0.1 + 1e-9) * 0.1, k1 = k0 + 0.1;
+    const double s = (t_eval - k0) / (k1 - k0);
+    const Eigen::Matrix3d R0 = ToyExample::R_wb(k0), R1 = ToyExample::R_wb(k1);
+    const Eigen::Matrix3d R_interp = R0 * expSO3(s * logSO3(Eigen::Matrix3d(R0.transpose() * R1)));
+    const Eigen::Vector3d p_interp = (1 - s) * ToyExample::p_wb(k0) + s * ToyExample::p_wb(k1);
+    std::vector<double> e_pose, e_lin, e_quad;
+    for (const Eigen::Vector3d& l : toy.features) {
+      const Eigen::Vector2d truth = toy.project(t_eval, l);
+      e_pose.push_back(toy.fx * (toy.project(R_interp, p_interp, l) - truth).norm());
+      e_lin.push_back(
+          toy.fx *
+          (interpolateTrailLinear(t, tj, toy.project(sec(tj), l), tj1, toy.project(sec(tj1), l)) - truth)
+              .norm());
+      e_quad.push_back(toy.fx *
+                       (interpolateTrailQuadratic(t, tjm1, toy.project(sec(tjm1), l), tj,
+                                                  toy.project(sec(tj), l), tj1, toy.project(sec(tj1), l)) -
+                        truth)
+                           .norm());
+    }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    auto maxOf = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+    std::printf(
+        "t = %.2f s: projection error [px] median / max: pose interpolation %.3f / %.3f, linear %.4f / %.4f, "
+        "quadratic %.5f / %.5f\n",
+        t_eval, median(e_pose), maxOf(e_pose), median(e_lin), maxOf(e_lin), median(e_quad), maxOf(e_quad));
+    EXPECT_LT(median(e_quad), median(e_lin));
+    EXPECT_LT(median(e_lin), median(e_pose));
+    EXPECT_LT(maxOf(e_quad), maxOf(e_lin));
+  }
 }
 
 /// A secondary frame of camera 1 at t with tracks `ids`, each moving with `motion` (offset by id).
