@@ -2,8 +2,9 @@
 // (forward) only against both cameras — synchronized (5.1.1, same-stamp frames) and asynchronous
 // (5.1.2, 5.2: linear and quadratic trail interpolation). Each keeps tracking without a reset,
 // optimizes trails of both cameras within one budget split evenly (5.3.3, features_per_camera),
-// and stays within 1.5x of the ATE measured when the test was written (docs/multicamera.md). With
-// one camera the multi-camera modes give the master-only run bit for bit.
+// and stays within 1.5x of the ATE measured when the test was written (docs/multicamera.md). The
+// sequential run is the pipelined one bit for bit; with one camera the multi-camera modes give the
+// master-only run bit for bit.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -129,6 +130,16 @@ TEST(MultiCamera, AsynchronousForwardDownRig) {
       run(f, rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kLinear), "asynchronous, linear");
   const Outcome quadratic = run(f, rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kQuadratic),
                                 "asynchronous, quadratic");
+  // The assembly runs in stream order: the sequential run is the pipelined one bit for bit.
+  EstimatorOptions sequential = rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kQuadratic);
+  sequential.pipelined = false;
+  const Outcome quadratic_seq = run(f, sequential, "asynchronous, quadratic, sequential");
+  ASSERT_EQ(quadratic_seq.trajectory.size(), quadratic.trajectory.size());
+  for (size_t i = 0; i < quadratic.trajectory.size(); ++i) {
+    ASSERT_EQ(quadratic_seq.trajectory[i].t_ns, quadratic.trajectory[i].t_ns);
+    ASSERT_EQ(quadratic_seq.trajectory[i].pose.p, quadratic.trajectory[i].pose.p) << "keyframe " << i;
+    ASSERT_EQ(quadratic_seq.trajectory[i].pose.q.coeffs(), quadratic.trajectory[i].pose.q.coeffs());
+  }
   for (const Outcome* o : {&master, &linear, &quadratic}) EXPECT_EQ(o->resets, 0);
   EXPECT_GT(linear.with_secondary, 0.9 * linear.optimized);
   EXPECT_GT(quadratic.with_secondary, 0.9 * quadratic.optimized);
