@@ -325,3 +325,9 @@ estimator:
     sync_tolerance_s: 0.001
     # [s] asynchronous: largest gap between the frames interpolated from (> 0)
     max_frame_gap_s: 0.15
+    # [bool] another camera takes over the keyframe clock while the clock camera tracks too little (no reset)
+    handover: false
+    # [-] poor frames of the clock camera before it hands the clock over (in [1, 1000])
+    handover_frames: 3
+    # [-] good frames of the master camera before it takes the clock back (in [1, 1000])
+    handback_frames: 10

@@ -46,18 +46,22 @@ void PseudoKeyframeAssembler::addFrame(const FeatureFrame& frame) {
   }
 }
 
-void PseudoKeyframeAssembler::addKeyframe(Timestamp t_ns) {
+void PseudoKeyframeAssembler::addKeyframe(Timestamp t_ns, int clock_cam) {
   if (cams_.empty()) return;
   waiting_.push_back({t_ns, std::vector<char>(cams_.size(), 0)});
+  for (size_t i = 0; i < cams_.size(); ++i) {
+    if (cams_[i].cam_id == clock_cam) waiting_.back().settled[i] = 1;  // its keyframe is the real one
+  }
   while (waiting_.size() > kMaxWaiting) waiting_.pop_front();
   update();
   trim();
 }
 
-bool PseudoKeyframeAssembler::awaits(Timestamp t_ns) const {
+bool PseudoKeyframeAssembler::awaits(Timestamp t_ns, int clock_cam) const {
   if (options_.mode != MultiCameraMode::kSynchronized) return false;
   const Timestamp tol = toNs(options_.sync_tolerance_s);
   for (const Camera& c : cams_) {
+    if (c.cam_id == clock_cam) continue;
     if (c.frames.empty() || c.frames.back().t_ns < t_ns - tol) return true;
   }
   return false;

@@ -40,10 +40,12 @@ BackendStage::BackendStage(const EstimatorOptions& options, const Rig& rig,
     : options_(options), rig_(rig), cameras_(std::move(cameras)), master_fx_(master_fx), odom_(odom) {
   for (const CameraCalibration& c : cameras_) calibration_.push_back({c.T_bc, toSec(c.time_offset_ns)});
   tracked_by_camera_.assign(cameras_.size(), 0);
+  clock_cam_ = options_.master_camera;
   if (options_.multicamera.mode != MultiCameraMode::kOff) {
+    // With hand-over every camera may be secondary (the master too, while another clocks).
     std::vector<int> secondary;
     for (int c = 0; c < static_cast<int>(cameras_.size()); ++c) {
-      if (c != options_.master_camera) secondary.push_back(c);
+      if (c != options_.master_camera || options_.multicamera.handover) secondary.push_back(c);
     }
     assembler_.emplace(options_.multicamera, std::move(secondary));
   }
@@ -153,9 +155,19 @@ void BackendStage::secondaryStep(FrontendResult& r) {
 void BackendStage::frameStep(FrontendResult& r) {
   if (on_image_begun_) on_image_begun_(latest_b_w_);
   image_begun_ = true;
-  if (r.cam_id != options_.master_camera) {
+  if (!r.clock) {
     secondaryStep(r);
     return;
+  }
+  if (r.cam_id != clock_cam_) {
+    // Master-camera hand-over (MultiCameraOptions::handover): this camera's keyframes drive the
+    // window from now on; the window continues (an initialization restarts on this camera).
+    emit(r.t_ns, fmt::format("keyframe clock handed from camera {} to camera {}", clock_cam_, r.cam_id));
+    clock_cam_ = r.cam_id;
+    if (!window_) {
+      init_frames_.clear();
+      init_secondary_.clear();
+    }
   }
   if (pending_ && assembler_ && !imu_.empty() && imu_.back().t_ns >= pending_->frame.t_ns) {
     // It waited only for synchronized secondary frames that did not come: the next master frame
@@ -183,7 +195,7 @@ void BackendStage::frameStep(FrontendResult& r) {
     r.frame.t_ns += static_cast<Timestamp>(std::llround(change_s * 1e9));
     r.t_ns = r.frame.t_ns;
   }
-  if (assembler_) assembler_->addKeyframe(r.t_ns);
+  if (assembler_) assembler_->addKeyframe(r.t_ns, r.cam_id);
   if (imu_.back().t_ns < r.t_ns || awaitsSecondary(r.t_ns)) {
     // The IMU sample that closes the interval has not arrived (or, synchronized cameras, their
     // frames of this instant): the keyframe waits for it.
@@ -327,6 +339,7 @@ void BackendStage::processKeyframe(const FeatureFrame& frame, const std::vector<
   // Secondary cameras (Ch. 5): pseudo-keyframes of earlier keyframes join those keyframes, this
   // keyframe's own join its observations (synchronized: usually; asynchronous: at the next one).
   if (!addLateSecondary(secondary, frame.t_ns, frame.t_ns)) return;
+  if (assembler_) window_->setParallaxCamera(frame.cam_id);  // the clock camera decides (5.3.5)
   std::vector<WindowObservation> obs = toObservations(frame);
   for (const FeatureFrame& f : secondary) {
     if (f.t_ns != frame.t_ns) continue;

@@ -42,8 +42,11 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
     }
   }
   lk.unlock();
-  const Pose T_bc = calibration_[static_cast<size_t>(options_.master_camera)].T_ic;  // the current estimate
-  InitResult r = initialize(kfs, pre, T_bc, master_fx_, options_.init);
+  // The camera of the keyframes: the master's, or the one that took the keyframe clock over.
+  const int cam = init_frames_.back().cam_id;
+  const Pose T_bc = calibration_[static_cast<size_t>(cam)].T_ic;  // the current estimate
+  const double fx = cam == options_.master_camera ? master_fx_ : cameras_[static_cast<size_t>(cam)].fx;
+  InitResult r = initialize(kfs, pre, T_bc, fx, options_.init);
   const Timestamp t = kfs.back().t_ns;
   if (!r.success) {
     setStatus(r.failure == InitFailure::kNotEnoughExcitation ? EstimatorStatus::kWaitingForMotion
@@ -56,7 +59,7 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
   for (const auto& f : init_frames_) obs.push_back(toObservations(f));
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
   window_->setTrailSelector(selection::makeTrailSelector(options_.window, cameras_));  // window.selection
-  if (assembler_) window_->setParallaxCamera(options_.master_camera);  // marginalization: master only (5.3.5)
+  if (assembler_) window_->setParallaxCamera(cam);  // marginalization: the master camera's parallax (5.3.5)
   // The calibration estimated so far carries over a re-initialization (it is not motion state).
   for (size_t cam = 0; cam < calibration_.size(); ++cam)
     (void)window_->setCalibration(static_cast<int>(cam), calibration_[cam]);

@@ -48,10 +48,39 @@ Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<Camer
     : options_(options),
       rig_(std::move(rig)),
       frontends_(std::move(stages)),
+      clock_(options.master_camera),
+      good_run_(frontends_.size(), 0),
+      poor_run_(frontends_.size(), 0),
       odom_(options.odometry, options.imu, rig_.imu.T_bi, rig_.imuIsBody()),
       backend_(options, rig_, std::move(cameras),
                frontends_[static_cast<size_t>(options.master_camera)]->calibration().fx, odom_),
       shell_(StageShell::modeOf(options), backend_) {}
+
+void Estimator::updateKeyframeClock(const FrontendResult& r) {
+  const size_t cam = static_cast<size_t>(r.cam_id);
+  const bool good = !r.dark && r.tracked >= options_.failure.min_tracked_features;
+  good_run_[cam] = good ? good_run_[cam] + 1 : 0;
+  poor_run_[cam] = good ? 0 : poor_run_[cam] + 1;
+  const MultiCameraOptions& mc = options_.multicamera;
+  int to = clock_;
+  if (r.cam_id == clock_ && poor_run_[cam] >= mc.handover_frames) {
+    // The camera tracking well for the longest takes over (ties: the lower index).
+    int best_run = 0;
+    for (size_t c = 0; c < frontends_.size(); ++c) {
+      if (!frontends_[c] || static_cast<int>(c) == clock_) continue;
+      if (good_run_[c] > best_run) {
+        best_run = good_run_[c];
+        to = static_cast<int>(c);
+      }
+    }
+  }
+  const int master = options_.master_camera;
+  if (clock_ != master && r.cam_id == master && good_run_[cam] >= mc.handback_frames) to = master;
+  if (to == clock_) return;
+  frontends_[static_cast<size_t>(clock_)]->setKeyframeClock(false);
+  frontends_[static_cast<size_t>(to)]->setKeyframeClock(true);
+  clock_ = to;
+}
 
 bool Estimator::usesCamera(int cam_id) const {
   return cam_id >= 0 && cam_id < static_cast<int>(frontends_.size()) && frontends_[static_cast<size_t>(cam_id)];
@@ -92,6 +121,7 @@ Status Estimator::addImage(const ImageFrame& frame_cam) {
     return Status::Errorf("image at {} ns: front-end error: {}: ignored", frame.t_ns, e.what());
   }
   if (!r.accepted) return st;  // rejected before the back-end needs to know about it
+  if (options_.multicamera.handover) updateKeyframeClock(r);
   shell_.handImage(std::move(r));
   return st;
 }

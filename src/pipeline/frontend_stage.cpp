@@ -63,6 +63,11 @@ FrontendStage::FrontendStage(const EstimatorOptions& options, Camera camera, Tim
       tracker_(std::move(tracker)),
       selector_(std::move(selector)) {}
 
+void FrontendStage::setKeyframeClock(bool clock) {
+  if (clock && !master_) selector_.reset();
+  master_ = clock;
+}
+
 Status FrontendStage::addImu(const ImuSample& s) {
   if (!imu_buffer_.empty() && s.t_ns <= imu_buffer_.back().t_ns) {
     return Status::Errorf("IMU sample at {} ns is not after the previous one ({} ns): ignored", s.t_ns,
@@ -132,6 +137,7 @@ Status FrontendStage::track(const ImageFrame& frame, const Eigen::Vector3d& b_w,
     contrast = stddev[0];
   }
   r.cam_id = cam_id_;
+  r.clock = master_;
   if (contrast >= 0.0 && contrast < min_contrast_dn_) {
     last_image_t_ = frame.t_ns;
     r.accepted = true;

@@ -261,3 +261,27 @@ TEST(PseudoKeyframes, SynchronizedTakesTheSameInstantAndAwaitsIt) {
 
 }  // namespace
 }  // namespace msvio
+
+namespace msvio {
+namespace {
+
+TEST(PseudoKeyframes, TheClockCameraMakesNoPseudoKeyframe) {
+  // Hand-over (MultiCameraOptions::handover): every camera is in the assembler; the one whose
+  // keyframe it is (clock_cam) is neither awaited nor interpolated.
+  MultiCameraOptions opt;
+  opt.mode = MultiCameraMode::kSynchronized;
+  PseudoKeyframeAssembler as(opt, {0, 1});
+  FeatureFrame f0 = frameAt(kT0, {1}, linearMotion);
+  f0.cam_id = 0;
+  as.addFrame(f0);
+  as.addKeyframe(kT0, 1);
+  EXPECT_FALSE(as.awaits(kT0, 1)) << "camera 0 has its frame, camera 1 is the clock";
+  EXPECT_TRUE(as.awaits(kT0, 0)) << "camera 1 has not delivered";
+  as.addFrame(frameAt(kT0, {5}, linearMotion));  // camera 1's own frame of the instant
+  const auto ready = as.takeReady();
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_EQ(ready[0].cam_id, 0);
+}
+
+}  // namespace
+}  // namespace msvio

@@ -7,9 +7,12 @@
 // master-only run bit for bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "msvio/eval/evaluate.h"
 #include "msvio/io/euroc_reader.h"
@@ -26,6 +29,7 @@ constexpr double kSyncBothAte = 0.0122;
 constexpr double kAsyncMasterAte = 0.0132;
 constexpr double kAsyncLinearAte = 0.0099;
 constexpr double kAsyncQuadraticAte = 0.0112;
+constexpr double kHandOverAte = 0.0131;  // scenarios/sync_rig_blind_in_turn.yaml, 24 s
 
 struct Flight {
   std::string dir;
@@ -146,6 +150,58 @@ TEST(MultiCamera, AsynchronousForwardDownRig) {
   EXPECT_LT(master.ate_m, 1.5 * kAsyncMasterAte);
   EXPECT_LT(linear.ate_m, 1.5 * kAsyncLinearAte);
   EXPECT_LT(quadratic.ate_m, 1.5 * kAsyncQuadraticAte);
+}
+
+TEST(MultiCamera, MasterHandOverWhileEachCameraIsBlind) {
+  // Beyond the thesis (issue 13): the forward camera is covered from 6 to 11 s, the downward one
+  // from 14 to 19 s (scenarios/sync_rig_blind_in_turn.yaml). Without hand-over the blind master
+  // stops the keyframes and the visual outage resets the estimator; with it the downward camera
+  // takes the keyframe clock over and hands it back, without a reset.
+  const Flight f = render("scenarios/sync_rig_blind_in_turn.yaml", "pipeline_multicamera_blind");
+  ASSERT_FALSE(f.gt.poses.empty());
+  EstimatorOptions opt = rigOptions(MultiCameraMode::kSynchronized, TrailInterpolation::kLinear);
+  opt.window.selection.strategy = TrailSelectionStrategy::kLongest;
+  const Outcome without = run(f, opt, "synchronized, no hand-over");
+  EXPECT_GE(without.resets, 1);
+  opt.multicamera.handover = true;
+  auto reader = openEuroc(f.dir + "/mav0");
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  auto r = runEstimatorOnDataset(*reader, opt);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->resets, 0);
+  std::vector<double> handovers;  // [s] event times
+  for (const std::string& e : r->events) {
+    if (e.find("keyframe clock handed") == std::string::npos) continue;
+    handovers.push_back(std::atof(e.c_str()));
+    std::printf("%s\n", e.c_str());
+  }
+  ASSERT_EQ(handovers.size(), 2u) << "to camera 1 when camera 0 goes blind, back when it sees again";
+  eval::EvalOptions eo;
+  eo.alignment.method = "4dof";
+  auto ev = eval::evaluateTrajectory(r->keyframes, f.gt, nullptr, eo);
+  ASSERT_TRUE(ev.ok()) << ev.status().message();
+  for (const double t_h : handovers) {
+    double worst = 0.0;
+    for (size_t i = 0; i < ev->aligned.size(); ++i) {
+      const double t = toSec(ev->aligned[i].t_ns);
+      if (t < t_h - 0.1 || t > t_h + 0.5) continue;
+      worst = std::max(worst, (ev->aligned[i].pose.p - ev->association.gt[i].pose.p).norm());
+    }
+    std::printf("hand-over at %.2f s: position error up to %.4f m in [-0.1, +0.5] s\n", t_h, worst);
+    EXPECT_LT(worst, 0.02);  // the issue's bound
+  }
+  std::printf("with hand-over: keyframes %zu, resets %d, ATE %.4f m\n", r->keyframes.size(), r->resets,
+              ev->ate.translation.rmse);
+  EXPECT_LT(ev->ate.translation.rmse, 1.5 * kHandOverAte);
+  // Decided from the front-ends' results on the caller's thread: the sequential run is the same.
+  EstimatorOptions seq = opt;
+  seq.pipelined = false;
+  auto reader2 = openEuroc(f.dir + "/mav0");
+  ASSERT_TRUE(reader2.ok());
+  auto r2 = runEstimatorOnDataset(*reader2, seq);
+  ASSERT_TRUE(r2.ok());
+  ASSERT_EQ(r2->keyframes.size(), r->keyframes.size());
+  for (size_t i = 0; i < r->keyframes.size(); ++i) ASSERT_EQ(r2->keyframes[i].pose.p, r->keyframes[i].pose.p);
 }
 
 TEST(MultiCamera, OneCameraIsTheMasterOnlyRunBitForBit) {

@@ -62,6 +62,13 @@ struct MultiCameraOptions {
   /// Asynchronous: the frames a pseudo-keyframe is interpolated from may be at most this far
   /// apart (successive frames; more means frames were lost) [s].
   double max_frame_gap_s = 0.15;
+  /// Beyond the thesis (issue 13): when the camera that clocks the keyframes has tracked fewer
+  /// than failure.min_tracked_features for handover_frames of its frames (dark, covered, a blank
+  /// wall) while another camera tracks enough, that camera takes the keyframe clock over without a
+  /// reset; the configured master takes it back after handback_frames good frames of its own.
+  bool handover = false;
+  int handover_frames = 3;   ///< [-] poor frames of the clock camera before it hands over
+  int handback_frames = 10;  ///< [-] good frames of the master camera before it takes the clock back
 
   template <class V>
   void visitFields(V& v) {
@@ -72,22 +79,31 @@ struct MultiCameraOptions {
       Constraint::range(0.0, 0.1));
     v("max_frame_gap_s", max_frame_gap_s,
       "[s] asynchronous: largest gap between the frames interpolated from", Constraint::positive());
+    v("handover", handover,
+      "[bool] another camera takes over the keyframe clock while the clock camera tracks too little (no reset)");
+    v("handover_frames", handover_frames, "[-] poor frames of the clock camera before it hands the clock over",
+      Constraint::range(1, 1000));
+    v("handback_frames", handback_frames, "[-] good frames of the master camera before it takes the clock back",
+      Constraint::range(1, 1000));
   }
 };
 
 class PseudoKeyframeAssembler {
  public:
-  /// secondary_cameras: the cam_ids of the secondary cameras (not the master).
+  /// secondary_cameras: the cam_ids of the cameras that may contribute pseudo-keyframes.
   PseudoKeyframeAssembler(const MultiCameraOptions& options, std::vector<int> secondary_cameras);
 
   /// A secondary camera's frame, stamped on the IMU clock, in stream order per camera (a dark
   /// frame: no features). Frames of other cameras are ignored.
   void addFrame(const FeatureFrame& frame);
   /// A master keyframe at t_ns (IMU clock): its pseudo-keyframes complete as the frames allow.
-  void addKeyframe(Timestamp t_ns);
+  /// clock_cam: the camera of the keyframe (the master, or the camera that took the keyframe
+  /// clock over): its own entry is settled at once.
+  void addKeyframe(Timestamp t_ns, int clock_cam = -1);
   /// Synchronized mode: a secondary camera has no frame at or after t_ns − sync_tolerance_s yet,
   /// so its frame of that instant may still come. Always false when asynchronous.
-  bool awaits(Timestamp t_ns) const;
+  /// (clock_cam's frames are not awaited.)
+  bool awaits(Timestamp t_ns, int clock_cam = -1) const;
   /// The pseudo-keyframes completed since the last call (t_ns = the master keyframe's time,
   /// cam_id = the secondary camera; features sorted by id); keyframe order, then camera order.
   std::vector<FeatureFrame> takeReady();

@@ -90,7 +90,7 @@ class BackendStage {
   /// A secondary camera's frame (Ch. 5): its tracked count, then the pseudo-keyframe assembly.
   void secondaryStep(FrontendResult& r);
   /// Synchronized secondary cameras may still deliver their frame of instant t_ns.
-  bool awaitsSecondary(Timestamp t_ns) const { return assembler_ && assembler_->awaits(t_ns); }
+  bool awaitsSecondary(Timestamp t_ns) const { return assembler_ && assembler_->awaits(t_ns, clock_cam_); }
   /// Hands the waiting keyframe on (with the pseudo-keyframes completed so far).
   void submitPending();
   void submitKeyframe(FeatureFrame frame, const KeyframeTiming& timing, std::chrono::steady_clock::time_point t0);
@@ -140,6 +140,7 @@ class BackendStage {
   std::optional<PseudoKeyframeAssembler> assembler_;
   std::deque<FeatureFrame> init_secondary_;
   std::vector<int> tracked_by_camera_;  // features tracked in each camera's latest frame
+  int clock_cam_ = 0;  // the camera whose keyframes the stage receives (hand-over: not the master)
   // A keyframe decided before the IMU covers its time: processed by the next covering addImu().
   struct PendingKeyframe {
     FeatureFrame frame;

@@ -116,12 +116,19 @@ class Estimator {
  private:
   Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
             std::vector<std::unique_ptr<FrontendStage>> stages);
+  /// Master-camera hand-over (MultiCameraOptions::handover): after each tracked frame, which
+  /// camera clocks the keyframes; decided from the front-ends' results only (caller's thread), so
+  /// every mode decides the same.
+  void updateKeyframeClock(const FrontendResult& r);
 
   EstimatorOptions options_;
   Rig rig_;  // as given: body-frame extrinsics, camera clocks
   // One front-end stage per camera, indexed by camera; null for a camera that is not used
   // (every secondary camera while multicamera.mode is off).
   std::vector<std::unique_ptr<FrontendStage>> frontends_;
+  int clock_ = 0;                // the camera whose front-end decides keyframes
+  std::vector<int> good_run_;    // per camera: consecutive frames tracking enough
+  std::vector<int> poor_run_;    // per camera: consecutive frames tracking too little
   OdometryManager odom_;
   BackendStage backend_;
   StageShell shell_;  // last: its threads use the stages, so it stops before they go

@@ -39,7 +39,12 @@ class FrontendStage {
                                                        Timestamp time_offset_ns, int cam_id, bool master = true);
 
   int camId() const { return cam_id_; }
+  /// The stage decides keyframes (it holds the keyframe clock: the master camera's, or the camera
+  /// it was handed over to, MultiCameraOptions::handover).
   bool isMaster() const { return master_; }
+  /// Gives the stage the keyframe clock or takes it away; given, the keyframe decision starts
+  /// afresh (its next frame is a keyframe).
+  void setKeyframeClock(bool clock);
   const CameraCalibration& calibration() const { return camera_.calibration(); }
   /// A stamp of this camera on the IMU clock (the one place a camera stamp is converted).
   Timestamp imuTime(Timestamp t_cam_ns) const { return t_cam_ns + time_offset_ns_; }
@@ -60,7 +65,7 @@ class FrontendStage {
   void trimImu();
 
   const int cam_id_;
-  const bool master_;
+  bool master_;
   const Timestamp time_offset_ns_;
   const double max_imu_gap_s_;    // EstimatorOptions::max_imu_gap_s [s]
   const double min_contrast_dn_;  // FailureOptions::min_image_contrast_dn [DN]

@@ -29,6 +29,7 @@ struct KeyframeTiming {
 struct FrontendResult {
   bool accepted = false;   ///< false: rejected by the input checks, the back-end never sees it
   int cam_id = 0;          ///< the camera of the image
+  bool clock = true;       ///< the camera holds the keyframe clock (the master, or after a hand-over)
   Timestamp t_ns = 0;      ///< on the IMU clock [ns]
   bool dark = false;       ///< too little contrast: the tracker did not run
   double contrast = -1.0;  ///< intensity std-dev [DN]; -1: not measured (not 8-bit grey)
