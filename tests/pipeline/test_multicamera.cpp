@@ -233,3 +233,20 @@ TEST(MultiCamera, OneCameraIsTheMasterOnlyRunBitForBit) {
 
 }  // namespace
 }  // namespace msvio
+
+namespace msvio {
+namespace {
+
+TEST(MultiCamera, OptionsRefuseTheOnlineTimeOffsetWithSecondaryCameras) {
+  EstimatorOptions opt;
+  opt.window.landmark_model = LandmarkModel::kAnchoredBearing;
+  opt.window.calibration.estimate_time_offset = true;
+  EXPECT_TRUE(validateOptions(opt).ok());
+  opt.multicamera.mode = MultiCameraMode::kAsynchronous;
+  const Status s = validateOptions(opt);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("estimate_time_offset"), std::string::npos) << s.message();
+}
+
+}  // namespace
+}  // namespace msvio
