@@ -3,7 +3,8 @@
 # for several seeds, runs the estimator with config/sim_rig_multicamera.yaml and
 # estimator.multicamera.mode / interpolation per configuration, and prints a Markdown table of the
 # keyframe ATE (4-DOF alignment, H.3.2) per seed, the mean, the resets, the mean optimize time
-# per keyframe [ms] and the mean trails per optimization of each camera (timing.csv).
+# per keyframe [ms], the mean trails per optimization of each camera (timing.csv) and the mean
+# final drift (the last keyframe's position error after the alignment, `msvio eval`) [m].
 #
 #   scripts/multicamera_ate.sh [--scenario scenarios/async_rig_forward_down.yaml] [--seeds "6 7 8"]
 #       [--duration 20] [--modes "off asynchronous:linear asynchronous:quadratic"]
@@ -46,9 +47,9 @@ for s in $seeds; do
 done
 printf '| mode |'
 for s in $seeds; do printf ' seed %s ATE [m] |' "$s"; done
-printf ' mean ATE [m] | resets | optimize [ms] | trails cam0 / cam1 |\n|---|'
+printf ' mean ATE [m] | resets | optimize [ms] | trails cam0 / cam1 | final drift [m] |\n|---|'
 for s in $seeds; do printf -- '---|'; done
-printf -- '---|---|---|---|\n'
+printf -- '---|---|---|---|---|\n'
 for m in $modes; do
   spec=${m%%@*}
   master=0
@@ -60,7 +61,7 @@ for m in $modes; do
   sed -e "s/^  master_camera: .*/  master_camera: $master/" -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp/" \
     -e "s/^      strategy: .*/      strategy: $strategy/" config/sim_rig_multicamera.yaml > "$cfg"
   row="| $m |"
-  sum=0; resets=0; opt=0; c0=0; c1=0
+  sum=0; resets=0; opt=0; c0=0; c1=0; drift=0
   for s in $seeds; do
     run="$out/run_${mode}${master}_${interp}_${strategy}_seed$s"
     rm -rf "$run" "$run.eval.json"
@@ -70,6 +71,9 @@ for m in $modes; do
          --no-series > /dev/null 2>&1; then
       ate=$(python3 -c "import json,sys; print('%.4f' % json.load(open(sys.argv[1]))['ate']['position_m']['rmse'])" \
               "$run.eval.json")
+      d=$(python3 -c "import json,sys; print('%.4f' % json.load(open(sys.argv[1]))['drift']['final_drift_m'])" \
+              "$run.eval.json")
+      drift=$(python3 -c "print($drift + $d)")
     fi
     r=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['resets'])" "$run/summary.json" 2>/dev/null || echo 0)
     read -r o a b < <(python3 - "$run/timing.csv" <<'PY' 2>/dev/null || echo "0 0 0"
@@ -87,6 +91,7 @@ PY
     opt=$(python3 -c "print($opt + $o)"); c0=$(python3 -c "print($c0 + $a)"); c1=$(python3 -c "print($c1 + $b)")
   done
   n=$(echo $seeds | wc -w)
-  printf '%s %.4f | %d | %.2f | %.0f / %.0f |\n' "$row" "$(python3 -c "print($sum / $n)")" "$resets" \
-    "$(python3 -c "print($opt / $n)")" "$(python3 -c "print($c0 / $n)")" "$(python3 -c "print($c1 / $n)")"
+  printf '%s %.4f | %d | %.2f | %.0f / %.0f | %.4f |\n' "$row" "$(python3 -c "print($sum / $n)")" "$resets" \
+    "$(python3 -c "print($opt / $n)")" "$(python3 -c "print($c0 / $n)")" "$(python3 -c "print($c1 / $n)")" \
+    "$(python3 -c "print($drift / $n)")"
 done
