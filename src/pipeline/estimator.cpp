@@ -28,22 +28,62 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
   if (!rig.imuIsBody()) {
     for (size_t k = 0; k < cameras.size(); ++k) cameras[k].T_bc = rig.T_ic(static_cast<int>(k));
   }
+  // One front-end stage per camera used: the master's, and with multicamera.mode on every other
+  // camera's (Ch. 5); off, secondary images are ignored as before multi-camera support.
   const int m = options.master_camera;
-  auto master = FrontendStage::create(options, cameras[static_cast<size_t>(m)],
-                                      rig.cameras[static_cast<size_t>(m)].time_offset_ns, m);
-  if (!master.ok()) return master.status();
-  return std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(*master)));
+  const bool all = options.multicamera.mode != MultiCameraMode::kOff;
+  std::vector<std::unique_ptr<FrontendStage>> stages(cameras.size());
+  for (size_t k = 0; k < cameras.size(); ++k) {
+    const int cam = static_cast<int>(k);
+    if (cam != m && !all) continue;
+    auto stage = FrontendStage::create(options, cameras[k], rig.cameras[k].time_offset_ns, cam, cam == m);
+    if (!stage.ok()) return stage.status();
+    stages[k] = std::move(*stage);
+  }
+  return std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(stages)));
 }
 
 Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
-                     std::unique_ptr<FrontendStage> master)
+                     std::vector<std::unique_ptr<FrontendStage>> stages)
     : options_(options),
       rig_(std::move(rig)),
-      frontends_(rig_.cameras.size()),
+      frontends_(std::move(stages)),
+      clock_(options.master_camera),
+      good_run_(frontends_.size(), 0),
+      poor_run_(frontends_.size(), 0),
       odom_(options.odometry, options.imu, rig_.imu.T_bi, rig_.imuIsBody()),
-      backend_(options, rig_, std::move(cameras), master->calibration().fx, odom_),
-      shell_(StageShell::modeOf(options), backend_) {
-  frontends_[static_cast<size_t>(master->camId())] = std::move(master);
+      backend_(options, rig_, std::move(cameras),
+               frontends_[static_cast<size_t>(options.master_camera)]->calibration().fx, odom_),
+      shell_(StageShell::modeOf(options), backend_) {}
+
+void Estimator::updateKeyframeClock(const FrontendResult& r) {
+  const size_t cam = static_cast<size_t>(r.cam_id);
+  const bool good = !r.dark && r.tracked >= options_.failure.min_tracked_features;
+  good_run_[cam] = good ? good_run_[cam] + 1 : 0;
+  poor_run_[cam] = good ? 0 : poor_run_[cam] + 1;
+  const MultiCameraOptions& mc = options_.multicamera;
+  int to = clock_;
+  if (r.cam_id == clock_ && poor_run_[cam] >= mc.handover_frames) {
+    // The camera tracking well for the longest takes over (ties: the lower index).
+    int best_run = 0;
+    for (size_t c = 0; c < frontends_.size(); ++c) {
+      if (!frontends_[c] || static_cast<int>(c) == clock_) continue;
+      if (good_run_[c] > best_run) {
+        best_run = good_run_[c];
+        to = static_cast<int>(c);
+      }
+    }
+  }
+  const int master = options_.master_camera;
+  if (clock_ != master && r.cam_id == master && good_run_[cam] >= mc.handback_frames) to = master;
+  if (to == clock_) return;
+  frontends_[static_cast<size_t>(clock_)]->setKeyframeClock(false);
+  frontends_[static_cast<size_t>(to)]->setKeyframeClock(true);
+  clock_ = to;
+}
+
+bool Estimator::usesCamera(int cam_id) const {
+  return cam_id >= 0 && cam_id < static_cast<int>(frontends_.size()) && frontends_[static_cast<size_t>(cam_id)];
 }
 
 Estimator::~Estimator() = default;
@@ -61,7 +101,7 @@ Status Estimator::addImu(const ImuSample& s) {
 Status Estimator::addImage(const ImageFrame& frame_cam) {
   const bool known = frame_cam.cam_id >= 0 && frame_cam.cam_id < static_cast<int>(frontends_.size());
   FrontendStage* fe = known ? frontends_[static_cast<size_t>(frame_cam.cam_id)].get() : nullptr;
-  if (!fe) return Status::Ok();  // secondary cameras: later (Ch. 5)
+  if (!fe) return Status::Ok();  // a camera without a stage (multicamera.mode off): ignored
   // The one place a camera stamp enters: from here on (rotation prediction, preintegration
   // intervals, initialization, outputs) every stage sees the IMU clock, t_imu = t_cam + t_d.
   ImageFrame frame = frame_cam;
@@ -81,6 +121,7 @@ Status Estimator::addImage(const ImageFrame& frame_cam) {
     return Status::Errorf("image at {} ns: front-end error: {}: ignored", frame.t_ns, e.what());
   }
   if (!r.accepted) return st;  // rejected before the back-end needs to know about it
+  if (options_.multicamera.handover) updateKeyframeClock(r);
   shell_.handImage(std::move(r));
   return st;
 }
