@@ -1,0 +1,67 @@
+#pragma once
+/// @file Options of the auxiliary estimator (aux/aux_estimator.h, thesis 4.3), in a header of
+/// their own so that configuration code does not pull the estimator in.
+
+#include "msvio/aux/attitude_filter.h"
+#include "msvio/aux/flow_velocity.h"
+#include "msvio/aux/range_altitude.h"
+#include "msvio/aux/ukf.h"
+#include "msvio/core/params.h"
+
+namespace msvio {
+
+struct AuxOptions {
+  // Initial covariance (4.39).
+  double sigma_z0_m = 0.02;       ///< σ_z0 [m]
+  double sigma_v0_m_s = 0.05;     ///< σ_v0 of each velocity component [m/s]
+  double sigma_ba0_m_s2 = 0.1;    ///< σ_ba0 of each bias component [m/s²]
+  // Process noise (4.43)-(4.44), as densities: Δt n has variance σ² Δt.
+  double acc_noise_density = 0.05;    ///< σ_a [m/s²/√Hz]
+  double acc_bias_random_walk = 2e-3; ///< σ_b [m/s³/√Hz]
+  // Horizontal velocity observation noise (4.49)-(4.50), added to the flow's own covariance.
+  int velocity_std_window = 10;       ///< N, flow velocities in the running deviation [-]
+  double velocity_sigma_base = 0.02;  ///< s_base [m/s]
+  double velocity_sigma_scale = 1.0;  ///< s_scale [-]
+  /// Chi-square gate on the velocity innovation (2 dof; ≤ 0: off) [-].
+  double velocity_gate = 20.0;
+  /// After this many consecutive gated velocities the next one is used ungated: the filter, not
+  /// the camera, is then wrong (e.g. started at rest while moving) [-].
+  int velocity_gate_streak = 5;
+  // Attitude uncertainty reported with the state (the complementary filter has none of its own).
+  double sigma_roll_pitch_rad = 0.01;   ///< [rad]
+  double yaw_random_walk = 2e-3;        ///< growth of σ_yaw after the start [rad/√s]
+  UnscentedOptions unscented;
+  RangeAltitudeOptions altitude;
+  FlowVelocityOptions flow;
+  AttitudeFilterOptions attitude;
+
+  template <class V>
+  void visitFields(V& v) {
+    v("sigma_z0_m", sigma_z0_m, "[m] initial altitude sigma (4.39)", Constraint::positive());
+    v("sigma_v0_m_s", sigma_v0_m_s, "[m/s] initial velocity sigma (4.39)", Constraint::positive());
+    v("sigma_ba0_m_s2", sigma_ba0_m_s2, "[m/s^2] initial accelerometer-bias sigma (4.39)", Constraint::positive());
+    v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] UKF acceleration process noise (4.44)",
+      Constraint::positive());
+    v("acc_bias_random_walk", acc_bias_random_walk, "[m/s^3/sqrt(Hz)] UKF bias process noise (4.44)",
+      Constraint::positive());
+    v("velocity_std_window", velocity_std_window, "[-] N of the running velocity deviation (4.49)",
+      Constraint::range(2, 1000));
+    v("velocity_sigma_base", velocity_sigma_base, "[m/s] s_base of the velocity noise (4.50)",
+      Constraint::positive());
+    v("velocity_sigma_scale", velocity_sigma_scale, "[-] s_scale of the velocity noise (4.50)",
+      Constraint::nonNegative());
+    v("velocity_gate", velocity_gate, "[-] chi-square gate of the velocity update (2 dof; <= 0 off)");
+    v("velocity_gate_streak", velocity_gate_streak,
+      "[-] consecutive gated velocities after which the next is used ungated", Constraint::range(0, 1000));
+    v("sigma_roll_pitch_rad", sigma_roll_pitch_rad, "[rad] roll/pitch sigma reported with the state",
+      Constraint::positive());
+    v("yaw_random_walk", yaw_random_walk, "[rad/sqrt(s)] growth of the reported yaw sigma",
+      Constraint::nonNegative());
+    v.section("unscented", unscented, "unscented transform");
+    v.section("altitude", altitude, "rangefinder altitude (4.3.2)");
+    v.section("flow", flow, "downward-camera flow velocity (4.3.1)");
+    v.section("attitude", attitude, "complementary attitude filter (4.3.4)");
+  }
+};
+
+}  // namespace msvio

@@ -1,0 +1,241 @@
+// The auxiliary estimator (aux/aux_estimator.h, thesis 4.3).
+#include "msvio/aux/aux_estimator.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "msvio/core/so3.h"
+
+namespace msvio {
+namespace {
+
+constexpr int kN = 7;  // [z, v_n, b_a] (4.38)
+
+Eigen::Matrix3d levelRotation(double roll, double pitch) {
+  return (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+}  // namespace
+
+AuxEstimator::AuxEstimator(const AuxOptions& options, const AuxSensors& sensors)
+    : options_(options),
+      sensors_(sensors),
+      attitude_(options.attitude, sensors.gravity),
+      altitude_(options.altitude, sensors.T_ir, sensors.range_max_m, sensors.range_noise_m),
+      ukf_(options.unscented) {}
+
+void AuxEstimator::restart(const Eigen::Vector3d& v_n0) {
+  ukf_ = UnscentedKalmanFilter(options_.unscented);
+  altitude_.restart();
+  v_seed_ = v_n0;
+  stopped_ = false;
+  prev_frame_.reset();
+  recent_v_.clear();
+  gated_streak_ = 0;
+  p_xy_.setZero();
+  P_xy_.setZero();
+}
+
+void AuxEstimator::stop() {
+  restart();
+  stopped_ = true;
+}
+
+void AuxEstimator::setClamped(bool clamped) {
+  if (clamped && !clamped_) yaw_hold_ = outputYaw();
+  clamped_ = clamped;
+}
+
+void AuxEstimator::start(double z, Timestamp t_ns) {
+  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(kN);
+  x0(0) = z;
+  x0.segment<3>(1) = v_seed_;
+  Eigen::VectorXd d(kN);
+  d << options_.sigma_z0_m, Eigen::Vector3d::Constant(options_.sigma_v0_m_s),
+      Eigen::Vector3d::Constant(options_.sigma_ba0_m_s2);
+  ukf_.reset(x0, d.cwiseAbs2().asDiagonal());  // (4.39)
+  t_start_ns_ = t_ns;
+  ++stats_.starts;
+  if (emit_) emit_(t_ns, fmt::format("auxiliary estimator started at altitude {:.3f} m", z));
+}
+
+void AuxEstimator::addImu(const ImuSample& s) {
+  const Timestamp t_prev = t_ns_;
+  const Eigen::Vector3d gyro_prev = last_gyro_;
+  const bool had = have_gyro_;
+  attitude_.add(s);
+  t_ns_ = s.t_ns;
+  last_gyro_ = s.gyro;
+  have_gyro_ = true;
+  if (!had) return;
+  const double dt = toSec(s.t_ns - t_prev);
+  if (!(dt > 0.0)) return;
+  // Gyro rotation since the previous downward frame (the flow's de-rotation, 4.3.1).
+  const Eigen::Vector3d w_mid = 0.5 * (gyro_prev + s.gyro) - attitude_.gyroBias();
+  dq_since_ = (dq_since_ * expQuat(Eigen::Vector3d(w_mid * dt))).normalized();
+  if (clamped_) yaw_offset_ = yaw_hold_ - attitude_.yaw();
+  if (!ukf_.initialized()) return;
+  // UKF prediction (4.40)-(4.42) with the input u = [φ, θ, â, ω_y, ω_z].
+  const double roll = attitude_.roll(), pitch = attitude_.pitch();
+  const Eigen::Matrix3d Rl = levelRotation(roll, pitch);
+  const Eigen::Vector3d a = s.acc;
+  const double psi_dot = (s.gyro.y() * std::sin(roll) + s.gyro.z() * std::cos(roll)) / std::cos(pitch);  // (4.41)
+  const double g = sensors_.gravity;
+  auto f = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& w) {
+    Eigen::VectorXd y = x;
+    const Eigen::Vector3d v = x.segment<3>(1);
+    const Eigen::Vector3d ba = x.segment<3>(4);
+    const Eigen::Vector3d acc = Rl * (a - ba - w.head<3>()) - g * Eigen::Vector3d::UnitZ() -
+                                psi_dot * Eigen::Vector3d::UnitZ().cross(v);
+    y(0) = x(0) + dt * v.z();
+    y.segment<3>(1) = v + dt * acc;
+    y.segment<3>(4) = ba + dt * w.tail<3>();
+    return y;
+  };
+  Eigen::Matrix<double, 6, 6> Q = Eigen::Matrix<double, 6, 6>::Zero();  // (4.44), as densities
+  Q.topLeftCorner<3, 3>().diagonal().setConstant(options_.acc_noise_density * options_.acc_noise_density / dt);
+  Q.bottomRightCorner<3, 3>().diagonal().setConstant(options_.acc_bias_random_walk * options_.acc_bias_random_walk /
+                                                     dt);
+  if (!ukf_.predict(f, Q).ok()) {
+    if (emit_) emit_(s.t_ns, "auxiliary estimator: UKF prediction failed; restarting");
+    restart();
+    return;
+  }
+  // Horizontal position (4.3.4): the UKF velocity rotated into the auxiliary frame.
+  if (!clamped_) {
+    const Eigen::Matrix2d Rz = rotZ(outputYaw()).topLeftCorner<2, 2>();
+    p_xy_ += dt * Rz * ukf_.mean().segment<2>(1);
+    P_xy_ += dt * dt * Rz * ukf_.covariance().block<2, 2>(1, 1) * Rz.transpose();
+  }
+}
+
+void AuxEstimator::addRange(const RangeSample& s) {
+  if (!attitude_.initialized()) return;
+  RangeAltitude::Verdict why;
+  const auto obs = altitude_.add(s, attitude_.roll(), attitude_.pitch(), &why);
+  switch (why) {
+    case RangeAltitude::Verdict::kNoReturn:
+      ++stats_.range_no_return;
+      break;
+    case RangeAltitude::Verdict::kOutOfRange:
+      ++stats_.range_out_of_range;
+      break;
+    case RangeAltitude::Verdict::kJump:
+      ++stats_.range_jumps;
+      break;
+    case RangeAltitude::Verdict::kGroundStep:
+      ++stats_.ground_steps;
+      if (emit_) {
+        emit_(s.t_ns, fmt::format("auxiliary estimator: the ground moved by {:.3f} m (range step)",
+                                  altitude_.groundOffset()));
+      }
+      break;
+    case RangeAltitude::Verdict::kAccepted:
+      break;
+  }
+  if (!obs) return;
+  ++stats_.range_accepted;
+  if (stopped_) return;
+  if (!ukf_.initialized()) {
+    start(obs->z, s.t_ns);
+    return;
+  }
+  const Eigen::VectorXd z = Eigen::VectorXd::Constant(1, obs->z);
+  const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, obs->var);
+  (void)ukf_.update([](const Eigen::VectorXd& x) { return Eigen::VectorXd(x.head<1>()); }, z, R);  // (4.45)
+}
+
+void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
+  if (!sensors_.T_ic || !attitude_.initialized()) return;
+  const Pose& T_ic = *sensors_.T_ic;
+  const Eigen::Quaterniond q_now = attitude_.q_wi();
+  // Camera height above the ground now, from the UKF (4.31: the rangefinder's altitude).
+  double depth = 0.0, depth_var = 0.0;
+  const bool depth_valid = ukf_.initialized();
+  if (depth_valid) {
+    depth = ukf_.mean()(0) - altitude_.groundOffset() + (q_now * T_ic.p).z();
+    depth_var = ukf_.covariance()(0, 0);
+  }
+  if (prev_frame_ && depth_prev_valid_ && ukf_.initialized()) {
+    FlowGeometry g;
+    const Eigen::Matrix3d R_ic = T_ic.R();
+    g.R_c1c0 = R_ic.transpose() * dq_since_.toRotationMatrix().transpose() * R_ic;
+    g.n_c0 = R_ic.transpose() * (q_prev_.conjugate() * Eigen::Vector3d(0, 0, -1));
+    g.depth_m = depth_prev_;
+    g.depth_var = depth_var_prev_;
+    g.dt_s = toSec(t_ns - prev_t_ns_);
+    g.T_ic = T_ic;
+    g.omega_i = attitude_.rate();
+    const Eigen::Matrix3d R0 = q_prev_.toRotationMatrix();
+    g.roll = std::atan2(R0(2, 1), R0(2, 2));
+    g.pitch = -std::asin(std::max(-1.0, std::min(1.0, R0(2, 0))));
+    const FlowVelocityResult r = flowVelocity(*prev_frame_, frame, g, options_.flow);
+    if (!r.velocity) {
+      if (r.rejected == "too few features") ++stats_.flow_too_few;
+      if (r.rejected == "ground not planar") ++stats_.flow_not_planar;
+      if (r.rejected == "too low") ++stats_.flow_too_low;
+    } else {
+      // Observation noise (4.49)-(4.50): running deviation of the last N flow velocities.
+      recent_v_.push_back(r.velocity->v_l);
+      while (static_cast<int>(recent_v_.size()) > options_.velocity_std_window) recent_v_.pop_front();
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero(), var = Eigen::Vector2d::Zero();
+      for (const auto& v : recent_v_) mean += v;
+      mean /= static_cast<double>(recent_v_.size());
+      for (const auto& v : recent_v_) var += (v - mean).cwiseAbs2();
+      var /= static_cast<double>(recent_v_.size());
+      const Eigen::Vector2d s =
+          Eigen::Vector2d::Constant(options_.velocity_sigma_base) + options_.velocity_sigma_scale * var.cwiseSqrt();
+      Eigen::MatrixXd R = r.velocity->cov;
+      R.diagonal() += s.cwiseAbs2();
+      const Eigen::VectorXd z = r.velocity->v_l;
+      const double gate = gated_streak_ >= options_.velocity_gate_streak ? 0.0 : options_.velocity_gate;
+      const bool used = ukf_.update([](const Eigen::VectorXd& x) { return Eigen::VectorXd(x.segment<2>(1)); }, z,
+                                    R, gate);  // (4.47)
+      if (used) {
+        ++stats_.flow_accepted;
+        gated_streak_ = 0;
+      } else {
+        ++stats_.flow_gated;
+        ++gated_streak_;
+      }
+    }
+  }
+  prev_frame_ = frame;
+  prev_t_ns_ = t_ns;
+  q_prev_ = q_now;
+  dq_since_ = Eigen::Quaterniond::Identity();
+  depth_prev_ = depth;
+  depth_var_prev_ = depth_var;
+  depth_prev_valid_ = depth_valid;
+}
+
+std::optional<AuxState> AuxEstimator::state() const {
+  if (!ukf_.initialized()) return std::nullopt;
+  AuxState out;
+  const Eigen::VectorXd& m = ukf_.mean();
+  const Eigen::MatrixXd& P = ukf_.covariance();
+  const double yaw = outputYaw();
+  const Eigen::Matrix3d Rz = rotZ(yaw);
+  out.x.t_ns = t_ns_;
+  out.x.q = Eigen::Quaterniond(rotZ(yaw_offset_) * attitude_.q_wi().toRotationMatrix()).normalized();
+  out.x.p = Eigen::Vector3d(p_xy_.x(), p_xy_.y(), m(0));
+  out.x.v = Rz * m.segment<3>(1);
+  out.x.b_a = m.segment<3>(4);
+  out.x.b_w = attitude_.gyroBias();
+  out.omega_i = attitude_.rate();
+  auto& C = out.covariance;
+  C.block<2, 2>(0, 0) = P_xy_;
+  C(2, 2) = P(0, 0);
+  const double sy2 = options_.yaw_random_walk * options_.yaw_random_walk * toSec(t_ns_ - t_start_ns_);
+  C.block<3, 3>(3, 3).diagonal() << std::pow(options_.sigma_roll_pitch_rad, 2), std::pow(options_.sigma_roll_pitch_rad, 2),
+      std::pow(options_.sigma_roll_pitch_rad, 2) + sy2;
+  C.block<3, 3>(6, 6) = Rz * P.block<3, 3>(1, 1) * Rz.transpose();
+  const Eigen::Vector3d c_zv = Rz * P.block<1, 3>(0, 1).transpose();
+  C.block<1, 3>(2, 6) = c_zv.transpose();
+  C.block<3, 1>(6, 2) = c_zv;
+  return out;
+}
+
+}  // namespace msvio

@@ -1,0 +1,1 @@
+msvio_add_module_tests(MODULE aux)

@@ -1,0 +1,139 @@
+// AuxEstimator (aux/aux_estimator.h, thesis 4.3): on synthetic IMU, range and downward-camera
+// tracks of a level flight at constant velocity it converges to the true velocity and altitude
+// from a zero start; clamped (rest) it holds position and yaw; the attitude filter levels itself.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "msvio/aux/aux_estimator.h"
+#include "msvio/core/so3.h"
+
+namespace msvio {
+namespace {
+
+const Pose kTic(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), Eigen::Vector3d(0, 0, -0.05));
+const Pose kTir(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), Eigen::Vector3d(0.02, 0, -0.06));
+
+AuxSensors sensors() {
+  AuxSensors s;
+  s.T_ir = kTir;
+  s.T_ic = kTic;
+  return s;
+}
+
+/// Level flight p(t) = p0 + v t (IMU frame = body, yaw `yaw`), with ground points on z = 0.
+struct Flight {
+  Eigen::Vector3d p0{0, 0, 1.0}, v{0.3, -0.2, 0.0};
+  double yaw = 0.4;
+  std::vector<Eigen::Vector3d> ground;
+  std::mt19937 rng{7};
+  Flight() {
+    std::uniform_real_distribution<double> U(-4.0, 4.0);
+    for (int k = 0; k < 3000; ++k) ground.emplace_back(U(rng), U(rng), 0.0);
+  }
+  FeatureFrame frame(double t) const {
+    FeatureFrame f;
+    f.t_ns = static_cast<Timestamp>(std::llround(t * 1e9));
+    const Eigen::Matrix3d R_wc = rotZ(yaw) * kTic.R();
+    const Eigen::Vector3d c = p0 + v * t + rotZ(yaw) * kTic.p;
+    for (size_t k = 0; k < ground.size(); ++k) {
+      const Eigen::Vector3d X = R_wc.transpose() * (ground[k] - c);
+      if (X.z() <= 0.1) continue;
+      const Eigen::Vector2d xn = X.head<2>() / X.z();
+      if (xn.cwiseAbs().maxCoeff() > 0.5) continue;
+      FeatureObservation o;
+      o.id = static_cast<int64_t>(k);
+      o.xn = xn;
+      f.features.push_back(o);
+    }
+    return f;
+  }
+  double range(double t) const {
+    const Eigen::Vector3d o = p0 + v * t + rotZ(yaw) * kTir.p;
+    return o.z();  // level: the sensor points straight down
+  }
+};
+
+void run(AuxEstimator& aux, const Flight& fl, double t0, double t1, const Eigen::Vector3d& gyro_bias) {
+  for (int k = static_cast<int>(std::llround(t0 * 200)); k <= static_cast<int>(std::llround(t1 * 200)); ++k) {
+    const double t = k / 200.0;
+    ImuSample s;
+    s.t_ns = static_cast<Timestamp>(k) * 5'000'000;
+    s.acc = Eigen::Vector3d(0, 0, 9.81);
+    s.gyro = gyro_bias;
+    aux.addImu(s);
+    if (k % 4 == 0) aux.addRange(RangeSample{s.t_ns, fl.range(t)});
+    if (k % 10 == 0) aux.addFeatures(fl.frame(t), s.t_ns);
+  }
+}
+
+TEST(AuxEstimator, ConvergesToTheFlowVelocityAndTheRangeAltitude) {
+  const Flight fl;
+  AuxEstimator aux(AuxOptions{}, sensors());
+  std::vector<std::string> events;
+  aux.setEventSink([&](Timestamp, const std::string& e) { events.push_back(e); });
+  run(aux, fl, 0.0, 4.0, Eigen::Vector3d::Zero());
+  const auto st = aux.state();
+  ASSERT_TRUE(st);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_NE(events[0].find("started"), std::string::npos);
+  // The auxiliary frame's yaw is the filter's start (0); the flight's yaw is 0.4.
+  const Eigen::Vector3d v_a = rotZ(-fl.yaw) * fl.v;
+  EXPECT_LT((st->x.v - v_a).norm(), 0.01);
+  EXPECT_NEAR(st->x.p.z(), 1.0, 0.01);
+  EXPECT_GT(aux.stats().flow_accepted, 35);
+  // Started at rest while moving: the first velocities fail the gate until the streak rule.
+  EXPECT_LE(aux.stats().flow_gated, AuxOptions{}.velocity_gate_streak);
+  EXPECT_EQ(aux.stats().flow_too_few + aux.stats().flow_not_planar, 0)
+      << aux.stats().flow_too_few << " " << aux.stats().flow_not_planar << " " << aux.stats().flow_gated << " "
+      << aux.stats().flow_too_low;
+  EXPECT_GT(aux.stats().range_accepted, 190);
+  // The covariance is symmetric, positive, and the velocity sigma is below 5 cm/s.
+  EXPECT_LT((st->covariance - st->covariance.transpose()).norm(), 1e-12);
+  EXPECT_GT(st->covariance.diagonal().minCoeff(), 0.0);
+  EXPECT_LT(std::sqrt(st->covariance(6, 6)), 0.05);
+}
+
+TEST(AuxEstimator, ClampedItHoldsPositionAndYaw) {
+  Flight fl;
+  fl.v.setZero();
+  fl.p0 = Eigen::Vector3d(0, 0, 0.12);
+  AuxEstimator aux(AuxOptions{}, sensors());
+  aux.setClamped(true);
+  const Eigen::Vector3d bias(0.0, 0.0, 0.01);  // an unobservable yaw-rate bias
+  run(aux, fl, 0.0, 10.0, bias);
+  auto st = aux.state();
+  ASSERT_TRUE(st);
+  EXPECT_EQ(st->x.p.head<2>().norm(), 0.0);
+  EXPECT_NEAR(yawOf(st->x.q.toRotationMatrix()), 0.0, 1e-12);
+  EXPECT_NEAR(st->x.p.z(), 0.12, 0.01);
+  aux.setClamped(false);
+  run(aux, fl, 10.005, 12.0, bias);
+  st = aux.state();
+  EXPECT_NEAR(yawOf(st->x.q.toRotationMatrix()), 0.02, 2e-3);  // 2 s of the bias
+}
+
+TEST(AttitudeFilter, LevelsFromATiltedStartAndLearnsTheGyroBias) {
+  AttitudeFilterOptions o;
+  o.gain = 1.0;
+  o.bias_gain = 0.1;
+  AttitudeFilter f(o, 9.81);
+  const Eigen::Matrix3d R_wi = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                               Eigen::AngleAxisd(-0.1, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector3d bias(0.01, -0.02, 0.0);
+  for (int k = 0; k < 200 * 60; ++k) {
+    ImuSample s;
+    s.t_ns = static_cast<Timestamp>(k) * 5'000'000;
+    s.acc = R_wi.transpose() * Eigen::Vector3d(0, 0, 9.81);
+    s.gyro = bias;
+    f.add(s);
+  }
+  const Eigen::Matrix3d R = f.q_wi().toRotationMatrix();
+  EXPECT_NEAR(std::atan2(R(2, 1), R(2, 2)), std::atan2(R_wi(2, 1), R_wi(2, 2)), 1e-3);
+  EXPECT_NEAR(f.pitch(), -std::asin(R_wi(2, 0)), 1e-3);
+  // Only the bias about the world's horizontal axes is observable from gravity.
+  EXPECT_LT((R_wi * (f.gyroBias() - bias)).head<2>().norm(), 2e-3);
+}
+
+}  // namespace
+}  // namespace msvio
