@@ -28,13 +28,9 @@
 #include "msvio/odom/body_output.h"
 #include "msvio/odom/odometry_options.h"
 #include "msvio/odom/odometry_output.h"
+#include "msvio/odom/odometry_source.h"
 
 namespace msvio {
-
-/// Where a state comes from (4.4, Fig. 4.6). The sliding window is the only source today; the
-/// auxiliary estimator (4.3) becomes a second enumerator with issue 14, and the state machine
-/// (4.4.1) then decides, per state, whether its source is the one published.
-enum class OdometrySource { kWindow };
 
 /// A state handed to the manager by a source: the IMU's state in the source's own world frame
 /// (the current segment's level frame, 3.7.4).
