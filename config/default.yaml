@@ -39,6 +39,108 @@ estimator:
   imu_gap_notice_s: 0.05
   # [bool] re-initialized segments continue the previous segment's frame (4-DOF, dead-reckoned)
   chain_segments: true
+  # auxiliary estimator (4.3) and odometry state machine (4.4.1)
+  aux:
+    # auxiliary estimator and odometry state machine: auto (with a rangefinder), on, off (one of {auto, on, off})
+    mode: "auto"
+    # odometry state machine (4.4.1)
+    fsm:
+      # [m] range above which takeoff is detected (> 0)
+      takeoff_range_m: 0.25
+      # [rad/s] angular rate above which takeoff is detected (> 0)
+      takeoff_gyro_rad_s: 0.6
+      # [m] range below which (and the rate) the vehicle is at rest (> 0)
+      rest_range_m: 0.2
+      # [rad/s] angular rate below which (and the range) it is at rest (> 0)
+      rest_gyro_rad_s: 0.1
+      # [s] how long the rest conditions must hold (>= 0)
+      rest_dwell_s: 0.5
+      # [m] range below which a tracking vehicle is landing (> 0)
+      landing_range_m: 0.2
+      # [m/s] primary is safe: velocity difference to the auxiliary (> 0)
+      max_velocity_diff_m_s: 0.1
+      # [rad] primary is safe: roll and pitch differences (> 0)
+      max_tilt_diff_rad: 0.035
+      # [s] initialized but not safe this long: re-initialize (> 0)
+      reinit_timeout_s: 3.0
+    # [m] initial altitude sigma (4.39) (> 0)
+    sigma_z0_m: 0.02
+    # [s] the UKF counts as initialized this long after its start (>= 0)
+    ready_after_s: 0.25
+    # [m/s] initial velocity sigma (4.39) (> 0)
+    sigma_v0_m_s: 0.05
+    # [m/s^2] initial accelerometer-bias sigma (4.39) (> 0)
+    sigma_ba0_m_s2: 0.1
+    # [m/s^2/sqrt(Hz)] UKF acceleration process noise (4.44) (> 0)
+    acc_noise_density: 0.05
+    # [m/s^3/sqrt(Hz)] UKF bias process noise (4.44) (> 0)
+    acc_bias_random_walk: 0.002
+    # [-] N of the running velocity deviation (4.49) (in [2, 1000])
+    velocity_std_window: 10
+    # [m/s] s_base of the velocity noise (4.50) (> 0)
+    velocity_sigma_base: 0.02
+    # [-] s_scale of the velocity noise (4.50) (>= 0)
+    velocity_sigma_scale: 1.0
+    # [-] chi-square gate of the velocity update (2 dof; <= 0 off)
+    velocity_gate: 20.0
+    # [-] consecutive gated velocities after which the next is used ungated (in [0, 1000])
+    velocity_gate_streak: 5
+    # [m/s] sigma of the zero-velocity update at rest while the IMU is still (<= 0: off)
+    zero_velocity_sigma_m_s: 0.01
+    # [-] IMU samples of the stillness test (in [1, 10000])
+    stationary_window: 20
+    # [m/s^2] stillness: |mean |acc| - g| below this (> 0)
+    stationary_acc_m_s2: 0.05
+    # [rad/s] stillness: mean |gyro - bias| below this (> 0)
+    stationary_gyro_rad_s: 0.05
+    # [m/s] stillness: altitude slope over the last 0.5 s below this (> 0)
+    stationary_climb_m_s: 0.03
+    # [rad] roll/pitch sigma reported with the state (> 0)
+    sigma_roll_pitch_rad: 0.01
+    # [rad/sqrt(s)] growth of the reported yaw sigma (>= 0)
+    yaw_random_walk: 0.002
+    # unscented transform
+    unscented:
+      # [-] unscented transform spread (in [0.001, 1])
+      alpha: 0.5
+      # [-] unscented transform prior (2 for a Gaussian) (>= 0)
+      beta: 2.0
+      # [-] unscented transform secondary scaling (in [0, 10])
+      kappa: 0.0
+    # rangefinder altitude (4.3.2)
+    altitude:
+      # [m] shorter range readings are invalid (>= 0)
+      min_range_m: 0.02
+      # [m] altitude change between readings (beyond the speed bound) rejected as a jump (> 0)
+      max_jump_m: 0.1
+      # [m/s] vertical speed bound of the jump test (>= 0)
+      max_vertical_speed_m_s: 3.0
+      # [-] consistent jumped readings after which the ground level moves (a floor step) (in [1, 1000])
+      jump_accept_samples: 10
+      # [-] low-pass weight of a new range reading (1: no filter) (in [0.01, 1])
+      lowpass_alpha: 1.0
+      # [rad] roll/pitch uncertainty in the altitude variance (>= 0)
+      sigma_tilt_rad: 0.01
+    # downward-camera flow velocity (4.3.1)
+    flow:
+      # [-] tracks shared by consecutive downward frames (and inliers) needed (in [3, 10000])
+      min_features: 12
+      # [-] normalized-plane residual of a planar-flow inlier (> 0)
+      inlier_threshold: 0.004
+      # [-] inlier fraction below which the ground is not planar (in [0, 1])
+      min_inlier_fraction: 0.7
+      # [-] floor of the normalized-plane noise in the velocity covariance (> 0)
+      pixel_sigma: 0.0015
+      # [m] no flow velocity below this camera height (>= 0)
+      min_depth_m: 0.03
+    # complementary attitude filter (4.3.4)
+    attitude:
+      # [1/s] complementary filter roll/pitch correction rate (>= 0)
+      gain: 0.5
+      # [1/s] complementary filter gyro-bias correction rate (>= 0)
+      bias_gain: 0.02
+      # [-] |acc| within this fraction of g for a correction (in [0, 1])
+      acc_norm_tolerance: 0.05
   # [bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: synchronous, bit-for-bit deterministic
   realtime: false
   # [bool] offline: back-end on a second thread one image behind the front-end (same results as false, faster on two cores)

@@ -39,6 +39,7 @@ const char* const kKeyframesFile = "trajectory_keyframes.tum";
 const char* const kImuFile = "trajectory_imu.tum";
 const char* const kCovarianceFile = "covariance_keyframes.txt";
 const char* const kStatesFile = "states.csv";
+const char* const kOdometryFile = "odometry.csv";  // with the auxiliary estimator only
 
 /// states.csv row of a keyframe output: σ from the covariance of [δp, δθ, δv, δb_a, δb_ω]
 /// (OdometryOutput), written in the file's [p, θ, v, b_ω, b_a] order.
@@ -91,9 +92,15 @@ struct StreamedOutputs {
   std::optional<io::CovarianceWriter> covariance;
   std::optional<io::StateWriter> states;
   std::optional<TimingCsvWriter> timing;
+  std::optional<OdometryCsvWriter> odometry;  // the final stream, with the auxiliary estimator
   int imu_unflushed = 0;
 
-  Status open(const OutputFolder& folder) {
+  Status open(const OutputFolder& folder, bool aux) {
+    if (aux) {
+      auto od = OdometryCsvWriter::open(folder.file(kOdometryFile));
+      if (!od.ok()) return od.status();
+      odometry.emplace(std::move(*od));
+    }
     auto kf = io::TumTrajectoryWriter::open(folder.file(kKeyframesFile), "msvio keyframe trajectory (T_world_body)");
     auto im = io::TumTrajectoryWriter::open(folder.file(kImuFile), "msvio IMU-rate trajectory (T_world_body)");
     auto cov = io::CovarianceWriter::open(folder.file(kCovarianceFile), "msvio latest-state covariance [dp, dtheta]");
@@ -131,7 +138,9 @@ struct StreamedOutputs {
     };
     s.imu_rate = [this](const OdometryOutput& o) {
       imu->write({o.t_ns, Pose(o.state.q, o.state.p)});
+      if (odometry) odometry->write(o);
       if (++imu_unflushed >= 32) {
+        if (odometry) odometry->flush();
         imu->flush();
         imu_unflushed = 0;
       }
@@ -143,6 +152,9 @@ struct StreamedOutputs {
     Status first;
     for (Status s : {keyframes->close(), imu->close(), covariance->close(), states->close(), timing->close()}) {
       if (first.ok() && !s.ok()) first = s;
+    }
+    if (odometry) {
+      if (Status s = odometry->close(); first.ok() && !s.ok()) first = s;
     }
     return first;
   }
@@ -216,6 +228,15 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
   summary["calibration_source"] = calibration_source;
   summary["imu_acc_scale"] = {{"estimated", oc.estimate_acc_scale},
                               {"correction", {run.acc_scale.x(), run.acc_scale.y(), run.acc_scale.z()}}};
+  if (run.range_samples_ignored > 0) summary["range_samples_ignored"] = run.range_samples_ignored;
+  if (run.aux) {
+    // The auxiliary estimator and the state machine (docs/aux.md); their transitions are events.
+    summary["aux"] = {{"range_samples", run.range_samples},
+                      {"source_switches", run.switch_stats.switches},
+                      {"max_switch_position_step_m", run.switch_stats.max_position_step_m},
+                      {"max_switch_yaw_step_deg", run.switch_stats.max_yaw_step_rad * 180.0 / M_PI},
+                      {"final_stream", std::string(kImuFile) + ", " + kOdometryFile}};
+  }
   if (run.interrupted) summary["interrupted_by"] = signalName(signal);
   if (!run.stream_failure.empty()) summary["stream_failure"] = run.stream_failure;
   return summary;
@@ -295,12 +316,19 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
   const char* d = out_dir.c_str();
   std::printf("  wrote %s/%s, %s/%s, %s/%s, %s/%s, %s/timing.csv, %s/segments.csv, %s/summary.json\n", d,
               kKeyframesFile, d, kImuFile, d, kCovarianceFile, d, kStatesFile, d, d, d);
+  if (run.aux) {
+    std::printf("  auxiliary estimator: %d source switches (largest step %.3f mm, %.4f deg); final stream in %s/%s "
+                "and %s/%s\n",
+                run.switch_stats.switches, run.switch_stats.max_position_step_m * 1e3,
+                run.switch_stats.max_yaw_step_rad * 180.0 / M_PI, d, kImuFile, d, kOdometryFile);
+  }
 }
 
 }  // namespace
 
 std::vector<std::string> runOutputFiles() {
-  return {kKeyframesFile, kImuFile, kCovarianceFile, kStatesFile, "timing.csv", "segments.csv", "summary.json"};
+  return {kKeyframesFile, kImuFile,     kCovarianceFile, kStatesFile,
+          "timing.csv",   "segments.csv", "summary.json",  kOdometryFile};
 }
 
 int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir,
@@ -354,7 +382,9 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     return 1;
   }
   StreamedOutputs streamed;
-  if (Status s = streamed.open(*folder); !s.ok()) {
+  // The auxiliary estimator runs with a rangefinder unless switched off (Estimator::create).
+  const bool aux = rig.rangefinder && config.estimator.odometry.aux.mode != AuxMode::kOff;
+  if (Status s = streamed.open(*folder, aux); !s.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 1;
   }

@@ -33,6 +33,7 @@ void AuxEstimator::restart(const Eigen::Vector3d& v_n0) {
   stopped_ = false;
   prev_frame_.reset();
   recent_v_.clear();
+  recent_z_.clear();
   gated_streak_ = 0;
   p_xy_.setZero();
   P_xy_.setZero();
@@ -76,6 +77,8 @@ void AuxEstimator::addImu(const ImuSample& s) {
   const Eigen::Vector3d w_mid = 0.5 * (gyro_prev + s.gyro) - attitude_.gyroBias();
   dq_since_ = (dq_since_ * expQuat(Eigen::Vector3d(w_mid * dt))).normalized();
   if (clamped_) yaw_offset_ = yaw_hold_ - attitude_.yaw();
+  still_.emplace_back(s.acc.norm() - sensors_.gravity, (s.gyro - attitude_.gyroBias()).norm());
+  while (static_cast<int>(still_.size()) > options_.stationary_window) still_.pop_front();
   if (!ukf_.initialized()) return;
   // UKF prediction (4.40)-(4.42) with the input u = [φ, θ, â, ω_y, ω_z].
   const double roll = attitude_.roll(), pitch = attitude_.pitch();
@@ -103,12 +106,47 @@ void AuxEstimator::addImu(const ImuSample& s) {
     restart();
     return;
   }
+  if (clamped_ && options_.zero_velocity_sigma_m_s > 0.0 && still()) {
+    {
+      const double sz = options_.zero_velocity_sigma_m_s;
+      if (ukf_.update([](const Eigen::VectorXd& x) { return Eigen::VectorXd(x.segment<3>(1)); },
+                      Eigen::VectorXd::Zero(3), Eigen::MatrixXd::Identity(3, 3) * sz * sz)) {
+        ++stats_.zero_velocity_updates;
+      }
+    }
+  }
   // Horizontal position (4.3.4): the UKF velocity rotated into the auxiliary frame.
   if (!clamped_) {
     const Eigen::Matrix2d Rz = rotZ(outputYaw()).topLeftCorner<2, 2>();
     p_xy_ += dt * Rz * ukf_.mean().segment<2>(1);
     P_xy_ += dt * dt * Rz * ukf_.covariance().block<2, 2>(1, 1) * Rz.transpose();
   }
+}
+
+bool AuxEstimator::still() const {
+  if (static_cast<int>(still_.size()) < options_.stationary_window || recent_z_.size() < 10) return false;
+  double acc = 0.0, gyro = 0.0;
+  for (const auto& [a_dev, w] : still_) {
+    acc += a_dev;
+    gyro += w;
+  }
+  const double n = static_cast<double>(still_.size());
+  if (std::abs(acc / n) >= options_.stationary_acc_m_s2 || gyro / n >= options_.stationary_gyro_rad_s) return false;
+  // Least-squares slope of the recent altitudes.
+  double st = 0.0, sz = 0.0;
+  for (const auto& [t, z] : recent_z_) {
+    st += toSec(t - recent_z_.front().first);
+    sz += z;
+  }
+  const double m = static_cast<double>(recent_z_.size());
+  const double tm = st / m, zm = sz / m;
+  double stt = 0.0, stz = 0.0;
+  for (const auto& [t, z] : recent_z_) {
+    const double dt = toSec(t - recent_z_.front().first) - tm;
+    stt += dt * dt;
+    stz += dt * (z - zm);
+  }
+  return stt > 0.0 && std::abs(stz / stt) < options_.stationary_climb_m_s;
 }
 
 void AuxEstimator::addRange(const RangeSample& s) {
@@ -137,6 +175,8 @@ void AuxEstimator::addRange(const RangeSample& s) {
   }
   if (!obs) return;
   ++stats_.range_accepted;
+  recent_z_.emplace_back(s.t_ns, obs->z);
+  while (!recent_z_.empty() && recent_z_.front().first < s.t_ns - kNsPerSec / 2) recent_z_.pop_front();
   if (stopped_) return;
   if (!ukf_.initialized()) {
     start(obs->z, s.t_ns);

@@ -1,2 +1,2 @@
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-msvio_add_module(NAME odom SOURCES ${sources} DEPS msvio::core msvio::imu)
+msvio_add_module(NAME odom SOURCES ${sources} DEPS msvio::core msvio::imu msvio::aux)

@@ -30,11 +30,16 @@ OdometryManager::OdometryManager(const OdometryOptions& options, const ImuOption
     : options_(options), imu_(imu), to_body_(T_bi, imu.L_w, imu_is_body), propagator_(imu) {}
 
 bool OdometryManager::propagate(const ImuSample& s) {
+  if (aux_) aux_->addImu(s);
   if (coast_) (void)coast_->addSample(s);
   return propagator_.addSample(s).ok();
 }
 
 void OdometryManager::publishImuRate(const ImuSample& s, bool propagated, EstimatorStatus status) {
+  if (aux_) {
+    publishFinal(s, propagated, status);
+    return;
+  }
   if (!propagated || !on_imu_ || status != EstimatorStatus::kTracking || !propagator_.hasState()) return;
   const NavState& x = propagator_.latest();
   Eigen::Vector3d w = Eigen::Vector3d::Zero();  // the lever-arm velocity's ω_i, body ≠ IMU only
@@ -69,6 +74,7 @@ void OdometryManager::endSegment(Timestamp t_ns, const std::string& why, bool im
     coast_.reset();
   }
   propagator_ = ImuPropagator(imu_);
+  primary_failed_ = true;
   if (!segments_.empty() && segments_.back().end_reason.empty()) {
     segments_.back().end_reason = why;
     segments_.back().t_reset_ns = t_ns;
@@ -150,6 +156,165 @@ void OdometryManager::publishKeyframe(SourceState kf, EstimatorStatus status) {
   segments_.back().t_end_ns = kf.x.t_ns;
   ++segments_.back().keyframes;
   if (on_keyframe_) on_keyframe_(out);
+}
+
+// --- The auxiliary estimator, the state machine and the final stream (4.3-4.4). ---
+
+namespace {
+
+/// x mapped by T (the 4-DOF frame change of a source): pose and velocity.
+NavState transformed(const Pose& T, const NavState& x) {
+  NavState out = x;
+  out.q = (T.q * x.q).normalized();
+  out.p = T * x.p;
+  out.v = T.q * x.v;
+  return out;
+}
+
+/// The level part of a pose: its position and yaw (4.4.2).
+Pose level(const NavState& x) {
+  return Pose(Eigen::Quaterniond(rotZ(yawOf(x.q.toRotationMatrix()))), x.p);
+}
+
+double rollOf(const Eigen::Matrix3d& R) { return std::atan2(R(2, 1), R(2, 2)); }
+double pitchOf(const Eigen::Matrix3d& R) { return -std::asin(std::max(-1.0, std::min(1.0, R(2, 0)))); }
+
+SourceAgreement agreement(const NavState& p, const NavState& a) {
+  const Eigen::Matrix3d Rp = p.q.toRotationMatrix(), Ra = a.q.toRotationMatrix();
+  SourceAgreement g;
+  g.velocity_diff_m_s = (Rp.transpose() * p.v - Ra.transpose() * a.v).norm();
+  g.roll_diff_rad = std::abs(wrapAngle(rollOf(Rp) - rollOf(Ra)));
+  g.pitch_diff_rad = std::abs(pitchOf(Rp) - pitchOf(Ra));
+  return g;
+}
+
+}  // namespace
+
+void OdometryManager::enableAux(const AuxiliaryOdometryOptions& options, const AuxSensors& sensors) {
+  aux_ = std::make_unique<AuxEstimator>(options.estimator, sensors);
+  aux_->setEventSink([this](Timestamp t, const std::string& e) {
+    if (emit_) emit_(t, e);
+  });
+  fsm_.emplace(options.fsm);
+  fsm_->setEventSink([this](Timestamp t, const std::string& e) {
+    if (emit_) emit_(t, e);
+  });
+}
+
+void OdometryManager::addRange(const RangeSample& s) {
+  if (!aux_) return;
+  if (s.range_m > 0.0) last_range_m_ = s.range_m;
+  aux_->addRange(s);
+}
+
+void OdometryManager::addDownwardFeatures(const FeatureFrame& f, Timestamp t_ns) {
+  if (aux_) aux_->addFeatures(f, t_ns);
+}
+
+std::optional<std::string> OdometryManager::takePrimaryRestart() {
+  std::optional<std::string> out = std::move(primary_restart_);
+  primary_restart_.reset();
+  return out;
+}
+
+std::optional<OdometryState> OdometryManager::odometryState() const {
+  if (!fsm_) return std::nullopt;
+  return fsm_->state();
+}
+
+std::optional<NavState> OdometryManager::primaryNow(bool tracking) const {
+  if (tracking) return chained(propagator_.latest());
+  if (coast_ && coast_->hasState()) return transformed(coast_chain_, coast_->latest());
+  return std::nullopt;
+}
+
+void OdometryManager::publishFinal(const ImuSample& s, bool propagated, EstimatorStatus status) {
+  const bool tracking = propagated && status == EstimatorStatus::kTracking && propagator_.hasState();
+  std::optional<NavState> xp = primaryNow(tracking);
+  std::optional<AuxState> xa = aux_->state();
+  // The state machine (4.4.1) and its actions (Table 4.1).
+  FsmInput in;
+  in.t_ns = s.t_ns;
+  in.range_m = last_range_m_;
+  in.gyro_norm_rad_s = s.gyro.norm();
+  in.aux_running = aux_->ready();
+  in.primary_tracking = tracking;
+  in.primary_failed = primary_failed_;
+  primary_failed_ = false;
+  if (tracking && xa) in.agreement = agreement(*xp, xa->x);
+  const FsmActions a = fsm_->step(in);
+  if (a.restart_primary) {
+    primary_restart_ = fsm_->state() == OdometryState::kRest
+                           ? "the odometry state machine stops the primary at rest"
+                           : "the odometry state machine re-initializes the primary (not safe in time)";
+  }
+  if (a.stop_aux) aux_->stop();
+  if (a.start_aux) {
+    // In the air: the UKF starts from the primary's velocity in the navigation frame.
+    Eigen::Vector3d v_n0 = Eigen::Vector3d::Zero();
+    if (xp) v_n0 = rotZ(-yawOf(xp->q.toRotationMatrix())) * xp->v;
+    aux_->restart(v_n0);
+  }
+  aux_->setClamped(fsm_->auxClamped());
+  if (a.stop_aux || a.start_aux) xa = aux_->state();
+
+  // The row: the active source, or the other one while the active one has no state.
+  OdometrySource src = fsm_->activeSource();
+  if (src == OdometrySource::kAux && !xa && xp) src = OdometrySource::kWindow;
+  if (src == OdometrySource::kWindow && !xp && xa) src = OdometrySource::kAux;
+  std::optional<NavState> x = src == OdometrySource::kAux ? (xa ? std::optional<NavState>(xa->x) : std::nullopt) : xp;
+  if (!x) return;
+  x->t_ns = s.t_ns;
+  const int k = static_cast<int>(src);
+  if (published_ && *published_ != src) {
+    // Smooth switch (4.4.2): the new source's position and yaw put onto the old source's now
+    // (or, when it has none, onto the last row); velocity turns with the transform's yaw.
+    const OdometrySource old = *published_;
+    std::optional<NavState> x_old = old == OdometrySource::kAux
+                                        ? (xa ? std::optional<NavState>(xa->x) : std::nullopt)
+                                        : xp;
+    const NavState anchor = x_old ? transformed(T_out_[static_cast<int>(old)], *x_old) : last_final_;
+    T_out_[k] = level(anchor) * level(*x).inverse();
+  } else if (!published_) {
+    T_out_[k] = Pose();
+  }
+  const NavState xo = transformed(T_out_[k], *x);
+  const Eigen::Vector3d w = correctGyro(imu_.L_w, s.gyro, x->b_w);
+  if (published_ && *published_ != src) {
+    const double dt = toSec(s.t_ns - last_final_.t_ns);
+    const Eigen::Vector3d p_pred = last_final_.p + last_final_.v * dt;
+    const Eigen::Quaterniond q_pred = last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt));
+    const double dp = (xo.p - p_pred).norm();
+    const double dyaw = std::abs(wrapAngle(yawOf(xo.q.toRotationMatrix()) - yawOf(q_pred.toRotationMatrix())));
+    ++switch_stats_.switches;
+    switch_stats_.max_position_step_m = std::max(switch_stats_.max_position_step_m, dp);
+    switch_stats_.max_yaw_step_rad = std::max(switch_stats_.max_yaw_step_rad, dyaw);
+    if (emit_) {
+      emit_(s.t_ns, fmt::format("odometry source {} -> {}: aligned (4-DOF, yaw {:.2f} deg); step {:.3f} mm, "
+                                "yaw {:.4f} deg against the extrapolated previous row",
+                                enumName(*published_), enumName(src),
+                                yawOf(T_out_[k].q.toRotationMatrix()) * 180.0 / M_PI, dp * 1e3,
+                                dyaw * 180.0 / M_PI));
+    }
+  }
+  published_ = src;
+  last_final_ = xo;
+  last_final_w_ = w;
+  if (!on_imu_) return;
+  OdometryOutput out = toOutput(xo, to_body_.identity() ? Eigen::Vector3d::Zero() : w, status);
+  out.t_ns = s.t_ns;
+  out.source = src;
+  out.odometry_state = fsm_->state();
+  if (src == OdometrySource::kAux) {
+    // [δp, δθ, δv] of the auxiliary state: δp and δv are world-frame blocks and turn with T.
+    Eigen::MatrixXd cov = xa->covariance;
+    const Eigen::Matrix3d R = T_out_[k].q.toRotationMatrix();
+    Eigen::MatrixXd J = Eigen::MatrixXd::Identity(9, 9);
+    J.block<3, 3>(0, 0) = R;
+    J.block<3, 3>(6, 6) = R;
+    out.covariance = to_body_.covariance(J * cov * J.transpose(), xo, w);
+  }
+  on_imu_(out);
 }
 
 }  // namespace msvio

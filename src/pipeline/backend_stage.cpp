@@ -76,6 +76,14 @@ void BackendStage::addFrame(FrontendResult& r) {
   if (!image_begun_ && on_image_begun_) on_image_begun_(latest_b_w_);
 }
 
+void BackendStage::addRange(const RangeSample& s) {
+  try {
+    odom_.addRange(s);
+  } catch (const std::exception& e) {
+    recoverFromException(s.t_ns, e.what());
+  }
+}
+
 void BackendStage::recoverFromException(Timestamp t_ns, const std::string& what) {
   // An exception must never leave a thread (std::terminate): whatever threw (a solver, an
   // allocation, a user callback), the window may be half updated, so it is dropped as after a
@@ -122,6 +130,13 @@ void BackendStage::imuStep(const ImuSample& s) {
     submit(std::move(job));
   }
   odom_.publishImuRate(s, propagated, status_);
+  if (auto why = odom_.takePrimaryRestart()) {
+    BackendJob job;
+    job.kind = BackendJob::Kind::kPrimaryRestart;
+    job.t_ns = s.t_ns;
+    job.why = std::move(*why);
+    submit(std::move(job));
+  }
 }
 
 void BackendStage::frameStep(FrontendResult& r) {
@@ -129,7 +144,8 @@ void BackendStage::frameStep(FrontendResult& r) {
   image_begun_ = true;
   last_image_t_ = r.t_ns;
   updateVisualHealth(r.t_ns, r.tracked, r.dark, r.contrast);
-  if (!r.is_keyframe) return;
+  if (odom_.auxEnabled()) odom_.addDownwardFeatures(r.frame, r.t_ns);
+  if (!r.is_keyframe || !odom_.primaryEnabled()) return;  // at rest the primary gets no keyframes (4.4.1)
   if (options_.window.calibration.estimate_time_offset) {
     // The keyframe's state is placed at the current estimate of the camera time offset (App. E.2.6
     // step 5): the front-end applied the rig's offset; the change estimated since moves the keyframe.
@@ -229,6 +245,14 @@ void BackendStage::runJob(BackendJob& job) {
       break;
     case BackendJob::Kind::kVisualOutage:
       if (window_ && odom_.currentSegment() == job.segment) reset(job.t_ns, job.why);
+      break;
+    case BackendJob::Kind::kPrimaryRestart:
+      if (window_) {
+        reset(job.t_ns, job.why);
+      } else if (!init_frames_.empty()) {
+        init_frames_.clear();
+        emit(job.t_ns, job.why + ": initialization restarts");
+      }
       break;
   }
 }

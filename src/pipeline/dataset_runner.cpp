@@ -309,6 +309,13 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
         auto [st, ms] = timed([&] { return (*est)->addImu(*imu); });
         s = st;
         out.imu_calls_s += ms * 1e-3;
+      } else if (const auto* range = std::get_if<RangeSample>(&m)) {
+        ++out.range_samples;
+        if ((*est)->auxEnabled()) {
+          s = (*est)->addRange(*range);
+        } else {
+          ++out.range_samples_ignored;
+        }
       } else if (item.has_image) {
         ++out.images;
         if (item.status.ok()) {
@@ -354,6 +361,12 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
   out.calibration = (*est)->calibration();
   out.acc_scale = (*est)->accScale();
   out.segments = (*est)->segments();
+  out.aux = (*est)->auxEnabled();
+  out.switch_stats = (*est)->switchStats();
+  if (out.range_samples_ignored > 0) {
+    out.events.push_back(fmt::format("input: {} rangefinder readings ignored (estimator.aux.mode: off)",
+                                     out.range_samples_ignored));
+  }
   out.final_status = (*est)->status();
   return out;
 }

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <exception>
 #include <utility>
 
@@ -18,6 +19,9 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
   EstimatorOptions options = options_in;
   options.imu = options_in.imu.withNoiseFrom(rig.imu);
   if (Status s = validateOptions(options); !s.ok()) return s;
+  if (options.odometry.aux.mode == AuxMode::kOn && !rig.rangefinder) {
+    return Status::Error("estimator.aux.mode is on but the rig has no rangefinder (range0/sensor.yaml)");
+  }
   if (options.master_camera >= static_cast<int>(rig.cameras.size())) {
     return Status::Errorf("estimator: master camera {} but the rig has {} cameras", options.master_camera,
                           rig.cameras.size());
@@ -44,6 +48,36 @@ Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<Camer
       backend_(options, rig_, std::move(cameras), master->calibration().fx, odom_),
       shell_(StageShell::modeOf(options), backend_) {
   frontends_[static_cast<size_t>(master->camId())] = std::move(master);
+  const AuxMode mode = options.odometry.aux.mode;
+  if (rig_.rangefinder && (mode == AuxMode::kOn || mode == AuxMode::kAuto)) {
+    // The auxiliary estimator (4.3) in the IMU frame. The master camera's tracks give the flow
+    // velocity when it looks down (optical axis within 30 deg of the body's -z).
+    AuxSensors sensors;
+    sensors.gravity = options.imu.gravity_magnitude;
+    sensors.T_ir = rig_.imu.T_bi.inverse() * rig_.rangefinder->T_br;
+    sensors.range_max_m = rig_.rangefinder->max_range_m;
+    sensors.range_noise_m = rig_.rangefinder->noise_std_m;
+    FrontendStage& fe = *frontends_[static_cast<size_t>(options.master_camera)];
+    const Pose T_ic = rig_.T_ic(options.master_camera);
+    const Eigen::Vector3d axis_b = rig_.cameras[static_cast<size_t>(options.master_camera)].T_bc.q *
+                                   Eigen::Vector3d::UnitZ();
+    if (axis_b.z() < -std::cos(30.0 * M_PI / 180.0)) {
+      sensors.T_ic = T_ic;
+      fe.setEveryFrame(true);
+    }
+    odom_.enableAux(options.odometry.aux, sensors);
+  }
+}
+
+Status Estimator::addRange(const RangeSample& s) {
+  if (!odom_.auxEnabled()) return Status::Ok();
+  if (last_range_t_ && s.t_ns <= *last_range_t_) {
+    return Status::Errorf("range sample at {} ns is not after the previous one ({} ns): ignored", s.t_ns,
+                          *last_range_t_);
+  }
+  last_range_t_ = s.t_ns;
+  shell_.handRange(s);
+  return Status::Ok();
 }
 
 Estimator::~Estimator() = default;

@@ -148,7 +148,10 @@ Status FrontendStage::track(const ImageFrame& frame, const Eigen::Vector3d& b_w,
   for (const auto& o : features->features) r.tracked += o.age >= 2 ? 1 : 0;
   auto decision = selector_.decide(*features);
   if (!decision.ok()) return decision.status();  // still a tracked frame for the visual health
-  if (!decision->is_keyframe) return Status::Ok();
+  if (!decision->is_keyframe) {
+    if (every_frame_) r.frame = std::move(*features);  // for the auxiliary estimator's flow (4.3.1)
+    return Status::Ok();
+  }
   r.is_keyframe = true;
   r.timing.t_ns = frame.t_ns;
   r.timing.tracked = r.tracked;

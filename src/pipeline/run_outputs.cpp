@@ -169,6 +169,32 @@ Status TimingCsvWriter::close() {
   return Status::Ok();
 }
 
+Result<OdometryCsvWriter> OdometryCsvWriter::open(const std::string& path) {
+  errno = 0;
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return Status::Errorf("{}: cannot open for writing{}", path, systemReason());
+  out << "#t [ns],p_x [m],p_y [m],p_z [m],q_x,q_y,q_z,q_w,v_x [m/s],v_y [m/s],v_z [m/s],source,state,segment\n";
+  return OdometryCsvWriter(path, std::move(out));
+}
+
+void OdometryCsvWriter::write(const OdometryOutput& o) {
+  const NavState& x = o.state;
+  const Eigen::Quaterniond q = x.q.normalized();
+  out_ << fmt::format("{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n", o.t_ns,
+                      x.p.x(), x.p.y(), x.p.z(), q.x(), q.y(), q.z(), q.w(), x.v.x(), x.v.y(), x.v.z(),
+                      enumName(o.source), o.odometry_state ? toString(*o.odometry_state) : "-", o.segment);
+}
+
+Status OdometryCsvWriter::close() {
+  errno = 0;
+  out_.flush();
+  const bool ok = static_cast<bool>(out_);
+  const std::string reason = systemReason();
+  out_.close();
+  if (!ok || out_.fail()) return Status::Errorf("{}: write failed{}", path_, reason);
+  return Status::Ok();
+}
+
 Status writeSegmentsCsv(const std::string& path, const std::vector<TrackingSegment>& segments) {
   std::ostringstream s;
   s << "#segment,t_begin [ns],t_end [ns],t_reset [ns],keyframes,end_reason\n";

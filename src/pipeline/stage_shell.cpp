@@ -47,8 +47,8 @@ StageShell::StageShell(Mode mode, BackendStage& backend)
           mode == Mode::kPipelined, kStageQueueCapacity, QueueOverflow::kBlock,
           [this](StageItem& item) { consume(item); },
           [this](StageItem& item, const std::string& what) {
-            const auto* imu = std::get_if<ImuSample>(&item);
-            backend_.recoverFromException(imu ? imu->t_ns : std::get<FrontendResult>(item).t_ns, what);
+            const Timestamp t = std::visit([](const auto& m) { return m.t_ns; }, item);
+            backend_.recoverFromException(t, what);
           }) {
   backend_.setJobLink(&jobs_);
   backend_.setImageBegunHook([this](const Eigen::Vector3d& b_w) { feedback_.imageBegun(b_w); });
@@ -59,6 +59,8 @@ void StageShell::consume(StageItem& item) {
   std::lock_guard<std::recursive_mutex> lk(backend_.mutex());
   if (auto* imu = std::get_if<ImuSample>(&item)) {
     backend_.addImu(*imu);
+  } else if (auto* range = std::get_if<RangeSample>(&item)) {
+    backend_.addRange(*range);
   } else {
     backend_.addFrame(std::get<FrontendResult>(item));
   }
@@ -78,6 +80,8 @@ void StageShell::handImage(FrontendResult r) {
   ++images_handed_;
   stage_.push(StageItem(std::move(r)));
 }
+
+void StageShell::handRange(const RangeSample& s) { stage_.push(StageItem(s)); }
 
 void StageShell::flush() {
   stage_.flush();

@@ -43,10 +43,15 @@ struct Fixture {
   std::vector<std::string> events;
   std::vector<ImuSample> samples;
   explicit Fixture(bool chain = true)
-      : odom(OdometryOptions{chain}, withGravity(), Pose(), /*imu_is_body=*/true) {
+      : odom(chainOptions(chain), withGravity(), Pose(), /*imu_is_body=*/true) {
     odom.setKeyframeCallback([this](const OdometryOutput& o) { keyframes.push_back(o); });
     odom.setImuRateCallback([this](const OdometryOutput& o) { imu_rate.push_back(o); });
     odom.setEventSink([this](Timestamp, const std::string& e) { events.push_back(e); });
+  }
+  static OdometryOptions chainOptions(bool chain) {
+    OdometryOptions o;
+    o.chain_segments = chain;
+    return o;
   }
   static ImuOptions withGravity() {
     ImuOptions o;

@@ -19,13 +19,15 @@
 /// clamped); z and the velocity from the UKF. The state is the IMU's, in the auxiliary frame
 /// a: level, origin below the IMU at the start, yaw of the attitude filter's start. The filter
 /// starts at the first accepted altitude (4.39: velocity and bias zero, or a seed velocity given
-/// to restart()).
+/// to restart()). Not in the thesis: while clamped (rest) and the IMU is still, a zero-velocity
+/// observation v_n = 0 (σ zero_velocity_sigma_m_s) holds the altitude still on the ground.
 
 #include <Eigen/Core>
 #include <deque>
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "msvio/aux/attitude_filter.h"
 #include "msvio/aux/aux_options.h"
@@ -61,6 +63,7 @@ struct AuxState {
 /// Counts of what the estimator used and rejected.
 struct AuxStats {
   int range_accepted = 0, range_no_return = 0, range_out_of_range = 0, range_jumps = 0, ground_steps = 0;
+  int zero_velocity_updates = 0;
   int flow_accepted = 0, flow_too_few = 0, flow_not_planar = 0, flow_too_low = 0, flow_gated = 0;
   int starts = 0;
 };
@@ -81,6 +84,8 @@ class AuxEstimator {
 
   /// The UKF is running (it starts at the first accepted altitude after a (re)start).
   bool initialized() const { return ukf_.initialized(); }
+  /// Initialized for ready_after_s: what the state machine's pre-states wait for.
+  bool ready() const { return ukf_.initialized() && toSec(t_ns_ - t_start_ns_) >= options_.ready_after_s; }
   /// Trigger a new start (Table 4.1, pre-rest / pre-nonideal): the UKF starts again at the next
   /// accepted altitude, with velocity v_n0 (navigation frame) — e.g. the primary's, in the air.
   void restart(const Eigen::Vector3d& v_n0 = Eigen::Vector3d::Zero());
@@ -100,6 +105,8 @@ class AuxEstimator {
 
  private:
   void start(double z, Timestamp t_ns);
+  /// The stillness test of the zero-velocity update: IMU window and altitude slope.
+  bool still() const;
   double outputYaw() const { return attitude_.yaw() + yaw_offset_; }
 
   AuxOptions options_;
@@ -127,6 +134,8 @@ class AuxEstimator {
   bool have_gyro_ = false;
   std::deque<Eigen::Vector2d> recent_v_;  // (4.49)
   int gated_streak_ = 0;
+  std::deque<std::pair<Timestamp, double>> recent_z_;  // accepted altitudes of the last 0.5 s
+  std::deque<std::pair<double, double>> still_;  // (|â| − g, |ω̂ − b_ω|) of the last samples
   AuxStats stats_;
   EventSink emit_;
 };

@@ -13,6 +13,9 @@ namespace msvio {
 struct AuxOptions {
   // Initial covariance (4.39).
   double sigma_z0_m = 0.02;       ///< σ_z0 [m]
+  /// The UKF counts as initialized (Table 4.1: what pre-rest / pre-nonideal wait for) this long
+  /// after its start, once its altitude has averaged a few range readings [s].
+  double ready_after_s = 0.25;
   double sigma_v0_m_s = 0.05;     ///< σ_v0 of each velocity component [m/s]
   double sigma_ba0_m_s2 = 0.1;    ///< σ_ba0 of each bias component [m/s²]
   // Process noise (4.43)-(4.44), as densities: Δt n has variance σ² Δt.
@@ -27,6 +30,15 @@ struct AuxOptions {
   /// After this many consecutive gated velocities the next one is used ungated: the filter, not
   /// the camera, is then wrong (e.g. started at rest while moving) [-].
   int velocity_gate_streak = 5;
+  // Zero-velocity update while clamped at rest and the IMU is still (not in the thesis; the
+  // issue's at-rest bound: the range noise otherwise moves the altitude by ~1 cm on the ground).
+  double zero_velocity_sigma_m_s = 0.01;  ///< σ of the v = 0 observation [m/s]; ≤ 0: off
+  int stationary_window = 20;             ///< IMU samples of the stillness test [-]
+  double stationary_acc_m_s2 = 0.05;      ///< |mean(|â|) − g| below this [m/s²]
+  double stationary_gyro_rad_s = 0.05;    ///< mean |ω̂ − b_ω| below this [rad/s]
+  /// and the altitude's least-squares slope over the last 0.5 s below this (an IMU alone cannot
+  /// tell rest from a steady descent) [m/s]
+  double stationary_climb_m_s = 0.03;
   // Attitude uncertainty reported with the state (the complementary filter has none of its own).
   double sigma_roll_pitch_rad = 0.01;   ///< [rad]
   double yaw_random_walk = 2e-3;        ///< growth of σ_yaw after the start [rad/√s]
@@ -38,6 +50,8 @@ struct AuxOptions {
   template <class V>
   void visitFields(V& v) {
     v("sigma_z0_m", sigma_z0_m, "[m] initial altitude sigma (4.39)", Constraint::positive());
+    v("ready_after_s", ready_after_s, "[s] the UKF counts as initialized this long after its start",
+      Constraint::nonNegative());
     v("sigma_v0_m_s", sigma_v0_m_s, "[m/s] initial velocity sigma (4.39)", Constraint::positive());
     v("sigma_ba0_m_s2", sigma_ba0_m_s2, "[m/s^2] initial accelerometer-bias sigma (4.39)", Constraint::positive());
     v("acc_noise_density", acc_noise_density, "[m/s^2/sqrt(Hz)] UKF acceleration process noise (4.44)",
@@ -53,6 +67,15 @@ struct AuxOptions {
     v("velocity_gate", velocity_gate, "[-] chi-square gate of the velocity update (2 dof; <= 0 off)");
     v("velocity_gate_streak", velocity_gate_streak,
       "[-] consecutive gated velocities after which the next is used ungated", Constraint::range(0, 1000));
+    v("zero_velocity_sigma_m_s", zero_velocity_sigma_m_s,
+      "[m/s] sigma of the zero-velocity update at rest while the IMU is still (<= 0: off)");
+    v("stationary_window", stationary_window, "[-] IMU samples of the stillness test", Constraint::range(1, 10000));
+    v("stationary_acc_m_s2", stationary_acc_m_s2, "[m/s^2] stillness: |mean |acc| - g| below this",
+      Constraint::positive());
+    v("stationary_gyro_rad_s", stationary_gyro_rad_s, "[rad/s] stillness: mean |gyro - bias| below this",
+      Constraint::positive());
+    v("stationary_climb_m_s", stationary_climb_m_s,
+      "[m/s] stillness: altitude slope over the last 0.5 s below this", Constraint::positive());
     v("sigma_roll_pitch_rad", sigma_roll_pitch_rad, "[rad] roll/pitch sigma reported with the state",
       Constraint::positive());
     v("yaw_random_walk", yaw_random_walk, "[rad/sqrt(s)] growth of the reported yaw sigma",

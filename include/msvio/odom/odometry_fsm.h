@@ -89,7 +89,7 @@ struct FsmInput {
   Timestamp t_ns = 0;
   std::optional<double> range_m;    ///< latest valid downward range (none: no reading yet) [m]
   double gyro_norm_rad_s = 0.0;     ///< |ω| of the latest IMU sample [rad/s]
-  bool aux_running = false;         ///< the auxiliary UKF has started
+  bool aux_running = false;         ///< the auxiliary UKF is initialized (AuxEstimator::ready)
   bool primary_tracking = false;    ///< the primary is initialized and publishing
   bool primary_failed = false;      ///< the primary failed since the last step
   std::optional<SourceAgreement> agreement;  ///< when both sources have a state

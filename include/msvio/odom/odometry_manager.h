@@ -17,15 +17,18 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "msvio/aux/aux_estimator.h"
 #include "msvio/core/measurements.h"
 #include "msvio/core/pose.h"
 #include "msvio/imu/imu_options.h"
 #include "msvio/imu/propagator.h"
 #include "msvio/odom/body_output.h"
+#include "msvio/odom/odometry_fsm.h"
 #include "msvio/odom/odometry_options.h"
 #include "msvio/odom/odometry_output.h"
 #include "msvio/odom/odometry_source.h"
@@ -42,6 +45,14 @@ struct SourceState {
   Eigen::Vector3d omega_i = Eigen::Vector3d::Zero();
   /// Covariance of [δp, δθ, δv, δb_a, δb_ω] (or of its first 6 or 9 blocks) at x; empty: none.
   Eigen::MatrixXd covariance;
+};
+
+/// Continuity of the final stream at its source switches (4.4.2): each switch's first row
+/// against the row before it extrapolated over the sample interval (p + v Δt, q ⊗ Exp(ω Δt)).
+struct SourceSwitchStats {
+  int switches = 0;
+  double max_position_step_m = 0.0;  ///< largest |Δp| at a switch [m]
+  double max_yaw_step_rad = 0.0;     ///< largest |Δψ| at a switch [rad]
 };
 
 class OdometryManager {
@@ -86,6 +97,26 @@ class OdometryManager {
   /// last published pose instead.
   void stopDeadReckoning() { coast_.reset(); }
 
+  // --- The auxiliary estimator and the state machine (4.3, 4.4.1; docs/aux.md). ---
+  /// Turns them on. From then on the IMU-rate output is the final stream: the state machine's
+  /// active source, aligned at every switch by a 4-DOF level transform (4.4.2), every row tagged
+  /// with its source and state; the keyframe output stays the primary's.
+  void enableAux(const AuxiliaryOdometryOptions& options, const AuxSensors& sensors);
+  bool auxEnabled() const { return aux_ != nullptr; }
+  /// A rangefinder reading (IMU clock).
+  void addRange(const RangeSample& s);
+  /// The downward camera's tracks of one image, t_ns on the IMU clock.
+  void addDownwardFeatures(const FeatureFrame& f, Timestamp t_ns);
+  /// The primary takes keyframes (always without the state machine; not at rest).
+  bool primaryEnabled() const { return !fsm_ || fsm_->primaryEnabled(); }
+  /// A restart of the primary that the state machine ordered (entering rest, re-initialization
+  /// timeout), handed out once: why.
+  std::optional<std::string> takePrimaryRestart();
+  const SourceSwitchStats& switchStats() const { return switch_stats_; }
+  /// The state machine's state (none without it).
+  std::optional<OdometryState> odometryState() const;
+  const AuxEstimator* auxEstimator() const { return aux_.get(); }
+
   /// Tracking segments so far; the gaps between them are the times without odometry.
   const std::vector<TrackingSegment>& segments() const { return segments_; }
   /// Index of the newest segment (-1 before the first).
@@ -97,6 +128,10 @@ class OdometryManager {
   /// An output of the chained IMU-frame state xc, in the body frame; omega_i: its corrected rate.
   OdometryOutput toOutput(const NavState& xc, const Eigen::Vector3d& omega_i, EstimatorStatus status) const;
   void chainNewSegment(const NavState& first);
+  /// The final stream's row at s (with the auxiliary estimator).
+  void publishFinal(const ImuSample& s, bool propagated, EstimatorStatus status);
+  /// The primary's state now in its published frame (propagated, or dead-reckoned after a failure).
+  std::optional<NavState> primaryNow(bool tracking) const;
 
   OdometryOptions options_;
   ImuOptions imu_;
@@ -110,6 +145,17 @@ class OdometryManager {
   std::optional<ImuPropagator> coast_;
   Pose coast_chain_;
   std::optional<Pose> last_output_;  // last published keyframe pose: IMU frame, output world frame
+  // The auxiliary estimator, the state machine and the final stream (4.3-4.4).
+  std::unique_ptr<AuxEstimator> aux_;
+  std::optional<OdometryStateMachine> fsm_;
+  std::optional<double> last_range_m_;       // latest valid reading
+  bool primary_failed_ = false;              // endSegment since the last state machine step
+  std::optional<std::string> primary_restart_;
+  Pose T_out_[2];                            // final stream = T_out_[source] · source pose
+  std::optional<OdometrySource> published_;  // source of the last final-stream row
+  NavState last_final_;                      // last final-stream row (IMU frame, output world)
+  Eigen::Vector3d last_final_w_ = Eigen::Vector3d::Zero();
+  SourceSwitchStats switch_stats_;
   OutputCallback on_keyframe_, on_imu_;
   EventSink emit_;
 };

@@ -4,10 +4,13 @@
 /// the estimator status and the tracking segment it belongs to.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 
 #include "msvio/core/time.h"
 #include "msvio/imu/propagator.h"
+#include "msvio/odom/odometry_fsm.h"
+#include "msvio/odom/odometry_source.h"
 
 namespace msvio {
 
@@ -24,6 +27,10 @@ struct OdometryOutput {
   /// Tracking segment (0, 1, ...): a new one starts at every (re-)initialization. Each segment
   /// has its own level world frame (origin and yaw of its first keyframe, 3.7.4).
   int segment = 0;
+  /// With the auxiliary estimator (docs/aux.md): the source of this row and the state machine's
+  /// state (4.4.1). Without it: kWindow and none.
+  OdometrySource source = OdometrySource::kWindow;
+  std::optional<OdometryState> odometry_state;
 };
 
 /// A stretch of continuous tracking between two (re-)initializations.

@@ -63,6 +63,8 @@ class BackendStage {
   // message (event "reset: back-end error: ..."), never an escape from the thread.
   void addImu(const ImuSample& s);
   void addFrame(FrontendResult& r);
+  /// A rangefinder reading: to the auxiliary estimator (when the odometry manager has one).
+  void addRange(const RangeSample& s);
   /// A job handed through the job link, in submission order.
   void runJob(BackendJob& job);
   /// After an exception: the window may be half updated, so it is dropped as after a failure.

@@ -55,6 +55,12 @@ struct DatasetRunResult {
   KeyframeTimingStats timing_stats;         ///< medians over every keyframe's timing (bounded memory)
   int images = 0;
   int imu_samples = 0;
+  int range_samples = 0;          ///< rangefinder readings in the dataset
+  int range_samples_ignored = 0;  ///< of them, not used (no auxiliary estimator: estimator.aux.mode)
+  /// The auxiliary estimator and the odometry state machine ran (docs/aux.md): imu_rate (and the
+  /// IMU-rate sink) then holds the final stream.
+  bool aux = false;
+  SourceSwitchStats switch_stats;  ///< its source switches (aux only)
   int input_errors = 0;                     ///< measurements the estimator rejected
   int resets = 0;
   EstimatorStatus final_status = EstimatorStatus::kInitializing;

@@ -79,6 +79,15 @@ class Estimator {
   /// waits, and is processed with the IMU sample that covers it (a second one meanwhile drops
   /// the first: event "... the IMU stream stalled").
   Status addImage(const ImageFrame& frame);
+  /// A downward rangefinder reading on the IMU clock: used by the auxiliary estimator (4.3,
+  /// docs/aux.md) when it runs (auxEnabled()), otherwise ignored. Readings out of time order are
+  /// rejected with an error.
+  Status addRange(const RangeSample& sample);
+  /// The auxiliary estimator and the odometry state machine run (estimator.aux.mode: auto with a
+  /// rangefinder in the rig, on, off). Then the IMU-rate callback gets the final stream.
+  bool auxEnabled() const { return odom_.auxEnabled(); }
+  /// Continuity of the final stream at its source switches (after flush()).
+  SourceSwitchStats switchStats() const { return odom_.switchStats(); }
 
   /// Blocks until the back-end has processed everything handed to it (real-time mode: every
   /// keyframe; pipelined offline mode: every measurement, so all callbacks have been called).
@@ -119,6 +128,7 @@ class Estimator {
   std::vector<std::unique_ptr<FrontendStage>> frontends_;
   OdometryManager odom_;
   BackendStage backend_;
+  std::optional<Timestamp> last_range_t_;
   StageShell shell_;  // last: its threads use the stages, so it stops before they go
 };
 

@@ -48,6 +48,9 @@ class FrontendStage {
   /// Tracks a checked image, predicting its rotation with gyro bias b_w; fills `out` (accepted
   /// once the image counts for the visual health, even if the keyframe decision then fails).
   Status track(const ImageFrame& frame, const Eigen::Vector3d& b_w, FrontendResult& out);
+  /// Hand every tracked image's features over, not only keyframes' (the auxiliary estimator's
+  /// downward flow, 4.3.1).
+  void setEveryFrame(bool on) { every_frame_ = on; }
 
  private:
   FrontendStage(const EstimatorOptions& options, Camera camera, Timestamp time_offset_ns, int cam_id,
@@ -65,6 +68,7 @@ class FrontendStage {
   std::vector<ImuSample> imu_buffer_;        // for the rotation prediction only
   std::optional<Timestamp> last_image_t_;    // last accepted frame
   std::optional<Timestamp> last_tracked_t_;  // last frame the tracker ran on (not dark)
+  bool every_frame_ = false;
 };
 
 }  // namespace msvio

@@ -82,6 +82,22 @@ class TimingCsvWriter {
   std::ofstream out_;
 };
 
+/// odometry.csv (docs/formats.md): the final odometry stream with the auxiliary estimator — one
+/// row per IMU sample: time, body pose and velocity in the output world frame, the row's source
+/// and the odometry state machine's state (4.4.1).
+class OdometryCsvWriter {
+ public:
+  static Result<OdometryCsvWriter> open(const std::string& path);
+  void write(const OdometryOutput& o);
+  void flush() { out_.flush(); }
+  Status close();
+
+ private:
+  OdometryCsvWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
+  std::string path_;
+  std::ofstream out_;
+};
+
 /// segments.csv: one row per tracking segment (TrackingSegment), with its header line.
 Status writeSegmentsCsv(const std::string& path, const std::vector<TrackingSegment>& segments);
 

@@ -33,7 +33,8 @@ struct FrontendResult {
   double contrast = -1.0;  ///< intensity std-dev [DN]; -1: not measured (not 8-bit grey)
   int tracked = 0;         ///< features tracked from the previous frame
   bool is_keyframe = false;
-  FeatureFrame frame;  ///< keyframes only
+  /// Keyframes only, or every tracked image of a camera that feeds the auxiliary estimator.
+  FeatureFrame frame;
   KeyframeTiming timing;
   std::chrono::steady_clock::time_point t0;  ///< when the front-end began the image
 };
@@ -41,7 +42,7 @@ struct FrontendResult {
 /// Work for the back-end's job runner: a keyframe, or a reset requested by the back-end's
 /// bookkeeping (which runs in stream order, so these carry the time they were decided at).
 struct BackendJob {
-  enum class Kind { kKeyframe, kImuGap, kVisualOutage } kind = Kind::kKeyframe;
+  enum class Kind { kKeyframe, kImuGap, kVisualOutage, kPrimaryRestart } kind = Kind::kKeyframe;
   FeatureFrame frame;
   KeyframeTiming timing;
   std::chrono::steady_clock::time_point t0;

@@ -80,13 +80,15 @@ class StageShell {
   /// Hand-over of the front-end's output to the back-end stage, in stream order.
   void handImu(const ImuSample& s);
   void handImage(FrontendResult r);
+  /// A rangefinder reading (IMU clock), in stream order with the rest.
+  void handRange(const RangeSample& s);
   /// Waits until the back-end has processed everything handed to it (sequential: at once).
   void flush();
   /// CPU time of the pipeline thread (pipelined mode; 0 otherwise) [s]: reported only.
   double pipelineCpuSeconds() const { return stage_.threadCpuSeconds(); }
 
  private:
-  using StageItem = std::variant<ImuSample, FrontendResult>;
+  using StageItem = std::variant<ImuSample, FrontendResult, RangeSample>;
   void consume(StageItem& item);
 
   const Mode mode_;
