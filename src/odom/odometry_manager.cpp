@@ -267,13 +267,14 @@ void OdometryManager::publishFinal(const ImuSample& s, bool propagated, Estimato
   x->t_ns = s.t_ns;
   const int k = static_cast<int>(src);
   if (published_ && *published_ != src) {
-    // Smooth switch (4.4.2): the new source's position and yaw put onto the old source's now
-    // (or, when it has none, onto the last row); velocity turns with the transform's yaw.
-    const OdometrySource old = *published_;
-    std::optional<NavState> x_old = old == OdometrySource::kAux
-                                        ? (xa ? std::optional<NavState>(xa->x) : std::nullopt)
-                                        : xp;
-    const NavState anchor = x_old ? transformed(T_out_[static_cast<int>(old)], *x_old) : last_final_;
+    // Smooth switch (4.4.2): the new source's position and yaw are put onto the output's own
+    // motion — the last row carried over the sample interval (p + v Δt, q ⊗ Exp(ω Δt)) — so the
+    // switch adds no step (the old source's correction in this one interval, if any, is not
+    // published); velocity turns with the transform's yaw.
+    const double dt = toSec(s.t_ns - last_final_.t_ns);
+    NavState anchor = last_final_;
+    anchor.p = last_final_.p + last_final_.v * dt;
+    anchor.q = (last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt))).normalized();
     T_out_[k] = level(anchor) * level(*x).inverse();
   } else if (!published_) {
     T_out_[k] = Pose();

@@ -163,15 +163,16 @@ TEST(AuxTakeoff, ContinuousAtRestAndAtEverySwitch) {
   }
   const SourceSwitchStats& sw = f.run.switch_stats;
   std::printf("aux takeoff: at rest before takeoff %.3f mm / %.4f deg; last 0.5 s after landing %.3f mm; "
-              "switch steps up to %.3f mm / %.5f deg (auxiliary rows' own steps up to %.3f mm, at %.3f s)\n",
+              "switch steps up to %.2e mm / %.2e deg (auxiliary rows' own steps up to %.3f mm, at %.3f s)\n",
               rest_dp * 1e3, rest_dyaw * 180 / M_PI, land_dp * 1e3, sw.max_position_step_m * 1e3,
               sw.max_yaw_step_rad * 180 / M_PI, aux_step * 1e3, toSec(t_aux_step - kT0));
   EXPECT_LT(rest_dp, 0.0032);
   EXPECT_LT(rest_dyaw * 180 / M_PI, 1e-9);
   EXPECT_LT(land_dp, 0.002);
-  // Measured 2.1 mm, 1.27 mm, 0.96 mm / 0.00014 deg (docs/aux.md); bounds ~1.5x.
-  EXPECT_LT(sw.max_position_step_m, 0.0015);
-  EXPECT_LT(sw.max_yaw_step_rad * 180 / M_PI, 0.0003);
+  // Measured 2.1 mm, 1.27 mm (docs/aux.md); bounds ~1.5x. A switch itself adds no step (the new
+  // source is aligned onto the output's own motion): rounding only.
+  EXPECT_LT(sw.max_position_step_m, 1e-9);
+  EXPECT_LT(sw.max_yaw_step_rad, 1e-9);
 }
 
 TEST(AuxTakeoff, AuxiliaryDuringTakeoffAndTheFinalStreamAsAccurateAsThePrimary) {
