@@ -1,8 +1,9 @@
 #pragma once
 /// @file The odometry manager (thesis 4.4): the one place states become published odometry.
-/// Sources of states feed it — today the sliding window (the primary estimator); the auxiliary
-/// UKF (4.3) and the state machine that switches between them (4.4.1, Table 4.1) will plug in
-/// here (issue 14) — and it publishes one stream:
+/// Sources of states feed it — the sliding window (the primary estimator) and, with a
+/// rangefinder, the auxiliary UKF (4.3, aux/aux_estimator.h), between which the state machine
+/// (4.4.1, Table 4.1, odom/odometry_fsm.h) switches (enableAux; docs/aux.md) — and it publishes
+/// one stream:
 ///   - tracking segments: every (re-)initialization of a source opens one, a reset closes it;
 ///   - segment chaining (4.4.2): a new segment's level frame is aligned (yaw + translation) with
 ///     the odometry before it, the same 4-DOF level transform the thesis applies when it switches
@@ -11,7 +12,10 @@
 ///     what the next segment is chained onto;
 ///   - IMU-rate publishing between keyframes (3.5.3 propagation) and keyframe-rate publishing
 ///     with the covariance (4.1);
-///   - the IMU → body conversion of every output (odom/body_output.h).
+///   - the IMU → body conversion of every output (odom/body_output.h);
+///   - with the auxiliary estimator, the final stream at IMU rate: the active source's state
+///     through its 4-DOF level transform, set at every switch so that position and yaw continue
+///     the output's own motion (4.4.2), each row tagged with its source and the machine's state.
 /// The manager does no locking of its own: its owner (the estimator's back-end stage) serializes
 /// every call (docs/architecture.md, "Stages and one threading shell").
 

@@ -1,0 +1,107 @@
+// The auxiliary estimator's cost (issue 14's budget: <= 5 us per IMU sample, <= 0.2 ms per camera
+// frame for the auxiliary estimator and manager together): one IMU sample (attitude filter + UKF
+// prediction, 4.40), one range reading (altitude correction, 4.45), one downward frame of 150
+// tracks (planar flow + velocity correction, 4.29-4.34, 4.47), and the odometry manager's final
+// stream step (state machine + row) per IMU sample.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "msvio/aux/aux_estimator.h"
+#include "msvio/core/so3.h"
+#include "msvio/odom/odometry_manager.h"
+
+namespace msvio {
+namespace {
+
+const Pose kDown(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), Eigen::Vector3d(0, 0, -0.05));
+
+AuxSensors sensors() {
+  AuxSensors s;
+  s.T_ir = kDown;
+  s.T_ic = kDown;
+  return s;
+}
+
+ImuSample hover(Timestamp t) {
+  ImuSample s;
+  s.t_ns = t;
+  s.acc = Eigen::Vector3d(0.01, -0.02, 9.81);
+  s.gyro = Eigen::Vector3d(0.01, 0.02, -0.01);
+  return s;
+}
+
+/// Two frames of n ground tracks seen from 1 m, the second moved by 1 cm.
+std::pair<FeatureFrame, FeatureFrame> frames(int n) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> U(-0.5, 0.5);
+  FeatureFrame a, b;
+  for (int k = 0; k < n; ++k) {
+    FeatureObservation o;
+    o.id = k;
+    o.xn = Eigen::Vector2d(U(rng), U(rng));
+    a.features.push_back(o);
+    o.xn += Eigen::Vector2d(0.01, 0.0);
+    b.features.push_back(o);
+  }
+  return {a, b};
+}
+
+void BM_AuxImuSample(benchmark::State& state) {
+  AuxEstimator aux(AuxOptions{}, sensors());
+  Timestamp t = 0;
+  aux.addImu(hover(t));
+  aux.addRange(RangeSample{t, 1.0});
+  for (auto _ : state) {
+    t += 5'000'000;
+    aux.addImu(hover(t));
+  }
+}
+BENCHMARK(BM_AuxImuSample);
+
+void BM_AuxRange(benchmark::State& state) {
+  AuxEstimator aux(AuxOptions{}, sensors());
+  Timestamp t = 0;
+  aux.addImu(hover(t));
+  for (auto _ : state) {
+    t += 20'000'000;
+    aux.addRange(RangeSample{t, 1.0});
+  }
+}
+BENCHMARK(BM_AuxRange);
+
+void BM_AuxDownwardFrame(benchmark::State& state) {
+  AuxEstimator aux(AuxOptions{}, sensors());
+  Timestamp t = 0;
+  aux.addImu(hover(t));
+  aux.addRange(RangeSample{t, 1.0});
+  const auto [a, b] = frames(static_cast<int>(state.range(0)));
+  bool odd = false;
+  for (auto _ : state) {
+    t += 50'000'000;
+    aux.addFeatures(odd ? b : a, t);
+    odd = !odd;
+  }
+}
+BENCHMARK(BM_AuxDownwardFrame)->Arg(150);
+
+void BM_OdometryFinalStreamSample(benchmark::State& state) {
+  ImuOptions imu;
+  OdometryManager odom(OdometryOptions{}, imu, Pose(), true);
+  AuxiliaryOdometryOptions ao;
+  odom.enableAux(ao, sensors());
+  odom.setImuRateCallback([](const OdometryOutput& o) { benchmark::DoNotOptimize(o.t_ns); });
+  Timestamp t = 0;
+  (void)odom.propagate(hover(t));
+  odom.addRange(RangeSample{t, 1.0});
+  for (auto _ : state) {
+    t += 5'000'000;
+    const ImuSample s = hover(t);
+    const bool p = odom.propagate(s);
+    odom.publishImuRate(s, p, EstimatorStatus::kInitializing);
+  }
+}
+BENCHMARK(BM_OdometryFinalStreamSample);
+
+}  // namespace
+}  // namespace msvio
