@@ -86,6 +86,14 @@ void BackendStage::addFrame(FrontendResult& r) {
   if (!image_begun_ && on_image_begun_) on_image_begun_(latest_b_w_);
 }
 
+void BackendStage::addRange(const RangeSample& s) {
+  try {
+    odom_.addRange(s);
+  } catch (const std::exception& e) {
+    recoverFromException(s.t_ns, e.what());
+  }
+}
+
 void BackendStage::recoverFromException(Timestamp t_ns, const std::string& what) {
   // An exception must never leave a thread (std::terminate): whatever threw (a solver, an
   // allocation, a user callback), the window may be half updated, so it is dropped as after a
@@ -125,6 +133,13 @@ void BackendStage::imuStep(const ImuSample& s) {
   const bool propagated = odom_.propagate(s);
   if (pending_ && s.t_ns >= pending_->frame.t_ns && !awaitsSecondary(pending_->frame.t_ns)) submitPending();
   odom_.publishImuRate(s, propagated, status_);
+  if (auto why = odom_.takePrimaryRestart()) {
+    BackendJob job;
+    job.kind = BackendJob::Kind::kPrimaryRestart;
+    job.t_ns = s.t_ns;
+    job.why = std::move(*why);
+    submit(std::move(job));
+  }
 }
 
 void BackendStage::submitPending() {
@@ -185,7 +200,10 @@ void BackendStage::frameStep(FrontendResult& r) {
     if (r.dark) tracked = 0;
   }
   updateVisualHealth(r.t_ns, tracked, r.dark, r.contrast);
-  if (!r.is_keyframe) return;
+  // The auxiliary estimator's flow uses the master camera's tracks (the one set to hand over
+  // every tracked image), whichever camera holds the keyframe clock.
+  if (odom_.auxEnabled() && r.cam_id == options_.master_camera) odom_.addDownwardFeatures(r.frame, r.t_ns);
+  if (!r.is_keyframe || !odom_.primaryEnabled()) return;  // at rest the primary gets no keyframes (4.4.1)
   if (options_.window.calibration.estimate_time_offset) {
     // The keyframe's state is placed at the current estimate of the camera time offset (App. E.2.6
     // step 5): the front-end applied the rig's offset; the change estimated since moves the keyframe.
@@ -284,6 +302,14 @@ void BackendStage::runJob(BackendJob& job) {
       break;
     case BackendJob::Kind::kVisualOutage:
       if (window_ && odom_.currentSegment() == job.segment) reset(job.t_ns, job.why);
+      break;
+    case BackendJob::Kind::kPrimaryRestart:
+      if (window_) {
+        reset(job.t_ns, job.why);
+      } else if (!init_frames_.empty()) {
+        init_frames_.clear();
+        emit(job.t_ns, job.why + ": initialization restarts");
+      }
       break;
   }
 }

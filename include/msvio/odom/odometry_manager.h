@@ -1,8 +1,9 @@
 #pragma once
 /// @file The odometry manager (thesis 4.4): the one place states become published odometry.
-/// Sources of states feed it — today the sliding window (the primary estimator); the auxiliary
-/// UKF (4.3) and the state machine that switches between them (4.4.1, Table 4.1) will plug in
-/// here (issue 14) — and it publishes one stream:
+/// Sources of states feed it — the sliding window (the primary estimator) and, with a
+/// rangefinder, the auxiliary UKF (4.3, aux/aux_estimator.h), between which the state machine
+/// (4.4.1, Table 4.1, odom/odometry_fsm.h) switches (enableAux; docs/aux.md) — and it publishes
+/// one stream:
 ///   - tracking segments: every (re-)initialization of a source opens one, a reset closes it;
 ///   - segment chaining (4.4.2): a new segment's level frame is aligned (yaw + translation) with
 ///     the odometry before it, the same 4-DOF level transform the thesis applies when it switches
@@ -11,30 +12,32 @@
 ///     what the next segment is chained onto;
 ///   - IMU-rate publishing between keyframes (3.5.3 propagation) and keyframe-rate publishing
 ///     with the covariance (4.1);
-///   - the IMU → body conversion of every output (odom/body_output.h).
+///   - the IMU → body conversion of every output (odom/body_output.h);
+///   - with the auxiliary estimator, the final stream at IMU rate: the active source's state
+///     through its 4-DOF level transform, set at every switch so that position and yaw continue
+///     the output's own motion (4.4.2), each row tagged with its source and the machine's state.
 /// The manager does no locking of its own: its owner (the estimator's back-end stage) serializes
 /// every call (docs/architecture.md, "Stages and one threading shell").
 
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "msvio/aux/aux_estimator.h"
 #include "msvio/core/measurements.h"
 #include "msvio/core/pose.h"
 #include "msvio/imu/imu_options.h"
 #include "msvio/imu/propagator.h"
 #include "msvio/odom/body_output.h"
+#include "msvio/odom/odometry_fsm.h"
 #include "msvio/odom/odometry_options.h"
 #include "msvio/odom/odometry_output.h"
+#include "msvio/odom/odometry_source.h"
 
 namespace msvio {
-
-/// Where a state comes from (4.4, Fig. 4.6). The sliding window is the only source today; the
-/// auxiliary estimator (4.3) becomes a second enumerator with issue 14, and the state machine
-/// (4.4.1) then decides, per state, whether its source is the one published.
-enum class OdometrySource { kWindow };
 
 /// A state handed to the manager by a source: the IMU's state in the source's own world frame
 /// (the current segment's level frame, 3.7.4).
@@ -49,6 +52,14 @@ struct SourceState {
   /// The source's online calibration at x (keyframe states only; null: none), passed through
   /// to OdometryOutput::calibration.
   std::shared_ptr<const CalibrationOutput> calibration;
+};
+
+/// Continuity of the final stream at its source switches (4.4.2): each switch's first row
+/// against the row before it extrapolated over the sample interval (p + v Δt, q ⊗ Exp(ω Δt)).
+struct SourceSwitchStats {
+  int switches = 0;
+  double max_position_step_m = 0.0;  ///< largest |Δp| at a switch [m]
+  double max_yaw_step_rad = 0.0;     ///< largest |Δψ| at a switch [rad]
 };
 
 class OdometryManager {
@@ -93,6 +104,26 @@ class OdometryManager {
   /// last published pose instead.
   void stopDeadReckoning() { coast_.reset(); }
 
+  // --- The auxiliary estimator and the state machine (4.3, 4.4.1; docs/aux.md). ---
+  /// Turns them on. From then on the IMU-rate output is the final stream: the state machine's
+  /// active source, aligned at every switch by a 4-DOF level transform (4.4.2), every row tagged
+  /// with its source and state; the keyframe output stays the primary's.
+  void enableAux(const AuxiliaryOdometryOptions& options, const AuxSensors& sensors);
+  bool auxEnabled() const { return aux_ != nullptr; }
+  /// A rangefinder reading (IMU clock).
+  void addRange(const RangeSample& s);
+  /// The downward camera's tracks of one image, t_ns on the IMU clock.
+  void addDownwardFeatures(const FeatureFrame& f, Timestamp t_ns);
+  /// The primary takes keyframes (always without the state machine; not at rest).
+  bool primaryEnabled() const { return !fsm_ || fsm_->primaryEnabled(); }
+  /// A restart of the primary that the state machine ordered (entering rest, re-initialization
+  /// timeout), handed out once: why.
+  std::optional<std::string> takePrimaryRestart();
+  const SourceSwitchStats& switchStats() const { return switch_stats_; }
+  /// The state machine's state (none without it).
+  std::optional<OdometryState> odometryState() const;
+  const AuxEstimator* auxEstimator() const { return aux_.get(); }
+
   /// Tracking segments so far; the gaps between them are the times without odometry.
   const std::vector<TrackingSegment>& segments() const { return segments_; }
   /// Index of the newest segment (-1 before the first).
@@ -104,6 +135,10 @@ class OdometryManager {
   /// An output of the chained IMU-frame state xc, in the body frame; omega_i: its corrected rate.
   OdometryOutput toOutput(const NavState& xc, const Eigen::Vector3d& omega_i, EstimatorStatus status) const;
   void chainNewSegment(const NavState& first);
+  /// The final stream's row at s (with the auxiliary estimator).
+  void publishFinal(const ImuSample& s, bool propagated, EstimatorStatus status);
+  /// The primary's state now in its published frame (propagated, or dead-reckoned after a failure).
+  std::optional<NavState> primaryNow(bool tracking) const;
 
   OdometryOptions options_;
   ImuOptions imu_;
@@ -117,6 +152,17 @@ class OdometryManager {
   std::optional<ImuPropagator> coast_;
   Pose coast_chain_;
   std::optional<Pose> last_output_;  // last published keyframe pose: IMU frame, output world frame
+  // The auxiliary estimator, the state machine and the final stream (4.3-4.4).
+  std::unique_ptr<AuxEstimator> aux_;
+  std::optional<OdometryStateMachine> fsm_;
+  std::optional<double> last_range_m_;       // latest valid reading
+  bool primary_failed_ = false;              // endSegment since the last state machine step
+  std::optional<std::string> primary_restart_;
+  Pose T_out_[2];                            // final stream = T_out_[source] · source pose
+  std::optional<OdometrySource> published_;  // source of the last final-stream row
+  NavState last_final_;                      // last final-stream row (IMU frame, output world)
+  Eigen::Vector3d last_final_w_ = Eigen::Vector3d::Zero();
+  SourceSwitchStats switch_stats_;
   OutputCallback on_keyframe_, on_imu_;
   EventSink emit_;
 };

@@ -5,11 +5,14 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "msvio/core/time.h"
 #include "msvio/imu/propagator.h"
+#include "msvio/odom/odometry_fsm.h"
+#include "msvio/odom/odometry_source.h"
 #include "msvio/sensors/calibration.h"
 
 namespace msvio {
@@ -40,6 +43,10 @@ struct OdometryOutput {
   /// At keyframe rate while the camera calibration or the accelerometer scale is estimated
   /// online; null otherwise (shared: the IMU-rate outputs never copy it).
   std::shared_ptr<const CalibrationOutput> calibration;
+  /// With the auxiliary estimator (docs/aux.md): the source of this row and the state machine's
+  /// state (4.4.1). Without it: kWindow and none.
+  OdometrySource source = OdometrySource::kWindow;
+  std::optional<OdometryState> odometry_state;
 };
 
 /// A stretch of continuous tracking between two (re-)initializations.

@@ -35,8 +35,9 @@ struct FrontendResult {
   double contrast = -1.0;  ///< intensity std-dev [DN]; -1: not measured (not 8-bit grey)
   int tracked = 0;         ///< features tracked from the previous frame
   bool is_keyframe = false;  ///< master camera only: the keyframe decision
-  /// Master camera: keyframes only. A secondary camera (Ch. 5): every accepted frame, for the
-  /// pseudo-keyframes (no features when dark).
+  /// Master camera: keyframes only, or every tracked image when it feeds the auxiliary estimator.
+  /// A secondary camera (Ch. 5): every accepted frame, for the pseudo-keyframes (no features
+  /// when dark).
   FeatureFrame frame;
   KeyframeTiming timing;
   std::chrono::steady_clock::time_point t0;  ///< when the front-end began the image
@@ -45,7 +46,7 @@ struct FrontendResult {
 /// Work for the back-end's job runner: a keyframe, or a reset requested by the back-end's
 /// bookkeeping (which runs in stream order, so these carry the time they were decided at).
 struct BackendJob {
-  enum class Kind { kKeyframe, kImuGap, kVisualOutage } kind = Kind::kKeyframe;
+  enum class Kind { kKeyframe, kImuGap, kVisualOutage, kPrimaryRestart } kind = Kind::kKeyframe;
   FeatureFrame frame;
   /// Secondary cameras' pseudo-keyframes completed before this keyframe (Ch. 5, 5.3.2): at this
   /// keyframe's time or at earlier ones (then added to those window keyframes).
