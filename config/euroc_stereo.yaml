@@ -18,5 +18,9 @@ estimator:
   window:
     selection:
       strategy: even_split
+    # Every trail of the marginalized keyframe enters the prior (the rule before session 9): with
+    # two cameras the default "only solved trails" measured 0.0169 m vs 0.0147 m on the hybrid
+    # real-IMU flight (NEES alike); why it loses with two cameras is open (docs/multicamera.md).
+    marginalize_only_solved_trails: false
   multicamera:
     mode: synchronized

@@ -109,7 +109,7 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
 
 // Both cameras as synchronized cameras (config/euroc_stereo.yaml, docs/multicamera.md; no
 // left-right matching: each camera's trails are their own landmarks). Measured at this commit:
-// 0.0147 m / 0.77 deg (posyaw), mono 0.0269 m; the reference peer's stereo 0.0335 m
+// 0.0147 m / 0.77 deg (posyaw), mono 0.0254 m; the reference peer's stereo 0.0335 m
 // (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial):
 // position 1.61 / 3, yaw 2.14 / 1, tilt 5.64 / 2, rotation 5.78 / 3. Bounds ~1.5x.
 TEST(HybridRealImu, StereoAccuracyPosYaw) {
