@@ -20,6 +20,10 @@ estimator:
   window:
     selection:
       strategy: even_split
+    # Every trail of the marginalized keyframe enters the prior (the rule before session 9): with
+    # two cameras "only solved trails" (the one-camera default) measured worse — synchronized room
+    # flight, 5 seeds, 0.0136 vs 0.0123 m; hybrid stereo 0.0169 vs 0.0147 m (docs/multicamera.md).
+    marginalize_only_solved_trails: false
   multicamera:
     mode: asynchronous
     interpolation: linear

@@ -57,6 +57,7 @@ EstimatorOptions rigOptions(MultiCameraMode mode, TrailInterpolation interpolati
   EstimatorOptions opt;  // as config/sim_rig_multicamera.yaml
   opt.imu.gravity_magnitude = 9.81;
   opt.window.selection.strategy = TrailSelectionStrategy::kEvenSplit;
+  opt.window.marginalize_only_solved_trails = false;  // the preset's (measured better with two cameras)
   opt.multicamera.mode = mode;
   opt.multicamera.interpolation = interpolation;
   return opt;
