@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <system_error>
 #include <utility>
@@ -27,6 +28,18 @@ fs::path normalized(const std::string& path) {
 }
 
 std::string systemReason() { return errno != 0 ? std::string(": ") + std::strerror(errno) : std::string(); }
+
+/// Flushes and closes a streamed output; an error names the file (and the system's reason when
+/// the failure shows at this last flush: an earlier one leaves only the stream's state).
+Status closeChecked(std::ofstream& out, const std::string& path) {
+  errno = 0;
+  out.flush();
+  const bool ok = static_cast<bool>(out);
+  const std::string reason = systemReason();
+  out.close();
+  if (!ok || out.fail()) return Status::Errorf("{}: write failed{}", path, reason);
+  return Status::Ok();
+}
 
 }  // namespace
 
@@ -159,15 +172,7 @@ Result<TimingCsvWriter> TimingCsvWriter::open(const std::string& path) {
 
 void TimingCsvWriter::write(const KeyframeTiming& t) { writeTimingRow(out_, t); }
 
-Status TimingCsvWriter::close() {
-  errno = 0;
-  out_.flush();
-  const bool ok = static_cast<bool>(out_);
-  const std::string reason = systemReason();
-  out_.close();
-  if (!ok || out_.fail()) return Status::Errorf("{}: write failed{}", path_, reason);
-  return Status::Ok();
-}
+Status TimingCsvWriter::close() { return closeChecked(out_, path_); }
 
 Result<OdometryCsvWriter> OdometryCsvWriter::open(const std::string& path) {
   errno = 0;
@@ -180,20 +185,14 @@ Result<OdometryCsvWriter> OdometryCsvWriter::open(const std::string& path) {
 void OdometryCsvWriter::write(const OdometryOutput& o) {
   const NavState& x = o.state;
   const Eigen::Quaterniond q = x.q.normalized();
-  out_ << fmt::format("{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n", o.t_ns,
-                      x.p.x(), x.p.y(), x.p.z(), q.x(), q.y(), q.z(), q.w(), x.v.x(), x.v.y(), x.v.z(),
-                      enumName(o.source), o.odometry_state ? toString(*o.odometry_state) : "-", o.segment);
+  line_.clear();  // IMU rate: one reused buffer, no allocation per row
+  fmt::format_to(std::back_inserter(line_), "{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{}\n",
+                 o.t_ns, x.p.x(), x.p.y(), x.p.z(), q.x(), q.y(), q.z(), q.w(), x.v.x(), x.v.y(), x.v.z(),
+                 enumName(o.source), o.odometry_state ? toString(*o.odometry_state) : "-", o.segment);
+  out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status OdometryCsvWriter::close() {
-  errno = 0;
-  out_.flush();
-  const bool ok = static_cast<bool>(out_);
-  const std::string reason = systemReason();
-  out_.close();
-  if (!ok || out_.fail()) return Status::Errorf("{}: write failed{}", path_, reason);
-  return Status::Ok();
-}
+Status OdometryCsvWriter::close() { return closeChecked(out_, path_); }
 
 Status writeSegmentsCsv(const std::string& path, const std::vector<TrackingSegment>& segments) {
   std::ostringstream s;

@@ -96,6 +96,7 @@ class OdometryCsvWriter {
   OdometryCsvWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
   std::string path_;
   std::ofstream out_;
+  std::string line_;  // the row being formatted (reused)
 };
 
 /// segments.csv: one row per tracking segment (TrackingSegment), with its header line.
