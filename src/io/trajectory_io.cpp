@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -113,6 +114,18 @@ bool makeQuaternion(double w, double x, double y, double z, Eigen::Quaterniond* 
   }
   *q = Eigen::Quaterniond(w / n, x / n, y / n, z / n);
   return true;
+}
+
+/// Parses a standard deviation column (1-based `column` for the message): a finite value >= 0, or
+/// "nan" (no covariance there). False with the reason in *why otherwise.
+bool parseSigma(const std::string& field, std::size_t column, double* sigma, std::string* why) {
+  if (field == "nan" || field == "NaN") {
+    *sigma = std::nan("");
+    return true;
+  }
+  if (parseDouble(field, sigma) && *sigma >= 0) return true;
+  *why = fmt::format("column {}: '{}' is not a standard deviation", column, field);
+  return false;
 }
 
 /// Parses a row's time stamp [s]. Malformed: warns and the row is skipped. Beyond the int64
@@ -448,6 +461,56 @@ void CalibrationWriter::write(Timestamp t_ns, const std::string& camera, const C
 
 Status CalibrationWriter::close() { return closeStream(out_, path_); }
 
+namespace {
+
+/// Parses the fields of one calibration.csv row into *c; returns why it is malformed, or "".
+std::string parseCalibrationRow(const std::vector<std::string>& f, StampedCalibration* c) {
+  if (f.size() != 23) return fmt::format("expected 23 columns (calibration.csv), got {}", f.size());
+  if (!parseInt64(f[0], &c->t_ns)) return fmt::format("time stamp '{}' is not an integer [ns]", f[0]);
+  c->camera = f[1];
+  double v[8], s[3];
+  std::string why;
+  Eigen::Quaterniond q;
+  if (!parseDoubles(f, 2, 8, v, &why) || !makeQuaternion(v[3], v[4], v[5], v[6], &q, &why)) return why;
+  c->estimate.T_ic = Pose(q, Eigen::Vector3d(v[0], v[1], v[2]));
+  c->estimate.time_offset_s = v[7];
+  for (std::size_t i = 0; i < 7; ++i) {
+    if (!parseSigma(f[10 + i], 11 + i, &c->estimate.sigma(static_cast<int>(i)), &why)) return why;
+  }
+  if (!parseDoubles(f, 17, 3, s, &why)) return why;
+  c->acc_scale = Eigen::Vector3d(s[0], s[1], s[2]);
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!parseSigma(f[20 + i], 21 + i, &c->acc_scale_sigma(static_cast<int>(i)), &why)) return why;
+  }
+  return "";
+}
+
+}  // namespace
+
+Result<std::vector<StampedCalibration>> readCalibration(const std::string& path, ReadReport* report) {
+  WarningSink sink(path, report);
+  std::vector<StampedCalibration> rows;
+  std::map<std::string, Timestamp> last_stamp;  // per camera: the file has one row per keyframe and camera
+  const Status s = forEachRow(path, [&](std::size_t line, const std::vector<std::string>& f) {
+    StampedCalibration c;
+    if (const std::string why = parseCalibrationRow(f, &c); !why.empty()) {
+      ++sink.counts().rows_malformed;
+      sink.warn(line, why + "; line skipped");
+      return;
+    }
+    const auto last = last_stamp.find(c.camera);
+    if (!acceptStamp(c.t_ns, last != last_stamp.end(), last != last_stamp.end() ? last->second : 0, line, sink)) {
+      return;
+    }
+    last_stamp[c.camera] = c.t_ns;
+    rows.push_back(std::move(c));
+  });
+  if (!s.ok()) return s;
+  if (rows.empty()) return Status::Errorf("{}: no valid calibration.csv row", path);
+  sink.counts().rows_accepted = rows.size();
+  return rows;
+}
+
 Result<std::vector<StampedState>> readStates(const std::string& path, ReadReport* report) {
   WarningSink sink(path, report);
   std::ifstream in;
@@ -472,13 +535,8 @@ Result<std::vector<StampedState>> readStates(const std::string& path, ReadReport
     if (!parseInt64(f[0], &s.t_ns)) {
       why = fmt::format("time stamp '{}' is not an integer [ns]", f[0]);
     } else if (parseDoubles(f, 1, 16, v, &why) && makeQuaternion(v[3], v[4], v[5], v[6], &q, &why)) {
-      for (int i = 0; i < 15 && why.empty(); ++i) {
-        const std::string& x = f[17 + static_cast<std::size_t>(i)];
-        if (x == "nan" || x == "NaN") {
-          s.sigma(i) = std::nan("");
-        } else if (!parseDouble(x, &s.sigma(i)) || s.sigma(i) < 0) {
-          why = fmt::format("column {}: '{}' is not a standard deviation", 18 + i, x);
-        }
+      for (std::size_t i = 0; i < 15; ++i) {
+        if (!parseSigma(f[17 + i], 18 + i, &s.sigma(static_cast<int>(i)), &why)) break;
       }
     }
     if (!why.empty()) {

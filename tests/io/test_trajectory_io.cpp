@@ -338,6 +338,74 @@ TEST_F(TrajectoryIoTest, StatesCsvRoundTripsThroughTheGroundTruthReader) {
   EXPECT_NE(row0.find(",nan"), std::string::npos) << row0;  // no covariance: said, not zero
 }
 
+// calibration.csv reads back what CalibrationWriter wrote (two cameras per keyframe); bad rows are
+// skipped with file:line, a stamp must increase per camera, a file without a valid row is an error.
+TEST_F(TrajectoryIoTest, CalibrationCsvRoundTripAndBadRows) {
+  const std::string path = (dir_ / "calibration.csv").string();
+  auto w = CalibrationWriter::open(path);
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  std::vector<StampedCalibration> in;
+  for (int k = 0; k < 2; ++k) {
+    for (const char* cam : {"cam0", "cam1"}) {
+      StampedCalibration c;
+      c.t_ns = 1403715273262142976LL + k * 100000000LL;
+      c.camera = cam;
+      c.estimate.T_ic = Pose(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 + k, Eigen::Vector3d(1, 2, 3).normalized())),
+                             Eigen::Vector3d(0.1 * k, -1.0 / 3.0, 2.5));
+      c.estimate.time_offset_s = -0.003 + 1e-5 * k;
+      c.estimate.sigma << 1e-3, 2e-3, 3e-3, 1e-4, 2e-4, 3e-4, 0.0;  // time offset not estimated
+      c.acc_scale = Eigen::Vector3d(1e-3, -2e-3, 0.0);
+      c.acc_scale_sigma = Eigen::Vector3d::Constant(1e-4);
+      w->write(c.t_ns, c.camera, c.estimate, c.acc_scale, c.acc_scale_sigma);
+      in.push_back(c);
+    }
+  }
+  ASSERT_TRUE(w->close().ok());
+  ReadReport r;
+  auto rows = readCalibration(path, &r);
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  EXPECT_TRUE(r.warnings.empty());
+  ASSERT_EQ(rows->size(), in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    EXPECT_EQ((*rows)[i].t_ns, in[i].t_ns);
+    EXPECT_EQ((*rows)[i].camera, in[i].camera);
+    EXPECT_EQ((*rows)[i].estimate.T_ic.p, in[i].estimate.T_ic.p);
+    EXPECT_NEAR((*rows)[i].estimate.T_ic.q.angularDistance(in[i].estimate.T_ic.q), 0.0, 1e-15);
+    EXPECT_EQ((*rows)[i].estimate.time_offset_s, in[i].estimate.time_offset_s);
+    EXPECT_EQ((*rows)[i].estimate.sigma, in[i].estimate.sigma);
+    EXPECT_EQ((*rows)[i].acc_scale, in[i].acc_scale);
+    EXPECT_EQ((*rows)[i].acc_scale_sigma, in[i].acc_scale_sigma);
+  }
+  std::ifstream f(path);
+  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const std::string bad = write("bad.csv", text + "5,cam0,0,0,0,1,0,0,0,0\n"      // line 6: 10 columns
+                                                 "3000,cam0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n"  // q = 0
+                                                 "3000,cam0,0,0,0,1,0,0,0,0,0,-1,0,0,0,0,0,0,0,0,0,0,0\n"  // σ < 0
+                                                 "3000,cam0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n"  // unsorted
+                                                 "3000,cam2,0,0,0,1,0,0,0,0.001,nan,nan,nan,0,0,0,0,0,0,0,0,0,0\n");
+  ReadReport rb;
+  auto partial = readCalibration(bad, &rb);
+  ASSERT_TRUE(partial.ok()) << partial.status().message();
+  EXPECT_EQ(partial->size(), 5u);  // the four written rows and cam2's (its own first stamp)
+  EXPECT_TRUE(std::isnan(partial->back().estimate.sigma(0)));  // "nan": no covariance
+  EXPECT_EQ(rb.rows_malformed, 3u);
+  EXPECT_EQ(rb.rows_unsorted, 1u);
+  ASSERT_EQ(rb.warnings.size(), 4u);
+  EXPECT_NE(rb.warnings[0].find(bad + ":6: expected 23 columns (calibration.csv), got 10"), std::string::npos)
+      << rb.warnings[0];
+  EXPECT_NE(rb.warnings[1].find(":7: quaternion norm"), std::string::npos) << rb.warnings[1];
+  EXPECT_NE(rb.warnings[2].find(":8: column 12: '-1' is not a standard deviation"), std::string::npos)
+      << rb.warnings[2];
+  EXPECT_NE(rb.warnings[3].find(":9: time stamp"), std::string::npos) << rb.warnings[3];
+  auto none = readCalibration(write("none.csv", "# header\n1,cam0,1,2\n"));
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("none.csv: no valid calibration.csv row"), std::string::npos)
+      << none.status().message();
+  auto missing = readCalibration((dir_ / "missing.csv").string());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("missing.csv: file does not exist"), std::string::npos);
+}
+
 TEST_F(TrajectoryIoTest, EurocViconLeicaAndBadRows) {
   const std::string vicon = write("vicon.csv",
                                   "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],"

@@ -144,6 +144,23 @@ class CalibrationWriter {
   std::string line_;
 };
 
+/// One calibration.csv row (CalibrationWriter's format): a camera's online calibration at a
+/// keyframe, as written — `estimate.T_ic` holds the body-frame T_bc, the σ are
+/// CameraCalibrationEstimate::sigma's (NaN where the file has `nan`).
+struct StampedCalibration {
+  Timestamp t_ns = 0;
+  std::string camera;
+  CameraCalibrationEstimate estimate;
+  Eigen::Vector3d acc_scale = Eigen::Vector3d::Zero();        ///< s of (I + diag(s)) L_a (B.3)
+  Eigen::Vector3d acc_scale_sigma = Eigen::Vector3d::Zero();  ///< its σ (0: not estimated)
+};
+
+/// Reads calibration.csv (CalibrationWriter's format, 23 columns). Rows with a wrong column
+/// count, a bad number, a negative σ or a degenerate quaternion are skipped with a warning
+/// "file:line: why"; a row whose stamp is not after the same camera's previous row is dropped.
+/// Errors: missing or unreadable file, no valid row (both name the file).
+Result<std::vector<StampedCalibration>> readCalibration(const std::string& path, ReadReport* report = nullptr);
+
 /// Reads states.csv (StateWriter's format), σ columns included ("nan" = no covariance). Rows
 /// with a wrong column count, a bad number or an unsorted stamp are skipped with a warning.
 Result<std::vector<StampedState>> readStates(const std::string& path, ReadReport* report = nullptr);
