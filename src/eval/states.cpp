@@ -3,22 +3,22 @@
 #include <algorithm>
 #include <cmath>
 
+#include "diagonal_errors.h"
+
 namespace msvio::eval {
 namespace {
 
 void finish(StateBlock& b, int axes) {
-  Eigen::Vector3d sq = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> errors(b.estimate.size());
   double nees = 0.0;
   for (std::size_t i = 0; i < b.estimate.size(); ++i) {
-    const Eigen::Vector3d e = b.estimate[i] - b.truth[i];
-    sq += e.cwiseAbs2();
-    if (b.sigma[i].head(axes).allFinite() && (b.sigma[i].head(axes).array() > 0).all()) {
-      nees += e.head(axes).cwiseQuotient(b.sigma[i].head(axes)).squaredNorm();
-      ++b.nees_count;
-    }
+    errors[i] = b.estimate[i] - b.truth[i];
+    const double e = diagonalNees(errors[i], b.sigma[i], axes);
+    if (!std::isfinite(e)) continue;
+    nees += e;
+    ++b.nees_count;
   }
-  const double n = static_cast<double>(std::max<std::size_t>(b.estimate.size(), 1));
-  b.rmse = (sq / n).cwiseSqrt();
+  b.rmse = rmsePerAxis(errors);
   b.nees_diagonal = b.nees_count > 0 ? nees / b.nees_count : 0.0;
 }
 
