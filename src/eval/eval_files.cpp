@@ -47,6 +47,13 @@ Result<FileEvaluation> evaluateFiles(const ReportInputs& inputs, const EvalOptio
     if (!cmp.ok()) return cmp.status().withContext(inputs.states_path);
     fe.result.states = std::move(cmp).value();
   }
+  if (!inputs.calibration.csv_path.empty()) {
+    Result<CalibrationComparison> cmp =
+        compareCalibrationFiles(inputs.calibration, options.consistency.confidence, &fe.read_warnings);
+    if (!cmp.ok()) return cmp.status();
+    fe.result.notes.insert(fe.result.notes.end(), cmp->notes.begin(), cmp->notes.end());
+    fe.result.calibration = std::move(cmp).value();
+  }
   if (!fe.read_warnings.empty()) {
     fe.result.notes.push_back(std::to_string(fe.read_warnings.size()) +
                               " input rows were skipped or dropped (malformed, NaN, unsorted or duplicate); first: " +

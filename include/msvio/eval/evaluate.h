@@ -14,6 +14,7 @@
 #include "msvio/core/status.h"
 #include "msvio/eval/alignment.h"
 #include "msvio/eval/association.h"
+#include "msvio/eval/calibration.h"
 #include "msvio/eval/consistency.h"
 #include "msvio/eval/metrics.h"
 #include "msvio/eval/states.h"
@@ -66,6 +67,7 @@ struct EvaluationResult {
   PoseErrorSeries series;
   std::optional<ConsistencyResult> consistency;  ///< when a covariance was given
   std::optional<StateComparison> states;         ///< when a states.csv was given (eval_files.h)
+  std::optional<CalibrationComparison> calibration;  ///< when a calibration.csv was given (eval_files.h)
   std::vector<std::string> notes;  ///< choices made on the way (e.g. a signal switch), for the report
 };
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "msvio/core/status.h"
+#include "msvio/eval/calibration.h"
 #include "msvio/eval/evaluate.h"
 
 namespace msvio::eval {
@@ -15,6 +16,7 @@ struct ReportInputs {
   std::string gt_path;
   std::string cov_path;  ///< empty when no covariance was given
   std::string states_path;  ///< msvio run's states.csv; empty when not given
+  CalibrationInputs calibration;  ///< msvio run's calibration.csv and its truths; csv_path empty when not given
   std::string title = "msvio trajectory evaluation";
 };
 
