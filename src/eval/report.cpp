@@ -60,6 +60,89 @@ std::string overlapText(const EvaluationResult& r) {
                      a.dropped_after, a.dropped_gap);
 }
 
+/// The first `dof` axes of v·scale, 8 characters each, blank-padded to three ("-" for NaN).
+std::string axesText(const Eigen::Vector3d& v, int dof, double scale) {
+  std::string o;
+  for (int k = 0; k < 3; ++k) {
+    if (k >= dof) {
+      o += fmt::format("{:>8}", "");
+    } else if (std::isfinite(v(k))) {
+      o += fmt::format("{:>8.3f}", scale * v(k));
+    } else {
+      o += fmt::format("{:>8}", "-");
+    }
+  }
+  return o;
+}
+
+void calibrationRow(std::string& o, const char* name, const CalibrationBlock& b, double scale) {
+  const std::string nees = b.estimated() ? fmt::format("{:.2f}/{}", b.nees.mean, b.dof) : "not estimated";
+  o += fmt::format("  {:<11}{}{}{}{}{:>15}\n", name, axesText(b.final_error, b.dof, scale),
+                   axesText(b.final_sigma, b.dof, scale), axesText(b.final_normalized, b.dof, 1.0),
+                   axesText(b.rmse, b.dof, scale), nees);
+}
+
+/// Per camera: final error, final σ, final error/σ, RMSE and the NEES of p [mm], θ [deg], d [ms].
+std::string calibrationTable(const CalibrationComparison& cal) {
+  std::string o = "\nOnline calibration vs truth (error = estimate - truth; NEES with the file's per-axis sigma)\n";
+  o += fmt::format("  {:<11}{:>24}{:>24}{:>24}{:>24}{:>15}\n", "block", "final error x y z", "final sigma x y z",
+                   "final error/sigma", "rmse x y z", "NEES mean/dof");
+  for (const CameraCalibrationComparison& c : cal.cameras) {
+    o += fmt::format("{}: {} keyframes, truth {}{}\n", c.truth.camera, c.t.size(), c.truth.source,
+                     c.truth.nominal ? " (nominal, not a truth)" : "");
+    calibrationRow(o, "p [mm]", c.translation, 1e3);
+    calibrationRow(o, "theta [deg]", c.rotation, kRadToDeg);
+    calibrationRow(o, "d [ms]", c.time_offset, 1e3);
+  }
+  return o;
+}
+
+/// A value, or null when it is not finite (a block or axis without σ).
+Json number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+/// The first `dof` axes of v·scale: an array, or a number for one DOF.
+Json axesJson(const Eigen::Vector3d& v, int dof, double scale) {
+  if (dof == 1) return number(scale * v.x());
+  Json a = Json::array();
+  for (int k = 0; k < dof; ++k) a.push_back(number(scale * v(k)));
+  return a;
+}
+
+Json calibrationBlockJson(const CalibrationBlock& b, double scale, bool include_series) {
+  Json j{{"estimated", b.estimated()},
+         {"final_error", axesJson(b.final_error, b.dof, scale)},
+         {"final_sigma", axesJson(b.final_sigma, b.dof, scale)},
+         {"final_error_over_sigma", axesJson(b.final_normalized, b.dof, 1.0)},
+         {"rmse", axesJson(b.rmse, b.dof, scale)},
+         {"nees", neesJson(b.nees, include_series)}};
+  if (include_series) {
+    Json e = Json::array(), s = Json::array();
+    for (std::size_t i = 0; i < b.error.size(); ++i) {
+      e.push_back(axesJson(b.error[i], b.dof, scale));
+      s.push_back(axesJson(b.sigma[i], b.dof, scale));
+    }
+    j["series"] = {{"error", e}, {"sigma", s}};
+  }
+  return j;
+}
+
+/// One entry per compared camera: p [m] (IMU frame), θ [deg] (camera axes), d [ms].
+Json calibrationJson(const CalibrationComparison& cal, bool include_series) {
+  Json cameras = Json::array();
+  for (const CameraCalibrationComparison& c : cal.cameras) {
+    Json j{{"camera", c.truth.camera},
+           {"truth", c.truth.source},
+           {"truth_is_nominal", c.truth.nominal},
+           {"keyframes", c.t.size()},
+           {"translation_m", calibrationBlockJson(c.translation, 1.0, include_series)},
+           {"rotation_deg", calibrationBlockJson(c.rotation, kRadToDeg, include_series)},
+           {"time_offset_ms", calibrationBlockJson(c.time_offset, 1e3, include_series)}};
+    if (include_series) j["t_s"] = c.t;
+    cameras.push_back(std::move(j));
+  }
+  return cameras;
+}
+
 }  // namespace
 
 std::string formatTable(const EvaluationResult& r) {
@@ -111,6 +194,7 @@ std::string formatTable(const EvaluationResult& r) {
                      s.gyro_bias.rmse.y(), s.gyro_bias.rmse.z(), s.gyro_bias.nees_diagonal);
     o += fmt::format("{:<12}{:>10.4f}{:>20}{:>9.2f}/1  [m/s]\n", "speed", s.speed.rmse.x(), "", s.speed.nees_diagonal);
   }
+  if (r.calibration) o += calibrationTable(*r.calibration);
   for (const auto& n : r.notes) o += "note: " + n + "\n";
   return o;
 }
@@ -118,6 +202,8 @@ std::string formatTable(const EvaluationResult& r) {
 std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool include_series) {
   Json j;
   j["inputs"] = {{"estimate", in.est_path}, {"ground_truth", in.gt_path}, {"covariance", in.cov_path}, {"states", in.states_path},
+                 {"calibration", in.calibration.csv_path}, {"calibration_truth", in.calibration.truth_files},
+                 {"calibration_dataset", in.calibration.dataset_path},
                  {"ground_truth_format", r.gt_format}, {"estimate_poses", r.est_poses},
                  {"ground_truth_poses", r.gt_poses}};
   const EvalOptions& op = r.options;
@@ -174,6 +260,7 @@ std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool inclu
     sj["speed"]["rmse"] = r.states->speed.rmse.x();
     j["states"] = sj;
   }
+  if (r.calibration) j["calibration"] = calibrationJson(*r.calibration, include_series);
   if (r.consistency) {
     const ConsistencyResult& c = *r.consistency;
     Json cj{{"matched", c.matched}, {"unmatched", c.unmatched}, {"position", neesJson(c.position, include_series)}};

@@ -15,17 +15,7 @@ constexpr const char* kAxisColor[3] = {"#d62728", "#2ca02c", "#1f77b4"};
 constexpr const char* kAxisName[3] = {"x", "y", "z"};
 constexpr const char* kEulerName[3] = {"roll", "pitch", "yaw"};
 
-svg::Series line(std::vector<double> x, std::vector<double> y, const char* color, std::string label,
-                 bool monotone = true, bool dashed = false) {
-  svg::Series s;
-  s.x = std::move(x);
-  s.y = std::move(y);
-  s.color = color;
-  s.label = std::move(label);
-  s.monotone_x = monotone;
-  s.dashed = dashed;
-  return s;
-}
+using svg::line;
 
 /// Trajectory projection onto axes (a, b): ground truth black, aligned estimate red.
 std::string trajectoryView(const EvaluationResult& r, int a, int b, const std::string& id, const std::string& title) {
@@ -75,6 +65,85 @@ std::string obliqueView(const EvaluationResult& r) {
   return svg::renderLinePlot(p);
 }
 
+/// Bias estimates against the ground truth's, with the estimate's ±3σ (issue 12).
+std::string biasSection(const StateComparison& st) {
+  std::string o = "<h2>IMU biases: estimate (±3&#963;) vs ground truth</h2>\n<div class=\"plots\">\n";
+  for (int which = 0; which < 2; ++which) {
+    const StateBlock& b = which == 0 ? st.acc_bias : st.gyro_bias;
+    for (int k = 0; k < 3; ++k) {
+      svg::EnvelopeSeries s;
+      s.t = st.t;
+      for (std::size_t i = 0; i < st.t.size(); ++i) {
+        s.estimate.push_back(b.estimate[i](k));
+        s.truth.push_back(b.truth[i](k));
+        s.sigma.push_back(b.sigma[i](k));
+      }
+      svg::LinePlot p = svg::envelopePlot(s, kAxisColor[k], "estimate", "ground truth");
+      p.id = fmt::format("bias-{}{}", which == 0 ? "a" : "w", k);
+      p.title = fmt::format("{} bias {} (RMS error {:.3g})", which == 0 ? "Accelerometer" : "Gyroscope", kAxisName[k],
+                            b.rmse(k));
+      p.ylabel = which == 0 ? "[m/s²]" : "[rad/s]";
+      o += svg::renderLinePlot(p);
+    }
+  }
+  return o + "</div>\n";
+}
+
+/// How one calibration block is drawn: its name in titles, plot-id key, unit and scale from SI.
+struct CalibrationBlockStyle {
+  const char* name;
+  const char* key;
+  const char* unit;
+  double scale;
+};
+
+/// Per axis of one calibration block: the error (estimate − truth) with ±3σ against the truth, 0.
+std::string calibrationBlockPlots(const CameraCalibrationComparison& c, const CalibrationBlock& b, std::size_t camera,
+                                  const CalibrationBlockStyle& style) {
+  std::string o;
+  for (int k = 0; k < b.dof; ++k) {
+    svg::EnvelopeSeries s;
+    s.t = c.t;
+    s.truth.assign(c.t.size(), 0.0);
+    for (std::size_t i = 0; i < c.t.size(); ++i) {
+      s.estimate.push_back(style.scale * b.error[i](k));
+      s.sigma.push_back(style.scale * b.sigma[i](k));
+    }
+    svg::LinePlot p = svg::envelopePlot(s, b.dof == 1 ? "#9467bd" : kAxisColor[k], "estimate − truth", "truth");
+    p.id = fmt::format("calib{}-{}{}", camera, style.key, k);
+    p.title = fmt::format("{} {}{} error (RMS {:.3g} {})", c.truth.camera, style.name, b.dof == 1 ? "" : kAxisName[k],
+                          style.scale * b.rmse(k), style.unit);
+    p.ylabel = fmt::format("[{}]", style.unit);
+    o += svg::renderLinePlot(p);
+  }
+  return o;
+}
+
+/// "2.31 / 3 DOF" or "not estimated".
+std::string neesText(const CalibrationBlock& b) {
+  return b.estimated() ? fmt::format("{:.2f} / {} DOF ({:.0f} % inside the bound)", b.nees.mean, b.dof,
+                                     100 * b.nees.fraction_inside)
+                       : std::string("not estimated");
+}
+
+/// Online calibration against its truth, per camera: errors with ±3σ (issue 12).
+std::string calibrationSection(const CalibrationComparison& cal) {
+  std::string o = "<h2>Online calibration: estimate (±3&#963;) vs truth</h2>\n";
+  for (std::size_t i = 0; i < cal.cameras.size(); ++i) {
+    const CameraCalibrationComparison& c = cal.cameras[i];
+    o += fmt::format("<p>{}: {} keyframes against {}{}. NEES p {}, &#952; {}, time offset {}.</p>\n",
+                     svg::escapeXml(c.truth.camera), c.t.size(), svg::escapeXml(c.truth.source),
+                     c.truth.nominal ? " (the nominal calibration, not a truth)" : "", neesText(c.translation),
+                     neesText(c.rotation), neesText(c.time_offset));
+    o += "<div class=\"plots\">\n";
+    o += calibrationBlockPlots(c, c.translation, i, {"p_", "p", "mm", 1e3});
+    o += calibrationBlockPlots(c, c.rotation, i, {"θ_", "r", "deg", kRadToDeg});
+    o += calibrationBlockPlots(c, c.time_offset, i, {"time offset", "d", "ms", 1e3});
+    o += "</div>\n";
+  }
+  return o;
+}
+
 std::string htmlRow(const std::string& k, const std::string& v) {
   return fmt::format("<tr><th>{}</th><td>{}</td></tr>\n", svg::escapeXml(k), svg::escapeXml(v));
 }
@@ -98,6 +167,7 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
   o += htmlRow("ground truth", fmt::format("{} ({})", in.gt_path, r.gt_format));
   if (!in.cov_path.empty()) o += htmlRow("covariance", in.cov_path);
   if (!in.states_path.empty()) o += htmlRow("states", in.states_path);
+  if (!in.calibration.csv_path.empty()) o += htmlRow("online calibration", in.calibration.csv_path);
   o += htmlRow("pose pairs", fmt::format("{} of {} estimate poses", r.association.est.size(), r.est_poses));
   o += htmlRow("time offset", r.time_offset_estimate
                                   ? fmt::format("{:+.6f} s (estimated, correlation {:.3f})", r.time_offset,
@@ -236,38 +306,8 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
     o += "</div>\n";
   }
 
-  if (r.states) {
-    // Bias estimates against the ground truth's, with the estimate's ±3σ (issue 12).
-    const StateComparison& st = *r.states;
-    o += "<h2>IMU biases: estimate (±3&#963;) vs ground truth</h2>\n<div class=\"plots\">\n";
-    for (int which = 0; which < 2; ++which) {
-      const StateBlock& b = which == 0 ? st.acc_bias : st.gyro_bias;
-      for (int k = 0; k < 3; ++k) {
-        std::vector<double> est(st.t.size()), gt(st.t.size()), lo(st.t.size()), hi(st.t.size());
-        for (std::size_t i = 0; i < st.t.size(); ++i) {
-          est[i] = b.estimate[i](k);
-          gt[i] = b.truth[i](k);
-          const double s3 = std::isfinite(b.sigma[i](k)) ? 3.0 * b.sigma[i](k) : 0.0;
-          lo[i] = est[i] - s3;
-          hi[i] = est[i] + s3;
-        }
-        svg::LinePlot p;
-        p.id = fmt::format("bias-{}{}", which == 0 ? "a" : "w", k);
-        p.title = fmt::format("{} bias {} (RMS error {:.3g})", which == 0 ? "Accelerometer" : "Gyroscope", kAxisName[k],
-                              b.rmse(k));
-        p.xlabel = "t [s]";
-        p.ylabel = which == 0 ? "[m/s²]" : "[rad/s]";
-        p.width = 390;
-        p.height = 260;
-        p.series.push_back(line(st.t, gt, "#000", "ground truth"));
-        p.series.push_back(line(st.t, est, kAxisColor[k], "estimate"));
-        p.series.push_back(line(st.t, lo, kAxisColor[k], "±3σ", true, true));
-        p.series.push_back(line(st.t, hi, kAxisColor[k], "", true, true));
-        o += svg::renderLinePlot(p);
-      }
-    }
-    o += "</div>\n";
-  }
+  if (r.states) o += biasSection(*r.states);
+  if (r.calibration) o += calibrationSection(*r.calibration);
 
   o += "<h2>Relative pose error</h2>\n<div class=\"plots\">\n";
   {

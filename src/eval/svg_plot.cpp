@@ -61,6 +61,42 @@ std::string tickLabel(double v) {
 
 }  // namespace
 
+Series line(std::vector<double> x, std::vector<double> y, const char* color, std::string label, bool monotone,
+            bool dashed) {
+  Series s;
+  s.x = std::move(x);
+  s.y = std::move(y);
+  s.color = color;
+  s.label = std::move(label);
+  s.monotone_x = monotone;
+  s.dashed = dashed;
+  return s;
+}
+
+LinePlot envelopePlot(const EnvelopeSeries& s, const char* color, const std::string& estimate_label,
+                      const std::string& truth_label) {
+  const std::size_t n = s.t.size();
+  std::vector<double> lo(n), hi(n);
+  bool any_sigma = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double s3 = std::isfinite(s.sigma[i]) ? 3.0 * s.sigma[i] : 0.0;
+    any_sigma = any_sigma || s3 > 0;
+    lo[i] = s.estimate[i] - s3;
+    hi[i] = s.estimate[i] + s3;
+  }
+  LinePlot p;
+  p.xlabel = "t [s]";
+  p.width = 390;
+  p.height = 260;
+  p.series.push_back(line(s.t, s.truth, "#000", truth_label));
+  p.series.push_back(line(s.t, s.estimate, color, estimate_label));
+  if (any_sigma) {
+    p.series.push_back(line(s.t, std::move(lo), color, "±3σ", true, true));
+    p.series.push_back(line(s.t, std::move(hi), color, "", true, true));
+  }
+  return p;
+}
+
 std::string escapeXml(const std::string& s) {
   std::string out;
   out.reserve(s.size());

@@ -35,6 +35,21 @@ struct Box {
   double min = 0, q1 = 0, median = 0, q3 = 0, max = 0;
 };
 
+/// A series of points (x, y) drawn in `color`, named `label` in the legend (empty: not listed).
+Series line(std::vector<double> x, std::vector<double> y, const char* color, std::string label, bool monotone = true,
+            bool dashed = false);
+
+/// One axis of an estimate over time with its σ, and the truth at the same times.
+struct EnvelopeSeries {
+  std::vector<double> t, estimate, truth, sigma;
+};
+
+/// The report's "estimate (±3σ) vs truth" plot (IMU biases, online calibration): the truth in
+/// black, the estimate in `color` with its ±3σ band dashed (no band where σ is not finite; none
+/// at all when no σ is positive). The caller sets id, title and axis labels.
+LinePlot envelopePlot(const EnvelopeSeries& s, const char* color, const std::string& estimate_label,
+                      const std::string& truth_label);
+
 /// Renders a line plot as an <svg> element.
 std::string renderLinePlot(const LinePlot& plot);
 
