@@ -58,6 +58,11 @@ int run(EvalArgs& a) {
     std::fprintf(stderr, "msvio eval: %s\n", s.message().c_str());
     return 2;
   }
+  const eval::CalibrationInputs& cal = a.inputs.calibration;
+  if (!cal.csv_path.empty() && cal.truth_files.empty() && cal.dataset_path.empty()) {
+    std::fprintf(stderr, "msvio eval: --calibration needs --calibration-truth or --calibration-dataset\n");
+    return 2;
+  }
   a.options.time_offset.mode = a.estimate_offset ? "estimate" : "given";
   a.options.time_offset.offset = a.time_offset;
   if (Status s = validateOptions(a.options); !s.ok()) {
@@ -113,6 +118,19 @@ Command registerEvalCommand(CLI::App& root) {
   app->add_option("--states", args->inputs.states_path,
                   "msvio run's states.csv: velocity and IMU biases with sigma, compared with a ground truth that has "
                   "them (EuRoC state_groundtruth_estimate0): RMS, NEES and bias plots in the report");
+  auto* calibration = app->add_option(
+      "--calibration", args->inputs.calibration.csv_path,
+      "msvio run's calibration.csv (online extrinsics and time offsets with sigma) compared with a truth "
+      "(--calibration-truth, --calibration-dataset): error, error/sigma, NEES per camera, plots in the report");
+  app->add_option("--calibration-truth", args->inputs.calibration.truth_files,
+                  "[CAMERA=]FILE: a camera sensor.yaml with the true calibration (msvio sim's "
+                  "mav0/camN/sensor_truth.yaml); repeat per camera; without CAMERA= the file's folder names it")
+      ->needs(calibration);
+  app->add_option("--calibration-dataset", args->inputs.calibration.dataset_path,
+                  "dataset folder: mav0/CAMERA/sensor_truth.yaml for each camera of calibration.csv without a "
+                  "--calibration-truth (else its sensor.yaml, the nominal value, with a note); imu0/sensor.yaml "
+                  "gives the IMU frame of sigma_p")
+      ->needs(calibration);
   app->add_option("--align", o.alignment.method,
                   "alignment: 4dof-initial (first pose, H.4-H.6), 4dof (position+yaw least squares, H.7-H.12), se3, "
                   "sim3 (Umeyama), none")
