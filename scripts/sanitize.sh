@@ -12,7 +12,8 @@
 # (default: --jobs; the build needs ~1.5 GB per job, the tests far less). E.g. the estimator's
 # threads under TSan, quickly:
 #   scripts/sanitize.sh --only tsan --targets "msvio_cli pipeline_test_pipelined" --tests Pipelined
-# Environment: ASAN_BUILD_DIR (build-asan), TSAN_BUILD_DIR (build-tsan), CCACHE_DIR etc. as for
+# Environment: ASAN_BUILD_DIR (build-asan), TSAN_BUILD_DIR (build-tsan), MSVIO_TEST_REALTIME_SPEED
+# (playback factor of the real-time tests; default here 0.25 under ASan, 0.1 under TSan), CCACHE_DIR etc. as for
 # the normal build. Sanitized code runs 2-3x (ASan) to 5-15x (TSan) slower: the per-test timeout
 # is raised to MSVIO_TEST_TIMEOUT (default here 3600 s). Both full builds are CPU-heavy (each
 # about as long as the Release build, the heaviest files need ~1.5 GB of memory per job).
@@ -53,8 +54,8 @@ export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:sup
 declare -A result
 overall=0
 
-run_one() {  # name build_dir cmake_flag
-  local name="$1" dir="$2" flag="$3" log
+run_one() {  # name build_dir cmake_flag realtime_speed_factor
+  local name="$1" dir="$2" flag="$3" speed="$4" log
   log="$dir/sanitize.log"
   mkdir -p "$dir"
   echo "sanitize: [$name] configuring $dir ..."
@@ -72,7 +73,10 @@ run_one() {  # name build_dir cmake_flag
   local sel=()
   [[ -n "$tests" ]] && sel=(-R "$tests")
   local rc=0
-  ctest --test-dir "$dir" -j "${test_jobs:-$jobs}" --output-on-failure "${sel[@]}" >>"$log" 2>&1 || rc=$?
+  # The real-time tests play their data slower (tests/pipeline/realtime_speed.h): instrumented
+  # code would otherwise drop keyframes for the sanitizer's cost, not msvio's.
+  MSVIO_TEST_REALTIME_SPEED="${MSVIO_TEST_REALTIME_SPEED:-$speed}" \
+    ctest --test-dir "$dir" -j "${test_jobs:-$jobs}" --output-on-failure "${sel[@]}" >>"$log" 2>&1 || rc=$?
   local summary reports
   summary=$(grep -E "tests passed|No tests were found" "$log" | tail -1 || true)
   # Sanitizer reports in the test output (ctest keeps it in LastTest.log).
@@ -85,8 +89,8 @@ run_one() {  # name build_dir cmake_flag
   fi
 }
 
-[[ -z "$only" || "$only" == asan ]] && run_one asan "${ASAN_BUILD_DIR:-build-asan}" -DMSVIO_SANITIZE
-[[ -z "$only" || "$only" == tsan ]] && run_one tsan "${TSAN_BUILD_DIR:-build-tsan}" -DMSVIO_SANITIZE_THREAD
+[[ -z "$only" || "$only" == asan ]] && run_one asan "${ASAN_BUILD_DIR:-build-asan}" -DMSVIO_SANITIZE 0.25
+[[ -z "$only" || "$only" == tsan ]] && run_one tsan "${TSAN_BUILD_DIR:-build-tsan}" -DMSVIO_SANITIZE_THREAD 0.1
 
 echo
 echo "sanitize: summary"

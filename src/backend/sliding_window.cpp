@@ -144,6 +144,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     t.id = o.feature_id;
     t.observers.push_back(kf.get());
     t.in_last_solve = false;  // the new observation has not been through a solve
+    fillMissingVelocities(t);
   }
   keyframes_.push_back(std::move(kf));
   return Status::Ok();
@@ -184,9 +185,28 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
     }
     kf->obs[key] = o.xn;
     if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
+    fillMissingVelocities(trails_.at(key));
     ++added;
   }
   return added;
+}
+
+void SlidingWindow::fillMissingVelocities(const Trail& trail) {
+  // An observation without its image-plane velocity (a track's first frame) would be compared at
+  // its keyframe's time whatever the offset estimate d (E.19 with v = 0): such observations pull d
+  // back to the value their keyframes were placed with, and on a rig whose nominal offset is 3 ms
+  // off the estimate stalled a third of the way (docs/backend.md). The forward difference to the
+  // trail's neighbouring keyframe observation is the velocity averaged over one keyframe interval:
+  // first order in d like E.16 itself.
+  if (!options_.calibration.estimate_time_offset || trail.observers.size() < 2) return;
+  const TrailKey key(trail.cam_id, trail.id);
+  for (size_t i = 0; i < trail.observers.size(); ++i) {
+    Keyframe* kf = trail.observers[i];
+    if (kf->velocity.count(key) > 0) continue;
+    const Keyframe* other = trail.observers[i + 1 < trail.observers.size() ? i + 1 : i - 1];
+    const double dt = toSec(other->t_ns - kf->t_ns);
+    kf->velocity[key] = (other->obs.at(key) - kf->obs.at(key)) / dt;
+  }
 }
 
 bool SlidingWindow::triangulate(Trail& trail) const {

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <limits>
 
 namespace msvio {
 namespace {
@@ -489,7 +490,10 @@ std::optional<double> BackendStage::frameTimeOffset(const FeatureFrame& /*frame*
 std::vector<WindowObservation> BackendStage::toObservations(const FeatureFrame& f) const {
   std::vector<WindowObservation> out;
   out.reserve(f.features.size());
-  for (const auto& o : f.features) out.push_back({f.cam_id, o.id, o.xn, o.velocity});
+  // A track's first frame has no velocity (E.16 needs two frames): NaN tells the window to take
+  // it from the trail's next keyframe observation instead of treating it as zero.
+  const Eigen::Vector2d unknown = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  for (const auto& o : f.features) out.push_back({f.cam_id, o.id, o.xn, o.age > 1 ? o.velocity : unknown});
   return out;
 }
 

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
+#include <set>
 #include <tuple>
 #include <random>
 
@@ -199,6 +201,39 @@ TEST(OnlineCalibration, RecoversAWrongExtrinsicAndAnUnknownTimeOffsetWithBothSol
   const Recovery fixed = recover(noisy, WindowSolverType::kNative, false, false, delay, n);
   EXPECT_NEAR(fixed.offset_s, delay, 1e-12);
   EXPECT_EQ(fixed.sigma.norm(), 0.0);  // nothing estimated: no σ
+}
+
+// A track's first frame has no image-plane velocity (E.16 needs two frames; the pipeline hands
+// it over as NaN). Such observations must not be compared at their keyframe's time whatever the
+// offset estimate: with zero velocity they pull the estimate back to the value their keyframes
+// were placed with. The window gives them the forward difference to the trail's next keyframe
+// observation. Here every landmark's first observation lacks its velocity, 15 ms unknown delay.
+TEST(OnlineCalibration, FirstObservationsWithoutVelocityDoNotPinTheTimeOffset) {
+  const double delay = 0.015;
+  const int n = 150;
+  const SyntheticFlight exact(n, 5, delay, 0.3, 1.0);
+  auto firstWithout = [&](const Eigen::Vector2d& v) {
+    SyntheticFlight f = exact;
+    std::set<int64_t> seen;
+    for (auto& frame : f.obs) {
+      for (WindowObservation& o : frame) {
+        if (seen.insert(o.feature_id).second) o.velocity = v;
+      }
+    }
+    return f;
+  };
+  const Eigen::Vector2d nan = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const Recovery with_exact = recover(exact, WindowSolverType::kNative, false, true, delay, n);
+  const Recovery filled = recover(firstWithout(nan), WindowSolverType::kNative, false, true, delay, n);
+  const Recovery zero = recover(firstWithout(Eigen::Vector2d::Zero()), WindowSolverType::kNative, false, true, delay, n);
+  std::printf("time offset error after 15 s: every velocity exact %.3f ms, first velocities filled %.3f ms "
+              "(sigma %.3f ms), first velocities zero %.3f ms\n",
+              1e3 * with_exact.offset_s, 1e3 * filled.offset_s, 1e3 * filled.sigma(6), 1e3 * zero.offset_s);
+  // Measured: exact 0.155 ms; filled 0.456 ms (σ 0.270 ms: the forward difference over a
+  // keyframe interval is a coarser velocity); zero 8.52 ms, i.e. 57 % of the delay left.
+  EXPECT_LT(filled.offset_s, 3.0 * filled.sigma(6));
+  EXPECT_LT(filled.offset_s, 0.05 * delay);
+  EXPECT_GT(zero.offset_s, 10.0 * filled.offset_s);  // the pull this guards against
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "msvio/io/euroc_reader.h"
 #include "msvio/io/trajectory_io.h"
 #include "msvio/pipeline/dataset_runner.h"
+#include "realtime_speed.h"
 #include "msvio/sim/dataset.h"
 
 namespace msvio {
@@ -39,7 +40,7 @@ TEST(Realtime, LivePlaybackMatchesOfflineAccuracy) {
     EXPECT_TRUE(reader.ok()) << reader.status().message();
     EstimatorOptions opt;
     opt.realtime = realtime;
-    auto r = runEstimatorOnDataset(*reader, opt, nullptr, 1.0);
+    auto r = runEstimatorOnDataset(*reader, opt, nullptr, test::realtimeTestSpeed(1.0));
     EXPECT_TRUE(r.ok()) << r.status().message();
     o.run = std::move(*r);
     eval::EvalOptions eo;

@@ -13,6 +13,7 @@
 
 #include "msvio/io/euroc_reader.h"
 #include "msvio/pipeline/dataset_runner.h"
+#include "realtime_speed.h"
 #include "msvio/sim/dataset.h"
 
 namespace msvio {
@@ -59,7 +60,7 @@ TEST(RunControl, ThrowingBackEndStepBecomesAResetInEveryMode) {
       if (++calls == 3) throw std::runtime_error("the sink's disk is full");
       ++kept;
     };
-    auto r = runEstimatorOnDataset(*reader, opt, nullptr, 4.0, sinks);
+    auto r = runEstimatorOnDataset(*reader, opt, nullptr, test::realtimeTestSpeed(4.0), sinks);
     ASSERT_TRUE(r.ok()) << r.status().message();
     for (const auto& e : r->events) std::printf("%s: event %s\n", m.name, e.c_str());
     EXPECT_EQ(countEvents(*r, "reset: back-end error: the sink's disk is full"), 1);

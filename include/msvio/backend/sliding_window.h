@@ -50,7 +50,9 @@ struct WindowObservation {
   int cam_id = 0;
   int64_t feature_id = 0;
   Eigen::Vector2d xn = Eigen::Vector2d::Zero();  ///< undistorted normalized-plane point
-  /// Normalized-plane velocity (E.16) [1/s]; used only when the time offset is estimated.
+  /// Normalized-plane velocity (E.16) [1/s]; used only when the time offset is estimated. NaN =
+  /// unknown (a track's first frame): the window then uses the forward difference to the trail's
+  /// next keyframe observation, so that no observation is pinned to its keyframe's time.
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
 };
 
@@ -167,6 +169,8 @@ class SlidingWindow {
   struct Problem;
 
   bool triangulate(Trail& trail) const;
+  /// Gives every observation of the trail that has no velocity one (time offset estimated only).
+  void fillMissingVelocities(const Trail& trail);
   /// Sets the trail's landmark from its point p_ci in the anchor camera (has_landmark = true).
   void setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const;
   void reanchor(Trail& trail, const Keyframe* leaving);
