@@ -326,14 +326,15 @@ TEST(RigFlight, OnlineCalibrationRecoversAMiscalibratedCamera) {
   EXPECT_NEAR(e0.x(), 2.0, 1e-6);
   EXPECT_NEAR(e0.y(), 0.03, 1e-6);
   EXPECT_NEAR(e0.z(), 15.0, 1e-6);
-  // Measured: 0.068 deg / 3.8 mm / 5.7 ms left after 30 s; ATE 0.387 m kept, 0.162 m estimated.
-  // The time offset converges slowly: it is observable only through the IMU's relative-motion
-  // constraints (a constant shift of every pose is otherwise absorbed), and this flight
-  // accelerates gently (docs/backend.md, "Online calibration").
-  EXPECT_LT(e1.x(), 0.1);
-  EXPECT_LT(e1.y(), 0.006);
-  EXPECT_LT(e1.z(), 8.5);
-  EXPECT_GT(fixed.ate_m, 2.0 * online.ate_m);
+  // Measured (session 10): 0.002 deg / 1.0 mm / 0.12 ms left after 30 s; ATE 0.397 m kept,
+  // 0.0169 m estimated. Before a track's first observation got a velocity for the time-offset
+  // model (docs/backend.md, "Observations without velocity") 5.7 ms of the 15 ms were left and
+  // the ATE was 0.162 m: those observations pinned the offset to its past estimates.
+  EXPECT_LT(e1.x(), 0.005);
+  EXPECT_LT(e1.y(), 0.0015);
+  EXPECT_LT(e1.z(), 0.2);
+  EXPECT_LT(online.ate_m, 1.5 * 0.0169);
+  EXPECT_GT(fixed.ate_m, 10.0 * online.ate_m);
 }
 
 }  // namespace
