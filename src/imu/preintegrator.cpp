@@ -42,7 +42,8 @@ void midpointStep(const ImuDelta& in, const ImuSample& s0, const ImuSample& s1, 
   // (B.32)-(B.49), exact for the discrete step: δθ_k = Exp(φ)^T δθ_{k−1} + J_r(φ) δφ with
   // δφ = −Δt L_ω (δb_ω + n_ω), and R(γ Exp(δθ)) f ≈ R(γ) f − R(γ)[f]× δθ.
   const Eigen::Matrix3d F_tt = dq.toRotationMatrix().transpose();
-  const Eigen::Matrix3d F_tbw = -dt * rightJacobian(phi) * L_w;  // also G_θnω
+  const Eigen::Matrix3d Jr = rightJacobian(phi);
+  const Eigen::Matrix3d F_tbw = -dt * Jr * L_w;  // also G_θnω
   const Eigen::Matrix3d R1_f1x = R1 * skew(f1);
   const Eigen::Matrix3d F_bt = -0.5 * dt * (R0 * skew(f0) + R1_f1x * F_tt);
   const Eigen::Matrix3d F_bba = -0.5 * dt * (R0 + R1) * L_a;  // also G_βna
@@ -74,6 +75,22 @@ void midpointStep(const ImuDelta& in, const ImuSample& s0, const ImuSample& s1, 
   jac->G_nw.block<3, 3>(kIdxAlpha, 0) = h * F_bbw;
   jac->G_nw.block<3, 3>(kIdxBeta, 0) = F_bbw;
   jac->G_nw.block<3, 3>(kIdxTheta, 0) = F_tbw;
+
+  // Intrinsics columns (B.77-B.81), exact for the discrete step like the bias columns: δL_a f
+  // enters ā through [â − b̄_a]△ (B.57), and δL_ω moves φ by Δt [ω̂_mid − b̄_ω]□ δl_ω (B.58), which
+  // acts like −Δt L_ω δb_ω above (F_θlω = Δt J_r(φ) [ω̂_mid − b̄_ω]□; B.81 is its first order).
+  const Eigen::Matrix<double, 3, 6> F_bla =
+      (0.5 * dt) * (R0 * lowerTriangleOperator(s0.acc - b_a) + R1 * lowerTriangleOperator(s1.acc - b_a));  // (B.79)
+  const Eigen::Matrix<double, 3, 9> F_tlw =
+      dt * Jr * rowMajorOperator(Eigen::Vector3d(0.5 * (s0.gyro + s1.gyro) - b_w));  // (B.81)
+  const Eigen::Matrix<double, 3, 9> F_blw = -0.5 * dt * R1_f1x * F_tlw;                             // (B.80)
+  auto& B_l = jac->B_l;
+  B_l.block<3, 6>(kIdxAlpha, 0) = h * F_bla;  // (B.77)
+  B_l.block<3, 9>(kIdxAlpha, 6) = h * F_blw;  // (B.78)
+  B_l.block<3, 6>(kIdxBeta, 0) = F_bla;
+  B_l.block<3, 9>(kIdxBeta, 6) = F_blw;
+  B_l.block<3, 6>(kIdxTheta, 0).setZero();  // J_θla = 0 (B.85)
+  B_l.block<3, 9>(kIdxTheta, 6) = F_tlw;
 }
 
 ImuSample interpolateImuSample(const ImuSample& a, const ImuSample& b, Timestamp t_ns) {
@@ -106,6 +123,7 @@ void Preintegrator::start(const ImuSample& first) {
   P_.setZero();  // (3.66)
   J_bias_.setZero();
   J_acc_scale_.setZero();
+  J_intrinsics_.setZero();
   sum_dt_ = 0.0;
   samples_.clear();
   samples_.push_back(first);
@@ -211,8 +229,10 @@ void Preintegrator::integrateStep(const ImuSample& s0, const ImuSample& s1, doub
   P_.block<3, 3>(kIdxBa, kIdxBa).diagonal().array() += var_ba_ * dt;
   P_.block<3, 3>(kIdxBw, kIdxBw).diagonal().array() += var_bw_ * dt;
 
-  // J ← F J (3.63); the bias columns of J are [J_b; I], so J_b ← A J_b + B.
+  // J ← F J (3.63); the bias columns of J are [J_b; I], so J_b ← A J_b + B, and likewise the
+  // intrinsics columns (B.76, B.82): J_l ← A J_l + B_l.
   J_bias_ = applyA<6>(jac, dt, J_bias_) + jac.B;
+  J_intrinsics_ = applyA<kImuIntrinsicsDim>(jac, dt, J_intrinsics_) + jac.B_l;
 }
 
 Result<Preintegrator> Preintegrator::fromBuffer(const ImuOptions& options, const std::vector<ImuSample>& buffer,
@@ -254,10 +274,18 @@ void Preintegrator::repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3
   P_.setZero();
   J_bias_.setZero();
   J_acc_scale_.setZero();
+  J_intrinsics_.setZero();
   sum_dt_ = 0.0;
   for (size_t k = 1; k < samples_.size(); ++k) {
     integrateStep(samples_[k - 1], samples_[k], toSec(samples_[k].t_ns - samples_[k - 1].t_ns));
   }
+}
+
+void Preintegrator::repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w, const Eigen::Matrix3d& L_a,
+                                const Eigen::Matrix3d& L_w) {
+  options_.L_a = L_a;
+  options_.L_w = L_w;
+  repropagate(b_a, b_w);
 }
 
 bool Preintegrator::needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w) const {
@@ -265,9 +293,22 @@ bool Preintegrator::needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::
          (b_w - b_w_).norm() > options_.repropagate_gyro_bias_threshold;
 }
 
+bool Preintegrator::needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w,
+                                       const Eigen::Matrix3d& L_a, const Eigen::Matrix3d& L_w) const {
+  const double moved = std::max((L_a - options_.L_a).cwiseAbs().maxCoeff(), (L_w - options_.L_w).cwiseAbs().maxCoeff());
+  return needsRepropagation(b_a, b_w) || moved > options_.repropagate_intrinsics_threshold;
+}
+
 bool Preintegrator::repropagateIfNeeded(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w) {
   if (!needsRepropagation(b_a, b_w)) return false;
   repropagate(b_a, b_w);
+  return true;
+}
+
+bool Preintegrator::repropagateIfNeeded(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w,
+                                        const Eigen::Matrix3d& L_a, const Eigen::Matrix3d& L_w) {
+  if (!needsRepropagation(b_a, b_w, L_a, L_w)) return false;
+  repropagate(b_a, b_w, L_a, L_w);
   return true;
 }
 

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <sstream>
 #include <string>
@@ -124,7 +125,8 @@ TEST(Preintegrator, BiasJacobianMatchesNumericReintegration) {
   RecordProperty("worst_relative_error", toSci(worst));
 }
 
-// F and G of one midpoint step (B.32-B.49) against central differences of the step itself.
+// F and G of one midpoint step (B.32-B.49), with the intrinsics columns (B.76-B.81), against
+// central differences of the step itself.
 TEST(Preintegrator, StepJacobiansMatchNumericDifferentiation) {
   std::mt19937 rng(5);
   for (int trial = 0; trial < 60; ++trial) {
@@ -151,8 +153,10 @@ TEST(Preintegrator, StepJacobiansMatchNumericDifferentiation) {
       e << yp.alpha - y.alpha, yp.beta - y.beta, logQuat(Eigen::Quaterniond(y.gamma.conjugate() * yp.gamma));
       return e;
     };
-    // Perturbation of [δα δβ δθ δb_a δb_ω n_a n_ω] (21); noise enters as â − n_a, ω̂ − n_ω.
-    auto perturbed = [&](const Eigen::Matrix<double, 21, 1>& d) {
+    // Perturbation of [δα δβ δθ δb_a δb_ω n_a n_ω δl_a δl_ω] (36); noise enters as â − n_a,
+    // ω̂ − n_ω, the intrinsics as L_a + δL_a, L_ω + δL_ω (B.52-B.53).
+    using Perturbation = Eigen::Matrix<double, 36, 1>;
+    auto perturbed = [&](const Perturbation& d) {
       ImuDelta xp = x;
       xp.alpha += d.segment<3>(0);
       xp.beta += d.segment<3>(3);
@@ -163,18 +167,20 @@ TEST(Preintegrator, StepJacobiansMatchNumericDifferentiation) {
       p0.gyro -= d.segment<3>(18);
       p1.gyro -= d.segment<3>(18);
       ImuDelta yp;
-      midpointStep(xp, p0, p1, dt, b_a + d.segment<3>(9), b_w + d.segment<3>(12), L_a, L_w, &yp, nullptr);
+      const Eigen::Matrix3d La = L_a + accIntrinsicsMatrix(d.segment<6>(21));
+      const Eigen::Matrix3d Lw = L_w + gyroIntrinsicsMatrix(d.segment<9>(27));
+      midpointStep(xp, p0, p1, dt, b_a + d.segment<3>(9), b_w + d.segment<3>(12), La, Lw, &yp, nullptr);
       return outErr(yp);
     };
-    Eigen::Matrix<double, 9, 21> J_num;
+    Eigen::Matrix<double, 9, 36> J_num;
     const double h = 1e-6;
-    for (int c = 0; c < 21; ++c) {
-      Eigen::Matrix<double, 21, 1> d = Eigen::Matrix<double, 21, 1>::Zero();
+    for (int c = 0; c < 36; ++c) {
+      Perturbation d = Perturbation::Zero();
       d[c] = h;
       J_num.col(c) = (perturbed(d) - perturbed(-d)) / (2 * h);
     }
-    Eigen::Matrix<double, 9, 21> J_an;
-    J_an << jac.A, jac.B, jac.G_na, jac.G_nw;
+    Eigen::Matrix<double, 9, 36> J_an;
+    J_an << jac.A, jac.B, jac.G_na, jac.G_nw, jac.B_l;
     EXPECT_LT((J_num - J_an).norm(), 1e-7 * (1.0 + J_an.norm())) << "trial " << trial << "\n"
                                                                    << J_num - J_an;
   }
@@ -305,6 +311,128 @@ TEST(Preintegrator, BiasCorrectionIsSecondOrderAndRepropagationIsExact) {
   EXPECT_LT((pre.biasJacobian() - exact.biasJacobian()).norm(), 1e-14);
   EXPECT_EQ(pre.linearizationAccBias(), b_a + dba);
   EXPECT_FALSE(pre.repropagateIfNeeded(b_a + dba, b_w + dbw));
+}
+
+// The vectorizations and operators of B.50-B.58: [a]△ l_a = L_a a, [a]□ l_ω = L_ω a.
+TEST(ImuIntrinsics, VectorsAndOperatorsMatchTheMatrices) {
+  std::mt19937 rng(2);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::Matrix3d L_a, L_w;
+    randomIntrinsics(rng, &L_a, &L_w);
+    const Eigen::Vector3d a = randVec(rng, 5.0);
+    EXPECT_LT((lowerTriangleOperator(a) * accIntrinsicsVector(L_a) - L_a * a).norm(), 1e-14);  // (B.57)
+    EXPECT_LT((rowMajorOperator(a) * gyroIntrinsicsVector(L_w) - L_w * a).norm(), 1e-14);     // (B.58)
+    EXPECT_EQ(accIntrinsicsMatrix(accIntrinsicsVector(L_a)), L_a);
+    EXPECT_EQ(gyroIntrinsicsMatrix(gyroIntrinsicsVector(L_w)), L_w);
+    const ImuIntrinsicsVector x = intrinsicsCorrection(L_a, L_w, Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity());
+    Eigen::Matrix3d La, Lw;
+    applyIntrinsicsCorrection(Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity(), x, &La, &Lw);
+    EXPECT_LT((La - L_a).norm() + (Lw - L_w).norm(), 1e-15);
+  }
+  Eigen::Matrix3d A, W;
+  A << 1, 0, 0, 2, 3, 0, 4, 5, 6;
+  W << 1, 2, 3, 4, 5, 6, 7, 8, 9;
+  Eigen::Matrix<double, 6, 1> la;
+  Eigen::Matrix<double, 9, 1> lw;
+  la << 1, 2, 3, 4, 5, 6;
+  lw << 1, 2, 3, 4, 5, 6, 7, 8, 9;
+  EXPECT_EQ(accIntrinsicsVector(A), la);  // row-major (B.50)
+  EXPECT_EQ(gyroIntrinsicsVector(W), lw);  // (B.51)
+}
+
+// The deltas at intrinsics L_a + δL_a, L_ω + δL_ω, integrated from scratch.
+ImuDelta reintegrated(const ImuOptions& opt, const std::vector<ImuSample>& samples, const Eigen::Vector3d& b_a,
+                      const Eigen::Vector3d& b_w, const ImuIntrinsicsVector& dl) {
+  ImuOptions o = opt;
+  applyIntrinsicsCorrection(opt.L_a, opt.L_w, dl, &o.L_a, &o.L_w);
+  return integrate(o, samples, b_a, b_w).delta();
+}
+
+Eigen::Matrix<double, 9, 1> deltaDifference(const ImuDelta& a, const ImuDelta& b) {
+  Eigen::Matrix<double, 9, 1> e;
+  e << a.alpha - b.alpha, a.beta - b.beta, logQuat(Eigen::Quaterniond(b.gamma.conjugate() * a.gamma));
+  return e;
+}
+
+// ∂(α, β, γ)/∂(l_a, l_ω) (B.82-B.85) against central differences of re-integrating the samples
+// with perturbed L_a, L_ω; α and β are exactly linear in l_a, γ is not in l_ω (second-order
+// remainder), and re-propagating at new intrinsics equals integrating at them.
+TEST(Preintegrator, IntrinsicsJacobianMatchesReintegrationWithPerturbedIntrinsics) {
+  std::mt19937 rng(17);
+  double worst = 0.0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const AnalyticTrajectory tr = AnalyticTrajectory::random(rng);
+    ImuOptions opt;
+    randomIntrinsics(rng, &opt.L_a, &opt.L_w);
+    const Eigen::Vector3d b_a = randVec(rng, 0.2), b_w = randVec(rng, 0.02);
+    const auto samples = tr.samples(0.1, 0.1 + 0.05 + 0.004 * trial, 200.0, b_a, b_w, opt.L_a, opt.L_w);
+    const Preintegrator pre = integrate(opt, samples, b_a, b_w);
+    Preintegrator::IntrinsicsJacobian J_num;
+    const double h = 1e-6;
+    for (int c = 0; c < kImuIntrinsicsDim; ++c) {
+      ImuIntrinsicsVector d = ImuIntrinsicsVector::Zero();
+      d[c] = h;
+      J_num.col(c) = (deltaDifference(reintegrated(opt, samples, b_a, b_w, d), pre.delta()) -
+                      deltaDifference(reintegrated(opt, samples, b_a, b_w, -d), pre.delta())) /
+                     (2 * h);
+    }
+    const Preintegrator::IntrinsicsJacobian& J = pre.intrinsicsJacobian();
+    const double err = (J_num - J).norm() / std::max(1.0, J.norm());
+    worst = std::max(worst, err);
+    EXPECT_LT(err, 1e-7) << "trial " << trial << "\n" << J_num - J;
+    EXPECT_EQ((J.block<3, 6>(6, 0).norm()), 0.0);  // J_θla = 0 (B.85)
+    // Linear in l_a: the first-order correction is the re-integration.
+    ImuIntrinsicsVector dl = ImuIntrinsicsVector::Zero();
+    dl.head<3>() = randVec(rng, 0.01);
+    dl.segment<3>(3) = randVec(rng, 0.01);
+    const Eigen::Matrix<double, 9, 1> lin = J * dl;
+    const Eigen::Matrix<double, 9, 1> exact = deltaDifference(reintegrated(opt, samples, b_a, b_w, dl), pre.delta());
+    EXPECT_LT((lin - exact).norm(), 1e-12 * (1.0 + exact.norm())) << "trial " << trial;
+    EXPECT_GT(exact.head<6>().norm(), 1e-4);
+  }
+  RecordProperty("worst_relative_error", toSci(worst));
+}
+
+TEST(Preintegrator, GyroIntrinsicsCorrectionIsSecondOrderAndRepropagationIsExact) {
+  std::mt19937 rng(23);
+  const AnalyticTrajectory tr = AnalyticTrajectory::random(rng);
+  ImuOptions opt;
+  const Eigen::Vector3d b_a(0.1, 0.0, -0.1), b_w(0.01, -0.01, 0.0);
+  const auto samples = tr.samples(0.0, 0.3, 200.0, b_a, b_w);
+  Preintegrator pre = integrate(opt, samples, b_a, b_w);
+  // 1 % scale and 0.5° misalignment on both sensors (the test error).
+  ImuIntrinsicsVector dl;
+  dl << 0.01, 0.0087, -0.01, -0.0087, 0.0087, 0.01, 0.01, 0.0087, -0.0087, -0.0087, -0.01, 0.0087, 0.0087, -0.0087,
+      0.01;
+  double err_prev = 0.0;
+  for (double s : {1.0, 0.5}) {
+    const Eigen::Matrix<double, 9, 1> exact =
+        deltaDifference(reintegrated(opt, samples, b_a, b_w, s * dl), pre.delta());
+    const Eigen::Matrix<double, 9, 1> err = pre.intrinsicsJacobian() * (s * dl) - exact;
+    EXPECT_LT(err.norm(), 0.02 * exact.norm());  // the correction removes almost all of the change
+    if (err_prev > 0.0) {
+      EXPECT_NEAR(err_prev / err.norm(), 4.0, 0.5);
+    }
+    std::printf("scale %.1f: delta change %.3e, first-order remainder %.3e\n", s, exact.norm(), err.norm());
+    err_prev = err.norm();
+  }
+  Eigen::Matrix3d L_a, L_w;
+  applyIntrinsicsCorrection(opt.L_a, opt.L_w, dl, &L_a, &L_w);
+  Eigen::Matrix3d L_w_small = opt.L_w;
+  L_w_small(0, 1) += 0.5 * opt.repropagate_intrinsics_threshold;
+  EXPECT_FALSE(pre.needsRepropagation(b_a, b_w, opt.L_a, L_w_small));
+  EXPECT_TRUE(pre.needsRepropagation(b_a, b_w, L_a, opt.L_w));
+  EXPECT_TRUE(pre.needsRepropagation(b_a, b_w, opt.L_a, L_w));
+  ASSERT_TRUE(pre.repropagateIfNeeded(b_a, b_w, L_a, L_w));
+  ImuOptions at = opt;
+  at.L_a = L_a;
+  at.L_w = L_w;
+  const Preintegrator fresh = integrate(at, samples, b_a, b_w);
+  EXPECT_EQ(pre.delta().alpha, fresh.delta().alpha);
+  EXPECT_EQ(pre.covariance(), fresh.covariance());
+  EXPECT_EQ(pre.intrinsicsJacobian(), fresh.intrinsicsJacobian());
+  EXPECT_EQ(pre.linearizationGyroIntrinsics(), L_w);
+  EXPECT_FALSE(pre.repropagateIfNeeded(b_a, b_w, L_a, L_w));
 }
 
 // An interval whose ends fall between samples: boundary samples are interpolated.

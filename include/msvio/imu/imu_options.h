@@ -45,6 +45,9 @@ struct ImuOptions {
   double repropagate_acc_bias_threshold = 0.1;
   /// Same for the gyroscope bias [rad/s].
   double repropagate_gyro_bias_threshold = 0.01;
+  /// Same for the online IMU intrinsics (App. B.3): an entry of L_a or L_ω this far from the
+  /// intrinsics the deltas were integrated with [-]. The deltas are linear in L_a but not in L_ω.
+  double repropagate_intrinsics_threshold = 0.002;
   /// Accelerometer scale/misalignment L_a (3.8, 3.10), must be lower triangular.
   Eigen::Matrix3d L_a = Eigen::Matrix3d::Identity();
   /// Gyroscope scale/misalignment L_ω (3.9, 3.10), full.
@@ -79,6 +82,9 @@ struct ImuOptions {
       "[m/s^2] accelerometer bias change that triggers re-propagation", Constraint::positive());
     v("repropagate_gyro_bias_threshold", repropagate_gyro_bias_threshold,
       "[rad/s] gyroscope bias change that triggers re-propagation", Constraint::positive());
+    v("repropagate_intrinsics_threshold", repropagate_intrinsics_threshold,
+      "[-] change of an entry of L_a or L_w (online IMU intrinsics) that triggers re-propagation",
+      Constraint::positive());
     v("L_a", L_a, "[-] accelerometer scale/misalignment (lower triangular), thesis 3.8");
     v("L_w", L_w, "[-] gyroscope scale/misalignment (full), thesis 3.9");
     v("propagator_buffer_size", propagator_buffer_size, "[samples] IMU samples buffered for re-propagation",

@@ -14,6 +14,12 @@
 /// I − Δt[ω̄]× and −Δt L_ω (B.40-B.41) are their first-order truncations.
 /// Covariance P_k = F P F^T + G Q G^T, P_0 = 0 (3.64)-(3.66); bias Jacobian J = Π F (3.63), of
 /// which only the bias columns are kept (3.69)-(3.71). First-order bias correction (3.77)-(3.79).
+/// IMU intrinsics (App. B.3): the error state extended by [δl_a δl_ω] (B.54, vectors of
+/// sensors/imu_intrinsics.h), constant over the interval (B.71-B.72), adds the columns
+/// F_l = [F_αl; F_βl; F_θl] to F (B.76-B.81); J_l = ∂[α β θ]/∂[l_a l_ω] is propagated with them
+/// like the bias Jacobian (B.82-B.85). α and β are linear in l_a (γ does not depend on it), so the
+/// l_a columns are exact; the l_ω columns are first order (γ is not linear in L_ω), and
+/// repropagate() re-integrates at new intrinsics as it does at new biases.
 
 #include <vector>
 
@@ -24,6 +30,7 @@
 #include "msvio/core/status.h"
 #include "msvio/core/time.h"
 #include "msvio/imu/imu_options.h"
+#include "msvio/sensors/imu_intrinsics.h"
 
 namespace msvio {
 
@@ -41,9 +48,11 @@ struct ImuDelta {
 
 /// Linearization of one midpoint step, F = [[A, B], [0, I]] (B.32) and the noise map G (B.42).
 /// A acts on [δα δβ δθ], B on [δb_a δb_ω]; the bias rows of F are identity and those of G are Δt I.
+/// B_l: the columns of F for the intrinsics [δl_a (6) δl_ω (9)] (B.76-B.81).
 struct MidpointStepJacobians {
   Eigen::Matrix<double, 9, 9> A;
   Eigen::Matrix<double, 9, 6> B;
+  Eigen::Matrix<double, 9, kImuIntrinsicsDim> B_l;
   Eigen::Matrix<double, 9, 3> G_na;  ///< effect of accelerometer noise n_a on [δα δβ δθ]
   Eigen::Matrix<double, 9, 3> G_nw;  ///< effect of gyroscope noise n_ω on [δα δβ δθ]
 };
@@ -65,6 +74,8 @@ class Preintegrator {
  public:
   /// Bias Jacobian: rows [α β θ], columns [b_a b_ω] (3.69)-(3.71).
   using BiasJacobian = Eigen::Matrix<double, 9, 6>;
+  /// Intrinsics Jacobian: rows [α β θ], columns [l_a (6) l_ω (9)] (B.82-B.85; J_θla = 0).
+  using IntrinsicsJacobian = Eigen::Matrix<double, 9, kImuIntrinsicsDim>;
 
   Preintegrator(const ImuOptions& options, const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w);
 
@@ -86,12 +97,21 @@ class Preintegrator {
 
   /// Re-integrates every stored sample with new linearization biases.
   void repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w);
+  /// Re-integrates every stored sample with new linearization biases and intrinsics (B.3).
+  void repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w, const Eigen::Matrix3d& L_a,
+                   const Eigen::Matrix3d& L_w);
 
   /// True when (b_a, b_ω) is farther from the linearization biases than the option thresholds.
   bool needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w) const;
+  /// The same, or an entry of L_a or L_ω farther than repropagate_intrinsics_threshold from the
+  /// linearization intrinsics.
+  bool needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w, const Eigen::Matrix3d& L_a,
+                          const Eigen::Matrix3d& L_w) const;
 
   /// Re-propagates if needsRepropagation(); returns whether it did.
   bool repropagateIfNeeded(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w);
+  bool repropagateIfNeeded(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w, const Eigen::Matrix3d& L_a,
+                           const Eigen::Matrix3d& L_w);
 
   /// First-order bias-corrected deltas α′, β′, γ′ (3.77)-(3.79) at biases b_a, b_ω.
   ImuDelta corrected(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w) const;
@@ -103,6 +123,9 @@ class Preintegrator {
   /// ∂[α; β]/∂s for an accelerometer scale correction L_a' = (I + diag(s)) L_a at s = 0 (B.3,
   /// diagonal part). Exact: the deltas are linear in s.
   const Eigen::Matrix<double, 6, 3>& accScaleJacobian() const { return J_acc_scale_; }
+  /// ∂[α; β; θ]/∂[l_a; l_ω] at the linearization intrinsics (B.82-B.85): exact in l_a, first
+  /// order in l_ω.
+  const IntrinsicsJacobian& intrinsicsJacobian() const { return J_intrinsics_; }
   Eigen::Ref<const Eigen::Matrix3d> J_alpha_ba() const { return J_bias_.block<3, 3>(kIdxAlpha, 0); }
   Eigen::Ref<const Eigen::Matrix3d> J_alpha_bw() const { return J_bias_.block<3, 3>(kIdxAlpha, 3); }
   Eigen::Ref<const Eigen::Matrix3d> J_beta_ba() const { return J_bias_.block<3, 3>(kIdxBeta, 0); }
@@ -111,6 +134,9 @@ class Preintegrator {
 
   const Eigen::Vector3d& linearizationAccBias() const { return b_a_; }
   const Eigen::Vector3d& linearizationGyroBias() const { return b_w_; }
+  /// The intrinsics the deltas were integrated with (options().L_a, L_w; repropagate() moves them).
+  const Eigen::Matrix3d& linearizationAccIntrinsics() const { return options_.L_a; }
+  const Eigen::Matrix3d& linearizationGyroIntrinsics() const { return options_.L_w; }
   const ImuOptions& options() const { return options_; }
   const std::vector<ImuSample>& samples() const { return samples_; }
   Timestamp startTime() const { return samples_.empty() ? 0 : samples_.front().t_ns; }
@@ -123,12 +149,13 @@ class Preintegrator {
  private:
   void integrateStep(const ImuSample& s0, const ImuSample& s1, double dt);
 
-  ImuOptions options_;
+  ImuOptions options_;  // its L_a, L_w: the linearization point of the intrinsics
   Eigen::Vector3d b_a_, b_w_;  // linearization point of the biases
   ImuDelta delta_;
   Matrix15d P_ = Matrix15d::Zero();
   BiasJacobian J_bias_ = BiasJacobian::Zero();
   Eigen::Matrix<double, 6, 3> J_acc_scale_ = Eigen::Matrix<double, 6, 3>::Zero();
+  IntrinsicsJacobian J_intrinsics_ = IntrinsicsJacobian::Zero();
   double sum_dt_ = 0.0;
   std::vector<ImuSample> samples_;
   // Continuous-time noise variances [σ²], cached from options_.
