@@ -241,6 +241,8 @@ estimator:
     repropagate_acc_bias_threshold: 0.1
     # [rad/s] gyroscope bias change that triggers re-propagation (> 0)
     repropagate_gyro_bias_threshold: 0.01
+    # [-] change of an entry of L_a or L_w (online IMU intrinsics) that triggers re-propagation (> 0)
+    repropagate_intrinsics_threshold: 0.002
     # [-] accelerometer scale/misalignment (lower triangular), thesis 3.8
     L_a: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     # [-] gyroscope scale/misalignment (full), thesis 3.9
@@ -369,10 +371,16 @@ estimator:
       prior_time_offset_s: 0.02
       # [s] a time-offset estimate this far from its prior is a divergence (> 0)
       max_time_offset_change_s: 0.1
-      # [bool] estimate the accelerometer's per-axis scale online (App. B.3, diagonal of L_a)
-      estimate_acc_scale: false
-      # [-] prior std of the accelerometer scale correction (> 0)
+      # IMU intrinsics estimated online (App. B.3): none, acc_scale (the diagonal of L_a, as a scale of imu.L_a) or full (all of L_a and L_w, as corrections of imu.L_a, imu.L_w) (one of {none, acc_scale, full})
+      imu_intrinsics: "none"
+      # [-] prior std of the accelerometer scale correction (acc_scale) or of L_a's diagonal (full) (> 0)
       prior_acc_scale: 0.02
+      # [-] prior std of L_a's off-diagonal entries (imu_intrinsics: full) (> 0)
+      prior_acc_misalignment: 0.0175
+      # [-] prior std of L_w's diagonal (imu_intrinsics: full) (> 0)
+      prior_gyro_scale: 0.02
+      # [-] prior std of L_w's off-diagonal entries (imu_intrinsics: full) (> 0)
+      prior_gyro_misalignment: 0.0175
     # which trails enter each optimization, budget max_features (3.5.2, Ch. 6)
     selection:
       # trail selection: longest (3.5.2), information_gain (Ch. 6), even_split (5.3.3), random (one of {longest, information_gain, even_split, random})

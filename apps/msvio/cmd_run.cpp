@@ -253,7 +253,7 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
   }
   summary["calibration"] = calibration;
   summary["calibration_source"] = calibration_source;
-  summary["imu_acc_scale"] = {{"estimated", oc.estimate_acc_scale},
+  summary["imu_acc_scale"] = {{"estimated", oc.estimatesAccScale()},
                               {"correction", {run.acc_scale.x(), run.acc_scale.y(), run.acc_scale.z()}}};
   if (run.range_samples_ignored > 0) summary["range_samples_ignored"] = run.range_samples_ignored;
   if (run.aux) {

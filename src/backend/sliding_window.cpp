@@ -605,7 +605,10 @@ Status SlidingWindow::dropSecondNewest() {
   // Merge the preintegrations on either side of the dropped keyframe (same raw samples).
   if (drop->imu_from_prev && newest->imu_from_prev) {
     const Preintegrator& a = *drop->imu_from_prev;
-    Preintegrator merged(imu_options_, a.linearizationAccBias(), a.linearizationGyroBias());
+    ImuOptions at = imu_options_;  // at the first part's linearization point (biases, intrinsics)
+    at.L_a = a.linearizationAccIntrinsics();
+    at.L_w = a.linearizationGyroIntrinsics();
+    Preintegrator merged(at, a.linearizationAccBias(), a.linearizationGyroBias());
     merged.start(a.samples().front());
     for (size_t i = 1; i < a.samples().size(); ++i) {
       if (Status s = merged.addSample(a.samples()[i]); !s.ok()) return s;

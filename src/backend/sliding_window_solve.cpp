@@ -14,6 +14,7 @@
 #include "msvio/backend/factors/gauge_prior.h"
 #include "msvio/backend/factors/first_estimate.h"
 #include "msvio/backend/factors/imu_factor.h"
+#include "msvio/backend/factors/imu_intrinsics_prior.h"
 #include "msvio/backend/factors/reprojection_factor.h"
 #include "msvio/backend/manifold.h"
 #include "msvio/backend/sliding_window.h"
@@ -22,50 +23,6 @@
 #include "sliding_window_internal.h"
 
 namespace msvio {
-
-Pose SlidingWindow::extrinsic(int cam) const {
-  if (!options_.calibration.estimate_extrinsics) return cameras_[static_cast<size_t>(cam)].T_bc;
-  const double* x = calib_[static_cast<size_t>(cam)].T_ic;
-  return Pose(Eigen::Quaterniond(x[6], x[3], x[4], x[5]), Eigen::Vector3d(x[0], x[1], x[2]));
-}
-
-CameraCalibrationEstimate SlidingWindow::calibration(int cam) const {
-  const CalibrationState& st = calib_.at(static_cast<size_t>(cam));
-  return {extrinsic(cam), st.time_offset_s[0], st.sigma};
-}
-
-void SlidingWindow::readCalibrationSigma(const Problem& p, const Eigen::MatrixXd& global_cov) {
-  // The global blocks' tangents come first in the reduced state, in the description's block
-  // order (toNative adds them in that order; reducedStateInformation uses it too).
-  int offset = 0;
-  for (const Problem::Block& b : p.blocks) {
-    if (b.kind != Problem::BlockKind::kGlobal) continue;
-    const int n = b.info.tangent_size;
-    if (offset + n > global_cov.rows()) return;
-    const Eigen::VectorXd sigma = global_cov.diagonal().segment(offset, n).cwiseMax(0.0).cwiseSqrt();
-    for (CalibrationState& st : calib_) {
-      if (b.address() == st.T_ic) st.sigma.head<6>() = sigma;
-      if (b.address() == st.time_offset_s) st.sigma(6) = sigma(0);
-    }
-    if (b.address() == acc_scale_) acc_scale_sigma_ = sigma;
-    offset += n;
-  }
-}
-
-Status SlidingWindow::setCalibration(int cam, const CameraCalibrationEstimate& c) {
-  if (cam < 0 || cam >= static_cast<int>(calib_.size()))
-    return Status::Errorf("SlidingWindow::setCalibration: no camera {}", cam);
-  if (!keyframes_.empty()) return Status::Error("SlidingWindow::setCalibration: the window is already running");
-  if (!c.T_ic.p.allFinite() || !c.T_ic.q.coeffs().allFinite() || !std::isfinite(c.time_offset_s))
-    return Status::Errorf("SlidingWindow::setCalibration: camera {}: not finite", cam);
-  CalibrationState& st = calib_[static_cast<size_t>(cam)];
-  const Eigen::Quaterniond q = c.T_ic.q.normalized();
-  const double v[7] = {c.T_ic.p.x(), c.T_ic.p.y(), c.T_ic.p.z(), q.x(), q.y(), q.z(), q.w()};
-  std::copy(v, v + 7, st.T_ic);
-  st.time_offset_s[0] = c.time_offset_s;
-  st.prior_mean = {Pose(q, c.T_ic.p), c.time_offset_s};
-  return Status::Ok();
-}
 
 // ---- The terms of the window problem (3.168)-(3.173) ------------------------------------------
 
@@ -89,20 +46,18 @@ int SlidingWindow::calibrationBlock(Problem& p, int cam, bool extrinsic_block) {
                                     : makeBlockInfo(address, BlockManifold::kEuclidean, 1));
 }
 
-Status SlidingWindow::setAccScale(const Eigen::Vector3d& s) {
-  if (!keyframes_.empty()) return Status::Error("SlidingWindow::setAccScale: the window is already running");
-  if (!s.allFinite()) return Status::Error("SlidingWindow::setAccScale: not finite");
-  Eigen::Map<Eigen::Vector3d>{acc_scale_} = s;
-  acc_scale_prior_mean_ = s;
-  return Status::Ok();
-}
-
-int SlidingWindow::accScaleBlock(Problem& p) {
-  const int found = p.findBlock(acc_scale_);
+int SlidingWindow::euclideanGlobalBlock(Problem& p, double* address, int size) {
+  const int found = p.findBlock(address);
   if (found >= 0) return found;
   ++p.num_globals;
   return p.addBlock(Problem::BlockKind::kGlobal, p.num_globals - 1,
-                    makeBlockInfo(acc_scale_, BlockManifold::kEuclidean, 3));
+                    makeBlockInfo(address, BlockManifold::kEuclidean, size));
+}
+
+int SlidingWindow::accScaleBlock(Problem& p) { return euclideanGlobalBlock(p, acc_scale_, 3); }
+
+int SlidingWindow::imuIntrinsicsBlock(Problem& p) {
+  return euclideanGlobalBlock(p, imu_intrinsics_, kImuIntrinsicsDim);
 }
 
 void SlidingWindow::describeImuFactor(Problem& p, int k, bool repropagate) {
@@ -115,16 +70,26 @@ void SlidingWindow::describeImuFactor(Problem& p, int k, bool repropagate) {
     ++p.num_long_imu_skipped;
     return;
   }
-  if (repropagate) {
-    kj.imu_from_prev->repropagateIfNeeded(Eigen::Map<const Eigen::Vector3d>(ki.sb + 3),
-                                          Eigen::Map<const Eigen::Vector3d>(ki.sb + 6));
+  Preintegrator& pre = *kj.imu_from_prev;
+  const Eigen::Map<const Eigen::Vector3d> b_a(ki.sb + 3), b_w(ki.sb + 6);
+  const ImuIntrinsicsEstimation model = options_.calibration.imu_intrinsics;
+  ImuIntrinsicsVector x_lin = ImuIntrinsicsVector::Zero();  // the correction pre is integrated at
+  if (model == ImuIntrinsicsEstimation::kFull) {
+    // Re-propagated at the current intrinsics when they moved too far (B.3.4), like the biases.
+    Eigen::Matrix3d L_a, L_w;
+    fullIntrinsics(&L_a, &L_w);
+    if (repropagate) pre.repropagateIfNeeded(b_a, b_w, L_a, L_w);
+    x_lin = intrinsicsCorrection(pre.linearizationAccIntrinsics(), pre.linearizationGyroIntrinsics(),
+                                 imu_options_.L_a, imu_options_.L_w);
+  } else if (repropagate) {
+    pre.repropagateIfNeeded(b_a, b_w);
   }
-  const bool scale = options_.calibration.estimate_acc_scale;
-  auto factor = ImuFactor::create(*kj.imu_from_prev, g_w, scale);
+  auto factor = ImuFactor::create(pre, g_w, model, x_lin);
   if (!factor.ok()) return;
-  if (scale) {
+  if (model != ImuIntrinsicsEstimation::kNone) {
+    const int block = model == ImuIntrinsicsEstimation::kAccScale ? accScaleBlock(p) : imuIntrinsicsBlock(p);
     p.addResidual(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb, nullptr}), nullptr,
-                  {2 * (k - 1), 2 * (k - 1) + 1, 2 * k, 2 * k + 1, accScaleBlock(p)}, -1, Problem::Term::kImu);
+                  {2 * (k - 1), 2 * (k - 1) + 1, 2 * k, 2 * k + 1, block}, -1, Problem::Term::kImu);
     return;
   }
   p.addResidual(withFirstEstimates(std::move(*factor), {ki.pose, ki.sb, kj.pose, kj.sb}), nullptr,
@@ -216,6 +181,10 @@ void SlidingWindow::describeFirstWindowPriors(Problem& p, bool refresh_gauge) {
     p.addResidual(std::make_unique<ScalePriorFactor>(acc_scale_prior_mean_, oc.prior_acc_scale), nullptr, {s}, -1,
                   Problem::Term::kFirstWindowPrior);
   }
+  if (const int l = p.findBlock(imu_intrinsics_); l >= 0) {  // (B.98)
+    p.addResidual(std::make_unique<ImuIntrinsicsPriorFactor>(imu_intrinsics_prior_mean_, intrinsicsPriorSigma(oc)),
+                  nullptr, {l}, -1, Problem::Term::kFirstWindowPrior);
+  }
   for (size_t cam = 0; cam < calib_.size(); ++cam) {
     const CalibrationState& st = calib_[cam];
     const int ext = p.findBlock(st.T_ic), off = p.findBlock(st.time_offset_s);
@@ -243,6 +212,7 @@ Status SlidingWindow::describePrior(Problem& p, const std::shared_ptr<const Marg
       }
     }
     if (id < 0 && b.address == acc_scale_) id = accScaleBlock(p);
+    if (id < 0 && b.address == imu_intrinsics_) id = imuIntrinsicsBlock(p);
     if (id < 0) return Status::Error("SlidingWindow: a marginalization prior holds a block outside the window");
     term.blocks.push_back(id);
   }
@@ -262,7 +232,8 @@ Status SlidingWindow::describeSolve(Problem& p, const std::vector<Trail*>& trail
       if (options_.calibration.estimate_time_offset) calibrationBlock(p, static_cast<int>(cam), false);
     }
   }
-  if (options_.calibration.estimate_acc_scale) accScaleBlock(p);
+  if (options_.calibration.estimatesAccScale()) accScaleBlock(p);
+  if (options_.calibration.estimatesFullIntrinsics()) imuIntrinsicsBlock(p);
   for (int k = 1; k < static_cast<int>(keyframes_.size()); ++k) describeImuFactor(p, k, true);
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));
   p.landmark_values.reserve(3 * trails.size());  // no reallocation: the block addresses stay valid
@@ -293,7 +264,8 @@ Status SlidingWindow::describeMarginalization(Problem& p, const std::vector<Trai
       if (options_.calibration.estimate_time_offset) calibrationBlock(p, t->cam_id, false);
     }
   }
-  if (options_.calibration.estimate_acc_scale) accScaleBlock(p);
+  if (options_.calibration.estimatesAccScale()) accScaleBlock(p);
+  if (options_.calibration.estimatesFullIntrinsics()) imuIntrinsicsBlock(p);
   if (priors_.empty()) describeFirstWindowPriors(p, false);
   if (keyframes_.size() > 1) describeImuFactor(p, 1, false);
   p.reprojection_loss.reset(makeReprojectionLoss(options_.cauchy_scale));

@@ -1,3 +1,4 @@
+#include <cstdio>
 #include <random>
 #include <sstream>
 #include <string>
@@ -130,7 +131,7 @@ TEST(ImuFactor, AccelerometerScaleBlockIsExactAndItsJacobianMatchesCentralDiffer
   kinds.push_back(BlockManifold::kEuclidean);
   for (int trial = 0; trial < 40; ++trial) {
     Case c = randomCase(rng, trial < 20 ? 0.05 : 0.3);
-    auto f = ImuFactor::create(c.pre, g, true);
+    auto f = ImuFactor::create(c.pre, g, ImuIntrinsicsEstimation::kAccScale);
     ASSERT_TRUE(f.ok()) << f.status().message();
     ASSERT_EQ((*f)->parameter_block_sizes().size(), 5u);
     const Eigen::Vector3d s = randVec(rng, 0.03);
@@ -157,6 +158,121 @@ TEST(ImuFactor, AccelerometerScaleBlockIsExactAndItsJacobianMatchesCentralDiffer
     ASSERT_TRUE((*plain)->Evaluate(p5, r4.data(), nullptr));
     EXPECT_EQ(r5, r4);
   }
+}
+
+// Autodiff oracle of the full-intrinsics factor (B.88-B.91): ImuResidualTwin's residual with the
+// deltas corrected by J_l (x − x̄) as well.
+struct ImuIntrinsicsResidualTwin {
+  ImuResidualTwin base;
+  Preintegrator::IntrinsicsJacobian J_l;
+  ImuIntrinsicsVector x_lin;
+
+  template <typename T>
+  bool operator()(const T* pose_i, const T* sb_i, const T* pose_j, const T* sb_j, const T* x, T* res) const {
+    using V3 = Eigen::Matrix<T, 3, 1>;
+    const Eigen::Matrix<T, kImuIntrinsicsDim, 1> dl =
+        Eigen::Map<const Eigen::Matrix<T, kImuIntrinsicsDim, 1>>(x) - x_lin.cast<T>();
+    const Eigen::Matrix<T, 9, 1> dd = J_l.cast<T>() * dl;
+    Eigen::Map<const V3> p_i(pose_i), p_j(pose_j), v_i(sb_i), ba_i(sb_i + 3), bw_i(sb_i + 6), v_j(sb_j),
+        ba_j(sb_j + 3), bw_j(sb_j + 6);
+    const Eigen::Quaternion<T> q_i = Eigen::Map<const Eigen::Quaternion<T>>(pose_i + 3).normalized();
+    const Eigen::Quaternion<T> q_j = Eigen::Map<const Eigen::Quaternion<T>>(pose_j + 3).normalized();
+    const V3 dba = ba_i - base.ba0.cast<T>(), dbw = bw_i - base.bw0.cast<T>();
+    const Eigen::Matrix<T, 9, 6> Jb = base.J.cast<T>();
+    const V3 alpha = base.delta.alpha.cast<T>() + Jb.template block<3, 3>(0, 0) * dba +
+                     Jb.template block<3, 3>(0, 3) * dbw + dd.template segment<3>(0);
+    const V3 beta = base.delta.beta.cast<T>() + Jb.template block<3, 3>(3, 0) * dba +
+                    Jb.template block<3, 3>(3, 3) * dbw + dd.template segment<3>(3);
+    const V3 phi = Jb.template block<3, 3>(6, 3) * dbw + dd.template segment<3>(6);
+    const Eigen::Quaternion<T> gamma = base.delta.gamma.cast<T>() * expQuat(phi);
+    const T Tdt(base.dt);
+    const V3 gT = base.g.cast<T>();
+    Eigen::Matrix<T, 15, 1> r;
+    r.template segment<3>(0) = q_i.conjugate() * (p_j - p_i - v_i * Tdt - T(0.5) * gT * Tdt * Tdt) - alpha;
+    r.template segment<3>(3) = q_i.conjugate() * (v_j - v_i - gT * Tdt) - beta;
+    r.template segment<3>(6) = logQuat(Eigen::Quaternion<T>(gamma.conjugate() * q_i.conjugate() * q_j));
+    r.template segment<3>(9) = ba_j - ba_i;
+    r.template segment<3>(12) = bw_j - bw_i;
+    Eigen::Map<Eigen::Matrix<T, 15, 1>> out(res);
+    out = base.S.cast<T>() * r;
+    return true;
+  }
+};
+
+ImuIntrinsicsVector randomCorrection(std::mt19937& rng, double scale) {
+  ImuIntrinsicsVector x;
+  for (int i = 0; i < kImuIntrinsicsDim; i += 3) x.segment<3>(i) = randVec(rng, scale);
+  return x;
+}
+
+// The full-intrinsics block (B.3.5): Jacobians of all five blocks against the autodiff twin and
+// central differences at random states, intrinsics corrections and linearization corrections x̄.
+TEST(ImuFactor, FullIntrinsicsBlockJacobiansMatchAutodiffAndCentralDifferences) {
+  std::mt19937 rng(13);
+  const Eigen::Vector3d g(0, 0, -9.81);
+  std::vector<BlockManifold> kinds = kKinds;
+  kinds.push_back(BlockManifold::kEuclidean);
+  double worst_ad = 0.0, worst_nd = 0.0;
+  for (int trial = 0; trial < 60; ++trial) {
+    Case c = randomCase(rng, trial < 30 ? 0.05 : 0.3);
+    const ImuIntrinsicsVector x_lin = randomCorrection(rng, 0.01), x = x_lin + randomCorrection(rng, 0.01);
+    auto f = ImuFactor::create(c.pre, g, ImuIntrinsicsEstimation::kFull, x_lin);
+    ASSERT_TRUE(f.ok()) << f.status().message();
+    ASSERT_EQ((*f)->parameter_block_sizes().back(), kImuIntrinsicsDim);
+    auto* twin = new ImuIntrinsicsResidualTwin{{c.pre.delta(), c.pre.biasJacobian(), c.pre.linearizationAccBias(),
+                                                c.pre.linearizationGyroBias(), g, c.pre.deltaT(),
+                                                (*f)->sqrtInformation()},
+                                               c.pre.intrinsicsJacobian(),
+                                               x_lin};
+    ceres::AutoDiffCostFunction<ImuIntrinsicsResidualTwin, 15, 7, 9, 7, 9, kImuIntrinsicsDim> ad(twin);
+    std::vector<std::vector<double>> xs = c.x;
+    xs.push_back(test::toVec(x));
+    test::JacobianErrors e;
+    EXPECT_FACTOR_JACOBIANS(**f, &ad, xs, kinds, {1e-5, 1e-9, 1e-9, 1e-6}, &e) << "trial " << trial;
+    worst_ad = std::max(worst_ad, e.oracle);
+    worst_nd = std::max(worst_nd, e.numeric);
+    // At x = x̄ the factor is the 4-block one.
+    auto plain = ImuFactor::create(c.pre, g);
+    ASSERT_TRUE(plain.ok());
+    const std::vector<double> at_lin = test::toVec(x_lin);
+    const double* p5[5] = {c.x[0].data(), c.x[1].data(), c.x[2].data(), c.x[3].data(), at_lin.data()};
+    Eigen::Matrix<double, 15, 1> r5, r4;
+    ASSERT_TRUE((*f)->Evaluate(p5, r5.data(), nullptr));
+    ASSERT_TRUE((*plain)->Evaluate(p5, r4.data(), nullptr));
+    EXPECT_EQ(r5, r4);
+  }
+  RecordProperty("worst_autodiff", toSci(worst_ad));
+  RecordProperty("worst_numeric", toSci(worst_nd));
+}
+
+// The first-order correction against the factor of a preintegration re-integrated at the
+// corrected intrinsics (1 % per entry): what remains of the residual's change is the second-order
+// part in the gyroscope correction and the intrinsics × bias-correction cross terms.
+TEST(ImuFactor, FullIntrinsicsCorrectionMatchesReintegration) {
+  std::mt19937 rng(19);
+  const Eigen::Vector3d g(0, 0, -9.81);
+  double worst = 0.0;
+  for (int trial = 0; trial < 20; ++trial) {
+    Case c = randomCase(rng, 0.05);
+    const ImuIntrinsicsVector x = randomCorrection(rng, 0.01);
+    auto f = ImuFactor::create(c.pre, g, ImuIntrinsicsEstimation::kFull);
+    ImuOptions at = c.pre.options();
+    applyIntrinsicsCorrection(at.L_a, at.L_w, x, &at.L_a, &at.L_w);
+    Preintegrator re(at, c.pre.linearizationAccBias(), c.pre.linearizationGyroBias());
+    re.start(c.pre.samples().front());
+    for (size_t k = 1; k < c.pre.samples().size(); ++k) ASSERT_TRUE(re.addSample(c.pre.samples()[k]).ok());
+    auto exact = ImuFactor::create(re, g, ImuIntrinsicsEstimation::kFull, x);
+    ASSERT_TRUE(f.ok() && exact.ok());
+    const std::vector<double> xv = test::toVec(x);
+    const double* p5[5] = {c.x[0].data(), c.x[1].data(), c.x[2].data(), c.x[3].data(), xv.data()};
+    const Eigen::Matrix<double, 15, 1> r = (*f)->unweightedResidual(p5), r_exact = (*exact)->unweightedResidual(p5);
+    const std::vector<double> zero(kImuIntrinsicsDim, 0.0);
+    const double* p0[5] = {c.x[0].data(), c.x[1].data(), c.x[2].data(), c.x[3].data(), zero.data()};
+    const double first = ((*f)->unweightedResidual(p0) - r_exact).norm(), rest = (r - r_exact).norm();
+    worst = std::max(worst, rest / first);
+    EXPECT_LT(rest, 0.05 * first) << "trial " << trial;  // measured 2.7 % at most
+  }
+  std::printf("first-order intrinsics correction: remainder / change of the residual at most %.2e\n", worst);
 }
 
 TEST(ImuFactor, RejectsEmptyPreintegration) {

@@ -12,6 +12,7 @@
 #include "backend/jacobian_check.h"
 #include "backend/synthetic_window.h"
 #include "msvio/backend/factors/calibration_prior.h"
+#include "msvio/backend/factors/imu_intrinsics_prior.h"
 #include "msvio/backend/sliding_window.h"
 #include "msvio/core/so3.h"
 
@@ -40,7 +41,7 @@ TEST(CalibrationPrior, JacobiansMatchCentralDifferences) {
 
 // Converged options, as test_window_solver's.
 SlidingWindowOptions calibratingOptions(WindowSolverType solver, bool extrinsics, bool time_offset,
-                                        bool acc_scale = false) {
+                                        ImuIntrinsicsEstimation intrinsics = ImuIntrinsicsEstimation::kNone) {
   SlidingWindowOptions wo;
   wo.solver = solver;
   wo.max_iterations = 100;
@@ -49,7 +50,7 @@ SlidingWindowOptions calibratingOptions(WindowSolverType solver, bool extrinsics
   wo.keyframe_parallax_px = 0.0;  // always marginalize the oldest keyframe
   wo.calibration.estimate_extrinsics = extrinsics;
   wo.calibration.estimate_time_offset = time_offset;
-  wo.calibration.estimate_acc_scale = acc_scale;
+  wo.calibration.imu_intrinsics = intrinsics;
   return wo;
 }
 
@@ -61,15 +62,51 @@ Pose wrongExtrinsic(const Pose& truth) {
   return Pose(truth.q * expQuat(axis * (2.0 * M_PI / 180.0)), truth.p + Eigen::Vector3d(0.02, -0.02, 0.01));
 }
 
+// The IMU intrinsics prior (B.98): Jacobian, and σ per entry (scale on the diagonals).
+TEST(CalibrationPrior, ImuIntrinsicsPriorJacobianAndSigmaLayout) {
+  OnlineCalibrationOptions oc;
+  oc.prior_acc_scale = 0.01;
+  oc.prior_acc_misalignment = 0.002;
+  oc.prior_gyro_scale = 0.03;
+  oc.prior_gyro_misalignment = 0.004;
+  const ImuIntrinsicsVector sigma = intrinsicsPriorSigma(oc);
+  Eigen::Matrix3d Sa, Sw;
+  applyIntrinsicsCorrection(Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(), sigma, &Sa, &Sw);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(Sa(r, c), c > r ? 0.0 : r == c ? 0.01 : 0.002) << r << c;
+      EXPECT_EQ(Sw(r, c), r == c ? 0.03 : 0.004) << r << c;
+    }
+  }
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 20; ++trial) {
+    ImuIntrinsicsVector mean, x;
+    for (int i = 0; i < kImuIntrinsicsDim; i += 3) {
+      mean.segment<3>(i) = test::randVec(rng, 0.01);
+      x.segment<3>(i) = test::randVec(rng, 0.01);
+    }
+    ImuIntrinsicsPriorFactor f(mean, sigma);
+    EXPECT_FACTOR_JACOBIANS(f, nullptr, {test::toVec(x)}, {BlockManifold::kEuclidean});
+    ImuIntrinsicsVector r;
+    const std::vector<double> xv = test::toVec(x);
+    const double* params[1] = {xv.data()};
+    ASSERT_TRUE(f.Evaluate(params, r.data(), nullptr));
+    EXPECT_LT((r - (x - mean).cwiseQuotient(sigma)).norm(), 1e-12);
+  }
+}
+
 TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) {
   const SyntheticFlight flight(14, 3, 0.01);
-  for (const auto& [ext, off, scale] : {std::tuple{true, false, false}, std::tuple{false, true, false},
-                                        std::tuple{true, true, false}, std::tuple{false, false, true},
-                                        std::tuple{true, true, true}}) {
+  using I = ImuIntrinsicsEstimation;
+  for (const auto& [ext, off, intrinsics] :
+       {std::tuple{true, false, I::kNone}, std::tuple{false, true, I::kNone}, std::tuple{true, true, I::kNone},
+        std::tuple{false, false, I::kAccScale}, std::tuple{true, true, I::kAccScale}, std::tuple{false, false, I::kFull},
+        std::tuple{true, true, I::kFull}}) {
+    const bool scale = intrinsics == I::kAccScale, full = intrinsics == I::kFull;
     std::unique_ptr<SlidingWindow> w[2];
     const WindowSolverType types[2] = {WindowSolverType::kCeres, WindowSolverType::kNative};
     for (int i = 0; i < 2; ++i) {
-      w[i] = std::make_unique<SlidingWindow>(calibratingOptions(types[i], ext, off, scale), flight.imu_opts,
+      w[i] = std::make_unique<SlidingWindow>(calibratingOptions(types[i], ext, off, intrinsics), flight.imu_opts,
                                              std::vector<CameraCalibration>{flight.cam});
       ASSERT_TRUE(w[i]->setCalibration(0, {wrongExtrinsic(flight.cam.T_bc), 0.0}).ok());
       std::vector<Preintegrator> pre;
@@ -109,9 +146,17 @@ TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) 
       EXPECT_EQ(w[1]->accScaleSigma()(i) > 0.0, scale);
       EXPECT_NEAR(w[1]->accScaleSigma()(i), w[0]->accScaleSigma()(i), 1e-4 * w[0]->accScaleSigma()(i) + 1e-15);
     }
-    std::printf("acc scale %d (difference %.2e), extrinsic %d, offset %d: cost ceres %.10g native %.10g | states %.2e, extrinsic %.2e m %.2e deg, "
+    // The full intrinsics (B.3): values and σ of both solvers agree.
+    const ImuIntrinsicsEstimate ic = w[0]->imuIntrinsics(), in = w[1]->imuIntrinsics();
+    const double dintr = (ic.L_a - in.L_a).norm() + (ic.L_w - in.L_w).norm();
+    EXPECT_LT(dintr, 1e-8);
+    for (int i = 0; i < kImuIntrinsicsDim; ++i) {
+      EXPECT_EQ(in.sigma(i) > 0.0, full || (scale && i < kAccIntrinsicsDim && (i == 0 || i == 2 || i == 5))) << i;
+      EXPECT_NEAR(in.sigma(i), ic.sigma(i), 1e-4 * ic.sigma(i) + 1e-15) << i;
+    }
+    std::printf("intrinsics %s (difference %.2e %.2e), extrinsic %d, offset %d: cost ceres %.10g native %.10g | states %.2e, extrinsic %.2e m %.2e deg, "
                 "offset %.2e s, covariance %.2e\n",
-                scale, dscale, ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
+                full ? "full" : scale ? "acc_scale" : "none", dscale, dintr, ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
                 extrinsicAngleDeg(cc.T_ic, cn.T_ic), std::abs(cc.time_offset_s - cn.time_offset_s), dcov);
     EXPECT_NEAR(sn->final_cost, sc->final_cost, 1e-7 * sc->final_cost);
     EXPECT_LT(d, 1e-6);
@@ -207,6 +252,19 @@ TEST(OnlineCalibration, RecoversAWrongExtrinsicAndAnUnknownTimeOffsetWithBothSol
 namespace msvio {
 namespace {
 
+// Runs a window with options `wo` over the first `keyframes` keyframes of the flight (10 to
+// initialize, then one optimization and marginalization per keyframe) and optimizes once more.
+std::unique_ptr<SlidingWindow> runWindow(const SyntheticFlight& flight, const SlidingWindowOptions& wo, size_t keyframes) {
+  auto w = flight.start(wo, 10);
+  for (size_t i = 10; i < keyframes; ++i) {
+    EXPECT_TRUE(w->optimize().ok());
+    EXPECT_TRUE(w->marginalize().ok());
+    EXPECT_TRUE(flight.add(*w, i).ok());
+  }
+  EXPECT_TRUE(w->optimize().ok());
+  return w;
+}
+
 // The accelerometer scale (B.3, diagonal of L_a): an IMU that under-reads by 2 %, −1.5 % and 1 %
 // per axis (noise-free flight); the window starts from no correction and recovers it.
 TEST(OnlineCalibration, RecoversAnAccelerometerScaleWithBothSolvers) {
@@ -216,24 +274,77 @@ TEST(OnlineCalibration, RecoversAnAccelerometerScaleWithBothSolvers) {
   for (const WindowSolverType solver : {WindowSolverType::kNative, WindowSolverType::kCeres}) {
     SlidingWindowOptions wo;
     wo.solver = solver;
-    wo.calibration.estimate_acc_scale = true;
-    SlidingWindow w(wo, flight.imu_opts, {flight.cam});
-    std::vector<Preintegrator> pre;
-    for (size_t i = 1; i < 10; ++i) pre.push_back(flight.preintegration(i));
-    ASSERT_TRUE(w.initialize({flight.states.begin(), flight.states.begin() + 10},
-                             {flight.obs.begin(), flight.obs.begin() + 10}, std::move(pre), {})
-                    .ok());
-    for (size_t i = 10; i < 100; ++i) {
-      ASSERT_TRUE(w.optimize().ok());
-      ASSERT_TRUE(w.marginalize().ok());
-      ASSERT_TRUE(flight.add(w, i).ok());
-    }
-    ASSERT_TRUE(w.optimize().ok());
-    const Eigen::Vector3d e = w.accScale() - k;
+    wo.calibration.imu_intrinsics = ImuIntrinsicsEstimation::kAccScale;
+    const auto w = runWindow(flight, wo, 100);
+    const Eigen::Vector3d e = w->accScale() - k;
     std::printf("%s: accelerometer scale %+.4f %+.4f %+.4f (truth %+.4f %+.4f %+.4f), error %.2e\n",
-                solver == WindowSolverType::kNative ? "native" : "ceres", w.accScale().x(), w.accScale().y(),
-                w.accScale().z(), k.x(), k.y(), k.z(), e.norm());
+                solver == WindowSolverType::kNative ? "native" : "ceres", w->accScale().x(), w->accScale().y(),
+                w->accScale().z(), k.x(), k.y(), k.z(), e.norm());
     EXPECT_LT(e.cwiseAbs().maxCoeff(), 8e-4);  // measured 5.4e-4
+  }
+}
+
+// Largest scale error (diagonal, [-]) and misalignment error (off-diagonal entries, [deg]) of
+// an estimated L against the truth; only the lower triangle when `lower`.
+std::pair<double, double> intrinsicsErrors(const Eigen::Matrix3d& L, const Eigen::Matrix3d& truth, bool lower) {
+  double scale = 0.0, misalignment = 0.0;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < (lower ? r + 1 : 3); ++c) {
+      const double e = std::abs(L(r, c) - truth(r, c));
+      if (r == c) scale = std::max(scale, e);
+      if (r != c) misalignment = std::max(misalignment, e * 180.0 / M_PI);
+    }
+  }
+  return {scale, misalignment};
+}
+
+// A synthetic flight whose IMU has intrinsics L_a, L_ω: â = L_a⁻¹ f, ω̂ = L_ω⁻¹ ω (zero biases).
+SyntheticFlight flightWithIntrinsics(int keyframes, double pixel_noise_px, const Eigen::Matrix3d& L_a,
+                                     const Eigen::Matrix3d& L_w) {
+  SyntheticFlight flight(keyframes, 5, 0.0, 0.3, pixel_noise_px);
+  for (ImuSample& s : flight.imu) {
+    s.acc = L_a.inverse() * s.acc;
+    s.gyro = L_w.inverse() * s.gyro;
+  }
+  return flight;
+}
+
+// The full B.3 model: an IMU with 1 % scale and 0.5° misalignment on both sensors (20 s flight
+// with roll/pitch excitation); the window starts from the identity (the nominal intrinsics).
+// Noise-free, both solvers recover L_a and L_ω to the 0.1 % / 0.05° (measured, 20 s:
+// L_a 0.057 % / 0.0076°, L_ω 0.021 % / 0.0057°; 10 s: 0.14 % / 0.021°, 0.037 % / 0.029°,
+// the error shrinks like 1/T); with 1 px of noise the error is within 3σ of the window's σ.
+TEST(OnlineCalibration, RecoversFullImuIntrinsicsWithBothSolvers) {
+  const int n = 200;
+  const double m = 0.5 * M_PI / 180.0;
+  Eigen::Matrix3d L_a, L_w;
+  L_a << 1.01, 0, 0, m, 0.99, 0, -m, m, 1.01;
+  L_w << 0.99, m, -m, -m, 1.01, m, m, -m, 0.99;
+  for (const double noise_px : {0.0, 1.0}) {
+    const SyntheticFlight flight = flightWithIntrinsics(n, noise_px, L_a, L_w);
+    for (const WindowSolverType solver : {WindowSolverType::kNative, WindowSolverType::kCeres}) {
+      if (noise_px > 0.0 && solver == WindowSolverType::kCeres) continue;
+      SlidingWindowOptions wo;
+      wo.solver = solver;
+      wo.calibration.imu_intrinsics = ImuIntrinsicsEstimation::kFull;
+      const auto w = runWindow(flight, wo, n);
+      const ImuIntrinsicsEstimate est = w->imuIntrinsics();
+      const auto [sa, ma] = intrinsicsErrors(est.L_a, L_a, true);
+      const auto [sw, mw] = intrinsicsErrors(est.L_w, L_w, false);
+      const ImuIntrinsicsVector e = intrinsicsCorrection(est.L_a, est.L_w, L_a, L_w);
+      const double worst_sigmas = e.cwiseQuotient(est.sigma).cwiseAbs().maxCoeff();
+      std::printf("%s, %.0f px: from 1 %% / 0.5 deg off -> L_a scale %.3f %%, misalignment %.4f deg; L_w scale "
+                  "%.3f %%, misalignment %.4f deg; |error|/sigma at most %.2f\n",
+                  solver == WindowSolverType::kNative ? "native" : "ceres", noise_px, 100 * sa, ma, 100 * sw, mw,
+                  worst_sigmas);
+      EXPECT_TRUE((est.sigma.array() > 0.0).all());
+      EXPECT_LT(worst_sigmas, 3.0);  // measured 0.12 (noise-free), 1.97 (1 px)
+      if (noise_px > 0.0) continue;  // 1 px: 0.27 % / 0.11°, 0.17 % / 0.085°
+      EXPECT_LT(sa, 1e-3);
+      EXPECT_LT(ma, 0.05);
+      EXPECT_LT(sw, 1e-3);
+      EXPECT_LT(mw, 0.05);
+    }
   }
 }
 

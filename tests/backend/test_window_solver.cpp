@@ -453,5 +453,37 @@ TEST(WindowSolver, RejectsResidualsOfTheWrongShape) {
   EXPECT_FALSE(solver.addLandmarkOnlyResidual(&anchor, nullptr, 0).ok());  // 3-D block on a 1-D landmark
 }
 
+// A 2-row residual on a landmark and one Euclidean global block of `global_size` values (its
+// values are never evaluated here).
+class LandmarkAndGlobalResidual : public ceres::CostFunction {
+ public:
+  explicit LandmarkAndGlobalResidual(int global_size) {
+    set_num_residuals(2);
+    *mutable_parameter_block_sizes() = {3, global_size};
+  }
+  bool Evaluate(double const* const*, double* residuals, double**) const override {
+    residuals[0] = residuals[1] = 0.0;
+    return true;
+  }
+};
+
+// Euclidean global blocks of up to kMaxGlobalSize values (the IMU intrinsics: 15), of which
+// landmark residuals may use only those of at most kMaxGlobalTangent.
+TEST(WindowSolver, GlobalBlockSizes) {
+  WindowSolver solver;
+  solver.reset(2, 3);
+  const std::vector<double> value(16, 0.0);
+  const auto small = solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalTangent);
+  const auto large = solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalSize);
+  ASSERT_TRUE(small.ok() && large.ok());
+  EXPECT_FALSE(solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalSize + 1).ok());
+  EXPECT_EQ(solver.reducedDim(), WindowSolver::kMaxGlobalTangent + WindowSolver::kMaxGlobalSize + 30);
+  const double lm[3] = {0.1, 0.2, 0.5};
+  ASSERT_EQ(solver.addLandmark(lm), 0);
+  const LandmarkAndGlobalResidual on_small(WindowSolver::kMaxGlobalTangent), on_large(WindowSolver::kMaxGlobalSize);
+  EXPECT_TRUE(solver.addLandmarkOnlyResidual(&on_small, nullptr, 0, {*small}).ok());
+  EXPECT_FALSE(solver.addLandmarkOnlyResidual(&on_large, nullptr, 0, {*large}).ok());
+}
+
 }  // namespace
 }  // namespace msvio

@@ -42,6 +42,7 @@
 #include "msvio/imu/preintegrator.h"
 #include "msvio/imu/propagator.h"
 #include "msvio/sensors/calibration.h"
+#include "msvio/sensors/imu_intrinsics.h"
 
 namespace msvio {
 
@@ -160,6 +161,14 @@ class SlidingWindow {
   const Eigen::Vector3d& accScaleSigma() const { return acc_scale_sigma_; }
   /// Starts the scale at s (and centres its first-window prior there). Before initialize().
   Status setAccScale(const Eigen::Vector3d& s);
+  /// The IMU intrinsics the window uses (B.3): imu.L_a, imu.L_w, with the accelerometer scale or
+  /// the full correction applied when estimated (options().calibration.imu_intrinsics), and σ of
+  /// [l_a; l_ω] from the last optimization's covariance (acc_scale: the scale's σ times the row of
+  /// the nominal L_a; zero where nothing is estimated).
+  ImuIntrinsicsEstimate imuIntrinsics() const;
+  /// Starts the full intrinsics (imu_intrinsics: full) at c's L_a, L_ω (e.g. the previous window's
+  /// estimate after a reset), and centres their first-window prior there. Before initialize().
+  Status setImuIntrinsics(const ImuIntrinsicsEstimate& c);
 
  private:
   struct Keyframe;
@@ -183,6 +192,10 @@ class SlidingWindow {
   void describeKeyframeBlocks(Problem& p) const;
   int calibrationBlock(Problem& p, int cam, bool extrinsic);
   int accScaleBlock(Problem& p);
+  int imuIntrinsicsBlock(Problem& p);  ///< the full intrinsics correction [δl_a; δl_ω] (15)
+  int euclideanGlobalBlock(Problem& p, double* address, int size);
+  /// The current L_a, L_ω of the full intrinsics (nominal + correction, B.52-B.53).
+  void fullIntrinsics(Eigen::Matrix3d* L_a, Eigen::Matrix3d* L_w) const;
   void describeImuFactor(Problem& p, int k, bool repropagate);
   Status describeTrail(Problem& p, Trail& t);
   void describeFirstWindowPriors(Problem& p, bool refresh_gauge);
@@ -238,6 +251,9 @@ class SlidingWindow {
   double acc_scale_[3] = {0.0, 0.0, 0.0};  ///< accelerometer scale block (B.3)
   Eigen::Vector3d acc_scale_prior_mean_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d acc_scale_sigma_ = Eigen::Vector3d::Zero();
+  double imu_intrinsics_[kImuIntrinsicsDim] = {};  ///< full intrinsics block [δl_a; δl_ω] (B.3)
+  ImuIntrinsicsVector imu_intrinsics_prior_mean_ = ImuIntrinsicsVector::Zero();
+  ImuIntrinsicsVector imu_intrinsics_sigma_ = ImuIntrinsicsVector::Zero();
   Eigen::MatrixXd last_hessian_latest_cov_;
   bool has_latest_cov_ = false;
   bool anchored_bearing_ = true;  ///< options_.landmark_model is "anchored_bearing"

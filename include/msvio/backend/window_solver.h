@@ -75,16 +75,18 @@ class WindowSolver {
   /// buffers kept.
   void reset(int num_keyframes, int landmark_dim = 1);
   /// Adds a global block after reset() and before any residual, and returns its index: a pose
-  /// [p, q] (kPose, 7 values, 6 tangent) or a vector of at most kMaxGlobalTangent values
-  /// (kEuclidean). Global blocks come first in the reduced state (the newest keyframe stays last,
-  /// latestCovariance), in the order added.
+  /// [p, q] (kPose, 7 values, 6 tangent) or a vector of at most kMaxGlobalSize values
+  /// (kEuclidean); a landmark residual may use only global blocks of at most kMaxGlobalTangent
+  /// tangent dimensions (state residuals and priors any). Global blocks come first in the reduced
+  /// state (the newest keyframe stays last, latestCovariance), in the order added.
   Result<int> addGlobalBlock(const double* value, BlockManifold manifold, int euclidean_size = 0);
   /// Global block g's value (ambient); the solution after solve().
   const double* global(int g) const { return gx_.data() + globals_[static_cast<size_t>(g)].x_offset; }
   int numGlobalBlocks() const { return static_cast<int>(globals_.size()); }
   /// Tangent dimension of the reduced state: the global blocks, then 15 per keyframe.
   int reducedDim() const { return global_dim_ + 15 * num_kf_; }
-  static constexpr int kMaxGlobalTangent = 6;
+  static constexpr int kMaxGlobalTangent = 6;  ///< of a global block that landmark residuals use
+  static constexpr int kMaxGlobalSize = 15;     ///< of a Euclidean global block (the IMU intrinsics)
   static constexpr int kMaxGlobalsPerLandmarkResidual = 2;
   /// Keyframe k's pose [p (3), q (4: x y z w)] and speed/bias [v, b_a, b_ω]: set before solve(),
   /// read the solution after.
@@ -226,6 +228,8 @@ class WindowSolver {
   int reducedOffset(const SolverBlock& b) const;
   bool onPoseManifold(const SolverBlock& b) const;
   bool validBlock(const SolverBlock& b) const;
+  /// Global block g exists and is small enough for a landmark residual (kMaxGlobalTangent).
+  bool landmarkGlobalOk(int g) const;
   size_t poseBlockCount(const std::vector<SolverBlock>& blocks) const;
   const double* value(const double* x, const double* g, const SolverBlock& b) const;
   const Eigen::Matrix<double, 4, 3>& quaternionJacobian(const SolverBlock& b) const;

@@ -106,8 +106,11 @@ class Estimator {
   /// the rig's values, or the online estimate (window.calibration, App. E).
   std::vector<CameraCalibrationEstimate> calibration() const { return backend_.calibration(); }
   /// The accelerometer scale correction s in use, L_a' = (I + diag(s)) L_a (zero unless
-  /// window.calibration.estimate_acc_scale).
+  /// window.calibration.imu_intrinsics: acc_scale).
   Eigen::Vector3d accScale() const { return backend_.accScale(); }
+  /// The IMU intrinsics L_a, L_ω in use and their σ: imu.L_a, imu.L_w, or the online estimate
+  /// (window.calibration.imu_intrinsics, App. B.3).
+  ImuIntrinsicsEstimate imuIntrinsics() const { return backend_.imuIntrinsics(); }
 
   // In real-time and pipelined mode call these after flush() (not synchronized with the back-end).
   EstimatorStatus status() const { return backend_.status(); }

@@ -8,7 +8,8 @@
 namespace msvio {
 
 Result<std::unique_ptr<ImuFactor>> ImuFactor::create(const Preintegrator& pre, const Eigen::Vector3d& g_w,
-                                                     bool with_acc_scale) {
+                                                     ImuIntrinsicsEstimation intrinsics,
+                                                     const ImuIntrinsicsVector& linearization_correction) {
   if (pre.numSteps() < 1 || !(pre.deltaT() > 0.0)) {
     return Status::Error("ImuFactor::create: preintegration has no samples");
   }
@@ -19,11 +20,17 @@ Result<std::unique_ptr<ImuFactor>> ImuFactor::create(const Preintegrator& pre, c
   std::unique_ptr<ImuFactor> f(new ImuFactor());
   f->delta_ = pre.delta();
   f->J_bias_ = pre.biasJacobian();
-  f->J_scale_ = pre.accScaleJacobian();
-  f->with_acc_scale_ = with_acc_scale;
+  f->intrinsics_ = intrinsics;
   f->set_num_residuals(15);
   *f->mutable_parameter_block_sizes() = {7, 9, 7, 9};
-  if (with_acc_scale) f->mutable_parameter_block_sizes()->push_back(3);
+  if (intrinsics == ImuIntrinsicsEstimation::kAccScale) {
+    f->J_scale_ = pre.accScaleJacobian();
+    f->mutable_parameter_block_sizes()->push_back(3);
+  } else if (intrinsics == ImuIntrinsicsEstimation::kFull) {
+    f->J_intrinsics_ = pre.intrinsicsJacobian();
+    f->x_lin_ = linearization_correction;
+    f->mutable_parameter_block_sizes()->push_back(kImuIntrinsicsDim);
+  }
   f->b_a_lin_ = pre.linearizationAccBias();
   f->b_w_lin_ = pre.linearizationGyroBias();
   f->g_w_ = g_w;
@@ -62,13 +69,18 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
   const auto J_tbw = J_bias_.block<3, 3>(kIdxTheta, 3);
   Eigen::Vector3d alpha_c = delta_.alpha + J_aba * dba + J_abw * dbw;  // (3.77)
   Eigen::Vector3d beta_c = delta_.beta + J_bba * dba + J_bbw * dbw;    // (3.78)
-  if (with_acc_scale_) {  // B.3: L_a' = (I + diag(s)) L_a
+  Eigen::Vector3d phi_b = J_tbw * dbw;
+  if (intrinsics_ == ImuIntrinsicsEstimation::kAccScale) {  // B.3: L_a' = (I + diag(s)) L_a
     const Eigen::Map<const Eigen::Vector3d> s(parameters[4]);
     alpha_c.noalias() += J_scale_.topRows<3>() * s;
     beta_c.noalias() += J_scale_.bottomRows<3>() * s;
+  } else if (intrinsics_ == ImuIntrinsicsEstimation::kFull) {
+    const ImuIntrinsicsVector dl = Eigen::Map<const ImuIntrinsicsVector>(parameters[4]) - x_lin_;  // (B.86-B.87)
+    alpha_c.noalias() += J_intrinsics_.topRows<3>() * dl;      // (B.88)
+    beta_c.noalias() += J_intrinsics_.middleRows<3>(3) * dl;   // (B.89)
+    phi_b.noalias() += J_intrinsics_.bottomRows<3>() * dl;     // (B.90)
   }
-  const Eigen::Vector3d phi_b = J_tbw * dbw;
-  const Eigen::Quaterniond gamma_c = delta_.gamma * expQuat(phi_b);  // (3.79)
+  const Eigen::Quaterniond gamma_c = delta_.gamma * expQuat(phi_b);  // (3.79), (B.90)
 
   const Eigen::Quaterniond q_i = x.q_i.normalized(), q_j = x.q_j.normalized();
   const Eigen::Matrix3d R_i = q_i.toRotationMatrix(), R_j = q_j.toRotationMatrix();
@@ -113,8 +125,7 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
     Jt.block<3, 3>(3, 3) = -J_bba;     // (3.95)
     Jt.block<3, 3>(3, 6) = -J_bbw;     // (3.96)
     // (3.129), exact: r_θ = Log(Exp(−φ_b) M), M = γ̄^T R_i^T R_j.
-    const Eigen::Matrix3d M_T = RjT_Ri * delta_.gamma.toRotationMatrix();
-    Jt.block<3, 3>(6, 6) = -Jr_inv * M_T * rightJacobian(Eigen::Vector3d(-phi_b)) * J_tbw;
+    Jt.block<3, 3>(6, 6) = dThetaDPhi(Jr_inv, RjT_Ri, phi_b) * J_tbw;
     Jt.block<3, 3>(9, 3) = -I;   // (3.98)
     Jt.block<3, 3>(12, 6) = -I;  // (3.100)
     Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>> J(jacobians[1]);
@@ -137,13 +148,27 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
     Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>> J(jacobians[3]);
     J.noalias() = sqrt_info_.triangularView<Eigen::Lower>() * Jt;
   }
-  if (with_acc_scale_ && jacobians[4] != nullptr) {  // accelerometer scale s
+  if (intrinsics_ == ImuIntrinsicsEstimation::kAccScale && jacobians[4] != nullptr) {  // accelerometer scale s
     Eigen::Matrix<double, 15, 3> Jt = Eigen::Matrix<double, 15, 3>::Zero();
     Jt.topRows<6>() = -J_scale_;
     Eigen::Map<Eigen::Matrix<double, 15, 3, Eigen::RowMajor>> J(jacobians[4]);
     J.noalias() = sqrt_info_.triangularView<Eigen::Lower>() * Jt;
   }
+  if (intrinsics_ == ImuIntrinsicsEstimation::kFull && jacobians[4] != nullptr) {  // [δl_a δl_ω]
+    Eigen::Matrix<double, 15, kImuIntrinsicsDim> Jt = Eigen::Matrix<double, 15, kImuIntrinsicsDim>::Zero();
+    Jt.topRows<6>() = -J_intrinsics_.topRows<6>();                                          // (B.93-B.96)
+    Jt.middleRows<3>(6) = dThetaDPhi(Jr_inv, RjT_Ri, phi_b) * J_intrinsics_.bottomRows<3>();  // (B.97), exact
+    Eigen::Map<Eigen::Matrix<double, 15, kImuIntrinsicsDim, Eigen::RowMajor>> J(jacobians[4]);
+    J.noalias() = sqrt_info_.triangularView<Eigen::Lower>() * Jt;
+  }
   return true;
+}
+
+Eigen::Matrix3d ImuFactor::dThetaDPhi(const Eigen::Matrix3d& Jr_inv, const Eigen::Matrix3d& RjT_Ri,
+                                      const Eigen::Vector3d& phi) const {
+  // r_θ = Log(Exp(−φ) M), M = γ̄^T R_i^T R_j: ∂r_θ/∂φ = −J_r⁻¹(r_θ) M^T J_r(−φ).
+  const Eigen::Matrix3d M_T = RjT_Ri * delta_.gamma.toRotationMatrix();
+  return -Jr_inv * M_T * rightJacobian(Eigen::Vector3d(-phi));
 }
 
 }  // namespace msvio
