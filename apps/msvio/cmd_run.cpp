@@ -145,7 +145,7 @@ struct StreamedOutputs {
         const CalibrationOutput& c = *o.calibration;
         for (size_t k = 0; k < c.cameras.size(); ++k) {
           calibration->write(o.t_ns, k < camera_names.size() ? camera_names[k] : fmt::format("cam{}", k), c.cameras[k],
-                             c.acc_scale, c.acc_scale_sigma);
+                             c.acc_scale, c.acc_scale_sigma, c.imu_intrinsics);
         }
         calibration->flush();
       }
@@ -181,6 +181,22 @@ struct StreamedOutputs {
     return first;
   }
 };
+
+// summary.json's "imu_intrinsics": how they were estimated, L_a and L_ω in use (nested rows) and
+// σ of l_a, l_ω (B.50-B.51; 0 where not estimated).
+nlohmann::json imuIntrinsicsJson(const OnlineCalibrationOptions& oc, const ImuIntrinsicsEstimate& e) {
+  auto rows = [](const Eigen::Matrix3d& L) {
+    nlohmann::json m = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) m.push_back({L(r, 0), L(r, 1), L(r, 2)});
+    return m;
+  };
+  auto values = [](const auto& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  return {{"estimation", enumName(oc.imu_intrinsics)},
+          {"L_a", rows(e.L_a)},
+          {"L_w", rows(e.L_w)},
+          {"sigma_l_a", values(e.sigma.head<kAccIntrinsicsDim>())},
+          {"sigma_l_w", values(e.sigma.tail<kGyroIntrinsicsDim>())}};
+}
 
 nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, const DatasetReader& reader,
                            const Rig& rig, const std::string& calibration_source, const DatasetRunResult& run,
@@ -255,6 +271,7 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
   summary["calibration_source"] = calibration_source;
   summary["imu_acc_scale"] = {{"estimated", oc.estimatesAccScale()},
                               {"correction", {run.acc_scale.x(), run.acc_scale.y(), run.acc_scale.z()}}};
+  summary["imu_intrinsics"] = imuIntrinsicsJson(oc, run.imu_intrinsics);
   if (run.range_samples_ignored > 0) summary["range_samples_ignored"] = run.range_samples_ignored;
   if (run.aux) {
     // The auxiliary estimator and the state machine (docs/aux.md); their transitions are events.
@@ -331,6 +348,13 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
     const auto& s = summary["imu_acc_scale"]["correction"];
     std::printf("  accelerometer scale estimated online: %+.2f %% / %+.2f %% / %+.2f %% (x / y / z)\n",
                 100.0 * s[0].get<double>(), 100.0 * s[1].get<double>(), 100.0 * s[2].get<double>());
+  }
+  if (summary["imu_intrinsics"]["estimation"].get<std::string>() == "full") {
+    const auto& a = summary["imu_intrinsics"]["L_a"];
+    const auto& w = summary["imu_intrinsics"]["L_w"];
+    std::printf("  IMU intrinsics estimated online: L_a diagonal %.4f %.4f %.4f, L_w diagonal %.4f %.4f %.4f\n",
+                a[0][0].get<double>(), a[1][1].get<double>(), a[2][2].get<double>(), w[0][0].get<double>(),
+                w[1][1].get<double>(), w[2][2].get<double>());
   }
   for (const auto& c : summary["calibration"]) {
     if (!c["estimated_extrinsic"].get<bool>() && !c["estimated_time_offset"].get<bool>()) continue;

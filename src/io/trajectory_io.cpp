@@ -442,12 +442,18 @@ Result<CalibrationWriter> CalibrationWriter::open(const std::string& path) {
   out << "#timestamp [ns], camera, p_BC_x [m], p_BC_y [m], p_BC_z [m], q_BC_w [], q_BC_x [], q_BC_y [], q_BC_z [], "
          "time_offset [s], sigma_p_x [m], sigma_p_y [m], sigma_p_z [m], sigma_theta_x [rad], sigma_theta_y [rad], "
          "sigma_theta_z [rad], sigma_time_offset [s], acc_scale_x [], acc_scale_y [], acc_scale_z [], "
-         "sigma_acc_scale_x [], sigma_acc_scale_y [], sigma_acc_scale_z []\n";
+         "sigma_acc_scale_x [], sigma_acc_scale_y [], sigma_acc_scale_z []";
+  for (const char* prefix : {"", "sigma_"}) {
+    for (const char* entry : kAccIntrinsicsNames) out << ", " << prefix << "L_a_" << entry << " []";
+    for (const char* entry : kGyroIntrinsicsNames) out << ", " << prefix << "L_w_" << entry << " []";
+  }
+  out << "\n";
   return CalibrationWriter(path, std::move(out));
 }
 
 void CalibrationWriter::write(Timestamp t_ns, const std::string& camera, const CameraCalibrationEstimate& c,
-                              const Eigen::Vector3d& acc_scale, const Eigen::Vector3d& acc_scale_sigma) {
+                              const Eigen::Vector3d& acc_scale, const Eigen::Vector3d& acc_scale_sigma,
+                              const ImuIntrinsicsEstimate& imu_intrinsics) {
   line_.clear();
   auto out = std::back_inserter(line_);
   const Eigen::Quaterniond q = c.T_ic.q.normalized();
@@ -455,6 +461,12 @@ void CalibrationWriter::write(Timestamp t_ns, const std::string& camera, const C
                  q.x(), q.y(), q.z(), c.time_offset_s);
   for (int i = 0; i < 7; ++i) fmt::format_to(out, ",{}", c.sigma(i));
   for (const Eigen::Vector3d* v : {&acc_scale, &acc_scale_sigma}) fmt::format_to(out, ",{},{},{}", v->x(), v->y(), v->z());
+  const ImuIntrinsicsVector l =
+      (ImuIntrinsicsVector() << accIntrinsicsVector(imu_intrinsics.L_a), gyroIntrinsicsVector(imu_intrinsics.L_w))
+          .finished();  // (B.50)-(B.51)
+  for (const ImuIntrinsicsVector* v : {&l, &imu_intrinsics.sigma}) {
+    for (int i = 0; i < kImuIntrinsicsDim; ++i) fmt::format_to(out, ",{}", (*v)(i));
+  }
   line_.push_back('\n');
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
@@ -465,7 +477,10 @@ namespace {
 
 /// Parses the fields of one calibration.csv row into *c; returns why it is malformed, or "".
 std::string parseCalibrationRow(const std::vector<std::string>& f, StampedCalibration* c) {
-  if (f.size() != 23) return fmt::format("expected 23 columns (calibration.csv), got {}", f.size());
+  constexpr std::size_t kCameraColumns = 23, kColumns = kCameraColumns + 2 * kImuIntrinsicsDim;
+  if (f.size() != kColumns && f.size() != kCameraColumns)
+    return fmt::format("expected {} columns (calibration.csv; {} before the IMU intrinsics), got {}", kColumns,
+                       kCameraColumns, f.size());
   if (!parseInt64(f[0], &c->t_ns)) return fmt::format("time stamp '{}' is not an integer [ns]", f[0]);
   c->camera = f[1];
   double v[8], s[3];
@@ -482,6 +497,17 @@ std::string parseCalibrationRow(const std::vector<std::string>& f, StampedCalibr
   for (std::size_t i = 0; i < 3; ++i) {
     if (!parseSigma(f[20 + i], 21 + i, &c->acc_scale_sigma(static_cast<int>(i)), &why)) return why;
   }
+  if (f.size() == kCameraColumns) return "";
+  double l[kImuIntrinsicsDim];
+  if (!parseDoubles(f, kCameraColumns, kImuIntrinsicsDim, l, &why)) return why;
+  const ImuIntrinsicsVector lv = Eigen::Map<const ImuIntrinsicsVector>(l);
+  c->imu_intrinsics.L_a = accIntrinsicsMatrix(lv.head<kAccIntrinsicsDim>());
+  c->imu_intrinsics.L_w = gyroIntrinsicsMatrix(lv.tail<kGyroIntrinsicsDim>());
+  for (std::size_t i = 0; i < kImuIntrinsicsDim; ++i) {
+    const std::size_t col = kCameraColumns + kImuIntrinsicsDim + i;
+    if (!parseSigma(f[col], col + 1, &c->imu_intrinsics.sigma(static_cast<int>(i)), &why)) return why;
+  }
+  c->has_imu_intrinsics = true;
   return "";
 }
 

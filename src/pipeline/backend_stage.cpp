@@ -39,6 +39,8 @@ BackendStage::BackendStage(const EstimatorOptions& options, const Rig& rig,
                            std::vector<CameraCalibration> cameras, double master_fx, OdometryManager& odom)
     : options_(options), rig_(rig), cameras_(std::move(cameras)), master_fx_(master_fx), odom_(odom) {
   for (const CameraCalibration& c : cameras_) calibration_.push_back({c.T_bc, toSec(c.time_offset_ns)});
+  imu_intrinsics_.L_a = options_.imu.L_a;
+  imu_intrinsics_.L_w = options_.imu.L_w;
   tracked_by_camera_.assign(cameras_.size(), 0);
   clock_cam_ = options_.master_camera;
   if (options_.multicamera.mode != MultiCameraMode::kOff) {
@@ -417,6 +419,7 @@ void BackendStage::publish(const NavState& est) {
     for (auto& cam : c->cameras) cam.T_ic = rig_.imu.T_bi * cam.T_ic;  // body frame, as calibration()
     c->acc_scale = acc_scale_;
     c->acc_scale_sigma = acc_scale_sigma_;
+    c->imu_intrinsics = imu_intrinsics_;
     kf.calibration = std::move(c);
   }
   latest_b_w_ = est.b_w;
@@ -468,6 +471,11 @@ Eigen::Vector3d BackendStage::accScale() const {
   return acc_scale_;
 }
 
+ImuIntrinsicsEstimate BackendStage::imuIntrinsics() const {
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  return imu_intrinsics_;
+}
+
 void BackendStage::keepCalibration() {
   if (!options_.window.calibration.any() || !window_) return;
   std::lock_guard<std::recursive_mutex> lk(mu_);  // frameStep reads it (real-time: another thread)
@@ -475,6 +483,7 @@ void BackendStage::keepCalibration() {
     calibration_[cam] = window_->calibration(static_cast<int>(cam));
   acc_scale_ = window_->accScale();
   acc_scale_sigma_ = window_->accScaleSigma();
+  imu_intrinsics_ = window_->imuIntrinsics();
 }
 
 std::optional<double> BackendStage::frameTimeOffset(const FeatureFrame& /*frame*/) const {

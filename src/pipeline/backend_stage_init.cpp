@@ -64,6 +64,7 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
   for (size_t cam = 0; cam < calibration_.size(); ++cam)
     (void)window_->setCalibration(static_cast<int>(cam), calibration_[cam]);
   (void)window_->setAccScale(acc_scale_);
+  if (options_.window.calibration.estimatesFullIntrinsics()) (void)window_->setImuIntrinsics(imu_intrinsics_);
   if (Status s = window_->initialize(r.states, obs, std::move(pre), r.landmarks_w); !s.ok()) {
     reset(t, "window initialization failed: " + s.message());
     return;

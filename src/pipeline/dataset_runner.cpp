@@ -365,6 +365,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
   out.resets = (*est)->resets();
   out.calibration = (*est)->calibration();
   out.acc_scale = (*est)->accScale();
+  out.imu_intrinsics = (*est)->imuIntrinsics();
   out.segments = (*est)->segments();
   out.aux = (*est)->auxEnabled();
   out.switch_stats = (*est)->switchStats();

@@ -117,7 +117,7 @@ class CalibrationFiles : public ::testing::Test {
     for (int k = 0; k < 5; ++k) {
       for (const char* cam : {"cam0", "cam1"}) {
         const io::StampedCalibration r = row(k, cam);
-        w->write(r.t_ns, r.camera, r.estimate, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+        w->write(r.t_ns, r.camera, r.estimate, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {});
       }
     }
     ASSERT_TRUE(w->close().ok());

@@ -356,7 +356,10 @@ TEST_F(TrajectoryIoTest, CalibrationCsvRoundTripAndBadRows) {
       c.estimate.sigma << 1e-3, 2e-3, 3e-3, 1e-4, 2e-4, 3e-4, 0.0;  // time offset not estimated
       c.acc_scale = Eigen::Vector3d(1e-3, -2e-3, 0.0);
       c.acc_scale_sigma = Eigen::Vector3d::Constant(1e-4);
-      w->write(c.t_ns, c.camera, c.estimate, c.acc_scale, c.acc_scale_sigma);
+      c.imu_intrinsics.L_a << 1.01, 0, 0, 0.002 * k, 0.99, 0, -0.003, 0.001, 1.0 / 3.0;
+      c.imu_intrinsics.L_w << 0.99, 0.001, -0.002, 0.003, 1.01, 0.004, -0.005, 0.006, 1.0 + k;
+      for (int i = 0; i < kImuIntrinsicsDim; ++i) c.imu_intrinsics.sigma(i) = 1e-4 * (i + 1);
+      w->write(c.t_ns, c.camera, c.estimate, c.acc_scale, c.acc_scale_sigma, c.imu_intrinsics);
       in.push_back(c);
     }
   }
@@ -375,6 +378,10 @@ TEST_F(TrajectoryIoTest, CalibrationCsvRoundTripAndBadRows) {
     EXPECT_EQ((*rows)[i].estimate.sigma, in[i].estimate.sigma);
     EXPECT_EQ((*rows)[i].acc_scale, in[i].acc_scale);
     EXPECT_EQ((*rows)[i].acc_scale_sigma, in[i].acc_scale_sigma);
+    EXPECT_TRUE((*rows)[i].has_imu_intrinsics);
+    EXPECT_EQ((*rows)[i].imu_intrinsics.L_a, in[i].imu_intrinsics.L_a);
+    EXPECT_EQ((*rows)[i].imu_intrinsics.L_w, in[i].imu_intrinsics.L_w);
+    EXPECT_EQ((*rows)[i].imu_intrinsics.sigma, in[i].imu_intrinsics.sigma);
   }
   std::ifstream f(path);
   std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -388,10 +395,13 @@ TEST_F(TrajectoryIoTest, CalibrationCsvRoundTripAndBadRows) {
   ASSERT_TRUE(partial.ok()) << partial.status().message();
   EXPECT_EQ(partial->size(), 5u);  // the four written rows and cam2's (its own first stamp)
   EXPECT_TRUE(std::isnan(partial->back().estimate.sigma(0)));  // "nan": no covariance
+  EXPECT_FALSE(partial->back().has_imu_intrinsics);  // the 23-column format, before the IMU intrinsics
+  EXPECT_EQ(partial->back().imu_intrinsics.L_w, Eigen::Matrix3d::Identity());
   EXPECT_EQ(rb.rows_malformed, 3u);
   EXPECT_EQ(rb.rows_unsorted, 1u);
   ASSERT_EQ(rb.warnings.size(), 4u);
-  EXPECT_NE(rb.warnings[0].find(bad + ":6: expected 23 columns (calibration.csv), got 10"), std::string::npos)
+  EXPECT_NE(rb.warnings[0].find(bad + ":6: expected 53 columns (calibration.csv; 23 before the IMU intrinsics), got 10"),
+            std::string::npos)
       << rb.warnings[0];
   EXPECT_NE(rb.warnings[1].find(":7: quaternion norm"), std::string::npos) << rb.warnings[1];
   EXPECT_NE(rb.warnings[2].find(":8: column 12: '-1' is not a standard deviation"), std::string::npos)

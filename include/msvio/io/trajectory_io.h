@@ -24,6 +24,7 @@
 #include "msvio/core/status.h"
 #include "msvio/core/time.h"
 #include "msvio/sensors/calibration.h"
+#include "msvio/sensors/imu_intrinsics.h"
 
 namespace msvio::io {
 
@@ -127,13 +128,15 @@ class StateWriter {
 /// calibration.csv (`msvio run` while the calibration is estimated online, issue 12's full-state
 /// output), written row by row: per keyframe, one row per camera — its extrinsic T_bc (body
 /// frame), time offset (t_imu = t_cam + d), their σ (CameraCalibrationEstimate::sigma: δp in the
-/// IMU frame, δθ about the camera's axes), and the accelerometer scale correction s (B.3) with its
-/// σ (zero when not estimated). Format: docs/formats.md.
+/// IMU frame, δθ about the camera's axes), the accelerometer scale correction s (B.3) with its
+/// σ (zero when not estimated), then the IMU intrinsics L_a (6 entries, B.50), L_ω (9, B.51) in
+/// use and their σ (zero where not estimated). Format: docs/formats.md.
 class CalibrationWriter {
  public:
   static Result<CalibrationWriter> open(const std::string& path);
   void write(Timestamp t_ns, const std::string& camera, const CameraCalibrationEstimate& c,
-             const Eigen::Vector3d& acc_scale, const Eigen::Vector3d& acc_scale_sigma);
+             const Eigen::Vector3d& acc_scale, const Eigen::Vector3d& acc_scale_sigma,
+             const ImuIntrinsicsEstimate& imu_intrinsics);
   void flush() { out_.flush(); }
   Status close();
 
@@ -153,9 +156,14 @@ struct StampedCalibration {
   CameraCalibrationEstimate estimate;
   Eigen::Vector3d acc_scale = Eigen::Vector3d::Zero();        ///< s of (I + diag(s)) L_a (B.3)
   Eigen::Vector3d acc_scale_sigma = Eigen::Vector3d::Zero();  ///< its σ (0: not estimated)
+  /// The IMU intrinsics in use and their σ (0: not estimated); identity with σ 0 in a file of the
+  /// 23-column format (written before the intrinsics columns), has_imu_intrinsics false.
+  ImuIntrinsicsEstimate imu_intrinsics;
+  bool has_imu_intrinsics = false;
 };
 
-/// Reads calibration.csv (CalibrationWriter's format, 23 columns). Rows with a wrong column
+/// Reads calibration.csv (CalibrationWriter's format, 53 columns; the former 23-column format,
+/// without the IMU intrinsics, too). Rows with a wrong column
 /// count, a bad number, a negative σ or a degenerate quaternion are skipped with a warning
 /// "file:line: why"; a row whose stamp is not after the same camera's previous row is dropped.
 /// Errors: missing or unreadable file, no valid row (both name the file).

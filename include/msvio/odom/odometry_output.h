@@ -14,6 +14,7 @@
 #include "msvio/odom/odometry_fsm.h"
 #include "msvio/odom/odometry_source.h"
 #include "msvio/sensors/calibration.h"
+#include "msvio/sensors/imu_intrinsics.h"
 
 namespace msvio {
 
@@ -22,12 +23,14 @@ const char* toString(EstimatorStatus s);
 
 /// The online calibration at a keyframe (App. E, B.3; issue 12's full-state output): each
 /// camera's extrinsic in the body frame (T_bc, in CameraCalibrationEstimate::T_ic's place) and
-/// time offset, with their σ, and the accelerometer scale correction with its σ (zero unless
-/// estimated).
+/// time offset, with their σ, the accelerometer scale correction with its σ (zero unless
+/// estimated), and the IMU intrinsics L_a, L_ω in use with their σ (the nominal ones, σ zero,
+/// unless estimated).
 struct CalibrationOutput {
   std::vector<CameraCalibrationEstimate> cameras;
   Eigen::Vector3d acc_scale = Eigen::Vector3d::Zero();
   Eigen::Vector3d acc_scale_sigma = Eigen::Vector3d::Zero();
+  ImuIntrinsicsEstimate imu_intrinsics;
 };
 
 /// One published state: at keyframe rate (after an optimization) or IMU rate (propagated).

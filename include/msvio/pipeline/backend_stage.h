@@ -30,6 +30,7 @@
 #include "msvio/pipeline/stage_link.h"
 #include "msvio/pipeline/stage_packets.h"
 #include "msvio/sensors/calibration.h"
+#include "msvio/sensors/imu_intrinsics.h"
 #include "msvio/sensors/rig.h"
 
 namespace msvio {
@@ -78,6 +79,8 @@ class BackendStage {
   /// Each camera's calibration in the body frame (T_bc = T_bi T_ic): the rig's, or the estimate.
   std::vector<CameraCalibrationEstimate> calibration() const;
   Eigen::Vector3d accScale() const;
+  /// The IMU intrinsics in use: the nominal ones, or the online estimate (App. B.3).
+  ImuIntrinsicsEstimate imuIntrinsics() const;
 
   // Valid after the shell's flush() (not synchronized with a running job).
   EstimatorStatus status() const { return status_; }
@@ -155,6 +158,7 @@ class BackendStage {
   std::vector<CameraCalibrationEstimate> calibration_;
   Eigen::Vector3d acc_scale_ = Eigen::Vector3d::Zero();   // under mu_, like calibration_
   Eigen::Vector3d acc_scale_sigma_ = Eigen::Vector3d::Zero();  // its σ (last solve), under mu_
+  ImuIntrinsicsEstimate imu_intrinsics_;                       // L_a, L_ω in use and σ, under mu_
   std::optional<Timestamp> starved_since_;                // first frame of the current visual outage
   bool dark_ = false;                                     // the last frame was dark/blank
   bool tracking_ = false;                                 // a window exists (as the bookkeeping sees it)

@@ -51,6 +51,7 @@ struct DatasetRunResult {
   /// Each camera's calibration at the end of the run, body frame (Estimator::calibration()).
   std::vector<CameraCalibrationEstimate> calibration;
   Eigen::Vector3d acc_scale = Eigen::Vector3d::Zero();  ///< Estimator::accScale() at the end
+  ImuIntrinsicsEstimate imu_intrinsics;                 ///< Estimator::imuIntrinsics() at the end
   std::vector<KeyframeTiming> timings;      ///< per keyframe, unless given to DatasetRunSinks::timing
   KeyframeTimingStats timing_stats;         ///< medians over every keyframe's timing (bounded memory)
   int images = 0;

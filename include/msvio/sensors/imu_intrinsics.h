@@ -22,6 +22,11 @@ constexpr int kImuIntrinsicsDim = kAccIntrinsicsDim + kGyroIntrinsicsDim;
 
 using ImuIntrinsicsVector = Eigen::Matrix<double, kImuIntrinsicsDim, 1>;
 
+/// The entries of l_a and l_ω by row and column (file columns, JSON keys).
+inline constexpr const char* kAccIntrinsicsNames[kAccIntrinsicsDim] = {"xx", "yx", "yy", "zx", "zy", "zz"};
+inline constexpr const char* kGyroIntrinsicsNames[kGyroIntrinsicsDim] = {"xx", "xy", "xz", "yx", "yy",
+                                                                         "yz", "zx", "zy", "zz"};
+
 /// [a]△ (B.55): [a]△ l_a = L_a a for the lower-triangular L_a of l_a.
 template <typename Derived>
 Eigen::Matrix<typename Derived::Scalar, 3, 6> lowerTriangleOperator(const Eigen::MatrixBase<Derived>& a) {
