@@ -185,6 +185,7 @@ struct FlightResult {
   int resets = -1;
   size_t keyframes = 0;
   std::vector<CameraCalibrationEstimate> calibration;  // at the end, body frame
+  ImuIntrinsicsEstimate imu_intrinsics;                // at the end
 };
 
 FlightResult runFlight(const std::string& dir, const EstimatorOptions& options = {}) {
@@ -211,6 +212,7 @@ FlightResult runFlight(const std::string& dir, const EstimatorOptions& options =
   out.resets = run->resets;
   out.keyframes = run->keyframes.size();
   out.calibration = run->calibration;
+  out.imu_intrinsics = run->imu_intrinsics;
   return out;
 }
 
@@ -334,6 +336,47 @@ TEST(RigFlight, OnlineCalibrationRecoversAMiscalibratedCamera) {
   EXPECT_LT(e1.y(), 0.006);
   EXPECT_LT(e1.z(), 8.5);
   EXPECT_GT(fixed.ate_m, 2.0 * online.ate_m);
+}
+
+// Online IMU intrinsics (App. B.3, imu_intrinsics: full) on a flight whose IMU has 1 % scale and
+// 0.5° misalignment errors on both sensors (the simulator's imu L_a, L_w; the estimator's nominal
+// intrinsics are the identity): estimated, L_a and L_ω move to the truth and the flight is more
+// accurate than with the nominal intrinsics kept.
+TEST(RigFlight, OnlineImuIntrinsicsRecoverAMiscalibratedImu) {
+  const double m = 0.5 * M_PI / 180.0;
+  Eigen::Matrix3d L_a, L_w;
+  L_a << 1.01, 0, 0, m, 0.99, 0, -m, m, 1.01;
+  L_w << 0.99, m, -m, -m, 1.01, m, m, -m, 0.99;
+  const std::string dir = renderFlight("rig_imu_intrinsics", [&](sim::Scenario& s) {
+    s.opts.duration_s = 30.0;
+    s.opts.imu.L_a = L_a;
+    s.opts.imu.L_w = L_w;
+  });
+  ASSERT_FALSE(dir.empty());
+  EstimatorOptions nominal, estimating;
+  nominal.window.calibration.estimate_time_offset = false;  // the offset is exact here
+  estimating.window.calibration.estimate_time_offset = false;
+  estimating.window.calibration.imu_intrinsics = ImuIntrinsicsEstimation::kFull;
+  const FlightResult fixed = runFlight(dir, nominal);
+  const FlightResult online = runFlight(dir, estimating);
+  print("nominal IMU intrinsics kept", fixed);
+  print("IMU intrinsics estimated online", online);
+  auto worst = [&](const ImuIntrinsicsEstimate& e) {
+    const ImuIntrinsicsVector d = intrinsicsCorrection(e.L_a, e.L_w, L_a, L_w);
+    return d.cwiseAbs().maxCoeff();
+  };
+  const ImuIntrinsicsVector z =
+      intrinsicsCorrection(online.imu_intrinsics.L_a, online.imu_intrinsics.L_w, L_a, L_w).cwiseQuotient(online.imu_intrinsics.sigma);
+  std::printf("IMU intrinsics: largest entry error nominal %.5f -> estimated %.5f, |error|/sigma at most %.2f\n",
+              worst(fixed.imu_intrinsics), worst(online.imu_intrinsics), z.cwiseAbs().maxCoeff());
+  EXPECT_NEAR(worst(fixed.imu_intrinsics), 0.01, 1e-12);
+  EXPECT_EQ(fixed.imu_intrinsics.sigma.norm(), 0.0);
+  EXPECT_EQ(online.resets, 0);
+  // Measured (30 s, noise-free IMU with biases): ATE 0.1075 m / 0.894° kept, 0.0088 m / 0.102°
+  // estimated; largest entry error 0.0100 -> 0.00125, within 0.65σ.
+  EXPECT_LT(worst(online.imu_intrinsics), 0.0025);
+  EXPECT_LT(z.cwiseAbs().maxCoeff(), 3.0);
+  EXPECT_LT(online.ate_m, 0.2 * fixed.ate_m);
 }
 
 }  // namespace
