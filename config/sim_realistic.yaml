@@ -24,6 +24,9 @@ estimator:
     calibration:
       estimate_extrinsics: true
       estimate_time_offset: true
+      # The IMU's 0.3 % / 0.1 deg scale and misalignment stay unestimated (imu_intrinsics: none):
+      # 'full' makes the extrinsic rotation consistent (6 sigma -> < 1 sigma) but costs 6 % ATE and
+      # leaves rotation and tilt NEES below their bounds (docs/backend.md, "IMU intrinsics").
   failure:
     max_rotation_jump_deg: 50.0
     max_acc_bias: 2.5
