@@ -144,8 +144,8 @@ struct StreamedOutputs {
       if (calibration && o.calibration) {
         const CalibrationOutput& c = *o.calibration;
         for (size_t k = 0; k < c.cameras.size(); ++k) {
-          calibration->write(o.t_ns, k < camera_names.size() ? camera_names[k] : fmt::format("cam{}", k), c.cameras[k],
-                             c.acc_scale, c.acc_scale_sigma, c.imu_intrinsics);
+          calibration->write(o.t_ns, k < camera_names.size() ? camera_names[k] : fmt::format("cam{}", k),
+                             c.cameras[k], c.acc_scale, c.acc_scale_sigma, c.imu_intrinsics);
         }
         calibration->flush();
       }
@@ -352,9 +352,10 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
   if (summary["imu_intrinsics"]["estimation"].get<std::string>() == "full") {
     const auto& a = summary["imu_intrinsics"]["L_a"];
     const auto& w = summary["imu_intrinsics"]["L_w"];
-    std::printf("  IMU intrinsics estimated online: L_a diagonal %.4f %.4f %.4f, L_w diagonal %.4f %.4f %.4f\n",
-                a[0][0].get<double>(), a[1][1].get<double>(), a[2][2].get<double>(), w[0][0].get<double>(),
-                w[1][1].get<double>(), w[2][2].get<double>());
+    std::printf(
+        "  IMU intrinsics estimated online: L_a diagonal %.4f %.4f %.4f, L_w diagonal %.4f %.4f %.4f\n",
+        a[0][0].get<double>(), a[1][1].get<double>(), a[2][2].get<double>(), w[0][0].get<double>(),
+        w[1][1].get<double>(), w[2][2].get<double>());
   }
   for (const auto& c : summary["calibration"]) {
     if (!c["estimated_extrinsic"].get<bool>() && !c["estimated_time_offset"].get<bool>()) continue;

@@ -43,7 +43,8 @@ void SlidingWindow::readCalibrationSigma(const Problem& p, const Eigen::MatrixXd
 Status SlidingWindow::setCalibration(int cam, const CameraCalibrationEstimate& c) {
   if (cam < 0 || cam >= static_cast<int>(calib_.size()))
     return Status::Errorf("SlidingWindow::setCalibration: no camera {}", cam);
-  if (!keyframes_.empty()) return Status::Error("SlidingWindow::setCalibration: the window is already running");
+  if (!keyframes_.empty())
+    return Status::Error("SlidingWindow::setCalibration: the window is already running");
   if (!c.T_ic.p.allFinite() || !c.T_ic.q.coeffs().allFinite() || !std::isfinite(c.time_offset_s))
     return Status::Errorf("SlidingWindow::setCalibration: camera {}: not finite", cam);
   CalibrationState& st = calib_[static_cast<size_t>(cam)];
@@ -84,13 +85,15 @@ ImuIntrinsicsEstimate SlidingWindow::imuIntrinsics() const {
 }
 
 void SlidingWindow::fullIntrinsics(Eigen::Matrix3d* L_a, Eigen::Matrix3d* L_w) const {
-  applyIntrinsicsCorrection(imu_options_.L_a, imu_options_.L_w, Eigen::Map<const ImuIntrinsicsVector>(imu_intrinsics_),
-                            L_a, L_w);
+  applyIntrinsicsCorrection(imu_options_.L_a, imu_options_.L_w,
+                            Eigen::Map<const ImuIntrinsicsVector>(imu_intrinsics_), L_a, L_w);
 }
 
 Status SlidingWindow::setImuIntrinsics(const ImuIntrinsicsEstimate& c) {
-  if (!keyframes_.empty()) return Status::Error("SlidingWindow::setImuIntrinsics: the window is already running");
-  if (!c.L_a.allFinite() || !c.L_w.allFinite()) return Status::Error("SlidingWindow::setImuIntrinsics: not finite");
+  if (!keyframes_.empty())
+    return Status::Error("SlidingWindow::setImuIntrinsics: the window is already running");
+  if (!c.L_a.allFinite() || !c.L_w.allFinite())
+    return Status::Error("SlidingWindow::setImuIntrinsics: not finite");
   const ImuIntrinsicsVector x = intrinsicsCorrection(c.L_a, c.L_w, imu_options_.L_a, imu_options_.L_w);
   Eigen::Map<ImuIntrinsicsVector>{imu_intrinsics_} = x;
   imu_intrinsics_prior_mean_ = x;

@@ -182,8 +182,9 @@ void SlidingWindow::describeFirstWindowPriors(Problem& p, bool refresh_gauge) {
                   Problem::Term::kFirstWindowPrior);
   }
   if (const int l = p.findBlock(imu_intrinsics_); l >= 0) {  // (B.98)
-    p.addResidual(std::make_unique<ImuIntrinsicsPriorFactor>(imu_intrinsics_prior_mean_, intrinsicsPriorSigma(oc)),
-                  nullptr, {l}, -1, Problem::Term::kFirstWindowPrior);
+    p.addResidual(
+        std::make_unique<ImuIntrinsicsPriorFactor>(imu_intrinsics_prior_mean_, intrinsicsPriorSigma(oc)),
+        nullptr, {l}, -1, Problem::Term::kFirstWindowPrior);
   }
   for (size_t cam = 0; cam < calib_.size(); ++cam) {
     const CalibrationState& st = calib_[cam];

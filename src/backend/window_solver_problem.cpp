@@ -92,8 +92,9 @@ Result<int> WindowSolver::addGlobalBlock(const double* value, BlockManifold mani
   GlobalBlock b{manifold, 7, 6, static_cast<int>(gx_.size()), global_dim_};
   if (manifold == BlockManifold::kEuclidean) {
     if (euclidean_size < 1 || euclidean_size > kMaxGlobalSize) {
-      return Status::Errorf("WindowSolver::addGlobalBlock: a Euclidean global block has 1 to {} values, not {}",
-                            kMaxGlobalSize, euclidean_size);
+      return Status::Errorf(
+          "WindowSolver::addGlobalBlock: a Euclidean global block has 1 to {} values, not {}", kMaxGlobalSize,
+          euclidean_size);
     }
     b.ambient = b.tangent = euclidean_size;
   } else if (manifold != BlockManifold::kPose) {
@@ -121,7 +122,8 @@ Status WindowSolver::addLandmarkResidual(const ceres::CostFunction* cost, const 
   bool sizes_ok = cost->num_residuals() == 2 && sizes.size() == 3 + ng && sizes[0] == 7 && sizes[1] == 7 &&
                   sizes[2] == dim_ && ng <= static_cast<size_t>(kMaxGlobalsPerLandmarkResidual);
   for (size_t i = 0; sizes_ok && i < ng; ++i) {
-    sizes_ok = landmarkGlobalOk(globals[i]) && sizes[3 + i] == globals_[static_cast<size_t>(globals[i])].ambient &&
+    sizes_ok = landmarkGlobalOk(globals[i]) &&
+               sizes[3 + i] == globals_[static_cast<size_t>(globals[i])].ambient &&
                (i == 0 || globals[i] != globals[0]);
   }
   if (!sizes_ok) {
@@ -148,7 +150,8 @@ Status WindowSolver::addLandmarkOnlyResidual(const ceres::CostFunction* cost, co
   bool sizes_ok = cost->num_residuals() == 2 && sizes.size() == 1 + ng && sizes[0] == dim_ &&
                   ng <= static_cast<size_t>(kMaxGlobalsPerLandmarkResidual);
   for (size_t i = 0; sizes_ok && i < ng; ++i) {
-    sizes_ok = landmarkGlobalOk(globals[i]) && sizes[1 + i] == globals_[static_cast<size_t>(globals[i])].ambient &&
+    sizes_ok = landmarkGlobalOk(globals[i]) &&
+               sizes[1 + i] == globals_[static_cast<size_t>(globals[i])].ambient &&
                (i == 0 || globals[i] != globals[0]);
   }
   if (!sizes_ok) {

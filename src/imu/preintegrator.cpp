@@ -80,10 +80,11 @@ void midpointStep(const ImuDelta& in, const ImuSample& s0, const ImuSample& s1, 
   // enters ā through [â − b̄_a]△ (B.57), and δL_ω moves φ by Δt [ω̂_mid − b̄_ω]□ δl_ω (B.58), which
   // acts like −Δt L_ω δb_ω above (F_θlω = Δt J_r(φ) [ω̂_mid − b̄_ω]□; B.81 is its first order).
   const Eigen::Matrix<double, 3, 6> F_bla =
-      (0.5 * dt) * (R0 * lowerTriangleOperator(s0.acc - b_a) + R1 * lowerTriangleOperator(s1.acc - b_a));  // (B.79)
+      (0.5 * dt) *
+      (R0 * lowerTriangleOperator(s0.acc - b_a) + R1 * lowerTriangleOperator(s1.acc - b_a));  // (B.79)
   const Eigen::Matrix<double, 3, 9> F_tlw =
       dt * Jr * rowMajorOperator(Eigen::Vector3d(0.5 * (s0.gyro + s1.gyro) - b_w));  // (B.81)
-  const Eigen::Matrix<double, 3, 9> F_blw = -0.5 * dt * R1_f1x * F_tlw;                             // (B.80)
+  const Eigen::Matrix<double, 3, 9> F_blw = -0.5 * dt * R1_f1x * F_tlw;              // (B.80)
   auto& B_l = jac->B_l;
   B_l.block<3, 6>(kIdxAlpha, 0) = h * F_bla;  // (B.77)
   B_l.block<3, 9>(kIdxAlpha, 6) = h * F_blw;  // (B.78)
@@ -281,8 +282,8 @@ void Preintegrator::repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3
   }
 }
 
-void Preintegrator::repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w, const Eigen::Matrix3d& L_a,
-                                const Eigen::Matrix3d& L_w) {
+void Preintegrator::repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w,
+                                const Eigen::Matrix3d& L_a, const Eigen::Matrix3d& L_w) {
   options_.L_a = L_a;
   options_.L_w = L_w;
   repropagate(b_a, b_w);
@@ -295,7 +296,8 @@ bool Preintegrator::needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::
 
 bool Preintegrator::needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w,
                                        const Eigen::Matrix3d& L_a, const Eigen::Matrix3d& L_w) const {
-  const double moved = std::max((L_a - options_.L_a).cwiseAbs().maxCoeff(), (L_w - options_.L_w).cwiseAbs().maxCoeff());
+  const double moved =
+      std::max((L_a - options_.L_a).cwiseAbs().maxCoeff(), (L_w - options_.L_w).cwiseAbs().maxCoeff());
   return needsRepropagation(b_a, b_w) || moved > options_.repropagate_intrinsics_threshold;
 }
 

@@ -439,8 +439,10 @@ Status StateWriter::close() { return closeStream(out_, path_); }
 Result<CalibrationWriter> CalibrationWriter::open(const std::string& path) {
   std::ofstream out(path);
   if (!out) return Status::Errorf("{}: cannot open for writing", path);
-  out << "#timestamp [ns], camera, p_BC_x [m], p_BC_y [m], p_BC_z [m], q_BC_w [], q_BC_x [], q_BC_y [], q_BC_z [], "
-         "time_offset [s], sigma_p_x [m], sigma_p_y [m], sigma_p_z [m], sigma_theta_x [rad], sigma_theta_y [rad], "
+  out << "#timestamp [ns], camera, p_BC_x [m], p_BC_y [m], p_BC_z [m], q_BC_w [], q_BC_x [], q_BC_y [], "
+         "q_BC_z [], "
+         "time_offset [s], sigma_p_x [m], sigma_p_y [m], sigma_p_z [m], sigma_theta_x [rad], sigma_theta_y "
+         "[rad], "
          "sigma_theta_z [rad], sigma_time_offset [s], acc_scale_x [], acc_scale_y [], acc_scale_z [], "
          "sigma_acc_scale_x [], sigma_acc_scale_y [], sigma_acc_scale_z []";
   for (const char* prefix : {"", "sigma_"}) {
@@ -461,9 +463,9 @@ void CalibrationWriter::write(Timestamp t_ns, const std::string& camera, const C
                  q.x(), q.y(), q.z(), c.time_offset_s);
   for (int i = 0; i < 7; ++i) fmt::format_to(out, ",{}", c.sigma(i));
   for (const Eigen::Vector3d* v : {&acc_scale, &acc_scale_sigma}) fmt::format_to(out, ",{},{},{}", v->x(), v->y(), v->z());
-  const ImuIntrinsicsVector l =
-      (ImuIntrinsicsVector() << accIntrinsicsVector(imu_intrinsics.L_a), gyroIntrinsicsVector(imu_intrinsics.L_w))
-          .finished();  // (B.50)-(B.51)
+  const ImuIntrinsicsVector l = (ImuIntrinsicsVector() << accIntrinsicsVector(imu_intrinsics.L_a),
+                                 gyroIntrinsicsVector(imu_intrinsics.L_w))
+                                    .finished();  // (B.50)-(B.51)
   for (const ImuIntrinsicsVector* v : {&l, &imu_intrinsics.sigma}) {
     for (int i = 0; i < kImuIntrinsicsDim; ++i) fmt::format_to(out, ",{}", (*v)(i));
   }
@@ -479,8 +481,8 @@ namespace {
 std::string parseCalibrationRow(const std::vector<std::string>& f, StampedCalibration* c) {
   constexpr std::size_t kCameraColumns = 23, kColumns = kCameraColumns + 2 * kImuIntrinsicsDim;
   if (f.size() != kColumns && f.size() != kCameraColumns)
-    return fmt::format("expected {} columns (calibration.csv; {} before the IMU intrinsics), got {}", kColumns,
-                       kCameraColumns, f.size());
+    return fmt::format("expected {} columns (calibration.csv; {} before the IMU intrinsics), got {}",
+                       kColumns, kCameraColumns, f.size());
   if (!parseInt64(f[0], &c->t_ns)) return fmt::format("time stamp '{}' is not an integer [ns]", f[0]);
   c->camera = f[1];
   double v[8], s[3];

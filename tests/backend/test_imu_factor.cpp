@@ -219,11 +219,11 @@ TEST(ImuFactor, FullIntrinsicsBlockJacobiansMatchAutodiffAndCentralDifferences) 
     auto f = ImuFactor::create(c.pre, g, ImuIntrinsicsEstimation::kFull, x_lin);
     ASSERT_TRUE(f.ok()) << f.status().message();
     ASSERT_EQ((*f)->parameter_block_sizes().back(), kImuIntrinsicsDim);
-    auto* twin = new ImuIntrinsicsResidualTwin{{c.pre.delta(), c.pre.biasJacobian(), c.pre.linearizationAccBias(),
-                                                c.pre.linearizationGyroBias(), g, c.pre.deltaT(),
-                                                (*f)->sqrtInformation()},
-                                               c.pre.intrinsicsJacobian(),
-                                               x_lin};
+    auto* twin = new ImuIntrinsicsResidualTwin{
+        {c.pre.delta(), c.pre.biasJacobian(), c.pre.linearizationAccBias(), c.pre.linearizationGyroBias(), g,
+         c.pre.deltaT(), (*f)->sqrtInformation()},
+        c.pre.intrinsicsJacobian(),
+        x_lin};
     ceres::AutoDiffCostFunction<ImuIntrinsicsResidualTwin, 15, 7, 9, 7, 9, kImuIntrinsicsDim> ad(twin);
     std::vector<std::vector<double>> xs = c.x;
     xs.push_back(test::toVec(x));
@@ -265,7 +265,8 @@ TEST(ImuFactor, FullIntrinsicsCorrectionMatchesReintegration) {
     ASSERT_TRUE(f.ok() && exact.ok());
     const std::vector<double> xv = test::toVec(x);
     const double* p5[5] = {c.x[0].data(), c.x[1].data(), c.x[2].data(), c.x[3].data(), xv.data()};
-    const Eigen::Matrix<double, 15, 1> r = (*f)->unweightedResidual(p5), r_exact = (*exact)->unweightedResidual(p5);
+    const Eigen::Matrix<double, 15, 1> r = (*f)->unweightedResidual(p5),
+                                       r_exact = (*exact)->unweightedResidual(p5);
     const std::vector<double> zero(kImuIntrinsicsDim, 0.0);
     const double* p0[5] = {c.x[0].data(), c.x[1].data(), c.x[2].data(), c.x[3].data(), zero.data()};
     const double first = ((*f)->unweightedResidual(p0) - r_exact).norm(), rest = (r - r_exact).norm();

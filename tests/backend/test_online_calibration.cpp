@@ -99,15 +99,16 @@ TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) 
   const SyntheticFlight flight(14, 3, 0.01);
   using I = ImuIntrinsicsEstimation;
   for (const auto& [ext, off, intrinsics] :
-       {std::tuple{true, false, I::kNone}, std::tuple{false, true, I::kNone}, std::tuple{true, true, I::kNone},
-        std::tuple{false, false, I::kAccScale}, std::tuple{true, true, I::kAccScale}, std::tuple{false, false, I::kFull},
+       {std::tuple{true, false, I::kNone}, std::tuple{false, true, I::kNone},
+        std::tuple{true, true, I::kNone}, std::tuple{false, false, I::kAccScale},
+        std::tuple{true, true, I::kAccScale}, std::tuple{false, false, I::kFull},
         std::tuple{true, true, I::kFull}}) {
     const bool scale = intrinsics == I::kAccScale, full = intrinsics == I::kFull;
     std::unique_ptr<SlidingWindow> w[2];
     const WindowSolverType types[2] = {WindowSolverType::kCeres, WindowSolverType::kNative};
     for (int i = 0; i < 2; ++i) {
-      w[i] = std::make_unique<SlidingWindow>(calibratingOptions(types[i], ext, off, intrinsics), flight.imu_opts,
-                                             std::vector<CameraCalibration>{flight.cam});
+      w[i] = std::make_unique<SlidingWindow>(calibratingOptions(types[i], ext, off, intrinsics),
+                                             flight.imu_opts, std::vector<CameraCalibration>{flight.cam});
       ASSERT_TRUE(w[i]->setCalibration(0, {wrongExtrinsic(flight.cam.T_bc), 0.0}).ok());
       std::vector<Preintegrator> pre;
       for (size_t k = 1; k < 11; ++k) pre.push_back(flight.preintegration(k));
@@ -151,13 +152,19 @@ TEST(OnlineCalibration, NativeSolverMatchesCeresWithCalibrationBlocksAndPriors) 
     const double dintr = (ic.L_a - in.L_a).norm() + (ic.L_w - in.L_w).norm();
     EXPECT_LT(dintr, 1e-8);
     for (int i = 0; i < kImuIntrinsicsDim; ++i) {
-      EXPECT_EQ(in.sigma(i) > 0.0, full || (scale && i < kAccIntrinsicsDim && (i == 0 || i == 2 || i == 5))) << i;
+      EXPECT_EQ(in.sigma(i) > 0.0, full || (scale && i < kAccIntrinsicsDim && (i == 0 || i == 2 || i == 5)))
+          << i;
       EXPECT_NEAR(in.sigma(i), ic.sigma(i), 1e-4 * ic.sigma(i) + 1e-15) << i;
     }
-    std::printf("intrinsics %s (difference %.2e %.2e), extrinsic %d, offset %d: cost ceres %.10g native %.10g | states %.2e, extrinsic %.2e m %.2e deg, "
-                "offset %.2e s, covariance %.2e\n",
-                full ? "full" : scale ? "acc_scale" : "none", dscale, dintr, ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
-                extrinsicAngleDeg(cc.T_ic, cn.T_ic), std::abs(cc.time_offset_s - cn.time_offset_s), dcov);
+    std::printf(
+        "intrinsics %s (difference %.2e %.2e), extrinsic %d, offset %d: cost ceres %.10g native %.10g | "
+        "states %.2e, extrinsic %.2e m %.2e deg, "
+        "offset %.2e s, covariance %.2e\n",
+        full    ? "full"
+        : scale ? "acc_scale"
+                : "none",
+        dscale, dintr, ext, off, sc->final_cost, sn->final_cost, d, (cc.T_ic.p - cn.T_ic.p).norm(),
+        extrinsicAngleDeg(cc.T_ic, cn.T_ic), std::abs(cc.time_offset_s - cn.time_offset_s), dcov);
     EXPECT_NEAR(sn->final_cost, sc->final_cost, 1e-7 * sc->final_cost);
     EXPECT_LT(d, 1e-6);
     EXPECT_LT((cc.T_ic.p - cn.T_ic.p).norm(), 1e-7);
@@ -254,7 +261,8 @@ namespace {
 
 // Runs a window with options `wo` over the first `keyframes` keyframes of the flight (10 to
 // initialize, then one optimization and marginalization per keyframe) and optimizes once more.
-std::unique_ptr<SlidingWindow> runWindow(const SyntheticFlight& flight, const SlidingWindowOptions& wo, size_t keyframes) {
+std::unique_ptr<SlidingWindow> runWindow(const SyntheticFlight& flight, const SlidingWindowOptions& wo,
+                                         size_t keyframes) {
   auto w = flight.start(wo, 10);
   for (size_t i = 10; i < keyframes; ++i) {
     EXPECT_TRUE(w->optimize().ok());
@@ -278,15 +286,16 @@ TEST(OnlineCalibration, RecoversAnAccelerometerScaleWithBothSolvers) {
     const auto w = runWindow(flight, wo, 100);
     const Eigen::Vector3d e = w->accScale() - k;
     std::printf("%s: accelerometer scale %+.4f %+.4f %+.4f (truth %+.4f %+.4f %+.4f), error %.2e\n",
-                solver == WindowSolverType::kNative ? "native" : "ceres", w->accScale().x(), w->accScale().y(),
-                w->accScale().z(), k.x(), k.y(), k.z(), e.norm());
+                solver == WindowSolverType::kNative ? "native" : "ceres", w->accScale().x(),
+                w->accScale().y(), w->accScale().z(), k.x(), k.y(), k.z(), e.norm());
     EXPECT_LT(e.cwiseAbs().maxCoeff(), 8e-4);  // measured 5.4e-4
   }
 }
 
 // Largest scale error (diagonal, [-]) and misalignment error (off-diagonal entries, [deg]) of
 // an estimated L against the truth; only the lower triangle when `lower`.
-std::pair<double, double> intrinsicsErrors(const Eigen::Matrix3d& L, const Eigen::Matrix3d& truth, bool lower) {
+std::pair<double, double> intrinsicsErrors(const Eigen::Matrix3d& L, const Eigen::Matrix3d& truth,
+                                           bool lower) {
   double scale = 0.0, misalignment = 0.0;
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < (lower ? r + 1 : 3); ++c) {
@@ -333,10 +342,11 @@ TEST(OnlineCalibration, RecoversFullImuIntrinsicsWithBothSolvers) {
       const auto [sw, mw] = intrinsicsErrors(est.L_w, L_w, false);
       const ImuIntrinsicsVector e = intrinsicsCorrection(est.L_a, est.L_w, L_a, L_w);
       const double worst_sigmas = e.cwiseQuotient(est.sigma).cwiseAbs().maxCoeff();
-      std::printf("%s, %.0f px: from 1 %% / 0.5 deg off -> L_a scale %.3f %%, misalignment %.4f deg; L_w scale "
-                  "%.3f %%, misalignment %.4f deg; |error|/sigma at most %.2f\n",
-                  solver == WindowSolverType::kNative ? "native" : "ceres", noise_px, 100 * sa, ma, 100 * sw, mw,
-                  worst_sigmas);
+      std::printf(
+          "%s, %.0f px: from 1 %% / 0.5 deg off -> L_a scale %.3f %%, misalignment %.4f deg; L_w scale "
+          "%.3f %%, misalignment %.4f deg; |error|/sigma at most %.2f\n",
+          solver == WindowSolverType::kNative ? "native" : "ceres", noise_px, 100 * sa, ma, 100 * sw, mw,
+          worst_sigmas);
       EXPECT_TRUE((est.sigma.array() > 0.0).all());
       EXPECT_LT(worst_sigmas, 3.0);  // measured 0.12 (noise-free), 1.97 (1 px)
       if (noise_px > 0.0) continue;  // 1 px: 0.27 % / 0.11°, 0.17 % / 0.085°

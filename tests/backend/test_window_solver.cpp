@@ -473,14 +473,18 @@ TEST(WindowSolver, GlobalBlockSizes) {
   WindowSolver solver;
   solver.reset(2, 3);
   const std::vector<double> value(16, 0.0);
-  const auto small = solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalTangent);
-  const auto large = solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalSize);
+  const auto small =
+      solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalTangent);
+  const auto large =
+      solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalSize);
   ASSERT_TRUE(small.ok() && large.ok());
-  EXPECT_FALSE(solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalSize + 1).ok());
+  EXPECT_FALSE(
+      solver.addGlobalBlock(value.data(), BlockManifold::kEuclidean, WindowSolver::kMaxGlobalSize + 1).ok());
   EXPECT_EQ(solver.reducedDim(), WindowSolver::kMaxGlobalTangent + WindowSolver::kMaxGlobalSize + 30);
   const double lm[3] = {0.1, 0.2, 0.5};
   ASSERT_EQ(solver.addLandmark(lm), 0);
-  const LandmarkAndGlobalResidual on_small(WindowSolver::kMaxGlobalTangent), on_large(WindowSolver::kMaxGlobalSize);
+  const LandmarkAndGlobalResidual on_small(WindowSolver::kMaxGlobalTangent),
+      on_large(WindowSolver::kMaxGlobalSize);
   EXPECT_TRUE(solver.addLandmarkOnlyResidual(&on_small, nullptr, 0, {*small}).ok());
   EXPECT_FALSE(solver.addLandmarkOnlyResidual(&on_large, nullptr, 0, {*large}).ok());
 }

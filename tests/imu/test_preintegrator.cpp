@@ -321,10 +321,11 @@ TEST(ImuIntrinsics, VectorsAndOperatorsMatchTheMatrices) {
     randomIntrinsics(rng, &L_a, &L_w);
     const Eigen::Vector3d a = randVec(rng, 5.0);
     EXPECT_LT((lowerTriangleOperator(a) * accIntrinsicsVector(L_a) - L_a * a).norm(), 1e-14);  // (B.57)
-    EXPECT_LT((rowMajorOperator(a) * gyroIntrinsicsVector(L_w) - L_w * a).norm(), 1e-14);     // (B.58)
+    EXPECT_LT((rowMajorOperator(a) * gyroIntrinsicsVector(L_w) - L_w * a).norm(), 1e-14);      // (B.58)
     EXPECT_EQ(accIntrinsicsMatrix(accIntrinsicsVector(L_a)), L_a);
     EXPECT_EQ(gyroIntrinsicsMatrix(gyroIntrinsicsVector(L_w)), L_w);
-    const ImuIntrinsicsVector x = intrinsicsCorrection(L_a, L_w, Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity());
+    const ImuIntrinsicsVector x =
+        intrinsicsCorrection(L_a, L_w, Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity());
     Eigen::Matrix3d La, Lw;
     applyIntrinsicsCorrection(Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity(), x, &La, &Lw);
     EXPECT_LT((La - L_a).norm() + (Lw - L_w).norm(), 1e-15);
@@ -336,13 +337,13 @@ TEST(ImuIntrinsics, VectorsAndOperatorsMatchTheMatrices) {
   Eigen::Matrix<double, 9, 1> lw;
   la << 1, 2, 3, 4, 5, 6;
   lw << 1, 2, 3, 4, 5, 6, 7, 8, 9;
-  EXPECT_EQ(accIntrinsicsVector(A), la);  // row-major (B.50)
+  EXPECT_EQ(accIntrinsicsVector(A), la);   // row-major (B.50)
   EXPECT_EQ(gyroIntrinsicsVector(W), lw);  // (B.51)
 }
 
 // The deltas at intrinsics L_a + δL_a, L_ω + δL_ω, integrated from scratch.
-ImuDelta reintegrated(const ImuOptions& opt, const std::vector<ImuSample>& samples, const Eigen::Vector3d& b_a,
-                      const Eigen::Vector3d& b_w, const ImuIntrinsicsVector& dl) {
+ImuDelta reintegrated(const ImuOptions& opt, const std::vector<ImuSample>& samples,
+                      const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w, const ImuIntrinsicsVector& dl) {
   ImuOptions o = opt;
   applyIntrinsicsCorrection(opt.L_a, opt.L_w, dl, &o.L_a, &o.L_w);
   return integrate(o, samples, b_a, b_w).delta();
@@ -386,7 +387,8 @@ TEST(Preintegrator, IntrinsicsJacobianMatchesReintegrationWithPerturbedIntrinsic
     dl.head<3>() = randVec(rng, 0.01);
     dl.segment<3>(3) = randVec(rng, 0.01);
     const Eigen::Matrix<double, 9, 1> lin = J * dl;
-    const Eigen::Matrix<double, 9, 1> exact = deltaDifference(reintegrated(opt, samples, b_a, b_w, dl), pre.delta());
+    const Eigen::Matrix<double, 9, 1> exact =
+        deltaDifference(reintegrated(opt, samples, b_a, b_w, dl), pre.delta());
     EXPECT_LT((lin - exact).norm(), 1e-12 * (1.0 + exact.norm())) << "trial " << trial;
     EXPECT_GT(exact.head<6>().norm(), 1e-4);
   }
@@ -402,8 +404,8 @@ TEST(Preintegrator, GyroIntrinsicsCorrectionIsSecondOrderAndRepropagationIsExact
   Preintegrator pre = integrate(opt, samples, b_a, b_w);
   // 1 % scale and 0.5° misalignment on both sensors (the test error).
   ImuIntrinsicsVector dl;
-  dl << 0.01, 0.0087, -0.01, -0.0087, 0.0087, 0.01, 0.01, 0.0087, -0.0087, -0.0087, -0.01, 0.0087, 0.0087, -0.0087,
-      0.01;
+  dl << 0.01, 0.0087, -0.01, -0.0087, 0.0087, 0.01, 0.01, 0.0087, -0.0087, -0.0087, -0.01, 0.0087, 0.0087,
+      -0.0087, 0.01;
   double err_prev = 0.0;
   for (double s : {1.0, 0.5}) {
     const Eigen::Matrix<double, 9, 1> exact =

@@ -400,7 +400,8 @@ TEST_F(TrajectoryIoTest, CalibrationCsvRoundTripAndBadRows) {
   EXPECT_EQ(rb.rows_malformed, 3u);
   EXPECT_EQ(rb.rows_unsorted, 1u);
   ASSERT_EQ(rb.warnings.size(), 4u);
-  EXPECT_NE(rb.warnings[0].find(bad + ":6: expected 53 columns (calibration.csv; 23 before the IMU intrinsics), got 10"),
+  EXPECT_NE(rb.warnings[0].find(
+                bad + ":6: expected 53 columns (calibration.csv; 23 before the IMU intrinsics), got 10"),
             std::string::npos)
       << rb.warnings[0];
   EXPECT_NE(rb.warnings[1].find(":7: quaternion norm"), std::string::npos) << rb.warnings[1];

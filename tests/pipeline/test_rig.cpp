@@ -366,9 +366,11 @@ TEST(RigFlight, OnlineImuIntrinsicsRecoverAMiscalibratedImu) {
     return d.cwiseAbs().maxCoeff();
   };
   const ImuIntrinsicsVector z =
-      intrinsicsCorrection(online.imu_intrinsics.L_a, online.imu_intrinsics.L_w, L_a, L_w).cwiseQuotient(online.imu_intrinsics.sigma);
-  std::printf("IMU intrinsics: largest entry error nominal %.5f -> estimated %.5f, |error|/sigma at most %.2f\n",
-              worst(fixed.imu_intrinsics), worst(online.imu_intrinsics), z.cwiseAbs().maxCoeff());
+      intrinsicsCorrection(online.imu_intrinsics.L_a, online.imu_intrinsics.L_w, L_a, L_w)
+          .cwiseQuotient(online.imu_intrinsics.sigma);
+  std::printf(
+      "IMU intrinsics: largest entry error nominal %.5f -> estimated %.5f, |error|/sigma at most %.2f\n",
+      worst(fixed.imu_intrinsics), worst(online.imu_intrinsics), z.cwiseAbs().maxCoeff());
   EXPECT_NEAR(worst(fixed.imu_intrinsics), 0.01, 1e-12);
   EXPECT_EQ(fixed.imu_intrinsics.sigma.norm(), 0.0);
   EXPECT_EQ(online.resets, 0);

@@ -86,7 +86,7 @@ class WindowSolver {
   /// Tangent dimension of the reduced state: the global blocks, then 15 per keyframe.
   int reducedDim() const { return global_dim_ + 15 * num_kf_; }
   static constexpr int kMaxGlobalTangent = 6;  ///< of a global block that landmark residuals use
-  static constexpr int kMaxGlobalSize = 15;     ///< of a Euclidean global block (the IMU intrinsics)
+  static constexpr int kMaxGlobalSize = 15;    ///< of a Euclidean global block (the IMU intrinsics)
   static constexpr int kMaxGlobalsPerLandmarkResidual = 2;
   /// Keyframe k's pose [p (3), q (4: x y z w)] and speed/bias [v, b_a, b_ω]: set before solve(),
   /// read the solution after.

@@ -149,7 +149,7 @@ class Preintegrator {
  private:
   void integrateStep(const ImuSample& s0, const ImuSample& s1, double dt);
 
-  ImuOptions options_;  // its L_a, L_w: the linearization point of the intrinsics
+  ImuOptions options_;         // its L_a, L_w: the linearization point of the intrinsics
   Eigen::Vector3d b_a_, b_w_;  // linearization point of the biases
   ImuDelta delta_;
   Matrix15d P_ = Matrix15d::Zero();

@@ -91,7 +91,8 @@ inline ImuIntrinsicsVector intrinsicsCorrection(const Eigen::Matrix3d& L_a, cons
 
 /// The inverse of intrinsicsCorrection: L_a = L̄_a + δL_a, L_ω = L̄_ω + δL_ω.
 inline void applyIntrinsicsCorrection(const Eigen::Matrix3d& L_a_nominal, const Eigen::Matrix3d& L_w_nominal,
-                                      const ImuIntrinsicsVector& x, Eigen::Matrix3d* L_a, Eigen::Matrix3d* L_w) {
+                                      const ImuIntrinsicsVector& x, Eigen::Matrix3d* L_a,
+                                      Eigen::Matrix3d* L_w) {
   *L_a = L_a_nominal + accIntrinsicsMatrix(x.head<kAccIntrinsicsDim>());
   *L_w = L_w_nominal + gyroIntrinsicsMatrix(x.tail<kGyroIntrinsicsDim>());
 }

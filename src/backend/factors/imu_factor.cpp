@@ -75,10 +75,11 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
     alpha_c.noalias() += J_scale_.topRows<3>() * s;
     beta_c.noalias() += J_scale_.bottomRows<3>() * s;
   } else if (intrinsics_ == ImuIntrinsicsEstimation::kFull) {
-    const ImuIntrinsicsVector dl = Eigen::Map<const ImuIntrinsicsVector>(parameters[4]) - x_lin_;  // (B.86-B.87)
-    alpha_c.noalias() += J_intrinsics_.topRows<3>() * dl;      // (B.88)
-    beta_c.noalias() += J_intrinsics_.middleRows<3>(3) * dl;   // (B.89)
-    phi_b.noalias() += J_intrinsics_.bottomRows<3>() * dl;     // (B.90)
+    const ImuIntrinsicsVector dl =
+        Eigen::Map<const ImuIntrinsicsVector>(parameters[4]) - x_lin_;  // (B.86-B.87)
+    alpha_c.noalias() += J_intrinsics_.topRows<3>() * dl;               // (B.88)
+    beta_c.noalias() += J_intrinsics_.middleRows<3>(3) * dl;            // (B.89)
+    phi_b.noalias() += J_intrinsics_.bottomRows<3>() * dl;              // (B.90)
   }
   const Eigen::Quaterniond gamma_c = delta_.gamma * expQuat(phi_b);  // (3.79), (B.90)
 
@@ -148,7 +149,8 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
     Eigen::Map<Eigen::Matrix<double, 15, 9, Eigen::RowMajor>> J(jacobians[3]);
     J.noalias() = sqrt_info_.triangularView<Eigen::Lower>() * Jt;
   }
-  if (intrinsics_ == ImuIntrinsicsEstimation::kAccScale && jacobians[4] != nullptr) {  // accelerometer scale s
+  if (intrinsics_ == ImuIntrinsicsEstimation::kAccScale &&
+      jacobians[4] != nullptr) {  // accelerometer scale s
     Eigen::Matrix<double, 15, 3> Jt = Eigen::Matrix<double, 15, 3>::Zero();
     Jt.topRows<6>() = -J_scale_;
     Eigen::Map<Eigen::Matrix<double, 15, 3, Eigen::RowMajor>> J(jacobians[4]);
@@ -156,7 +158,7 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
   }
   if (intrinsics_ == ImuIntrinsicsEstimation::kFull && jacobians[4] != nullptr) {  // [δl_a δl_ω]
     Eigen::Matrix<double, 15, kImuIntrinsicsDim> Jt = Eigen::Matrix<double, 15, kImuIntrinsicsDim>::Zero();
-    Jt.topRows<6>() = -J_intrinsics_.topRows<6>();                                          // (B.93-B.96)
+    Jt.topRows<6>() = -J_intrinsics_.topRows<6>();                                            // (B.93-B.96)
     Jt.middleRows<3>(6) = dThetaDPhi(Jr_inv, RjT_Ri, phi_b) * J_intrinsics_.bottomRows<3>();  // (B.97), exact
     Eigen::Map<Eigen::Matrix<double, 15, kImuIntrinsicsDim, Eigen::RowMajor>> J(jacobians[4]);
     J.noalias() = sqrt_info_.triangularView<Eigen::Lower>() * Jt;

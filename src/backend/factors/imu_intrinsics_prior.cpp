@@ -12,7 +12,8 @@ ImuIntrinsicsVector intrinsicsPriorSigma(const OnlineCalibrationOptions& options
   return sigma;
 }
 
-bool ImuIntrinsicsPriorFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+bool ImuIntrinsicsPriorFactor::Evaluate(double const* const* parameters, double* residuals,
+                                        double** jacobians) const {
   // (B.98) with r weighted by the diagonal square-root information.
   const Eigen::Map<const ImuIntrinsicsVector> x(parameters[0]);
   Eigen::Map<ImuIntrinsicsVector>{residuals} = inv_sigma_.cwiseProduct(x - mean_);

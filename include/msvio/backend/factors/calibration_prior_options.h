@@ -38,9 +38,9 @@ struct OnlineCalibrationOptions {
   ImuIntrinsicsEstimation imu_intrinsics = ImuIntrinsicsEstimation::kNone;
   /// σ of the accelerometer scale prior [-] (2 %): of s (acc_scale), of L_a's diagonal (full).
   double prior_acc_scale = 0.02;
-  double prior_acc_misalignment = 0.0175;  ///< σ of L_a's off-diagonal entries (full) [-] (≈ 1°)
-  double prior_gyro_scale = 0.02;          ///< σ of L_ω's diagonal (full) [-] (2 %)
-  double prior_gyro_misalignment = 0.0175; ///< σ of L_ω's off-diagonal entries (full) [-] (≈ 1°)
+  double prior_acc_misalignment = 0.0175;   ///< σ of L_a's off-diagonal entries (full) [-] (≈ 1°)
+  double prior_gyro_scale = 0.02;           ///< σ of L_ω's diagonal (full) [-] (2 %)
+  double prior_gyro_misalignment = 0.0175;  ///< σ of L_ω's off-diagonal entries (full) [-] (≈ 1°)
 
   template <class V>
   void visitFields(V& v) {
@@ -68,7 +68,9 @@ struct OnlineCalibrationOptions {
   }
   bool estimatesAccScale() const { return imu_intrinsics == ImuIntrinsicsEstimation::kAccScale; }
   bool estimatesFullIntrinsics() const { return imu_intrinsics == ImuIntrinsicsEstimation::kFull; }
-  bool any() const { return estimate_extrinsics || estimate_time_offset || imu_intrinsics != ImuIntrinsicsEstimation::kNone; }
+  bool any() const {
+    return estimate_extrinsics || estimate_time_offset || imu_intrinsics != ImuIntrinsicsEstimation::kNone;
+  }
 };
 
 }  // namespace msvio
