@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -203,15 +204,17 @@ Status forEachRow(const std::string& path, RowFn&& row) {
 }
 
 /// Flushes and closes a written file; an error names it when any write failed.
-Status closeStream(std::ofstream& out, const std::string& path) {
+}  // namespace
+
+Status closeOutputStream(std::ofstream& out, const std::string& path) {
+  errno = 0;
   out.flush();
   const bool ok = static_cast<bool>(out);
+  const std::string reason = errno != 0 ? std::string(": ") + std::strerror(errno) : std::string();
   out.close();
-  if (!ok) return Status::Errorf("{}: write failed", path);
+  if (!ok || out.fail()) return Status::Errorf("{}: write failed{}", path, reason);
   return Status::Ok();
 }
-
-}  // namespace
 
 bool parseSecondsToNs(const std::string& text_in, Timestamp* t_ns, bool* out_of_range) {
   if (out_of_range) *out_of_range = false;
@@ -335,7 +338,7 @@ void TumTrajectoryWriter::write(const StampedPose& sp) {
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status TumTrajectoryWriter::close() { return closeStream(out_, path_); }
+Status TumTrajectoryWriter::close() { return closeOutputStream(out_, path_); }
 
 Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
                           const std::string& header_comment) {
@@ -409,7 +412,7 @@ void CovarianceWriter::write(Timestamp t_ns, const Eigen::Matrix<double, 6, 6>& 
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status CovarianceWriter::close() { return closeStream(out_, path_); }
+Status CovarianceWriter::close() { return closeOutputStream(out_, path_); }
 
 Result<StateWriter> StateWriter::open(const std::string& path) {
   std::ofstream out(path);
@@ -434,7 +437,7 @@ void StateWriter::write(const StampedState& s) {
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status StateWriter::close() { return closeStream(out_, path_); }
+Status StateWriter::close() { return closeOutputStream(out_, path_); }
 
 Result<CalibrationWriter> CalibrationWriter::open(const std::string& path) {
   std::ofstream out(path);
@@ -473,7 +476,7 @@ void CalibrationWriter::write(Timestamp t_ns, const std::string& camera, const C
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status CalibrationWriter::close() { return closeStream(out_, path_); }
+Status CalibrationWriter::close() { return closeOutputStream(out_, path_); }
 
 namespace {
 

@@ -13,6 +13,8 @@
 
 #include <fmt/format.h>
 
+#include "msvio/io/trajectory_io.h"
+
 namespace msvio {
 
 namespace fs = std::filesystem;
@@ -29,17 +31,6 @@ fs::path normalized(const std::string& path) {
 
 std::string systemReason() { return errno != 0 ? std::string(": ") + std::strerror(errno) : std::string(); }
 
-/// Flushes and closes a streamed output; an error names the file (and the system's reason when
-/// the failure shows at this last flush: an earlier one leaves only the stream's state).
-Status closeChecked(std::ofstream& out, const std::string& path) {
-  errno = 0;
-  out.flush();
-  const bool ok = static_cast<bool>(out);
-  const std::string reason = systemReason();
-  out.close();
-  if (!ok || out.fail()) return Status::Errorf("{}: write failed{}", path, reason);
-  return Status::Ok();
-}
 
 }  // namespace
 
@@ -132,12 +123,8 @@ Status writeTextFile(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return Status::Errorf("{}: cannot open for writing{}", path, systemReason());
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
-  out.flush();
-  const bool ok = static_cast<bool>(out);
-  const std::string reason = systemReason();
-  out.close();
-  if (!ok || out.fail()) return Status::Errorf("{}: write failed{}", path, reason);
-  return Status::Ok();
+  if (!out) return Status::Errorf("{}: write failed{}", path, systemReason());  // errno of this write
+  return io::closeOutputStream(out, path);
 }
 
 namespace {
@@ -172,7 +159,7 @@ Result<TimingCsvWriter> TimingCsvWriter::open(const std::string& path) {
 
 void TimingCsvWriter::write(const KeyframeTiming& t) { writeTimingRow(out_, t); }
 
-Status TimingCsvWriter::close() { return closeChecked(out_, path_); }
+Status TimingCsvWriter::close() { return io::closeOutputStream(out_, path_); }
 
 Result<OdometryCsvWriter> OdometryCsvWriter::open(const std::string& path) {
   errno = 0;
@@ -192,7 +179,7 @@ void OdometryCsvWriter::write(const OdometryOutput& o) {
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
 }
 
-Status OdometryCsvWriter::close() { return closeChecked(out_, path_); }
+Status OdometryCsvWriter::close() { return io::closeOutputStream(out_, path_); }
 
 Status writeSegmentsCsv(const std::string& path, const std::vector<TrackingSegment>& segments) {
   std::ostringstream s;

@@ -77,6 +77,11 @@ Status writeTumTrajectory(const std::string& path, const Trajectory& trajectory,
 /// Writes a TUM trajectory one pose at a time (what writeTumTrajectory writes, streamed): a long
 /// run's outputs go to disk as they are produced instead of accumulating in memory. Not
 /// thread-safe; use one writer per thread.
+/// Flushes and closes a streamed output file; an error names the file (and the system's reason
+/// when the failure shows at this last flush: an earlier one leaves only the stream's state).
+/// Every streamed writer of msvio closes through it.
+Status closeOutputStream(std::ofstream& out, const std::string& path);
+
 class TumTrajectoryWriter {
  public:
   /// Creates (truncates) `path` and writes the header lines.
