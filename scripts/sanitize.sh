@@ -4,11 +4,12 @@
 # summary: tests passed/failed and the sanitizer reports found in the test logs. Exit code 0
 # only if every selected build compiled and every selected test passed without a report.
 #
-#   scripts/sanitize.sh [--only asan|tsan] [--targets "t1 t2 ..."] [--tests REGEX] [--jobs N]
-#                       [--test-jobs M]
+#   scripts/sanitize.sh [--only asan|tsan] [--targets "t1 t2 ..."] [--tests REGEX]
+#                       [--labels REGEX] [--jobs N] [--test-jobs M]
 #
 # --targets builds only those targets (default: everything); --tests passes -R REGEX to ctest
-# (default: every test). --jobs: build jobs (default: the cores); --test-jobs: ctest jobs
+# (default: every test); --labels passes -L REGEX (the module label every test carries, e.g.
+# 'frontend|init|pipeline'). --jobs: build jobs (default: the cores); --test-jobs: ctest jobs
 # (default: --jobs; the build needs ~1.5 GB per job, the tests far less). E.g. the estimator's
 # threads under TSan, quickly:
 #   scripts/sanitize.sh --only tsan --targets "msvio_cli pipeline_test_pipelined" --tests Pipelined
@@ -24,6 +25,7 @@ root="$(pwd)"
 only=""
 targets=""
 tests=""
+labels=""
 jobs="${JOBS:-$(nproc)}"
 test_jobs=""
 while [[ $# -gt 0 ]]; do
@@ -31,9 +33,10 @@ while [[ $# -gt 0 ]]; do
     --only) only="$2"; shift 2 ;;
     --targets) targets="$2"; shift 2 ;;
     --tests) tests="$2"; shift 2 ;;
+    --labels) labels="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     --test-jobs) test_jobs="$2"; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "sanitize.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -69,9 +72,10 @@ run_one() {  # name build_dir cmake_flag realtime_speed_factor
   if ! cmake --build "$dir" -j "$jobs" "${tgt[@]}" >>"$log" 2>&1; then
     result[$name]="build FAILED (see $log)"; overall=1; return
   fi
-  echo "sanitize: [$name] running ctest ${tests:+-R $tests} ..."
+  echo "sanitize: [$name] running ctest ${tests:+-R $tests }${labels:+-L $labels} ..."
   local sel=()
-  [[ -n "$tests" ]] && sel=(-R "$tests")
+  [[ -n "$tests" ]] && sel+=(-R "$tests")
+  [[ -n "$labels" ]] && sel+=(-L "$labels")
   local rc=0
   # The real-time tests play their data slower (tests/pipeline/realtime_speed.h): instrumented
   # code would otherwise drop keyframes for the sanitizer's cost, not msvio's.

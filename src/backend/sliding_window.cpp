@@ -27,6 +27,9 @@ SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptio
       cameras_(std::move(cameras)),
       selector_(std::make_unique<LongestTrailsFirst>()),
       anchored_bearing_(options.landmark_model == LandmarkModel::kAnchoredBearing) {
+  // The window's own preintegrations (merged at a marginalization) carry the intrinsics Jacobian
+  // its IMU factors need (App. B.3), and only that one.
+  imu_options_.intrinsics_jacobians = options_.calibration.imu_intrinsics;
   // The calibration starts at the rig's values (setCalibration() may replace them).
   calib_.resize(cameras_.size());
   for (size_t cam = 0; cam < cameras_.size(); ++cam) {
@@ -127,6 +130,9 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
   if (!keyframes_.empty() && !imu_from_prev) {
     return Status::Error("SlidingWindow: a keyframe after the first needs its preintegration");
   }
+  // A preintegration made without the intrinsics Jacobian this window estimates gets it here (a
+  // re-integration; the estimator's preintegrations already have it: Estimator::create).
+  if (imu_from_prev) imu_from_prev->setIntrinsicsJacobians(options_.calibration.imu_intrinsics);
   auto kf = std::make_unique<Keyframe>();
   kf->setState(guess);
   kf->imu_from_prev = std::move(imu_from_prev);

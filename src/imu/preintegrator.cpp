@@ -76,6 +76,7 @@ void midpointStep(const ImuDelta& in, const ImuSample& s0, const ImuSample& s1, 
   jac->G_nw.block<3, 3>(kIdxBeta, 0) = F_bbw;
   jac->G_nw.block<3, 3>(kIdxTheta, 0) = F_tbw;
 
+  if (!jac->with_intrinsics) return;
   // Intrinsics columns (B.77-B.81), exact for the discrete step like the bias columns: δL_a f
   // enters ā through [â − b̄_a]△ (B.57), and δL_ω moves φ by Δt [ω̂_mid − b̄_ω]□ δl_ω (B.58), which
   // acts like −Δt L_ω δb_ω above (F_θlω = Δt J_r(φ) [ω̂_mid − b̄_ω]□; B.81 is its first order).
@@ -179,12 +180,13 @@ Eigen::Matrix<double, 9, C> applyB(const MidpointStepJacobians& j, const Eigen::
 
 void Preintegrator::integrateStep(const ImuSample& s0, const ImuSample& s1, double dt) {
   MidpointStepJacobians jac;
+  jac.with_intrinsics = options_.intrinsics_jacobians == ImuIntrinsicsEstimation::kFull;
   ImuDelta next;
   midpointStep(delta_, s0, s1, dt, b_a_, b_w_, options_.L_a, options_.L_w, &next, &jac);
   // Accelerometer scale (B.3, diagonal part): with L_a' = (I + diag(s)) L_a the deltas are linear
   // in s (γ does not depend on it), ∂ā/∂s = ½ [R(γ_{k−1}) diag(L_a(â_{k−1} − b̄_a)) +
   // R(γ_k) diag(L_a(â_k − b̄_a))], ∂α_k = ∂α_{k−1} + ∂β_{k−1} Δt + ½ ∂ā Δt², ∂β_k = ∂β_{k−1} + ∂ā Δt.
-  {
+  if (options_.intrinsics_jacobians == ImuIntrinsicsEstimation::kAccScale) {
     const Eigen::Vector3d a0 = options_.L_a * (s0.acc - b_a_), a1 = options_.L_a * (s1.acc - b_a_);
     const Eigen::Matrix3d dA = 0.5 * (delta_.gamma.toRotationMatrix() * a0.asDiagonal().toDenseMatrix() +
                                       next.gamma.toRotationMatrix() * a1.asDiagonal().toDenseMatrix());
@@ -233,7 +235,7 @@ void Preintegrator::integrateStep(const ImuSample& s0, const ImuSample& s1, doub
   // J ← F J (3.63); the bias columns of J are [J_b; I], so J_b ← A J_b + B, and likewise the
   // intrinsics columns (B.76, B.82): J_l ← A J_l + B_l.
   J_bias_ = applyA<6>(jac, dt, J_bias_) + jac.B;
-  J_intrinsics_ = applyA<kImuIntrinsicsDim>(jac, dt, J_intrinsics_) + jac.B_l;
+  if (jac.with_intrinsics) J_intrinsics_ = applyA<kImuIntrinsicsDim>(jac, dt, J_intrinsics_) + jac.B_l;
 }
 
 Result<Preintegrator> Preintegrator::fromBuffer(const ImuOptions& options, const std::vector<ImuSample>& buffer,
@@ -287,6 +289,12 @@ void Preintegrator::repropagate(const Eigen::Vector3d& b_a, const Eigen::Vector3
   options_.L_a = L_a;
   options_.L_w = L_w;
   repropagate(b_a, b_w);
+}
+
+void Preintegrator::setIntrinsicsJacobians(ImuIntrinsicsEstimation which) {
+  if (which == options_.intrinsics_jacobians) return;
+  options_.intrinsics_jacobians = which;
+  repropagate(b_a_, b_w_);
 }
 
 bool Preintegrator::needsRepropagation(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_w) const {

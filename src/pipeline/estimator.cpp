@@ -18,6 +18,8 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
   // IMU noise precedence (docs/architecture.md): the rig's calibration, then configured overrides.
   EstimatorOptions options = options_in;
   options.imu = options_in.imu.withNoiseFrom(rig.imu);
+  // The preintegrations carry the intrinsics Jacobian the window's IMU factors need, none otherwise.
+  options.imu.intrinsics_jacobians = options.window.calibration.imu_intrinsics;
   if (Status s = validateOptions(options); !s.ok()) return s;
   if (options.odometry.aux.mode == AuxMode::kOn && !rig.rangefinder) {
     return Status::Error("estimator.aux.mode is on but the rig has no rangefinder (range0/sensor.yaml)");

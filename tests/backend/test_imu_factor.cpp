@@ -58,9 +58,11 @@ struct Case {
   std::vector<std::vector<double>> x;  // pose_i, sb_i, pose_j, sb_j
 };
 
-Case randomCase(std::mt19937& rng, double perturb) {
+Case randomCase(std::mt19937& rng, double perturb,
+                ImuIntrinsicsEstimation intrinsics = ImuIntrinsicsEstimation::kNone) {
   const AnalyticTrajectory tr = AnalyticTrajectory::random(rng);
   ImuOptions opt;
+  opt.intrinsics_jacobians = intrinsics;
   std::uniform_real_distribution<double> u(0.0, 5.0);
   const double t0 = u(rng), t1 = t0 + 0.1;
   const Eigen::Vector3d ba_lin = randVec(rng, 0.1), bw_lin = randVec(rng, 0.01);
@@ -130,7 +132,7 @@ TEST(ImuFactor, AccelerometerScaleBlockIsExactAndItsJacobianMatchesCentralDiffer
   std::vector<BlockManifold> kinds = kKinds;
   kinds.push_back(BlockManifold::kEuclidean);
   for (int trial = 0; trial < 40; ++trial) {
-    Case c = randomCase(rng, trial < 20 ? 0.05 : 0.3);
+    Case c = randomCase(rng, trial < 20 ? 0.05 : 0.3, ImuIntrinsicsEstimation::kAccScale);
     auto f = ImuFactor::create(c.pre, g, ImuIntrinsicsEstimation::kAccScale);
     ASSERT_TRUE(f.ok()) << f.status().message();
     ASSERT_EQ((*f)->parameter_block_sizes().size(), 5u);
@@ -214,7 +216,7 @@ TEST(ImuFactor, FullIntrinsicsBlockJacobiansMatchAutodiffAndCentralDifferences) 
   kinds.push_back(BlockManifold::kEuclidean);
   double worst_ad = 0.0, worst_nd = 0.0;
   for (int trial = 0; trial < 60; ++trial) {
-    Case c = randomCase(rng, trial < 30 ? 0.05 : 0.3);
+    Case c = randomCase(rng, trial < 30 ? 0.05 : 0.3, ImuIntrinsicsEstimation::kFull);
     const ImuIntrinsicsVector x_lin = randomCorrection(rng, 0.01), x = x_lin + randomCorrection(rng, 0.01);
     auto f = ImuFactor::create(c.pre, g, ImuIntrinsicsEstimation::kFull, x_lin);
     ASSERT_TRUE(f.ok()) << f.status().message();
@@ -253,7 +255,7 @@ TEST(ImuFactor, FullIntrinsicsCorrectionMatchesReintegration) {
   const Eigen::Vector3d g(0, 0, -9.81);
   double worst = 0.0;
   for (int trial = 0; trial < 20; ++trial) {
-    Case c = randomCase(rng, 0.05);
+    Case c = randomCase(rng, 0.05, ImuIntrinsicsEstimation::kFull);
     const ImuIntrinsicsVector x = randomCorrection(rng, 0.01);
     auto f = ImuFactor::create(c.pre, g, ImuIntrinsicsEstimation::kFull);
     ImuOptions at = c.pre.options();
@@ -274,6 +276,19 @@ TEST(ImuFactor, FullIntrinsicsCorrectionMatchesReintegration) {
     EXPECT_LT(rest, 0.05 * first) << "trial " << trial;  // measured 2.7 % at most
   }
   std::printf("first-order intrinsics correction: remainder / change of the residual at most %.2e\n", worst);
+}
+
+// A model whose Jacobian the preintegration did not propagate is an error, not a zero Jacobian.
+TEST(ImuFactor, RejectsAPreintegrationWithoutTheIntrinsicsJacobianItsModelNeeds) {
+  std::mt19937 rng(31);
+  const Eigen::Vector3d g(0, 0, -9.81);
+  Case plain = randomCase(rng, 0.0);
+  EXPECT_FALSE(ImuFactor::create(plain.pre, g, ImuIntrinsicsEstimation::kAccScale).ok());
+  EXPECT_FALSE(ImuFactor::create(plain.pre, g, ImuIntrinsicsEstimation::kFull).ok());
+  Case scale = randomCase(rng, 0.0, ImuIntrinsicsEstimation::kAccScale);
+  EXPECT_FALSE(ImuFactor::create(scale.pre, g, ImuIntrinsicsEstimation::kFull).ok());
+  EXPECT_TRUE(ImuFactor::create(scale.pre, g, ImuIntrinsicsEstimation::kAccScale).ok());
+  EXPECT_TRUE(ImuFactor::create(scale.pre, g).ok());  // the plain factor needs neither
 }
 
 TEST(ImuFactor, RejectsEmptyPreintegration) {

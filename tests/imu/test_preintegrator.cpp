@@ -364,6 +364,7 @@ TEST(Preintegrator, IntrinsicsJacobianMatchesReintegrationWithPerturbedIntrinsic
   for (int trial = 0; trial < 60; ++trial) {
     const AnalyticTrajectory tr = AnalyticTrajectory::random(rng);
     ImuOptions opt;
+    opt.intrinsics_jacobians = ImuIntrinsicsEstimation::kFull;
     randomIntrinsics(rng, &opt.L_a, &opt.L_w);
     const Eigen::Vector3d b_a = randVec(rng, 0.2), b_w = randVec(rng, 0.02);
     const auto samples = tr.samples(0.1, 0.1 + 0.05 + 0.004 * trial, 200.0, b_a, b_w, opt.L_a, opt.L_w);
@@ -399,6 +400,7 @@ TEST(Preintegrator, GyroIntrinsicsCorrectionIsSecondOrderAndRepropagationIsExact
   std::mt19937 rng(23);
   const AnalyticTrajectory tr = AnalyticTrajectory::random(rng);
   ImuOptions opt;
+  opt.intrinsics_jacobians = ImuIntrinsicsEstimation::kFull;
   const Eigen::Vector3d b_a(0.1, 0.0, -0.1), b_w(0.01, -0.01, 0.0);
   const auto samples = tr.samples(0.0, 0.3, 200.0, b_a, b_w);
   Preintegrator pre = integrate(opt, samples, b_a, b_w);
@@ -435,6 +437,32 @@ TEST(Preintegrator, GyroIntrinsicsCorrectionIsSecondOrderAndRepropagationIsExact
   EXPECT_EQ(pre.intrinsicsJacobian(), fresh.intrinsicsJacobian());
   EXPECT_EQ(pre.linearizationGyroIntrinsics(), L_w);
   EXPECT_FALSE(pre.repropagateIfNeeded(b_a, b_w, L_a, L_w));
+}
+
+// The intrinsics Jacobians are propagated only when asked for (ImuOptions::intrinsics_jacobians):
+// without them the deltas, the covariance and the bias Jacobian are the same, bit for bit.
+TEST(Preintegrator, IntrinsicsJacobiansOnlyWhenAskedAndNothingElseChanges) {
+  std::mt19937 rng(29);
+  const AnalyticTrajectory tr = AnalyticTrajectory::random(rng);
+  const Eigen::Vector3d b_a(0.1, 0.0, -0.1), b_w(0.01, -0.01, 0.0);
+  const auto samples = tr.samples(0.0, 0.2, 200.0, b_a, b_w);
+  ImuOptions none, scale, full;
+  scale.intrinsics_jacobians = ImuIntrinsicsEstimation::kAccScale;
+  full.intrinsics_jacobians = ImuIntrinsicsEstimation::kFull;
+  const Preintegrator a = integrate(none, samples, b_a, b_w), b = integrate(scale, samples, b_a, b_w),
+                      c = integrate(full, samples, b_a, b_w);
+  for (const Preintegrator* p : {&b, &c}) {
+    EXPECT_EQ(p->delta().alpha, a.delta().alpha);
+    EXPECT_EQ(p->delta().gamma.coeffs(), a.delta().gamma.coeffs());
+    EXPECT_EQ(p->covariance(), a.covariance());
+    EXPECT_EQ(p->biasJacobian(), a.biasJacobian());
+  }
+  EXPECT_EQ(a.accScaleJacobian().norm(), 0.0);
+  EXPECT_EQ(a.intrinsicsJacobian().norm(), 0.0);
+  EXPECT_GT(b.accScaleJacobian().norm(), 1e-4);
+  EXPECT_EQ(b.intrinsicsJacobian().norm(), 0.0);
+  EXPECT_EQ(c.accScaleJacobian().norm(), 0.0);
+  EXPECT_GT(c.intrinsicsJacobian().norm(), 1e-4);
 }
 
 // An interval whose ends fall between samples: boundary samples are interpolated.

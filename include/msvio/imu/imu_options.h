@@ -16,6 +16,7 @@
 #include "msvio/core/params.h"
 #include "msvio/core/status.h"
 #include "msvio/sensors/calibration.h"
+#include "msvio/sensors/imu_intrinsics.h"
 
 namespace msvio {
 
@@ -52,6 +53,11 @@ struct ImuOptions {
   Eigen::Matrix3d L_a = Eigen::Matrix3d::Identity();
   /// Gyroscope scale/misalignment L_ω (3.9, 3.10), full.
   Eigen::Matrix3d L_w = Eigen::Matrix3d::Identity();
+  /// Not a key: which intrinsics Jacobians the preintegrator propagates besides the bias
+  /// Jacobian — the back-end sets it from window.calibration.imu_intrinsics, so that a window
+  /// that estimates none does not pay for them (the 15 columns of B.76-B.82 cost about a fifth of
+  /// a step). ImuFactor::create refuses a preintegration without the Jacobian its model needs.
+  ImuIntrinsicsEstimation intrinsics_jacobians = ImuIntrinsicsEstimation::kNone;
   /// Samples kept by the IMU-rate propagator for re-propagation (3.5.3) [samples].
   int propagator_buffer_size = 4000;
   /// Physical limits of a reading: a sample with any axis beyond them is rejected as corrupt

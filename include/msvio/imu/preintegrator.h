@@ -48,8 +48,10 @@ struct ImuDelta {
 
 /// Linearization of one midpoint step, F = [[A, B], [0, I]] (B.32) and the noise map G (B.42).
 /// A acts on [δα δβ δθ], B on [δb_a δb_ω]; the bias rows of F are identity and those of G are Δt I.
-/// B_l: the columns of F for the intrinsics [δl_a (6) δl_ω (9)] (B.76-B.81).
+/// B_l: the columns of F for the intrinsics [δl_a (6) δl_ω (9)] (B.76-B.81), filled only when
+/// with_intrinsics is set (it is most of a step's Jacobian cost and unused when none are estimated).
 struct MidpointStepJacobians {
+  bool with_intrinsics = true;  ///< input: fill B_l
   Eigen::Matrix<double, 9, 9> A;
   Eigen::Matrix<double, 9, 6> B;
   Eigen::Matrix<double, 9, kImuIntrinsicsDim> B_l;
@@ -121,11 +123,17 @@ class Preintegrator {
   const Matrix15d& covariance() const { return P_; }
   const BiasJacobian& biasJacobian() const { return J_bias_; }
   /// ∂[α; β]/∂s for an accelerometer scale correction L_a' = (I + diag(s)) L_a at s = 0 (B.3,
-  /// diagonal part). Exact: the deltas are linear in s.
+  /// diagonal part). Exact: the deltas are linear in s. Propagated only with
+  /// options().intrinsics_jacobians == kAccScale (zero otherwise; see intrinsicsJacobians()).
   const Eigen::Matrix<double, 6, 3>& accScaleJacobian() const { return J_acc_scale_; }
   /// ∂[α; β; θ]/∂[l_a; l_ω] at the linearization intrinsics (B.82-B.85): exact in l_a, first
-  /// order in l_ω.
+  /// order in l_ω. Propagated only with options().intrinsics_jacobians == kFull.
   const IntrinsicsJacobian& intrinsicsJacobian() const { return J_intrinsics_; }
+  /// Which of the two Jacobians above is propagated (ImuOptions::intrinsics_jacobians).
+  ImuIntrinsicsEstimation intrinsicsJacobians() const { return options_.intrinsics_jacobians; }
+  /// Propagates `which` from now on; a change re-integrates the stored samples (at the same
+  /// linearization point) so that the Jacobian covers the whole interval.
+  void setIntrinsicsJacobians(ImuIntrinsicsEstimation which);
   Eigen::Ref<const Eigen::Matrix3d> J_alpha_ba() const { return J_bias_.block<3, 3>(kIdxAlpha, 0); }
   Eigen::Ref<const Eigen::Matrix3d> J_alpha_bw() const { return J_bias_.block<3, 3>(kIdxAlpha, 3); }
   Eigen::Ref<const Eigen::Matrix3d> J_beta_ba() const { return J_bias_.block<3, 3>(kIdxBeta, 0); }

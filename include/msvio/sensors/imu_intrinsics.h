@@ -12,7 +12,11 @@
 /// intrinsics: L_a = L̄_a + δL_a, L_ω = L̄_ω + δL_ω (B.52-B.53).
 /// Eigen only, templated on the scalar (Ceres Jets pass through).
 
+#include <array>
+
 #include <Eigen/Core>
+
+#include "msvio/core/params.h"
 
 namespace msvio {
 
@@ -21,6 +25,19 @@ constexpr int kGyroIntrinsicsDim = 9;  ///< entries of l_ω (B.51)
 constexpr int kImuIntrinsicsDim = kAccIntrinsicsDim + kGyroIntrinsicsDim;
 
 using ImuIntrinsicsVector = Eigen::Matrix<double, kImuIntrinsicsDim, 1>;
+
+/// Which IMU intrinsics the window estimates (App. B.3), as one global block on every IMU factor.
+enum class ImuIntrinsicsEstimation {
+  kNone,      ///< imu.L_a, imu.L_w are held fixed
+  kAccScale,  ///< the accelerometer's per-axis scale s: L_a' = (I + diag(s)) L_a (3 values)
+  kFull,      ///< l_a (6) and l_ω (9) of B.50-B.51, as corrections of imu.L_a, imu.L_w (15 values)
+};
+constexpr std::array<EnumName<ImuIntrinsicsEstimation>, 3> enumNames(ImuIntrinsicsEstimation) {
+  return {{{ImuIntrinsicsEstimation::kNone, "none"},
+           {ImuIntrinsicsEstimation::kAccScale, "acc_scale"},
+           {ImuIntrinsicsEstimation::kFull, "full"}}};
+}
+
 
 /// The entries of l_a and l_ω by row and column (file columns, JSON keys).
 inline constexpr const char* kAccIntrinsicsNames[kAccIntrinsicsDim] = {"xx", "yx", "yy", "zx", "zy", "zz"};

@@ -17,6 +17,11 @@ Result<std::unique_ptr<ImuFactor>> ImuFactor::create(const Preintegrator& pre, c
   if (llt.info() != Eigen::Success) {
     return Status::Error("ImuFactor::create: preintegration covariance is not positive definite");
   }
+  if (intrinsics != ImuIntrinsicsEstimation::kNone && pre.intrinsicsJacobians() != intrinsics) {
+    return Status::Errorf("ImuFactor::create: the model estimates the IMU intrinsics '{}' but the "
+                          "preintegration propagated the Jacobian of '{}' (ImuOptions::intrinsics_jacobians)",
+                          enumName(intrinsics), enumName(pre.intrinsicsJacobians()));
+  }
   std::unique_ptr<ImuFactor> f(new ImuFactor());
   f->delta_ = pre.delta();
   f->J_bias_ = pre.biasJacobian();

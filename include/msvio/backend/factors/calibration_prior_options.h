@@ -6,20 +6,9 @@
 
 #include "msvio/core/params.h"
 #include "msvio/core/status.h"
+#include "msvio/sensors/imu_intrinsics.h"  // ImuIntrinsicsEstimation
 
 namespace msvio {
-
-/// Which IMU intrinsics the window estimates (App. B.3), as one global block on every IMU factor.
-enum class ImuIntrinsicsEstimation {
-  kNone,      ///< imu.L_a, imu.L_w are held fixed
-  kAccScale,  ///< the accelerometer's per-axis scale s: L_a' = (I + diag(s)) L_a (3 values)
-  kFull,      ///< l_a (6) and l_ω (9) of B.50-B.51, as corrections of imu.L_a, imu.L_w (15 values)
-};
-constexpr std::array<EnumName<ImuIntrinsicsEstimation>, 3> enumNames(ImuIntrinsicsEstimation) {
-  return {{{ImuIntrinsicsEstimation::kNone, "none"},
-           {ImuIntrinsicsEstimation::kAccScale, "acc_scale"},
-           {ImuIntrinsicsEstimation::kFull, "full"}}};
-}
 
 /// Which calibration parameters the window estimates, and the prior that ties them to the rig's
 /// (or the previous run's) values in the first window. The prior enters the first window like the
