@@ -38,7 +38,6 @@ constexpr std::array<EnumName<ImuIntrinsicsEstimation>, 3> enumNames(ImuIntrinsi
            {ImuIntrinsicsEstimation::kFull, "full"}}};
 }
 
-
 /// The entries of l_a and l_ω by row and column (file columns, JSON keys).
 inline constexpr const char* kAccIntrinsicsNames[kAccIntrinsicsDim] = {"xx", "yx", "yy", "zx", "zy", "zz"};
 inline constexpr const char* kGyroIntrinsicsNames[kGyroIntrinsicsDim] = {"xx", "xy", "xz", "yx", "yy",
