@@ -34,6 +34,25 @@ SlidingWindow::SlidingWindow(const SlidingWindowOptions& options, const ImuOptio
   }
 }
 
+namespace {
+
+/// A synchronized stereo match (5.1.1): another camera's ray of the landmark camera's trail.
+bool isCrossObservation(const WindowObservation& o) {
+  return o.landmark_cam >= 0 && o.landmark_cam != o.cam_id;
+}
+
+}  // namespace
+
+bool SlidingWindow::addCrossObservation(Keyframe& kf, const WindowObservation& o) {
+  const TrailKey key(o.landmark_cam, o.feature_id);
+  // Only a ray of a trail the keyframe observes with the landmark camera (the anchor's or a later
+  // observer's): the match was made from that camera's feature.
+  if (kf.obs.count(key) == 0 || kf.cross.count(key) > 0) return false;
+  kf.cross[key] = {o.cam_id, o.xn};
+  trails_.at(key).in_last_solve = false;
+  return true;
+}
+
 bool SlidingWindow::hasTrail(int cam_id, int64_t feature_id) const {
   return trails_.count(TrailKey(cam_id, feature_id)) > 0;
 }
@@ -132,10 +151,12 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
   kf->imu_from_prev = std::move(imu_from_prev);
   kf->time_offset_s = time_offset_s ? *time_offset_s : calib_.front().time_offset_s[0];
   for (const auto& o : obs) {
-    if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size())) {
-      return Status::Errorf("SlidingWindow: observation of unknown camera {}", o.cam_id);
+    if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size()) ||
+        o.landmark_cam >= static_cast<int>(cameras_.size())) {
+      return Status::Errorf("SlidingWindow: observation of unknown camera {} (landmark camera {})", o.cam_id,
+                            o.landmark_cam);
     }
-    if (!o.xn.allFinite()) continue;
+    if (!o.xn.allFinite() || isCrossObservation(o)) continue;  // stereo matches below, once the trails exist
     const TrailKey key(o.cam_id, o.feature_id);
     kf->obs[key] = o.xn;
     if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
@@ -145,6 +166,9 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     t.observers.push_back(kf.get());
     t.in_last_solve = false;  // the new observation has not been through a solve
     fillMissingVelocities(t);
+  }
+  for (const auto& o : obs) {
+    if (o.xn.allFinite() && isCrossObservation(o)) addCrossObservation(*kf, o);
   }
   keyframes_.push_back(std::move(kf));
   return Status::Ok();
@@ -162,10 +186,16 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
   };
   int added = 0;
   for (const auto& o : obs) {
-    if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size())) {
-      return Status::Errorf("SlidingWindow: observation of unknown camera {}", o.cam_id);
+    if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size()) ||
+        o.landmark_cam >= static_cast<int>(cameras_.size())) {
+      return Status::Errorf("SlidingWindow: observation of unknown camera {} (landmark camera {})", o.cam_id,
+                            o.landmark_cam);
     }
     if (!o.xn.allFinite()) continue;
+    if (isCrossObservation(o)) {
+      added += addCrossObservation(*kf, o) ? 1 : 0;
+      continue;
+    }
     const TrailKey key(o.cam_id, o.feature_id);
     if (kf->obs.count(key) > 0) continue;
     auto it = trails_.find(key);
@@ -215,25 +245,65 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   // A second pass without the observations that reproject beyond triangulation_threshold_px keeps
   // gross outliers from corrupting the initial depth; an outlying anchor rejects the trail.
   trail.has_landmark = false;
+  const TrailKey key(trail.cam_id, trail.id);
+  const Pose T_ic = extrinsic(trail.cam_id);
+  const Keyframe* anchor = trail.observers.empty() ? nullptr : trail.observers.front();
+  // Synchronized stereo at the anchor (5.1.1): the baseline gives the depth at once, from the
+  // calibrated extrinsics alone, when its two rays are far enough apart to fix it.
+  if (anchor != nullptr) {
+    if (const auto c = anchor->cross.find(key); c != anchor->cross.end()) {
+      const Pose T_2a = extrinsic(c->second.cam).inverse() * T_ic;
+      const Eigen::Vector2d& h = anchor->obs.at(key);
+      const Eigen::Vector3d f_a = Eigen::Vector3d(h.x(), h.y(), 1.0).normalized();
+      const Eigen::Vector3d f_2 =
+          T_2a.R().transpose() * Eigen::Vector3d(c->second.xn.x(), c->second.xn.y(), 1.0);
+      const double angle = std::acos(std::clamp(f_a.dot(f_2.normalized()), -1.0, 1.0));
+      if (angle >= options_.stereo_min_parallax_deg * M_PI / 180.0) {
+        const std::vector<TriangulationView> pair = {{Pose(), h, cameras_[trail.cam_id].fx},
+                                                     {T_2a, c->second.xn, cameras_[c->second.cam].fx}};
+        Eigen::Vector3d p_a;
+        if (triangulateViews(pair, p_a)) {
+          setLandmark(trail, p_a);
+          return true;
+        }
+      }
+    }
+  }
+  // Otherwise over the trail's keyframes (with their stereo rays): it needs two keyframes.
   const size_t n = trail.observers.size();
   if (n < 2) return false;
-  const TrailKey key(trail.cam_id, trail.id);
-  const CameraCalibration& cam = cameras_[trail.cam_id];
-  const Pose T_ic = extrinsic(trail.cam_id);
-  const Pose T_wa = trail.observers.front()->T_wb() * T_ic;
-  std::vector<Pose> T_ja(n);
-  for (size_t j = 0; j < n; ++j) T_ja[j] = (trail.observers[j]->T_wb() * T_ic).inverse() * T_wa;
+  const Pose T_wa = anchor->T_wb() * T_ic;
+  std::vector<TriangulationView> views;
+  views.reserve(2 * n);
+  for (size_t j = 0; j < n; ++j) {
+    const Keyframe* kf = trail.observers[j];
+    const Pose T_wj = kf->T_wb();
+    views.push_back({(T_wj * T_ic).inverse() * T_wa, kf->obs.at(key), cameras_[trail.cam_id].fx});
+    if (const auto c = kf->cross.find(key); c != kf->cross.end()) {
+      views.push_back(
+          {(T_wj * extrinsic(c->second.cam)).inverse() * T_wa, c->second.xn, cameras_[c->second.cam].fx});
+    }
+  }
+  Eigen::Vector3d p_a;
+  if (!triangulateViews(views, p_a)) return false;
+  setLandmark(trail, p_a);
+  return true;
+}
+
+bool SlidingWindow::triangulateViews(const std::vector<TriangulationView>& views,
+                                     Eigen::Vector3d& p_a) const {
+  // Multi-view DLT in the anchor camera's frame (views[0] is the anchor observation).
+  const size_t n = views.size();
   std::vector<char> use(n, 1);
-  Eigen::Vector3d p_a = Eigen::Vector3d::Zero();
   for (int pass = 0; pass < 2; ++pass) {
     int rows = 0;
     Eigen::MatrixXd A(2 * n, 4);
     for (size_t j = 0; j < n; ++j) {
       if (!use[j]) continue;
       Eigen::Matrix<double, 3, 4> P;
-      P.leftCols<3>() = T_ja[j].R();
-      P.col(3) = T_ja[j].p;
-      const Eigen::Vector2d& x = trail.observers[j]->obs.at(key);
+      P.leftCols<3>() = views[j].T_ja.R();
+      P.col(3) = views[j].T_ja.p;
+      const Eigen::Vector2d& x = views[j].xn;
       A.row(rows++) = x.x() * P.row(2) - P.row(0);
       A.row(rows++) = x.y() * P.row(2) - P.row(1);
     }
@@ -245,10 +315,9 @@ bool SlidingWindow::triangulate(Trail& trail) const {
     if (!(p_a.z() > options_.min_depth_m && p_a.z() < options_.max_depth_m)) return false;
     bool all_good = true;
     for (size_t j = 0; j < n; ++j) {
-      const Eigen::Vector3d pj = T_ja[j] * p_a;
-      const double err_px = pj.z() > 0
-                                ? (pj.head<2>() / pj.z() - trail.observers[j]->obs.at(key)).norm() * cam.fx
-                                : std::numeric_limits<double>::infinity();
+      const Eigen::Vector3d pj = views[j].T_ja * p_a;
+      const double err_px = pj.z() > 0 ? (pj.head<2>() / pj.z() - views[j].xn).norm() * views[j].fx
+                                       : std::numeric_limits<double>::infinity();
       const bool good = err_px <= options_.triangulation_threshold_px;
       if (!good && j == 0) return false;
       if (!good && use[j]) all_good = false;
@@ -258,9 +327,8 @@ bool SlidingWindow::triangulate(Trail& trail) const {
     if (pass == 1) return false;
   }
   for (size_t j = 0; j < n; ++j) {
-    if (use[j] && (T_ja[j] * p_a).z() < options_.min_depth_m) return false;
+    if (use[j] && (views[j].T_ja * p_a).z() < options_.min_depth_m) return false;
   }
-  setLandmark(trail, p_a);
   return true;
 }
 
@@ -391,6 +459,30 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
         ++kept_residuals;
       }
     }
+    // Stereo rays (5.1.1): an outlying one leaves alone; it does not count against the trail.
+    for (size_t j = 0; j < t->observers.size(); ++j) {
+      Keyframe* kf = t->observers[j];
+      const auto c = kf->cross.find(key);
+      if (c == kf->cross.end()) continue;
+      const CameraCalibration& cam2 = cameras_[static_cast<size_t>(c->second.cam)];
+      const Eigen::Matrix2d S2 = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam2.fx, cam2.fy);
+      Eigen::Vector2d r;
+      if (j == 0) {
+        const AnchoredSameFrameFactor g(c->second.xn, extrinsic(t->cam_id), extrinsic(c->second.cam), S2);
+        const double* params[1] = {t->lm};
+        if (!g.Evaluate(params, r.data(), nullptr)) r.setConstant(std::numeric_limits<double>::infinity());
+      } else {
+        const AnchoredReprojectionFactor g(c->second.xn, extrinsic(t->cam_id), extrinsic(c->second.cam), S2);
+        const double* params[3] = {anchor->pose, kf->pose, t->lm};
+        if (!g.Evaluate(params, r.data(), nullptr)) r.setConstant(std::numeric_limits<double>::infinity());
+      }
+      if (options_.pixel_noise_px * r.norm() > options_.outlier_threshold_px) {
+        kf->cross.erase(c);
+      } else {
+        sq += r.squaredNorm();
+        ++kept_residuals;
+      }
+    }
     if (bad.empty()) continue;
     ++out.num_outliers;
     if (2 * bad.size() >= t->observers.size() - 1) {
@@ -398,12 +490,12 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
       continue;
     }
     for (Keyframe* kf : bad) {
-      kf->obs.erase(key);
+      kf->erase(key);
       t->observers.erase(std::find(t->observers.begin(), t->observers.end(), kf));
     }
   }
   for (const TrailKey& key : rejected_trails) {
-    for (Keyframe* kf : trails_.at(key).observers) kf->obs.erase(key);
+    for (Keyframe* kf : trails_.at(key).observers) kf->erase(key);
     trails_.erase(key);
   }
   out.reprojection_rms_px =
@@ -589,7 +681,7 @@ Status SlidingWindow::marginalizeOldest() {
     // Every observation of these trails is now inside the prior: using any of them again would
     // count it twice. The feature may continue as a new trail from the next keyframe on.
     for (const TrailKey& key : marginalized_trails) {
-      for (Keyframe* kf : trails_.at(key).observers) kf->obs.erase(key);
+      for (Keyframe* kf : trails_.at(key).observers) kf->erase(key);
       trails_.erase(key);
     }
   }

@@ -29,6 +29,18 @@ struct SlidingWindow::Keyframe {
   double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  // v, b_a, b_ω
   std::optional<Preintegrator> imu_from_prev;
   std::map<TrailKey, Eigen::Vector2d> obs;
+  /// Synchronized stereo (5.1.1): a trail's observation by another camera of this keyframe
+  /// (WindowObservation::landmark_cam), kept only while the keyframe holds the trail's own one.
+  struct CrossObservation {
+    int cam = 0;
+    Eigen::Vector2d xn = Eigen::Vector2d::Zero();
+  };
+  std::map<TrailKey, CrossObservation> cross;
+  /// Forgets the keyframe's observations of trail `key` (its own and the cross-camera one).
+  void erase(const TrailKey& key) {
+    obs.erase(key);
+    cross.erase(key);
+  }
   /// Normalized-plane velocities of the observations (E.16), kept only while the time offset is
   /// estimated.
   std::map<TrailKey, Eigen::Vector2d> velocity;

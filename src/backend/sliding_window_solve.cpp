@@ -161,6 +161,45 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
     p.addResidual(std::move(cost), p.reprojection_loss.get(), ids, 3 + num_globals, landmark, Problem::Term::kTrail);
     ++p.num_reprojection;
   }
+  // Synchronized stereo rays (5.1.1): the trail seen by another camera of an observing keyframe.
+  // At the anchor the pose cancels and the residual holds the landmark alone (its depth through
+  // the baseline: scale without motion); at a later keyframe it is the reprojection (3.137-3.142)
+  // with the observing camera's extrinsic. The cross-camera factors use the rig's extrinsics, so
+  // they stay out while the extrinsics are estimated (EstimatorOptions::validate refuses that).
+  if (cal.any()) return Status::Ok();
+  for (size_t j = 0; j < t.observers.size(); ++j) {
+    Keyframe* obs = t.observers[j];
+    const auto c = obs->cross.find(key);
+    if (c == obs->cross.end()) continue;
+    const CameraCalibration& cam2 = cameras_[static_cast<size_t>(c->second.cam)];
+    const Eigen::Matrix2d sqrt_info2 = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam2.fx, cam2.fy);
+    if (j == 0) {
+      std::unique_ptr<ceres::CostFunction> factor;
+      if (anchored_bearing_) {
+        factor = std::make_unique<AnchoredSameFrameFactor>(c->second.xn, cam.T_bc, cam2.T_bc, sqrt_info2);
+      } else {
+        factor =
+            std::make_unique<ReprojectionFactorSameFrame>(h, c->second.xn, cam.T_bc, cam2.T_bc, sqrt_info2);
+      }
+      p.addResidual(std::move(factor), p.reprojection_loss.get(), {lm_block}, landmark,
+                    Problem::Term::kTrail);
+    } else {
+      std::unique_ptr<ceres::CostFunction> factor;
+      if (anchored_bearing_) {
+        factor = std::make_unique<AnchoredReprojectionFactor>(c->second.xn, cam.T_bc, cam2.T_bc, sqrt_info2);
+      } else {
+        factor = std::make_unique<ReprojectionFactor>(h, c->second.xn, cam.T_bc, cam2.T_bc, sqrt_info2);
+      }
+      auto cost = withFirstEstimates(std::move(factor), {anchor->pose, obs->pose, nullptr});
+      const int observer_index =
+          static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),
+                                        [obs](const auto& kf) { return kf.get() == obs; }) -
+                           keyframes_.begin());
+      p.addResidual(std::move(cost), p.reprojection_loss.get(),
+                    {2 * anchor_index, 2 * observer_index, lm_block}, landmark, Problem::Term::kTrail);
+    }
+    ++p.num_reprojection;
+  }
   return Status::Ok();
 }
 

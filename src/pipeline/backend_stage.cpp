@@ -158,12 +158,21 @@ void BackendStage::submitKeyframe(FeatureFrame frame, const KeyframeTiming& timi
   job.timing = timing;
   job.t0 = t0;
   if (assembler_) job.secondary = assembler_->takeReady();  // what arrived before this keyframe (5.3.2)
+  for (FeatureFrame& f : stereo_ready_) {
+    if (f.t_ns == job.frame.t_ns) job.timing.stereo_matches = static_cast<int>(f.features.size());
+    job.secondary.push_back(std::move(f));
+  }
+  stereo_ready_.clear();
   submit(std::move(job));
 }
 
 void BackendStage::secondaryStep(FrontendResult& r) {
   tracked_by_camera_[static_cast<size_t>(r.cam_id)] = r.dark ? 0 : r.tracked;
   if (!assembler_) return;
+  const StereoMatcherOptions& st = options_.multicamera.stereo;
+  // Stereo without the stereo camera's own tracks: only its matches enter the window (an empty
+  // frame still tells the assembler that the instant's frame came).
+  if (st.enabled && !st.keep_secondary_tracks && r.cam_id == st.camera) r.frame.features.clear();
   assembler_->addFrame(r.frame);
   // Synchronized: the master keyframe of this instant may have waited for this frame.
   if (pending_ && !imu_.empty() && imu_.back().t_ns >= pending_->frame.t_ns && !awaitsSecondary(pending_->frame.t_ns))
@@ -173,6 +182,13 @@ void BackendStage::secondaryStep(FrontendResult& r) {
 void BackendStage::frameStep(FrontendResult& r) {
   if (on_image_begun_) on_image_begun_(latest_b_w_);
   image_begun_ = true;
+  if (r.stereo) {
+    // The matches of a keyframe still waiting (normally: the secondary frame completes the instant).
+    if (pending_ && pending_->frame.t_ns == r.stereo->t_ns) pending_->timing.stereo_ms = r.stereo_ms;
+    if (r.is_keyframe && r.t_ns == r.stereo->t_ns) r.timing.stereo_ms = r.stereo_ms;
+    stereo_ready_.push_back(std::move(*r.stereo));
+    r.stereo.reset();
+  }
   if (!r.clock) {
     secondaryStep(r);
     return;
@@ -435,6 +451,7 @@ void BackendStage::reset(Timestamp t_ns, const std::string& why, bool imu_contin
   latest_b_w_.setZero();
   init_frames_.clear();
   init_secondary_.clear();
+  stereo_ready_.clear();
   if (assembler_) assembler_->clearKeyframes();
   bad_reprojection_solves_ = 0;
   pending_.reset();
@@ -502,7 +519,8 @@ std::vector<WindowObservation> BackendStage::toObservations(const FeatureFrame& 
   // A track's first frame has no velocity (E.16 needs two frames): NaN tells the window to take
   // it from the trail's next keyframe observation instead of treating it as zero.
   const Eigen::Vector2d unknown = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
-  for (const auto& o : f.features) out.push_back({f.cam_id, o.id, o.xn, o.age > 1 ? o.velocity : unknown});
+  for (const auto& o : f.features)
+    out.push_back({f.cam_id, o.id, o.xn, o.age > 1 ? o.velocity : unknown, f.landmark_cam});
   return out;
 }
 

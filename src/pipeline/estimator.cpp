@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <utility>
 
@@ -44,7 +45,21 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
     if (!stage.ok()) return stage.status();
     stages[k] = std::move(*stage);
   }
-  return std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(stages)));
+  std::optional<StereoMatcher> stereo;
+  if (options.multicamera.stereo.enabled) {
+    const int right = options.multicamera.stereo.camera;
+    if (right >= static_cast<int>(cameras.size())) {
+      return Status::Errorf("estimator.multicamera.stereo.camera {} but the rig has {} cameras", right,
+                            cameras.size());
+    }
+    auto matcher = StereoMatcher::create(options.multicamera.stereo, cameras[static_cast<size_t>(m)],
+                                         cameras[static_cast<size_t>(right)]);
+    if (!matcher.ok()) return matcher.status();
+    stereo = std::move(*matcher);
+  }
+  auto est = std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(stages)));
+  est->stereo_ = std::move(stereo);
+  return est;
 }
 
 Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
@@ -106,6 +121,46 @@ void Estimator::updateKeyframeClock(const FrontendResult& r) {
   clock_ = to;
 }
 
+void Estimator::matchStereo(const FrontendStage& fe, FrontendResult& r) {
+  const int left = options_.master_camera;
+  const int right = options_.multicamera.stereo.camera;
+  if (r.cam_id != left && r.cam_id != right) return;
+  const Timestamp tol = static_cast<Timestamp>(std::llround(options_.multicamera.sync_tolerance_s * 1e9));
+  auto same = [tol](Timestamp a, Timestamp b) { return std::abs(a - b) <= tol; };
+  auto run = [&](const StereoHalf& l, const cv::Mat& right_image) {
+    auto m = stereo_->match(l.features, l.image, right_image, right);
+    if (!m.ok()) return;
+    r.stereo = std::move(*m);
+    r.stereo_ms = stereo_->lastStats().ms;
+  };
+  if (r.cam_id == left) {
+    stereo_left_.reset();
+    last_left_t_ = r.t_ns;
+    // The matches belong to the master's keyframes (while it holds the keyframe clock).
+    if (r.dark || !r.is_keyframe || clock_ != left) return;
+    StereoHalf l{r.t_ns, fe.equalizedImage(), r.frame};
+    if (stereo_right_ && same(stereo_right_->t_ns, r.t_ns)) {  // the right image came first
+      run(l, stereo_right_->image);
+      stereo_right_.reset();
+      return;
+    }
+    l.image = l.image.clone();  // the tracker reuses its buffer for the next frame
+    stereo_left_ = std::move(l);
+    return;
+  }
+  stereo_right_.reset();
+  if (r.dark) return;
+  if (stereo_left_ && same(stereo_left_->t_ns, r.t_ns)) {
+    run(*stereo_left_, fe.equalizedImage());
+    stereo_left_.reset();
+    return;
+  }
+  // The master frame of this instant may still come (then it is kept for it); it has come when
+  // the master's latest frame is of this instant or later.
+  if (!last_left_t_ || *last_left_t_ < r.t_ns - tol)
+    stereo_right_ = StereoHalf{r.t_ns, fe.equalizedImage().clone(), {}};
+}
+
 bool Estimator::usesCamera(int cam_id) const {
   return cam_id >= 0 && cam_id < static_cast<int>(frontends_.size()) && frontends_[static_cast<size_t>(cam_id)];
 }
@@ -156,6 +211,15 @@ Status Estimator::addImage(const ImageFrame& frame_cam) {
     return Status::Errorf("image at {} ns: front-end error: {}: ignored", frame.t_ns, e.what());
   }
   if (!r.accepted) return st;  // rejected before the back-end needs to know about it
+  if (stereo_) {
+    try {
+      matchStereo(*fe, r);
+    } catch (const std::exception& e) {  // OpenCV: the matches of this instant are lost, nothing else
+      stereo_left_.reset();
+      stereo_right_.reset();
+      if (st.ok()) st = Status::Errorf("image at {} ns: stereo matching error: {}", frame.t_ns, e.what());
+    }
+  }
   if (options_.multicamera.handover) updateKeyframeClock(r);
   shell_.handImage(std::move(r));
   return st;

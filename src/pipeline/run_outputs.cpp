@@ -130,14 +130,16 @@ Status writeTextFile(const std::string& path, const std::string& text) {
 namespace {
 
 const char* const kTimingHeader =
-    "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],tracked,features_per_camera\n";
+    "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms "
+    "[px],tracked,features_per_camera,"
+    "stereo [ms],stereo_matches\n";
 
 /// One timing.csv row; the stream's default format (6 significant digits) is the file's.
 void writeTimingRow(std::ostream& s, const KeyframeTiming& t) {
   s << t.t_ns << ',' << t.frontend_ms << ',' << t.optimize_ms << ',' << t.marginalize_ms << ',' << t.total_ms << ','
     << t.features << ',' << t.reprojection_rms_px << ',' << t.tracked << ',';
   for (size_t c = 0; c < t.features_per_camera.size(); ++c) s << (c > 0 ? ";" : "") << t.features_per_camera[c];
-  s << '\n';
+  s << ',' << t.stereo_ms << ',' << t.stereo_matches << '\n';
 }
 
 }  // namespace

@@ -96,5 +96,57 @@ TEST(AnchorObservationFactor, ResidualAndJacobian) {
   }
 }
 
+// Synchronized stereo at the anchor keyframe (5.1.1): the landmark-only factor against central
+// differences, an autodiff twin, and the thesis' ReprojectionFactorSameFrame where [x, y] = h.
+struct SameFrameTwin {
+  Eigen::Vector2d z_2;
+  Pose T_bc1, T_bc2;
+  Eigen::Matrix2d S;
+  template <typename T>
+  bool operator()(const T* lm, T* res) const {
+    using V3 = Eigen::Matrix<T, 3, 1>;
+    const V3 p_c1 = V3(lm[0], lm[1], T(1.0)) / lm[2];
+    const V3 p_b = T_bc1.q.cast<T>() * p_c1 + T_bc1.p.cast<T>();
+    const V3 a = T_bc2.q.conjugate().cast<T>() * (p_b - T_bc2.p.cast<T>());
+    Eigen::Map<Eigen::Matrix<T, 2, 1>> out(res);
+    out = S.cast<T>() * Eigen::Matrix<T, 2, 1>(a.x() / a.z() - T(z_2.x()), a.y() / a.z() - T(z_2.y()));
+    return true;
+  }
+};
+
+TEST(AnchoredSameFrameFactor, JacobianMatchesAutodiffAndCentralDifferences) {
+  std::mt19937 rng(31);
+  const Eigen::Matrix2d S = normalizedPlaneSqrtInfo(1.0, 457.6, 456.1);
+  for (int trial = 0; trial < 60; ++trial) {
+    // A stereo pair: ~11 cm baseline, small relative rotation (as EuRoC's cam0/cam1).
+    const Pose T_bc1 = randomPose(rng, 0.1, 0.1);
+    const Pose T_bc2(T_bc1.q * expQuat(randVec(rng, 0.05)), T_bc1.p + T_bc1.q * Eigen::Vector3d(0.11, 0, 0));
+    const Eigen::Vector3d u = randVec(rng, 1.0);
+    const Eigen::Vector2d p_c1(0.3 * u.x(), 0.2 * u.y());  // normalized-plane bearing in camera 1
+    const double d = 0.8 + 0.1 * trial;
+    const Eigen::Vector3d p_c2 = T_bc2.inverse() * (T_bc1 * (Eigen::Vector3d(p_c1.x(), p_c1.y(), 1.0) * d));
+    const Eigen::Vector2d z_2 = p_c2.head<2>() / p_c2.z();
+    const AnchoredSameFrameFactor f(z_2, T_bc1, T_bc2, S);
+    ceres::AutoDiffCostFunction<SameFrameTwin, 2, 3> oracle(new SameFrameTwin{z_2, T_bc1, T_bc2, S});
+    // Off the true landmark: bearing and depth (10 %) errors.
+    const Eigen::Vector3d l(p_c1.x() + 0.01 * std::cos(trial), p_c1.y() + 0.01 * std::sin(trial), 1.1 / d);
+    const std::vector<std::vector<double>> x = {{l.x(), l.y(), l.z()}};
+    EXPECT_FACTOR_JACOBIANS(f, &oracle, x, {BlockManifold::kEuclidean}, {1e-6, 1e-9, 1e-9, 1e-7});
+    // The true landmark reprojects exactly; with [x, y] = h it is the thesis' same-frame factor.
+    const std::vector<std::vector<double>> x_true = {{p_c1.x(), p_c1.y(), 1.0 / d}};
+    Eigen::VectorXd r0, r1, r2;
+    std::vector<Eigen::MatrixXd> J, J_thesis;
+    ASSERT_TRUE(test::analyticTangentJacobians(f, x_true, {BlockManifold::kEuclidean}, &r0, &J));
+    EXPECT_LT(r0.norm(), 1e-9);
+    const ReprojectionFactorSameFrame thesis(p_c1, z_2, T_bc1, T_bc2, S);
+    const std::vector<std::vector<double>> rho = {{l.z()}};
+    const std::vector<std::vector<double>> x_h = {{p_c1.x(), p_c1.y(), l.z()}};
+    ASSERT_TRUE(test::analyticTangentJacobians(f, x_h, {BlockManifold::kEuclidean}, &r1, &J));
+    ASSERT_TRUE(test::analyticTangentJacobians(thesis, rho, {BlockManifold::kEuclidean}, &r2, &J_thesis));
+    EXPECT_LT((r1 - r2).norm(), 1e-9 * (1.0 + r2.norm()));
+    EXPECT_LT((J[0].col(2) - J_thesis[0].col(0)).norm(), 1e-9 * (1.0 + J_thesis[0].norm()));
+  }
+}
+
 }  // namespace
 }  // namespace msvio

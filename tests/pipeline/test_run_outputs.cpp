@@ -128,9 +128,10 @@ TEST(RunOutputs, TimingAndSegmentsFormat) {
   t.features_per_camera = {70, 50};
   ASSERT_TRUE(writeTimingCsv((base / "timing.csv").string(), {t}).ok());
   EXPECT_EQ(slurp(base / "timing.csv"),
-            "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms [px],tracked,"
-            "features_per_camera\n"
-            "1500000000,2.5,0,0,0,120,0,90,70;50\n");
+            "#t [ns],frontend [ms],optimize [ms],marginalize [ms],total [ms],features,reprojection_rms "
+            "[px],tracked,"
+            "features_per_camera,stereo [ms],stereo_matches\n"
+            "1500000000,2.5,0,0,0,120,0,90,70;50,0,0\n");
   // Streamed row by row: the same bytes; after each flush the file is the header and whole rows.
   KeyframeTiming t2 = t;
   t2.t_ns = 1600000000;

@@ -55,6 +55,10 @@ struct WindowObservation {
   /// unknown (a track's first frame): the window then uses the forward difference to the trail's
   /// next keyframe observation, so that no observation is pinned to its keyframe's time.
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
+  /// A synchronized stereo match (5.1.1): camera cam_id's observation of camera landmark_cam's
+  /// feature feature_id at the same keyframe — one more ray of that trail, not a trail of its own.
+  /// −1: cam_id's own feature.
+  int landmark_cam = -1;
 };
 
 /// Per-optimization diagnostics.
@@ -178,6 +182,18 @@ class SlidingWindow {
   struct Problem;
 
   bool triangulate(Trail& trail) const;
+  /// One ray of a triangulation: the observation xn of a camera at T_ja from the anchor camera.
+  struct TriangulationView {
+    Pose T_ja;
+    Eigen::Vector2d xn;
+    double fx;  ///< of the observing camera, for the pixel thresholds [px]
+  };
+  /// Multi-view DLT of p_a (anchor camera frame; views[0]: the anchor's own observation) with a
+  /// second pass without the views reprojecting beyond triangulation_threshold_px.
+  bool triangulateViews(const std::vector<TriangulationView>& views, Eigen::Vector3d& p_a) const;
+  /// A stereo match (WindowObservation::landmark_cam) as a cross-camera ray of its trail in kf;
+  /// false when kf does not observe the trail with the landmark camera or already has the ray.
+  bool addCrossObservation(Keyframe& kf, const WindowObservation& o);
   /// Gives every observation of the trail that has no velocity one (time offset estimated only).
   void fillMissingVelocities(const Trail& trail);
   /// Sets the trail's landmark from its point p_ci in the anchor camera (has_landmark = true).

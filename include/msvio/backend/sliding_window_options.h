@@ -60,6 +60,10 @@ struct SlidingWindowOptions {
   /// Triangulation drops observations reprojecting farther [px]; looser than the post-solve
   /// threshold because the poses it uses are not yet optimized (IMU-propagated guesses).
   double triangulation_threshold_px = 10.0;
+  /// A trail with a synchronized stereo observation at its anchor keyframe (5.1.1) takes its first
+  /// depth from that pair alone when the two rays are at least this far apart; otherwise (a far
+  /// point) it is triangulated over all its observations as usual [deg].
+  double stereo_min_parallax_deg = 0.5;
   TrustRegionStrategy trust_region = TrustRegionStrategy::kDogleg;  ///< "dogleg" (C.2) or "lm"
   /// "native": WindowSolver (window_solver.h), a trust-region solver written for this problem's
   /// structure (same factors, same cost; docs/backend.md, "Solver"), ~2.5× faster; "ceres":
@@ -132,6 +136,9 @@ struct SlidingWindowOptions {
       Constraint::positive());
     v("triangulation_threshold_px", triangulation_threshold_px,
       "[px] reprojection error that excludes an observation from triangulation", Constraint::positive());
+    v("stereo_min_parallax_deg", stereo_min_parallax_deg,
+      "[deg] a stereo pair at the anchor gives a trail's first depth when its rays are this far apart",
+      Constraint::range(0.0, 90.0));
     v("trust_region", trust_region, "trust-region strategy");
     v("solver", solver, "native (structure-exploiting, fast) or ceres (reference)");
     v("max_iterations", max_iterations, "[-] solver iterations", Constraint::range(1, 1000));

@@ -30,7 +30,8 @@ struct FeatureObservation {
   /// Shi-Tomasi score: the smaller eigenvalue of the gradient structure tensor at the pixel,
   /// in cv::cornerMinEigenVal's scaling (intensities in [0, 1]) of the contrast-equalized image.
   double quality = 0.0;
-  /// [m] depth from a registered depth image; NaN when none (the tracker does not fill it).
+  /// [m] depth from a registered depth image, or a stereo match's depth along the landmark
+  /// camera's ray (StereoMatcher); NaN when none (the tracker does not fill it).
   double depth_m = std::numeric_limits<double>::quiet_NaN();
 };
 
@@ -38,6 +39,10 @@ struct FeatureObservation {
 struct FeatureFrame {
   Timestamp t_ns = 0;  ///< image time stamp [ns], camera clock
   int cam_id = 0;      ///< index of the camera in the rig
+  /// Stereo matches (StereoMatcher, 5.1.1): the camera whose track ids these are — each feature is
+  /// camera cam_id's observation of camera landmark_cam's feature of the same id. −1: cam_id's own
+  /// tracks.
+  int landmark_cam = -1;
   /// Sorted by id (equivalently: oldest track first).
   std::vector<FeatureObservation> features;
 };

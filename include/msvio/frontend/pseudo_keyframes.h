@@ -28,6 +28,7 @@
 #include "msvio/core/status.h"
 #include "msvio/core/time.h"
 #include "msvio/frontend/feature_frame.h"
+#include "msvio/frontend/stereo_options.h"
 
 namespace msvio {
 
@@ -69,6 +70,9 @@ struct MultiCameraOptions {
   bool handover = false;
   int handover_frames = 3;   ///< [-] poor frames of the clock camera before it hands over
   int handback_frames = 10;  ///< [-] good frames of the master camera before it takes the clock back
+  /// Synchronized overlapping stereo (5.1.1): the master's keyframe features matched left→right
+  /// into one secondary camera's frame of the same instant (frontend/stereo_matcher.h).
+  StereoMatcherOptions stereo;
 
   template <class V>
   void visitFields(V& v) {
@@ -85,6 +89,7 @@ struct MultiCameraOptions {
       Constraint::range(1, 1000));
     v("handback_frames", handback_frames, "[-] good frames of the master camera before it takes the clock back",
       Constraint::range(1, 1000));
+    v.section("stereo", stereo, "synchronized stereo: master keyframe features matched left->right (5.1.1)");
   }
 };
 

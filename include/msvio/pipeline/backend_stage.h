@@ -144,6 +144,9 @@ class BackendStage {
   // wait here and join the window once it exists (their trails triangulated from its poses).
   std::optional<PseudoKeyframeAssembler> assembler_;
   std::deque<FeatureFrame> init_secondary_;
+  // Synchronized stereo matches (5.1.1) not yet handed on: they go with the next keyframe job,
+  // like the pseudo-keyframes (their keyframe's, or an earlier one still in the window).
+  std::vector<FeatureFrame> stereo_ready_;
   std::vector<int> tracked_by_camera_;  // features tracked in each camera's latest frame
   int clock_cam_ = 0;  // the camera whose keyframes the stage receives (hand-over: not the master)
   // A keyframe decided before the IMU covers its time: processed by the next covering addImu().

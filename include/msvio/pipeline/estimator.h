@@ -15,15 +15,15 @@
 /// new tracking segment (OdometryOutput::segment, segments()), which is how the gap is marked.
 /// States, events and thresholds: docs/pipeline.md.
 
+#include <Eigen/Core>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
 #include "msvio/core/measurements.h"
 #include "msvio/core/status.h"
+#include "msvio/frontend/stereo_matcher.h"
 #include "msvio/imu/imu_options.h"
 #include "msvio/odom/odometry_manager.h"
 #include "msvio/odom/odometry_output.h"
@@ -132,6 +132,10 @@ class Estimator {
   /// camera clocks the keyframes; decided from the front-ends' results only (caller's thread), so
   /// every mode decides the same.
   void updateKeyframeClock(const FrontendResult& r);
+  /// Synchronized stereo (5.1.1): once both images of an instant whose master frame is a keyframe
+  /// have been tracked, matches the keyframe's features into the stereo camera (r.stereo, on the
+  /// later of the two results).
+  void matchStereo(const FrontendStage& fe, FrontendResult& r);
 
   EstimatorOptions options_;
   Rig rig_;  // as given: body-frame extrinsics, camera clocks
@@ -144,6 +148,16 @@ class Estimator {
   OdometryManager odom_;
   BackendStage backend_;
   std::optional<Timestamp> last_range_t_;
+  // Stereo matching (multicamera.stereo.enabled): the matcher, and the first image of an instant
+  // (its contrast-equalized copy) while the other camera's is still to come.
+  std::optional<StereoMatcher> stereo_;
+  struct StereoHalf {
+    Timestamp t_ns = 0;
+    cv::Mat image;
+    FeatureFrame features;  // the master keyframe's (left only)
+  };
+  std::optional<StereoHalf> stereo_left_, stereo_right_;
+  std::optional<Timestamp> last_left_t_;  // the master camera's latest tracked frame
   StageShell shell_;  // last: its threads use the stages, so it stops before they go
 };
 

@@ -117,6 +117,20 @@ struct EstimatorOptions {
           "estimator.multicamera.mode other than off needs estimator.window.calibration.estimate_time_offset: "
           "false (the online time offset is estimated for the master camera only)");
     }
+    const StereoMatcherOptions& st = multicamera.stereo;
+    if (st.enabled && multicamera.mode != MultiCameraMode::kSynchronized) {
+      return Status::Error(
+          "estimator.multicamera.stereo.enabled needs estimator.multicamera.mode: synchronized");
+    }
+    if (st.enabled && st.camera == master_camera) {
+      return Status::Errorf("estimator.multicamera.stereo.camera {} is the master camera", st.camera);
+    }
+    if (st.enabled && window.calibration.estimate_extrinsics) {
+      // The cross-camera factors use the rig's extrinsics; the calibrated factors hold one camera's.
+      return Status::Error(
+          "estimator.multicamera.stereo.enabled needs estimator.window.calibration.estimate_extrinsics: "
+          "false");
+    }
     return Status::Ok();
   }
 

@@ -46,6 +46,9 @@ class FrontendStage {
   /// afresh (its next frame is a keyframe).
   void setKeyframeClock(bool clock);
   const CameraCalibration& calibration() const { return camera_.calibration(); }
+  /// The contrast-equalized image of the last tracked frame (the tracker's buffer: reused by the
+  /// next frame).
+  const cv::Mat& equalizedImage() const { return tracker_.equalizedImage(); }
   /// A stamp of this camera on the IMU clock (the one place a camera stamp is converted).
   Timestamp imuTime(Timestamp t_cam_ns) const { return t_cam_ns + time_offset_ns_; }
 

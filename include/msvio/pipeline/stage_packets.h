@@ -4,6 +4,7 @@
 /// threading shell").
 
 #include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct KeyframeTiming {
   std::vector<int> features_per_camera;  ///< of them, per camera (index = cam_id; the selection, Ch. 6)
   int tracked = 0;   ///< features of the keyframe tracked from the previous frame
   double reprojection_rms_px = 0.0;
+  /// Synchronized stereo matching of this keyframe (StereoMatcher, 5.1.1): wall clock [ms] and
+  /// matches; 0 when off or not matched.
+  double stereo_ms = 0.0;
+  int stereo_matches = 0;
 };
 
 /// What a camera's front-end stage hands the back-end stage for one image it accepted.
@@ -39,6 +44,11 @@ struct FrontendResult {
   /// A secondary camera (Ch. 5): every accepted frame, for the pseudo-keyframes (no features
   /// when dark).
   FeatureFrame frame;
+  /// Synchronized stereo (5.1.1): the master keyframe's features matched into the stereo camera
+  /// (FeatureFrame::landmark_cam = the master), made when the second image of the instant came —
+  /// on that image's result, whichever camera it is; stereo_ms: the matcher's wall clock [ms].
+  std::optional<FeatureFrame> stereo;
+  double stereo_ms = 0.0;
   KeyframeTiming timing;
   std::chrono::steady_clock::time_point t0;  ///< when the front-end began the image
 };

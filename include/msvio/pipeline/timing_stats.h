@@ -32,7 +32,9 @@ class MedianHistogram {
 /// The medians of KeyframeTiming's durations over a run (summary.json, `msvio run`'s summary).
 struct KeyframeTimingStats {
   MedianHistogram frontend_ms, optimize_ms, marginalize_ms, total_ms;
+  MedianHistogram stereo_ms;  ///< keyframes with stereo matching only
   void add(const KeyframeTiming& t) {
+    if (t.stereo_ms > 0.0) stereo_ms.add(t.stereo_ms);
     frontend_ms.add(t.frontend_ms);
     optimize_ms.add(t.optimize_ms);
     marginalize_ms.add(t.marginalize_ms);

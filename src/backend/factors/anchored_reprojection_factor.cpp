@@ -50,4 +50,30 @@ bool AnchorObservationFactor::Evaluate(double const* const* parameters, double* 
   return true;
 }
 
+AnchoredSameFrameFactor::AnchoredSameFrameFactor(const Eigen::Vector2d& z_2, const Pose& T_b_c1,
+                                                 const Pose& T_b_c2, const Eigen::Matrix2d& sqrt_info)
+    : z_2_(z_2), sqrt_info_(sqrt_info) {
+  const Pose T_c2c1 = T_b_c2.inverse() * T_b_c1;
+  R_c2c1_ = T_c2c1.R();
+  p_c2c1_ = T_c2c1.p;
+}
+
+bool AnchoredSameFrameFactor::Evaluate(double const* const* parameters, double* residuals,
+                                       double** jacobians) const {
+  const double x = parameters[0][0], y = parameters[0][1], rho = parameters[0][2];
+  if (!(std::abs(rho) > 1e-12)) return false;
+  const Eigen::Vector3d p_c1 = Eigen::Vector3d(x, y, 1.0) / rho;
+  const Eigen::Vector3d a = R_c2c1_ * p_c1 + p_c2c1_;
+  if (!(std::abs(a.z()) > kMinProjectionDepth)) return false;
+  Eigen::Map<Eigen::Vector2d> r(residuals);
+  r = sqrt_info_ * (a.head<2>() / a.z() - z_2_);
+  if (jacobians != nullptr && jacobians[0] != nullptr) {
+    Eigen::Matrix3d dp_dl;
+    dp_dl << 1.0 / rho, 0.0, -x / (rho * rho), 0.0, 1.0 / rho, -y / (rho * rho), 0.0, 0.0, -1.0 / (rho * rho);
+    Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J(jacobians[0]);
+    J = sqrt_info_ * projectionJacobian(a) * R_c2c1_ * dp_dl;
+  }
+  return true;
+}
+
 }  // namespace msvio

@@ -57,4 +57,22 @@ class AnchorObservationFactor : public ceres::SizedCostFunction<2, 3> {
   Eigen::Matrix2d sqrt_info_;
 };
 
+/// The same landmark seen by another camera c2 of the anchor keyframe (synchronized stereo, 5.1.1):
+///   a = R_c2,b (R_b,c1 p_c1(λ) + p_b,c1 − p_b,c2),  r = S (z(a) − z_2).      Block: λ (3).
+/// The keyframe pose cancels (both cameras are on the same body at the same instant), so the
+/// residual constrains the landmark alone — its depth through the baseline. The anchored-bearing
+/// twin of ReprojectionFactorSameFrame; ∂r/∂λ = S ∂z/∂a R_c2,c1 ∂p_c1/∂λ (∂p/∂λ as above).
+class AnchoredSameFrameFactor : public ceres::SizedCostFunction<2, 3> {
+ public:
+  AnchoredSameFrameFactor(const Eigen::Vector2d& z_2, const Pose& T_b_c1, const Pose& T_b_c2,
+                          const Eigen::Matrix2d& sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector2d z_2_;
+  Eigen::Matrix3d R_c2c1_;
+  Eigen::Vector3d p_c2c1_;  // c1's centre in c2
+  Eigen::Matrix2d sqrt_info_;
+};
+
 }  // namespace msvio
