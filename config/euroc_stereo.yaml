@@ -1,7 +1,9 @@
 # Preset: EuRoC / ASL MAV datasets with both cameras, cam0 + cam1 hardware-synchronized (thesis
 # 5.1.1, docs/multicamera.md): cam0 is the master camera whose keyframes drive the window; at each
-# keyframe cam1's frame of the same stamp adds its own feature trails (no left-right matching yet:
-# the two cameras' trails are separate landmarks). One trail budget split evenly (5.3.3). Load
+# keyframe cam0's features are matched into cam1's frame of the same stamp (KLT left->right with an
+# epipolar check), so every matched landmark has its depth from the baseline at once (scale
+# observable at rest; initialization at rest), and cam1's own tracks add their trails. One trail
+# budget split evenly (5.3.3). Load
 # with --config; keys not given keep their defaults (msvio config --dump --config
 # config/euroc_stereo.yaml). The IMU noise: as config/euroc_mono.yaml (in-flight values).
 dataset:
@@ -24,3 +26,7 @@ estimator:
     marginalize_only_solved_trails: false
   multicamera:
     mode: synchronized
+    # Left->right matching (docs/multicamera.md, "Stereo matching"): on the real-IMU hybrid flight
+    # 0.0147 -> 0.0083 m (4-DOF), sim3 scale 1.0055 -> 1.00001.
+    stereo:
+      enabled: true

@@ -47,6 +47,20 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
   const Pose T_bc = calibration_[static_cast<size_t>(cam)].T_ic;  // the current estimate
   const double fx = cam == options_.master_camera ? master_fx_ : cameras_[static_cast<size_t>(cam)].fx;
   InitResult r = initialize(kfs, pre, T_bc, fx, options_.init);
+  // Synchronized stereo (5.1.1): without motion the baseline gives the scale, so a window at rest
+  // is initialized as it is instead of waiting for motion (initializeAtRest).
+  const StereoMatcherOptions& stereo = options_.multicamera.stereo;
+  bool at_rest = false;
+  if (!r.success && r.failure == InitFailure::kNotEnoughExcitation && stereo.enabled &&
+      cam == options_.master_camera) {
+    InitResult rest = initializeAtRest(kfs, pre, fx, options_.init);
+    if (rest.success) {
+      r = std::move(rest);
+      at_rest = true;
+    } else {
+      r.message += "; " + rest.message;
+    }
+  }
   const Timestamp t = kfs.back().t_ns;
   if (!r.success) {
     setStatus(r.failure == InitFailure::kNotEnoughExcitation ? EstimatorStatus::kWaitingForMotion
@@ -57,6 +71,28 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
   }
   std::vector<std::vector<WindowObservation>> obs;
   for (const auto& f : init_frames_) obs.push_back(toObservations(f));
+  if (at_rest) {
+    // Only the metric part of the window: the master's features with a stereo ray, and the rays
+    // (the others, one ray seen from one place, have no depth; they start trails later).
+    for (size_t k = 0; k < init_frames_.size(); ++k) {
+      const Timestamp t_k = init_frames_[k].t_ns;
+      std::vector<WindowObservation> rays;
+      for (const FeatureFrame& f : init_secondary_) {
+        if (f.t_ns != t_k || f.landmark_cam != options_.master_camera) continue;
+        const std::vector<WindowObservation> more = toObservations(f);
+        rays.insert(rays.end(), more.begin(), more.end());
+      }
+      std::vector<WindowObservation> kept;
+      for (const WindowObservation& o : obs[k]) {
+        const bool matched = std::any_of(rays.begin(), rays.end(), [&](const WindowObservation& ray) {
+          return ray.feature_id == o.feature_id;
+        });
+        if (matched) kept.push_back(o);
+      }
+      kept.insert(kept.end(), rays.begin(), rays.end());
+      obs[k] = std::move(kept);
+    }
+  }
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
   window_->setTrailSelector(selection::makeTrailSelector(options_.window, cameras_));  // window.selection
   if (assembler_) window_->setParallaxCamera(cam);  // marginalization: the master camera's parallax (5.3.5)
@@ -77,7 +113,8 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
   const double b_a0 = (x0.q * x0.b_a).head<2>().norm();
   const double max_init_rms =
       std::max(options_.failure.max_init_rms_floor_px, options_.failure.max_init_rms_ratio * r.sfm_rms_px);
-  const bool rms_conflict = summary.ok() && summary->reprojection_rms_px > max_init_rms;
+  // (At rest there is no SfM solution the window could conflict with.)
+  const bool rms_conflict = !at_rest && summary.ok() && summary->reprojection_rms_px > max_init_rms;
   if (!summary.ok() || summary->num_features < options_.failure.min_tracked_features ||
       summary->reprojection_rms_px > options_.failure.max_reprojection_rms_px ||
       b_a0 > options_.failure.max_init_acc_bias || rms_conflict) {

@@ -25,6 +25,10 @@ struct InitializerOptions {
   /// A window whose mean accelerations (β_k / Δt_k) vary less than this is treated as static:
   /// initialization waits for motion instead of fitting gravity and scale to noise [m/s^2].
   double min_acc_excitation = 0.25;
+  /// Initialization at rest (initializeAtRest, with synchronized stereo): the window counts as at
+  /// rest while the median image motion of the features between its first and last keyframe
+  /// stays below this [px].
+  double rest_max_parallax_px = 1.0;
   SfmOptions sfm;
   AlignmentOptions alignment;
 
@@ -32,6 +36,9 @@ struct InitializerOptions {
   void visitFields(V& v) {
     v("min_acc_excitation", min_acc_excitation, "[m/s^2] acceleration std-dev needed to initialize",
       Constraint::nonNegative());
+    v("rest_max_parallax_px", rest_max_parallax_px,
+      "[px] stereo initialization at rest: largest median image motion over the window",
+      Constraint::positive());
     v.section("sfm", sfm, "structure from motion (3.7.1)");
     v.section("alignment", alignment, "visual-inertial alignment (3.7.2-3.7.3)");
   }
@@ -67,5 +74,18 @@ double accelerationExcitation(const std::vector<Preintegrator>& imu);
 /// T_bc: master camera extrinsics; focal_px: its focal length for pixel thresholds.
 InitResult initialize(const std::vector<InitKeyframe>& keyframes, std::vector<Preintegrator>& imu, const Pose& T_bc,
                       double focal_px, const InitializerOptions& options);
+
+/// Initialization at rest (beyond the thesis' 3.7, which needs motion for the scale): when the
+/// metric depth comes from elsewhere — a synchronized stereo baseline (5.1.1) — a window without
+/// motion is initialized as it is: every keyframe at the origin with zero velocity, attitude from
+/// the mean accelerometer reading (gravity; yaw 0), gyroscope bias the mean gyroscope reading, the
+/// accelerometer bias its component along gravity (|L_a â| − g; the rest is not separable from
+/// the tilt), the preintegrations repropagated at these biases. Fails (kNotEnoughExcitation
+/// kept as the reason for "moving") unless the accelerations vary less than min_acc_excitation
+/// and the median image motion of the features common to the first and last keyframe is below
+/// rest_max_parallax_px (focal_px: the camera's focal length). No landmarks: the caller
+/// triangulates them from the stereo rays.
+InitResult initializeAtRest(const std::vector<InitKeyframe>& keyframes, std::vector<Preintegrator>& imu,
+                            double focal_px, const InitializerOptions& options);
 
 }  // namespace msvio
