@@ -7,21 +7,22 @@
 //
 //   build-*/bin/bench_frontend --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 
+#include <benchmark/benchmark.h>
+
 #include <algorithm>
 #include <ctime>
-#include <numeric>
 #include <filesystem>
-#include <string>
-#include <vector>
-
-#include <benchmark/benchmark.h>
+#include <numeric>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
+#include <string>
+#include <vector>
 
 #include "msvio/frontend/clahe.h"
 #include "msvio/frontend/feature_tracker.h"
+#include "msvio/frontend/stereo_matcher.h"
 #include "msvio/frontend/two_point_ransac.h"
 
 namespace msvio {
@@ -274,6 +275,74 @@ void BM_TwoPointRansac150(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(twoPointRansac(a, b, R, o));
 }
 BENCHMARK(BM_TwoPointRansac150)->Unit(benchmark::kMicrosecond);
+
+/// Stereo left->right matching (StereoMatcher, 5.1.1) on the first real cam0/cam1 pair of the
+/// static clip: 150 Shi-Tomasi corners of CLAHE'd cam0 matched into CLAHE'd cam1 with the EuRoC
+/// calibration (sensor.yaml of each camera): two pyramids, LK forward and backward, the epipolar
+/// and depth checks. Counter: matches.
+void BM_StereoMatchEuroc(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const std::string dir = std::filesystem::is_directory(kDir) ? std::string(kDir) : std::string("../") + kDir;
+  const std::string dir1 = dir.substr(0, dir.size() - std::string("cam0/data").size()) + "cam1/data";
+  if (staticFrames().empty() || !std::filesystem::is_directory(dir1)) return state.SkipWithError("no images");
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir1)) files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  const cv::Mat right_raw = cv::imread(files.front(), cv::IMREAD_GRAYSCALE);
+  auto clahe = cv::createCLAHE(3.0, cv::Size(8, 8));
+  cv::Mat left, right;
+  clahe->apply(staticFrames().front(), left);
+  clahe->apply(right_raw, right);
+  CameraCalibration l = cam0(), r = cam0();
+  r.fx = 457.587;
+  r.fy = 456.134;
+  r.cx = 379.999;
+  r.cy = 255.238;
+  r.distortion_coeffs = {-0.28368365, 0.07451284, -0.00010473, -3.55590700e-05};
+  Eigen::Matrix4d T0, T1;  // T_BS of cam0 and cam1
+  T0 << 0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975, 0.999557249008, 0.0149672133247,
+      0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949,
+      0, 0, 0, 1;
+  T1 << 0.0125552670891, -0.999755099723, 0.0182237714554, -0.0198435579556, 0.999598781151, 0.0130119051815,
+      0.0251588363115, 0.0453689425024, -0.0253898008918, 0.0179005838253, 0.999517347078, 0.00786212447038,
+      0, 0, 0, 1;
+  l.T_bc = Pose::fromMatrix(T0);
+  r.T_bc = Pose::fromMatrix(T1);
+  auto cam = Camera::create(l);
+  StereoMatcherOptions opts;  // the defaults, or the window and fb threshold [0.1 px] of the arguments
+  if (state.range(0) > 0) opts.window_px = static_cast<int>(state.range(0));
+  if (state.range(1) > 0) opts.max_fb_error_px = 0.1 * static_cast<double>(state.range(1));
+  auto matcher = StereoMatcher::create(opts, l, r);
+  if (!cam.ok() || !matcher.ok()) return state.SkipWithError("calibration");
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(left, corners, 150, 0.01, 20.0);
+  FeatureFrame f;
+  for (const auto& c : corners) {
+    FeatureObservation o;
+    o.id = static_cast<int64_t>(f.features.size());
+    o.px = Eigen::Vector2d(c.x, c.y);
+    const auto xn = cam->pixelToNormalized(o.px);
+    if (!xn) continue;
+    o.xn = *xn;
+    f.features.push_back(o);
+  }
+  int matched = 0;
+  for (auto _ : state) {
+    auto m = matcher->match(f, left, right, 1);
+    matched = m.ok() ? static_cast<int>(m->features.size()) : -1;
+    benchmark::DoNotOptimize(matched);
+  }
+  state.counters["features"] = static_cast<double>(f.features.size());
+  state.counters["matches"] = matched;
+  const StereoMatchStats& st = matcher->lastStats();
+  state.counters["lost"] = st.lost_klt;
+  state.counters["fb"] = st.rejected_fb;
+  state.counters["epipolar"] = st.rejected_epipolar;
+  state.counters["depth"] = st.rejected_depth;
+  state.counters["outside"] = static_cast<double>(f.features.size()) - st.candidates;
+}
+// Arguments: window side [px] and forward-backward threshold [0.1 px], 0 = the default (15 px, 0.5 px).
+BENCHMARK(BM_StereoMatchEuroc)->Unit(benchmark::kMillisecond)->Args({0, 0})->Args({21, 0})->Args({0, 10});
 
 }  // namespace
 }  // namespace msvio

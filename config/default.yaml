@@ -257,6 +257,8 @@ estimator:
   init:
     # [m/s^2] acceleration std-dev needed to initialize (>= 0)
     min_acc_excitation: 0.25
+    # [px] stereo initialization at rest: largest median image motion over the window (> 0)
+    rest_max_parallax_px: 1.0
     # structure from motion (3.7.1)
     sfm:
       # [-] features shared with the newest keyframe (in [8, 10000])
@@ -317,6 +319,8 @@ estimator:
     outlier_threshold_px: 3.0
     # [px] reprojection error that excludes an observation from triangulation (> 0)
     triangulation_threshold_px: 10.0
+    # [deg] a stereo pair at the anchor gives a trail's first depth when its rays are this far apart (in [0, 90])
+    stereo_min_parallax_deg: 0.5
     # trust-region strategy (one of {dogleg, lm})
     trust_region: "dogleg"
     # native (structure-exploiting, fast) or ceres (reference) (one of {native, ceres})
@@ -441,3 +445,25 @@ estimator:
     handover_frames: 3
     # [-] good frames of the master camera before it takes the clock back (in [1, 1000])
     handback_frames: 10
+    # synchronized stereo: master keyframe features matched left->right (5.1.1)
+    stereo:
+      # [bool] match the master's keyframe features into the stereo camera (5.1.1)
+      enabled: false
+      # [-] the secondary camera matched into (overlapping the master) (in [0, 15])
+      camera: 1
+      # [bool] the stereo camera's own tracks stay landmarks of their own besides the matches
+      keep_secondary_tracks: true
+      # [px] LK window side (odd) (in [5, 63])
+      window_px: 15
+      # [-] LK pyramid levels above the base image (in [0, 6])
+      pyramid_levels: 3
+      # [-] LK iterations per level (in [1, 100])
+      max_iterations: 30
+      # [m] depth of the initial guess when the feature's depth is unknown (> 0)
+      nominal_depth_m: 3.0
+      # [px] forward-backward check threshold (> 0)
+      max_fb_error_px: 0.5
+      # [px] largest distance from the epipolar line (> 0)
+      epipolar_threshold_px: 1.5
+      # [m] matches whose rays meet nearer (or behind a camera) are rejected (> 0)
+      min_depth_m: 0.1

@@ -20,13 +20,13 @@ estimator:
   window:
     selection:
       strategy: even_split
-    # Every trail of the marginalized keyframe enters the prior (the rule before session 9): with
-    # two cameras the default "only solved trails" measured 0.0169 m vs 0.0147 m on the hybrid
-    # real-IMU flight (NEES alike); why it loses with two cameras is open (docs/multicamera.md).
-    marginalize_only_solved_trails: false
+    # Only solved trails enter the prior (the default): with the stereo matching it measured
+    # 0.0067 m vs 0.0079 m (every trail) on the hybrid real-IMU flight; without the matching two
+    # cameras preferred every trail (0.0147 vs 0.0169 m; docs/multicamera.md).
+    marginalize_only_solved_trails: true
   multicamera:
     mode: synchronized
     # Left->right matching (docs/multicamera.md, "Stereo matching"): on the real-IMU hybrid flight
-    # 0.0147 -> 0.0083 m (4-DOF), sim3 scale 1.0055 -> 1.00001.
+    # 0.0147 -> 0.0067 m (4-DOF), sim3 scale 1.0055 -> 1.0003, initialized at rest.
     stereo:
       enabled: true

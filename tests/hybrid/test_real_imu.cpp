@@ -107,25 +107,26 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
   EXPECT_LT(toSec(r.keyframes.front().t_ns - r.gt.poses.front().t_ns), 6.5);
 }
 
-// Both cameras as synchronized cameras (config/euroc_stereo.yaml, docs/multicamera.md; no
-// left-right matching: each camera's trails are their own landmarks). Measured at this commit:
-// 0.0147 m / 0.77 deg (posyaw), mono 0.0254 m; the reference peer's stereo 0.0335 m
+// Both cameras synchronized with left->right stereo matching (config/euroc_stereo.yaml,
+// docs/multicamera.md "Stereo matching": cam0's keyframe features matched into cam1 are rays of
+// the same landmarks; initialized at rest). Measured at this commit: 0.0067 m / 0.65 deg (posyaw;
+// without the matching 0.0147 m / 0.77 deg), mono 0.0254 m; the reference peer's stereo 0.0335 m
 // (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial):
-// position 1.61 / 3, yaw 2.14 / 1, tilt 5.64 / 2, rotation 5.78 / 3. Bounds ~1.5x.
+// position 1.02 / 3, yaw 2.83 / 1, tilt 5.15 / 2, rotation 5.52 / 3. Bounds ~1.5x.
 TEST(HybridRealImu, StereoAccuracyPosYaw) {
   const HybridRun& r = stereoRun();
   ASSERT_GT(r.keyframes.size(), 400u);
   const eval::EvaluationResult ev = evaluate(r, "4dof");
   std::printf("hybrid real IMU, stereo (two synchronized cameras), posyaw ATE %.4f m / %.3f deg over %zu keyframes\n",
               ev.ate.translation.rmse, ev.ate.rotation.rmse, r.keyframes.size());
-  EXPECT_LT(ev.ate.translation.rmse, 0.022);
+  EXPECT_LT(ev.ate.translation.rmse, 0.010);
   EXPECT_LT(ev.ate.translation.rmse, 0.7 * 0.0335);
   EXPECT_LT(ev.ate.rotation.rmse, 1.2);
   EXPECT_EQ(r.resets, 0) << r.summary.substr(0, 400);
   const eval::EvaluationResult nees = evaluate(r, "4dof-initial");
   ASSERT_TRUE(nees.consistency.has_value());
   EXPECT_LT(nees.consistency->position.mean, 2.0 * 3);
-  EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 5.78);
+  EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 5.52);
 }
 
 // NEES against the first pose's alignment (4dof-initial): the covariance's gauge is the first

@@ -16,7 +16,7 @@ struct StereoMatcherOptions {
   /// Keep the secondary camera's own tracks (its own landmarks) besides the matches; false: the
   /// secondary camera contributes the stereo matches only.
   bool keep_secondary_tracks = true;
-  int window_px = 21;       ///< LK window side [px] (odd)
+  int window_px = 15;       ///< LK window side [px] (odd)
   int pyramid_levels = 3;   ///< LK pyramid levels above the base image [-]
   int max_iterations = 30;  ///< LK iterations per level [-]
   /// Depth of the initial guess when a feature's depth is unknown: the left ray at this depth is
