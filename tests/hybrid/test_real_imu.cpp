@@ -117,7 +117,7 @@ TEST(HybridRealImu, StereoAccuracyPosYaw) {
   const HybridRun& r = stereoRun();
   ASSERT_GT(r.keyframes.size(), 400u);
   const eval::EvaluationResult ev = evaluate(r, "4dof");
-  std::printf("hybrid real IMU, stereo (two synchronized cameras), posyaw ATE %.4f m / %.3f deg over %zu keyframes\n",
+  std::printf("hybrid real IMU, stereo (synchronized, left-right matching), posyaw ATE %.4f m / %.3f deg over %zu keyframes\n",
               ev.ate.translation.rmse, ev.ate.rotation.rmse, r.keyframes.size());
   EXPECT_LT(ev.ate.translation.rmse, 0.010);
   EXPECT_LT(ev.ate.translation.rmse, 0.7 * 0.0335);
