@@ -33,7 +33,7 @@ int tumLines(const fs::path& p) {
 }
 
 /// Rows of timing.csv; -1 if it is not a valid prefix (no header, a last line without its
-/// newline, or a row without its 9 fields). An empty file is a prefix too (0), as in tumLines.
+/// newline, or a row without its 11 fields). An empty file is a prefix too (0), as in tumLines.
 int timingRows(const fs::path& p) {
   const std::string text = slurp(p);
   if (text.empty()) return 0;
@@ -41,7 +41,7 @@ int timingRows(const fs::path& p) {
   int n = 0;
   for (size_t i = text.find('\n') + 1; i < text.size(); i = text.find('\n', i) + 1) {
     const std::string row = text.substr(i, text.find('\n', i) - i);
-    if (std::count(row.begin(), row.end(), ',') != 8) return -1;
+    if (std::count(row.begin(), row.end(), ',') != 10) return -1;
     ++n;
   }
   return n;
