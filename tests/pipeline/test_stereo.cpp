@@ -193,8 +193,11 @@ TEST(Stereo, SimulatedRoomFlightWithHover) {
   const Outcome stereo = run(f, roomOptions(MultiCameraMode::kSynchronized, true), "stereo matching");
   EXPECT_EQ(stereo.resets, 0);
   EXPECT_LE(stereo.ate_m, mono.ate_m);
+  // Measured when the test was written (docs/multicamera.md): mono 0.0048, two cameras without the
+  // matching 0.0040, stereo 0.0025 m; bound ~1.5x.
+  EXPECT_LT(stereo.ate_m, 0.0038);
   EXPECT_NEAR(stereo.scale_after_hover, 1.0, 0.01);
-  (void)two;
+  EXPECT_LE(stereo.ate_m, two.ate_m);
 }
 
 }  // namespace
