@@ -1,7 +1,9 @@
 # Preset: EuRoC / ASL MAV datasets with both cameras, cam0 + cam1 hardware-synchronized (thesis
 # 5.1.1, docs/multicamera.md): cam0 is the master camera whose keyframes drive the window; at each
-# keyframe cam1's frame of the same stamp adds its own feature trails (no left-right matching yet:
-# the two cameras' trails are separate landmarks). One trail budget split evenly (5.3.3). Load
+# keyframe cam0's features are matched into cam1's frame of the same stamp (KLT left->right with an
+# epipolar check), so every matched landmark has its depth from the baseline at once (scale
+# observable at rest; initialization at rest), and cam1's own tracks add their trails. One trail
+# budget split evenly (5.3.3). Load
 # with --config; keys not given keep their defaults (msvio config --dump --config
 # config/euroc_stereo.yaml). The IMU noise: as config/euroc_mono.yaml (in-flight values).
 dataset:
@@ -18,9 +20,13 @@ estimator:
   window:
     selection:
       strategy: even_split
-    # Every trail of the marginalized keyframe enters the prior (the rule before session 9): with
-    # two cameras the default "only solved trails" measured 0.0169 m vs 0.0147 m on the hybrid
-    # real-IMU flight (NEES alike); why it loses with two cameras is open (docs/multicamera.md).
-    marginalize_only_solved_trails: false
+    # Only solved trails enter the prior (the default): with the stereo matching it measured
+    # 0.0067 m vs 0.0079 m (every trail) on the hybrid real-IMU flight; without the matching two
+    # cameras preferred every trail (0.0147 vs 0.0169 m; docs/multicamera.md).
+    marginalize_only_solved_trails: true
   multicamera:
     mode: synchronized
+    # Left->right matching (docs/multicamera.md, "Stereo matching"): on the real-IMU hybrid flight
+    # 0.0147 -> 0.0067 m (4-DOF), sim3 scale 1.0055 -> 1.0003, initialized at rest.
+    stereo:
+      enabled: true
