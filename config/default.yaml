@@ -43,6 +43,10 @@ estimator:
   aux:
     # auxiliary estimator and odometry state machine: auto (with a rangefinder), on, off (one of {auto, on, off})
     mode: "auto"
+    # [-] downward camera of the flow velocity (4.3.1); -1: the master if it looks down, else the first that does (in [-1, 64])
+    flow_camera: -1
+    # [bool] keep the auxiliary UKF running while nominal (a failure switches at once; Table 4.1 stops it)
+    standby: true
     # odometry state machine (4.4.1)
     fsm:
       # [m] range above which takeoff is detected (> 0)
@@ -81,6 +85,8 @@ estimator:
     velocity_sigma_base: 0.02
     # [-] s_scale of the velocity noise (4.50) (>= 0)
     velocity_sigma_scale: 1.0
+    # [bool] running velocity deviation (4.49) from second differences (false: about the mean, the thesis')
+    velocity_std_detrend: true
     # [-] chi-square gate of the velocity update (2 dof; <= 0 off)
     velocity_gate: 20.0
     # [-] consecutive gated velocities after which the next is used ungated (in [0, 1000])
@@ -141,6 +147,8 @@ estimator:
       bias_gain: 0.02
       # [-] |acc| within this fraction of g for a correction (in [0, 1])
       acc_norm_tolerance: 0.05
+      # [bool] take the estimated linear acceleration out of the accelerometer before the gravity correction
+      compensate_acceleration: true
   # [bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: synchronous, bit-for-bit deterministic
   realtime: false
   # [bool] offline: back-end on a second thread one image behind the front-end (same results as false, faster on two cores)

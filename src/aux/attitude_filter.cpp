@@ -7,7 +7,7 @@
 
 namespace msvio {
 
-void AttitudeFilter::add(const ImuSample& s) {
+void AttitudeFilter::add(const ImuSample& s, const Eigen::Vector3d& a_lin_w) {
   if (!initialized_) {
     q_ = Eigen::Quaterniond(levelRotationFromGravity(-s.acc));
     t_ns_ = s.t_ns;
@@ -23,9 +23,11 @@ void AttitudeFilter::add(const ImuSample& s) {
   const Eigen::Vector3d w_mid = 0.5 * (last_gyro_ + s.gyro) - b_w_;
   last_gyro_ = s.gyro;
   q_ = (q_ * expQuat(Eigen::Vector3d(w_mid * dt))).normalized();
-  const double an = s.acc.norm();
+  const Eigen::Vector3d f =
+      options_.compensate_acceleration ? Eigen::Vector3d(s.acc - q_.conjugate() * a_lin_w) : s.acc;
+  const double an = f.norm();
   if (an > 0.0 && std::abs(an - g_) <= options_.acc_norm_tolerance * g_) {
-    const Eigen::Vector3d up_w = q_ * (s.acc / an);
+    const Eigen::Vector3d up_w = q_ * (f / an);
     const Eigen::Vector3d e = up_w.cross(Eigen::Vector3d::UnitZ());
     q_ = (expQuat(Eigen::Vector3d(options_.gain * dt * e)) * q_).normalized();
     b_w_ -= options_.bias_gain * dt * (q_.conjugate() * e);

@@ -11,6 +11,9 @@ namespace msvio {
 namespace {
 
 constexpr int kN = 7;  // [z, v_n, b_a] (4.38)
+// IMU samples of the velocity difference that estimates the linear acceleration (0.1 s at 200 Hz:
+// the flow corrects the velocity at 20 Hz, so a shorter span sees its steps).
+constexpr size_t kAccWindow = 21;
 
 Eigen::Matrix3d levelRotation(double roll, double pitch) {
   return (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
@@ -34,6 +37,7 @@ void AuxEstimator::restart(const Eigen::Vector3d& v_n0) {
   prev_frame_.reset();
   recent_v_.clear();
   recent_z_.clear();
+  recent_vn_.clear();
   gated_streak_ = 0;
   p_xy_.setZero();
   P_xy_.setZero();
@@ -66,9 +70,19 @@ void AuxEstimator::addImu(const ImuSample& s) {
   const Timestamp t_prev = t_ns_;
   const Eigen::Vector3d gyro_prev = last_gyro_;
   const bool had = have_gyro_;
-  attitude_.add(s);
+  // The linear acceleration for the attitude filter's gravity reference: the UKF velocity's
+  // change over the last kAccWindow samples (flow-corrected, so not just the accelerometer
+  // turned by the filter's own attitude), in the filter's world frame (its yaw).
+  Eigen::Vector3d a_lin_w = Eigen::Vector3d::Zero();
+  if (ukf_.initialized() && recent_vn_.size() >= 2) {
+    const double span = toSec(recent_vn_.back().first - recent_vn_.front().first);
+    if (span > 0.0)
+      a_lin_w = rotZ(attitude_.yaw()) * ((recent_vn_.back().second - recent_vn_.front().second) / span);
+  }
+  attitude_.add(s, a_lin_w);
   t_ns_ = s.t_ns;
   last_gyro_ = s.gyro;
+  last_acc_ = s.acc;
   have_gyro_ = true;
   if (!had) return;
   const double dt = toSec(s.t_ns - t_prev);
@@ -115,6 +129,8 @@ void AuxEstimator::addImu(const ImuSample& s) {
       }
     }
   }
+  recent_vn_.emplace_back(s.t_ns, ukf_.mean().segment<3>(1));
+  while (recent_vn_.size() > kAccWindow) recent_vn_.pop_front();
   // Horizontal position (4.3.4): the UKF velocity rotated into the auxiliary frame.
   if (!clamped_) {
     const Eigen::Matrix2d Rz = rotZ(outputYaw()).topLeftCorner<2, 2>();
@@ -220,19 +236,27 @@ void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
       // Observation noise (4.49)-(4.50): running deviation of the last N flow velocities.
       recent_v_.push_back(r.velocity->v_l);
       while (static_cast<int>(recent_v_.size()) > options_.velocity_std_window) recent_v_.pop_front();
-      Eigen::Vector2d mean = Eigen::Vector2d::Zero(), var = Eigen::Vector2d::Zero();
-      for (const auto& v : recent_v_) mean += v;
-      mean /= static_cast<double>(recent_v_.size());
-      for (const auto& v : recent_v_) var += (v - mean).cwiseAbs2();
-      var /= static_cast<double>(recent_v_.size());
       const Eigen::Vector2d s =
-          Eigen::Vector2d::Constant(options_.velocity_sigma_base) + options_.velocity_sigma_scale * var.cwiseSqrt();
+          Eigen::Vector2d::Constant(options_.velocity_sigma_base) +
+          options_.velocity_sigma_scale *
+              flowVelocityDeviation(recent_v_, options_.velocity_std_detrend);  // (4.50)
       Eigen::MatrixXd R = r.velocity->cov;
       R.diagonal() += s.cwiseAbs2();
       const Eigen::VectorXd z = r.velocity->v_l;
       const double gate = gated_streak_ >= options_.velocity_gate_streak ? 0.0 : options_.velocity_gate;
-      const bool used = ukf_.update([](const Eigen::VectorXd& x) { return Eigen::VectorXd(x.segment<2>(1)); }, z,
-                                    R, gate);  // (4.47)
+      // (4.47) with the flow's timing: two frames give the mean velocity over their interval, i.e.
+      // the velocity half an interval before the newer one, v(t1) − ½Δt a (without this the
+      // filter lagged by 0.04 m/s while accelerating at 1.7 m/s² at 20 Hz). a: the newest IMU
+      // sample's specific force in the level frame (4.40), with the state's bias.
+      const double half_dt = 0.5 * g.dt_s;
+      const Eigen::Matrix3d Rl = levelRotation(attitude_.roll(), attitude_.pitch());
+      const Eigen::Vector3d acc = last_acc_;
+      const bool used = ukf_.update(
+          [&](const Eigen::VectorXd& x) {
+            const Eigen::Vector3d a_n = Rl * (acc - x.segment<3>(4));
+            return Eigen::VectorXd(x.segment<2>(1) - half_dt * a_n.head<2>());
+          },
+          z, R, gate);
       if (used) {
         ++stats_.flow_accepted;
         gated_streak_ = 0;

@@ -192,6 +192,7 @@ SourceAgreement agreement(const NavState& p, const NavState& a) {
 }  // namespace
 
 void OdometryManager::enableAux(const AuxiliaryOdometryOptions& options, const AuxSensors& sensors) {
+  aux_options_ = options;
   aux_ = std::make_unique<AuxEstimator>(options.estimator, sensors);
   aux_->setEventSink([this](Timestamp t, const std::string& e) {
     if (emit_) emit_(t, e);
@@ -249,8 +250,13 @@ void OdometryManager::publishFinal(const ImuSample& s, bool propagated, Estimato
                            ? "the odometry state machine stops the primary at rest"
                            : "the odometry state machine re-initializes the primary (not safe in time)";
   }
-  if (a.stop_aux) aux_->stop();
-  if (a.start_aux) {
+  // Standby (AuxiliaryOdometryOptions::standby): the UKF keeps running while nominal, and a
+  // failure (pre-nonideal) continues it rather than restarting it from the primary's velocity,
+  // which is then dead reckoning since the last keyframe (Table 4.1 stops and restarts it).
+  const bool standby = aux_options_.standby;
+  if (a.stop_aux && !standby) aux_->stop();
+  const bool warm = standby && fsm_->state() == OdometryState::kPreNonIdeal && aux_->initialized();
+  if (a.start_aux && !warm) {
     // In the air: the UKF starts from the primary's velocity in the navigation frame.
     Eigen::Vector3d v_n0 = Eigen::Vector3d::Zero();
     if (xp) v_n0 = rotZ(-yawOf(xp->q.toRotationMatrix())) * xp->v;

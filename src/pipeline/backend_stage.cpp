@@ -163,6 +163,9 @@ void BackendStage::submitKeyframe(FeatureFrame frame, const KeyframeTiming& timi
 
 void BackendStage::secondaryStep(FrontendResult& r) {
   tracked_by_camera_[static_cast<size_t>(r.cam_id)] = r.dark ? 0 : r.tracked;
+  // A downward camera beside a forward primary (thesis 4.3.1): its tracks feed the flow whether
+  // or not the window uses them (multicamera.mode); a dark frame has none (the flow skips it).
+  if (odom_.auxEnabled() && r.cam_id == aux_flow_camera_) odom_.addDownwardFeatures(r.frame, r.t_ns);
   if (!assembler_) return;
   assembler_->addFrame(r.frame);
   // Synchronized: the master keyframe of this instant may have waited for this frame.
@@ -203,9 +206,9 @@ void BackendStage::frameStep(FrontendResult& r) {
     if (r.dark) tracked = 0;
   }
   updateVisualHealth(r.t_ns, tracked, r.dark, r.contrast);
-  // The auxiliary estimator's flow uses the master camera's tracks (the one set to hand over
-  // every tracked image), whichever camera holds the keyframe clock.
-  if (odom_.auxEnabled() && r.cam_id == options_.master_camera) odom_.addDownwardFeatures(r.frame, r.t_ns);
+  // The auxiliary estimator's flow camera (the master here, set to hand over every tracked
+  // image), whichever camera holds the keyframe clock.
+  if (odom_.auxEnabled() && r.cam_id == aux_flow_camera_) odom_.addDownwardFeatures(r.frame, r.t_ns);
   if (!r.is_keyframe || !odom_.primaryEnabled()) return;  // at rest the primary gets no keyframes (4.4.1)
   if (options_.window.calibration.estimate_time_offset) {
     // The keyframe's state is placed at the current estimate of the camera time offset (App. E.2.6

@@ -7,11 +7,52 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <utility>
 
 namespace msvio {
+namespace {
+
+/// Angle between a camera's optical axis and the body's −z [rad].
+double angleFromDown(const CameraCalibration& c) {
+  const Eigen::Vector3d axis_b = c.T_bc.q * Eigen::Vector3d::UnitZ();
+  return std::acos(std::max(-1.0, std::min(1.0, -axis_b.z())));
+}
+
+/// The planar-ground flow (4.3.1) needs the camera to look at the ground: within 30° of down.
+constexpr double kMaxFlowAxisAngle = 30.0 * M_PI / 180.0;
+
+/// The auxiliary estimator's flow camera (estimator.aux.flow_camera, docs/aux.md): the one asked
+/// for (an error when it does not look down), or −1's choice — the master when it looks down,
+/// else the lowest-index camera that does; none when no camera looks down.
+Result<std::optional<int>> auxFlowCamera(const EstimatorOptions& options, const Rig& rig) {
+  const int asked = options.odometry.aux.flow_camera;
+  const int n = static_cast<int>(rig.cameras.size());
+  if (asked >= 0) {
+    if (asked >= n) {
+      return Status::Errorf("estimator.aux.flow_camera is {} but the rig has {} cameras", asked, n);
+    }
+    const double a = angleFromDown(rig.cameras[static_cast<size_t>(asked)]);
+    if (a > kMaxFlowAxisAngle) {
+      return Status::Errorf(
+          "estimator.aux.flow_camera {}: its optical axis is {:.1f} deg from the body's -z; the "
+          "planar-ground flow "
+          "(4.3.1) needs a downward camera (within {:.0f} deg)",
+          asked, a * 180.0 / M_PI, kMaxFlowAxisAngle * 180.0 / M_PI);
+    }
+    return std::optional<int>(asked);
+  }
+  const int m = options.master_camera;
+  if (angleFromDown(rig.cameras[static_cast<size_t>(m)]) <= kMaxFlowAxisAngle) return std::optional<int>(m);
+  for (int c = 0; c < n; ++c) {
+    if (angleFromDown(rig.cameras[static_cast<size_t>(c)]) <= kMaxFlowAxisAngle) return std::optional<int>(c);
+  }
+  return std::optional<int>();
+}
+
+}  // namespace
 
 Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& options_in, const Rig& rig) {
   if (Status s = rig.validate(); !s.ok()) return s;
@@ -26,29 +67,40 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
     return Status::Errorf("estimator: master camera {} but the rig has {} cameras", options.master_camera,
                           rig.cameras.size());
   }
+  const AuxMode aux_mode = options.odometry.aux.mode;
+  const bool aux = rig.rangefinder && (aux_mode == AuxMode::kOn || aux_mode == AuxMode::kAuto);
+  std::optional<int> flow_camera;
+  if (aux) {
+    auto fc = auxFlowCamera(options, rig);
+    if (!fc.ok()) return fc.status();
+    flow_camera = *fc;
+  }
   // The estimator's body frame is the IMU (exact for an IMU anywhere on the rig, no angular
   // acceleration needed): every camera is re-expressed in it once, here.
   std::vector<CameraCalibration> cameras = rig.cameras;
   if (!rig.imuIsBody()) {
     for (size_t k = 0; k < cameras.size(); ++k) cameras[k].T_bc = rig.T_ic(static_cast<int>(k));
   }
-  // One front-end stage per camera used: the master's, and with multicamera.mode on every other
-  // camera's (Ch. 5); off, secondary images are ignored as before multi-camera support.
+  // One front-end stage per camera used: the master's, with multicamera.mode on every other
+  // camera's (Ch. 5), and the auxiliary estimator's flow camera; off, other secondary images are
+  // ignored as before multi-camera support.
   const int m = options.master_camera;
   const bool all = options.multicamera.mode != MultiCameraMode::kOff;
   std::vector<std::unique_ptr<FrontendStage>> stages(cameras.size());
   for (size_t k = 0; k < cameras.size(); ++k) {
     const int cam = static_cast<int>(k);
-    if (cam != m && !all) continue;
+    if (cam != m && !all && flow_camera != cam) continue;
     auto stage = FrontendStage::create(options, cameras[k], rig.cameras[k].time_offset_ns, cam, cam == m);
     if (!stage.ok()) return stage.status();
     stages[k] = std::move(*stage);
   }
-  return std::unique_ptr<Estimator>(new Estimator(options, rig, std::move(cameras), std::move(stages)));
+  return std::unique_ptr<Estimator>(
+      new Estimator(options, rig, std::move(cameras), std::move(stages), aux, flow_camera));
 }
 
 Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
-                     std::vector<std::unique_ptr<FrontendStage>> stages)
+                     std::vector<std::unique_ptr<FrontendStage>> stages, bool aux,
+                     std::optional<int> flow_camera)
     : options_(options),
       rig_(std::move(rig)),
       frontends_(std::move(stages)),
@@ -59,22 +111,19 @@ Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<Camer
       backend_(options, rig_, std::move(cameras),
                frontends_[static_cast<size_t>(options.master_camera)]->calibration().fx, odom_),
       shell_(StageShell::modeOf(options), backend_) {
-  const AuxMode mode = options.odometry.aux.mode;
-  if (rig_.rangefinder && (mode == AuxMode::kOn || mode == AuxMode::kAuto)) {
-    // The auxiliary estimator (4.3) in the IMU frame. The master camera's tracks give the flow
-    // velocity when it looks down (optical axis within 30 deg of the body's -z).
+  if (aux) {
+    // The auxiliary estimator (4.3) in the IMU frame. The flow camera's tracks (auxFlowCamera)
+    // give the flow velocity; without a downward camera the UKF has the altitude only.
     AuxSensors sensors;
     sensors.gravity = options.imu.gravity_magnitude;
     sensors.T_ir = rig_.imu.T_bi.inverse() * rig_.rangefinder->T_br;
     sensors.range_max_m = rig_.rangefinder->max_range_m;
     sensors.range_noise_m = rig_.rangefinder->noise_std_m;
-    FrontendStage& fe = *frontends_[static_cast<size_t>(options.master_camera)];
-    const Pose T_ic = rig_.T_ic(options.master_camera);
-    const Eigen::Vector3d axis_b = rig_.cameras[static_cast<size_t>(options.master_camera)].T_bc.q *
-                                   Eigen::Vector3d::UnitZ();
-    if (axis_b.z() < -std::cos(30.0 * M_PI / 180.0)) {
-      sensors.T_ic = T_ic;
-      fe.setEveryFrame(true);
+    if (flow_camera) {
+      sensors.T_ic = rig_.T_ic(*flow_camera);
+      // A master camera hands over every tracked image, not only keyframes; a secondary one does anyway.
+      frontends_[static_cast<size_t>(*flow_camera)]->setEveryFrame(true);
+      backend_.setAuxFlowCamera(*flow_camera);
     }
     odom_.enableAux(options.odometry.aux, sensors);
   }

@@ -135,5 +135,33 @@ TEST(AttitudeFilter, LevelsFromATiltedStartAndLearnsTheGyroBias) {
   EXPECT_LT((R_wi * (f.gyroBias() - bias)).head<2>().norm(), 2e-3);
 }
 
+TEST(AttitudeFilter, TheEstimatedLinearAccelerationKeepsATiltedAcceleratingVehicleTilted) {
+  // A multirotor accelerating at a along world x, tilted so that its thrust (body z) gives it:
+  // the accelerometer sees (0, 0, √(g² + a²)) in the body whatever the tilt, so the plain filter
+  // pulls pitch towards level; told the linear acceleration it keeps the true pitch atan(a/g).
+  const double g = 9.81, a = 1.5;
+  const double pitch = std::atan2(a, g);
+  const Eigen::Matrix3d R_wi = Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  auto run = [&](bool compensate, const Eigen::Vector3d& a_lin_w) {
+    AttitudeFilterOptions o;
+    o.compensate_acceleration = compensate;
+    o.acc_norm_tolerance = 0.2;  // the uncompensated |â| is 1.2 % above g: corrected too
+    o.bias_gain = 0.0;           // the tilt alone (a gyro-bias loop would settle more slowly)
+    AttitudeFilter f(o, g);
+    for (int k = 0; k < 200 * 30; ++k) {
+      ImuSample s;
+      s.t_ns = static_cast<Timestamp>(k) * 5'000'000;
+      s.acc = R_wi.transpose() * (Eigen::Vector3d(a, 0, 0) + Eigen::Vector3d(0, 0, g));
+      s.gyro.setZero();
+      if (k == 0) s.acc = R_wi.transpose() * Eigen::Vector3d(0, 0, g);  // starts from the true tilt
+      f.add(s, a_lin_w);
+    }
+    return f.pitch();
+  };
+  EXPECT_NEAR(run(true, Eigen::Vector3d(a, 0, 0)), pitch, 1e-4);
+  EXPECT_NEAR(run(true, Eigen::Vector3d::Zero()), 0.0, 1e-3);    // no estimate: the plain filter
+  EXPECT_NEAR(run(false, Eigen::Vector3d(a, 0, 0)), 0.0, 1e-3);  // compensation off: ignored
+}
+
 }  // namespace
 }  // namespace msvio

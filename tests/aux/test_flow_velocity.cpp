@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
-
+#include <deque>
 #include <random>
 
 #include "msvio/aux/flow_velocity.h"
@@ -156,6 +156,35 @@ TEST(FlowVelocity, RejectsTooFewFeaturesAndTooLow) {
   r = flowVelocity(u.f0, u.f1, u.g, FlowVelocityOptions{});
   EXPECT_EQ(r.shared, 10);
   EXPECT_EQ(r.rejected, "too few features");
+}
+
+TEST(FlowVelocity, DetrendedDeviationIgnoresAccelerationAndMeasuresTheNoise) {
+  // (4.49): 10 velocities of a 1.7 m/s² acceleration at 20 Hz, without and with white noise.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::deque<Eigen::Vector2d> ramp;
+  for (int k = 0; k < 10; ++k) ramp.emplace_back(1.7 * 0.05 * k, -0.3);
+  const Eigen::Vector2d thesis = flowVelocityDeviation(ramp, false);
+  EXPECT_NEAR(thesis.x(), 1.7 * 0.05 * std::sqrt(99.0 / 12.0), 1e-12);  // the motion taken for noise
+  EXPECT_NEAR(thesis.y(), 0.0, 1e-12);
+  EXPECT_LT(flowVelocityDeviation(ramp, true).norm(), 1e-12);
+  // White noise of σ = 0.03 on the ramp: the detrended deviation measures σ (averaged over draws).
+  const double sigma = 0.03;
+  Eigen::Vector2d mean_var = Eigen::Vector2d::Zero();
+  const int trials = 2000;
+  for (int t = 0; t < trials; ++t) {
+    std::deque<Eigen::Vector2d> v = ramp;
+    for (auto& x : v) x += sigma * Eigen::Vector2d(n01(rng), n01(rng));
+    mean_var += flowVelocityDeviation(v, true).cwiseAbs2();
+  }
+  mean_var /= trials;
+  EXPECT_NEAR(std::sqrt(mean_var.x()), sigma, 0.05 * sigma);
+  EXPECT_NEAR(std::sqrt(mean_var.y()), sigma, 0.05 * sigma);
+  // Too few to tell.
+  EXPECT_EQ(flowVelocityDeviation(std::deque<Eigen::Vector2d>(ramp.begin(), ramp.begin() + 2), true),
+            Eigen::Vector2d::Zero());
+  EXPECT_EQ(flowVelocityDeviation(std::deque<Eigen::Vector2d>(ramp.begin(), ramp.begin() + 1), false),
+            Eigen::Vector2d::Zero());
 }
 
 }  // namespace

@@ -220,3 +220,50 @@ TEST(Estimator, BadInputIsRejectedWithAMessage) {
 
 }  // namespace
 }  // namespace msvio
+
+namespace msvio {
+namespace {
+
+// estimator.aux.flow_camera (docs/aux.md): the downward camera of the auxiliary estimator's flow.
+// A camera that does not look down, or one the rig does not have, is refused with the reason;
+// -1 picks the camera that looks down (a secondary one beside a forward master gets a stage).
+TEST(Estimator, AuxFlowCameraMustExistAndLookDown) {
+  CameraCalibration forward, down;
+  // forward: z_c = x_b; down: z_c = -z_b (the simulator's presets, docs/sim.md).
+  Eigen::Matrix3d R_fwd, R_down;
+  R_fwd << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  R_down << 0, -1, 0, -1, 0, 0, 0, 0, -1;
+  forward.T_bc = Pose(Eigen::Quaterniond(R_fwd), Eigen::Vector3d(0.1, 0, 0));
+  down.T_bc = Pose(Eigen::Quaterniond(R_down), Eigen::Vector3d(0, 0, -0.05));
+  Rig rig = Rig::fromCameras({forward, down});
+  rig.rangefinder = RangeCalibration{};
+  EstimatorOptions o;
+  o.odometry.aux.flow_camera = 0;
+  auto bad = Estimator::create(o, rig);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("flow_camera 0: its optical axis is 90.0 deg from the body's -z"),
+            std::string::npos)
+      << bad.status().message();
+  o.odometry.aux.flow_camera = 2;
+  auto missing = Estimator::create(o, rig);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("flow_camera is 2 but the rig has 2 cameras"), std::string::npos)
+      << missing.status().message();
+  for (const int c : {-1, 1}) {
+    o.odometry.aux.flow_camera = c;
+    auto ok = Estimator::create(o, rig);
+    ASSERT_TRUE(ok.ok()) << ok.status().message();
+    EXPECT_TRUE((*ok)->auxEnabled());
+    EXPECT_TRUE((*ok)->usesCamera(1));  // a stage of its own, multicamera.mode off
+  }
+  // Without a rangefinder there is no auxiliary estimator, so the option is not checked.
+  rig.rangefinder.reset();
+  o.odometry.aux.flow_camera = 0;
+  auto none = Estimator::create(o, rig);
+  ASSERT_TRUE(none.ok()) << none.status().message();
+  EXPECT_FALSE((*none)->auxEnabled());
+  EXPECT_FALSE((*none)->usesCamera(1));
+}
+
+}  // namespace
+}  // namespace msvio

@@ -3,7 +3,8 @@
 ///
 /// Gyro integration, q_wi ← q_wi ⊗ Exp((ω̂ − b_ω) Δt), corrected towards the accelerometer's
 /// gravity direction while the specific force is within acc_norm_tolerance of g (not during
-/// strong accelerations): with a_w = R_wi â / |â| the measured "up" in the world frame,
+/// strong accelerations): with a_w = R_wi f / |f| the measured "up" in the world frame,
+/// f = â − R_wiᵀ a_lin (a_lin: an external estimate of the linear acceleration, or zero),
 ///   e = a_w × e3,   q_wi ← Exp(k_p Δt e) ⊗ q_wi,   b_ω ← b_ω − k_i Δt R_wiᵀ e.
 /// e is horizontal, so the correction moves roll and pitch only; yaw comes from the gyro alone
 /// (no magnetometer, 4.3.4) and drifts slowly. Starts level from the first sample's gravity with
@@ -21,6 +22,11 @@ struct AttitudeFilterOptions {
   double gain = 0.5;                 ///< k_p: roll/pitch correction rate towards gravity [1/s]
   double bias_gain = 0.02;           ///< k_i: gyro-bias correction rate [1/s]
   double acc_norm_tolerance = 0.05;  ///< |â| within this fraction of g to correct [-]
+  /// Take the linear acceleration the caller estimates (the auxiliary UKF's velocity change)
+  /// out of â before using it as gravity. A multirotor's accelerometer sees a turned thrust, so
+  /// the uncompensated filter pulls roll and pitch towards level: 2.3° of pitch error during
+  /// 1 m/s² on the mid-air failure flight (docs/aux.md). Not in the thesis (4.3.4).
+  bool compensate_acceleration = true;
 
   template <class V>
   void visitFields(V& v) {
@@ -28,6 +34,8 @@ struct AttitudeFilterOptions {
     v("bias_gain", bias_gain, "[1/s] complementary filter gyro-bias correction rate", Constraint::nonNegative());
     v("acc_norm_tolerance", acc_norm_tolerance, "[-] |acc| within this fraction of g for a correction",
       Constraint::range(0.0, 1.0));
+    v("compensate_acceleration", compensate_acceleration,
+      "[bool] take the estimated linear acceleration out of the accelerometer before the gravity correction");
   }
 };
 
@@ -35,7 +43,10 @@ class AttitudeFilter {
  public:
   AttitudeFilter(const AttitudeFilterOptions& options, double gravity) : options_(options), g_(gravity) {}
 
-  void add(const ImuSample& s);
+  /// a_lin_w: the IMU's linear acceleration in the filter's world frame (level, the filter's
+  /// yaw) as estimated elsewhere [m/s²]; the gravity correction uses â − R_wiᵀ a_lin_w (with
+  /// compensate_acceleration; zero: the plain filter).
+  void add(const ImuSample& s, const Eigen::Vector3d& a_lin_w = Eigen::Vector3d::Zero());
   bool initialized() const { return initialized_; }
   /// Starts again at the next sample (bias kept).
   void restart() { initialized_ = false; }

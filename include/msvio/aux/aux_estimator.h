@@ -131,9 +131,11 @@ class AuxEstimator {
   double depth_prev_ = 0.0, depth_var_prev_ = 0.0;
   bool depth_prev_valid_ = false;
   Eigen::Vector3d last_gyro_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_acc_ = Eigen::Vector3d::Zero();  // newest accelerometer sample (the flow's timing)
   bool have_gyro_ = false;
   std::deque<Eigen::Vector2d> recent_v_;  // (4.49)
   int gated_streak_ = 0;
+  std::deque<std::pair<Timestamp, Eigen::Vector3d>> recent_vn_;  // UKF velocities of the last samples
   std::deque<std::pair<Timestamp, double>> recent_z_;  // accepted altitudes of the last 0.5 s
   std::deque<std::pair<double, double>> still_;  // (|â| − g, |ω̂ − b_ω|) of the last samples
   AuxStats stats_;

@@ -25,6 +25,10 @@ struct AuxOptions {
   int velocity_std_window = 10;       ///< N, flow velocities in the running deviation [-]
   double velocity_sigma_base = 0.02;  ///< s_base [m/s]
   double velocity_sigma_scale = 1.0;  ///< s_scale [-]
+  /// The running deviation of (4.49) from second differences (flowVelocityDeviation), so that
+  /// accelerating is not taken for noise; false: the thesis' deviation about the mean, which on
+  /// the mid-air failure flight let the UKF velocity lag the flow by 0.24 m/s (docs/aux.md).
+  bool velocity_std_detrend = true;
   /// Chi-square gate on the velocity innovation (2 dof; ≤ 0: off) [-].
   double velocity_gate = 20.0;
   /// After this many consecutive gated velocities the next one is used ungated: the filter, not
@@ -64,6 +68,9 @@ struct AuxOptions {
       Constraint::positive());
     v("velocity_sigma_scale", velocity_sigma_scale, "[-] s_scale of the velocity noise (4.50)",
       Constraint::nonNegative());
+    v("velocity_std_detrend", velocity_std_detrend,
+      "[bool] running velocity deviation (4.49) from second differences (false: about the mean, the "
+      "thesis')");
     v("velocity_gate", velocity_gate, "[-] chi-square gate of the velocity update (2 dof; <= 0 off)");
     v("velocity_gate_streak", velocity_gate_streak,
       "[-] consecutive gated velocities after which the next is used ungated", Constraint::range(0, 1000));

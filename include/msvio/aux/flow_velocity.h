@@ -23,6 +23,7 @@
 /// min_inlier_fraction of the shared tracks: the flow does not fit one plane ("ground not planar").
 
 #include <Eigen/Core>
+#include <deque>
 #include <optional>
 #include <string>
 
@@ -88,5 +89,13 @@ FlowVelocityResult flowVelocity(const FeatureFrame& f0, const FeatureFrame& f1, 
 /// v_l of (4.32)-(4.34) from u and d; J (optional) = ∂v_l/∂(u, d), 2 × 4.
 Eigen::Vector2d levelVelocityFromFlow(const Eigen::Vector3d& u, double d, const FlowGeometry& g,
                                       Eigen::Matrix<double, 2, 4>* J = nullptr);
+
+/// The per-axis deviation of the recent flow velocities that (4.49)-(4.50) add to the
+/// measurement noise. detrend false: the thesis' standard deviation about the mean, which counts
+/// the motion itself as noise (10 frames during a 1.7 m/s² acceleration span 0.85 m/s). detrend
+/// true: from the second differences d_k = v_k − 2 v_{k−1} + v_{k−2}, which remove any linear
+/// trend; for white noise of σ, E[d²] = 6 σ², so σ̂² = Σ d² / (6 (N − 2)). Fewer than 2 (thesis)
+/// or 3 (detrended) velocities: zero.
+Eigen::Vector2d flowVelocityDeviation(const std::deque<Eigen::Vector2d>& recent, bool detrend);
 
 }  // namespace msvio

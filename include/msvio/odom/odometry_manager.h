@@ -153,6 +153,7 @@ class OdometryManager {
   Pose coast_chain_;
   std::optional<Pose> last_output_;  // last published keyframe pose: IMU frame, output world frame
   // The auxiliary estimator, the state machine and the final stream (4.3-4.4).
+  AuxiliaryOdometryOptions aux_options_;
   std::unique_ptr<AuxEstimator> aux_;
   std::optional<OdometryStateMachine> fsm_;
   std::optional<double> last_range_m_;       // latest valid reading

@@ -21,12 +21,31 @@ constexpr std::array<EnumName<AuxMode>, 3> enumNames(AuxMode) {
 /// section `estimator.aux`.
 struct AuxiliaryOdometryOptions {
   AuxMode mode = AuxMode::kAuto;
+  /// The downward camera whose tracks give the flow velocity (4.3.1): a camera index, or −1 —
+  /// the master camera when it looks down, else the lowest-index camera that does (optical axis
+  /// within 30° of the body's −z). A camera other than the master gets a front-end of its own
+  /// that feeds only the auxiliary estimator (with multicamera.mode off the window never sees it):
+  /// the thesis' rig, a forward camera for the primary and a downward one for the auxiliary.
+  int flow_camera = -1;
+  /// Keep the auxiliary UKF running while the primary is published (nominal) instead of stopping
+  /// it (Table 4.1): a primary failure then switches to the auxiliary on the next IMU sample, with
+  /// the UKF's own flow-corrected velocity, instead of restarting it from the primary's velocity —
+  /// dead-reckoned since the last keyframe once a failure is detected — and waiting ready_after_s
+  /// for it (docs/aux.md, the mid-air failure flight). Landing (pre-rest) restarts it as in the
+  /// table either way. Costs the UKF's IMU step while nominal (bench/bench_aux.cpp).
+  bool standby = true;
   OdometryFsmOptions fsm;
   AuxOptions estimator;
 
   template <class V>
   void visitFields(V& v) {
     v("mode", mode, "auxiliary estimator and odometry state machine: auto (with a rangefinder), on, off");
+    v("flow_camera", flow_camera,
+      "[-] downward camera of the flow velocity (4.3.1); -1: the master if it looks down, else the first "
+      "that does",
+      Constraint::range(-1, 64));
+    v("standby", standby,
+      "[bool] keep the auxiliary UKF running while nominal (a failure switches at once; Table 4.1 stops it)");
     v.section("fsm", fsm, "odometry state machine (4.4.1)");
     estimator.visitFields(v);
   }

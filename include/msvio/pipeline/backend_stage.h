@@ -53,6 +53,9 @@ class BackendStage {
   void setTimingCallback(TimingCallback cb) { on_timing_ = std::move(cb); }
   /// Where the jobs go (the shell's job link, whose consumer is runJob). Set before any input.
   void setJobLink(StageLink<BackendJob>* jobs) { jobs_ = jobs; }
+  /// The camera whose tracks go to the auxiliary estimator's flow (estimator.aux.flow_camera;
+  /// -1: none). Set before any input.
+  void setAuxFlowCamera(int cam_id) { aux_flow_camera_ = cam_id; }
   /// Called with the gyro bias as the stage begins each image (the prediction feedback).
   void setImageBegunHook(std::function<void(const Eigen::Vector3d&)> hook) {
     on_image_begun_ = std::move(hook);
@@ -145,6 +148,7 @@ class BackendStage {
   std::optional<PseudoKeyframeAssembler> assembler_;
   std::deque<FeatureFrame> init_secondary_;
   std::vector<int> tracked_by_camera_;  // features tracked in each camera's latest frame
+  int aux_flow_camera_ = -1;            // the auxiliary estimator's downward camera (-1: none)
   int clock_cam_ = 0;  // the camera whose keyframes the stage receives (hand-over: not the master)
   // A keyframe decided before the IMU covers its time: processed by the next covering addImu().
   struct PendingKeyframe {

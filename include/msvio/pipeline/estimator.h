@@ -17,6 +17,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -127,7 +128,7 @@ class Estimator {
 
  private:
   Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
-            std::vector<std::unique_ptr<FrontendStage>> stages);
+            std::vector<std::unique_ptr<FrontendStage>> stages, bool aux, std::optional<int> flow_camera);
   /// Master-camera hand-over (MultiCameraOptions::handover): after each tracked frame, which
   /// camera clocks the keyframes; decided from the front-ends' results only (caller's thread), so
   /// every mode decides the same.
