@@ -101,6 +101,10 @@ estimator:
     stationary_gyro_rad_s: 0.05
     # [m/s] stillness: altitude slope over the last 0.5 s below this (> 0)
     stationary_climb_m_s: 0.03
+    # [bool] hold the published height at rest like x, y and yaw, once the filter is ready and while still
+    hold_height_at_rest: true
+    # [s] time constant of the held height's offset fading out after the rest (0: at once) (>= 0)
+    height_release_s: 1.0
     # [rad] roll/pitch sigma reported with the state (> 0)
     sigma_roll_pitch_rad: 0.01
     # [rad/sqrt(s)] growth of the reported yaw sigma (>= 0)

@@ -39,6 +39,8 @@ void AuxEstimator::restart(const Eigen::Vector3d& v_n0) {
   recent_z_.clear();
   recent_vn_.clear();
   gated_streak_ = 0;
+  z_offset_ = 0.0;
+  height_held_ = false;
   p_xy_.setZero();
   P_xy_.setZero();
 }
@@ -131,6 +133,26 @@ void AuxEstimator::addImu(const ImuSample& s) {
   }
   recent_vn_.emplace_back(s.t_ns, ukf_.mean().segment<3>(1));
   while (recent_vn_.size() > kAccWindow) recent_vn_.pop_front();
+  // The published height at rest: held like x, y and yaw once the filter is ready and still (the range
+  // noise moves the altitude's running mean by millimetres, not the vehicle); after the rest
+  // the offset to the UKF altitude fades out over height_release_s.
+  // Only while still: the state machine leaves rest when the range has risen past its takeoff
+  // threshold, so the climb's first centimetres are clamped time too.
+  // The first start is on the ground (the state machine starts at rest), where the vehicle cannot
+  // descend: the IMU alone decides. The altitude slope, there for a steady descent at a landing,
+  // is noise on the ground (12 readings of 1 cm: σ 0.04 m/s, 25: 0.014 m/s, against 0.03 m/s)
+  // and let the height follow the filter's convergence by 3.7 mm whenever it failed.
+  if (options_.hold_height_at_rest && clamped_ && ready() && still(/*imu_only=*/stats_.starts == 1)) {
+    if (!height_held_) z_hold_ = ukf_.mean()(0) + z_offset_;
+    height_held_ = true;
+  } else if (height_held_) {
+    z_offset_ = z_hold_ - ukf_.mean()(0);  // released: continuous, then fading
+    height_held_ = false;
+  } else if (!clamped_) {
+    // (a stillness test failing at rest — the altitude slope of 12 noisy readings — keeps the
+    // offset: the height then moves only with the filter, and is held again when still)
+    z_offset_ *= options_.height_release_s > 0.0 ? std::exp(-dt / options_.height_release_s) : 0.0;
+  }
   // Horizontal position (4.3.4): the UKF velocity rotated into the auxiliary frame.
   if (!clamped_) {
     const Eigen::Matrix2d Rz = rotZ(outputYaw()).topLeftCorner<2, 2>();
@@ -139,8 +161,9 @@ void AuxEstimator::addImu(const ImuSample& s) {
   }
 }
 
-bool AuxEstimator::still() const {
-  if (static_cast<int>(still_.size()) < options_.stationary_window || recent_z_.size() < 10) return false;
+bool AuxEstimator::still(bool imu_only) const {
+  if (static_cast<int>(still_.size()) < options_.stationary_window) return false;
+  if (!imu_only && recent_z_.size() < 10) return false;
   double acc = 0.0, gyro = 0.0;
   for (const auto& [a_dev, w] : still_) {
     acc += a_dev;
@@ -148,6 +171,7 @@ bool AuxEstimator::still() const {
   }
   const double n = static_cast<double>(still_.size());
   if (std::abs(acc / n) >= options_.stationary_acc_m_s2 || gyro / n >= options_.stationary_gyro_rad_s) return false;
+  if (imu_only) return true;
   // Least-squares slope of the recent altitudes.
   double st = 0.0, sz = 0.0;
   for (const auto& [t, z] : recent_z_) {
@@ -284,7 +308,7 @@ std::optional<AuxState> AuxEstimator::state() const {
   const Eigen::Matrix3d Rz = rotZ(yaw);
   out.x.t_ns = t_ns_;
   out.x.q = Eigen::Quaterniond(rotZ(yaw_offset_) * attitude_.q_wi().toRotationMatrix()).normalized();
-  out.x.p = Eigen::Vector3d(p_xy_.x(), p_xy_.y(), m(0));
+  out.x.p = Eigen::Vector3d(p_xy_.x(), p_xy_.y(), height_held_ ? z_hold_ : m(0) + z_offset_);
   out.x.v = Rz * m.segment<3>(1);
   out.x.b_a = m.segment<3>(4);
   out.x.b_w = attitude_.gyroBias();

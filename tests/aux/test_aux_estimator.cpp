@@ -113,6 +113,58 @@ TEST(AuxEstimator, ClampedItHoldsPositionAndYaw) {
   EXPECT_NEAR(yawOf(st->x.q.toRotationMatrix()), 0.02, 2e-3);  // 2 s of the bias
 }
 
+TEST(AuxEstimator, AtRestTheHeightIsHeldOnceReadyAndReleasedAfterwards) {
+  // On the ground with 1 cm range noise: held, the published height does not move after the
+  // filter is ready; not held, it follows the running mean of the readings. Unclamped, the held
+  // height's offset fades out (height_release_s) to the unheld estimate.
+  Flight fl;
+  fl.v.setZero();
+  fl.p0 = Eigen::Vector3d(0, 0, 0.12);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  AuxOptions held_opts, free_opts;
+  free_opts.hold_height_at_rest = false;
+  AuxEstimator held(held_opts, sensors()), free(free_opts, sensors());
+  double held_spread = 0.0, free_spread = 0.0, z_held0 = 0.0, z_free0 = 0.0;
+  bool first = true;
+  for (int k = 0; k <= 200 * 8; ++k) {
+    const double t = k / 200.0;
+    ImuSample s;
+    s.t_ns = static_cast<Timestamp>(k) * 5'000'000;
+    s.acc = Eigen::Vector3d(0, 0, 9.81);
+    s.gyro.setZero();
+    if (k == 200 * 4) {  // takeoff: the state machine unclamps
+      held.setClamped(false);
+      free.setClamped(false);
+    } else if (k == 0) {
+      held.setClamped(true);
+      free.setClamped(true);
+    }
+    held.addImu(s);
+    free.addImu(s);
+    if (k % 4 == 0) {
+      const RangeSample r{s.t_ns, fl.range(t) + noise(rng)};
+      held.addRange(r);
+      free.addRange(r);
+    }
+    if (!held.ready() || k >= 200 * 4) continue;
+    const double zh = held.state()->x.p.z(), zf = free.state()->x.p.z();
+    if (first) {
+      z_held0 = zh;
+      z_free0 = zf;
+      first = false;
+    }
+    held_spread = std::max(held_spread, std::abs(zh - z_held0));
+    free_spread = std::max(free_spread, std::abs(zf - z_free0));
+  }
+  EXPECT_EQ(held_spread, 0.0);
+  EXPECT_GT(free_spread, 1e-3);  // what is held: millimetres of convergence
+  EXPECT_NEAR(held.state()->x.p.z(), 0.12, 0.01);
+  // 4 s = 4 time constants after the rest: the offset is down to e^-4 of what it was.
+  const double dz = std::abs(held.state()->x.p.z() - free.state()->x.p.z());
+  EXPECT_LT(dz, 0.02 * free_spread + 1e-4);
+}
+
 TEST(AttitudeFilter, LevelsFromATiltedStartAndLearnsTheGyroBias) {
   AttitudeFilterOptions o;
   o.gain = 1.0;

@@ -166,11 +166,14 @@ TEST(AuxTakeoff, ContinuousAtRestAndAtEverySwitch) {
               "switch steps up to %.2e mm / %.2e deg (auxiliary rows' own steps up to %.3f mm, at %.3f s)\n",
               rest_dp * 1e3, rest_dyaw * 180 / M_PI, land_dp * 1e3, sw.max_position_step_m * 1e3,
               sw.max_yaw_step_rad * 180 / M_PI, aux_step * 1e3, toSec(t_aux_step - kT0));
-  EXPECT_LT(rest_dp, 0.0032);
+  // Position and yaw held exactly on the ground before takeoff (x, y, yaw clamped; the height
+  // held once the filter is ready and still, AuxOptions::hold_height_at_rest; 2.1 mm without
+  // it). After the landing the height is held once the altitude slope agrees: measured 0 (1.27 mm
+  // without the hold), up to 0.31 mm on 5 other seeds (docs/aux.md). A switch itself adds no step
+  // (the new source is aligned onto the output's own motion): rounding only.
+  EXPECT_LT(rest_dp, 1e-9);
   EXPECT_LT(rest_dyaw * 180 / M_PI, 1e-9);
-  EXPECT_LT(land_dp, 0.002);
-  // Measured 2.1 mm, 1.27 mm (docs/aux.md); bounds ~1.5x. A switch itself adds no step (the new
-  // source is aligned onto the output's own motion): rounding only.
+  EXPECT_LT(land_dp, 0.0005);
   EXPECT_LT(sw.max_position_step_m, 1e-9);
   EXPECT_LT(sw.max_yaw_step_rad, 1e-9);
 }

@@ -20,7 +20,9 @@
 /// a: level, origin below the IMU at the start, yaw of the attitude filter's start. The filter
 /// starts at the first accepted altitude (4.39: velocity and bias zero, or a seed velocity given
 /// to restart()). Not in the thesis: while clamped (rest) and the IMU is still, a zero-velocity
-/// observation v_n = 0 (σ zero_velocity_sigma_m_s) holds the altitude still on the ground.
+/// observation v_n = 0 (σ zero_velocity_sigma_m_s) holds the altitude still on the ground, and
+/// the published height is held once the filter is ready (hold_height_at_rest; the offset to
+/// the UKF altitude fades out over height_release_s after the rest).
 
 #include <Eigen/Core>
 #include <deque>
@@ -106,7 +108,8 @@ class AuxEstimator {
  private:
   void start(double z, Timestamp t_ns);
   /// The stillness test of the zero-velocity update: IMU window and altitude slope.
-  bool still() const;
+  /// imu_only: the IMU window decides alone (no altitude slope).
+  bool still(bool imu_only = false) const;
   double outputYaw() const { return attitude_.yaw() + yaw_offset_; }
 
   AuxOptions options_;
@@ -123,6 +126,10 @@ class AuxEstimator {
   bool stopped_ = false;
   double yaw_offset_ = 0.0;  // output yaw − filter yaw (changes only while clamped)
   double yaw_hold_ = 0.0;
+  // Height held at rest (AuxOptions::hold_height_at_rest): published z = z_hold_ while held, then
+  // UKF z + z_offset_ with the offset fading out.
+  double z_offset_ = 0.0, z_hold_ = 0.0;
+  bool height_held_ = false;
   // Flow: the previous downward frame and what was known at its time.
   std::optional<FeatureFrame> prev_frame_;
   Timestamp prev_t_ns_ = 0;

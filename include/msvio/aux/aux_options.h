@@ -43,6 +43,15 @@ struct AuxOptions {
   /// and the altitude's least-squares slope over the last 0.5 s below this (an IMU alone cannot
   /// tell rest from a steady descent) [m/s]
   double stationary_climb_m_s = 0.03;
+  /// Hold the published height at rest too (Table 4.1 holds x, y and yaw), once the filter is
+  /// ready and while the stillness test of the zero-velocity update passes: with v = 0 observed the UKF
+  /// altitude is a running mean of the range readings, and its convergence moved the output on the ground
+  /// by 1.8-5.7 mm on the takeoff flight's 5 seeds (the bound is 2 mm), the vehicle not at all
+  /// (docs/aux.md). Not in the thesis.
+  bool hold_height_at_rest = true;
+  /// After the rest, the held height's offset to the UKF altitude fades out with this time
+  /// constant (0: at once) [s].
+  double height_release_s = 1.0;
   // Attitude uncertainty reported with the state (the complementary filter has none of its own).
   double sigma_roll_pitch_rad = 0.01;   ///< [rad]
   double yaw_random_walk = 2e-3;        ///< growth of σ_yaw after the start [rad/√s]
@@ -83,6 +92,11 @@ struct AuxOptions {
       Constraint::positive());
     v("stationary_climb_m_s", stationary_climb_m_s,
       "[m/s] stillness: altitude slope over the last 0.5 s below this", Constraint::positive());
+    v("hold_height_at_rest", hold_height_at_rest,
+      "[bool] hold the published height at rest like x, y and yaw, once the filter is ready and while still");
+    v("height_release_s", height_release_s,
+      "[s] time constant of the held height's offset fading out after the rest (0: at once)",
+      Constraint::nonNegative());
     v("sigma_roll_pitch_rad", sigma_roll_pitch_rad, "[rad] roll/pitch sigma reported with the state",
       Constraint::positive());
     v("yaw_random_walk", yaw_random_walk, "[rad/sqrt(s)] growth of the reported yaw sigma",
