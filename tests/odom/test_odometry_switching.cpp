@@ -31,11 +31,13 @@ struct Script {
     o.gravity_magnitude = 9.81;
     return o;
   }
-  Script() : imu(gravity()), odom(OdometryOptions{}, imu, Pose(), true) {
+  /// standby: AuxiliaryOdometryOptions::standby (the UKF kept running while nominal).
+  explicit Script(bool standby = true) : imu(gravity()), odom(OdometryOptions{}, imu, Pose(), true) {
     AuxSensors s;
     s.gravity = 9.81;
     s.T_ir = Pose(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), Eigen::Vector3d::Zero());
     AuxiliaryOdometryOptions ao;
+    ao.standby = standby;
     odom.enableAux(ao, s);
     odom.setImuRateCallback([this](const OdometryOutput& o) { rows.push_back(o); });
     odom.setEventSink([this](Timestamp, const std::string& e) { events.push_back(e); });
@@ -74,8 +76,8 @@ size_t firstRowOf(const std::vector<OdometryOutput>& rows, size_t from, Odometry
   return rows.size();
 }
 
-TEST(OdometrySwitching, BothWaysContinuousInPositionAndYaw) {
-  Script sc;
+void switchBothWays(bool standby) {
+  Script sc(standby);
   sc.run(1.0);  // on the ground
   ASSERT_FALSE(sc.rows.empty());
   EXPECT_EQ(*sc.rows.back().odometry_state, OdometryState::kRest);
@@ -101,7 +103,9 @@ TEST(OdometrySwitching, BothWaysContinuousInPositionAndYaw) {
   EXPECT_EQ(*sc.odom.odometryState(), OdometryState::kNominal);
   const size_t sw1 = firstRowOf(sc.rows, before, OdometrySource::kWindow);
   ASSERT_LT(sw1, sc.rows.size());
-  // The primary fails: its dead reckoning bridges pre-nonideal until the auxiliary is ready.
+  // The primary fails. Standby: the running UKF takes over on the next row. Table 4.1 (the UKF
+  // stopped in nominal): its dead reckoning bridges pre-nonideal until the restarted auxiliary
+  // is ready.
   sc.odom.endSegment(sc.t, "failure detected: test", true);
   sc.status = EstimatorStatus::kLost;
   const size_t failed = sc.rows.size();
@@ -109,7 +113,11 @@ TEST(OdometrySwitching, BothWaysContinuousInPositionAndYaw) {
   EXPECT_EQ(*sc.odom.odometryState(), OdometryState::kNonIdeal);
   const size_t sw2 = firstRowOf(sc.rows, failed, OdometrySource::kAux);
   ASSERT_LT(sw2, sc.rows.size());
-  EXPECT_GT(sw2, failed + 40);  // ready_after_s = 0.25 s on the primary's dead reckoning
+  if (standby) {
+    EXPECT_EQ(sw2, failed + 1);  // one row of pre-nonideal
+  } else {
+    EXPECT_GT(sw2, failed + 40);  // ready_after_s = 0.25 s on the primary's dead reckoning
+  }
   for (size_t i = failed; i < sw2; ++i) EXPECT_EQ(*sc.rows[i].odometry_state, OdometryState::kPreNonIdeal);
   EXPECT_EQ(sc.odom.switchStats().switches, 2);
 
@@ -130,6 +138,12 @@ TEST(OdometrySwitching, BothWaysContinuousInPositionAndYaw) {
   EXPECT_NEAR(yawOf(first_primary.state.q.toRotationMatrix()), yawOf(last_aux.state.q.toRotationMatrix()), 1e-9);
   EXPECT_LT((first_primary.state.v - last_aux.state.v).norm(), 1e-3);
   EXPECT_LT((first_primary.state.p - last_aux.state.p).norm(), 0.01);  // one sample of motion
+}
+
+TEST(OdometrySwitching, BothWaysContinuousInPositionAndYaw) { switchBothWays(/*standby=*/true); }
+
+TEST(OdometrySwitching, BothWaysContinuousWithTheAuxiliaryStoppedWhileNominal) {
+  switchBothWays(/*standby=*/false);
 }
 
 TEST(OdometrySwitching, WithoutTheAuxiliaryNothingIsTagged) {
