@@ -43,6 +43,10 @@ estimator:
   aux:
     # auxiliary estimator and odometry state machine: auto (with a rangefinder), on, off (one of {auto, on, off})
     mode: "auto"
+    # [-] downward camera of the flow velocity (4.3.1); -1: the master if it looks down, else the first that does (in [-1, 64])
+    flow_camera: -1
+    # [bool] keep the auxiliary UKF running while nominal (a failure switches at once; Table 4.1 stops it)
+    standby: true
     # odometry state machine (4.4.1)
     fsm:
       # [m] range above which takeoff is detected (> 0)
@@ -81,6 +85,8 @@ estimator:
     velocity_sigma_base: 0.02
     # [-] s_scale of the velocity noise (4.50) (>= 0)
     velocity_sigma_scale: 1.0
+    # [bool] running velocity deviation (4.49) from second differences (false: about the mean, the thesis')
+    velocity_std_detrend: true
     # [-] chi-square gate of the velocity update (2 dof; <= 0 off)
     velocity_gate: 20.0
     # [-] consecutive gated velocities after which the next is used ungated (in [0, 1000])
@@ -95,6 +101,10 @@ estimator:
     stationary_gyro_rad_s: 0.05
     # [m/s] stillness: altitude slope over the last 0.5 s below this (> 0)
     stationary_climb_m_s: 0.03
+    # [bool] hold the published height at rest like x, y and yaw, once the filter is ready and while still
+    hold_height_at_rest: true
+    # [s] time constant of the held height's offset fading out after the rest (0: at once) (>= 0)
+    height_release_s: 1.0
     # [rad] roll/pitch sigma reported with the state (> 0)
     sigma_roll_pitch_rad: 0.01
     # [rad/sqrt(s)] growth of the reported yaw sigma (>= 0)
@@ -141,6 +151,8 @@ estimator:
       bias_gain: 0.02
       # [-] |acc| within this fraction of g for a correction (in [0, 1])
       acc_norm_tolerance: 0.05
+      # [bool] take the estimated linear acceleration out of the accelerometer before the gravity correction
+      compensate_acceleration: true
   # [bool] back-end on its own thread (caller runs only the front-end; not deterministic); false: synchronous, bit-for-bit deterministic
   realtime: false
   # [bool] offline: back-end on a second thread one image behind the front-end (same results as false, faster on two cores)

@@ -11,6 +11,9 @@ namespace msvio {
 namespace {
 
 constexpr int kN = 7;  // [z, v_n, b_a] (4.38)
+// IMU samples of the velocity difference that estimates the linear acceleration (0.1 s at 200 Hz:
+// the flow corrects the velocity at 20 Hz, so a shorter span sees its steps).
+constexpr size_t kAccWindow = 21;
 
 Eigen::Matrix3d levelRotation(double roll, double pitch) {
   return (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
@@ -34,7 +37,10 @@ void AuxEstimator::restart(const Eigen::Vector3d& v_n0) {
   prev_frame_.reset();
   recent_v_.clear();
   recent_z_.clear();
+  recent_vn_.clear();
   gated_streak_ = 0;
+  z_offset_ = 0.0;
+  height_held_ = false;
   p_xy_.setZero();
   P_xy_.setZero();
 }
@@ -66,9 +72,19 @@ void AuxEstimator::addImu(const ImuSample& s) {
   const Timestamp t_prev = t_ns_;
   const Eigen::Vector3d gyro_prev = last_gyro_;
   const bool had = have_gyro_;
-  attitude_.add(s);
+  // The linear acceleration for the attitude filter's gravity reference: the UKF velocity's
+  // change over the last kAccWindow samples (flow-corrected, so not just the accelerometer
+  // turned by the filter's own attitude), in the filter's world frame (its yaw).
+  Eigen::Vector3d a_lin_w = Eigen::Vector3d::Zero();
+  if (ukf_.initialized() && recent_vn_.size() >= 2) {
+    const double span = toSec(recent_vn_.back().first - recent_vn_.front().first);
+    if (span > 0.0)
+      a_lin_w = rotZ(attitude_.yaw()) * ((recent_vn_.back().second - recent_vn_.front().second) / span);
+  }
+  attitude_.add(s, a_lin_w);
   t_ns_ = s.t_ns;
   last_gyro_ = s.gyro;
+  last_acc_ = s.acc;
   have_gyro_ = true;
   if (!had) return;
   const double dt = toSec(s.t_ns - t_prev);
@@ -115,6 +131,28 @@ void AuxEstimator::addImu(const ImuSample& s) {
       }
     }
   }
+  recent_vn_.emplace_back(s.t_ns, ukf_.mean().segment<3>(1));
+  while (recent_vn_.size() > kAccWindow) recent_vn_.pop_front();
+  // The published height at rest: held like x, y and yaw once the filter is ready and still (the range
+  // noise moves the altitude's running mean by millimetres, not the vehicle); after the rest
+  // the offset to the UKF altitude fades out over height_release_s.
+  // Only while still: the state machine leaves rest when the range has risen past its takeoff
+  // threshold, so the climb's first centimetres are clamped time too.
+  // The first start is on the ground (the state machine starts at rest), where the vehicle cannot
+  // descend: the IMU alone decides. The altitude slope, there for a steady descent at a landing,
+  // is noise on the ground (12 readings of 1 cm: σ 0.04 m/s, 25: 0.014 m/s, against 0.03 m/s)
+  // and let the height follow the filter's convergence by 3.7 mm whenever it failed.
+  if (options_.hold_height_at_rest && clamped_ && ready() && still(/*imu_only=*/stats_.starts == 1)) {
+    if (!height_held_) z_hold_ = ukf_.mean()(0) + z_offset_;
+    height_held_ = true;
+  } else if (height_held_) {
+    z_offset_ = z_hold_ - ukf_.mean()(0);  // released: continuous, then fading
+    height_held_ = false;
+  } else if (!clamped_) {
+    // (a stillness test failing at rest — the altitude slope of 12 noisy readings — keeps the
+    // offset: the height then moves only with the filter, and is held again when still)
+    z_offset_ *= options_.height_release_s > 0.0 ? std::exp(-dt / options_.height_release_s) : 0.0;
+  }
   // Horizontal position (4.3.4): the UKF velocity rotated into the auxiliary frame.
   if (!clamped_) {
     const Eigen::Matrix2d Rz = rotZ(outputYaw()).topLeftCorner<2, 2>();
@@ -123,8 +161,9 @@ void AuxEstimator::addImu(const ImuSample& s) {
   }
 }
 
-bool AuxEstimator::still() const {
-  if (static_cast<int>(still_.size()) < options_.stationary_window || recent_z_.size() < 10) return false;
+bool AuxEstimator::still(bool imu_only) const {
+  if (static_cast<int>(still_.size()) < options_.stationary_window) return false;
+  if (!imu_only && recent_z_.size() < 10) return false;
   double acc = 0.0, gyro = 0.0;
   for (const auto& [a_dev, w] : still_) {
     acc += a_dev;
@@ -132,6 +171,7 @@ bool AuxEstimator::still() const {
   }
   const double n = static_cast<double>(still_.size());
   if (std::abs(acc / n) >= options_.stationary_acc_m_s2 || gyro / n >= options_.stationary_gyro_rad_s) return false;
+  if (imu_only) return true;
   // Least-squares slope of the recent altitudes.
   double st = 0.0, sz = 0.0;
   for (const auto& [t, z] : recent_z_) {
@@ -220,19 +260,27 @@ void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
       // Observation noise (4.49)-(4.50): running deviation of the last N flow velocities.
       recent_v_.push_back(r.velocity->v_l);
       while (static_cast<int>(recent_v_.size()) > options_.velocity_std_window) recent_v_.pop_front();
-      Eigen::Vector2d mean = Eigen::Vector2d::Zero(), var = Eigen::Vector2d::Zero();
-      for (const auto& v : recent_v_) mean += v;
-      mean /= static_cast<double>(recent_v_.size());
-      for (const auto& v : recent_v_) var += (v - mean).cwiseAbs2();
-      var /= static_cast<double>(recent_v_.size());
       const Eigen::Vector2d s =
-          Eigen::Vector2d::Constant(options_.velocity_sigma_base) + options_.velocity_sigma_scale * var.cwiseSqrt();
+          Eigen::Vector2d::Constant(options_.velocity_sigma_base) +
+          options_.velocity_sigma_scale *
+              flowVelocityDeviation(recent_v_, options_.velocity_std_detrend);  // (4.50)
       Eigen::MatrixXd R = r.velocity->cov;
       R.diagonal() += s.cwiseAbs2();
       const Eigen::VectorXd z = r.velocity->v_l;
       const double gate = gated_streak_ >= options_.velocity_gate_streak ? 0.0 : options_.velocity_gate;
-      const bool used = ukf_.update([](const Eigen::VectorXd& x) { return Eigen::VectorXd(x.segment<2>(1)); }, z,
-                                    R, gate);  // (4.47)
+      // (4.47) with the flow's timing: two frames give the mean velocity over their interval, i.e.
+      // the velocity half an interval before the newer one, v(t1) − ½Δt a (without this the
+      // filter lagged by 0.04 m/s while accelerating at 1.7 m/s² at 20 Hz). a: the newest IMU
+      // sample's specific force in the level frame (4.40), with the state's bias.
+      const double half_dt = 0.5 * g.dt_s;
+      const Eigen::Matrix3d Rl = levelRotation(attitude_.roll(), attitude_.pitch());
+      const Eigen::Vector3d acc = last_acc_;
+      const bool used = ukf_.update(
+          [&](const Eigen::VectorXd& x) {
+            const Eigen::Vector3d a_n = Rl * (acc - x.segment<3>(4));
+            return Eigen::VectorXd(x.segment<2>(1) - half_dt * a_n.head<2>());
+          },
+          z, R, gate);
       if (used) {
         ++stats_.flow_accepted;
         gated_streak_ = 0;
@@ -260,7 +308,7 @@ std::optional<AuxState> AuxEstimator::state() const {
   const Eigen::Matrix3d Rz = rotZ(yaw);
   out.x.t_ns = t_ns_;
   out.x.q = Eigen::Quaterniond(rotZ(yaw_offset_) * attitude_.q_wi().toRotationMatrix()).normalized();
-  out.x.p = Eigen::Vector3d(p_xy_.x(), p_xy_.y(), m(0));
+  out.x.p = Eigen::Vector3d(p_xy_.x(), p_xy_.y(), height_held_ ? z_hold_ : m(0) + z_offset_);
   out.x.v = Rz * m.segment<3>(1);
   out.x.b_a = m.segment<3>(4);
   out.x.b_w = attitude_.gyroBias();

@@ -20,7 +20,9 @@
 /// a: level, origin below the IMU at the start, yaw of the attitude filter's start. The filter
 /// starts at the first accepted altitude (4.39: velocity and bias zero, or a seed velocity given
 /// to restart()). Not in the thesis: while clamped (rest) and the IMU is still, a zero-velocity
-/// observation v_n = 0 (σ zero_velocity_sigma_m_s) holds the altitude still on the ground.
+/// observation v_n = 0 (σ zero_velocity_sigma_m_s) holds the altitude still on the ground, and
+/// the published height is held once the filter is ready (hold_height_at_rest; the offset to
+/// the UKF altitude fades out over height_release_s after the rest).
 
 #include <Eigen/Core>
 #include <deque>
@@ -106,7 +108,8 @@ class AuxEstimator {
  private:
   void start(double z, Timestamp t_ns);
   /// The stillness test of the zero-velocity update: IMU window and altitude slope.
-  bool still() const;
+  /// imu_only: the IMU window decides alone (no altitude slope).
+  bool still(bool imu_only = false) const;
   double outputYaw() const { return attitude_.yaw() + yaw_offset_; }
 
   AuxOptions options_;
@@ -123,6 +126,10 @@ class AuxEstimator {
   bool stopped_ = false;
   double yaw_offset_ = 0.0;  // output yaw − filter yaw (changes only while clamped)
   double yaw_hold_ = 0.0;
+  // Height held at rest (AuxOptions::hold_height_at_rest): published z = z_hold_ while held, then
+  // UKF z + z_offset_ with the offset fading out.
+  double z_offset_ = 0.0, z_hold_ = 0.0;
+  bool height_held_ = false;
   // Flow: the previous downward frame and what was known at its time.
   std::optional<FeatureFrame> prev_frame_;
   Timestamp prev_t_ns_ = 0;
@@ -131,9 +138,11 @@ class AuxEstimator {
   double depth_prev_ = 0.0, depth_var_prev_ = 0.0;
   bool depth_prev_valid_ = false;
   Eigen::Vector3d last_gyro_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_acc_ = Eigen::Vector3d::Zero();  // newest accelerometer sample (the flow's timing)
   bool have_gyro_ = false;
   std::deque<Eigen::Vector2d> recent_v_;  // (4.49)
   int gated_streak_ = 0;
+  std::deque<std::pair<Timestamp, Eigen::Vector3d>> recent_vn_;  // UKF velocities of the last samples
   std::deque<std::pair<Timestamp, double>> recent_z_;  // accepted altitudes of the last 0.5 s
   std::deque<std::pair<double, double>> still_;  // (|â| − g, |ω̂ − b_ω|) of the last samples
   AuxStats stats_;

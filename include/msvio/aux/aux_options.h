@@ -25,6 +25,10 @@ struct AuxOptions {
   int velocity_std_window = 10;       ///< N, flow velocities in the running deviation [-]
   double velocity_sigma_base = 0.02;  ///< s_base [m/s]
   double velocity_sigma_scale = 1.0;  ///< s_scale [-]
+  /// The running deviation of (4.49) from second differences (flowVelocityDeviation), so that
+  /// accelerating is not taken for noise; false: the thesis' deviation about the mean, which on
+  /// the mid-air failure flight let the UKF velocity lag the flow by 0.24 m/s (docs/aux.md).
+  bool velocity_std_detrend = true;
   /// Chi-square gate on the velocity innovation (2 dof; ≤ 0: off) [-].
   double velocity_gate = 20.0;
   /// After this many consecutive gated velocities the next one is used ungated: the filter, not
@@ -39,6 +43,15 @@ struct AuxOptions {
   /// and the altitude's least-squares slope over the last 0.5 s below this (an IMU alone cannot
   /// tell rest from a steady descent) [m/s]
   double stationary_climb_m_s = 0.03;
+  /// Hold the published height at rest too (Table 4.1 holds x, y and yaw), once the filter is
+  /// ready and while the stillness test of the zero-velocity update passes: with v = 0 observed the UKF
+  /// altitude is a running mean of the range readings, and its convergence moved the output on the ground
+  /// by 1.8-5.7 mm on the takeoff flight's 5 seeds (the bound is 2 mm), the vehicle not at all
+  /// (docs/aux.md). Not in the thesis.
+  bool hold_height_at_rest = true;
+  /// After the rest, the held height's offset to the UKF altitude fades out with this time
+  /// constant (0: at once) [s].
+  double height_release_s = 1.0;
   // Attitude uncertainty reported with the state (the complementary filter has none of its own).
   double sigma_roll_pitch_rad = 0.01;   ///< [rad]
   double yaw_random_walk = 2e-3;        ///< growth of σ_yaw after the start [rad/√s]
@@ -64,6 +77,9 @@ struct AuxOptions {
       Constraint::positive());
     v("velocity_sigma_scale", velocity_sigma_scale, "[-] s_scale of the velocity noise (4.50)",
       Constraint::nonNegative());
+    v("velocity_std_detrend", velocity_std_detrend,
+      "[bool] running velocity deviation (4.49) from second differences (false: about the mean, the "
+      "thesis')");
     v("velocity_gate", velocity_gate, "[-] chi-square gate of the velocity update (2 dof; <= 0 off)");
     v("velocity_gate_streak", velocity_gate_streak,
       "[-] consecutive gated velocities after which the next is used ungated", Constraint::range(0, 1000));
@@ -76,6 +92,11 @@ struct AuxOptions {
       Constraint::positive());
     v("stationary_climb_m_s", stationary_climb_m_s,
       "[m/s] stillness: altitude slope over the last 0.5 s below this", Constraint::positive());
+    v("hold_height_at_rest", hold_height_at_rest,
+      "[bool] hold the published height at rest like x, y and yaw, once the filter is ready and while still");
+    v("height_release_s", height_release_s,
+      "[s] time constant of the held height's offset fading out after the rest (0: at once)",
+      Constraint::nonNegative());
     v("sigma_roll_pitch_rad", sigma_roll_pitch_rad, "[rad] roll/pitch sigma reported with the state",
       Constraint::positive());
     v("yaw_random_walk", yaw_random_walk, "[rad/sqrt(s)] growth of the reported yaw sigma",
