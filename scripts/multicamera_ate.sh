@@ -8,11 +8,13 @@
 #
 #   scripts/multicamera_ate.sh [--scenario scenarios/async_rig_forward_down.yaml] [--seeds "6 7 8"]
 #       [--duration 20] [--modes "off asynchronous:linear asynchronous:quadratic"]
-#       [--strategy even_split] [--out multicamera_ate] [--msvio build/bin/msvio]
+#       [--strategy even_split] [--solver native] [--out multicamera_ate] [--msvio build/bin/msvio]
 #
-# --strategy replaces the preset's estimator.window.selection.strategy (longest, even_split, ...).
+# --strategy replaces the preset's estimator.window.selection.strategy (longest, even_split, ...);
+# --solver sets estimator.window.solver (native or ceres; asynchronous:pose, the App. F
+# pose interpolation, needs ceres).
 # A mode is off (the master camera only), synchronized, or asynchronous:linear /
-# asynchronous:quadratic, optionally followed by @N for master_camera N (default 0): off@1 is the
+# asynchronous:quadratic / asynchronous:pose, optionally followed by @N for master_camera N (default 0): off@1 is the
 # downward camera alone, synchronized@1 both cameras with the downward one as the master. A seed's dataset is
 # rendered once (OUT/seedN) and reused while its stamp matches.
 set -euo pipefail
@@ -22,6 +24,7 @@ seeds="6 7 8"
 duration=20
 modes="off asynchronous:linear asynchronous:quadratic"
 strategy=even_split
+solver=native
 out=multicamera_ate
 msvio=build/bin/msvio
 while [[ $# -gt 0 ]]; do
@@ -31,6 +34,7 @@ while [[ $# -gt 0 ]]; do
     --duration) duration="$2"; shift 2 ;;
     --modes) modes="$2"; shift 2 ;;
     --strategy) strategy="$2"; shift 2 ;;
+    --solver) solver="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --msvio) msvio="$2"; shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
@@ -57,13 +61,14 @@ for m in $modes; do
   mode=${spec%%:*}
   interp=linear
   [[ "$spec" == *:* ]] && interp=${spec#*:}
-  cfg="$out/cfg_${mode}${master}_${interp}_$strategy.yaml"
+  cfg="$out/cfg_${mode}${master}_${interp}_${strategy}_$solver.yaml"
   sed -e "s/^  master_camera: .*/  master_camera: $master/" -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp/" \
-    -e "s/^      strategy: .*/      strategy: $strategy/" config/sim_rig_multicamera.yaml > "$cfg"
+    -e "s/^      strategy: .*/      strategy: $strategy/" -e "s/^  window:$/  window:\n    solver: $solver/" \
+    config/sim_rig_multicamera.yaml > "$cfg"
   row="| $m |"
   sum=0; resets=0; opt=0; c0=0; c1=0; drift=0
   for s in $seeds; do
-    run="$out/run_${mode}${master}_${interp}_${strategy}_seed$s"
+    run="$out/run_${mode}${master}_${interp}_${strategy}_${solver}_seed$s"
     rm -rf "$run" "$run.eval.json"
     ate=nan
     if "$msvio" run --quiet --dataset "$out/seed$s" --config "$cfg" --out "$run" > "$run.log" 2>&1 &&

@@ -44,6 +44,31 @@ bool isCrossObservation(const WindowObservation& o) {
   return o.landmark_cam >= 0 && o.landmark_cam != o.cam_id;
 }
 
+/// An observation made away from its keyframe's time (App. F) is usable only where the
+/// interpolated reprojection factor is: the Ceres solver (the native one takes two poses per
+/// landmark residual) and no online calibration (its factors hold one keyframe pose each).
+Status checkObservationTime(const WindowObservation& o, const SlidingWindowOptions& options) {
+  if (o.dt_s == 0.0) return Status::Ok();
+  if (!std::isfinite(o.dt_s) || std::abs(o.dt_s) > 1.0) {
+    return Status::Errorf("SlidingWindow: observation of camera {} feature {} is {} s from its keyframe", o.cam_id,
+                          o.feature_id, o.dt_s);
+  }
+  if (options.solver != WindowSolverType::kCeres || options.calibration.estimate_extrinsics ||
+      options.calibration.estimate_time_offset) {
+    return Status::Error(
+        "SlidingWindow: pose-interpolated observations (App. F) need window.solver: ceres and no camera "
+        "calibration online (extrinsics, time offset)");
+  }
+  return Status::Ok();
+}
+
+/// [p, q] (7 values, q x y z w) of T into out; returns out.
+const double* toPoseArray(const Pose& T, double* out) {
+  Eigen::Map<Eigen::Vector3d>{out} = T.p;
+  Eigen::Map<Eigen::Quaterniond>{out + 3} = T.q;
+  return out;
+}
+
 }  // namespace
 
 bool SlidingWindow::addCrossObservation(Keyframe& kf, const WindowObservation& o) {
@@ -97,7 +122,7 @@ std::map<int64_t, Eigen::Vector3d> SlidingWindow::landmarks() const {
   for (const auto& [key, t] : trails_) {
     if (!t.has_landmark || t.observers.empty()) continue;
     const Keyframe* a = t.observers.front();
-    const Pose T_wc = a->T_wb() * extrinsic(t.cam_id);
+    const Pose T_wc = observationPose(*a, key) * extrinsic(t.cam_id);
     out[key.second] = T_wc * t.anchorPoint();
   }
   return out;
@@ -128,7 +153,7 @@ Status SlidingWindow::initialize(const std::vector<NavState>& states,
     auto it = landmarks_w.find(key.second);
     const Keyframe* a = trail.observers.front();
     if (it != landmarks_w.end()) {
-      const Pose T_cw = (a->T_wb() * extrinsic(trail.cam_id)).inverse();
+      const Pose T_cw = (observationPose(*a, key) * extrinsic(trail.cam_id)).inverse();
       const Eigen::Vector3d p_ci = T_cw * it->second;
       if (p_ci.z() > options_.min_depth_m && p_ci.z() < options_.max_depth_m) {
         setLandmark(trail, p_ci);
@@ -163,8 +188,10 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
                             o.landmark_cam);
     }
     if (!o.xn.allFinite() || isCrossObservation(o)) continue;  // stereo matches below, once the trails exist
+    if (Status st = checkObservationTime(o, options_); !st.ok()) return st;
     const TrailKey key(o.cam_id, o.feature_id);
     kf->obs[key] = o.xn;
+    if (o.dt_s != 0.0) kf->obs_dt[key] = o.dt_s;
     if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
     Trail& t = trails_[key];
     t.cam_id = o.cam_id;
@@ -202,6 +229,7 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
       added += addCrossObservation(*kf, o) ? 1 : 0;
       continue;
     }
+    if (Status st = checkObservationTime(o, options_); !st.ok()) return st;
     const TrailKey key(o.cam_id, o.feature_id);
     if (kf->obs.count(key) > 0) continue;
     auto it = trails_.find(key);
@@ -220,6 +248,7 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
       t.observers.push_back(kf);
     }
     kf->obs[key] = o.xn;
+    if (o.dt_s != 0.0) kf->obs_dt[key] = o.dt_s;
     if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
     fillMissingVelocities(trails_.at(key));
     ++added;
@@ -278,12 +307,12 @@ bool SlidingWindow::triangulate(Trail& trail) const {
   // Otherwise over the trail's keyframes (with their stereo rays): it needs two keyframes.
   const size_t n = trail.observers.size();
   if (n < 2) return false;
-  const Pose T_wa = anchor->T_wb() * T_ic;
+  const Pose T_wa = observationPose(*anchor, key) * T_ic;
   std::vector<TriangulationView> views;
   views.reserve(2 * n);
   for (size_t j = 0; j < n; ++j) {
     const Keyframe* kf = trail.observers[j];
-    const Pose T_wj = kf->T_wb();
+    const Pose T_wj = observationPose(*kf, key);
     views.push_back({(T_wj * T_ic).inverse() * T_wa, kf->obs.at(key), cameras_[trail.cam_id].fx});
     if (const auto c = kf->cross.find(key); c != kf->cross.end()) {
       views.push_back(
@@ -374,7 +403,7 @@ Result<std::vector<SlidingWindow::Trail*>> SlidingWindow::selectTrails() {
       while (keyframes_[static_cast<size_t>(k)].get() != kf) ++k;
       c.observers.push_back(k);
     }
-    c.p_w = t.observers.front()->T_wb() * extrinsic(t.cam_id) * t.anchorPoint();
+    c.p_w = observationPose(*t.observers.front(), TrailKey(t.cam_id, t.id)) * extrinsic(t.cam_id) * t.anchorPoint();
   }
   const std::vector<size_t> chosen = selector_->select(*this, candidates_, options_.max_features);
   if (static_cast<int>(chosen.size()) > options_.max_features) {
@@ -455,6 +484,11 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
       const Pose T_ic = extrinsic(t->cam_id);
       AnchoredReprojectionFactor g(shifted(*t->observers[j]), T_ic, T_ic, S);
       const double* params[3] = {anchor->pose, t->observers[j]->pose, t->lm};
+      // Pose interpolation (App. F): the observations' own poses.
+      double pose_a[7], pose_j[7];
+      if (anchor->obs_dt.count(key) > 0) params[0] = toPoseArray(observationPose(*anchor, key), pose_a);
+      if (t->observers[j]->obs_dt.count(key) > 0)
+        params[1] = toPoseArray(observationPose(*t->observers[j], key), pose_j);
       Eigen::Vector2d r;
       g.Evaluate(params, r.data(), nullptr);
       const double err_px = options_.pixel_noise_px * r.norm();
@@ -561,13 +595,13 @@ void SlidingWindow::reanchor(Trail& trail, const Keyframe* leaving) {
   const bool was_anchor = !trail.observers.empty() && trail.observers.front() == leaving;
   std::optional<Eigen::Vector3d> p_w;
   if (was_anchor && trail.has_landmark)
-    p_w = leaving->T_wb() * extrinsic(trail.cam_id) * trail.anchorPoint();
+    p_w = observationPose(*leaving, key) * extrinsic(trail.cam_id) * trail.anchorPoint();
   trail.observers.erase(std::remove(trail.observers.begin(), trail.observers.end(), leaving),
                         trail.observers.end());
   if (!was_anchor || trail.observers.empty()) return;
   trail.has_landmark = false;
   if (p_w) {
-    const Pose T_cw = (trail.observers.front()->T_wb() * extrinsic(trail.cam_id)).inverse();
+    const Pose T_cw = (observationPose(*trail.observers.front(), key) * extrinsic(trail.cam_id)).inverse();
     const Eigen::Vector3d p_ci = T_cw * *p_w;
     if (p_ci.z() > options_.min_depth_m && p_ci.z() < options_.max_depth_m) setLandmark(trail, p_ci);
   }
@@ -744,6 +778,33 @@ Status SlidingWindow::dropSecondNewest() {
   }
   keyframes_.erase(keyframes_.begin() + static_cast<long>(n - 2));
   return Status::Ok();
+}
+
+size_t SlidingWindow::indexOf(const Keyframe* kf) const {
+  size_t i = 0;
+  while (i < keyframes_.size() && keyframes_[i].get() != kf) ++i;
+  return i;
+}
+
+std::optional<PoseInterpolation> SlidingWindow::observationBracket(const Keyframe& kf, const TrailKey& key) const {
+  const auto it = kf.obs_dt.find(key);
+  if (it == kf.obs_dt.end() || keyframes_.size() < 2) return std::nullopt;
+  // (F.3)-(F.4) over the window's keyframes: a = the last keyframe before t, b = the first after;
+  // before the first keyframe or after the last the two nearest (extrapolation, F.2).
+  const Timestamp t = kf.t_ns + static_cast<Timestamp>(std::llround(it->second * 1e9));
+  const size_t n = keyframes_.size();
+  size_t b = 1;
+  while (b + 1 < n && keyframes_[b]->t_ns < t) ++b;
+  const size_t a = b - 1;
+  const double span = toSec(keyframes_[b]->t_ns - keyframes_[a]->t_ns);
+  return PoseInterpolation{static_cast<int>(a), static_cast<int>(b), toSec(t - keyframes_[a]->t_ns) / span};  // (F.5)
+}
+
+Pose SlidingWindow::observationPose(const Keyframe& kf, const TrailKey& key) const {
+  const std::optional<PoseInterpolation> br = observationBracket(kf, key);
+  if (!br) return kf.T_wb();
+  return interpolatePose(keyframes_[static_cast<size_t>(br->a)]->pose, keyframes_[static_cast<size_t>(br->b)]->pose,
+                         br->lambda);
 }
 
 }  // namespace msvio

@@ -36,10 +36,14 @@ struct SlidingWindow::Keyframe {
     Eigen::Vector2d xn = Eigen::Vector2d::Zero();
   };
   std::map<TrailKey, CrossObservation> cross;
+  /// Pose interpolation (App. F): observations made at t_ns + dt [s] (WindowObservation::dt_s);
+  /// the others are at t_ns.
+  std::map<TrailKey, double> obs_dt;
   /// Forgets the keyframe's observations of trail `key` (its own and the cross-camera one).
   void erase(const TrailKey& key) {
     obs.erase(key);
     cross.erase(key);
+    obs_dt.erase(key);
   }
   /// Normalized-plane velocities of the observations (E.16), kept only while the time offset is
   /// estimated.

@@ -15,6 +15,7 @@
 #include "msvio/backend/factors/first_estimate.h"
 #include "msvio/backend/factors/imu_factor.h"
 #include "msvio/backend/factors/imu_intrinsics_prior.h"
+#include "msvio/backend/factors/interpolated_reprojection_factor.h"
 #include "msvio/backend/factors/reprojection_factor.h"
 #include "msvio/backend/manifold.h"
 #include "msvio/backend/sliding_window.h"
@@ -138,9 +139,46 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
   const int anchor_index = static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),
                                                          [anchor](const auto& kf) { return kf.get() == anchor; }) -
                                             keyframes_.begin());
+  const std::optional<PoseInterpolation> anchor_bracket = observationBracket(*anchor, key);
   for (size_t j = 1; j < t.observers.size(); ++j) {
     Keyframe* obs = t.observers[j];
     const Eigen::Vector2d& z_j = obs->obs.at(key);
+    const std::optional<PoseInterpolation> obs_bracket = observationBracket(*obs, key);
+    if (anchor_bracket || obs_bracket) {
+      // Pose interpolation (App. F, F.16): the distinct keyframe poses of the two observations.
+      int kf_of_block[InterpolatedReprojectionFactor::kMaxPoses];
+      int num_poses = 0;
+      auto block = [&](int k) {
+        for (int i = 0; i < num_poses; ++i)
+          if (kf_of_block[i] == k) return i;
+        kf_of_block[num_poses] = k;
+        return num_poses++;
+      };
+      auto slots = [&](const std::optional<PoseInterpolation>& br, int k) {
+        if (!br) {
+          const int b = block(k);
+          return PoseInterpolation{b, b, 0.0};
+        }
+        const int a = block(br->a);
+        return PoseInterpolation{a, block(br->b), br->lambda};
+      };
+      const PoseInterpolation at_anchor = slots(anchor_bracket, anchor_index);
+      const PoseInterpolation at_obs = slots(obs_bracket, static_cast<int>(indexOf(obs)));
+      std::vector<const double*> first(static_cast<size_t>(num_poses) + 1, nullptr);
+      int ids[5] = {-1, -1, -1, -1, -1};
+      for (int i = 0; i < num_poses; ++i) {
+        first[static_cast<size_t>(i)] = keyframes_[static_cast<size_t>(kf_of_block[i])]->pose;
+        ids[i] = 2 * kf_of_block[i];
+      }
+      ids[num_poses] = lm_block;
+      auto cost = withFirstEstimates(
+          std::make_unique<InterpolatedReprojectionFactor>(num_poses, at_anchor, at_obs, anchored_bearing_ ? 3 : 1, h,
+                                                           z_j, cam.T_bc, cam.T_bc, sqrt_info),
+          first);
+      p.addResidual(std::move(cost), p.reprojection_loss.get(), ids, num_poses + 1, landmark, Problem::Term::kTrail);
+      ++p.num_reprojection;
+      continue;
+    }
     std::unique_ptr<ceres::CostFunction> factor;
     if (cal.any()) {
       const auto v = obs->velocity.find(key);

@@ -113,6 +113,13 @@ PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCamera
   const FeatureFrame& b = *after;
   const Timestamp max_gap = toNs(options.max_frame_gap_s);
   if (b.t_ns - a.t_ns > max_gap) return Outcome::kNone;  // frames lost or dark in between
+  if (options.interpolation == TrailInterpolation::kPose) {
+    // App. F: the nearer frame's observations at their own time; the window interpolates the pose.
+    const FeatureFrame& nearer = t - a.t_ns <= b.t_ns - t ? a : b;
+    out.features = nearer.features;
+    out.observed_ns = nearer.t_ns;
+    return Outcome::kMade;
+  }
   const FeatureFrame* p = nullptr;                       // τ_{j−1} for (5.5)
   if (options.interpolation == TrailInterpolation::kQuadratic && j > 0 &&
       a.t_ns - frames[j - 1].t_ns <= max_gap)

@@ -522,8 +522,10 @@ std::vector<WindowObservation> BackendStage::toObservations(const FeatureFrame& 
   // A track's first frame has no velocity (E.16 needs two frames): NaN tells the window to take
   // it from the trail's next keyframe observation instead of treating it as zero.
   const Eigen::Vector2d unknown = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  // Pose interpolation (App. F): the observations' time relative to the keyframe's.
+  const double dt_s = f.observed_ns ? toSec(*f.observed_ns - f.t_ns) : 0.0;
   for (const auto& o : f.features)
-    out.push_back({f.cam_id, o.id, o.xn, o.age > 1 ? o.velocity : unknown, f.landmark_cam});
+    out.push_back({f.cam_id, o.id, o.xn, o.age > 1 ? o.velocity : unknown, f.landmark_cam, dt_s});
   return out;
 }
 

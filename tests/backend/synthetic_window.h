@@ -1,6 +1,7 @@
 #pragma once
 // A synthetic sliding-window problem shared by the back-end tests and bench/bench_pipeline.cpp.
 #include <cmath>
+#include <map>
 #include <memory>
 #include <random>
 #include <vector>
@@ -17,6 +18,8 @@ namespace msvio::test {
 // normalized-plane velocity (E.16, by differentiating the projection).
 struct SyntheticFlight {
   std::vector<NavState> states;
+  std::vector<NavState> truth;  ///< the true keyframe states (states: the initial guesses)
+  std::map<int64_t, Eigen::Vector3d> landmarks;  ///< the true landmarks (world), by feature id
   std::vector<std::vector<WindowObservation>> obs;
   std::vector<ImuSample> imu;
   CameraCalibration cam;
@@ -37,6 +40,7 @@ struct SyntheticFlight {
     std::normal_distribution<double> n(0.0, 1.0);
     std::vector<Eigen::Vector3d> lm;
     for (int i = 0; i < 1500; ++i) lm.push_back(Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)).normalized() * r(rng));
+    for (size_t i = 0; i < lm.size(); ++i) landmarks[static_cast<int64_t>(i)] = lm[i];
     auto p = [](double t) { return Eigen::Vector3d(std::sin(t), 0.8 * std::cos(0.9 * t), 0.2 * std::sin(1.7 * t)); };
     auto v = [](double t) { return Eigen::Vector3d(std::cos(t), -0.72 * std::sin(0.9 * t), 0.34 * std::cos(1.7 * t)); };
     auto a = [](double t) {
@@ -81,6 +85,8 @@ struct SyntheticFlight {
       x.q = q(t);
       x.v = v(t);
       states.push_back(x);
+      truth.push_back(x);
+      truth.back().p = p(t);
       std::vector<WindowObservation> o;
       const double t_image = t + camera_delay_s;
       for (size_t id = 0; id < lm.size(); ++id) {

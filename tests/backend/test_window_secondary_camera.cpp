@@ -4,6 +4,9 @@
 // calibration), its observations the first camera's relabelled, so its trails are known exactly.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "msvio/backend/sliding_window.h"
@@ -103,6 +106,64 @@ TEST(WindowSecondaryCamera, MarginalizationDecidedByTheParallaxCamera) {
   EXPECT_FALSE(run(false, -1));
   EXPECT_TRUE(run(true, -1)) << "every camera counts: camera 1's parallax marginalizes the oldest";
   EXPECT_FALSE(run(true, 0)) << "the master camera decides (5.3.5)";
+}
+
+TEST(WindowSecondaryCamera, PoseInterpolationTakesObservationsAtTheirOwnTime) {
+  // App. F: camera 1 (a copy of camera 0) images the scene 50 ms after each keyframe while the
+  // rig rolls and pitches (±0.3 rad). Given their time (dt_s), the window takes camera 1's
+  // observations at the pose interpolated between the keyframes: at the true states and
+  // landmarks their residuals are the pixel noise (1 px) plus the constant-velocity error of the
+  // interpolation. Taken at the keyframes' poses (a camera wrongly assumed synchronized) they are
+  // several pixels off. The native solver refuses such observations.
+  const double delay_s = 0.05;
+  const test::SyntheticFlight f(10, 3, 0.0, 0.3);
+  const test::SyntheticFlight late(10, 3, delay_s, 0.3);  // the same scene and motion, imaged 50 ms later
+  struct Outcome {
+    Status status = Status::Ok();
+    double rms_px = 0.0;  // whitened residual RMS at the truth, before the solve moves anything
+    int cam1_trails = 0;
+  };
+  auto run = [&](double dt_s, WindowSolverType solver) {
+    Outcome out;
+    SlidingWindowOptions wo;
+    wo.solver = solver;
+    wo.max_features = 1000;
+    wo.max_iterations = 1;
+    SlidingWindow w(wo, f.imu_opts, {f.cam, f.cam});
+    std::vector<std::vector<WindowObservation>> obs;
+    size_t n_obs = 0;
+    for (size_t k = 0; k < 10; ++k) {
+      obs.push_back(asCamera(late.obs[k], 1, 1));
+      for (auto& o : obs.back()) o.dt_s = dt_s;
+      n_obs += obs.back().size();
+    }
+    std::vector<Preintegrator> pre;
+    for (size_t k = 1; k < 10; ++k) pre.push_back(f.preintegration(k));
+    out.status = w.initialize(f.truth, obs, std::move(pre), f.landmarks);
+    if (!out.status.ok()) return out;
+    auto s = w.optimize();
+    if (!s.ok()) {
+      out.status = s.status();
+      return out;
+    }
+    out.cam1_trails = s->features_per_camera[1];
+    // initial_cost = ½ Σ ρ(|r|²) over the reprojections (the IMU factors are exact at the truth).
+    out.rms_px = std::sqrt(2.0 * s->initial_cost / static_cast<double>(n_obs));
+    return out;
+  };
+  const Outcome interp = run(delay_s, WindowSolverType::kCeres);
+  ASSERT_TRUE(interp.status.ok()) << interp.status.message();
+  const Outcome at_keyframes = run(0.0, WindowSolverType::kCeres);
+  ASSERT_TRUE(at_keyframes.status.ok()) << at_keyframes.status.message();
+  std::printf("residual RMS at the truth [px, robust]: pose interpolation %.3f (%d trails), camera 1 taken at the "
+              "keyframes %.3f (%d)\n",
+              interp.rms_px, interp.cam1_trails, at_keyframes.rms_px, at_keyframes.cam1_trails);
+  EXPECT_GT(interp.cam1_trails, 100);
+  EXPECT_LT(interp.rms_px, 1.3);
+  EXPECT_GT(at_keyframes.rms_px, 1.6 * interp.rms_px);  // measured 2.07x (robust: the Cauchy loss bends)
+  const Outcome native = run(delay_s, WindowSolverType::kNative);
+  EXPECT_FALSE(native.status.ok());
+  EXPECT_NE(native.status.message().find("solver: ceres"), std::string::npos) << native.status.message();
 }
 
 }  // namespace

@@ -221,6 +221,43 @@ TEST(PseudoKeyframes, LinearAndPartialTracks) {
   }
 }
 
+TEST(PseudoKeyframes, PoseInterpolationTakesTheNearerFrameAsItIs) {
+  // App. F: no image-plane interpolation — of the bracket the frame nearer the keyframe, its
+  // observations unchanged, stamped with their own time (the window interpolates the pose there).
+  MultiCameraOptions opt;
+  opt.mode = MultiCameraMode::kAsynchronous;
+  opt.interpolation = TrailInterpolation::kPose;
+  PseudoKeyframeAssembler as(opt, {1});
+  as.addFrame(frameAt(kT0, {4, 9}, linearMotion));
+  as.addFrame(frameAt(kT0 + 50'000'000, {2, 4, 9}, linearMotion));
+  as.addKeyframe(kT0 + 70'000'000);
+  EXPECT_TRUE(as.takeReady().empty()) << "the bracket is not complete: τ_{j+1} may be nearer";
+  as.addFrame(frameAt(kT0 + 100'000'000, {2, 4}, linearMotion));
+  as.addKeyframe(kT0 + 130'000'000);
+  as.addFrame(frameAt(kT0 + 150'000'000, {4}, linearMotion));
+  const auto ready = as.takeReady();
+  ASSERT_EQ(ready.size(), 2u);
+  // 70 ms: 50 ms is 20 ms away, 100 ms 30 ms: the frame at 50 ms, all three of its tracks.
+  EXPECT_EQ(ready[0].t_ns, kT0 + 70'000'000);
+  ASSERT_TRUE(ready[0].observed_ns.has_value());
+  EXPECT_EQ(*ready[0].observed_ns, kT0 + 50'000'000);
+  ASSERT_EQ(ready[0].features.size(), 3u);
+  for (const auto& o : ready[0].features) {
+    const Eigen::Vector2d at_frame = linearMotion(0.05) + Eigen::Vector2d(0.01 * static_cast<double>(o.id), 0.0);
+    EXPECT_LT((o.xn - at_frame).norm(), 1e-12);
+  }
+  // 130 ms: 150 ms is 20 ms away, 100 ms 30 ms: the later frame.
+  EXPECT_EQ(ready[1].t_ns, kT0 + 130'000'000);
+  ASSERT_TRUE(ready[1].observed_ns.has_value());
+  EXPECT_EQ(*ready[1].observed_ns, kT0 + 150'000'000);
+  ASSERT_EQ(ready[1].features.size(), 1u);
+  // A frame at the keyframe's instant is exact: no time of its own.
+  as.addKeyframe(kT0 + 150'000'000);
+  const auto exact = as.takeReady();
+  ASSERT_EQ(exact.size(), 1u);
+  EXPECT_FALSE(exact[0].observed_ns.has_value());
+}
+
 TEST(PseudoKeyframes, GapsAndOldKeyframesGiveNothing) {
   MultiCameraOptions opt;
   opt.mode = MultiCameraMode::kAsynchronous;

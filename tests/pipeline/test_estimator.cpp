@@ -224,6 +224,25 @@ TEST(Estimator, BadInputIsRejectedWithAMessage) {
 namespace msvio {
 namespace {
 
+// Pose interpolation (App. F, multicamera.interpolation: pose) has up to four pose blocks per
+// landmark residual: refused with the native solver and with online camera calibration.
+TEST(Estimator, PoseInterpolationNeedsTheCeresSolver) {
+  CameraCalibration cam;
+  const Rig rig = Rig::fromCameras({cam, cam});
+  EstimatorOptions o;
+  o.multicamera.mode = MultiCameraMode::kAsynchronous;
+  o.multicamera.interpolation = TrailInterpolation::kPose;
+  auto native = Estimator::create(o, rig);
+  ASSERT_FALSE(native.ok());
+  EXPECT_NE(native.status().message().find("interpolation: pose needs estimator.window.solver: ceres"),
+            std::string::npos)
+      << native.status().message();
+  o.window.solver = WindowSolverType::kCeres;
+  EXPECT_TRUE(Estimator::create(o, rig).ok());
+  o.window.calibration.estimate_extrinsics = true;
+  EXPECT_FALSE(Estimator::create(o, rig).ok());
+}
+
 // estimator.aux.flow_camera (docs/aux.md): the downward camera of the auxiliary estimator's flow.
 // A camera that does not look down, or one the rig does not have, is refused with the reason;
 // -1 picks the camera that looks down (a secondary one beside a forward master gets a stage).

@@ -31,6 +31,7 @@
 
 #include "msvio/backend/factors/bias_prior.h"
 #include "msvio/backend/factors/gauge_prior.h"
+#include "msvio/backend/factors/interpolated_reprojection_factor.h"
 #include "msvio/backend/marginalization.h"
 #include "msvio/backend/sliding_window_options.h"
 #include "msvio/backend/trail_selector.h"
@@ -59,6 +60,11 @@ struct WindowObservation {
   /// feature feature_id at the same keyframe — one more ray of that trail, not a trail of its own.
   /// −1: cam_id's own feature.
   int landmark_cam = -1;
+  /// Pose interpolation (App. F, multicamera.interpolation: pose): the observation was made at the
+  /// keyframe's time + dt_s (IMU clock) [s]; the window takes it at the pose interpolated between
+  /// the keyframes that bracket that time (factors/interpolated_reprojection_factor.h). 0: at the
+  /// keyframe. Needs window.solver: ceres and no online calibration.
+  double dt_s = 0.0;
 };
 
 /// Per-optimization diagnostics.
@@ -199,6 +205,14 @@ class SlidingWindow {
   /// Sets the trail's landmark from its point p_ci in the anchor camera (has_landmark = true).
   void setLandmark(Trail& trail, const Eigen::Vector3d& p_ci) const;
   void reanchor(Trail& trail, const Keyframe* leaving);
+  /// The window keyframes bracketing time t_k + dt of keyframe k's observation (F.3-F.5: the two
+  /// nearest outside the window's span) as PoseInterpolation over keyframe indices; nullopt when
+  /// the observation is at its keyframe (dt = 0) or the window has one keyframe.
+  std::optional<PoseInterpolation> observationBracket(const Keyframe& kf, const std::pair<int, int64_t>& key) const;
+  /// The body pose of keyframe kf's observation of trail `key`: its keyframe's, or the pose
+  /// interpolated at the observation's time (App. F).
+  Pose observationPose(const Keyframe& kf, const std::pair<int, int64_t>& key) const;
+  size_t indexOf(const Keyframe* kf) const;
   double parallaxPx(const Keyframe& a, const Keyframe& b) const;
   Status marginalizeOldest();
   /// Trails anchored in k0 (the leaving keyframe) that stay out of the prior so that the window

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -43,6 +44,9 @@ struct FeatureFrame {
   /// camera cam_id's observation of camera landmark_cam's feature of the same id. −1: cam_id's own
   /// tracks.
   int landmark_cam = -1;
+  /// A pseudo-keyframe of pose interpolation (App. F): the stamp its observations were made at
+  /// (IMU clock) when it differs from t_ns, the master keyframe's.
+  std::optional<Timestamp> observed_ns;
   /// Sorted by id (equivalently: oldest track first).
   std::vector<FeatureObservation> features;
 };

@@ -12,7 +12,9 @@
 ///    quadratic (5.5) from τ_{j−1}, τ_j, τ_{j+1}; a feature not tracked in τ_{j−1} (new in τ_j) is
 ///    interpolated linearly. Nothing is extrapolated: a pseudo-keyframe is made once its
 ///    bracketing frame τ_{j+1} has arrived, and none when the bracket spans more than
-///    max_frame_gap_s (dropped or dark frames) or t_k precedes the buffered frames.
+///    max_frame_gap_s (dropped or dark frames) or t_k precedes the buffered frames;
+///  - pose interpolation (App. F): of the same bracket the frame nearer t_k, as it is, with its own
+///    stamp (FeatureFrame::observed_ns); the window takes it at the pose interpolated there.
 /// Pseudo-keyframes are handed over as they complete (takeReady); the back-end uses those that
 /// arrived before its latest master keyframe (5.3.2), so the secondary camera never delays an
 /// optimization (asynchronous); synchronized frames of t_k normally follow the master frame at
@@ -44,13 +46,18 @@ constexpr std::array<EnumName<MultiCameraMode>, 3> enumNames(MultiCameraMode) {
            {MultiCameraMode::kAsynchronous, "asynchronous"}}};
 }
 
-/// Image-plane trail interpolation (5.2.1).
+/// How an asynchronous secondary camera's observation meets a master keyframe (5.1.2, 5.2.1).
 enum class TrailInterpolation {
-  kLinear,     ///< (5.4), two frames
-  kQuadratic,  ///< (5.5), three frames
+  kLinear,     ///< image-plane trail interpolation (5.4), two frames
+  kQuadratic,  ///< image-plane trail interpolation (5.5), three frames
+  /// Pose interpolation (App. F, the baseline of 5.1.2): the bracketing frame nearer the keyframe,
+  /// as observed at its own time; the window interpolates the pose there (needs window.solver: ceres)
+  kPose,
 };
-constexpr std::array<EnumName<TrailInterpolation>, 2> enumNames(TrailInterpolation) {
-  return {{{TrailInterpolation::kLinear, "linear"}, {TrailInterpolation::kQuadratic, "quadratic"}}};
+constexpr std::array<EnumName<TrailInterpolation>, 3> enumNames(TrailInterpolation) {
+  return {{{TrailInterpolation::kLinear, "linear"},
+           {TrailInterpolation::kQuadratic, "quadratic"},
+           {TrailInterpolation::kPose, "pose"}}};
 }
 
 /// Config section `estimator.multicamera`.
@@ -78,7 +85,9 @@ struct MultiCameraOptions {
   void visitFields(V& v) {
     v("mode", mode,
       "secondary cameras: off (master only), synchronized (5.1.1), asynchronous (trail interpolation, 5.2)");
-    v("interpolation", interpolation, "asynchronous: linear (5.4) or quadratic (5.5) trail interpolation");
+    v("interpolation", interpolation,
+      "asynchronous: linear (5.4) or quadratic (5.5) trail interpolation, or pose (App. F pose interpolation; "
+      "window.solver: ceres)");
     v("sync_tolerance_s", sync_tolerance_s, "[s] synchronized: largest stamp difference of one instant",
       Constraint::range(0.0, 0.1));
     v("max_frame_gap_s", max_frame_gap_s,

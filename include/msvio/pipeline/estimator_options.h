@@ -117,6 +117,15 @@ struct EstimatorOptions {
           "estimator.multicamera.mode other than off needs estimator.window.calibration.estimate_time_offset: "
           "false (the online time offset is estimated for the master camera only)");
     }
+    if (multicamera.mode == MultiCameraMode::kAsynchronous && multicamera.interpolation == TrailInterpolation::kPose &&
+        (window.solver != WindowSolverType::kCeres || window.calibration.estimate_extrinsics ||
+         window.calibration.estimate_time_offset)) {
+      // The interpolated reprojection factor (App. F) has up to four pose blocks: the native
+      // solver's landmark residuals take two; the calibrated factors hold one keyframe pose.
+      return Status::Error(
+          "estimator.multicamera.interpolation: pose needs estimator.window.solver: ceres and "
+          "estimator.window.calibration.estimate_extrinsics / estimate_time_offset false");
+    }
     const StereoMatcherOptions& st = multicamera.stereo;
     if (st.enabled && multicamera.mode != MultiCameraMode::kSynchronized) {
       return Status::Error(
