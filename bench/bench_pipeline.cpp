@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
@@ -66,6 +67,55 @@ BENCHMARK_CAPTURE(BM_WindowOptimize, native, WindowSolverType::kNative, Landmark
 BENCHMARK_CAPTURE(BM_WindowOptimize, ceres, WindowSolverType::kCeres, LandmarkModel::kAnchoredBearing)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WindowOptimize, native_inverse_depth, WindowSolverType::kNative, LandmarkModel::kInverseDepth)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WindowOptimize, ceres_inverse_depth, WindowSolverType::kCeres, LandmarkModel::kInverseDepth)->Unit(benchmark::kMillisecond);
+
+// Two cameras, one budget (issue 13, thesis 5.3.3): camera 1 is a copy of camera 0 that takes the
+// odd feature ids of each keyframe, so the scene, the trails and the 150-trail budget (even split,
+// 75 + 75) are those of BM_WindowOptimize. Camera 1 observes at the keyframes (synchronized, or
+// trail-interpolated pseudo-keyframes: the same reprojection factors) or 40 ms later with the
+// pose-interpolated factor of App. F (Ceres only: up to four poses per residual).
+void BM_WindowOptimizeTwoCameras(benchmark::State& state, WindowSolverType solver, bool pose_interpolation) {
+  const SyntheticFlight data(10);
+  const SyntheticFlight late(10, 3, 0.04);
+  SlidingWindowOptions wo;
+  wo.max_features = 150;
+  wo.max_iterations = 8;
+  wo.solver = solver;
+  wo.selection.strategy = TrailSelectionStrategy::kEvenSplit;
+  std::vector<std::vector<WindowObservation>> obs(data.states.size());
+  for (size_t k = 0; k < obs.size(); ++k) {
+    for (const WindowObservation& o : data.obs[k]) {
+      if (o.feature_id % 2 == 0) obs[k].push_back(o);
+    }
+    for (WindowObservation o : pose_interpolation ? late.obs[k] : data.obs[k]) {
+      if (o.feature_id % 2 == 0) continue;
+      o.cam_id = 1;
+      o.dt_s = pose_interpolation ? 0.04 : 0.0;
+      obs[k].push_back(o);
+    }
+  }
+  steadyHeap();
+  for (auto _ : state) {
+    state.PauseTiming();
+    SlidingWindow w(wo, data.imu_opts, {data.cam, data.cam});
+    std::vector<Preintegrator> pre;
+    for (size_t k = 1; k < data.states.size(); ++k) pre.push_back(data.preintegration(k));
+    if (!w.initialize(data.states, obs, std::move(pre), {}).ok()) {
+      state.SkipWithError("initialize failed");
+      break;
+    }
+    state.ResumeTiming();
+    auto s = w.optimize();
+    if (s.ok()) {
+      state.counters["iterations"] = s->iterations;
+      state.counters["trails_cam1"] = s->features_per_camera[1];
+    }
+    benchmark::DoNotOptimize(s);
+  }
+}
+BENCHMARK_CAPTURE(BM_WindowOptimizeTwoCameras, native, WindowSolverType::kNative, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimizeTwoCameras, ceres, WindowSolverType::kCeres, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WindowOptimizeTwoCameras, ceres_pose_interpolation, WindowSolverType::kCeres, true)
+    ->Unit(benchmark::kMillisecond);
 
 // Marginalization does not depend on the solver (MarginalizationBuilder on the final estimate);
 // it does on the landmark model (3-D or 1-D blocks eliminated first).
