@@ -25,7 +25,9 @@ from pathlib import Path
 
 
 def run(cmd, log=None):
-    with open(log, "w") if log else subprocess.DEVNULL as out:
+    if log is None:
+        return subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT).returncode == 0
+    with open(log, "w") as out:
         return subprocess.run(cmd, stdout=out, stderr=subprocess.STDOUT).returncode == 0
 
 
