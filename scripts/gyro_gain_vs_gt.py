@@ -25,17 +25,8 @@ import sys
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from gt_csv import load_csv
 
-def load_csv(path, columns):
-    try:
-        data = np.loadtxt(path, delimiter=",", comments="#")
-    except (OSError, ValueError) as e:
-        sys.exit(f"gyro_gain_vs_gt: cannot read {path}: {e}")
-    if data.ndim != 2 or data.shape[1] < columns or len(data) < 10:
-        sys.exit(f"gyro_gain_vs_gt: {path}: expected at least 10 rows of {columns} comma-separated columns")
-    if not np.all(np.diff(data[:, 0]) > 0):
-        sys.exit(f"gyro_gain_vs_gt: {path}: stamps are not strictly increasing")
-    return data
 
 
 def main():
@@ -47,8 +38,8 @@ def main():
     a = ap.parse_args()
     if not a.half_window > 0:
         sys.exit("gyro_gain_vs_gt: --half-window must be > 0")
-    imu = load_csv(a.imu, 7)
-    gt = load_csv(a.gt, 8)
+    imu = load_csv(a.imu, 7, "gyro_gain_vs_gt", min_rows=10)
+    gt = load_csv(a.gt, 8, "gyro_gain_vs_gt", min_rows=10)
     h = a.half_window
     t_imu = imu[:, 0] * 1e-9 + a.time_offset_ms * 1e-3
     t_gt = gt[:, 0] * 1e-9

@@ -28,17 +28,8 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.spatial.transform import Rotation, Slerp
 
+from gt_csv import load_csv
 
-def load_csv(path, columns):
-    try:
-        data = np.loadtxt(path, delimiter=",", comments="#")
-    except (OSError, ValueError) as e:
-        sys.exit(f"imu_noise_vs_gt: cannot read {path}: {e}")
-    if data.ndim != 2 or data.shape[1] < columns:
-        sys.exit(f"imu_noise_vs_gt: {path}: expected at least {columns} comma-separated columns")
-    if not np.all(np.diff(data[:, 0]) > 0):
-        sys.exit(f"imu_noise_vs_gt: {path}: stamps are not strictly increasing")
-    return data
 
 
 def preintegrate(t, gyro, acc, i0, i1, b_w, b_a):
@@ -63,8 +54,8 @@ def main():
     ap.add_argument("--intervals", default="0.1,0.25,0.5,1,2,4", help="[s] interval lengths T")
     args = ap.parse_args()
 
-    gt = load_csv(args.gt, 17)
-    imu = load_csv(args.imu, 7)
+    gt = load_csv(args.gt, 17, "imu_noise_vs_gt")
+    imu = load_csv(args.imu, 7, "imu_noise_vs_gt")
     tg = gt[:, 0] * 1e-9
     ti = (imu[:, 0] + args.time_offset_ms * 1e6) * 1e-9
     slerp = Slerp(tg, Rotation.from_quat(gt[:, [5, 6, 7, 4]]))
