@@ -360,6 +360,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
   out.flush_s = std::chrono::duration<double>(Clock::now() - t_flush).count();
   out.caller_cpu_s = threadCpuSeconds() - cpu0;
   out.backend_cpu_s = (*est)->backendThreadCpuSeconds();
+  out.backend_wait_s = (*est)->predictionWaitSeconds();
   out.median_image_call_ms = image_call_ms.median();
   out.dropped_keyframes = (*est)->droppedKeyframes();
   out.resets = (*est)->resets();

@@ -2,6 +2,7 @@
 // which mode, and the prediction feedback from the back-end to the front-end.
 #include "msvio/pipeline/stage_shell.h"
 
+#include <chrono>
 #include <utility>
 
 namespace msvio {
@@ -24,9 +25,18 @@ Eigen::Vector3d PredictionFeedback::forImage(int64_t handed) {
   const int64_t want = handed - lag_;
   if (want < 0) return Eigen::Vector3d::Zero();
   std::unique_lock<std::mutex> lk(mu_);
-  cv_.wait(lk, [&] { return begun_ > want; });
+  if (begun_ <= want) {
+    const auto t0 = std::chrono::steady_clock::now();
+    cv_.wait(lk, [&] { return begun_ > want; });
+    wait_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   const int64_t first = begun_ - static_cast<int64_t>(views_.size());
   return views_[static_cast<size_t>(want - first)];
+}
+
+double PredictionFeedback::waitSeconds() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return wait_s_;
 }
 
 StageShell::Mode StageShell::modeOf(const EstimatorOptions& options) {

@@ -73,6 +73,7 @@ struct DatasetRunResult {
   /// thread), the caller's thread in addImage() / addImu(), waiting for the prefetch thread, and
   /// waiting at the end for the back-end (pipelined and real-time modes).
   double image_load_s = 0.0, image_calls_s = 0.0, imu_calls_s = 0.0, reader_wait_s = 0.0, flush_s = 0.0;
+  double backend_wait_s = 0.0;  ///< the caller waiting for the back-end (Estimator::predictionWaitSeconds)
   /// CPU time per thread [s]: the caller's (front-end; everything when sequential), the
   /// estimator's pipeline thread (back-end, pipelined mode), the prefetch thread (decoding). On
   /// an idle machine with enough cores the wall time approaches the largest of them.

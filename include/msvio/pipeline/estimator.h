@@ -121,6 +121,9 @@ class Estimator {
   int initializationAttempts() const { return backend_.initializationAttempts(); }
   /// CPU time of the pipeline thread (pipelined offline mode; 0 otherwise) [s]: reported only.
   double backendThreadCpuSeconds() const { return shell_.pipelineCpuSeconds(); }
+  /// Wall time the caller waited for the back-end (the rotation prediction's gyro bias, pipelined
+  /// mode) [s]: reported only.
+  double predictionWaitSeconds() const { return shell_.predictionWaitSeconds(); }
   /// Keyframes replaced while waiting for a busy back-end (real-time mode only).
   int droppedKeyframes() const { return backend_.droppedKeyframes(); }
   /// Tracking segments so far; the gaps between them are the times without odometry.

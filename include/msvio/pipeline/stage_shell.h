@@ -42,10 +42,14 @@ class PredictionFeedback {
   /// Front-end: the bias for the image after the first `handed` ones (zero within the first
   /// `lag` images); waits until the back-end has begun image handed − lag.
   Eigen::Vector3d forImage(int64_t handed);
+  /// Wall time the front-end spent waiting in forImage() [s]: reported only (pipelined runs: the
+  /// caller stalled by the back-end).
+  double waitSeconds() const;
 
  private:
   const int lag_;
-  std::mutex mu_;
+  double wait_s_ = 0.0;  // guarded by mu_
+  mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<Eigen::Vector3d> views_;  // the last lag_ + 1, the newest for image begun_ - 1
   int64_t begun_ = 0;
@@ -86,6 +90,8 @@ class StageShell {
   void flush();
   /// CPU time of the pipeline thread (pipelined mode; 0 otherwise) [s]: reported only.
   double pipelineCpuSeconds() const { return stage_.threadCpuSeconds(); }
+  /// Wall time the caller waited for the prediction bias (PredictionFeedback::waitSeconds) [s].
+  double predictionWaitSeconds() const { return feedback_.waitSeconds(); }
 
  private:
   using StageItem = std::variant<ImuSample, FrontendResult, RangeSample>;
