@@ -6,7 +6,7 @@
 # 30 % twice, at different times), forward camera cam0 at 20 Hz looking at walls 4-8 m away
 # (weak parallax), downward camera cam1 at 15 Hz with a 13 ms phase and a 4 ms clock offset (as
 # async_rig_forward_down.yaml) looking at a floor that recedes to 6 m. Elevation and heading error
-# at the end for either camera alone and both: scripts/eval_spiral_climb.sh, docs/multicamera.md.
+# at the end for either camera alone and both: scripts/eval_spiral_climb.py, docs/multicamera.md.
 name: spiral_climb
 duration_s: 60.0
 seed: 1
