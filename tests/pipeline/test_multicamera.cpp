@@ -29,6 +29,7 @@ constexpr double kSyncBothAte = 0.0122;
 constexpr double kAsyncMasterAte = 0.0132;
 constexpr double kAsyncLinearAte = 0.0099;
 constexpr double kAsyncQuadraticAte = 0.0112;
+constexpr double kAsyncPoseAte = 0.0116;  // App. F pose interpolation, Ceres solver
 constexpr double kHandOverAte = 0.0131;  // scenarios/sync_rig_blind_in_turn.yaml, 24 s
 
 struct Flight {
@@ -151,6 +152,20 @@ TEST(MultiCamera, AsynchronousForwardDownRig) {
   EXPECT_LT(master.ate_m, 1.5 * kAsyncMasterAte);
   EXPECT_LT(linear.ate_m, 1.5 * kAsyncLinearAte);
   EXPECT_LT(quadratic.ate_m, 1.5 * kAsyncQuadraticAte);
+}
+
+TEST(MultiCamera, PoseInterpolationOnTheAsynchronousRig) {
+  // App. F: the secondary observations at their own time, the window's pose interpolated there
+  // (Ceres solver). It tracks without a reset, uses the downward camera in the optimizations and
+  // stays within 1.5x of the documented ATE (docs/multicamera.md, "Pose interpolation").
+  const Flight f = render("scenarios/async_rig_forward_down.yaml", "pipeline_multicamera_async_pose");
+  ASSERT_FALSE(f.gt.poses.empty());
+  EstimatorOptions opt = rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kPose);
+  opt.window.solver = WindowSolverType::kCeres;
+  const Outcome pose = run(f, opt, "asynchronous, pose interpolation");
+  EXPECT_EQ(pose.resets, 0);
+  EXPECT_GT(pose.with_secondary, 0.9 * pose.optimized);
+  EXPECT_LT(pose.ate_m, 1.5 * kAsyncPoseAte);
 }
 
 TEST(MultiCamera, MasterHandOverWhileEachCameraIsBlind) {
