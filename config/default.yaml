@@ -4,6 +4,8 @@
 dataset:
   # camera folders to read, e.g. [cam0]; empty reads every camN/
   cameras: []
+  # feature mask PNG per camera read (same order; "" = none): non-zero where features may be, zero over rig parts in view
+  masks: []
   # merge imu0/ into the stream
   use_imu: true
   # merge depthN/ (EuRoC) or depth.txt (TUM RGB-D) into the stream
@@ -451,6 +453,8 @@ estimator:
     sync_tolerance_s: 0.001
     # [s] asynchronous: largest gap between the frames interpolated from (> 0)
     max_frame_gap_s: 0.15
+    # [bool] asynchronous: weight a pseudo-observation by its estimated interpolation error (next-order interpolant) added to the pixel noise
+    interpolation_noise: false
     # [bool] another camera takes over the keyframe clock while the clock camera tracks too little (no reset)
     handover: false
     # [-] poor frames of the clock camera before it hands the clock over (in [1, 1000])

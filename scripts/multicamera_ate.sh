@@ -8,11 +8,13 @@
 #
 #   scripts/multicamera_ate.sh [--scenario scenarios/async_rig_forward_down.yaml] [--seeds "6 7 8"]
 #       [--duration 20] [--modes "off asynchronous:linear asynchronous:quadratic"]
-#       [--strategy even_split] [--solver native] [--out multicamera_ate] [--msvio build/bin/msvio]
+#       [--strategy even_split] [--solver native] [--interpolation-noise] [--out multicamera_ate]
+#       [--msvio build/bin/msvio]
 #
 # --strategy replaces the preset's estimator.window.selection.strategy (longest, even_split, ...);
 # --solver sets estimator.window.solver (native or ceres; asynchronous:pose, the App. F
-# pose interpolation, needs ceres).
+# pose interpolation, needs ceres); --interpolation-noise turns estimator.multicamera.interpolation_noise
+# on (pseudo-observations weighted by their estimated interpolation error).
 # A mode is off (the master camera only), synchronized, or asynchronous:linear /
 # asynchronous:quadratic / asynchronous:pose, optionally followed by @N for master_camera N (default 0): off@1 is the
 # downward camera alone, synchronized@1 both cameras with the downward one as the master. A seed's dataset is
@@ -25,6 +27,7 @@ duration=20
 modes="off asynchronous:linear asynchronous:quadratic"
 strategy=even_split
 solver=native
+noise=false
 out=multicamera_ate
 msvio=build/bin/msvio
 while [[ $# -gt 0 ]]; do
@@ -35,6 +38,7 @@ while [[ $# -gt 0 ]]; do
     --modes) modes="$2"; shift 2 ;;
     --strategy) strategy="$2"; shift 2 ;;
     --solver) solver="$2"; shift 2 ;;
+    --interpolation-noise) noise=true; shift ;;
     --out) out="$2"; shift 2 ;;
     --msvio) msvio="$2"; shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
@@ -61,14 +65,16 @@ for m in $modes; do
   mode=${spec%%:*}
   interp=linear
   [[ "$spec" == *:* ]] && interp=${spec#*:}
-  cfg="$out/cfg_${mode}${master}_${interp}_${strategy}_$solver.yaml"
-  sed -e "s/^  master_camera: .*/  master_camera: $master/" -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp/" \
+  tag="${mode}${master}_${interp}_${strategy}_${solver}"
+  [[ $noise == true ]] && tag="${tag}_noise"
+  cfg="$out/cfg_$tag.yaml"
+  sed -e "s/^  master_camera: .*/  master_camera: $master/" -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp\n    interpolation_noise: $noise/" \
     -e "s/^      strategy: .*/      strategy: $strategy/" -e "s/^  window:$/  window:\n    solver: $solver/" \
     config/sim_rig_multicamera.yaml > "$cfg"
   row="| $m |"
   sum=0; resets=0; opt=0; c0=0; c1=0; drift=0
   for s in $seeds; do
-    run="$out/run_${mode}${master}_${interp}_${strategy}_${solver}_seed$s"
+    run="$out/run_${tag}_seed$s"
     rm -rf "$run" "$run.eval.json"
     ate=nan
     if "$msvio" run --quiet --dataset "$out/seed$s" --config "$cfg" --out "$run" > "$run.log" 2>&1 &&

@@ -429,6 +429,10 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     }
     rig = std::move(*kalibr);
   }
+  if (Status s = attachCameraMasks(rig, config.dataset.masks); !s.ok()) {
+    std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
+    return 2;
+  }
   if (Status s = OutputFolder::checkTarget(out_dir, opt.force, runOutputFiles()); !s.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 2;

@@ -192,6 +192,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     const TrailKey key(o.cam_id, o.feature_id);
     kf->obs[key] = o.xn;
     if (o.dt_s != 0.0) kf->obs_dt[key] = o.dt_s;
+    if (o.sigma_xn > 0.0 && std::isfinite(o.sigma_xn)) kf->obs_sigma[key] = o.sigma_xn;
     if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
     Trail& t = trails_[key];
     t.cam_id = o.cam_id;
@@ -249,6 +250,7 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
     }
     kf->obs[key] = o.xn;
     if (o.dt_s != 0.0) kf->obs_dt[key] = o.dt_s;
+    if (o.sigma_xn > 0.0 && std::isfinite(o.sigma_xn)) kf->obs_sigma[key] = o.sigma_xn;
     if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
     fillMissingVelocities(trails_.at(key));
     ++added;

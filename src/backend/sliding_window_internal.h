@@ -39,11 +39,14 @@ struct SlidingWindow::Keyframe {
   /// Pose interpolation (App. F): observations made at t_ns + dt [s] (WindowObservation::dt_s);
   /// the others are at t_ns.
   std::map<TrailKey, double> obs_dt;
+  /// Observations with an extra σ (WindowObservation::sigma_xn); the others have the pixel noise.
+  std::map<TrailKey, double> obs_sigma;
   /// Forgets the keyframe's observations of trail `key` (its own and the cross-camera one).
   void erase(const TrailKey& key) {
     obs.erase(key);
     cross.erase(key);
     obs_dt.erase(key);
+    obs_sigma.erase(key);
   }
   /// Normalized-plane velocities of the observations (E.16), kept only while the time offset is
   /// estimated.

@@ -4,6 +4,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 
 #include "msvio/backend/covariance.h"
@@ -103,6 +104,15 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
   const TrailKey key(t.cam_id, t.id);
   const CameraCalibration& cam = cameras_[static_cast<size_t>(t.cam_id)];
   const Eigen::Matrix2d sqrt_info = normalizedPlaneSqrtInfo(options_.pixel_noise_px, cam.fx, cam.fy);
+  // An observation with an extra σ (an interpolated pseudo-observation's estimated error,
+  // multicamera.interpolation_noise) is weighted by σ² = σ_px² + (f_x σ_xn)².
+  auto weight = [&](const Keyframe& kf) -> Eigen::Matrix2d {
+    const auto it = kf.obs_sigma.find(key);
+    if (it == kf.obs_sigma.end()) return sqrt_info;
+    const double extra_px = cam.fx * it->second;
+    return normalizedPlaneSqrtInfo(std::sqrt(options_.pixel_noise_px * options_.pixel_noise_px + extra_px * extra_px),
+                                   cam.fx, cam.fy);
+  };
   Keyframe* anchor = t.observers.front();
   const Eigen::Vector2d& h = anchor->obs.at(key);
   if (p.landmark_values.size() + 3 > p.landmark_values.capacity())
@@ -129,10 +139,10 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
       const auto v = anchor->velocity.find(key);
       p.addResidual(std::make_unique<TimeShiftedAnchorFactor>(
                         h, v != anchor->velocity.end() ? v->second : Eigen::Vector2d::Zero(), anchor->time_offset_s,
-                        sqrt_info),
+                        weight(*anchor)),
                     p.reprojection_loss.get(), {lm_block, offset_block}, landmark, Problem::Term::kTrail);
     } else {
-      p.addResidual(std::make_unique<AnchorObservationFactor>(h, sqrt_info), p.reprojection_loss.get(), {lm_block},
+      p.addResidual(std::make_unique<AnchorObservationFactor>(h, weight(*anchor)), p.reprojection_loss.get(), {lm_block},
                     landmark, Problem::Term::kTrail);
     }
   }
@@ -173,7 +183,7 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
       ids[num_poses] = lm_block;
       auto cost = withFirstEstimates(
           std::make_unique<InterpolatedReprojectionFactor>(num_poses, at_anchor, at_obs, anchored_bearing_ ? 3 : 1, h,
-                                                           z_j, cam.T_bc, cam.T_bc, sqrt_info),
+                                                           z_j, cam.T_bc, cam.T_bc, weight(*obs)),
           first);
       p.addResidual(std::move(cost), p.reprojection_loss.get(), ids, num_poses + 1, landmark, Problem::Term::kTrail);
       ++p.num_reprojection;
@@ -184,11 +194,11 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
       const auto v = obs->velocity.find(key);
       factor = std::make_unique<CalibratedReprojectionFactor>(
           z_j, v != obs->velocity.end() ? v->second : Eigen::Vector2d::Zero(), obs->time_offset_s, extrinsic(t.cam_id),
-          sqrt_info, cal);
+          weight(*obs), cal);
     } else if (anchored_bearing_) {
-      factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, sqrt_info);
+      factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, weight(*obs));
     } else {
-      factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, sqrt_info);
+      factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, weight(*obs));
     }
     auto cost = withFirstEstimates(std::move(factor), {anchor->pose, obs->pose, nullptr});
     const int observer_index = static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),

@@ -120,12 +120,18 @@ PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCamera
     out.observed_ns = nearer.t_ns;
     return Outcome::kMade;
   }
-  const FeatureFrame* p = nullptr;                       // τ_{j−1} for (5.5)
-  if (options.interpolation == TrailInterpolation::kQuadratic && j > 0 &&
-      a.t_ns - frames[j - 1].t_ns <= max_gap)
-    p = &frames[j - 1];
+  // τ_{j−1} for (5.5) — and, for the error estimate of multicamera.interpolation_noise, for the
+  // linear interpolant's next order; τ_{j−2} for the quadratic's (a cubic through four frames).
+  const bool quadratic = options.interpolation == TrailInterpolation::kQuadratic;
+  const bool noise = options.interpolation_noise;
+  const FeatureFrame* p = nullptr;
+  if ((quadratic || noise) && j > 0 && a.t_ns - frames[j - 1].t_ns <= max_gap) p = &frames[j - 1];
+  const FeatureFrame* pp = nullptr;
+  if (quadratic && noise && p != nullptr && j > 1 && p->t_ns - frames[j - 2].t_ns <= max_gap) pp = &frames[j - 2];
   const Eigen::Vector2d w2 = linearTrailWeights(t, a.t_ns, b.t_ns);
   const Eigen::Vector3d w3 = p ? quadraticTrailWeights(t, p->t_ns, a.t_ns, b.t_ns) : Eigen::Vector3d::Zero();
+  const Eigen::Vector4d w4 =
+      pp ? cubicTrailWeights(t, pp->t_ns, p->t_ns, a.t_ns, b.t_ns) : Eigen::Vector4d::Zero();
   const double dt_ab = toSec(b.t_ns - a.t_ns);
   out.features.reserve(b.features.size());
   for (const FeatureObservation& ob : b.features) {
@@ -133,12 +139,19 @@ PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCamera
     if (!oa) continue;  // not tracked across the bracket: no interpolant
     const FeatureObservation* op = p ? findTrack(*p, ob.id) : nullptr;
     FeatureObservation o = ob;
-    if (op) {
+    const Eigen::Vector2d lin = w2[0] * oa->xn + w2[1] * ob.xn;
+    if (op && quadratic) {
       o.xn = w3[0] * op->xn + w3[1] * oa->xn + w3[2] * ob.xn;  // (5.5)
       o.px = w3[0] * op->px + w3[1] * oa->px + w3[2] * ob.px;
+      const FeatureObservation* opp = pp ? findTrack(*pp, ob.id) : nullptr;
+      if (opp)  // the quadratic interpolant's error: its distance to the cubic through τ_{j−2}
+        o.interpolation_error_xn =
+            (w4[0] * opp->xn + w4[1] * op->xn + w4[2] * oa->xn + w4[3] * ob.xn - o.xn).norm();
     } else {
-      o.xn = w2[0] * oa->xn + w2[1] * ob.xn;  // (5.4); also a track new in τ_j under quadratic
+      o.xn = lin;  // (5.4); also a track new in τ_j under quadratic
       o.px = w2[0] * oa->px + w2[1] * ob.px;
+      if (op && noise)  // the linear interpolant's error: its distance to the quadratic (5.5)
+        o.interpolation_error_xn = (w3[0] * op->xn + w3[1] * oa->xn + w3[2] * ob.xn - lin).norm();
     }
     o.velocity = (ob.xn - oa->xn) / dt_ab;
     o.age = oa->age;  // frames observed up to τ_j

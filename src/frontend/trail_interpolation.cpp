@@ -23,6 +23,23 @@ Eigen::Vector3d quadraticTrailWeights(Timestamp t, Timestamp tau_jm1, Timestamp 
                          (a * b) / ((c - a) * (c - b)));
 }
 
+Eigen::Vector4d cubicTrailWeights(Timestamp t, Timestamp tau_jm2, Timestamp tau_jm1, Timestamp tau_j,
+                                  Timestamp tau_j1) {
+  const double s[4] = {rel(tau_jm2, t), rel(tau_jm1, t), rel(tau_j, t), rel(tau_j1, t)};
+  Eigen::Vector4d w;
+  for (int i = 0; i < 4; ++i) {
+    // ℓ_i(t) = Π_{k≠i} (t − τ_k) / (τ_i − τ_k), with τ − t = s: (t − τ_k) = −s_k.
+    double num = 1.0, den = 1.0;
+    for (int k = 0; k < 4; ++k) {
+      if (k == i) continue;
+      num *= -s[k];
+      den *= s[i] - s[k];
+    }
+    w[i] = num / den;
+  }
+  return w;
+}
+
 Eigen::Vector2d interpolateTrailLinear(Timestamp t, Timestamp tau_j, const Eigen::Vector2d& h_j,
                                        Timestamp tau_j1, const Eigen::Vector2d& h_j1) {
   const Eigen::Vector2d w = linearTrailWeights(t, tau_j, tau_j1);

@@ -4,6 +4,10 @@
 
 #include <cmath>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "image_file.h"
 #include "msvio/io/sensor_yaml.h"
 #include "yaml_util.h"
 
@@ -173,6 +177,32 @@ Result<Rig> readKalibrRig(const std::string& camchain_path, const std::string& i
   if (rig.cameras.empty()) return Status::Errorf("{}: no camera (expected keys cam0, cam1, ...)", camchain_path);
   if (Status s = rig.validate(); !s.ok()) return s.withContext(camchain_path);
   return rig;
+}
+
+Status attachCameraMasks(Rig& rig, const std::vector<std::string>& files) {
+  if (files.size() > rig.cameras.size()) {
+    return Status::Errorf("dataset.masks: {} masks for {} camera(s)", files.size(), rig.cameras.size());
+  }
+  rig.masks.assign(rig.cameras.size(), cv::Mat());
+  io_detail::ImageLoader loader;
+  for (size_t k = 0; k < files.size(); ++k) {
+    if (files[k].empty()) continue;
+    const CameraCalibration& cam = rig.cameras[k];
+    cv::Mat img;
+    const std::string why =
+        loader.load(files[k], {cam.width, cam.height, fmt::format("camera {}", k)}, cv::IMREAD_GRAYSCALE, img);
+    if (!why.empty()) return Status::Errorf("dataset.masks: image {} {}", files[k], why);
+    if (img.cols != cam.width || img.rows != cam.height) {
+      return Status::Errorf("dataset.masks: image {} is {}x{} but camera {} is {}x{}", files[k], img.cols, img.rows,
+                            k, cam.width, cam.height);
+    }
+    cv::Mat mask = img > 0;  // CV_8UC1, 255 where allowed
+    if (cv::countNonZero(mask) == 0) {
+      return Status::Errorf("dataset.masks: image {} allows no pixel of camera {} (all zero)", files[k], k);
+    }
+    rig.masks[k] = mask;
+  }
+  return Status::Ok();
 }
 
 }  // namespace msvio

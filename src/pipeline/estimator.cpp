@@ -93,7 +93,8 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
   for (size_t k = 0; k < cameras.size(); ++k) {
     const int cam = static_cast<int>(k);
     if (cam != m && !all && flow_camera != cam) continue;
-    auto stage = FrontendStage::create(options, cameras[k], rig.cameras[k].time_offset_ns, cam, cam == m);
+    auto stage = FrontendStage::create(options, cameras[k], rig.cameras[k].time_offset_ns, cam, cam == m,
+                                       k < rig.masks.size() ? rig.masks[k] : cv::Mat());
     if (!stage.ok()) return stage.status();
     stages[k] = std::move(*stage);
   }

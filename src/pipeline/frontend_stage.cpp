@@ -41,10 +41,11 @@ Status checkImuSample(const ImuOptions& imu, const ImuSample& s) {
 
 Result<std::unique_ptr<FrontendStage>> FrontendStage::create(const EstimatorOptions& options,
                                                              const CameraCalibration& camera,
-                                                             Timestamp time_offset_ns, int cam_id, bool master) {
+                                                             Timestamp time_offset_ns, int cam_id, bool master,
+                                                             const cv::Mat& mask) {
   auto cam = Camera::create(camera);
   if (!cam.ok()) return cam.status();
-  auto tracker = FeatureTracker::create(options.frontend, *cam, cam_id);
+  auto tracker = FeatureTracker::create(options.frontend, *cam, cam_id, mask);
   if (!tracker.ok()) return tracker.status();
   auto selector = KeyframeSelector::create(options.keyframes, cam->calibration().fx);
   if (!selector.ok()) return selector.status();

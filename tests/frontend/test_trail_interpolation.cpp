@@ -258,6 +258,43 @@ TEST(PseudoKeyframes, PoseInterpolationTakesTheNearerFrameAsItIs) {
   EXPECT_FALSE(exact[0].observed_ns.has_value());
 }
 
+Eigen::Vector2d cubicMotion(double s) {
+  return quadraticMotion(s) + Eigen::Vector2d(9.0 * s * s * s, -6.0 * s * s * s);
+}
+
+TEST(PseudoKeyframes, InterpolationNoiseIsTheNextOrdersCorrection) {
+  // multicamera.interpolation_noise: the estimated error of an interpolated observation is its
+  // distance to the next higher-order interpolant through one more frame — exact when the motion
+  // is of that order: linear under constant acceleration, quadratic under constant jerk; zero
+  // when the interpolant is already exact.
+  auto pseudo = [](TrailInterpolation interpolation, Eigen::Vector2d (*motion)(double)) {
+    MultiCameraOptions opt;
+    opt.mode = MultiCameraMode::kAsynchronous;
+    opt.interpolation = interpolation;
+    opt.interpolation_noise = true;
+    PseudoKeyframeAssembler as(opt, {1});
+    for (int k = 0; k < 3; ++k) as.addFrame(frameAt(kT0 + k * 66'666'667, {4}, motion));
+    as.addKeyframe(kT0 + 160'000'000);
+    as.addFrame(frameAt(kT0 + 3 * 66'666'667, {4}, motion));
+    const auto ready = as.takeReady();
+    EXPECT_EQ(ready.size(), 1u);
+    return ready.empty() || ready[0].features.empty() ? FeatureObservation() : ready[0].features[0];
+  };
+  const double t = 0.16;
+  const Eigen::Vector2d offset(0.04, 0.0);  // track 4's offset in frameAt
+  const FeatureObservation lin = pseudo(TrailInterpolation::kLinear, quadraticMotion);
+  EXPECT_NEAR(lin.interpolation_error_xn, (lin.xn - quadraticMotion(t) - offset).norm(), 1e-12);
+  EXPECT_GT(lin.interpolation_error_xn, 1e-3);
+  const FeatureObservation quad = pseudo(TrailInterpolation::kQuadratic, cubicMotion);
+  EXPECT_NEAR(quad.interpolation_error_xn, (quad.xn - cubicMotion(t) - offset).norm(), 1e-12);
+  EXPECT_GT(quad.interpolation_error_xn, 1e-5);
+  EXPECT_LT(pseudo(TrailInterpolation::kQuadratic, quadraticMotion).interpolation_error_xn, 1e-12);
+  EXPECT_LT(pseudo(TrailInterpolation::kLinear, linearMotion).interpolation_error_xn, 1e-12);
+  // Off by default: no estimate.
+  MultiCameraOptions off;
+  EXPECT_FALSE(off.interpolation_noise);
+}
+
 TEST(PseudoKeyframes, GapsAndOldKeyframesGiveNothing) {
   MultiCameraOptions opt;
   opt.mode = MultiCameraMode::kAsynchronous;

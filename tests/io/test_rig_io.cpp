@@ -6,6 +6,9 @@
 #include "msvio/io/rig_io.h"
 #include "msvio/io/sensor_yaml.h"
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 namespace msvio {
 namespace {
 
@@ -156,6 +159,41 @@ TEST(RigIo, ValidateNamesTheSensor) {
   rig.depth.push_back(d);
   EXPECT_TRUE(contains(rig.validate().message(), "registered to camera 3")) << rig.validate().message();
   EXPECT_FALSE(Rig().validate().ok());
+}
+
+TEST(RigIo, CameraMasksPerCamera) {
+  // dataset.masks: camera k's mask from a grey PNG of its size, binarized; "" leaves a camera
+  // without one; every bad input is refused naming the file.
+  TempDir dir;
+  Rig rig = Rig::fromCameras({CameraCalibration{}, CameraCalibration{}});  // 752 x 480
+  cv::Mat m(480, 752, CV_8UC1, cv::Scalar(0));
+  m(cv::Rect(0, 0, 376, 480)).setTo(7);  // left half allowed (any non-zero value)
+  const std::string good = dir.str("mask.png");
+  ASSERT_TRUE(cv::imwrite(good, m));
+  ASSERT_TRUE(attachCameraMasks(rig, {"", good}).ok());
+  ASSERT_EQ(rig.masks.size(), 2u);
+  EXPECT_TRUE(rig.masks[0].empty());
+  ASSERT_EQ(rig.masks[1].type(), CV_8UC1);
+  EXPECT_EQ(rig.masks[1].at<uint8_t>(10, 10), 255);
+  EXPECT_EQ(rig.masks[1].at<uint8_t>(10, 700), 0);
+  EXPECT_EQ(cv::countNonZero(rig.masks[1]), 376 * 480);
+
+  auto refused = [&](const std::vector<std::string>& files, const std::string& what) {
+    Rig r = rig;
+    const Status s = attachCameraMasks(r, files);
+    EXPECT_FALSE(s.ok()) << what;
+    EXPECT_TRUE(contains(s.message(), what)) << s.message();
+  };
+  refused({dir.str("none.png")}, "none.png");
+  refused({good, good, good}, "3 masks for 2 camera(s)");
+  const std::string small = dir.str("small.png");
+  ASSERT_TRUE(cv::imwrite(small, cv::Mat(100, 100, CV_8UC1, cv::Scalar(255))));
+  refused({small}, "small.png");
+  const std::string black = dir.str("black.png");
+  ASSERT_TRUE(cv::imwrite(black, cv::Mat(480, 752, CV_8UC1, cv::Scalar(0))));
+  refused({black}, "allows no pixel");
+  writeFile(dir.str("junk.png"), "not a png");
+  refused({dir.str("junk.png")}, "junk.png");
 }
 
 }  // namespace

@@ -224,6 +224,21 @@ TEST(Estimator, BadInputIsRejectedWithAMessage) {
 namespace msvio {
 namespace {
 
+// Rig::masks reach each camera's own tracker (issue 13: per-camera masks): a mask of the wrong
+// size for camera 1 is refused by camera 1's front-end, a right one is taken.
+TEST(Estimator, EachCameraGetsItsOwnMask) {
+  CameraCalibration cam;  // 752 x 480
+  Rig rig = Rig::fromCameras({cam, cam});
+  EstimatorOptions o;
+  o.multicamera.mode = MultiCameraMode::kSynchronized;
+  rig.masks = {cv::Mat(), cv::Mat(100, 100, CV_8UC1, cv::Scalar(255))};
+  auto bad = Estimator::create(o, rig);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("frontend mask of camera 1"), std::string::npos) << bad.status().message();
+  rig.masks[1] = cv::Mat(480, 752, CV_8UC1, cv::Scalar(255));
+  EXPECT_TRUE(Estimator::create(o, rig).ok());
+}
+
 // Pose interpolation (App. F, multicamera.interpolation: pose) has up to four pose blocks per
 // landmark residual: refused with the native solver and with online camera calibration.
 TEST(Estimator, PoseInterpolationNeedsTheCeresSolver) {

@@ -65,6 +65,10 @@ struct WindowObservation {
   /// the keyframes that bracket that time (factors/interpolated_reprojection_factor.h). 0: at the
   /// keyframe. Needs window.solver: ceres and no online calibration.
   double dt_s = 0.0;
+  /// Extra σ of xn beyond the pixel noise, normalized plane [-] (an interpolated pseudo-observation's
+  /// estimated error, multicamera.interpolation_noise): the factors weight it by
+  /// σ² = pixel_noise_px² + (f_x σ)². 0: the pixel noise alone.
+  double sigma_xn = 0.0;
 };
 
 /// Per-optimization diagnostics.

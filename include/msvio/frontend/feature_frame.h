@@ -34,6 +34,10 @@ struct FeatureObservation {
   /// [m] depth from a registered depth image, or a stereo match's depth along the landmark
   /// camera's ray (StereoMatcher); NaN when none (the tracker does not fill it).
   double depth_m = std::numeric_limits<double>::quiet_NaN();
+  /// Interpolated pseudo-observations (5.2, multicamera.interpolation_noise): the estimated error
+  /// of xn — its distance to the next higher-order interpolant through one more frame — on the
+  /// normalized plane [-]; 0: as measured (or no estimate).
+  double interpolation_error_xn = 0.0;
 };
 
 /// All features tracked in one image of camera `cam_id`.

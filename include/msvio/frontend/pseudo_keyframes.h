@@ -70,6 +70,11 @@ struct MultiCameraOptions {
   /// Asynchronous: the frames a pseudo-keyframe is interpolated from may be at most this far
   /// apart (successive frames; more means frames were lost) [s].
   double max_frame_gap_s = 0.15;
+  /// Not in the thesis: weight each interpolated pseudo-observation by its estimated
+  /// interpolation error — the distance of the interpolant to the next higher-order one through
+  /// one more frame (linear: the quadratic of 5.5; quadratic: a cubic) — added in quadrature to the
+  /// pixel noise, so that fast, accelerating image motion is not trusted like a measurement.
+  bool interpolation_noise = false;
   /// Beyond the thesis (issue 13): when the camera that clocks the keyframes has tracked fewer
   /// than failure.min_tracked_features for handover_frames of its frames (dark, covered, a blank
   /// wall) while another camera tracks enough, that camera takes the keyframe clock over without a
@@ -92,6 +97,9 @@ struct MultiCameraOptions {
       Constraint::range(0.0, 0.1));
     v("max_frame_gap_s", max_frame_gap_s,
       "[s] asynchronous: largest gap between the frames interpolated from", Constraint::positive());
+    v("interpolation_noise", interpolation_noise,
+      "[bool] asynchronous: weight a pseudo-observation by its estimated interpolation error (next-order "
+      "interpolant) added to the pixel noise");
     v("handover", handover,
       "[bool] another camera takes over the keyframe clock while the clock camera tracks too little (no reset)");
     v("handover_frames", handover_frames, "[-] poor frames of the clock camera before it hands the clock over",

@@ -21,6 +21,11 @@ Eigen::Vector2d linearTrailWeights(Timestamp t, Timestamp tau_j, Timestamp tau_j
 /// three distinct stamps.
 Eigen::Vector3d quadraticTrailWeights(Timestamp t, Timestamp tau_jm1, Timestamp tau_j, Timestamp tau_j1);
 
+/// Lagrange weights through four frames, τ_{j−2} .. τ_{j+1} (not in the thesis: the next order
+/// after 5.5, used only to estimate the quadratic interpolant's error). Requires distinct stamps.
+Eigen::Vector4d cubicTrailWeights(Timestamp t, Timestamp tau_jm2, Timestamp tau_jm1, Timestamp tau_j,
+                                  Timestamp tau_j1);
+
 /// (5.4) evaluated at t.
 Eigen::Vector2d interpolateTrailLinear(Timestamp t, Timestamp tau_j, const Eigen::Vector2d& h_j,
                                        Timestamp tau_j1, const Eigen::Vector2d& h_j1);

@@ -31,6 +31,9 @@ namespace msvio {
 /// Options of the dataset readers (config section `dataset`).
 struct DatasetOptions {
   std::vector<std::string> cameras;  ///< camera folders to use (e.g. ["cam0"]); empty: all
+  /// Feature masks, one PNG per camera used (in the order of the cameras read), "" for none: grey
+  /// images of the camera's size, non-zero where features may be (3.1.4). Paths as given.
+  std::vector<std::string> masks;
   bool use_imu = true;
   bool use_depth = true;
   bool use_range = true;
@@ -46,6 +49,9 @@ struct DatasetOptions {
   template <class V>
   void visitFields(V& v) {
     v("cameras", cameras, "camera folders to read, e.g. [cam0]; empty reads every camN/");
+    v("masks", masks,
+      "feature mask PNG per camera read (same order; \"\" = none): non-zero where features may be, zero over rig "
+      "parts in view");
     v("use_imu", use_imu, "merge imu0/ into the stream");
     v("use_depth", use_depth, "merge depthN/ (EuRoC) or depth.txt (TUM RGB-D) into the stream");
     v("use_range", use_range, "merge range0/ into the stream");

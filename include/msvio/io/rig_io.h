@@ -26,6 +26,12 @@ namespace msvio {
 /// registered to a kept camera, the rangefinder.
 Rig rigFromDataset(const DatasetReader& reader);
 
+/// Loads the feature masks (DatasetOptions::masks: one PNG path per camera of the rig, "" for
+/// none) into rig.masks: 8-bit grey of the camera's size, binarized (non-zero = allowed). Errors
+/// name the file and the camera: missing or undecodable file, wrong size, more masks than cameras,
+/// a mask that allows nothing.
+Status attachCameraMasks(Rig& rig, const std::vector<std::string>& files);
+
 /// Reads a Kalibr camchain and, when `imu_path` is not empty, a Kalibr IMU YAML (otherwise
 /// the IMU has the default noise and is the body frame). Errors name file, line and key.
 Result<Rig> readKalibrRig(const std::string& camchain_path, const std::string& imu_path = "");

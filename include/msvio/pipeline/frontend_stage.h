@@ -34,9 +34,11 @@ class FrontendStage {
   /// camera: camera cam_id's calibration in the IMU frame (T_bc holding T_ic, the estimator's
   /// body frame being the IMU); time_offset_ns: its clock offset, t_imu = t_cam + offset;
   /// master: the stage decides keyframes (else a secondary camera's, Ch. 5).
+  /// mask: the camera's feature mask (Rig::masks; empty: none).
   static Result<std::unique_ptr<FrontendStage>> create(const EstimatorOptions& options,
                                                        const CameraCalibration& camera,
-                                                       Timestamp time_offset_ns, int cam_id, bool master = true);
+                                                       Timestamp time_offset_ns, int cam_id, bool master = true,
+                                                       const cv::Mat& mask = cv::Mat());
 
   int camId() const { return cam_id_; }
   /// The stage decides keyframes (it holds the keyframe clock: the master camera's, or the camera

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core/mat.hpp>
+
 #include "msvio/core/pose.h"
 #include "msvio/core/status.h"
 #include "msvio/core/time.h"
@@ -21,6 +23,10 @@ namespace msvio {
 
 struct Rig {
   std::vector<CameraCalibration> cameras;   ///< camera k: model, rate, T_bc, time offset
+  /// Per camera (may be shorter than `cameras`; an empty Mat: none): CV_8UC1 of the camera's
+  /// size, non-zero where features may be detected and tracked, zero over rig parts in view
+  /// (3.1.4). Each camera's front-end takes its own (io/rig_io.h attachCameraMasks).
+  std::vector<cv::Mat> masks;
   ImuCalibration imu;                       ///< T_bi, noise densities, rate
   /// The file the IMU calibration came from (e.g. ".../imu0/sensor.yaml"); empty: none was read
   /// and imu holds msvio's defaults (kDefaultImuNoise).
