@@ -29,20 +29,24 @@ struct Problem {
       landmarks.push_back(x);
     }
   }
-  std::vector<TrailInformation> information() const {
+  /// factor: also the low-rank U (the selector forms only the blocks F_k).
+  std::vector<TrailInformation> information(bool factor = true) const {
+    InformationOptions io;
+    io.low_rank_factor = factor;
+    const std::vector<PredictedView> views = predictedViews(future, cam);  // once, as the selector
     std::vector<TrailInformation> out;
     out.reserve(landmarks.size());
-    for (const Eigen::Vector3d& l : landmarks)
-      out.push_back(trailInformation(future, cam, l, InformationOptions{}));
+    for (const Eigen::Vector3d& l : landmarks) out.push_back(trailInformation(views, cam, l, io));
     return out;
   }
 };
 
+// Λ_l of 300 candidates: the blocks only (factor:0, what the selector forms) or with U.
 void BM_TrailInformation300(benchmark::State& state) {
   const Problem p;
-  for (auto _ : state) benchmark::DoNotOptimize(p.information());
+  for (auto _ : state) benchmark::DoNotOptimize(p.information(state.range(0) == 1));
 }
-BENCHMARK(BM_TrailInformation300)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TrailInformation300)->Arg(0)->Arg(1)->ArgName("factor")->Unit(benchmark::kMicrosecond);
 
 void BM_Greedy60Of300(benchmark::State& state) {
   const Problem p;
@@ -59,17 +63,50 @@ void BM_Greedy60Of300(benchmark::State& state) {
 }
 BENCHMARK(BM_Greedy60Of300)->Arg(1)->Arg(0)->ArgName("lazy")->Unit(benchmark::kMicrosecond);
 
-// The whole selection: information of every candidate, then lazy greedy.
+// The rank-k form of the same gains (U only, no blocks): log det(I + Vᵀ V), V = L⁻¹ U.
+void BM_Greedy60Of300RankK(benchmark::State& state) {
+  const Problem p;
+  std::vector<TrailInformation> info = p.information();
+  for (TrailInformation& t : info) t.F.clear();
+  const std::vector<double> w(info.size(), 1.0);
+  const LogdetObjective start(30, 0.1);
+  long evals = 0;
+  for (auto _ : state) {
+    const GreedyResult r = greedySelect(start, info, w, 60, state.range(0) == 1);
+    evals = r.evaluations;
+    benchmark::DoNotOptimize(r.value);
+  }
+  state.counters["evaluations"] = static_cast<double>(evals);
+}
+BENCHMARK(BM_Greedy60Of300RankK)->Arg(1)->Arg(0)->ArgName("lazy")->Unit(benchmark::kMicrosecond);
+
+// The whole selection as the selector runs it: the blocks of every candidate, then lazy greedy.
 void BM_Select60Of300(benchmark::State& state) {
   const Problem p;
   const std::vector<double> w(p.landmarks.size(), 1.0);
   const LogdetObjective start(30, 0.1);
   for (auto _ : state) {
-    const GreedyResult r = greedySelect(start, p.information(), w, 60, true);
+    const GreedyResult r = greedySelect(start, p.information(false), w, 60, true);
     benchmark::DoNotOptimize(r.value);
   }
 }
 BENCHMARK(BM_Select60Of300)->Unit(benchmark::kMicrosecond);
+
+// The same with H (6.1): the first 30 candidates kept from the previous optimization (added to M
+// first, so no pick starts from the isotropic M_imu), 60 picked among the other 270.
+void BM_Select60Of270AfterH30(benchmark::State& state) {
+  const Problem p;
+  const std::vector<double> w(p.landmarks.size() - 30, 1.0);
+  for (auto _ : state) {
+    std::vector<TrailInformation> info = p.information(false);
+    LogdetObjective start(30, 0.1);
+    for (size_t i = 0; i < 30; ++i) start.add(info[i], 1.0);
+    info.erase(info.begin(), info.begin() + 30);
+    const GreedyResult r = greedySelect(start, info, w, 60, true);
+    benchmark::DoNotOptimize(r.value);
+  }
+}
+BENCHMARK(BM_Select60Of270AfterH30)->Unit(benchmark::kMicrosecond);
 
 // The window's default case: ~200 candidates, 5 keyframes 0.1 s apart (d = 15), budget 30.
 void BM_SelectWindowDefault(benchmark::State& state) {
@@ -77,7 +114,8 @@ void BM_SelectWindowDefault(benchmark::State& state) {
   const std::vector<double> w(p.landmarks.size(), 1.0);
   const LogdetObjective start(15, 0.1);
   for (auto _ : state) {
-    const GreedyResult r = greedySelect(start, p.information(), w, static_cast<int>(state.range(0)), true);
+    const GreedyResult r =
+        greedySelect(start, p.information(false), w, static_cast<int>(state.range(0)), true);
     benchmark::DoNotOptimize(r.value);
   }
 }

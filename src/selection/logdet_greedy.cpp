@@ -35,10 +35,12 @@ double logdetInPlace(Eigen::MatrixXd& A, int k) {
 LogdetObjective::LogdetObjective(int dim, double sigma_imu_m)
     : LogdetObjective(Eigen::MatrixXd::Identity(dim, dim) / (sigma_imu_m * sigma_imu_m)) {}  // (6.3)
 
-LogdetObjective::LogdetObjective(const Eigen::MatrixXd& M) {
+LogdetObjective::LogdetObjective(const Eigen::MatrixXd& M) : M_(M) {
   const Eigen::LLT<Eigen::MatrixXd> llt(M);  // (6.8)
   ok_ = llt.info() == Eigen::Success;
   L_ = llt.matrixL();
+  const Eigen::Index d = M.rows();
+  if (ok_ && d > 0 && M == Eigen::MatrixXd::Identity(d, d) * M(0, 0)) isotropic_ = 1.0 / M(0, 0);
 }
 
 double LogdetObjective::value() const {
@@ -72,9 +74,12 @@ double LogdetObjective::gain(const Eigen::MatrixXd& U, double p, int first_row) 
 }
 
 void LogdetObjective::add(const Eigen::MatrixXd& U, double p, int first_row) {
-  if (!(p > 0.0)) return;
+  if (!(p > 0.0) || U.cols() == 0) return;
   const int d = dim();
   const double s = std::sqrt(p);
+  M_.triangularView<Eigen::Lower>() += p * U * U.transpose();
+  isotropic_ = 0.0;
+  P_valid_ = false;
   // M + p U Uᵀ = Σ of k rank-1 updates; each keeps L lower triangular with Givens-like steps, O(d²).
   for (Eigen::Index col = 0; col < U.cols(); ++col) {
     Eigen::VectorXd x = s * U.col(col);
@@ -93,9 +98,234 @@ void LogdetObjective::add(const Eigen::MatrixXd& U, double p, int first_row) {
   }
 }
 
-Eigen::MatrixXd LogdetObjective::matrix() const {
-  const Eigen::MatrixXd L = L_.triangularView<Eigen::Lower>();
-  return L * L.transpose();
+namespace {
+
+/// log of a product of factors ≥ 1 (Cholesky diagonals of matrices ⪰ I), one log per ~1e200.
+class LogProduct {
+ public:
+  void operator*=(double x) {
+    prod_ *= x;
+    if (prod_ > 1e200) sum_ += std::log(prod_), prod_ = 1.0;
+  }
+  double log() const { return sum_ + std::log(prod_); }
+
+ private:
+  double prod_ = 1.0, sum_ = 0.0;
+};
+
+/// log det of a symmetric positive definite 3×3 matrix; -inf when it is not.
+double logdet3(const Eigen::Matrix3d& G) {
+  const Eigen::LLT<Eigen::Matrix3d> llt(G);
+  if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d l = llt.matrixLLT().diagonal();
+  return 2.0 * std::log(l(0) * l(1) * l(2));
+}
+
+}  // namespace
+
+namespace {
+
+/// In place: the lower Cholesky factor of the symmetric matrix whose lower triangle L holds
+/// (right-looking, 6.8); the strict upper triangle is left as it was. False when not positive
+/// definite.
+/// Hand-rolled, as the kernels below: at d = 3n ≤ ~60 Eigen's blocked dynamic kernels spend more in
+/// dispatch and packing than in arithmetic.
+bool choleskyLowerInPlace(Eigen::MatrixXd& L) {
+  const int d = static_cast<int>(L.rows());
+  double* B = L.data();
+  const Eigen::Index ld = L.outerStride();
+  for (int j = 0; j < d; ++j) {
+    double* cj = B + j * ld;
+    if (!(cj[j] > 0.0)) return false;
+    const double l = std::sqrt(cj[j]), inv = 1.0 / l;
+    cj[j] = l;
+    for (int i = j + 1; i < d; ++i) cj[i] *= inv;
+    for (int c = j + 1; c < d; ++c) {
+      const double f = cj[c];
+      double* cc = B + c * ld;
+      for (int i = c; i < d; ++i) cc[i] -= cj[i] * f;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+void LogdetObjective::refreshCovariance() const {
+  if (P_valid_) return;
+  // P = M⁻¹ = L⁻ᵀ L⁻¹ (once per pick, not per candidate): the columns of W = L⁻¹ by forward
+  // substitution on e_j (d³/6), W transposed, then P = Wᵀ W = Σ_i w_i w_iᵀ (w_i: row i of W), the
+  // lower triangle column by column (d³/6). Contiguous axpys only.
+  const int d = static_cast<int>(L_.rows());
+  P_.setZero(d, d);
+  A_.setZero(d, d);  // W
+  W_.resize(d, d);   // Wᵀ
+  const double* __restrict L = L_.data();
+  const Eigen::Index ll = L_.outerStride();
+  double* __restrict Wc = A_.data();
+  const Eigen::Index lc = A_.outerStride();
+  inv_diag_.resize(d);
+  for (int k = 0; k < d; ++k) inv_diag_(k) = 1.0 / L[k + k * ll];  // no division in the chains below
+  const double* __restrict inv = inv_diag_.data();
+  int j = 0;
+  for (; j + 1 < d; j += 2) {  // two columns at a time: independent chains sharing L's columns
+    double* __restrict x = Wc + j * lc;
+    double* __restrict y = x + lc;
+    x[j] = inv[j];
+    {
+      const double* __restrict lk = L + j * ll;
+      const double xk = x[j];
+      for (int i = j + 1; i < d; ++i) x[i] -= xk * lk[i];
+    }
+    y[j + 1] = 1.0;
+    for (int k = j + 1; k < d; ++k) {
+      const double xk = (x[k] *= inv[k]);
+      const double yk = (y[k] *= inv[k]);
+      const double* __restrict lk = L + k * ll;
+      for (int i = k + 1; i < d; ++i) {
+        x[i] -= xk * lk[i];
+        y[i] -= yk * lk[i];
+      }
+    }
+  }
+  for (; j < d; ++j) {
+    double* __restrict x = Wc + j * lc;
+    x[j] = 1.0;
+    for (int k = j; k < d; ++k) {
+      const double xk = (x[k] *= inv[k]);
+      const double* __restrict lk = L + k * ll;
+      for (int i = k + 1; i < d; ++i) x[i] -= xk * lk[i];
+    }
+  }
+  W_ = A_.transpose();
+  double* __restrict Wt = W_.data();
+  const Eigen::Index lw = W_.outerStride();
+  double* __restrict P = P_.data();
+  const Eigen::Index lp = P_.outerStride();
+  int b = 0;
+  for (; b + 1 < d; b += 2) {  // the lower triangle (a ≥ b) of columns b, b + 1, then mirrored
+    double* __restrict p0 = P + b * lp;
+    double* __restrict p1 = p0 + lp;
+    {
+      const double* __restrict w = Wt + b * lw;  // row b: only P(b, b) from it
+      p0[b] += w[b] * w[b];
+    }
+    for (int i = b + 1; i < d; ++i) {
+      const double* __restrict w = Wt + i * lw;  // row i of W: W(i, 0..i)
+      const double f0 = w[b], f1 = w[b + 1];
+      p0[b] += f0 * w[b];
+      for (int a = b + 1; a <= i; ++a) {
+        p0[a] += f0 * w[a];
+        p1[a] += f1 * w[a];
+      }
+    }
+    for (int a = b + 1; a < d; ++a) P[b + a * lp] = p0[a];
+    for (int a = b + 2; a < d; ++a) P[b + 1 + a * lp] = p1[a];
+  }
+  for (; b < d; ++b) {
+    double* __restrict pb = P + b * lp;
+    for (int i = b; i < d; ++i) {
+      const double* __restrict w = Wt + i * lw;
+      const double f = w[b];
+      for (int a = b; a <= i; ++a) pb[a] += f * w[a];
+    }
+    for (int a = b + 1; a < d; ++a) P[b + a * lp] = pb[a];
+  }
+  P_valid_ = true;
+}
+
+double LogdetObjective::gain(const TrailInformation& t, double p) const {
+  if (!t.structured()) return gain(t.U, p, t.first_row);
+  if (!(p > 0.0)) return 0.0;
+  const int m = static_cast<int>(t.F.size());
+  // gain = log det A + log det(Eᵀ A⁻¹ E) − log det(EᵀE), A = I + p F P Fᵀ (see the header), with
+  // E = −[F_1; …; F_m] (the sign cancels in Eᵀ A⁻¹ E).
+  LogProduct det_A;
+  Eigen::Matrix3d G;
+  if (isotropic_ > 0.0) {
+    // P = c I: the blocks F_j P_jk F_kᵀ vanish for j ≠ k, A = blkdiag(I + p c F_k F_kᵀ).
+    const double pc = p * isotropic_;
+    G.setZero();
+    for (const auto& Fk : t.F) {
+      const Eigen::Matrix2d Ak = Eigen::Matrix2d::Identity() + pc * Fk * Fk.transpose();
+      const double det = Ak(0, 0) * Ak(1, 1) - Ak(0, 1) * Ak(1, 0);
+      Eigen::Matrix2d Ak_inv;
+      Ak_inv << Ak(1, 1), -Ak(0, 1), -Ak(1, 0), Ak(0, 0);
+      G.noalias() += Fk.transpose() * (Ak_inv / det) * Fk;
+      det_A *= det;
+    }
+  } else {
+    refreshCovariance();
+    // One in-place LDLᵀ of the (q + 3) × (q + 3) lower triangle of [A, E; Eᵀ, 0] stopped after
+    // q pivots: they give det A = Π d_j and the trailing 3 × 3 block is then 0 − Eᵀ A⁻¹ E. Hand-rolled: at these sizes (q ≤ 2n) Eigen's dynamic kernels cost more in
+    // dispatch and packing than in arithmetic.
+    const int q = 2 * m, N = q + 3;
+    if (A_.rows() < N) A_.resize(N, N);
+    double* B = A_.data();
+    const Eigen::Index ld = A_.outerStride();
+    auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
+    for (int a = 0; a < m; ++a) {  // lower triangle of A: the blocks (a, b ≤ a)
+      const Eigen::Matrix<double, 2, 3> pFa = p * t.F[static_cast<size_t>(a)];
+      const int ra = t.rows[static_cast<size_t>(a)];
+      for (int b = 0; b <= a; ++b) {
+        const Eigen::Matrix2d Sab =
+            (pFa * P_.block<3, 3>(ra, t.rows[static_cast<size_t>(b)])) * t.F[static_cast<size_t>(b)].transpose();
+        at(2 * a, 2 * b) = Sab(0, 0);
+        at(2 * a + 1, 2 * b) = Sab(1, 0);
+        at(2 * a + 1, 2 * b + 1) = Sab(1, 1);
+        if (b < a) at(2 * a, 2 * b + 1) = Sab(0, 1);
+      }
+      at(2 * a, 2 * a) += 1.0;
+      at(2 * a + 1, 2 * a + 1) += 1.0;
+      for (int c = 0; c < 3; ++c) {  // the rows of Eᵀ (up to sign, which cancels)
+        at(q + c, 2 * a) = t.F[static_cast<size_t>(a)](0, c);
+        at(q + c, 2 * a + 1) = t.F[static_cast<size_t>(a)](1, c);
+      }
+    }
+    for (int c = 0; c < 3; ++c) {
+      for (int r = c; r < 3; ++r) at(q + r, q + c) = 0.0;
+    }
+    for (int j = 0; j < q; ++j) {  // right-looking LDLᵀ (no square roots): pivot j, trailing update
+      const double d = at(j, j);
+      if (!(d > 0.0)) return 0.0;  // cannot happen for A ⪰ I but for rounding garbage
+      det_A *= d;                  // det A = Π d_j
+      const double inv = 1.0 / d;
+      const double* __restrict cj = &at(0, j);
+      for (int c = j + 1; c < N; ++c) {
+        const double f = cj[c] * inv;
+        double* __restrict cc = &at(0, c);
+        for (int i = c; i < N; ++i) cc[i] -= cj[i] * f;
+      }
+    }
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b <= a; ++b) G(a, b) = G(b, a) = -at(q + a, q + b);
+    }
+  }
+  const double g = det_A.log() + logdet3(G) - t.logdet_EtE;
+  return g > 0.0 ? g : 0.0;
+}
+
+void LogdetObjective::add(const TrailInformation& t, double p) {
+  if (!t.structured()) return add(t.U, p, t.first_row);
+  if (!(p > 0.0)) return;
+  // M ← M + p Λ_l with Λ_jk = δ_jk J_j − J_j G⁻¹ J_k (J_k = F_kᵀF_k, G = Σ J_k; TrailInformation),
+  // then a fresh Cholesky factor (6.8).
+  const size_t m = t.F.size();
+  std::vector<Eigen::Matrix3d> J(m);
+  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+  for (size_t a = 0; a < m; ++a) G += (J[a] = t.F[a].transpose() * t.F[a]);
+  const Eigen::Matrix3d G_inv = G.inverse();
+  // Only the lower triangle of M is kept (the factorization reads no more): block (rows_a, rows_b)
+  // lies in it for a ≤ b, the rows running latest first.
+  for (size_t a = 0; a < m; ++a) {
+    const Eigen::Matrix3d JaG = p * J[a] * G_inv;
+    for (size_t b = a; b < m; ++b) M_.block<3, 3>(t.rows[a], t.rows[b]).noalias() -= JaG * J[b];
+    M_.block<3, 3>(t.rows[a], t.rows[a]) += p * J[a];
+  }
+  L_ = M_;
+  ok_ = choleskyLowerInPlace(L_) && ok_;
+  isotropic_ = 0.0;
+  P_valid_ = false;
 }
 
 GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInformation>& candidates,
@@ -107,7 +337,7 @@ GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInfo
   std::vector<char> taken(n, 0);
   auto evaluate = [&](size_t i) {
     ++out.evaluations;
-    return objective.gain(candidates[i].U, weights[i], candidates[i].first_row);
+    return objective.gain(candidates[i], weights[i]);
   };
   if (!lazy) {
     // Alg. 1: every remaining candidate is evaluated for every pick (line 8).
@@ -120,7 +350,7 @@ GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInfo
         if (g > best) best = g, best_i = i;  // strict: equal gains keep the lower index
       }
       taken[best_i] = 1;
-      objective.add(candidates[best_i].U, weights[best_i], candidates[best_i].first_row);
+      objective.add(candidates[best_i], weights[best_i]);
       out.chosen.push_back(best_i);
       out.gains.push_back(best);
     }
@@ -158,7 +388,7 @@ GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInfo
     for (const Entry& e : fresh) {
       if (e.index != best_i) heap.push(e);
     }
-    objective.add(candidates[best_i].U, weights[best_i], candidates[best_i].first_row);
+    objective.add(candidates[best_i], weights[best_i]);
     out.chosen.push_back(best_i);
     out.gains.push_back(best);
   }

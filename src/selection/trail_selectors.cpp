@@ -110,24 +110,28 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
                                                     const std::vector<char>& kept, int count) {
   const std::vector<Pose> poses = predictor_->predict(window, horizonTimes(window));
   std::vector<PredictionCamera> cams;
-  for (size_t c = 0; c < cameras_.size(); ++c) cams.push_back(predictionCamera(window, static_cast<int>(c)));
+  std::vector<std::vector<PredictedView>> views;  // per camera, per future keyframe
+  for (size_t c = 0; c < cameras_.size(); ++c) {
+    cams.push_back(predictionCamera(window, static_cast<int>(c)));
+    views.push_back(predictedViews(poses, cams.back()));
+  }
   InformationOptions io;
   io.weight_by_distance = options_.weight_by_distance;
+  io.low_rank_factor = false;  // the structured gain needs only the blocks F_k (logdet_greedy.h)
   auto info = [&](const TrailCandidate& c) {
     if (c.cam_id < 0 || static_cast<size_t>(c.cam_id) >= cams.size()) {
       TrailInformation none;
       none.U.resize(3 * static_cast<Eigen::Index>(poses.size()), 0);
       return none;
     }
-    return trailInformation(poses, cams[static_cast<size_t>(c.cam_id)], c.p_w, io);
+    return trailInformation(views[static_cast<size_t>(c.cam_id)], cams[static_cast<size_t>(c.cam_id)], c.p_w, io);
   };
   // M = M_imu + Σ_H p_l Λ_l (6.2)-(6.4), p_l = 1 (6.3 assumption, see the header).
   LogdetObjective objective(3 * static_cast<int>(poses.size()), options_.sigma_imu_m);
   std::vector<size_t> order;
   for (const size_t i : longestFirst(candidates)) {
     if (kept[i]) {
-      const TrailInformation h = info(candidates[i]);
-      objective.add(h.U, 1.0, h.first_row);
+      objective.add(info(candidates[i]), 1.0);
     } else {
       order.push_back(i);
     }

@@ -62,6 +62,69 @@ TEST(LogdetObjective, IncrementalUpdatesMatchTheDenseLogdet) {
   EXPECT_FALSE(LogdetObjective(Eigen::MatrixXd(-Eigen::MatrixXd::Identity(3, 3))).ok());
 }
 
+/// Candidates of the thesis' 6.3 hallway seen now by the forward or downward camera, over a
+/// 10-keyframe future 0.2 m apart at height z (the structured blocks and U both formed).
+std::vector<TrailInformation> hallwayCandidates(double z, int per_camera) {
+  std::mt19937 rng(9);
+  const std::vector<Eigen::Vector3d> landmarks = test::hallwayFeatures(rng, 12.0, 3.0);
+  const std::vector<PredictionCamera> cams = test::forwardAndDownCameras();
+  const std::vector<Pose> future = test::hallwayPoses(10, 0.0, 0.2, z);
+  const Pose now(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, z));
+  std::vector<TrailInformation> out;
+  for (int c = 0; c < 2; ++c) {
+    int taken = 0;
+    for (const Eigen::Vector3d& l : landmarks) {
+      Eigen::Matrix<double, 2, 3> F;
+      if (taken == per_camera || !predictObservation(now, cams[static_cast<size_t>(c)], l, {}, &F)) continue;
+      out.push_back(trailInformation(future, cams[static_cast<size_t>(c)], l, InformationOptions{}));
+      ++taken;
+    }
+  }
+  return out;
+}
+
+// The structured gain (2m × 2m, from the blocks F_k) equals the rank-k form (U) and the dense
+// log-determinant difference, for isotropic M (the first pick: block-diagonal A) and after
+// structured and rank-k additions; Λ from the blocks equals U Uᵀ; both additions give the same M.
+TEST(LogdetObjective, StructuredGainEqualsTheRankKForm) {
+  for (const double z : {0.5, 1.6}) {
+    const std::vector<TrailInformation> info = hallwayCandidates(z, 40);
+    ASSERT_GE(info.size(), 40u);
+    std::mt19937 rng(3);
+    std::uniform_int_distribution<size_t> pick(0, info.size() - 1);
+    std::uniform_real_distribution<double> w(0.2, 1.0);
+    LogdetObjective f(30, 0.1), f_rank(30, 0.1);
+    Eigen::MatrixXd M = Eigen::MatrixXd::Identity(30, 30) / 0.01;
+    int structured = 0;
+    for (int step = 0; step < 40; ++step) {
+      const TrailInformation& t = info[pick(rng)];
+      const double p = step % 3 == 0 ? 1.0 : w(rng);
+      if (t.structured()) {
+        ++structured;
+        TrailInformation blocks = t;
+        blocks.U.resize(30, 0);
+        EXPECT_LT((blocks.lambda() - t.U * t.U.transpose()).norm(), 1e-9 * (t.U * t.U.transpose()).norm());
+      }
+      const double dense = denseLogdet(M + p * t.U * t.U.transpose()) - denseLogdet(M);
+      EXPECT_NEAR(f.gain(t, p), dense, 1e-7 * std::max(1.0, dense)) << step;
+      EXPECT_NEAR(f.gain(t, p), f_rank.gain(t.U, p, t.first_row), 1e-9 * std::max(1.0, dense)) << step;
+      // The structured objective's rank-k form and the rank-k objective's structured form too.
+      EXPECT_NEAR(f.gain(t.U, p, t.first_row), f_rank.gain(t, p), 1e-9 * std::max(1.0, dense)) << step;
+      if (step % 2 == 0) {
+        f.add(t, p);
+      } else {
+        f.add(t.U, p, t.first_row);
+      }
+      f_rank.add(t.U, p, t.first_row);
+      M += p * t.U * t.U.transpose();
+      EXPECT_NEAR(f.value(), denseLogdet(M), 1e-9 * std::abs(denseLogdet(M))) << step;
+      EXPECT_NEAR(f.value(), f_rank.value(), 1e-10 * std::abs(denseLogdet(M))) << step;
+    }
+    EXPECT_GT(structured, 30);
+    EXPECT_LT((f.matrix() - M).norm(), 1e-9 * M.norm());
+  }
+}
+
 // Lazy greedy picks exactly what Alg. 1 picks — same order, same gains — on random instances
 // with duplicated candidates (exact ties), zero-information candidates and budgets beyond the
 // number of candidates, in fewer evaluations.
@@ -99,6 +162,33 @@ TEST(Greedy, LazyGreedyEqualsGreedy) {
   }
   EXPECT_LT(lazy_evals, greedy_evals / 3);
   std::printf("gain evaluations: greedy %ld, lazy %ld\n", greedy_evals, lazy_evals);
+}
+
+// The same on real trail information (the structured gain): lazy greedy equals Alg. 1 with and
+// without H, with exact duplicates; and it picks what the rank-k form picks.
+TEST(Greedy, LazyGreedyEqualsGreedyOnTrailBlocks) {
+  for (const double z : {0.5, 1.6}) {
+    std::vector<TrailInformation> c = hallwayCandidates(z, 60);
+    for (size_t i = 0; i < 10; ++i) c.push_back(c[3 * i]);  // exact ties
+    const std::vector<double> p(c.size(), 1.0);
+    std::vector<TrailInformation> rank_k = c;
+    for (TrailInformation& t : rank_k) t.F.clear();  // the rank-k form of the same Λ
+    for (const bool with_h : {false, true}) {
+      LogdetObjective start(30, 0.1);
+      if (with_h) {
+        for (size_t i = 1; i < c.size(); i += 9) start.add(c[i], 1.0);
+      }
+      const GreedyResult a = greedySelect(start, c, p, 40, false);
+      const GreedyResult b = greedySelect(start, c, p, 40, true);
+      ASSERT_EQ(a.chosen, b.chosen) << z << " " << with_h;
+      ASSERT_EQ(a.gains, b.gains);
+      EXPECT_EQ(a.value, b.value);
+      EXPECT_LT(b.evaluations, a.evaluations / 3);
+      const GreedyResult r = greedySelect(start, rank_k, p, 40, true);
+      EXPECT_EQ(r.chosen, b.chosen) << z << " " << with_h;
+      EXPECT_NEAR(r.value, b.value, 1e-9 * std::abs(b.value));
+    }
+  }
 }
 
 // The thesis' 6.3 simulation: forward + downward cameras in the 4 × 2 × 2 m hallway, budget 10,

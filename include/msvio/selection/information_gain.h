@@ -37,24 +37,48 @@ struct PredictionCamera {
 /// Options of the per-trail information (TrailSelectionOptions holds the configured values).
 struct InformationOptions {
   bool weight_by_distance = true;  ///< whiten by 1/(σ_θ d) (see the file comment); false: (6.20)
+  /// Also form the low-rank factor U of Λ_l (6.21). The greedy needs only the per-keyframe blocks
+  /// (TrailInformation::F, the structured gain of logdet_greedy.h); U is for the rank-k form and tests.
+  bool low_rank_factor = true;
 };
 
 /// Λ_l = U Uᵀ over the 3n positions of the upcoming window (6.21), ordered latest first,
 /// [p_n; …; p_1]: a trail seen now that leaves the view after keyframe j has its first 3(n − j)
 /// rows zero, which the log-determinant updates skip (logdet_greedy.h). U has no columns when
 /// fewer than two keyframes see the landmark or their rays do not fix it (Λ_l = 0).
+///
+/// The same Λ_l is also kept in its factors (6.18)-(6.19): the whitened 2×3 Jacobians F_k of the
+/// visible keyframes and log det EᵀE, EᵀE = Σ F_kᵀF_k. The gain of logdet_greedy.h works on these
+/// (a 2m × 2m problem, no U needed); they are empty exactly when Λ_l = 0.
 struct TrailInformation {
-  Eigen::MatrixXd U;          ///< 3n × k, k = 2m − 3
+  Eigen::MatrixXd U;          ///< 3n × k, k = 2m − 3 (3n × 0 when not formed, see InformationOptions)
   int visible_keyframes = 0;  ///< m: predicted keyframes that see the landmark
   int first_row = 0;          ///< rows of U before this one are zero
-  Eigen::MatrixXd lambda() const { return U * U.transpose(); }
+  std::vector<Eigen::Matrix<double, 2, 3>> F;  ///< F_k of each visible keyframe, in time order
+  std::vector<int> rows;      ///< row of each F_k's position block in U and Λ: rowOf(k, n)
+  double logdet_EtE = 0.0;    ///< log det Σ F_kᵀF_k (the landmark's own information)
+  /// Λ_l (3n × 3n): U Uᵀ, or from the blocks F when U was not formed.
+  Eigen::MatrixXd lambda() const;
+  /// True when Λ_l is given by the blocks F (trailInformation's output), false for a bare U.
+  bool structured() const { return !F.empty(); }
   /// Row block of future keyframe k (0 = the first after now) in U and Λ: 3 (n − 1 − k).
   static int rowOf(int k, int n) { return 3 * (n - 1 - k); }
 };
 
+/// A predicted camera pose: R_cw = (R_k R_bc)ᵀ and the camera centre p_k + R_k p_bc (6.15), formed
+/// once per future keyframe and camera rather than per landmark.
+struct PredictedView {
+  Eigen::Matrix3d R_cw;
+  Eigen::Vector3d p_wc;
+};
+PredictedView predictedView(const Pose& T_wb, const PredictionCamera& cam);
+std::vector<PredictedView> predictedViews(const std::vector<Pose>& T_wb, const PredictionCamera& cam);
+
 /// One predicted observation: the 2-row bearing residual's Jacobian F_k = ∂r_k/∂p_k (= −∂r_k/∂l),
 /// whitened (6.15)-(6.17). False when keyframe pose T_wb does not see p_w.
 bool predictObservation(const Pose& T_wb, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
+                        const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F);
+bool predictObservation(const PredictedView& view, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
                         const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F);
 
 /// The residual r_k(p_k, l) of (6.15) with the bearing u (unit, camera frame) held fixed, whitened
@@ -68,6 +92,9 @@ Eigen::Matrix<double, 2, 3> tangentBasis(const Eigen::Vector3d& u);
 
 /// Λ_l of landmark p_w seen from camera `cam` over the predicted body poses T_wb (6.15)-(6.21).
 TrailInformation trailInformation(const std::vector<Pose>& T_wb, const PredictionCamera& cam,
+                                  const Eigen::Vector3d& p_w, const InformationOptions& options);
+/// The same from the views of predictedViews(T_wb, cam) (the selector forms them once per camera).
+TrailInformation trailInformation(const std::vector<PredictedView>& views, const PredictionCamera& cam,
                                   const Eigen::Vector3d& p_w, const InformationOptions& options);
 
 }  // namespace msvio::selection

@@ -2,11 +2,19 @@
 /// @file The selection objective f(G) = log det(M_imu + Σ_{l ∈ G ∪ H} p_l Λ_l) (thesis 6.7, the
 /// Jensen lower bound of the expected log-determinant 6.5-6.6) and its greedy maximization (Alg. 1).
 ///
-/// The log-determinant comes from a Cholesky factor M = L Lᵀ (6.8)-(6.14) that is kept up to date:
-/// adding a trail with Λ_l = U Uᵀ (information_gain.h) is a rank-k update of L (k rank-1 updates,
-/// O(k d²), d = 3n), and the gain of a candidate is, by the matrix determinant lemma,
-///   f(G ∪ {l}) − f(G) = log det(I_k + p_l Vᵀ V),  V = L⁻¹ U  (one triangular solve),
-/// so no inverse of M is ever formed and each candidate costs O(k d²).
+/// The log-determinant comes from a Cholesky factor M = L Lᵀ (6.8)-(6.14). Two forms of a trail's
+/// gain f(G ∪ {l}) − f(G), the same number up to rounding (tested):
+///  - rank-k (any Λ_l = U Uᵀ): by the matrix determinant lemma log det(I_k + p Vᵀ V), V = L⁻¹ U
+///    (one triangular solve, O(k d²), d = 3n); adding it is k rank-1 updates of L.
+///  - structured (trailInformation's output, the factors of (6.18)-(6.21)): with P = M⁻¹, S = F P Fᵀ
+///    (2m × 2m from the 3×3 blocks of P at the m visible keyframes) and A = I + p S,
+///      gain = log det A + log det(Eᵀ A⁻¹ E) − log det(EᵀE),
+///    because Λ_l = Fᵀ N Nᵀ F (N ⟂ range E) gives det(I + p Nᵀ S N) = det A · det(Q₁ᵀ A⁻¹ Q₁),
+///    [N Q₁] orthogonal, Q₁ spanning E (Jacobi's complementary minor). That is a 2m × 2m Cholesky
+///    instead of a 3n × k triangular solve, and no U. While M is still I/σ_imu² (no trail added),
+///    A is block diagonal and the gain costs O(m). Adding such a trail forms p Λ_l from the blocks
+///    into M and refactors M (O(d³/6)); P is recomputed once, before the next gain.
+/// Neither form inverts anything per candidate beyond a 3×3 or 2×2 block.
 /// Greedy (Alg. 1) rescans every candidate per pick. Lazy greedy keeps each candidate's last gain
 /// as an upper bound of its current one (f is submodular: the Λ_l are positive semi-definite) and
 /// re-evaluates only those whose bound reaches the best fresh gain (minus a rounding tolerance);
@@ -32,18 +40,31 @@ class LogdetObjective {
   int dim() const { return static_cast<int>(L_.rows()); }
   /// log det M = 2 Σ log l_ii (6.14).
   double value() const;
-  /// f(G ∪ {l}) − f(G) for Λ_l = U Uᵀ weighted by p (6.7); ≥ 0. Rows of U before `first_row` must
-  /// be zero (they are skipped: with L lower triangular, L⁻¹U keeps them zero).
+  /// Rank-k form: f(G ∪ {l}) − f(G) for Λ_l = U Uᵀ weighted by p (6.7); ≥ 0. Rows of U before
+  /// `first_row` must be zero (they are skipped: with L lower triangular, L⁻¹U keeps them zero).
   double gain(const Eigen::MatrixXd& U, double p, int first_row = 0) const;
-  /// M ← M + p U Uᵀ (rank-k Cholesky update), rows before first_row zero as for gain().
+  /// Rank-k form: M ← M + p U Uᵀ (rank-k Cholesky update), rows before first_row zero as for gain().
   void add(const Eigen::MatrixXd& U, double p, int first_row = 0);
-  /// The current M = L Lᵀ (for tests).
-  Eigen::MatrixXd matrix() const;
+  /// The gain of trail information t weighted by p: the structured form when t has its blocks
+  /// (t.structured()), else the rank-k form of t.U.
+  double gain(const TrailInformation& t, double p) const;
+  /// M ← M + p Λ_t, structured or rank-k as gain().
+  void add(const TrailInformation& t, double p);
+  /// The current M (for tests).
+  Eigen::MatrixXd matrix() const { return M_.selfadjointView<Eigen::Lower>(); }
 
  private:
+  void refreshCovariance() const;
+
   Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8); the upper triangle is unused
+  Eigen::MatrixXd M_;  ///< M itself (its lower triangle; the upper is stale after the first add)
+  double isotropic_ = 0.0;  ///< c > 0 while M = I / c exactly (nothing added yet), else 0
   bool ok_ = false;
-  mutable Eigen::MatrixXd V_, C_;  // gain() workspaces
+  mutable bool P_valid_ = false;
+  mutable Eigen::MatrixXd P_, W_;      // M⁻¹ and L⁻ᵀ (structured gain)
+  mutable Eigen::VectorXd inv_diag_;   // 1 / l_ii
+  mutable Eigen::MatrixXd V_, C_;      // rank-k gain workspaces
+  mutable Eigen::MatrixXd A_;          // structured gain workspace
 };
 
 /// The result of a greedy selection.
@@ -57,6 +78,7 @@ struct GreedyResult {
 /// Picks min(count, candidates) of `candidates` (weights p_l, same size) maximizing f starting from
 /// `objective` (which holds M_imu + Σ_H p_l Λ_l): Alg. 1 (lazy = false) or lazy greedy (true), the
 /// same picks either way. Equal gains go to the lower index: order candidates by preference.
+/// Each candidate's gain takes the structured form when it has its blocks (LogdetObjective::gain).
 GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInformation>& candidates,
                           const std::vector<double>& weights, int count, bool lazy);
 
