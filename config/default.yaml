@@ -415,6 +415,8 @@ estimator:
       lazy: true
       # [-] seed of random / even_split (>= 0)
       seed: 1
+      # information_gain: TUM file of the planned body poses (future poses of the selection, aligned by yaw and position at the newest keyframe); empty = constant-velocity extrapolation
+      reference_file: ""
   # failure detection (4.4)
   failure:
     # [m] position change per optimization (> 0)

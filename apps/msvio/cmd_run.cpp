@@ -27,6 +27,7 @@ namespace {
 struct RunArgs {
   std::string dataset;
   std::string config_file;
+  std::string reference;
   std::string kalibr_camchain, kalibr_imu;
   std::string out_dir = "msvio_out";
   bool quiet = false;
@@ -494,6 +495,10 @@ Command registerRunCommand(CLI::App& root) {
                   "folder without IMU samples, e.g. TUM RGB-D, is refused with exit 2)")
       ->required();
   app->add_option("--config", args->config_file, "YAML configuration overlaid on the defaults (msvio config --dump)");
+  app->add_option("--reference", args->reference,
+                  "TUM file of the planned body (IMU) trajectory: the future poses of the information_gain trail "
+                  "selection instead of constant velocity, aligned by yaw and position at the newest keyframe (= "
+                  "estimator.window.selection.reference_file; with --config's strategy information_gain)");
   CLI::Option* camchain = app->add_option(
       "--kalibr-camchain", args->kalibr_camchain,
       "Kalibr camchain YAML (camN: T_cam_imu, intrinsics, distortion, resolution, timeshift_cam_imu) used instead "
@@ -527,6 +532,7 @@ Command registerRunCommand(CLI::App& root) {
                 return 2;
               }
             }
+            if (!args->reference.empty()) config.estimator.window.selection.reference_file = args->reference;
             if (args->realtime || speed->count() > 0) config.estimator.realtime = true;
             RunCommandOptions opt;
             opt.quiet = args->quiet;

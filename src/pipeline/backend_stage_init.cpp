@@ -94,7 +94,7 @@ void BackendStage::tryInitialize(KeyframeTiming& timing) {
     }
   }
   window_ = std::make_unique<SlidingWindow>(options_.window, options_.imu, cameras_);
-  window_->setTrailSelector(selection::makeTrailSelector(options_.window, cameras_));  // window.selection
+  window_->setTrailSelector(selection::makeTrailSelector(options_.window, cameras_, predictor_));  // window.selection
   if (assembler_) window_->setParallaxCamera(cam);  // marginalization: the master camera's parallax (5.3.5)
   // The calibration estimated so far carries over a re-initialization (it is not motion state).
   for (size_t cam = 0; cam < calibration_.size(); ++cam)

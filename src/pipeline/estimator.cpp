@@ -109,9 +109,22 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
     if (!matcher.ok()) return matcher.status();
     stereo = std::move(*matcher);
   }
+  // The planned future poses of the information-gain selection (6.1.3), read once.
+  std::shared_ptr<const selection::MotionPredictor> predictor;
+  if (!options.window.selection.reference_file.empty()) {
+    if (options.window.selection.strategy != TrailSelectionStrategy::kInformationGain) {
+      return Status::Errorf("estimator.window.selection.reference_file '{}' is used by the information_gain "
+                            "strategy only (strategy: {})",
+                            options.window.selection.reference_file, enumName(options.window.selection.strategy));
+    }
+    auto loaded = selection::loadReferenceTrajectory(options.window.selection.reference_file);
+    if (!loaded.ok()) return Status::Errorf("estimator.window.selection.reference_file: {}", loaded.status().message());
+    predictor = std::move(*loaded);
+  }
   auto est = std::unique_ptr<Estimator>(
       new Estimator(options, rig, std::move(cameras), std::move(stages), aux, flow_camera));
   est->stereo_ = std::move(stereo);
+  if (predictor) est->backend_.setMotionPredictor(std::move(predictor));
   return est;
 }
 

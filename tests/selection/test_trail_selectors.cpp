@@ -2,10 +2,14 @@
 // inside a real window — budget, the kept set H of 6.1, per-camera counts — and the option checks.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <memory>
+#include <optional>
+#include <string>
 
 #include "backend/synthetic_window.h"
 #include "msvio/backend/sliding_window.h"
+#include "msvio/io/trajectory_io.h"
 #include "msvio/selection/trail_selectors.h"
 
 namespace msvio::selection {
@@ -108,6 +112,74 @@ TEST(TrailSelectors, AReferenceTrajectoryIsUsedWhereItAnswers) {
   EXPECT_EQ(T[1].p, fixed.p);
   EXPECT_EQ(T[4].p, cv[4].p);
   EXPECT_LT((cv[0].p - (w->latest().p + 0.1 * w->latest().v)).norm(), 1e-12);
+}
+
+// A reference trajectory from a TUM file (loadReferenceTrajectory, `msvio run --reference`): the
+// ground truth written in a frame turned by 0.7 rad of yaw and shifted is aligned at the newest
+// keyframe (4-DOF, 6.4), so the predicted poses are the ground truth — at its samples exactly up to
+// rounding, between them its interpolation; times past the file's end fall back to constant
+// velocity; the information-gain selector runs on it; bad files are refused with the path named.
+TEST(TrailSelectors, AReferenceFileGivesTheGroundTruthAlignedAtTheNewestKeyframe) {
+  const SyntheticFlight flight(12);
+  SlidingWindowOptions wo;
+  wo.max_features = 20;
+  wo.selection.strategy = TrailSelectionStrategy::kInformationGain;
+  auto w = flight.start(wo, 8);
+  const Pose shift(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(1, -2, 0.5));
+  Trajectory ref;
+  for (const NavState& x : flight.states) ref.push_back({x.t_ns, shift * Pose(x.q, x.p)});
+  const std::string path = ::testing::TempDir() + "/selection_reference.tum";
+  ASSERT_TRUE(io::writeTumTrajectory(path, ref).ok());
+  auto predictor = loadReferenceTrajectory(path);
+  ASSERT_TRUE(predictor.ok()) << predictor.status().message();
+  std::vector<Timestamp> times;
+  for (size_t k = 8; k < flight.states.size(); ++k) times.push_back(flight.states[k].t_ns);
+  const Timestamp mid = (flight.states[9].t_ns + flight.states[10].t_ns) / 2;
+  times.push_back(mid);
+  times.push_back(flight.states.back().t_ns + 50'000'000);  // past the file's end
+  const std::vector<Pose> T = (*predictor)->predict(*w, times);
+  ASSERT_EQ(T.size(), times.size());
+  for (size_t k = 8; k < flight.states.size(); ++k) {
+    const NavState& x = flight.states[k];
+    EXPECT_LT((T[k - 8].p - x.p).norm(), 1e-9) << k;
+    EXPECT_LT(T[k - 8].q.angularDistance(x.q), 1e-9) << k;
+  }
+  Trajectory gt;
+  for (const NavState& x : flight.states) gt.push_back({x.t_ns, Pose(x.q, x.p)});
+  const std::optional<Pose> gt_mid = interpolatePose(gt, mid);
+  ASSERT_TRUE(gt_mid.has_value());
+  EXPECT_LT((T[times.size() - 2].p - gt_mid->p).norm(), 1e-9);
+  EXPECT_GT((T[times.size() - 2].p - flight.states[9].p).norm(), 1e-3);  // between the samples
+  const std::vector<Pose> cv = ConstantVelocityPredictor().predict(*w, times);
+  EXPECT_EQ(T.back().p, cv.back().p);
+  // The selector takes it (makeTrailSelector's predictor) and fills the budget.
+  w->setTrailSelector(makeTrailSelector(wo, {flight.cam}, *predictor));
+  auto r = w->optimize();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->num_features, 20);
+  // Bad files: missing, one pose, no valid row — each names the file.
+  for (const std::string& bad : {std::string("one"), std::string("garbage")}) {
+    const std::string f = ::testing::TempDir() + "/selection_reference_" + bad + ".tum";
+    std::ofstream(f) << (bad == "one" ? "1.0 0 0 0 0 0 0 1\n" : "1.0 0 0 x 0 0 0 1\n");
+    const auto loaded = loadReferenceTrajectory(f);
+    ASSERT_FALSE(loaded.ok()) << bad;
+    EXPECT_NE(loaded.status().message().find(f), std::string::npos) << loaded.status().message();
+  }
+  const auto missing = loadReferenceTrajectory(::testing::TempDir() + "/no_such_reference.tum");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("no_such_reference.tum"), std::string::npos);
+}
+
+// yawPositionAlignment: the yaw of R_to R_fromᵀ and the translation that takes `from` onto `to`.
+TEST(MotionPrediction, YawPositionAlignmentTakesOnePoseOntoAnother) {
+  const Pose from(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 0.1, 1).normalized())),
+                  Eigen::Vector3d(1, 2, 3));
+  const Pose yawed(Eigen::Quaterniond(Eigen::AngleAxisd(-1.1, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(-4, 0.5, 2));
+  const Pose to = yawed * from;
+  const Pose a = yawPositionAlignment(from, to);
+  EXPECT_LT(((a * from).p - to.p).norm(), 1e-12);
+  EXPECT_LT((a * from).q.angularDistance(to.q), 1e-12);
+  EXPECT_LT(a.q.angularDistance(yawed.q), 1e-12);
 }
 
 TEST(TrailSelectors, OptionsAreValidatedAndReadFromTheConfig) {

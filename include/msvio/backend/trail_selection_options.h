@@ -7,6 +7,7 @@
 /// LongestTrailsFirst (trail_selector.h), bit for bit what it was before policies existed.
 
 #include <array>
+#include <string>
 
 #include "msvio/core/params.h"
 #include "msvio/core/status.h"
@@ -51,6 +52,13 @@ struct TrailSelectionOptions {
   /// one) instead of Alg. 1's full rescan per pick; both choose the same trails.
   bool lazy = true;
   int seed = 1;  ///< random and even_split: seed of the deterministic generator [-]
+  /// information_gain: a TUM file (`t x y z qx qy qz qw`, t in s) of the planned body (IMU) poses
+  /// T_wb in a gravity-aligned world frame — the future poses of the selection instead of the
+  /// constant-velocity extrapolation (6.1.3; a planner's reference, or as in the thesis' 6.4 a
+  /// ground truth). At each selection it is aligned to the window by yaw and position at the newest
+  /// keyframe (4-DOF, 6.4) and interpolated at the predicted keyframe times; times it does not
+  /// cover fall back to constant velocity. Empty: none. `msvio run --reference FILE` sets it.
+  std::string reference_file;
 
   template <class V>
   void visitFields(V& v) {
@@ -69,6 +77,9 @@ struct TrailSelectionOptions {
       "[bool] keep the previous optimization's trails that are still candidates (H of 6.1), choose the rest");
     v("lazy", lazy, "[bool] information_gain: lazy greedy (same result as Alg. 1, fewer evaluations)");
     v("seed", seed, "[-] seed of random / even_split", Constraint::nonNegative());
+    v("reference_file", reference_file,
+      "information_gain: TUM file of the planned body poses (future poses of the selection, aligned by yaw "
+      "and position at the newest keyframe); empty = constant-velocity extrapolation");
   }
 };
 

@@ -29,6 +29,7 @@
 #include "msvio/pipeline/estimator_options.h"
 #include "msvio/pipeline/stage_link.h"
 #include "msvio/pipeline/stage_packets.h"
+#include "msvio/selection/motion_prediction.h"
 #include "msvio/sensors/calibration.h"
 #include "msvio/sensors/imu_intrinsics.h"
 #include "msvio/sensors/rig.h"
@@ -56,6 +57,11 @@ class BackendStage {
   /// The camera whose tracks go to the auxiliary estimator's flow (estimator.aux.flow_camera;
   /// -1: none). Set before any input.
   void setAuxFlowCamera(int cam_id) { aux_flow_camera_ = cam_id; }
+  /// The future poses of the information-gain selection (estimator.window.selection.reference_file;
+  /// null: constant velocity), for every window made from now on. Set before any input.
+  void setMotionPredictor(std::shared_ptr<const selection::MotionPredictor> predictor) {
+    predictor_ = std::move(predictor);
+  }
   /// Called with the gyro bias as the stage begins each image (the prediction feedback).
   void setImageBegunHook(std::function<void(const Eigen::Vector3d&)> hook) {
     on_image_begun_ = std::move(hook);
@@ -152,6 +158,7 @@ class BackendStage {
   std::vector<FeatureFrame> stereo_ready_;
   std::vector<int> tracked_by_camera_;  // features tracked in each camera's latest frame
   int aux_flow_camera_ = -1;            // the auxiliary estimator's downward camera (-1: none)
+  std::shared_ptr<const selection::MotionPredictor> predictor_;  // information_gain's future poses
   int clock_cam_ = 0;  // the camera whose keyframes the stage receives (hand-over: not the master)
   // A keyframe decided before the IMU covers its time: processed by the next covering addImu().
   struct PendingKeyframe {

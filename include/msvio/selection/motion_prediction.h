@@ -10,10 +10,13 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "msvio/core/pose.h"
+#include "msvio/core/status.h"
 #include "msvio/core/time.h"
 #include "msvio/imu/propagator.h"
 
@@ -47,16 +50,35 @@ class ConstantVelocityPredictor final : public MotionPredictor {
   std::vector<Pose> predict(const SlidingWindow& window, const std::vector<Timestamp>& times) const override;
 };
 
-/// A caller's reference trajectory: `reference(t)` is the planned body pose T_wb at t in the
-/// window's world frame, or nullopt where it has none (that time falls back to constant velocity).
+/// A caller's reference trajectory: `reference(t)` is the planned body pose T_wb at t, or nullopt
+/// where it has none (that time falls back to constant velocity). Without alignment the reference
+/// is in the window's world frame. With `align_at_newest` it may be in any gravity-aligned frame:
+/// each prediction maps it by the yaw rotation and translation that put its pose at the newest
+/// keyframe's time onto the newest window state (the thesis' 4-DOF continuity, 6.4); where the
+/// reference does not cover that time, every pose falls back to constant velocity.
 class ReferenceTrajectoryPredictor final : public MotionPredictor {
  public:
   using Reference = std::function<std::optional<Pose>(Timestamp)>;
-  explicit ReferenceTrajectoryPredictor(Reference reference) : reference_(std::move(reference)) {}
+  explicit ReferenceTrajectoryPredictor(Reference reference, bool align_at_newest = false)
+      : reference_(std::move(reference)), align_(align_at_newest) {}
   std::vector<Pose> predict(const SlidingWindow& window, const std::vector<Timestamp>& times) const override;
 
  private:
   Reference reference_;
+  bool align_ = false;
 };
+
+/// The pose of a time-sorted trajectory at t: positions linear, rotations slerped between the two
+/// bracketing poses; nullopt outside [first, last] stamp.
+std::optional<Pose> interpolatePose(const Trajectory& trajectory, Timestamp t);
+
+/// The 4-DOF transform (rotation about z by the yaw of R_to R_fromᵀ, then the translation) that
+/// takes pose `from` onto pose `to` in position and heading.
+Pose yawPositionAlignment(const Pose& from, const Pose& to);
+
+/// A ReferenceTrajectoryPredictor (aligned at the newest keyframe) over the TUM file `path`:
+/// errors name the file — unreadable or malformed (io::readTumTrajectory), fewer than 2 poses, stamps
+/// not strictly increasing.
+Result<std::shared_ptr<const MotionPredictor>> loadReferenceTrajectory(const std::string& path);
 
 }  // namespace msvio::selection
