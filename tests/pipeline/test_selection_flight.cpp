@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <utility>
 
 #include "msvio/eval/evaluate.h"
 #include "msvio/io/euroc_reader.h"
@@ -33,11 +34,12 @@ TEST(SelectionFlight, PoliciesAtBudget30OnTheRoomFlight) {
     TrailSelectionStrategy strategy;
     double max_ate_m;  // 1.5x the ATE measured for this flight
   };
-  // Measured (seed 1, 20 s, budget 30): longest 0.0123 m, information_gain 0.0142 m, random 0.0157 m
-  // (the same as scripts/selection_ate.sh gives through the CLI).
-  for (const Case& c : {Case{TrailSelectionStrategy::kLongest, 1.5 * 0.0123},
-                        Case{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0142},
-                        Case{TrailSelectionStrategy::kRandom, 1.5 * 0.0157}}) {
+  // Measured (seed 1, 20 s, budget 30): longest 0.0126 m, information_gain 0.0175 m, random 0.0153 m
+  // (the same as scripts/selection_ate.sh gives through the CLI; main before issue 15's speed-up
+  // gives the same).
+  for (const Case& c : {Case{TrailSelectionStrategy::kLongest, 1.5 * 0.0126},
+                        Case{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0175},
+                        Case{TrailSelectionStrategy::kRandom, 1.5 * 0.0153}}) {
     SCOPED_TRACE(enumName(c.strategy));
     EstimatorOptions opt;
     opt.window.max_features = 30;
@@ -67,6 +69,63 @@ TEST(SelectionFlight, PoliciesAtBudget30OnTheRoomFlight) {
     EXPECT_EQ(run->resets, 0);
     EXPECT_GT(full, 0.9 * optimized);
     EXPECT_LT(ev->ate.translation.rmse, c.max_ate_m);
+  }
+}
+
+// Two cameras under one budget (thesis 6.4): scenarios/altitude_yaw_change.yaml (seed 1, forward +
+// downward, synchronized, the preset config/sim_rig_multicamera.yaml), budget 20: even split and
+// information gain each track without a reset within 1.5x of the ATE measured (docs/selection.md
+// has the 5-seed sweep), and the information gain uses both cameras, in shares that change.
+TEST(SelectionFlight, TwoCamerasEvenSplitAndInformationGainAtBudget20) {
+  auto scenario = sim::loadScenario("scenarios/altitude_yaw_change.yaml");
+  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
+  scenario->opts.seed = 1;
+  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_selection_two_cameras";
+  std::filesystem::remove_all(dir);
+  auto stats = sim::writeSimDataset(*scenario, dir);
+  ASSERT_TRUE(stats.ok()) << stats.status().message();
+  auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  // Measured (seed 1, budget 20): even split 0.0076 m, information gain 0.0062 m
+  // (scripts/selection_multicamera_ate.sh).
+  for (const auto& [strategy, max_ate_m] : {std::pair{TrailSelectionStrategy::kEvenSplit, 1.5 * 0.0076},
+                                            std::pair{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0062}}) {
+    SCOPED_TRACE(enumName(strategy));
+    EstimatorOptions opt;  // as config/sim_rig_multicamera.yaml, synchronized
+    opt.imu.gravity_magnitude = 9.81;
+    opt.window.marginalize_only_solved_trails = false;
+    opt.multicamera.mode = MultiCameraMode::kSynchronized;
+    opt.window.max_features = 20;
+    opt.window.selection.strategy = strategy;
+    auto reader = openEuroc(dir + "/mav0");
+    ASSERT_TRUE(reader.ok()) << reader.status().message();
+    ASSERT_EQ(reader->cameras().size(), 2u);
+    auto run = runEstimatorOnDataset(*reader, opt);
+    ASSERT_TRUE(run.ok()) << run.status().message();
+    eval::EvalOptions eo;
+    eo.alignment.method = "4dof";
+    auto ev = eval::evaluateTrajectory(run->keyframes, *gt, nullptr, eo);
+    ASSERT_TRUE(ev.ok()) << ev.status().message();
+    int optimized = 0, mostly_down = 0, mostly_forward = 0;
+    for (const KeyframeTiming& t : run->timings) {
+      if (t.features == 0) continue;
+      ++optimized;
+      EXPECT_LE(t.features, 20);
+      ASSERT_EQ(t.features_per_camera.size(), 2u);
+      mostly_forward += t.features_per_camera[0] >= 14 ? 1 : 0;
+      mostly_down += t.features_per_camera[1] >= 14 ? 1 : 0;
+    }
+    std::printf("two cameras, %s: keyframes %zu, resets %d, ATE %.4f m; optimizations %d, >= 14 of 20 forward %d, "
+                "downward %d\n",
+                enumName(strategy), run->keyframes.size(), run->resets, ev->ate.translation.rmse, optimized,
+                mostly_forward, mostly_down);
+    EXPECT_EQ(run->resets, 0);
+    EXPECT_GT(run->keyframes.size(), 150u);
+    EXPECT_LT(ev->ate.translation.rmse, max_ate_m);
+    if (strategy == TrailSelectionStrategy::kInformationGain) {
+      EXPECT_GT(mostly_forward, 0);  // the allocation follows the flight
+      EXPECT_GT(mostly_down, 0);
+    }
   }
 }
 
