@@ -64,7 +64,7 @@ class LogdetObjective {
   mutable Eigen::MatrixXd P_, W_;      // M⁻¹ and L⁻ᵀ (structured gain)
   mutable Eigen::VectorXd inv_diag_;   // 1 / l_ii
   mutable Eigen::MatrixXd V_, C_;      // rank-k gain workspaces
-  mutable Eigen::MatrixXd A_;          // structured gain workspace
+  mutable Eigen::MatrixXd A_;          // workspace: the gain's [A, E; Eᵀ, 0], refreshCovariance's W
 };
 
 /// The result of a greedy selection.
