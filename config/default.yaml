@@ -67,6 +67,26 @@ estimator:
       max_tilt_diff_rad: 0.035
       # [s] initialized but not safe this long: re-initialize (> 0)
       reinit_timeout_s: 3.0
+    # rest without a rangefinder (held pose from the IMU's stillness)
+    rest:
+      # [bool] without a rangefinder: publish a held pose while the IMU is still, from the first sample
+      enabled: false
+      # IMU stillness test
+      stillness:
+        # [s] window of the IMU stillness test (in [0.02, 60])
+        window_s: 1.0
+        # [-] stillness: bound on the window-mean differences, in sigmas of the configured IMU white noise (> 0)
+        threshold_sigmas: 9.0
+        # [m/s^2] stillness: ||mean acc| - g| below this (> 0)
+        gravity_tolerance_m_s2: 0.3
+      # [m/s] a rest is entered again only below this output speed (> 0)
+      max_speed_m_s: 0.02
+      # [s] IMU dead reckoning from the held pose before the primary tracks, at most (>= 0)
+      max_dead_reckoning_s: 1.5
+      # [m] reported sigma of the held position (> 0)
+      sigma_position_m: 0.001
+      # [m/s] reported sigma of the held (zero) velocity (> 0)
+      sigma_velocity_m_s: 0.01
     # [m] initial altitude sigma (4.39) (> 0)
     sigma_z0_m: 0.02
     # [s] the UKF counts as initialized this long after its start (>= 0)

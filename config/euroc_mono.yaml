@@ -23,3 +23,9 @@ estimator:
   #   calibration:
   #     estimate_extrinsics: true
   #     estimate_time_offset: true
+  # Rest without a rangefinder (docs/aux.md, "Rest without a rangefinder"): the final stream
+  # (trajectory_imu.tum, odometry.csv) from the first IMU sample, a held pose while the IMU is
+  # still (thresholds from the in-flight noise above), the primary once it tracks and moves.
+  aux:
+    rest:
+      enabled: true

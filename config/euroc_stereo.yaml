@@ -30,3 +30,9 @@ estimator:
     # 0.0147 -> 0.0067 m (4-DOF), sim3 scale 1.0055 -> 1.0003, initialized at rest.
     stereo:
       enabled: true
+  # Rest without a rangefinder (docs/aux.md, "Rest without a rangefinder"): the final stream
+  # (trajectory_imu.tum, odometry.csv) from the first IMU sample, a held pose while the IMU is
+  # still (thresholds from the in-flight noise above), the primary once it tracks and moves.
+  aux:
+    rest:
+      enabled: true

@@ -326,6 +326,17 @@ int reportProblems(const DatasetReader& reader, const DatasetRunResult& run, con
                  run.stream_failure.c_str(), out_dir.c_str());
     return 1;
   }
+  if (run.keyframes_published == 0 && run.aux && run.imu_rate_published > 0) {
+    // The final stream has rows (the range-less rest mode's held pose) though the primary
+    // estimated nothing: not an error, but said.
+    std::fprintf(stderr,
+                 "msvio run: warning: the primary estimator estimated no state (final status '%s'%s); the final "
+                 "stream (%s/%s) holds %zu rows of the auxiliary odometry only\n",
+                 toString(run.final_status),
+                 run.final_status == EstimatorStatus::kWaitingForMotion ? ", the data shows too little motion" : "",
+                 out_dir.c_str(), kOdometryFile, run.imu_rate_published);
+    return 0;
+  }
   if (run.keyframes_published == 0) {
     std::fprintf(stderr,
                  "msvio run: error: no state was estimated (%d images, %d IMU samples used; final status '%s'%s): "
@@ -441,8 +452,11 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
     return 1;
   }
   StreamedOutputs streamed;
-  // The auxiliary estimator runs with a rangefinder unless switched off (Estimator::create).
-  const bool aux = rig.rangefinder && config.estimator.odometry.aux.mode != AuxMode::kOff;
+  // The final stream: the auxiliary estimator runs with a rangefinder unless switched off, the
+  // range-less rest mode without one when enabled (Estimator::create).
+  const bool has_range = rig.rangefinder.has_value();
+  const bool aux = auxRuns(config.estimator.odometry.aux, has_range) ||
+                   restModeRuns(config.estimator.odometry.aux, has_range);
   if (Status s = streamed.open(*folder, config.estimator.window.calibration.any(), rig.cameras, aux); !s.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 1;

@@ -40,6 +40,10 @@ void OdometryManager::publishImuRate(const ImuSample& s, bool propagated, Estima
     publishFinal(s, propagated, status);
     return;
   }
+  if (rest_) {
+    publishRest(s, propagated, status);
+    return;
+  }
   if (!propagated || !on_imu_ || status != EstimatorStatus::kTracking || !propagator_.hasState()) return;
   const NavState& x = propagator_.latest();
   Eigen::Vector3d w = Eigen::Vector3d::Zero();  // the lever-arm velocity's ω_i, body ≠ IMU only
@@ -220,6 +224,7 @@ std::optional<std::string> OdometryManager::takePrimaryRestart() {
 }
 
 std::optional<OdometryState> OdometryManager::odometryState() const {
+  if (rest_) return rest_->state;
   if (!fsm_) return std::nullopt;
   return fsm_->state();
 }
@@ -228,6 +233,36 @@ std::optional<NavState> OdometryManager::primaryNow(bool tracking) const {
   if (tracking) return chained(propagator_.latest());
   if (coast_ && coast_->hasState()) return transformed(coast_chain_, coast_->latest());
   return std::nullopt;
+}
+
+Pose OdometryManager::switchTransform(const NavState& x, Timestamp t_ns, bool extrapolate) const {
+  // Smooth switch (4.4.2): the new source's position and yaw are put onto the output's own
+  // motion — the last row carried over the sample interval (p + v Δt, q ⊗ Exp(ω Δt)) — so the
+  // switch adds no step (the old source's correction in this one interval, if any, is not
+  // published); velocity turns with the transform's yaw.
+  const double dt = extrapolate ? toSec(t_ns - last_final_.t_ns) : 0.0;
+  NavState anchor = last_final_;
+  anchor.p = last_final_.p + last_final_.v * dt;
+  anchor.q = (last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt))).normalized();
+  return level(anchor) * level(x).inverse();
+}
+
+void OdometryManager::recordSwitch(OdometrySource src, const NavState& xo, const Pose& T, Timestamp t_ns,
+                                   bool extrapolate) {
+  const double dt = extrapolate ? toSec(t_ns - last_final_.t_ns) : 0.0;
+  const Eigen::Vector3d p_pred = last_final_.p + last_final_.v * dt;
+  const Eigen::Quaterniond q_pred = last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt));
+  const double dp = (xo.p - p_pred).norm();
+  const double dyaw = std::abs(wrapAngle(yawOf(xo.q.toRotationMatrix()) - yawOf(q_pred.toRotationMatrix())));
+  ++switch_stats_.switches;
+  switch_stats_.max_position_step_m = std::max(switch_stats_.max_position_step_m, dp);
+  switch_stats_.max_yaw_step_rad = std::max(switch_stats_.max_yaw_step_rad, dyaw);
+  if (emit_) {
+    emit_(t_ns, fmt::format("odometry source {} -> {}: aligned (4-DOF, yaw {:.2f} deg); step {:.3f} mm, "
+                            "yaw {:.4f} deg against the extrapolated previous row",
+                            enumName(*published_), enumName(src), yawOf(T.q.toRotationMatrix()) * 180.0 / M_PI,
+                            dp * 1e3, dyaw * 180.0 / M_PI));
+  }
 }
 
 void OdometryManager::publishFinal(const ImuSample& s, bool propagated, EstimatorStatus status) {
@@ -274,37 +309,13 @@ void OdometryManager::publishFinal(const ImuSample& s, bool propagated, Estimato
   x->t_ns = s.t_ns;
   const int k = static_cast<int>(src);
   if (published_ && *published_ != src) {
-    // Smooth switch (4.4.2): the new source's position and yaw are put onto the output's own
-    // motion — the last row carried over the sample interval (p + v Δt, q ⊗ Exp(ω Δt)) — so the
-    // switch adds no step (the old source's correction in this one interval, if any, is not
-    // published); velocity turns with the transform's yaw.
-    const double dt = toSec(s.t_ns - last_final_.t_ns);
-    NavState anchor = last_final_;
-    anchor.p = last_final_.p + last_final_.v * dt;
-    anchor.q = (last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt))).normalized();
-    T_out_[k] = level(anchor) * level(*x).inverse();
+    T_out_[k] = switchTransform(*x, s.t_ns);
   } else if (!published_) {
     T_out_[k] = Pose();
   }
   const NavState xo = transformed(T_out_[k], *x);
   const Eigen::Vector3d w = correctGyro(imu_.L_w, s.gyro, x->b_w);
-  if (published_ && *published_ != src) {
-    const double dt = toSec(s.t_ns - last_final_.t_ns);
-    const Eigen::Vector3d p_pred = last_final_.p + last_final_.v * dt;
-    const Eigen::Quaterniond q_pred = last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt));
-    const double dp = (xo.p - p_pred).norm();
-    const double dyaw = std::abs(wrapAngle(yawOf(xo.q.toRotationMatrix()) - yawOf(q_pred.toRotationMatrix())));
-    ++switch_stats_.switches;
-    switch_stats_.max_position_step_m = std::max(switch_stats_.max_position_step_m, dp);
-    switch_stats_.max_yaw_step_rad = std::max(switch_stats_.max_yaw_step_rad, dyaw);
-    if (emit_) {
-      emit_(s.t_ns, fmt::format("odometry source {} -> {}: aligned (4-DOF, yaw {:.2f} deg); step {:.3f} mm, "
-                                "yaw {:.4f} deg against the extrapolated previous row",
-                                enumName(*published_), enumName(src),
-                                yawOf(T_out_[k].q.toRotationMatrix()) * 180.0 / M_PI, dp * 1e3,
-                                dyaw * 180.0 / M_PI));
-    }
-  }
+  if (published_ && *published_ != src) recordSwitch(src, xo, T_out_[k], s.t_ns);
   published_ = src;
   last_final_ = xo;
   last_final_w_ = w;

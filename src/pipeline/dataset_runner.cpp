@@ -367,7 +367,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
   out.acc_scale = (*est)->accScale();
   out.imu_intrinsics = (*est)->imuIntrinsics();
   out.segments = (*est)->segments();
-  out.aux = (*est)->auxEnabled();
+  out.aux = (*est)->finalStream();
   out.switch_stats = (*est)->switchStats();
   if (out.range_samples_ignored > 0) {
     out.events.push_back(fmt::format("input: {} rangefinder readings ignored (estimator.aux.mode: off)",

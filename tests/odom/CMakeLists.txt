@@ -1,1 +1,1 @@
-msvio_add_module_tests(MODULE odom)
+msvio_add_module_tests(MODULE odom DEPS msvio::sim)

@@ -7,7 +7,8 @@ if(TARGET pipeline_test_demo)
 endif()
 
 # The command-line bad-input and crash-safety suites run the msvio binary (cli_test_util.h).
-foreach(t pipeline_test_cli_bad_input pipeline_test_cli_interrupt pipeline_test_realistic_flight)
+foreach(t pipeline_test_cli_bad_input pipeline_test_cli_interrupt pipeline_test_realistic_flight
+    pipeline_test_rest_static)
   if(TARGET ${t})
     target_link_libraries(${t} PRIVATE nlohmann_json::nlohmann_json)
     add_dependencies(${t} msvio_cli)

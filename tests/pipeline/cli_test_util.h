@@ -125,10 +125,14 @@ inline bool hasDataLine(const std::string& text) {
 
 /// A run's folder holds exactly its files, each complete and readable: the summary parses,
 /// the trajectories and covariances read without a malformed line. Returns the summary.
-inline nlohmann::json expectValidRun(const fs::path& out) {
+/// final_stream: the run publishes the final stream (auxiliary estimator or rest mode), so
+/// odometry.csv is among its files.
+inline nlohmann::json expectValidRun(const fs::path& out, bool final_stream = false) {
   std::set<std::string> names;
   for (const auto& e : fs::directory_iterator(out)) names.insert(e.path().filename().string());
-  EXPECT_EQ(names, runFiles()) << out;
+  std::set<std::string> expected = runFiles();
+  if (final_stream) expected.insert("odometry.csv");
+  EXPECT_EQ(names, expected) << out;
   EXPECT_TRUE(stagingFolders(out).empty()) << out;
   nlohmann::json summary;
   try {

@@ -55,12 +55,14 @@ StaticRun runStatic(const std::string& name, bool stereo) {
   const test::Exec e = test::runMsvio(
       {"run", "--quiet", "--config", config, "--dataset", kStaticClip, "--out", out.string()}, out.string());
   r.log = e.out + e.err;
-  if (!stereo) {  // waits for motion: no state estimated (exit status 1)
-    EXPECT_NE(e.code, 0) << r.log;
+  // The preset's range-less rest mode publishes the held pose either way (exit status 0); without
+  // the matching the primary waits for motion and estimates nothing (a warning says so).
+  EXPECT_EQ(e.code, 0) << r.log;
+  if (!stereo) {
+    EXPECT_NE(r.log.find("the primary estimator estimated no state"), std::string::npos) << r.log;
     return r;
   }
-  EXPECT_EQ(e.code, 0) << r.log;
-  r.summary = test::expectValidRun(out);
+  r.summary = test::expectValidRun(out, /*final_stream=*/true);
   auto kf = io::readTumTrajectory((out / "trajectory_keyframes.tum").string());
   auto imu = io::readTumTrajectory((out / "trajectory_imu.tum").string());
   EXPECT_TRUE(kf.ok() && imu.ok());

@@ -20,13 +20,17 @@
 /// every call (docs/architecture.md, "Stages and one threading shell").
 
 #include <Eigen/Core>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "msvio/aux/attitude_filter.h"
 #include "msvio/aux/aux_estimator.h"
+#include "msvio/aux/stillness.h"
 #include "msvio/core/measurements.h"
 #include "msvio/core/pose.h"
 #include "msvio/imu/imu_options.h"
@@ -110,6 +114,16 @@ class OdometryManager {
   /// with its source and state; the keyframe output stays the primary's.
   void enableAux(const AuxiliaryOdometryOptions& options, const AuxSensors& sensors);
   bool auxEnabled() const { return aux_ != nullptr; }
+  /// Without the auxiliary estimator: the range-less rest mode (docs/aux.md, "Rest without a
+  /// rangefinder"). From then on the IMU-rate output is the final stream too: a held pose while
+  /// the IMU is still (from the first sample), the primary while it tracks and the vehicle moves,
+  /// IMU dead reckoning from the held pose in between (at most max_dead_reckoning_s); every switch
+  /// 4-DOF aligned (4.4.2). The primary is never stopped (no keyframes are withheld).
+  void enableRestMode(const RestModeOptions& options, const AttitudeFilterOptions& attitude,
+                      const AuxOptions& reported);
+  bool restModeEnabled() const { return rest_ != nullptr; }
+  /// The final stream (source and state on every row) is published: auxiliary estimator or rest mode.
+  bool finalStream() const { return aux_ != nullptr || rest_ != nullptr; }
   /// A rangefinder reading (IMU clock).
   void addRange(const RangeSample& s);
   /// The downward camera's tracks of one image, t_ns on the IMU clock.
@@ -137,6 +151,18 @@ class OdometryManager {
   void chainNewSegment(const NavState& first);
   /// The final stream's row at s (with the auxiliary estimator).
   void publishFinal(const ImuSample& s, bool propagated, EstimatorStatus status);
+  /// The final stream's row at s in the range-less rest mode (odom/rest_mode.cpp).
+  void publishRest(const ImuSample& s, bool propagated, EstimatorStatus status);
+  /// Rest mode: the rows' mean acceleration in the output frame over each half of a full
+  /// stillness window is within the stillness test's reference bound (StillnessDetector::accBound).
+  bool restWorldStill() const;
+  /// The 4-DOF level transform that puts x (a source's state at t_ns) onto the last final-stream
+  /// row carried over the interval to t_ns (4.4.2); extrapolate false (after a gap in the
+  /// stream): onto the last row itself.
+  Pose switchTransform(const NavState& x, Timestamp t_ns, bool extrapolate = true) const;
+  /// Counts a switch to src whose first row is xo (output frame) and reports it as an event
+  /// (the step against the last row carried over the interval, or itself: extrapolate false).
+  void recordSwitch(OdometrySource src, const NavState& xo, const Pose& T, Timestamp t_ns, bool extrapolate = true);
   /// The primary's state now in its published frame (propagated, or dead-reckoned after a failure).
   std::optional<NavState> primaryNow(bool tracking) const;
 
@@ -164,6 +190,29 @@ class OdometryManager {
   NavState last_final_;                      // last final-stream row (IMU frame, output world)
   Eigen::Vector3d last_final_w_ = Eigen::Vector3d::Zero();
   SourceSwitchStats switch_stats_;
+  // The range-less rest mode (odom/rest_mode.cpp).
+  struct RestMode {
+    RestMode(const RestModeOptions& o, const AuxOptions& r, StillnessDetector d, AttitudeFilter a)
+        : options(o), reported(r), still(std::move(d)), attitude(std::move(a)) {}
+    RestModeOptions options;
+    AuxOptions reported;  // sigma_roll_pitch_rad, yaw_random_walk of the reported covariance
+    StillnessDetector still;
+    AttitudeFilter attitude;
+    OdometryState state = OdometryState::kRest;
+    Eigen::Vector3d p_hold = Eigen::Vector3d::Zero();
+    double yaw_hold = 0.0;
+    Timestamp t_rest_ns = 0;  // when the rest began
+    Timestamp t_first_ns = 0;  // the first sample
+    std::optional<ImuPropagator> dead_reckoning;  // from the held pose, in the output frame
+    Timestamp t_dr_ns = 0;                        // when it began
+    bool has_sample = false;
+    // The rows' acceleration in the output frame, R (â − b_a) + g_w, over the last stillness
+    // window while moving: a rest is entered again only when its mean is ~0 (an IMU window alone
+    // passes at a sway's turning point, where the speed is 0 and the acceleration largest).
+    std::deque<std::pair<Timestamp, Eigen::Vector3d>> a_world;
+    Eigen::Vector3d a_world_sum = Eigen::Vector3d::Zero();
+  };
+  std::unique_ptr<RestMode> rest_;
   OutputCallback on_keyframe_, on_imu_;
   EventSink emit_;
 };

@@ -5,6 +5,7 @@
 #include <array>
 
 #include "msvio/aux/aux_options.h"
+#include "msvio/aux/stillness.h"
 #include "msvio/core/params.h"
 #include "msvio/odom/odometry_fsm.h"
 
@@ -16,6 +17,42 @@ enum class AuxMode { kAuto, kOn, kOff };
 constexpr std::array<EnumName<AuxMode>, 3> enumNames(AuxMode) {
   return {{{AuxMode::kAuto, "auto"}, {AuxMode::kOn, "on"}, {AuxMode::kOff, "off"}}};
 }
+
+/// Rest without a rangefinder (docs/aux.md, "Rest without a rangefinder"; not in the thesis):
+/// when the auxiliary estimator does not run (no rangefinder, or mode off), the final stream is
+/// published from the first IMU sample — a held pose while the IMU is still (aux/stillness.h),
+/// the primary once it tracks and the vehicle moves, and in between IMU dead reckoning from the
+/// held pose. Config section `estimator.aux.rest`.
+struct RestModeOptions {
+  /// Run it (with a rangefinder the auxiliary estimator's own rest state does this).
+  bool enabled = false;
+  StillnessOptions stillness;
+  /// A rest is entered again (after motion) only while the output's speed is below this and the
+  /// output's acceleration (each half of the stillness window) within the stillness bound [m/s];
+  /// the first rest begins with the first sample (the vehicle starts still, as Table 4.1's rest).
+  double max_speed_m_s = 0.02;
+  /// IMU dead reckoning from the held pose after the rest, before the primary tracks, at most
+  /// this long; then no rows until the primary [s].
+  double max_dead_reckoning_s = 1.5;
+  /// Reported σ of the held position and velocity (the hold promises the position; these keep the
+  /// covariance positive definite) [m], [m/s].
+  double sigma_position_m = 1e-3;
+  double sigma_velocity_m_s = 0.01;
+
+  template <class V>
+  void visitFields(V& v) {
+    v("enabled", enabled,
+      "[bool] without a rangefinder: publish a held pose while the IMU is still, from the first sample");
+    v.section("stillness", stillness, "IMU stillness test");
+    v("max_speed_m_s", max_speed_m_s, "[m/s] a rest is entered again only below this output speed",
+      Constraint::positive());
+    v("max_dead_reckoning_s", max_dead_reckoning_s,
+      "[s] IMU dead reckoning from the held pose before the primary tracks, at most", Constraint::nonNegative());
+    v("sigma_position_m", sigma_position_m, "[m] reported sigma of the held position", Constraint::positive());
+    v("sigma_velocity_m_s", sigma_velocity_m_s, "[m/s] reported sigma of the held (zero) velocity",
+      Constraint::positive());
+  }
+};
 
 /// The auxiliary odometry (4.3) and the state machine that switches to it (4.4.1); config
 /// section `estimator.aux`.
@@ -36,6 +73,7 @@ struct AuxiliaryOdometryOptions {
   bool standby = true;
   OdometryFsmOptions fsm;
   AuxOptions estimator;
+  RestModeOptions rest;
 
   template <class V>
   void visitFields(V& v) {
@@ -47,9 +85,18 @@ struct AuxiliaryOdometryOptions {
     v("standby", standby,
       "[bool] keep the auxiliary UKF running while nominal (a failure switches at once; Table 4.1 stops it)");
     v.section("fsm", fsm, "odometry state machine (4.4.1)");
+    v.section("rest", rest, "rest without a rangefinder (held pose from the IMU's stillness)");
     estimator.visitFields(v);
   }
 };
+
+/// Whether the auxiliary estimator runs (Estimator::create), and whether the range-less rest mode does.
+inline bool auxRuns(const AuxiliaryOdometryOptions& o, bool has_rangefinder) {
+  return has_rangefinder && o.mode != AuxMode::kOff;
+}
+inline bool restModeRuns(const AuxiliaryOdometryOptions& o, bool has_rangefinder) {
+  return o.rest.enabled && !auxRuns(o, has_rangefinder);
+}
 
 /// Options of the odometry manager (config key `estimator.chain_segments`, kept there so that
 /// existing configuration files load unchanged).

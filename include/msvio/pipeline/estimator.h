@@ -89,6 +89,9 @@ class Estimator {
   /// The auxiliary estimator and the odometry state machine run (estimator.aux.mode: auto with a
   /// rangefinder in the rig, on, off). Then the IMU-rate callback gets the final stream.
   bool auxEnabled() const { return odom_.auxEnabled(); }
+  /// The IMU-rate output is the final stream (source and state on every row): the auxiliary
+  /// estimator, or the range-less rest mode (estimator.aux.rest, docs/aux.md).
+  bool finalStream() const { return odom_.finalStream(); }
   /// Continuity of the final stream at its source switches (after flush()).
   SourceSwitchStats switchStats() const { return odom_.switchStats(); }
 
