@@ -118,6 +118,9 @@ Command registerEvalCommand(CLI::App& root) {
   app->add_option("--states", args->inputs.states_path,
                   "msvio run's states.csv: velocity and IMU biases with sigma, compared with a ground truth that has "
                   "them (EuRoC state_groundtruth_estimate0): RMS, NEES and bias plots in the report");
+  app->add_option("--odometry", args->inputs.odometry_path,
+                  "msvio run's odometry.csv: the final stream's source and state over time, plotted with the "
+                  "switch instants (default: the odometry.csv next to an --est named trajectory_imu.tum)");
   auto* calibration = app->add_option(
       "--calibration", args->inputs.calibration.csv_path,
       "msvio run's calibration.csv (online extrinsics and time offsets with sigma) compared with a truth "

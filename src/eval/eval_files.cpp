@@ -54,6 +54,25 @@ Result<FileEvaluation> evaluateFiles(const ReportInputs& inputs, const EvalOptio
     fe.result.notes.insert(fe.result.notes.end(), cmp->notes.begin(), cmp->notes.end());
     fe.result.calibration = std::move(cmp).value();
   }
+  // The final stream's source and state (msvio run's odometry.csv): given, or next to an estimate
+  // named trajectory_imu.tum (the final stream, docs/formats.md).
+  std::string odometry_path = inputs.odometry_path;
+  if (odometry_path.empty()) {
+    const std::filesystem::path est_path(inputs.est_path);
+    const std::filesystem::path next = est_path.parent_path() / "odometry.csv";
+    std::error_code ec;
+    if (est_path.filename() == "trajectory_imu.tum" && std::filesystem::is_regular_file(next, ec)) {
+      odometry_path = next.string();
+      fe.result.notes.push_back("source and state of the final stream from " + odometry_path +
+                                " (next to the estimate)");
+    }
+  }
+  if (!odometry_path.empty()) {
+    Result<OdometryTimeline> tl = readOdometryTimeline(odometry_path);
+    if (!tl.ok()) return tl.status().withContext("reading the odometry source and state");
+    fe.result.odometry = std::move(tl).value();
+    fe.inputs.odometry_path = odometry_path;
+  }
   if (!fe.read_warnings.empty()) {
     fe.result.notes.push_back(std::to_string(fe.read_warnings.size()) +
                               " input rows were skipped or dropped (malformed, NaN, unsorted or duplicate); first: " +

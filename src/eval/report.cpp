@@ -261,6 +261,18 @@ std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool inclu
     j["states"] = sj;
   }
   if (r.calibration) j["calibration"] = calibrationJson(*r.calibration, include_series);
+  if (r.odometry) {
+    // The final stream's source switches and the time in each state (IMU clock).
+    const OdometryTimeline& o = *r.odometry;
+    Json sw = Json::array();
+    for (const auto& x : o.switches) sw.push_back({{"t_ns", x.t_ns}, {"from", x.from}, {"to", x.to}});
+    Json in_state = Json::object();
+    for (size_t i = 0; i + 1 < o.t_ns.size(); ++i) {
+      const double dt = toSec(o.t_ns[i + 1] - o.t_ns[i]);
+      in_state[o.state[i]] = in_state.value(o.state[i], 0.0) + dt;
+    }
+    j["odometry"] = {{"path", o.path}, {"rows", o.t_ns.size()}, {"switches", sw}, {"time_in_state_s", in_state}};
+  }
   if (r.consistency) {
     const ConsistencyResult& c = *r.consistency;
     Json cj{{"matched", c.matched}, {"unmatched", c.unmatched}, {"position", neesJson(c.position, include_series)}};

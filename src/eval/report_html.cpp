@@ -148,6 +148,66 @@ std::string htmlRow(const std::string& k, const std::string& v) {
   return fmt::format("<tr><th>{}</th><td>{}</td></tr>\n", svg::escapeXml(k), svg::escapeXml(v));
 }
 
+/// The final stream's source and state over time (thesis 4.4: the states of Fig. 4.7, the source
+/// switches of 4.4.2), from msvio run's odometry.csv, with the switch instants dashed.
+std::string odometrySection(const EvaluationResult& r) {
+  const OdometryTimeline& o = *r.odometry;
+  // The report's time axis: seconds since the first associated ground-truth pose (t_gt = t_est +
+  // offset), or since the first row without one.
+  const Timestamp offset = static_cast<Timestamp>(std::llround(r.time_offset * 1e9));
+  const Timestamp t0 = r.association.gt.empty() ? o.t_ns.front() + offset : r.association.gt.front().t_ns;
+  auto T = [&](Timestamp t) { return toSec(t + offset - t0); };
+  // A step series of the category index of each row: points only where it changes.
+  auto steps = [&](const std::vector<std::string>& values, const std::vector<std::string>& names) {
+    std::vector<double> x, y;
+    double last = -1.0;
+    for (size_t i = 0; i < values.size(); ++i) {
+      const auto it = std::find(names.begin(), names.end(), values[i]);
+      const double v = it == names.end() ? std::nan("") : static_cast<double>(it - names.begin());
+      if (i > 0 && !(v == last)) {
+        x.push_back(T(o.t_ns[i]));
+        y.push_back(last);
+      }
+      if (i == 0 || !(v == last)) {
+        x.push_back(T(o.t_ns[i]));
+        y.push_back(v);
+      }
+      last = v;
+    }
+    x.push_back(T(o.t_ns.back()));
+    y.push_back(last);
+    return std::make_pair(x, y);
+  };
+  auto plot = [&](const char* id, const char* title, const std::vector<std::string>& values,
+                  const std::vector<std::string>& names, const char* color) {
+    svg::LinePlot p;
+    p.id = id;
+    p.title = title;
+    p.xlabel = "t [s]";
+    p.ylabel = "";
+    p.height = 220;
+    for (size_t k = 0; k < names.size(); ++k) p.y_categories.push_back({static_cast<double>(k), names[k]});
+    for (const auto& sw : o.switches) {
+      p.series.push_back(line({T(sw.t_ns), T(sw.t_ns)}, {-0.3, names.size() - 0.7}, "#888", "", true, true));
+    }
+    if (!o.switches.empty()) p.series.back().label = "source switch";
+    auto [x, y] = steps(values, names);
+    svg::Series s = line(std::move(x), std::move(y), color, "");
+    s.width = 2.0;
+    s.monotone_x = false;  // a few step points: no min/max decimation
+    p.series.push_back(std::move(s));
+    return svg::renderLinePlot(p);
+  };
+  std::string out = fmt::format(
+      "<h2>Final stream: source and odometry state over time (thesis 4.4)</h2>\n<p>{} rows of {}, {} source "
+      "switch{} (dashed)</p>\n<div class=\"plots\">\n",
+      o.t_ns.size(), svg::escapeXml(o.path), o.switches.size(), o.switches.size() == 1 ? "" : "es");
+  out += plot("odom-source", "Active source", o.source, odometrySourceNames(), "#1f77b4");
+  out += plot("odom-state", "Odometry state (4.4.1)", o.state, odometryStateNames(), "#d62728");
+  out += "</div>\n";
+  return out;
+}
+
 }  // namespace
 
 std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
@@ -308,6 +368,7 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
 
   if (r.states) o += biasSection(*r.states);
   if (r.calibration) o += calibrationSection(*r.calibration);
+  if (r.odometry) o += odometrySection(r);
 
   o += "<h2>Relative pose error</h2>\n<div class=\"plots\">\n";
   {

@@ -158,6 +158,10 @@ std::string renderLinePlot(const LinePlot& plot) {
     for (double v : s.y) ry.add(v);
   }
   if (plot.y_from_zero) ry.add(0.0);
+  for (const auto& [v, name] : plot.y_categories) {
+    ry.add(v - 0.3);
+    ry.add(v + 0.3);
+  }
   if (plot.y_cap > 0.0 && ry.valid() && ry.hi > plot.y_cap) ry.hi = std::max(ry.lo, plot.y_cap);
   rx = finish(rx);
   ry = finish(ry);
@@ -186,7 +190,12 @@ std::string renderLinePlot(const LinePlot& plot) {
                      "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4}</text>\n",
                      X(t), kMarginTop, kMarginTop + ph, kMarginTop + ph + 14, tickLabel(t));
   }
-  for (double t : ticks(ry.lo, ry.hi)) {
+  for (const auto& [v, name] : plot.y_categories) {
+    o += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#e3e3e3\"/>"
+                     "<text x=\"{3:.1f}\" y=\"{4:.1f}\" text-anchor=\"end\" font-size=\"9\">{5}</text>\n",
+                     kMarginLeft, Y(v), kMarginLeft + pw, kMarginLeft - 4, Y(v) + 3, escapeXml(name));
+  }
+  for (double t : plot.y_categories.empty() ? ticks(ry.lo, ry.hi) : std::vector<double>()) {
     o += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#e3e3e3\"/>"
                      "<text x=\"{3:.1f}\" y=\"{4:.1f}\" text-anchor=\"end\">{5}</text>\n",
                      kMarginLeft, Y(t), kMarginLeft + pw, kMarginLeft - 4, Y(t) + 4, tickLabel(t));

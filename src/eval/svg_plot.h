@@ -3,6 +3,7 @@
 // beyond the browser default), so that the report opens offline.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace msvio::eval::svg {
@@ -25,6 +26,8 @@ struct LinePlot {
   bool equal_aspect = false;  ///< same metres per pixel on both axes (trajectory views)
   bool y_from_zero = false;   ///< include y = 0 in the range
   double y_cap = 0.0;         ///< > 0: clip the y range at this value (outliers leave the frame)
+  /// Non-empty: categorical y axis, a tick and a label at each (value, name) instead of numbers.
+  std::vector<std::pair<double, std::string>> y_categories;
   double width = 560;
   double height = 340;
   std::vector<Series> series;

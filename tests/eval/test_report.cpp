@@ -140,6 +140,67 @@ TEST_F(ReportTest, BadInputsNameTheFile) {
   EXPECT_NE(fe->read_warnings[0].find("est.tum:"), std::string::npos);
 }
 
+// The final stream's source and state plot (odometry.csv of msvio run, docs/formats.md): in the
+// report when the data has it — given, or next to an estimate named trajectory_imu.tum — with one
+// dashed line per source switch; not otherwise; a malformed odometry.csv is an error naming it.
+TEST_F(ReportTest, SourceAndStatePlotOnlyWithTheFinalStream) {
+  auto html = [](const FileEvaluation& fe) { return toHtml(fe.result, fe.inputs); };
+  Result<FileEvaluation> plain = evaluateFiles(in_, EvalOptions());
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  EXPECT_FALSE(plain->result.odometry.has_value());
+  EXPECT_EQ(count(html(*plain), "Active source"), 0u);
+  EXPECT_EQ(count(html(*plain), "Odometry state"), 0u);
+
+  // The estimate as msvio run's final stream: odometry.csv rows at its stamps, aux at rest, then
+  // the primary, the auxiliary again (two switches), states to match.
+  Result<Trajectory> est = io::readTumTrajectory(in_.est_path);
+  ASSERT_TRUE(est.ok());
+  const fs::path run = dir_ / "run";
+  fs::create_directories(run);
+  fs::copy_file(in_.est_path, run / "trajectory_imu.tum");
+  {
+    std::ofstream f(run / "odometry.csv");
+    f << "#t [ns],p_x [m],p_y [m],p_z [m],q_x,q_y,q_z,q_w,v_x [m/s],v_y [m/s],v_z [m/s],source,state,segment\n";
+    const size_t n = est->size();
+    for (size_t i = 0; i < n; ++i) {
+      const char* src = i < n / 4 || i >= 3 * n / 4 ? "aux" : "primary";
+      const char* st = i < n / 8 ? "rest" : i < n / 4 ? "non-ideal" : i < 3 * n / 4 ? "nominal" : "pre-nonideal";
+      f << (*est)[i].t_ns << ",0,0,0,0,0,0,1,0,0,0," << src << "," << st << ",0\n";
+    }
+  }
+  ReportInputs next = in_;
+  next.est_path = (run / "trajectory_imu.tum").string();
+  Result<FileEvaluation> fe = evaluateFiles(next, EvalOptions());
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  ASSERT_TRUE(fe->result.odometry.has_value()) << "odometry.csv next to trajectory_imu.tum is read";
+  EXPECT_EQ(fe->result.odometry->switches.size(), 2u);
+  EXPECT_EQ(fe->result.odometry->switches[0].from, "aux");
+  EXPECT_EQ(fe->result.odometry->switches[0].to, "primary");
+  const std::string h = html(*fe);
+  EXPECT_EQ(checkNesting(h), "");
+  EXPECT_EQ(count(h, "Active source"), 1u);
+  EXPECT_EQ(count(h, "Odometry state (4.4.1)"), 1u);
+  EXPECT_EQ(count(h, "2 source switches"), 1u);
+  for (const char* label : {">rest<", ">non-ideal<", ">nominal<", ">pre-rest<", ">pre-nonideal<", ">primary<", ">aux<"}) {
+    EXPECT_GE(count(h, label), 1u) << label;
+  }
+  // Two dashed switch lines in each of the two plots.
+  EXPECT_EQ(count(h, "stroke=\"#888\" stroke-width=\"1.2\" stroke-dasharray"), 4u);
+  EXPECT_NE(toJson(fe->result, fe->inputs).find("\"time_in_state_s\""), std::string::npos);
+
+  // Named explicitly, next to a differently named estimate; and a bad file is an error.
+  ReportInputs given = in_;
+  given.odometry_path = (run / "odometry.csv").string();
+  fe = evaluateFiles(given, EvalOptions());
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  EXPECT_TRUE(fe->result.odometry.has_value());
+  std::ofstream(run / "odometry.csv", std::ios::app) << "1,2,3\n";
+  fe = evaluateFiles(given, EvalOptions());
+  ASSERT_FALSE(fe.ok());
+  EXPECT_NE(fe.status().message().find("odometry.csv:"), std::string::npos) << fe.status().message();
+  EXPECT_NE(fe.status().message().find("expected 14"), std::string::npos) << fe.status().message();
+}
+
 }  // namespace
 }  // namespace msvio::eval
 

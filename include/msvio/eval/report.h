@@ -17,6 +17,9 @@ struct ReportInputs {
   std::string cov_path;  ///< empty when no covariance was given
   std::string states_path;  ///< msvio run's states.csv; empty when not given
   CalibrationInputs calibration;  ///< msvio run's calibration.csv and its truths; csv_path empty when not given
+  /// msvio run's odometry.csv (the final stream's source and state per row); empty: none, or the
+  /// odometry.csv next to an estimate named trajectory_imu.tum (eval_files.h)
+  std::string odometry_path;
   std::string title = "msvio trajectory evaluation";
 };
 
