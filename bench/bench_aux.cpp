@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <random>
+#include <vector>
 
 #include "msvio/aux/aux_estimator.h"
 #include "msvio/core/so3.h"
@@ -102,6 +103,62 @@ void BM_OdometryFinalStreamSample(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_OdometryFinalStreamSample);
+
+/// The whole per-IMU-sample step of the manager while the primary is published (nominal) and the
+/// auxiliary UKF runs in standby (AuxiliaryOdometryOptions::standby, the default): the primary's
+/// propagation, the auxiliary estimator's IMU step, the state machine with the agreement checks,
+/// the row. Range readings at 50 Hz are in the loop (every 4th sample), as in flight.
+void BM_OdometryStandbyNominalSample(benchmark::State& state) {
+  ImuOptions imu;
+  OdometryManager odom(OdometryOptions{}, imu, Pose(), true);
+  AuxiliaryOdometryOptions ao;
+  odom.enableAux(ao, sensors());
+  odom.setImuRateCallback([](const OdometryOutput& o) { benchmark::DoNotOptimize(o.t_ns); });
+  Timestamp t = 0;
+  std::vector<ImuSample> seen;
+  auto step = [&](EstimatorStatus st) {
+    t += 5'000'000;
+    const ImuSample s = hover(t);
+    seen.push_back(s);
+    if (t % 20'000'000 == 0) odom.addRange(RangeSample{t, 1.0});
+    const bool p = odom.propagate(s);
+    odom.publishImuRate(s, p, st);
+  };
+  // Airborne (range 1 m > the takeoff threshold) for 0.5 s, then a primary that agrees.
+  for (int k = 0; k < 100; ++k) step(EstimatorStatus::kInitializing);
+  SourceState first;
+  first.x.t_ns = t;
+  first.x.q = Eigen::Quaterniond::Identity();
+  odom.beginSegment(first, seen);
+  for (int k = 0; k < 20; ++k) step(EstimatorStatus::kTracking);
+  if (odom.odometryState() != OdometryState::kNominal) {
+    state.SkipWithError("the state machine did not reach nominal");
+    return;
+  }
+  for (auto _ : state) step(EstimatorStatus::kTracking);
+  if (odom.odometryState() != OdometryState::kNominal) state.SkipWithError("left nominal");
+}
+BENCHMARK(BM_OdometryStandbyNominalSample);
+
+/// The range-less rest mode's per-IMU-sample step at rest (estimator.aux.rest): stillness test,
+/// attitude filter, the held row.
+void BM_RestModeSample(benchmark::State& state) {
+  ImuOptions imu;
+  OdometryManager odom(OdometryOptions{}, imu, Pose(), true);
+  const AuxOptions ao;
+  RestModeOptions ro;
+  ro.enabled = true;
+  odom.enableRestMode(ro, ao.attitude, ao);
+  odom.setImuRateCallback([](const OdometryOutput& o) { benchmark::DoNotOptimize(o.t_ns); });
+  Timestamp t = 0;
+  for (auto _ : state) {
+    t += 5'000'000;
+    const ImuSample s = hover(t);
+    const bool p = odom.propagate(s);
+    odom.publishImuRate(s, p, EstimatorStatus::kWaitingForMotion);
+  }
+}
+BENCHMARK(BM_RestModeSample);
 
 }  // namespace
 }  // namespace msvio
