@@ -141,14 +141,14 @@ void BM_OdometryStandbyNominalSample(benchmark::State& state) {
 BENCHMARK(BM_OdometryStandbyNominalSample);
 
 /// The range-less rest mode's per-IMU-sample step at rest (estimator.aux.rest): stillness test,
-/// attitude filter, the held row.
+/// the held row.
 void BM_RestModeSample(benchmark::State& state) {
   ImuOptions imu;
   OdometryManager odom(OdometryOptions{}, imu, Pose(), true);
   const AuxOptions ao;
   RestModeOptions ro;
   ro.enabled = true;
-  odom.enableRestMode(ro, ao.attitude, ao);
+  odom.enableRestMode(ro, ao);
   odom.setImuRateCallback([](const OdometryOutput& o) { benchmark::DoNotOptimize(o.t_ns); });
   Timestamp t = 0;
   for (auto _ : state) {

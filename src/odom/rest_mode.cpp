@@ -3,7 +3,7 @@
 // needs the rangefinder. States (the machine's enum, so that odometry.csv reads the same):
 //   rest      — the IMU is still (aux/stillness.h): a held pose, source aux: position and yaw held,
 //               roll and pitch the primary's while it tracks (continuous at the hand-over) else
-//               the complementary filter's (4.3.4), velocity zero;
+//               gravity from the rest's mean accelerometer, velocity zero;
 //   nominal   — moving, the primary tracks (or coasts after a failure): the primary, 4-DOF aligned
 //               at the switch (4.4.2);
 //   non-ideal — moving, no primary yet: IMU dead reckoning from the held pose (source aux), at most
@@ -30,12 +30,10 @@ Eigen::Quaterniond withYaw(const Eigen::Quaterniond& q, double yaw) {
 
 }  // namespace
 
-void OdometryManager::enableRestMode(const RestModeOptions& options, const AttitudeFilterOptions& attitude,
-                                     const AuxOptions& reported) {
+void OdometryManager::enableRestMode(const RestModeOptions& options, const AuxOptions& reported) {
   rest_ = std::make_unique<RestMode>(
       options, reported,
-      StillnessDetector(options.stillness, imu_.acc_noise_density, imu_.gyro_noise_density, imu_.gravity_magnitude),
-      AttitudeFilter(attitude, imu_.gravity_magnitude));
+      StillnessDetector(options.stillness, imu_.acc_noise_density, imu_.gyro_noise_density, imu_.gravity_magnitude));
   rest_->still.beginRest();  // the vehicle starts still (Table 4.1 starts at rest)
 }
 
@@ -58,7 +56,6 @@ bool OdometryManager::restWorldStill() const {
 void OdometryManager::publishRest(const ImuSample& s, bool propagated, EstimatorStatus status) {
   RestMode& r = *rest_;
   r.still.add(s);
-  r.attitude.add(s);
   if (r.dead_reckoning) (void)r.dead_reckoning->addSample(s);
   const bool tracking = propagated && status == EstimatorStatus::kTracking && propagator_.hasState();
   const std::optional<NavState> xp = primaryNow(tracking);
@@ -130,16 +127,20 @@ void OdometryManager::publishRest(const ImuSample& s, bool propagated, Estimator
   OdometrySource src = OdometrySource::kAux;
   NavState x;
   x.t_ns = s.t_ns;
-  Eigen::Vector3d b_w = r.attitude.gyroBias();
+  Eigen::Vector3d b_w = Eigen::Vector3d::Zero();
   bool have = true;
   if (r.state == OdometryState::kRest) {
     // Roll and pitch: the primary's while it tracks (a bias-aware estimate, and the one the
-    // stream continues with), else the complementary filter's; position and yaw held, v = 0.
-    Eigen::Quaterniond q = r.attitude.q_wi();
+    // stream continues with), else gravity from the rest's reference mean of the accelerometer
+    // (a still IMU measures −g: the complementary filter of 4.3.4 instead integrated the static
+    // clip's 0.078 rad/s gyro bias about a horizontal axis, and tilted by 3.1 deg within 0.9 s);
+    // position and yaw held, v = 0.
+    Eigen::Quaterniond q;
     if (xp) {
       q = xp->q;
       b_w = xp->b_w;
-    } else if (r.still.inRest()) {
+    } else {
+      q = Eigen::Quaterniond(levelRotationFromGravity(-r.still.referenceAcc()));
       b_w = r.still.referenceGyro();
     }
     x.q = withYaw(q, r.yaw_hold);
@@ -196,7 +197,7 @@ void OdometryManager::publishRest(const ImuSample& s, bool propagated, Estimator
   out.source = src;
   out.odometry_state = r.state;
   if (r.state == OdometryState::kRest) {
-    // [δp, δθ, δv]: the hold's σ for position and velocity, the attitude filter's for roll and
+    // [δp, δθ, δv]: the hold's σ for position and velocity, the auxiliary's for roll and
     // pitch (AuxOptions::sigma_roll_pitch_rad), yaw growing with the time since the start.
     Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(9, 9);
     const double sp = r.options.sigma_position_m, sv = r.options.sigma_velocity_m_s;

@@ -145,8 +145,7 @@ Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<Camer
     odom_.enableAux(options.odometry.aux, sensors);
   } else if (restModeRuns(options.odometry.aux, rig_.rangefinder.has_value())) {
     // Without a rangefinder: the held pose at rest from the IMU's stillness (docs/aux.md).
-    odom_.enableRestMode(options.odometry.aux.rest, options.odometry.aux.estimator.attitude,
-                         options.odometry.aux.estimator);
+    odom_.enableRestMode(options.odometry.aux.rest, options.odometry.aux.estimator);
   }
 }
 

@@ -60,7 +60,7 @@ struct RestRun {
     RestModeOptions ro;
     ro.enabled = true;
     const AuxOptions ao;
-    odom.enableRestMode(ro, ao.attitude, ao);
+    odom.enableRestMode(ro, ao);
     odom.setImuRateCallback([this](const OdometryOutput& o) { rows.push_back(o); });
     odom.setEventSink([this](Timestamp, const std::string& e) { events.push_back(e); });
   }
@@ -84,9 +84,15 @@ TEST(RestMode, RealStaticEurocClipIsHeldFromTheFirstSample) {
   for (const ImuSample& s : *imu) run.feed(s);
   ASSERT_EQ(run.rows.size(), imu->size()) << "a row for every IMU sample, from the first";
   EXPECT_EQ(run.rows.front().t_ns, imu->front().t_ns);
-  double max_yaw = 0.0, max_speed = 0.0;
+  double max_yaw = 0.0, max_speed = 0.0, max_tilt = 0.0, max_tilt_late = 0.0;
   const double yaw0 = yawOf(run.rows.front().state.q.toRotationMatrix());
+  const Eigen::Vector3d up_last = run.rows.back().state.q.conjugate() * Eigen::Vector3d::UnitZ();
   for (const auto& r : run.rows) {
+    // The tilt: world up in the body frame, against the last row's (the rest's settled gravity).
+    const Eigen::Vector3d up = r.state.q.conjugate() * Eigen::Vector3d::UnitZ();
+    const double tilt = std::acos(std::min(1.0, up.dot(up_last)));
+    max_tilt = std::max(max_tilt, tilt);
+    if (toSec(r.t_ns - imu->front().t_ns) > 1.0) max_tilt_late = std::max(max_tilt_late, tilt);
     EXPECT_EQ(r.source, OdometrySource::kAux);
     ASSERT_TRUE(r.odometry_state.has_value());
     EXPECT_EQ(*r.odometry_state, OdometryState::kRest) << toSec(r.t_ns - imu->front().t_ns);
@@ -96,8 +102,12 @@ TEST(RestMode, RealStaticEurocClipIsHeldFromTheFirstSample) {
     EXPECT_GT(r.covariance.diagonal().minCoeff(), 0.0);
   }
   const double d = maxDistanceFromFirst(run.rows);
-  std::printf("static clip: %zu rows at rest, largest distance from the first %.6f m, yaw %.6f deg\n",
-              run.rows.size(), d, max_yaw * 180.0 / M_PI);
+  std::printf("static clip: %zu rows at rest, largest distance from the first %.6f m, yaw %.6f deg, tilt from the "
+              "last row %.4f deg (after 1 s: %.4f deg)\n",
+              run.rows.size(), d, max_yaw * 180.0 / M_PI, max_tilt * 180.0 / M_PI, max_tilt_late * 180.0 / M_PI);
+  // Gravity from the rest's reference mean (its first 1 s, then fixed): the held attitude settles
+  // within the first second (the complementary filter tilted by 3.1 deg within 0.9 s here).
+  EXPECT_LT(max_tilt_late, 1e-9);
   EXPECT_LT(d, 1e-3);  // the bound; held: 0
   EXPECT_LT(max_yaw, 1e-9);
   EXPECT_EQ(max_speed, 0.0);

@@ -28,7 +28,6 @@
 #include <utility>
 #include <vector>
 
-#include "msvio/aux/attitude_filter.h"
 #include "msvio/aux/aux_estimator.h"
 #include "msvio/aux/stillness.h"
 #include "msvio/core/measurements.h"
@@ -119,8 +118,7 @@ class OdometryManager {
   /// the IMU is still (from the first sample), the primary while it tracks and the vehicle moves,
   /// IMU dead reckoning from the held pose in between (at most max_dead_reckoning_s); every switch
   /// 4-DOF aligned (4.4.2). The primary is never stopped (no keyframes are withheld).
-  void enableRestMode(const RestModeOptions& options, const AttitudeFilterOptions& attitude,
-                      const AuxOptions& reported);
+  void enableRestMode(const RestModeOptions& options, const AuxOptions& reported);
   bool restModeEnabled() const { return rest_ != nullptr; }
   /// The final stream (source and state on every row) is published: auxiliary estimator or rest mode.
   bool finalStream() const { return aux_ != nullptr || rest_ != nullptr; }
@@ -192,12 +190,11 @@ class OdometryManager {
   SourceSwitchStats switch_stats_;
   // The range-less rest mode (odom/rest_mode.cpp).
   struct RestMode {
-    RestMode(const RestModeOptions& o, const AuxOptions& r, StillnessDetector d, AttitudeFilter a)
-        : options(o), reported(r), still(std::move(d)), attitude(std::move(a)) {}
+    RestMode(const RestModeOptions& o, const AuxOptions& r, StillnessDetector d)
+        : options(o), reported(r), still(std::move(d)) {}
     RestModeOptions options;
     AuxOptions reported;  // sigma_roll_pitch_rad, yaw_random_walk of the reported covariance
     StillnessDetector still;
-    AttitudeFilter attitude;
     OdometryState state = OdometryState::kRest;
     Eigen::Vector3d p_hold = Eigen::Vector3d::Zero();
     double yaw_hold = 0.0;
