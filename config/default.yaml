@@ -145,6 +145,10 @@ estimator:
       max_jump_m: 0.1
       # [m/s] vertical speed bound of the jump test (>= 0)
       max_vertical_speed_m_s: 3.0
+      # [-] innovation gate of a range reading against the UKF's predicted altitude (> 0)
+      gate_sigmas: 5.0
+      # [m] smallest innovation gate of a range reading (>= 0)
+      min_gate_m: 0.05
       # [-] consistent jumped readings after which the ground level moves (a floor step) (in [1, 1000])
       jump_accept_samples: 10
       # [-] low-pass weight of a new range reading (1: no filter) (in [0.01, 1])

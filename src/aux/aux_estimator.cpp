@@ -75,8 +75,12 @@ void AuxEstimator::addImu(const ImuSample& s) {
   // The linear acceleration for the attitude filter's gravity reference: the UKF velocity's
   // change over the last kAccWindow samples (flow-corrected, so not just the accelerometer
   // turned by the filter's own attitude), in the filter's world frame (its yaw).
+  // Only with the flow velocity (a downward camera): without it the UKF's horizontal velocity is
+  // the accelerometer turned by this filter's own attitude, and taking that acceleration out of â
+  // made a tilt error unobservable (on a flight without a downward camera the tilt drifted until
+  // the tilt-corrected altitude was 3-7 cm off, tests/aux/test_aux_uneven_floor.cpp).
   Eigen::Vector3d a_lin_w = Eigen::Vector3d::Zero();
-  if (ukf_.initialized() && recent_vn_.size() >= 2) {
+  if (sensors_.T_ic && ukf_.initialized() && recent_vn_.size() >= 2) {
     const double span = toSec(recent_vn_.back().first - recent_vn_.front().first);
     if (span > 0.0)
       a_lin_w = rotZ(attitude_.yaw()) * ((recent_vn_.back().second - recent_vn_.front().second) / span);
@@ -192,7 +196,10 @@ bool AuxEstimator::still(bool imu_only) const {
 void AuxEstimator::addRange(const RangeSample& s) {
   if (!attitude_.initialized()) return;
   RangeAltitude::Verdict why;
-  const auto obs = altitude_.add(s, attitude_.roll(), attitude_.pitch(), &why);
+  // The jump test as an innovation gate on the UKF's altitude where it runs (RangeAltitude::add).
+  std::optional<AltitudeObservation> predicted;
+  if (ukf_.initialized() && !stopped_) predicted = AltitudeObservation{s.t_ns, ukf_.mean()(0), ukf_.covariance()(0, 0)};
+  const auto obs = altitude_.add(s, attitude_.roll(), attitude_.pitch(), &why, predicted);
   switch (why) {
     case RangeAltitude::Verdict::kNoReturn:
       ++stats_.range_no_return;

@@ -70,7 +70,8 @@ void RangeAltitude::restart() {
 }
 
 std::optional<AltitudeObservation> RangeAltitude::add(const RangeSample& s, double roll, double pitch,
-                                                      Verdict* verdict) {
+                                                      Verdict* verdict,
+                                                      const std::optional<AltitudeObservation>& predicted) {
   auto reject = [&](Verdict v) -> std::optional<AltitudeObservation> {
     if (verdict) *verdict = v;
     return std::nullopt;
@@ -79,28 +80,50 @@ std::optional<AltitudeObservation> RangeAltitude::add(const RangeSample& s, doub
   if (s.range_m < options_.min_range_m || s.range_m > max_range_m_) return reject(Verdict::kOutOfRange);
   Eigen::RowVector3d J;
   const double z = tiltCorrectedAltitude(T_ir_, s.range_m, roll, pitch, &J);
+  const double st = options_.sigma_tilt_rad;
+  const double var = J(0) * J(0) * noise_std_m_ * noise_std_m_ + (J(1) * J(1) + J(2) * J(2)) * st * st;
   Verdict v = Verdict::kAccepted;
+  // The filter's prediction in raw terms (before the ground offset).
+  std::optional<double> z_pred;
+  if (predicted) z_pred = predicted->z - ground_offset_;
   if (last_z_) {
     auto within = [&](double z_ref, Timestamp t_ref) {
       const double dt = std::max(0.0, toSec(s.t_ns - t_ref));
       return std::abs(z - z_ref) <= options_.max_jump_m + options_.max_vertical_speed_m_s * dt;
     };
-    const bool near_accepted = within(*last_z_, last_t_ns_);
-    if (jumped_ > 0 && within(jumped_z_, jumped_t_ns_)) {
+    bool near_accepted = within(*last_z_, last_t_ns_);
+    if (z_pred) {
+      const double gate = std::max(options_.min_gate_m, options_.gate_sigmas * std::sqrt(var + predicted->var));
+      near_accepted = std::abs(z - *z_pred) <= gate;
+    }
+    // A reading that agrees with the jumped level continues it, else one away from the accepted
+    // level starts one. With the filter's prediction a reading near it ends a jump first (so an
+    // outlier does not start a "level" that the good readings after it continue); without it the
+    // worst-case bound from the last accepted reading grows with every rejected one, and would.
+    const bool continues = jumped_ > 0 && within(jumped_z_, jumped_t_ns_);
+    if (z_pred ? !near_accepted : continues || !near_accepted) {
+      if (!continues) {
+        jumped_ = 1;  // a jump away from the accepted level (and from an earlier jumped level)
+        jumped_z_ = z;
+        jumped_t_ns_ = s.t_ns;
+        jumped_sum_ = z;
+        jumped_pred_ = z_pred;
+        return reject(Verdict::kJump);
+      }
       // The jumped readings agree with each other: a new level, or still an object below.
       ++jumped_;
       jumped_z_ = z;
       jumped_t_ns_ = s.t_ns;
+      jumped_sum_ += z;
       if (jumped_ < options_.jump_accept_samples) return reject(Verdict::kJump);
-      // The ground moved under the sensor: keep the altitude continuous.
-      ground_offset_ += *last_z_ - z;
+      // The ground moved under the sensor: keep the altitude continuous. With the filter's
+      // prediction: the step is the prediction at the first jumped reading (the filter coasts on
+      // the IMU while the readings are rejected, and drifts) against the jumped readings' mean
+      // (assumes no vertical motion during the wait: an error of v_z · jump_accept_samples / (2
+      // rate)); else the last accepted reading against this one.
+      ground_offset_ += jumped_pred_ ? *jumped_pred_ - jumped_sum_ / jumped_ : *last_z_ - z;
       filtered_.reset();
       v = Verdict::kGroundStep;
-    } else if (!near_accepted) {
-      jumped_ = 1;  // a jump away from the accepted level (and from an earlier jumped level)
-      jumped_z_ = z;
-      jumped_t_ns_ = s.t_ns;
-      return reject(Verdict::kJump);
     }
   }
   jumped_ = 0;
@@ -112,8 +135,7 @@ std::optional<AltitudeObservation> RangeAltitude::add(const RangeSample& s, doub
   AltitudeObservation out;
   out.t_ns = s.t_ns;
   out.z = *filtered_;
-  const double st = options_.sigma_tilt_rad;
-  out.var = J(0) * J(0) * noise_std_m_ * noise_std_m_ + (J(1) * J(1) + J(2) * J(2)) * st * st;
+  out.var = var;
   return out;
 }
 

@@ -18,6 +18,7 @@
 #include "msvio/io/sensor_yaml.h"
 #include "msvio/io/trajectory_io.h"
 #include "msvio/sim/random.h"
+#include "msvio/sim/range_sim.h"
 #include "msvio/sim/recorded_imu.h"
 
 namespace msvio::sim {
@@ -131,14 +132,6 @@ class AsyncImageWriter {
   std::thread thread_;  ///< last member: started after the others exist
 };
 
-Eigen::Matrix3d rangefinderRotation() {
-  // Sensor z along body −z (pointing down), x along body x.
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d::UnitX();
-  R.col(1) = -Eigen::Vector3d::UnitY();
-  R.col(2) = -Eigen::Vector3d::UnitZ();
-  return R;
-}
 
 /// The recorded IMU of `o.imu.recorded` over [0, dur_ns] on the trajectory's clock, with the
 /// ground truth at its stamps (biases from an EuRoC state trajectory file, else zero).
@@ -376,16 +369,9 @@ Result<SimDatasetStats> writeSimDataset(const Scenario& sc, const std::string& o
     rc.max_range_m = o.rangefinder.max_range;
     rc.noise_std_m = o.rangefinder.noise_std;
     if (Status s = w.setRange(rc); !s.ok()) return s;
-    Rng rng(mixSeed(seed ^ 0x4A46E0ULL));
-    for (int k = 0;; ++k) {
-      const Timestamp t = static_cast<Timestamp>(std::llround(k * 1e9 / o.rangefinder.rate_hz));
-      if (t > dur_ns) break;
-      const Pose T_wr = traj.evaluate(toSec(t)).T_wb * rc.T_br;
-      const auto hit = scene.castRay(T_wr.p, T_wr.q * Eigen::Vector3d::UnitZ());
-      const double n = rng.normal();
-      double range = 0.0;  // no return
-      if (hit && hit->range <= rc.max_range_m) range = std::max(0.0, hit->range + rc.noise_std_m * n);
-      if (Status s = w.writeRange({origin + t, range}); !s.ok()) return s;
+    // The ray cast with noise, drop-outs and spurious returns (sim/range_sim.h).
+    for (const RangeSample& r : simulateRange(scene, traj, o.rangefinder, dur_ns, seed)) {
+      if (Status s = w.writeRange({origin + r.t_ns, r.range_m}); !s.ok()) return s;
       ++stats.range_samples;
     }
   }

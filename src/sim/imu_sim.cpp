@@ -84,6 +84,9 @@ std::vector<ImuSimSample> simulateImu(const SimTrajectory& traj, const ImuSimOpt
   // are the same with and without it, and zero RMS leaves every sample unchanged.
   std::optional<VibrationModel> vib;
   if (opts.vibration.enabled()) vib.emplace(opts.vibration, opts.rate_hz, seed);
+  // Ground contact: its own generators, advanced on every sample, added only in contact.
+  std::optional<VibrationModel> ground;
+  if (opts.ground_vibration.enabled()) ground.emplace(opts.ground_vibration, opts.rate_hz, mixSeed(seed ^ 0x6C0A7ULL));
   out.reserve(static_cast<size_t>((t1_ns - t0_ns) / dt_ns + 1));
   for (Timestamp t = t0_ns; t <= t1_ns; t += dt_ns) {
     ImuSimSample s;
@@ -95,6 +98,14 @@ std::vector<ImuSimSample> simulateImu(const SimTrajectory& traj, const ImuSimOpt
       vib->next(toSec(t - t0_ns), &va, &vw);
       f_i += va;
       w_i += vw;
+    }
+    if (ground) {
+      Eigen::Vector3d va, vw;
+      ground->next(toSec(t - t0_ns), &va, &vw);
+      if (s.truth.T_wb.p.z() <= opts.ground_contact_z_m) {
+        f_i += va;
+        w_i += vw;
+      }
     }
     s.meas.t_ns = t;
     s.gyro_bias = bg;

@@ -1,1 +1,1 @@
-msvio_add_module_tests(MODULE aux)
+msvio_add_module_tests(MODULE aux DEPS msvio::sim)

@@ -12,8 +12,8 @@
 /// differences in tests/aux/test_range_altitude.cpp).
 ///
 /// Outliers: a reading without a return (r ≤ 0), outside [min_range_m, max_range], or whose
-/// altitude moves from the last accepted one by more than max_jump_m + max_vertical_speed·Δt is
-/// rejected — a jump (a spurious return, an object passing below). Jumped readings that agree
+/// altitude moves from the last accepted one by more than max_jump_m + max_vertical_speed·Δt (with
+/// the filter's prediction given: whose innovation fails the gate) is rejected — a jump (a spurious return, an object passing below). Jumped readings that agree
 /// with each other (the same bound between consecutive ones) form a new level; after
 /// jump_accept_samples of them the ground itself moved (a step in the floor): the ground offset
 /// absorbs the step so that the altitude stays continuous (up to the vertical motion during the
@@ -37,6 +37,9 @@ struct RangeAltitudeOptions {
   double max_jump_m = 0.10;            ///< altitude change between readings beyond the motion bound [m]
   double max_vertical_speed_m_s = 3.0; ///< motion bound on the altitude change [m/s]
   int jump_accept_samples = 10;        ///< consistent jumped readings that move the ground level [-]
+  /// Innovation gate against the filter's predicted altitude (RangeAltitude::add's `predicted`).
+  double gate_sigmas = 5.0;            ///< [σ of the innovation]
+  double min_gate_m = 0.05;            ///< [m]
   double lowpass_alpha = 1.0;          ///< weight of a new reading in the low-pass (1: none) [-]
   double sigma_tilt_rad = 0.01;        ///< roll / pitch uncertainty in the altitude variance [rad]
 
@@ -47,6 +50,9 @@ struct RangeAltitudeOptions {
       Constraint::positive());
     v("max_vertical_speed_m_s", max_vertical_speed_m_s, "[m/s] vertical speed bound of the jump test",
       Constraint::nonNegative());
+    v("gate_sigmas", gate_sigmas, "[-] innovation gate of a range reading against the UKF's predicted altitude",
+      Constraint::positive());
+    v("min_gate_m", min_gate_m, "[m] smallest innovation gate of a range reading", Constraint::nonNegative());
     v("jump_accept_samples", jump_accept_samples,
       "[-] consistent jumped readings after which the ground level moves (a floor step)", Constraint::range(1, 1000));
     v("lowpass_alpha", lowpass_alpha, "[-] low-pass weight of a new range reading (1: no filter)",
@@ -76,7 +82,14 @@ class RangeAltitude {
 
   /// The altitude observation of reading s at attitude (roll, pitch), or none when the reading is
   /// rejected; `verdict` says why.
-  std::optional<AltitudeObservation> add(const RangeSample& s, double roll, double pitch, Verdict* verdict = nullptr);
+  /// predicted: the filter's altitude now and its variance (the auxiliary UKF's, in this class's
+  /// terms: above the takeoff ground, ground offset included), where it runs. The jump test is
+  /// then an innovation gate, |z − z_pred| ≤ max(min_gate_m, gate_sigmas √(var + var_pred)) —
+  /// motion and gaps are in the prediction — and a floor step is measured against it. Without
+  /// it: the worst-case bound max_jump_m + max_vertical_speed_m_s Δt from the last accepted reading,
+  /// which at 50 Hz (16 cm) let a 15 cm box on the floor pass as a descent.
+  std::optional<AltitudeObservation> add(const RangeSample& s, double roll, double pitch, Verdict* verdict = nullptr,
+                                         const std::optional<AltitudeObservation>& predicted = std::nullopt);
 
   /// Forget the history (a new start of the auxiliary estimator); the ground offset is kept.
   void restart();
@@ -94,6 +107,8 @@ class RangeAltitude {
   int jumped_ = 0;         // consecutive consistent jumped readings
   double jumped_z_ = 0.0;  // the newest of them
   Timestamp jumped_t_ns_ = 0;
+  double jumped_sum_ = 0.0;             // sum of the jumped readings
+  std::optional<double> jumped_pred_;   // the filter's (raw) prediction at the first of them
   double ground_offset_ = 0.0;
 };
 

@@ -67,6 +67,12 @@ struct ImuSimOptions {
   /// sensor.yaml (its rate_hz is the file's). Relative paths: see loadScenario().
   std::string recorded;
   VibrationOptions vibration;  ///< band-limited vibration (zero RMS: none, output unchanged)
+  /// Ground contact: this vibration is added on top while the body stands on the ground — its
+  /// z at or below ground_contact_z_m (a landed multirotor with its rotors turning shakes on its
+  /// gear: the static EuRoC clip's ADIS16448 sees 0.45 m/s² and 0.04 rad/s per sample there, at
+  /// ~70 Hz and 17-19 Hz). Zero RMS: none (output unchanged).
+  VibrationOptions ground_vibration;
+  double ground_contact_z_m = 0.0;  ///< [m] world z of the body at and below which it touches the ground
   ImuNominalNoise nominal_noise;  ///< what sensor.yaml states (0: the simulated values)
 
   template <class V>
@@ -93,6 +99,9 @@ struct ImuSimOptions {
     v("rpy_bi", rpy_bi, "[rad] IMU orientation in the body frame (roll, pitch, yaw; ZYX)");
     v("recorded", recorded, "[path] EuRoC/ASL imu0 data.csv to copy instead of simulating the IMU");
     v.section("vibration", vibration, "band-limited vibration (rotor lines + band-pass noise)");
+    v.section("ground_vibration", ground_vibration,
+              "vibration added while the body stands on the ground (z <= ground_contact_z_m)");
+    v("ground_contact_z_m", ground_contact_z_m, "[m] body z at and below which it touches the ground");
     v.section("nominal_noise", nominal_noise, "noise values imu0/sensor.yaml states (0: the simulated ones)");
   }
   Status validate() const;

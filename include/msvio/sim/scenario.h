@@ -185,6 +185,14 @@ struct RangeSpec {
   double max_range = 8.0;       ///< [m]
   double noise_std = 0.01;      ///< [m]
   Eigen::Vector3d p_br = Eigen::Vector3d::Zero();  ///< sensor position in the body [m]; points along −z_b
+  /// Drop-outs (sim/range_sim.h): bursts of no return (0) starting at this mean rate (Poisson),
+  /// each dropout_duration_s long [Hz]; 0: none.
+  double dropout_rate_hz = 0.0;
+  double dropout_duration_s = 0.2;  ///< [s]
+  /// Spurious short returns (dust, a leg, a passing object): this fraction of the readings is
+  /// replaced by a range uniform in [outlier_min_m, true range) [-]; 0: none.
+  double outlier_fraction = 0.0;
+  double outlier_min_m = 0.05;  ///< [m]
 
   template <class V>
   void visitFields(V& v) {
@@ -193,6 +201,11 @@ struct RangeSpec {
     v("max_range", max_range, "[m] maximum range (beyond: 0 = no return)", Constraint::range(0.01, 1000.0));
     v("noise_std", noise_std, "[m] noise standard deviation", Constraint::range(1e-9, 10.0));
     v("p_br", p_br, "[m] sensor position in the body frame");
+    v("dropout_rate_hz", dropout_rate_hz, "[Hz] mean rate of no-return bursts (0: none)", Constraint::range(0.0, 100.0));
+    v("dropout_duration_s", dropout_duration_s, "[s] length of each no-return burst", Constraint::range(0.0, 60.0));
+    v("outlier_fraction", outlier_fraction, "[-] readings replaced by a spurious shorter return",
+      Constraint::range(0.0, 1.0));
+    v("outlier_min_m", outlier_min_m, "[m] shortest spurious return", Constraint::range(0.0, 1000.0));
   }
 };
 
