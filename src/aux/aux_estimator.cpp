@@ -199,6 +199,7 @@ void AuxEstimator::addRange(const RangeSample& s) {
   // The jump test as an innovation gate on the UKF's altitude where it runs (RangeAltitude::add).
   std::optional<AltitudeObservation> predicted;
   if (ukf_.initialized() && !stopped_) predicted = AltitudeObservation{s.t_ns, ukf_.mean()(0), ukf_.covariance()(0, 0)};
+  const double ground_before = altitude_.groundOffset();
   const auto obs = altitude_.add(s, attitude_.roll(), attitude_.pitch(), &why, predicted);
   switch (why) {
     case RangeAltitude::Verdict::kNoReturn:
@@ -213,8 +214,9 @@ void AuxEstimator::addRange(const RangeSample& s) {
     case RangeAltitude::Verdict::kGroundStep:
       ++stats_.ground_steps;
       if (emit_) {
-        emit_(s.t_ns, fmt::format("auxiliary estimator: the ground moved by {:.3f} m (range step)",
-                                  altitude_.groundOffset()));
+        emit_(s.t_ns, fmt::format("auxiliary estimator: the ground moved by {:.3f} m (range step; {:.3f} m since "
+                                  "the start)",
+                                  altitude_.groundOffset() - ground_before, altitude_.groundOffset()));
       }
       break;
     case RangeAltitude::Verdict::kAccepted:
