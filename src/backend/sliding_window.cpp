@@ -71,6 +71,13 @@ const double* toPoseArray(const Pose& T, double* out) {
 
 }  // namespace
 
+void SlidingWindow::storeObservation(Keyframe& kf, const TrailKey& key, const WindowObservation& o) const {
+  kf.obs[key] = o.xn;
+  if (o.dt_s != 0.0) kf.obs_dt[key] = o.dt_s;
+  if (o.sigma_xn > 0.0 && std::isfinite(o.sigma_xn)) kf.obs_sigma[key] = o.sigma_xn;
+  if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf.velocity[key] = o.velocity;
+}
+
 bool SlidingWindow::addCrossObservation(Keyframe& kf, const WindowObservation& o) {
   const TrailKey key(o.landmark_cam, o.feature_id);
   // Only a ray of a trail the keyframe observes with the landmark camera (the anchor's or a later
@@ -190,10 +197,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     if (!o.xn.allFinite() || isCrossObservation(o)) continue;  // stereo matches below, once the trails exist
     if (Status st = checkObservationTime(o, options_); !st.ok()) return st;
     const TrailKey key(o.cam_id, o.feature_id);
-    kf->obs[key] = o.xn;
-    if (o.dt_s != 0.0) kf->obs_dt[key] = o.dt_s;
-    if (o.sigma_xn > 0.0 && std::isfinite(o.sigma_xn)) kf->obs_sigma[key] = o.sigma_xn;
-    if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
+    storeObservation(*kf, key, o);
     Trail& t = trails_[key];
     t.cam_id = o.cam_id;
     t.id = o.feature_id;
@@ -213,11 +217,6 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
   while (k < keyframes_.size() && keyframes_[k]->t_ns != t_ns) ++k;
   if (k == keyframes_.size()) return 0;  // marginalized or dropped meanwhile
   Keyframe* kf = keyframes_[k].get();
-  auto index = [&](const Keyframe* x) {
-    size_t i = 0;
-    while (keyframes_[i].get() != x) ++i;
-    return i;
-  };
   int added = 0;
   for (const auto& o : obs) {
     if (o.cam_id < 0 || o.cam_id >= static_cast<int>(cameras_.size()) ||
@@ -237,9 +236,9 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
     if (it != trails_.end()) {
       Trail& t = it->second;
       // Observers stay in window order; a new anchor would invalidate the trail's landmark.
-      if (!t.observers.empty() && index(t.observers.front()) > k) continue;
+      if (!t.observers.empty() && indexOf(t.observers.front()) > k) continue;
       auto pos = t.observers.begin();
-      while (pos != t.observers.end() && index(*pos) < k) ++pos;
+      while (pos != t.observers.end() && indexOf(*pos) < k) ++pos;
       t.observers.insert(pos, kf);
       t.in_last_solve = false;
     } else {
@@ -248,10 +247,7 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
       t.id = o.feature_id;
       t.observers.push_back(kf);
     }
-    kf->obs[key] = o.xn;
-    if (o.dt_s != 0.0) kf->obs_dt[key] = o.dt_s;
-    if (o.sigma_xn > 0.0 && std::isfinite(o.sigma_xn)) kf->obs_sigma[key] = o.sigma_xn;
-    if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf->velocity[key] = o.velocity;
+    storeObservation(*kf, key, o);
     fillMissingVelocities(trails_.at(key));
     ++added;
   }

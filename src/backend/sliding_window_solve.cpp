@@ -146,9 +146,7 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
                     landmark, Problem::Term::kTrail);
     }
   }
-  const int anchor_index = static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),
-                                                         [anchor](const auto& kf) { return kf.get() == anchor; }) -
-                                            keyframes_.begin());
+  const int anchor_index = static_cast<int>(indexOf(anchor));
   const std::optional<PoseInterpolation> anchor_bracket = observationBracket(*anchor, key);
   for (size_t j = 1; j < t.observers.size(); ++j) {
     Keyframe* obs = t.observers[j];
@@ -201,9 +199,7 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
       factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, weight(*obs));
     }
     auto cost = withFirstEstimates(std::move(factor), {anchor->pose, obs->pose, nullptr});
-    const int observer_index = static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),
-                                                             [obs](const auto& kf) { return kf.get() == obs; }) -
-                                                keyframes_.begin());
+    const int observer_index = static_cast<int>(indexOf(obs));
     int ids[5] = {2 * anchor_index, 2 * observer_index, lm_block, -1, -1};
     for (int g = 0; g < num_globals; ++g) ids[3 + g] = globals[g];
     p.addResidual(std::move(cost), p.reprojection_loss.get(), ids, 3 + num_globals, landmark, Problem::Term::kTrail);
@@ -239,10 +235,7 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
         factor = std::make_unique<ReprojectionFactor>(h, c->second.xn, cam.T_bc, cam2.T_bc, sqrt_info2);
       }
       auto cost = withFirstEstimates(std::move(factor), {anchor->pose, obs->pose, nullptr});
-      const int observer_index =
-          static_cast<int>(std::find_if(keyframes_.begin(), keyframes_.end(),
-                                        [obs](const auto& kf) { return kf.get() == obs; }) -
-                           keyframes_.begin());
+      const int observer_index = static_cast<int>(indexOf(obs));
       p.addResidual(std::move(cost), p.reprojection_loss.get(),
                     {2 * anchor_index, 2 * observer_index, lm_block}, landmark, Problem::Term::kTrail);
     }

@@ -204,6 +204,9 @@ class SlidingWindow {
   /// A stereo match (WindowObservation::landmark_cam) as a cross-camera ray of its trail in kf;
   /// false when kf does not observe the trail with the landmark camera or already has the ray.
   bool addCrossObservation(Keyframe& kf, const WindowObservation& o);
+  /// Keyframe kf's own observation o of trail `key`: its point, and its time, extra σ and
+  /// velocity where it has them.
+  void storeObservation(Keyframe& kf, const std::pair<int, int64_t>& key, const WindowObservation& o) const;
   /// Gives every observation of the trail that has no velocity one (time offset estimated only).
   void fillMissingVelocities(const Trail& trail);
   /// Sets the trail's landmark from its point p_ci in the anchor camera (has_landmark = true).
