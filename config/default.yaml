@@ -473,7 +473,7 @@ estimator:
   multicamera:
     # secondary cameras: off (master only), synchronized (5.1.1), asynchronous (trail interpolation, 5.2) (one of {off, synchronized, asynchronous})
     mode: "off"
-    # asynchronous: linear (5.4) or quadratic (5.5) trail interpolation, or pose (App. F pose interpolation; window.solver: ceres) (one of {linear, quadratic, pose})
+    # asynchronous: linear (5.4) or quadratic (5.5) trail interpolation, pose (App. F pose interpolation; window.solver: ceres), or imu (each frame at its own time, the keyframe state propagated with the IMU) (one of {linear, quadratic, pose, imu})
     interpolation: "linear"
     # [s] synchronized: largest stamp difference of one instant (in [0, 0.1])
     sync_tolerance_s: 0.001

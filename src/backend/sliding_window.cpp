@@ -46,18 +46,22 @@ bool isCrossObservation(const WindowObservation& o) {
 
 /// An observation made away from its keyframe's time (App. F) is usable only where the
 /// interpolated reprojection factor is: the Ceres solver (the native one takes two poses per
-/// landmark residual) and no online calibration (its factors hold one keyframe pose each).
+/// landmark residual) and no online calibration (its factors hold one keyframe pose each). Taken
+/// at a fixed offset of its keyframe's pose (observation_pose_from_imu), it is an ordinary
+/// reprojection factor with a shifted extrinsic: both solvers, still no online calibration.
 Status checkObservationTime(const WindowObservation& o, const SlidingWindowOptions& options) {
   if (o.dt_s == 0.0) return Status::Ok();
   if (!std::isfinite(o.dt_s) || std::abs(o.dt_s) > 1.0) {
     return Status::Errorf("SlidingWindow: observation of camera {} feature {} is {} s from its keyframe", o.cam_id,
                           o.feature_id, o.dt_s);
   }
-  if (options.solver != WindowSolverType::kCeres || options.calibration.estimate_extrinsics ||
-      options.calibration.estimate_time_offset) {
+  if (options.calibration.estimate_extrinsics || options.calibration.estimate_time_offset) {
     return Status::Error(
-        "SlidingWindow: pose-interpolated observations (App. F) need window.solver: ceres and no camera "
-        "calibration online (extrinsics, time offset)");
+        "SlidingWindow: observations away from their keyframe's time (App. F pose interpolation, or "
+        "propagated with the IMU) need no camera calibration online (extrinsics, time offset)");
+  }
+  if (!options.observation_pose_from_imu && options.solver != WindowSolverType::kCeres) {
+    return Status::Error("SlidingWindow: pose-interpolated observations (App. F) need window.solver: ceres");
   }
   return Status::Ok();
 }
@@ -785,11 +789,16 @@ size_t SlidingWindow::indexOf(const Keyframe* kf) const {
 }
 
 std::optional<PoseInterpolation> SlidingWindow::observationBracket(const Keyframe& kf, const TrailKey& key) const {
+  if (options_.observation_pose_from_imu) return std::nullopt;  // a fixed offset of the keyframe pose instead
   const auto it = kf.obs_dt.find(key);
-  if (it == kf.obs_dt.end() || keyframes_.size() < 2) return std::nullopt;
+  if (it == kf.obs_dt.end()) return std::nullopt;
+  return bracketAt(kf.t_ns + static_cast<Timestamp>(std::llround(it->second * 1e9)));
+}
+
+std::optional<PoseInterpolation> SlidingWindow::bracketAt(Timestamp t) const {
+  if (keyframes_.size() < 2) return std::nullopt;
   // (F.3)-(F.4) over the window's keyframes: a = the last keyframe before t, b = the first after;
   // before the first keyframe or after the last the two nearest (extrapolation, F.2).
-  const Timestamp t = kf.t_ns + static_cast<Timestamp>(std::llround(it->second * 1e9));
   const size_t n = keyframes_.size();
   size_t b = 1;
   while (b + 1 < n && keyframes_[b]->t_ns < t) ++b;
@@ -799,10 +808,61 @@ std::optional<PoseInterpolation> SlidingWindow::observationBracket(const Keyfram
 }
 
 Pose SlidingWindow::observationPose(const Keyframe& kf, const TrailKey& key) const {
+  if (options_.observation_pose_from_imu) return kf.T_wb() * observationOffset(kf, key);
   const std::optional<PoseInterpolation> br = observationBracket(kf, key);
   if (!br) return kf.T_wb();
   return interpolatePose(keyframes_[static_cast<size_t>(br->a)]->pose, keyframes_[static_cast<size_t>(br->b)]->pose,
                          br->lambda);
+}
+
+Pose SlidingWindow::observationOffset(const Keyframe& kf, const TrailKey& key) const {
+  const auto it = kf.obs_dt.find(key);
+  if (it == kf.obs_dt.end()) return Pose();
+  const std::array<double, 16> state = kf.stateArray();
+  for (const Keyframe::ImuOffset& c : kf.imu_offsets)
+    if (c.dt_s == it->second && c.state == state) return c.T_bt;
+  // A few distinct times per keyframe (one per secondary frame); entries of old states go.
+  kf.imu_offsets.erase(std::remove_if(kf.imu_offsets.begin(), kf.imu_offsets.end(),
+                                      [&](const Keyframe::ImuOffset& c) { return c.state != state; }),
+                       kf.imu_offsets.end());
+  kf.imu_offsets.push_back({it->second, state, offsetAt(kf, it->second)});
+  return kf.imu_offsets.back().T_bt;
+}
+
+Pose SlidingWindow::offsetAt(const Keyframe& kf, double dt_s) const {
+  // The IMU samples across [t_k, t_k + dt] are those of the preintegration that ends at the next
+  // keyframe (dt > 0) or at kf itself (dt < 0); with the deltas α, β, γ over that span (the
+  // preintegrator's convention, 3.31-3.33), at kf's bias estimate:
+  //   dt > 0, τ = dt:   R_{kt} = γ,    p_{kt} = R_k^T (v_k τ + ½ g τ²) + α;
+  //   dt < 0, τ = −dt:  R_{kt} = γ^T,  p_{kt} = R_k^T (−v_k τ + ½ g τ²) + γ^T (β τ − α).
+  const size_t k = indexOf(&kf);
+  const Timestamp t = kf.t_ns + static_cast<Timestamp>(std::llround(dt_s * 1e9));
+  const Keyframe* holder = dt_s > 0.0 ? (k + 1 < keyframes_.size() ? keyframes_[k + 1].get() : nullptr) : &kf;
+  const Timestamp t0 = std::min(t, kf.t_ns), t1 = std::max(t, kf.t_ns);
+  if (holder != nullptr && holder->imu_from_prev && holder->imu_from_prev->startTime() <= t0 &&
+      holder->imu_from_prev->endTime() >= t1 && t1 > t0) {
+    const Preintegrator& pre = *holder->imu_from_prev;
+    const Eigen::Vector3d b_a(kf.sb[3], kf.sb[4], kf.sb[5]), b_w(kf.sb[6], kf.sb[7], kf.sb[8]);
+    const Result<Preintegrator> span = Preintegrator::fromBuffer(pre.options(), pre.samples(), t0, t1, b_a, b_w);
+    if (span.ok()) {
+      const ImuDelta& d = span->delta();
+      const Pose T_wk = kf.T_wb();
+      const Eigen::Vector3d v_k(kf.sb[0], kf.sb[1], kf.sb[2]);
+      const Eigen::Vector3d g = imu_options_.gravity();
+      const double tau = toSec(t1 - t0);
+      if (dt_s > 0.0) {
+        return Pose(d.gamma, T_wk.q.inverse() * (v_k * tau + 0.5 * g * tau * tau) + d.alpha);
+      }
+      const Eigen::Quaterniond gi = d.gamma.inverse();
+      return Pose(gi, T_wk.q.inverse() * (-v_k * tau + 0.5 * g * tau * tau) + gi * (d.beta * tau - d.alpha));
+    }
+  }
+  // No samples across the gap (the newest keyframe's future, the oldest one's past): the App. F
+  // pose interpolation (extrapolation) of the window, relative to kf.
+  const std::optional<PoseInterpolation> br = bracketAt(t);
+  if (!br) return Pose();
+  return kf.T_wb().inverse() * interpolatePose(keyframes_[static_cast<size_t>(br->a)]->pose,
+                                               keyframes_[static_cast<size_t>(br->b)]->pose, br->lambda);
 }
 
 }  // namespace msvio

@@ -187,6 +187,11 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
       ++p.num_reprojection;
       continue;
     }
+    // observation_pose_from_imu: an observation away from its keyframe's time is the keyframe's
+    // with the body motion across the gap in front of the extrinsic (T_bk_bt T_bc), held fixed in
+    // this solve and recomputed from the new state in the next (observationOffset).
+    const Pose T_bc_anchor = options_.observation_pose_from_imu ? observationOffset(*anchor, key) * cam.T_bc : cam.T_bc;
+    const Pose T_bc_obs = options_.observation_pose_from_imu ? observationOffset(*obs, key) * cam.T_bc : cam.T_bc;
     std::unique_ptr<ceres::CostFunction> factor;
     if (cal.any()) {
       const auto v = obs->velocity.find(key);
@@ -194,9 +199,9 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
           z_j, v != obs->velocity.end() ? v->second : Eigen::Vector2d::Zero(), obs->time_offset_s, extrinsic(t.cam_id),
           weight(*obs), cal);
     } else if (anchored_bearing_) {
-      factor = std::make_unique<AnchoredReprojectionFactor>(z_j, cam.T_bc, cam.T_bc, weight(*obs));
+      factor = std::make_unique<AnchoredReprojectionFactor>(z_j, T_bc_anchor, T_bc_obs, weight(*obs));
     } else {
-      factor = std::make_unique<ReprojectionFactor>(h, z_j, cam.T_bc, cam.T_bc, weight(*obs));
+      factor = std::make_unique<ReprojectionFactor>(h, z_j, T_bc_anchor, T_bc_obs, weight(*obs));
     }
     auto cost = withFirstEstimates(std::move(factor), {anchor->pose, obs->pose, nullptr});
     const int observer_index = static_cast<int>(indexOf(obs));

@@ -113,8 +113,9 @@ PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCamera
   const FeatureFrame& b = *after;
   const Timestamp max_gap = toNs(options.max_frame_gap_s);
   if (b.t_ns - a.t_ns > max_gap) return Outcome::kNone;  // frames lost or dark in between
-  if (options.interpolation == TrailInterpolation::kPose) {
-    // App. F: the nearer frame's observations at their own time; the window interpolates the pose.
+  if (options.interpolation == TrailInterpolation::kPose || options.interpolation == TrailInterpolation::kImu) {
+    // App. F: the nearer frame's observations at their own time; the window interpolates the pose
+    // (pose) or propagates the keyframe's state with the IMU to that time (imu).
     const FeatureFrame& nearer = t - a.t_ns <= b.t_ns - t ? a : b;
     out.features = nearer.features;
     out.observed_ns = nearer.t_ns;

@@ -34,11 +34,20 @@ NavState predict(const NavState& x, const Preintegrator& pre, double g) {
 
 bool isKeyframeJob(const BackendJob& j) { return j.kind == BackendJob::Kind::kKeyframe; }
 
+/// The options with what the window derives from other sections: multicamera.interpolation: imu
+/// has it take a secondary frame's observations at the keyframe state propagated with the IMU to
+/// the frame's own time.
+EstimatorOptions withDerivedWindowOptions(EstimatorOptions o) {
+  o.window.observation_pose_from_imu =
+      o.multicamera.mode == MultiCameraMode::kAsynchronous && o.multicamera.interpolation == TrailInterpolation::kImu;
+  return o;
+}
+
 }  // namespace
 
 BackendStage::BackendStage(const EstimatorOptions& options, const Rig& rig,
                            std::vector<CameraCalibration> cameras, double master_fx, OdometryManager& odom)
-    : options_(options), rig_(rig), cameras_(std::move(cameras)), master_fx_(master_fx), odom_(odom) {
+    : options_(withDerivedWindowOptions(options)), rig_(rig), cameras_(std::move(cameras)), master_fx_(master_fx), odom_(odom) {
   for (const CameraCalibration& c : cameras_) calibration_.push_back({c.T_bc, toSec(c.time_offset_ns)});
   imu_intrinsics_.L_a = options_.imu.L_a;
   imu_intrinsics_.L_w = options_.imu.L_w;

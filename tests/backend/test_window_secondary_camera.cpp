@@ -108,6 +108,44 @@ TEST(WindowSecondaryCamera, MarginalizationDecidedByTheParallaxCamera) {
   EXPECT_FALSE(run(true, 0)) << "the master camera decides (5.3.5)";
 }
 
+/// Camera 1 (a copy of camera 0) imaging the scene of `late` (f's flight, delay later) at each
+/// keyframe, its observations given the time dt_s relative to the keyframes.
+struct DelayedCameraOutcome {
+  Status status = Status::Ok();
+  double rms_px = 0.0;  // whitened residual RMS at the truth, before the solve moves anything
+  int cam1_trails = 0;
+};
+DelayedCameraOutcome runDelayedCamera(const test::SyntheticFlight& f, const test::SyntheticFlight& late, double dt_s,
+                                      WindowSolverType solver, bool pose_from_imu) {
+  DelayedCameraOutcome out;
+  SlidingWindowOptions wo;
+  wo.solver = solver;
+  wo.max_features = 1000;
+  wo.max_iterations = 1;
+  wo.observation_pose_from_imu = pose_from_imu;
+  SlidingWindow w(wo, f.imu_opts, {f.cam, f.cam});
+  std::vector<std::vector<WindowObservation>> obs;
+  size_t n_obs = 0;
+  for (size_t k = 0; k < 10; ++k) {
+    obs.push_back(asCamera(late.obs[k], 1, 1));
+    for (auto& o : obs.back()) o.dt_s = dt_s;
+    n_obs += obs.back().size();
+  }
+  std::vector<Preintegrator> pre;
+  for (size_t k = 1; k < 10; ++k) pre.push_back(f.preintegration(k));
+  out.status = w.initialize(f.truth, obs, std::move(pre), f.landmarks);
+  if (!out.status.ok()) return out;
+  auto s = w.optimize();
+  if (!s.ok()) {
+    out.status = s.status();
+    return out;
+  }
+  out.cam1_trails = s->features_per_camera[1];
+  // initial_cost = ½ Σ ρ(|r|²) over the reprojections (the IMU factors are exact at the truth).
+  out.rms_px = std::sqrt(2.0 * s->initial_cost / static_cast<double>(n_obs));
+  return out;
+}
+
 TEST(WindowSecondaryCamera, PoseInterpolationTakesObservationsAtTheirOwnTime) {
   // App. F: camera 1 (a copy of camera 0) images the scene 50 ms after each keyframe while the
   // rig rolls and pitches (±0.3 rad). Given their time (dt_s), the window takes camera 1's
@@ -118,42 +156,9 @@ TEST(WindowSecondaryCamera, PoseInterpolationTakesObservationsAtTheirOwnTime) {
   const double delay_s = 0.05;
   const test::SyntheticFlight f(10, 3, 0.0, 0.3);
   const test::SyntheticFlight late(10, 3, delay_s, 0.3);  // the same scene and motion, imaged 50 ms later
-  struct Outcome {
-    Status status = Status::Ok();
-    double rms_px = 0.0;  // whitened residual RMS at the truth, before the solve moves anything
-    int cam1_trails = 0;
-  };
-  auto run = [&](double dt_s, WindowSolverType solver) {
-    Outcome out;
-    SlidingWindowOptions wo;
-    wo.solver = solver;
-    wo.max_features = 1000;
-    wo.max_iterations = 1;
-    SlidingWindow w(wo, f.imu_opts, {f.cam, f.cam});
-    std::vector<std::vector<WindowObservation>> obs;
-    size_t n_obs = 0;
-    for (size_t k = 0; k < 10; ++k) {
-      obs.push_back(asCamera(late.obs[k], 1, 1));
-      for (auto& o : obs.back()) o.dt_s = dt_s;
-      n_obs += obs.back().size();
-    }
-    std::vector<Preintegrator> pre;
-    for (size_t k = 1; k < 10; ++k) pre.push_back(f.preintegration(k));
-    out.status = w.initialize(f.truth, obs, std::move(pre), f.landmarks);
-    if (!out.status.ok()) return out;
-    auto s = w.optimize();
-    if (!s.ok()) {
-      out.status = s.status();
-      return out;
-    }
-    out.cam1_trails = s->features_per_camera[1];
-    // initial_cost = ½ Σ ρ(|r|²) over the reprojections (the IMU factors are exact at the truth).
-    out.rms_px = std::sqrt(2.0 * s->initial_cost / static_cast<double>(n_obs));
-    return out;
-  };
-  const Outcome interp = run(delay_s, WindowSolverType::kCeres);
+  const DelayedCameraOutcome interp = runDelayedCamera(f, late, delay_s, WindowSolverType::kCeres, false);
   ASSERT_TRUE(interp.status.ok()) << interp.status.message();
-  const Outcome at_keyframes = run(0.0, WindowSolverType::kCeres);
+  const DelayedCameraOutcome at_keyframes = runDelayedCamera(f, late, 0.0, WindowSolverType::kCeres, false);
   ASSERT_TRUE(at_keyframes.status.ok()) << at_keyframes.status.message();
   std::printf("residual RMS at the truth [px, robust]: pose interpolation %.3f (%d trails), camera 1 taken at the "
               "keyframes %.3f (%d)\n",
@@ -161,9 +166,42 @@ TEST(WindowSecondaryCamera, PoseInterpolationTakesObservationsAtTheirOwnTime) {
   EXPECT_GT(interp.cam1_trails, 100);
   EXPECT_LT(interp.rms_px, 1.3);
   EXPECT_GT(at_keyframes.rms_px, 1.6 * interp.rms_px);  // measured 2.07x (robust: the Cauchy loss bends)
-  const Outcome native = run(delay_s, WindowSolverType::kNative);
+  const DelayedCameraOutcome native = runDelayedCamera(f, late, delay_s, WindowSolverType::kNative, false);
   EXPECT_FALSE(native.status.ok());
   EXPECT_NE(native.status.message().find("solver: ceres"), std::string::npos) << native.status.message();
+}
+
+TEST(WindowSecondaryCamera, ImuPropagationTakesObservationsAtTheirOwnTime) {
+  // multicamera.interpolation: imu — the same camera 50 ms late (and, second case, 50 ms early),
+  // each observation at its keyframe's true state propagated with the IMU samples across the gap:
+  // at the truth the residuals are the pixel noise alone (synchronized: RMS of the same robust
+  // cost), below the pose interpolation's constant-velocity error, on both solvers alike. The
+  // window's newest (late) or oldest (early) keyframe has no samples across the gap and falls back
+  // to the pose extrapolation.
+  const double delay_s = 0.05;
+  const test::SyntheticFlight f(10, 3, 0.0, 0.3);
+  const test::SyntheticFlight late(10, 3, delay_s, 0.3);
+  const test::SyntheticFlight early(10, 3, -delay_s, 0.3);
+  const DelayedCameraOutcome synced = runDelayedCamera(f, f, 0.0, WindowSolverType::kCeres, true);
+  ASSERT_TRUE(synced.status.ok()) << synced.status.message();
+  const DelayedCameraOutcome interp = runDelayedCamera(f, late, delay_s, WindowSolverType::kCeres, false);
+  ASSERT_TRUE(interp.status.ok()) << interp.status.message();
+  for (const double dt : {delay_s, -delay_s}) {
+    const test::SyntheticFlight& shifted = dt > 0.0 ? late : early;
+    const DelayedCameraOutcome ceres = runDelayedCamera(f, shifted, dt, WindowSolverType::kCeres, true);
+    ASSERT_TRUE(ceres.status.ok()) << ceres.status.message();
+    const DelayedCameraOutcome native = runDelayedCamera(f, shifted, dt, WindowSolverType::kNative, true);
+    ASSERT_TRUE(native.status.ok()) << native.status.message();
+    std::printf("dt %+.2f s: residual RMS at the truth [px, robust]: IMU propagation %.3f (native %.3f, %d trails), "
+                "synchronized %.3f, pose interpolation (late) %.3f\n",
+                dt, ceres.rms_px, native.rms_px, ceres.cam1_trails, synced.rms_px, interp.rms_px);
+    EXPECT_GT(ceres.cam1_trails, 100);
+    EXPECT_LT(ceres.rms_px, 1.1 * synced.rms_px);
+    EXPECT_NEAR(native.rms_px, ceres.rms_px, 1e-6 * ceres.rms_px);
+    if (dt > 0.0) {
+      EXPECT_LT(ceres.rms_px, interp.rms_px);
+    }
+  }
 }
 
 }  // namespace

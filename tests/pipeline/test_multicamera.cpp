@@ -30,6 +30,9 @@ constexpr double kAsyncMasterAte = 0.0132;
 constexpr double kAsyncLinearAte = 0.0099;
 constexpr double kAsyncQuadraticAte = 0.0112;
 constexpr double kAsyncPoseAte = 0.0116;  // App. F pose interpolation, Ceres solver
+// multicamera.interpolation: imu on scenarios/async_square_stops.yaml (its seed 5, 20 s, longest).
+constexpr double kSquareImuAte = 0.0049;        // cam0 master (quadratic trail interpolation: 0.0062)
+constexpr double kSquareImuCam1MasterAte = 0.0038;  // cam1 master (cam1 alone: 0.0047)
 constexpr double kHandOverAte = 0.0131;  // scenarios/sync_rig_blind_in_turn.yaml, 24 s
 
 struct Flight {
@@ -166,6 +169,34 @@ TEST(MultiCamera, PoseInterpolationOnTheAsynchronousRig) {
   EXPECT_EQ(pose.resets, 0);
   EXPECT_GT(pose.with_secondary, 0.9 * pose.optimized);
   EXPECT_LT(pose.ate_m, 1.5 * kAsyncPoseAte);
+}
+
+TEST(MultiCamera, ImuPropagationOnTheSquareWithStops) {
+  // The secondary camera's frames at their own time, the keyframe state propagated there with the
+  // IMU (multicamera.interpolation: imu, native solver), on the square with aggressive stops where
+  // the image-plane interpolation errs most. With the downward camera as the master (the forward
+  // view's observations propagated) both cameras beat the downward one alone.
+  const Flight f = render("scenarios/async_square_stops.yaml", "pipeline_multicamera_square_imu");
+  ASSERT_FALSE(f.gt.poses.empty());
+  EstimatorOptions opt = rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kImu);
+  opt.window.selection.strategy = TrailSelectionStrategy::kLongest;
+  const Outcome imu = run(f, opt, "asynchronous, IMU propagation, cam0 master");
+  EXPECT_EQ(imu.resets, 0);
+  EXPECT_GT(imu.with_secondary, 0.9 * imu.optimized);
+  EXPECT_LT(imu.ate_m, 1.5 * kSquareImuAte);
+  opt.master_camera = 1;
+  const Outcome imu1 = run(f, opt, "asynchronous, IMU propagation, cam1 master");
+  EXPECT_EQ(imu1.resets, 0);
+  EXPECT_LT(imu1.ate_m, 1.5 * kSquareImuCam1MasterAte);
+  opt.multicamera.mode = MultiCameraMode::kOff;
+  const Outcome cam1 = run(f, opt, "cam1 only");
+  EXPECT_LT(imu1.ate_m, cam1.ate_m);
+  // Refused with the extrinsics estimated online (the offset goes in front of a fixed extrinsic).
+  opt.multicamera.mode = MultiCameraMode::kAsynchronous;
+  opt.window.calibration.estimate_extrinsics = true;
+  const Status refused = opt.validate();
+  EXPECT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("interpolation: imu"), std::string::npos) << refused.message();
 }
 
 TEST(MultiCamera, MasterHandOverWhileEachCameraIsBlind) {

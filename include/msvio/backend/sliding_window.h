@@ -216,9 +216,17 @@ class SlidingWindow {
   /// nearest outside the window's span) as PoseInterpolation over keyframe indices; nullopt when
   /// the observation is at its keyframe (dt = 0) or the window has one keyframe.
   std::optional<PoseInterpolation> observationBracket(const Keyframe& kf, const std::pair<int, int64_t>& key) const;
-  /// The body pose of keyframe kf's observation of trail `key`: its keyframe's, or the pose
-  /// interpolated at the observation's time (App. F).
+  /// The same bracket for an arbitrary time t (IMU clock); nullopt with one keyframe.
+  std::optional<PoseInterpolation> bracketAt(Timestamp t_ns) const;
+  /// The body pose of keyframe kf's observation of trail `key`: its keyframe's, the pose
+  /// interpolated at the observation's time (App. F), or (observation_pose_from_imu) the
+  /// keyframe's pose times observationOffset.
   Pose observationPose(const Keyframe& kf, const std::pair<int, int64_t>& key) const;
+  /// observation_pose_from_imu: T_{b_k b_t}, the body motion from keyframe kf's time to that of
+  /// its observation of `key` (identity when they coincide) — the keyframe's velocity and the
+  /// IMU samples across the gap, at kf's bias estimate (offsetAt).
+  Pose observationOffset(const Keyframe& kf, const std::pair<int, int64_t>& key) const;
+  Pose offsetAt(const Keyframe& kf, double dt_s) const;
   size_t indexOf(const Keyframe* kf) const;
   double parallaxPx(const Keyframe& a, const Keyframe& b) const;
   Status marginalizeOldest();

@@ -115,6 +115,12 @@ struct SlidingWindowOptions {
   /// Which max_features trails each optimization uses (trail_selection_options.h); the window
   /// itself only knows `longest`, the owner installs the others (selection/make_trail_selector.h).
   TrailSelectionOptions selection;
+  /// How an observation made away from its keyframe's time (WindowObservation::dt_s) gets its
+  /// pose: false — interpolated between the keyframes that bracket that time (App. F; Ceres solver
+  /// only); true — the keyframe's own state propagated with the IMU samples across the gap
+  /// (SlidingWindow::observationOffset; both solvers). Set by the estimator from
+  /// estimator.multicamera.interpolation (imu), not a config key.
+  bool observation_pose_from_imu = false;
 
   template <class V>
   void visitFields(V& v) {

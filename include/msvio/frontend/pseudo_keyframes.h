@@ -53,11 +53,16 @@ enum class TrailInterpolation {
   /// Pose interpolation (App. F, the baseline of 5.1.2): the bracketing frame nearer the keyframe,
   /// as observed at its own time; the window interpolates the pose there (needs window.solver: ceres)
   kPose,
+  /// Not in the thesis: the bracketing frame nearer the keyframe, as observed at its own time; the
+  /// window takes that time's pose from the keyframe's state propagated with the IMU samples across
+  /// the gap (SlidingWindow::observationOffset) — no image-plane or constant-velocity assumption.
+  kImu,
 };
-constexpr std::array<EnumName<TrailInterpolation>, 3> enumNames(TrailInterpolation) {
+constexpr std::array<EnumName<TrailInterpolation>, 4> enumNames(TrailInterpolation) {
   return {{{TrailInterpolation::kLinear, "linear"},
            {TrailInterpolation::kQuadratic, "quadratic"},
-           {TrailInterpolation::kPose, "pose"}}};
+           {TrailInterpolation::kPose, "pose"},
+           {TrailInterpolation::kImu, "imu"}}};
 }
 
 /// Config section `estimator.multicamera`.
@@ -91,8 +96,8 @@ struct MultiCameraOptions {
     v("mode", mode,
       "secondary cameras: off (master only), synchronized (5.1.1), asynchronous (trail interpolation, 5.2)");
     v("interpolation", interpolation,
-      "asynchronous: linear (5.4) or quadratic (5.5) trail interpolation, or pose (App. F pose interpolation; "
-      "window.solver: ceres)");
+      "asynchronous: linear (5.4) or quadratic (5.5) trail interpolation, pose (App. F pose interpolation; "
+      "window.solver: ceres), or imu (each frame at its own time, the keyframe state propagated with the IMU)");
     v("sync_tolerance_s", sync_tolerance_s, "[s] synchronized: largest stamp difference of one instant",
       Constraint::range(0.0, 0.1));
     v("max_frame_gap_s", max_frame_gap_s,

@@ -126,6 +126,12 @@ struct EstimatorOptions {
           "estimator.multicamera.interpolation: pose needs estimator.window.solver: ceres and "
           "estimator.window.calibration.estimate_extrinsics / estimate_time_offset false");
     }
+    if (multicamera.mode == MultiCameraMode::kAsynchronous && multicamera.interpolation == TrailInterpolation::kImu &&
+        window.calibration.estimate_extrinsics) {
+      // The calibrated factor holds the extrinsic as a state; the IMU offset goes in front of it.
+      return Status::Error(
+          "estimator.multicamera.interpolation: imu needs estimator.window.calibration.estimate_extrinsics false");
+    }
     const StereoMatcherOptions& st = multicamera.stereo;
     if (st.enabled && multicamera.mode != MultiCameraMode::kSynchronized) {
       return Status::Error(
