@@ -818,7 +818,14 @@ Pose SlidingWindow::observationPose(const Keyframe& kf, const TrailKey& key) con
 Pose SlidingWindow::observationOffset(const Keyframe& kf, const TrailKey& key) const {
   const auto it = kf.obs_dt.find(key);
   if (it == kf.obs_dt.end()) return Pose();
-  const std::array<double, 16> state = kf.stateArray();
+  // The offset depends on kf's state and on the pose of the keyframe at the gap's other side.
+  const size_t k = indexOf(&kf);
+  const Keyframe* other = it->second > 0.0 ? (k + 1 < keyframes_.size() ? keyframes_[k + 1].get() : nullptr)
+                                            : (k > 0 ? keyframes_[k - 1].get() : nullptr);
+  std::array<double, Keyframe::kOffsetStateSize> state{};
+  std::copy(kf.pose, kf.pose + 7, state.begin());
+  std::copy(kf.sb, kf.sb + 9, state.begin() + 7);
+  if (other != nullptr) std::copy(other->pose, other->pose + 7, state.begin() + 16);
   for (const Keyframe::ImuOffset& c : kf.imu_offsets)
     if (c.dt_s == it->second && c.state == state) return c.T_bt;
   // A few distinct times per keyframe (one per secondary frame); entries of old states go.
@@ -830,31 +837,40 @@ Pose SlidingWindow::observationOffset(const Keyframe& kf, const TrailKey& key) c
 }
 
 Pose SlidingWindow::offsetAt(const Keyframe& kf, double dt_s) const {
-  // The IMU samples across [t_k, t_k + dt] are those of the preintegration that ends at the next
-  // keyframe (dt > 0) or at kf itself (dt < 0); with the deltas α, β, γ over that span (the
-  // preintegrator's convention, 3.31-3.33), at kf's bias estimate:
-  //   dt > 0, τ = dt:   R_{kt} = γ,    p_{kt} = R_k^T (v_k τ + ½ g τ²) + α;
-  //   dt < 0, τ = −dt:  R_{kt} = γ^T,  p_{kt} = R_k^T (−v_k τ + ½ g τ²) + γ^T (β τ − α).
+  // The observation's time t lies between kf and its neighbour on that side: keyframes a (earlier)
+  // and b (later), span T, with the preintegration of b (its IMU samples over [t_a, t_b]).
+  // With the deltas α, γ over [t_a, t] (3.31-3.33, at a's bias estimate) and α_T over the span,
+  //   R_t = R_a γ(τ),   p_t = p_a + (τ/T)(p_b − p_a − ½ g T² − R_a α_T) + ½ g τ² + R_a α(τ),
+  // τ = t − t_a: the IMU's motion profile between the two keyframe poses, the velocity at a being
+  // the one they imply (p_b = p_a + v_a T + ½ g T² + R_a α_T) — so no velocity estimate enters,
+  // only poses that vision constrains directly (an estimated v_a right after the initialization can
+  // be off by enough to move a 33 ms-away observation by pixels).
   const size_t k = indexOf(&kf);
   const Timestamp t = kf.t_ns + static_cast<Timestamp>(std::llround(dt_s * 1e9));
-  const Keyframe* holder = dt_s > 0.0 ? (k + 1 < keyframes_.size() ? keyframes_[k + 1].get() : nullptr) : &kf;
-  const Timestamp t0 = std::min(t, kf.t_ns), t1 = std::max(t, kf.t_ns);
-  if (holder != nullptr && holder->imu_from_prev && holder->imu_from_prev->startTime() <= t0 &&
-      holder->imu_from_prev->endTime() >= t1 && t1 > t0) {
-    const Preintegrator& pre = *holder->imu_from_prev;
-    const Eigen::Vector3d b_a(kf.sb[3], kf.sb[4], kf.sb[5]), b_w(kf.sb[6], kf.sb[7], kf.sb[8]);
-    const Result<Preintegrator> span = Preintegrator::fromBuffer(pre.options(), pre.samples(), t0, t1, b_a, b_w);
-    if (span.ok()) {
-      const ImuDelta& d = span->delta();
-      const Pose T_wk = kf.T_wb();
-      const Eigen::Vector3d v_k(kf.sb[0], kf.sb[1], kf.sb[2]);
+  const Keyframe* a = nullptr;
+  const Keyframe* b = nullptr;
+  if (dt_s > 0.0 && k + 1 < keyframes_.size()) {
+    a = &kf;
+    b = keyframes_[k + 1].get();
+  } else if (dt_s < 0.0 && k > 0) {
+    a = keyframes_[k - 1].get();
+    b = &kf;
+  }
+  if (a != nullptr && b->imu_from_prev && b->imu_from_prev->startTime() <= a->t_ns &&
+      b->imu_from_prev->endTime() >= b->t_ns && a->t_ns < t && t < b->t_ns) {
+    const Preintegrator& pre = *b->imu_from_prev;
+    const Eigen::Vector3d b_a(a->sb[3], a->sb[4], a->sb[5]), b_w(a->sb[6], a->sb[7], a->sb[8]);
+    const Result<Preintegrator> part = Preintegrator::fromBuffer(pre.options(), pre.samples(), a->t_ns, t, b_a, b_w);
+    if (part.ok()) {
+      const ImuDelta& d = part->delta();
+      const ImuDelta whole = pre.corrected(b_a, b_w);
+      const Pose T_wa = a->T_wb(), T_wb = b->T_wb();
       const Eigen::Vector3d g = imu_options_.gravity();
-      const double tau = toSec(t1 - t0);
-      if (dt_s > 0.0) {
-        return Pose(d.gamma, T_wk.q.inverse() * (v_k * tau + 0.5 * g * tau * tau) + d.alpha);
-      }
-      const Eigen::Quaterniond gi = d.gamma.inverse();
-      return Pose(gi, T_wk.q.inverse() * (-v_k * tau + 0.5 * g * tau * tau) + gi * (d.beta * tau - d.alpha));
+      const double tau = toSec(t - a->t_ns), span = toSec(b->t_ns - a->t_ns);
+      const Eigen::Vector3d p_t = T_wa.p + (tau / span) * (T_wb.p - T_wa.p - 0.5 * g * span * span - T_wa.q * whole.alpha) +
+                                  0.5 * g * tau * tau + T_wa.q * d.alpha;
+      const Pose T_wt((T_wa.q * d.gamma).normalized(), p_t);
+      return kf.T_wb().inverse() * T_wt;
     }
   }
   // No samples across the gap (the newest keyframe's future, the oldest one's past): the App. F

@@ -41,20 +41,15 @@ struct SlidingWindow::Keyframe {
   /// the others are at t_ns.
   std::map<TrailKey, double> obs_dt;
   /// observation_pose_from_imu: the body motion from t_ns to t_ns + dt (SlidingWindow::
-  /// observationOffset), cached per dt together with the state it was computed from (pose, v,
-  /// biases) so that it is recomputed whenever the estimate moves.
+  /// observationOffset), cached per dt together with what it was computed from (this keyframe's
+  /// pose, v and biases, the neighbouring keyframe's pose) so that it follows the estimate.
+  static constexpr size_t kOffsetStateSize = 23;
   struct ImuOffset {
     double dt_s = 0.0;
-    std::array<double, 16> state{};
+    std::array<double, kOffsetStateSize> state{};
     Pose T_bt;
   };
   mutable std::vector<ImuOffset> imu_offsets;
-  std::array<double, 16> stateArray() const {
-    std::array<double, 16> a{};
-    std::copy(pose, pose + 7, a.begin());
-    std::copy(sb, sb + 9, a.begin() + 7);
-    return a;
-  }
   /// Observations with an extra σ (WindowObservation::sigma_xn); the others have the pixel noise.
   std::map<TrailKey, double> obs_sigma;
   /// Forgets the keyframe's observations of trail `key` (its own and the cross-camera one).

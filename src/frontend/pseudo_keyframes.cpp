@@ -83,7 +83,8 @@ void PseudoKeyframeAssembler::clearKeyframes() {
 
 PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCameraOptions& options,
                                                                const std::deque<FeatureFrame>& frames,
-                                                               Timestamp t, FeatureFrame& out) {
+                                                               Timestamp t, FeatureFrame& out,
+                                                               const CameraRotation* rotation) {
   out = FeatureFrame();
   out.t_ns = t;
   if (frames.empty()) return Outcome::kWait;
@@ -134,25 +135,50 @@ PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCamera
   const Eigen::Vector4d w4 =
       pp ? cubicTrailWeights(t, pp->t_ns, p->t_ns, a.t_ns, b.t_ns) : Eigen::Vector4d::Zero();
   const double dt_ab = toSec(b.t_ns - a.t_ns);
+  // derotate: each frame's rotation to the camera at t; all or none (a missing one: plain).
+  std::array<Eigen::Matrix3d, 4> R;  // frames b, a, p, pp
+  bool derotate = options.derotate && rotation != nullptr && *rotation;
+  const FeatureFrame* used[4] = {&b, &a, p, pp};
+  for (size_t i = 0; i < 4 && derotate; ++i) {
+    if (used[i] == nullptr) continue;
+    const std::optional<Eigen::Quaterniond> q = (*rotation)(b.cam_id, used[i]->t_ns, t);
+    if (!q) derotate = false;
+    if (q) R[i] = q->toRotationMatrix();
+  }
+  // A point of frame i on the normalized plane of the camera at t (its bearing rotated); false
+  // when the rotated bearing leaves the front half-space (not interpolable there).
+  auto at_t = [&](size_t i, const Eigen::Vector2d& xn, Eigen::Vector2d* x) {
+    if (!derotate) {
+      *x = xn;
+      return true;
+    }
+    const Eigen::Vector3d f = R[i] * Eigen::Vector3d(xn.x(), xn.y(), 1.0);
+    if (f.z() < 0.1 * f.norm()) return false;
+    *x = f.head<2>() / f.z();
+    return true;
+  };
   out.features.reserve(b.features.size());
   for (const FeatureObservation& ob : b.features) {
     const FeatureObservation* oa = findTrack(a, ob.id);
     if (!oa) continue;  // not tracked across the bracket: no interpolant
     const FeatureObservation* op = p ? findTrack(*p, ob.id) : nullptr;
+    const FeatureObservation* opp = pp && op ? findTrack(*pp, ob.id) : nullptr;
+    Eigen::Vector2d xb, xa, xp = Eigen::Vector2d::Zero(), xpp = Eigen::Vector2d::Zero();
+    if (!at_t(0, ob.xn, &xb) || !at_t(1, oa->xn, &xa)) continue;
+    if (op && !at_t(2, op->xn, &xp)) op = nullptr;
+    if (opp && !at_t(3, opp->xn, &xpp)) opp = nullptr;
     FeatureObservation o = ob;
-    const Eigen::Vector2d lin = w2[0] * oa->xn + w2[1] * ob.xn;
+    const Eigen::Vector2d lin = w2[0] * xa + w2[1] * xb;
     if (op && quadratic) {
-      o.xn = w3[0] * op->xn + w3[1] * oa->xn + w3[2] * ob.xn;  // (5.5)
+      o.xn = w3[0] * xp + w3[1] * xa + w3[2] * xb;  // (5.5)
       o.px = w3[0] * op->px + w3[1] * oa->px + w3[2] * ob.px;
-      const FeatureObservation* opp = pp ? findTrack(*pp, ob.id) : nullptr;
       if (opp)  // the quadratic interpolant's error: its distance to the cubic through τ_{j−2}
-        o.interpolation_error_xn =
-            (w4[0] * opp->xn + w4[1] * op->xn + w4[2] * oa->xn + w4[3] * ob.xn - o.xn).norm();
+        o.interpolation_error_xn = (w4[0] * xpp + w4[1] * xp + w4[2] * xa + w4[3] * xb - o.xn).norm();
     } else {
       o.xn = lin;  // (5.4); also a track new in τ_j under quadratic
       o.px = w2[0] * oa->px + w2[1] * ob.px;
       if (op && noise)  // the linear interpolant's error: its distance to the quadratic (5.5)
-        o.interpolation_error_xn = (w3[0] * op->xn + w3[1] * oa->xn + w3[2] * ob.xn - lin).norm();
+        o.interpolation_error_xn = (w3[0] * xp + w3[1] * xa + w3[2] * xb - lin).norm();
     }
     o.velocity = (ob.xn - oa->xn) / dt_ab;
     o.age = oa->age;  // frames observed up to τ_j
@@ -166,7 +192,7 @@ void PseudoKeyframeAssembler::update() {
     for (size_t i = 0; i < cams_.size(); ++i) {
       if (w.settled[i]) continue;
       FeatureFrame f;
-      const Outcome o = make(options_, cams_[i].frames, w.t_ns, f);
+      const Outcome o = make(options_, cams_[i].frames, w.t_ns, f, &rotation_);
       if (o == Outcome::kWait) continue;
       w.settled[i] = 1;
       if (o == Outcome::kMade) {

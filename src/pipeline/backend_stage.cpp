@@ -12,6 +12,8 @@
 #include <exception>
 #include <limits>
 
+#include "msvio/core/so3.h"
+
 namespace msvio {
 namespace {
 
@@ -33,6 +35,10 @@ NavState predict(const NavState& x, const Preintegrator& pre, double g) {
 }
 
 bool isKeyframeJob(const BackendJob& j) { return j.kind == BackendJob::Kind::kKeyframe; }
+
+// multicamera.derotate: a frame at most this far past the newest IMU sample is rotated at that
+// sample's rate (more: no rotation known).
+constexpr Timestamp kMaxGyroExtrapolationNs = 20'000'000;
 
 /// The options with what the window derives from other sections: multicamera.interpolation: imu
 /// has it take a secondary frame's observations at the keyframe state propagated with the IMU to
@@ -60,8 +66,38 @@ BackendStage::BackendStage(const EstimatorOptions& options, const Rig& rig,
       if (c != options_.master_camera || options_.multicamera.handover) secondary.push_back(c);
     }
     assembler_.emplace(options_.multicamera, std::move(secondary));
+    if (options_.multicamera.derotate) {
+      assembler_->setCameraRotation(
+          [this](int cam, Timestamp from, Timestamp to) { return cameraRotation(cam, from, to); });
+    }
   }
   odom_.setEventSink([this](Timestamp t_ns, const std::string& what) { emit(t_ns, what); });
+}
+
+std::optional<Eigen::Quaterniond> BackendStage::cameraRotation(int cam, Timestamp from, Timestamp to) const {
+  if (from == to) return Eigen::Quaterniond::Identity();
+  std::lock_guard<std::recursive_mutex> lk(mu_);
+  // γ = R_{b(t0) b(t1)} over [t0, t1] from the gyro at the latest bias estimate; the camera's
+  // rotation is that of the body seen through its extrinsic (cameras_ hold T_ic).
+  // The newest frame is often a little ahead of the IMU stream (the sample after it is still to
+  // come): the last IMU period is then covered at the last sample's rate.
+  const Timestamp t0 = std::min(from, to), t1 = std::max(from, to);
+  if (imu_.size() < 2 || imu_.front().t_ns > t0 || imu_.back().t_ns + kMaxGyroExtrapolationNs < t1) return std::nullopt;
+  const Timestamp t_end = std::min(t1, imu_.back().t_ns);
+  Eigen::Quaterniond gamma = Eigen::Quaterniond::Identity();  // R_{b(t0) b(t1)}
+  if (t_end > t0) {
+    const Result<Preintegrator> pre =
+        Preintegrator::fromBuffer(options_.imu, imu_, t0, t_end, Eigen::Vector3d::Zero(), latest_b_w_);
+    if (!pre.ok()) return std::nullopt;
+    gamma = pre->delta().gamma;
+  }
+  if (t1 > t_end) {
+    const Eigen::Vector3d w = correctGyro(options_.imu.L_w, imu_.back().gyro, latest_b_w_);
+    gamma = gamma * Eigen::Quaterniond(expSO3(Eigen::Vector3d(w * toSec(t1 - std::max(t_end, t0)))));
+  }
+  const Eigen::Quaterniond R_to_from = from < to ? gamma.inverse() : gamma;
+  const Eigen::Quaterniond& q_ic = cameras_[static_cast<size_t>(cam)].T_bc.q;
+  return q_ic.inverse() * R_to_from * q_ic;
 }
 
 void BackendStage::emit(Timestamp t_ns, const std::string& what) {

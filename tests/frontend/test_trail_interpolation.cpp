@@ -295,6 +295,64 @@ TEST(PseudoKeyframes, InterpolationNoiseIsTheNextOrdersCorrection) {
   EXPECT_FALSE(off.interpolation_noise);
 }
 
+TEST(PseudoKeyframes, DerotationMakesARotatingCameraExact) {
+  // multicamera.derotate: a camera turning fast and non-polynomially (0.6 rad · sin(12 t) about a
+  // skew axis, up to 7 rad/s) looks at points at infinity, so its image motion is rotation alone.
+  // Rotated with the true camera rotation to the keyframe's orientation before interpolating, the
+  // linear and quadratic pseudo-observations are the true projections at the keyframe time; plain
+  // interpolation misses them by pixels.
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1.0, 0.2).normalized();
+  auto R_wc = [&](Timestamp t) { return Eigen::Matrix3d(expSO3(Eigen::Vector3d(axis * 0.6 * std::sin(12.0 * toSec(t - kT0))))); };
+  std::vector<Eigen::Vector3d> dirs;  // world directions of the points, in front of the camera
+  for (int i = 0; i < 6; ++i) dirs.push_back(Eigen::Vector3d(0.1 * i - 0.25, 0.05 * i - 0.1, 1.0).normalized());
+  auto project = [&](Timestamp t, size_t i) {
+    const Eigen::Vector3d d = R_wc(t).transpose() * dirs[i];
+    return Eigen::Vector2d(d.x() / d.z(), d.y() / d.z());
+  };
+  auto frame = [&](Timestamp t) {
+    FeatureFrame f;
+    f.t_ns = t;
+    f.cam_id = 1;
+    for (size_t i = 0; i < dirs.size(); ++i) {
+      FeatureObservation o;
+      o.id = static_cast<int64_t>(i);
+      o.xn = project(t, i);
+      f.features.push_back(o);
+    }
+    return f;
+  };
+  const PseudoKeyframeAssembler::CameraRotation rotation = [&](int, Timestamp from, Timestamp to) {
+    return std::optional<Eigen::Quaterniond>(Eigen::Quaterniond(R_wc(to).transpose() * R_wc(from)));
+  };
+  const Timestamp period = 66'666'667;  // 15 Hz
+  for (const TrailInterpolation interp : {TrailInterpolation::kLinear, TrailInterpolation::kQuadratic}) {
+    double worst_plain = 0.0, worst_derotated = 0.0;
+    for (const bool derotate : {false, true}) {
+      MultiCameraOptions opt;
+      opt.mode = MultiCameraMode::kAsynchronous;
+      opt.interpolation = interp;
+      opt.derotate = derotate;
+      PseudoKeyframeAssembler as(opt, {1});
+      as.setCameraRotation(rotation);
+      for (int j = 0; j < 12; ++j) {
+        as.addFrame(frame(kT0 + j * period));
+        if (j >= 2) as.addKeyframe(kT0 + j * period + 23'000'000);  // between frames j and j + 1
+      }
+      for (const FeatureFrame& f : as.takeReady()) {
+        ASSERT_EQ(f.features.size(), dirs.size());
+        for (const FeatureObservation& o : f.features) {
+          const double e = (o.xn - project(f.t_ns, static_cast<size_t>(o.id))).norm();
+          (derotate ? worst_derotated : worst_plain) = std::max(derotate ? worst_derotated : worst_plain, e);
+        }
+      }
+    }
+    std::printf("%s: largest error [normalized plane] plain %.2e, derotated %.2e\n",
+                interp == TrailInterpolation::kLinear ? "linear" : "quadratic", worst_plain, worst_derotated);
+    EXPECT_LT(worst_derotated, 1e-9);
+    EXPECT_GT(worst_plain, 5e-3);  // several pixels at f = 460 px
+  }
+}
+
 TEST(PseudoKeyframes, GapsAndOldKeyframesGiveNothing) {
   MultiCameraOptions opt;
   opt.mode = MultiCameraMode::kAsynchronous;

@@ -24,7 +24,11 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <functional>
+#include <optional>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "msvio/core/params.h"
 #include "msvio/core/status.h"
@@ -80,6 +84,12 @@ struct MultiCameraOptions {
   /// one more frame (linear: the quadratic of 5.5; quadratic: a cubic) — added in quadrature to the
   /// pixel noise, so that fast, accelerating image motion is not trusted like a measurement.
   bool interpolation_noise = false;
+  /// Not in the thesis: linear / quadratic interpolation of the trails after rotating every
+  /// bracketing frame's observations to the camera orientation at the keyframe's time with the
+  /// gyro (PseudoKeyframeAssembler::CameraRotation), so that only the translational image motion
+  /// is interpolated — the rotation, the fast and non-polynomial part in a sharp stop or turn, is
+  /// then exact up to the gyro's error.
+  bool derotate = false;
   /// Beyond the thesis (issue 13): when the camera that clocks the keyframes has tracked fewer
   /// than failure.min_tracked_features for handover_frames of its frames (dark, covered, a blank
   /// wall) while another camera tracks enough, that camera takes the keyframe clock over without a
@@ -105,6 +115,9 @@ struct MultiCameraOptions {
     v("interpolation_noise", interpolation_noise,
       "[bool] asynchronous: weight a pseudo-observation by its estimated interpolation error (next-order "
       "interpolant) added to the pixel noise");
+    v("derotate", derotate,
+      "[bool] asynchronous linear/quadratic: rotate each frame's observations to the keyframe's camera "
+      "orientation with the gyro before interpolating (only the translational motion is interpolated)");
     v("handover", handover,
       "[bool] another camera takes over the keyframe clock while the clock camera tracks too little (no reset)");
     v("handover_frames", handover_frames, "[-] poor frames of the clock camera before it hands the clock over",
@@ -137,14 +150,21 @@ class PseudoKeyframeAssembler {
   /// Forgets the keyframes still waiting (a back-end reset); the frames stay.
   void clearKeyframes();
 
+  /// The rotation R_{c(to) c(from)} of camera cam_id between two times (IMU clock) — a bearing
+  /// seen at `from` expressed in the camera at `to` — or nullopt when unknown (no IMU there).
+  using CameraRotation = std::function<std::optional<Eigen::Quaterniond>(int cam_id, Timestamp from, Timestamp to)>;
+  /// Installs the rotation source of MultiCameraOptions::derotate (without one: no derotation).
+  void setCameraRotation(CameraRotation rotation) { rotation_ = std::move(rotation); }
+
   /// Buffered frames of camera index i (tests).
   size_t bufferedFrames(size_t i) const { return cams_.at(i).frames.size(); }
 
   /// The pseudo-keyframe at t from `frames` (stamps increasing) or why not: kWait (the bracket is
   /// not complete yet) or kNone (it never will be).
   enum class Outcome { kMade, kWait, kNone };
+  /// rotation: MultiCameraOptions::derotate's source (null: none).
   static Outcome make(const MultiCameraOptions& options, const std::deque<FeatureFrame>& frames, Timestamp t,
-                      FeatureFrame& out);
+                      FeatureFrame& out, const CameraRotation* rotation = nullptr);
 
  private:
   struct Camera {
@@ -162,6 +182,7 @@ class PseudoKeyframeAssembler {
   std::vector<Camera> cams_;
   std::deque<Waiting> waiting_;
   std::vector<FeatureFrame> ready_;
+  CameraRotation rotation_;
 };
 
 }  // namespace msvio

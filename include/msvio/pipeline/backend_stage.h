@@ -130,6 +130,10 @@ class BackendStage {
   std::optional<double> frameTimeOffset(const FeatureFrame& frame) const;
   void trimImuBuffer();
 
+  /// R_{c(to) c(from)} of camera cam from the gyro samples (multicamera.derotate); nullopt when
+  /// the IMU buffer does not cover the span.
+  std::optional<Eigen::Quaterniond> cameraRotation(int cam, Timestamp from, Timestamp to) const;
+
   const EstimatorOptions options_;
   const Rig& rig_;  // the estimator's (outlives the stage): body-frame extrinsics, camera clocks
   // The cameras in the IMU frame (T_bc replaced by T_ic = T_bi⁻¹ T_bc): the estimator's body
