@@ -43,10 +43,18 @@ estimator:
   chain_segments: true
   # auxiliary estimator (4.3) and odometry state machine (4.4.1)
   aux:
-    # auxiliary estimator and odometry state machine: auto (with a rangefinder), on, off (one of {auto, on, off})
+    # auxiliary estimator and odometry state machine: auto (with a rangefinder), on (without one: needs the depth velocity), off (one of {auto, on, off})
     mode: "auto"
     # [-] downward camera of the flow velocity (4.3.1); -1: the master if it looks down, else the first that does (in [-1, 64])
     flow_camera: -1
+    # auxiliary velocity: auto (depth when a depth stream is read, else planar_flow), planar_flow (4.3.1), depth (7.5) (one of {auto, planar_flow, depth})
+    velocity_source: "auto"
+    # feature depths from the registered depth image (7.3)
+    depth_image:
+      # [-] relative depth spread of the 4 pixels above which a feature gets no depth (> 0)
+      edge_fraction: 0.05
+      # [s] a depth frame belongs to its camera's image of the same stamp or the nearest within this (>= 0)
+      sync_tolerance_s: 0.005
     # [bool] keep the auxiliary UKF running while nominal (a failure switches at once; Table 4.1 stops it)
     standby: true
     # odometry state machine (4.4.1)
@@ -63,6 +71,8 @@ estimator:
       rest_dwell_s: 0.5
       # [m] range below which a tracking vehicle is landing (> 0)
       landing_range_m: 0.2
+      # [m] without a rangefinder: the range input is the auxiliary altitude above its start plus this (>= 0)
+      rangeless_ground_range_m: 0.12
       # [m/s] primary is safe: velocity difference to the auxiliary (> 0)
       max_velocity_diff_m_s: 0.1
       # [rad] primary is safe: roll and pitch differences (> 0)
@@ -109,7 +119,7 @@ estimator:
     velocity_sigma_scale: 1.0
     # [bool] running velocity deviation (4.49) from second differences (false: about the mean, the thesis')
     velocity_std_detrend: true
-    # [-] chi-square gate of the velocity update (2 dof; <= 0 off)
+    # [-] chi-square gate of the velocity update (planar flow: 2 dof, depth: 3 dof; <= 0 off)
     velocity_gate: 20.0
     # [-] consecutive gated velocities after which the next is used ungated (in [0, 1000])
     velocity_gate_streak: 5
@@ -169,6 +179,24 @@ estimator:
       pixel_sigma: 0.0015
       # [m] no flow velocity below this camera height (>= 0)
       min_depth_m: 0.03
+    # depth-aided 3D velocity (7.3, 7.5)
+    depth:
+      # [-] correspondences with depth (and inliers) needed for a velocity (in [3, 10000])
+      min_features: 8
+      # [-] normalized-plane reprojection error of an inlier (> 0)
+      inlier_threshold: 0.004
+      # [-] inlier fraction below which no velocity is given (in [0, 1])
+      min_inlier_fraction: 0.5
+      # [-] RANSAC hypotheses (pairs of correspondences) (in [1, 10000])
+      ransac_iterations: 32
+      # [-] normalized-plane noise of a tracked feature (> 0)
+      pixel_sigma: 0.0015
+      # [1/m] depth noise sigma = c d^2 (>= 0)
+      depth_noise_coeff: 0.002
+      # [m] floor of the depth noise sigma (> 0)
+      depth_sigma_floor_m: 0.001
+      # [rad] sigma of the gyro's frame-to-frame rotation, per axis (>= 0)
+      rotation_sigma_rad: 0.0005
     # complementary attitude filter (4.3.4)
     attitude:
       # [1/s] complementary filter roll/pitch correction rate (>= 0)

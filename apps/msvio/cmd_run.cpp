@@ -280,6 +280,16 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
                               {"correction", {run.acc_scale.x(), run.acc_scale.y(), run.acc_scale.z()}}};
   summary["imu_intrinsics"] = imuIntrinsicsJson(oc, run.imu_intrinsics);
   if (run.range_samples_ignored > 0) summary["range_samples_ignored"] = run.range_samples_ignored;
+  if (run.depth_frames > 0) {
+    // Depth frames: given to their camera's images for the depth-aided velocity (7.5), or ignored.
+    summary["depth_frames"] = {{"frames", run.depth_frames},
+                               {"used", run.depth_frames_used},
+                               {"ignored", run.depth_frames_ignored},
+                               {"images_without_depth", run.depth_images_without_depth},
+                               {"features_with_depth", run.depth_lookup.with_depth},
+                               {"features_no_return", run.depth_lookup.no_return},
+                               {"features_on_edges", run.depth_lookup.edge}};
+  }
   if (run.aux) {
     // The auxiliary estimator and the state machine (docs/aux.md); their transitions are events.
     summary["aux"] = {{"range_samples", run.range_samples},
@@ -287,6 +297,13 @@ nlohmann::json summaryJson(const std::string& dataset, const AppConfig& config, 
                       {"max_switch_position_step_m", run.switch_stats.max_position_step_m},
                       {"max_switch_yaw_step_deg", run.switch_stats.max_yaw_step_rad * 180.0 / M_PI},
                       {"final_stream", std::string(kImuFile) + ", " + kOdometryFile}};
+    if (run.aux_stats && run.depth_frames_used > 0) {
+      const AuxStats& a = *run.aux_stats;
+      summary["aux"]["depth_velocity"] = {{"accepted", a.depth_accepted},
+                                          {"too_few_features", a.depth_too_few},
+                                          {"too_few_inliers", a.depth_too_few_inliers},
+                                          {"gated", a.depth_gated}};
+    }
   }
   if (run.interrupted) summary["interrupted_by"] = signalName(signal);
   if (!run.stream_failure.empty()) summary["stream_failure"] = run.stream_failure;
@@ -461,8 +478,9 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
   // The final stream: the auxiliary estimator runs with a rangefinder unless switched off, the
   // range-less rest mode without one when enabled (Estimator::create).
   const bool has_range = rig.rangefinder.has_value();
-  const bool aux = auxRuns(config.estimator.odometry.aux, has_range) ||
-                   restModeRuns(config.estimator.odometry.aux, has_range);
+  const bool has_depth = !rig.depth.empty();
+  const bool aux = auxRuns(config.estimator.odometry.aux, has_range, has_depth) ||
+                   restModeRuns(config.estimator.odometry.aux, has_range, has_depth);
   if (Status s = streamed.open(*folder, config.estimator.window.calibration.any(), rig.cameras, aux); !s.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 1;

@@ -30,12 +30,14 @@ AuxEstimator::AuxEstimator(const AuxOptions& options, const AuxSensors& sensors)
       ukf_(options.unscented) {}
 
 void AuxEstimator::restart(const Eigen::Vector3d& v_n0) {
+  if (!sensors_.rangefinder && ukf_.initialized()) z_keep_ = ukf_.mean()(0) + z_offset_;
   ukf_ = UnscentedKalmanFilter(options_.unscented);
   altitude_.restart();
   v_seed_ = v_n0;
   stopped_ = false;
   prev_frame_.reset();
   recent_v_.clear();
+  recent_v3_.clear();
   recent_z_.clear();
   recent_vn_.clear();
   gated_streak_ = 0;
@@ -99,6 +101,10 @@ void AuxEstimator::addImu(const ImuSample& s) {
   if (clamped_) yaw_offset_ = yaw_hold_ - attitude_.yaw();
   still_.emplace_back(s.acc.norm() - sensors_.gravity, (s.gyro - attitude_.gyroBias()).norm());
   while (static_cast<int>(still_.size()) > options_.stationary_window) still_.pop_front();
+  // Without a rangefinder (7.5) nothing else starts the filter: it starts here, at the altitude
+  // it stopped at (0 at the first start), from the seed velocity.
+  if (!sensors_.rangefinder && !ukf_.initialized() && !stopped_ && attitude_.initialized())
+    start(z_keep_, s.t_ns);
   if (!ukf_.initialized()) return;
   // UKF prediction (4.40)-(4.42) with the input u = [φ, θ, â, ω_y, ω_z].
   const double roll = attitude_.roll(), pitch = attitude_.pitch();
@@ -167,6 +173,7 @@ void AuxEstimator::addImu(const ImuSample& s) {
 
 bool AuxEstimator::still(bool imu_only) const {
   if (static_cast<int>(still_.size()) < options_.stationary_window) return false;
+  if (!sensors_.rangefinder) imu_only = true;  // no altitude readings to take a slope of
   if (!imu_only && recent_z_.size() < 10) return false;
   double acc = 0.0, gyro = 0.0;
   for (const auto& [a_dev, w] : still_) {
@@ -238,6 +245,10 @@ void AuxEstimator::addRange(const RangeSample& s) {
 
 void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
   if (!sensors_.T_ic || !attitude_.initialized()) return;
+  if (sensors_.depth) {
+    depthCorrection(frame, t_ns);
+    return;
+  }
   const Pose& T_ic = *sensors_.T_ic;
   const Eigen::Quaterniond q_now = attitude_.q_wi();
   // Camera height above the ground now, from the UKF (4.31: the rangefinder's altitude).
@@ -306,6 +317,59 @@ void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
   depth_prev_ = depth;
   depth_var_prev_ = depth_var;
   depth_prev_valid_ = depth_valid;
+}
+
+void AuxEstimator::depthCorrection(const FeatureFrame& frame, Timestamp t_ns) {
+  const Pose& T_ic = *sensors_.T_ic;
+  const Eigen::Quaterniond q_now = attitude_.q_wi();
+  if (prev_frame_ && ukf_.initialized()) {
+    DepthGeometry g;
+    const Eigen::Matrix3d R_ic = T_ic.R();
+    g.R_c1c0 = R_ic.transpose() * dq_since_.toRotationMatrix().transpose() * R_ic;  // gyro (7.3's R)
+    g.dt_s = toSec(t_ns - prev_t_ns_);
+    g.T_ic = T_ic;
+    g.omega_i = attitude_.rate();
+    const Eigen::Matrix3d R0 = q_prev_.toRotationMatrix();
+    g.roll = std::atan2(R0(2, 1), R0(2, 2));
+    g.pitch = -std::asin(std::max(-1.0, std::min(1.0, R0(2, 0))));
+    const DepthVelocityResult r = depthVelocity(*prev_frame_, frame, g, options_.depth);
+    if (!r.velocity) {
+      if (r.rejected == "too few features") ++stats_.depth_too_few;
+      if (r.rejected == "too few inliers") ++stats_.depth_too_few_inliers;
+    } else {
+      // Observation noise (7.48) as (4.49)-(4.50), on each of the three axes.
+      recent_v3_.push_back(r.velocity->v_l);
+      while (static_cast<int>(recent_v3_.size()) > options_.velocity_std_window) recent_v3_.pop_front();
+      const Eigen::Vector3d sd =
+          Eigen::Vector3d::Constant(options_.velocity_sigma_base) +
+          options_.velocity_sigma_scale * depthVelocityDeviation(recent_v3_, options_.velocity_std_detrend);
+      Eigen::MatrixXd R = r.velocity->cov;
+      R.diagonal() += sd.cwiseAbs2();
+      const Eigen::VectorXd z = r.velocity->v_l;
+      const double gate = gated_streak_ >= options_.velocity_gate_streak ? 0.0 : options_.velocity_gate;
+      // (7.47) with the flow's timing (the mean velocity over the interval, as in addFeatures).
+      const double half_dt = 0.5 * g.dt_s;
+      const Eigen::Matrix3d Rl = levelRotation(attitude_.roll(), attitude_.pitch());
+      const Eigen::Vector3d acc = last_acc_;
+      const double grav = sensors_.gravity;
+      const bool used = ukf_.update(
+          [&](const Eigen::VectorXd& x) {
+            return Eigen::VectorXd(depthVelocityPrediction(x, Rl, acc, grav, half_dt));
+          },
+          z, R, gate);
+      if (used) {
+        ++stats_.depth_accepted;
+        gated_streak_ = 0;
+      } else {
+        ++stats_.depth_gated;
+        ++gated_streak_;
+      }
+    }
+  }
+  prev_frame_ = frame;
+  prev_t_ns_ = t_ns;
+  q_prev_ = q_now;
+  dq_since_ = Eigen::Quaterniond::Identity();
 }
 
 std::optional<AuxState> AuxEstimator::state() const {

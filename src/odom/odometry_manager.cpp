@@ -198,6 +198,7 @@ SourceAgreement agreement(const NavState& p, const NavState& a) {
 void OdometryManager::enableAux(const AuxiliaryOdometryOptions& options, const AuxSensors& sensors) {
   aux_options_ = options;
   aux_ = std::make_unique<AuxEstimator>(options.estimator, sensors);
+  aux_rangefinder_ = sensors.rangefinder;
   aux_->setEventSink([this](Timestamp t, const std::string& e) {
     if (emit_) emit_(t, e);
   });
@@ -273,6 +274,12 @@ void OdometryManager::publishFinal(const ImuSample& s, bool propagated, Estimato
   FsmInput in;
   in.t_ns = s.t_ns;
   in.range_m = last_range_m_;
+  // Without a rangefinder (the depth-aided velocity, 7.5): the auxiliary altitude above its first
+  // start plus the range a rangefinder would read on the ground (OdometryFsmOptions).
+  if (!aux_rangefinder_) {
+    in.range_m =
+        xa ? std::optional<double>(xa->x.p.z() + aux_options_.fsm.rangeless_ground_range_m) : std::nullopt;
+  }
   in.gyro_norm_rad_s = s.gyro.norm();
   in.aux_running = aux_->ready();
   in.primary_tracking = tracking;

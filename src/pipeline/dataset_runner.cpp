@@ -58,10 +58,17 @@ class Prefetcher {
     bool has_image = false;  // a frame of a camera in use: image / status below
     ImageFrame image;
     Status status;
+    // The depth camera's image (depth_camera below): its depth frame, when one was associated.
+    bool has_depth = false;
+    DepthFrame depth;
+    Status depth_status;  // decoding it failed: the image is used without depth
   };
 
-  /// used[c]: camera c's images are decoded (the others are skipped).
-  Prefetcher(DatasetReader& reader, std::vector<char> used) : reader_(reader), used_(std::move(used)) {
+  /// used[c]: camera c's images are decoded (the others are skipped). depth_camera (−1: none): the
+  /// camera whose images get the depth frame registered to it — the one of the same stamp, or the
+  /// nearest within depth_tol_ns (before or after the image in the stream).
+  Prefetcher(DatasetReader& reader, std::vector<char> used, int depth_camera = -1, Timestamp depth_tol_ns = 0)
+      : reader_(reader), used_(std::move(used)), depth_camera_(depth_camera), depth_tol_ns_(depth_tol_ns) {
     thread_ = std::thread([this] { run(); });
   }
   ~Prefetcher() { stop(); }
@@ -91,6 +98,7 @@ class Prefetcher {
   }
 
   double loadSeconds() const { return load_s_; }  // call after stop()
+  int depthAttached() const { return depth_attached_; }  // call after stop()
   double cpuSeconds() const { return cpu_s_; }     // call after stop()
   double waitSeconds() const { return wait_s_; }
   /// Why the stream ended early (reading it threw); empty when it was read to its end.
@@ -138,31 +146,127 @@ class Prefetcher {
     load_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   }
 
+  void loadDepth(const DepthFrameRef& ref, Item& item) {
+    const auto t = std::chrono::steady_clock::now();
+    item.has_depth = true;
+    try {
+      auto d = reader_.loadDepth(ref);
+      if (d.ok()) {
+        item.depth = std::move(d).value();
+      } else {
+        item.depth_status = d.status();
+      }
+    } catch (const std::exception& e) {
+      std::string what = e.what();
+      while (!what.empty() && std::isspace(static_cast<unsigned char>(what.back()))) what.pop_back();
+      item.depth_status =
+          Status::Errorf("depth image {} cannot be decoded ({}): its image is used without depth",
+                         reader_.depthPath(ref), what);
+    }
+    if (!item.depth_status.ok()) {
+      item.has_depth = false;
+    } else {
+      ++depth_attached_;
+    }
+    load_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  }
+
+  bool isDepthOfCamera(const Measurement& m) const {
+    const auto* d = std::get_if<DepthFrameRef>(&m);
+    if (!d || depth_camera_ < 0) return false;
+    const auto& cams = reader_.depthCameras();
+    return d->depth_id >= 0 && d->depth_id < static_cast<int>(cams.size()) &&
+           cams[static_cast<size_t>(d->depth_id)].camera_index == depth_camera_;
+  }
+
+  /// Appends to `batch`, handing it over when full or after a decoded image; false: stopped.
+  bool emit(Batch& batch, Item&& item, bool ends_batch) {
+    batch.items.push_back(std::move(item));
+    if (ends_batch || batch.items.size() >= kBatchItems) {
+      batches_.push(std::move(batch));      // waits while kImagesAhead batches are queued
+      if (batches_.closed()) return false;  // stopped
+      batch = Batch();
+    }
+    return true;
+  }
+
   /// Reads into `batch`, handing each full one over; what is left in `batch` when the stream
   /// ends (or reading throws) is the last batch.
+  ///
+  /// The depth camera's image is held back until its depth frame is known: the items after it
+  /// wait (in order) until a depth frame of its camera within depth_tol_ns comes or an item past
+  /// that tolerance does; it then gets the nearer of that depth frame and the last one before it
+  /// (if within the tolerance), and goes out with the waiting items after it, so the stream order
+  /// is unchanged. Every depth frame stays in the stream too (the runner counts them).
   void readAll(Batch& batch) {
+    std::optional<Item> held;             // the depth camera's image waiting for its depth
+    std::vector<Item> waiting;            // the items after it
+    std::optional<DepthFrameRef> before;  // the newest depth frame of the camera not yet given
+    auto release = [&](const std::optional<DepthFrameRef>& after) {
+      // The nearer candidate within the tolerance (same stamp wins; a tie: the earlier one).
+      const Timestamp t = std::get<CameraFrameRef>(held->m).t_ns;
+      std::optional<DepthFrameRef> pick;
+      auto dist = [t](const DepthFrameRef& d) { return d.t_ns > t ? d.t_ns - t : t - d.t_ns; };
+      if (before && dist(*before) <= depth_tol_ns_) pick = before;
+      if (after && dist(*after) <= depth_tol_ns_ && (!pick || dist(*after) < dist(*pick))) pick = after;
+      if (pick) {
+        loadDepth(*pick, *held);
+        held->depth.cam_id = depth_camera_;
+        if (before && pick->t_ns == before->t_ns) before.reset();
+      }
+      bool ok = emit(batch, std::move(*held), true);
+      held.reset();
+      for (Item& w : waiting) ok = ok && emit(batch, std::move(w), w.has_image);
+      waiting.clear();
+      return ok;
+    };
     for (;;) {
       Item item;
-      if (!reader_.next(item.m)) return;
-      bool ends_batch = false;
+      if (!reader_.next(item.m)) {
+        if (held) release(std::nullopt);
+        return;
+      }
+      const Timestamp t_item = stampOf(item.m);
+      const bool depth_of_camera = isDepthOfCamera(item.m);
+      bool is_image = false, depth_camera_image = false;
       if (const auto* ref = std::get_if<CameraFrameRef>(&item.m);
           ref && ref->cam_id >= 0 && ref->cam_id < static_cast<int>(used_.size()) && used_[static_cast<size_t>(ref->cam_id)]) {
         // Only the cameras the estimator uses are decoded.
         item.has_image = true;
         load(*ref, item);
-        ends_batch = true;
+        is_image = true;
+        depth_camera_image = ref->cam_id == depth_camera_;
       }
-      batch.items.push_back(std::move(item));
-      if (ends_batch || batch.items.size() >= kBatchItems) {
-        batches_.push(std::move(batch));  // waits while kImagesAhead batches are queued
-        if (batches_.closed()) return;     // stopped
-        batch = Batch();
+      if (held) {
+        const Timestamp t_held = std::get<CameraFrameRef>(held->m).t_ns;
+        if (depth_of_camera && t_item <= t_held + depth_tol_ns_) {
+          const DepthFrameRef d = std::get<DepthFrameRef>(item.m);
+          const bool before_nearer = before && t_held - before->t_ns < d.t_ns - t_held;
+          if (!release(d)) return;
+          if (before_nearer) before = d;  // not given: a later image may take it
+          if (!emit(batch, std::move(item), false)) return;
+          continue;
+        }
+        if (t_item <= t_held + depth_tol_ns_ && !depth_camera_image) {
+          waiting.push_back(std::move(item));
+          continue;
+        }
+        if (!release(std::nullopt)) return;
       }
+      if (depth_of_camera) before = std::get<DepthFrameRef>(item.m);
+      if (depth_camera_image) {
+        held = std::move(item);
+        continue;
+      }
+      if (!emit(batch, std::move(item), is_image)) return;
     }
   }
 
   DatasetReader& reader_;
   const std::vector<char> used_;
+  const int depth_camera_;
+  const Timestamp depth_tol_ns_;
+  int depth_attached_ = 0;  // prefetch thread until it ends
   BoundedQueue<Batch> batches_{kImagesAhead};
   Batch current_;    // consumer: the batch being handed out, from items[next_]
   size_t next_ = 0;  // consumer
@@ -292,7 +396,9 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
   {
     std::vector<char> used(reader.cameras().size(), 0);
     for (size_t c = 0; c < used.size(); ++c) used[c] = (*est)->usesCamera(static_cast<int>(c)) ? 1 : 0;
-    Prefetcher prefetch(reader, std::move(used));
+    const Timestamp depth_tol =
+        static_cast<Timestamp>(std::llround(options.odometry.aux.depth_image.sync_tolerance_s * 1e9));
+    Prefetcher prefetch(reader, std::move(used), (*est)->depthCamera(), depth_tol);
     Prefetcher::Item item;
     while (!stopping() && prefetch.pop(item)) {
       const Measurement& m = item.m;
@@ -321,10 +427,18 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
         } else {
           ++out.range_samples_ignored;
         }
+      } else if (std::holds_alternative<DepthFrameRef>(m)) {
+        ++out.depth_frames;  // used (associated with its image by the prefetcher) or ignored
       } else if (item.has_image) {
         ++out.images;
+        if (!item.depth_status.ok()) {
+          ++out.input_errors;
+          std::lock_guard<std::mutex> lk(events_mu);
+          if (out.input_errors <= 20) out.events.push_back("input: " + item.depth_status.message());
+        }
         if (item.status.ok()) {
-          auto [st, ms] = timed([&] { return (*est)->addImage(item.image); });
+          const DepthFrame* depth = item.has_depth ? &item.depth : nullptr;
+          auto [st, ms] = timed([&] { return (*est)->addImage(item.image, depth); });
           s = st;
           image_call_ms.add(ms);
           out.image_calls_s += ms * 1e-3;
@@ -332,6 +446,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
           s = item.status;
         }
         item.image = ImageFrame();  // the pixels are not needed any more
+        item.depth = DepthFrame();
       }
       if (!s.ok()) {
         // Pipelined: let the back-end catch up first, so the event list has the same order as a
@@ -348,6 +463,7 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
     }
     prefetch.stop();  // before reading its statistics (still running if the run was interrupted)
     out.image_load_s = prefetch.loadSeconds();
+    out.depth_frames_used = prefetch.depthAttached();
     out.reader_wait_s = prefetch.waitSeconds();
     out.prefetch_cpu_s = prefetch.cpuSeconds();
     if (!out.interrupted && !prefetch.failure().empty()) {
@@ -374,6 +490,24 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
     out.events.push_back(fmt::format("input: {} rangefinder readings ignored (estimator.aux.mode: off)",
                                      out.range_samples_ignored));
   }
+  if (out.depth_frames > out.depth_frames_used) {
+    out.depth_frames_ignored = out.depth_frames - out.depth_frames_used;
+    out.events.push_back(
+        (*est)->depthCamera() < 0
+            ? fmt::format("input: {} depth frames ignored (the auxiliary velocity does not use depth: "
+                          "estimator.aux.mode / velocity_source)",
+                          out.depth_frames_ignored)
+            : fmt::format("input: {} depth frames ignored (undecodable, not camera {}'s, or no image of it "
+                          "within {:.1f} ms)",
+                          out.depth_frames_ignored, (*est)->depthCamera(),
+                          options.odometry.aux.depth_image.sync_tolerance_s * 1e3));
+  }
+  {
+    const Estimator::DepthUse& du = (*est)->depthUse();
+    out.depth_images_without_depth = du.images_without_depth;
+    out.depth_lookup = du.lookup;
+  }
+  out.aux_stats = (*est)->auxStats();
   out.final_status = (*est)->status();
   return out;
 }

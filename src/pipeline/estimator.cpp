@@ -53,6 +53,37 @@ Result<std::optional<int>> auxFlowCamera(const EstimatorOptions& options, const 
   return std::optional<int>();
 }
 
+/// The depth stream of the depth-aided auxiliary velocity (7.5, docs/aux.md): the one registered to
+/// flow_camera when it is asked for (an error when it has none), else to the master, else to the
+/// lowest-index camera that has one; an error when the rig has no depth stream.
+Result<DepthCalibration> auxDepthStream(const EstimatorOptions& options, const Rig& rig) {
+  auto of = [&rig](int cam) -> const DepthCalibration* {
+    for (const DepthCalibration& d : rig.depth) {
+      if (d.camera_index == cam) return &d;
+    }
+    return nullptr;
+  };
+  if (rig.depth.empty()) {
+    return Status::Error(
+        "estimator.aux.velocity_source is depth but the rig has no depth stream (a depthN/ folder, "
+        "dataset.use_depth: true)");
+  }
+  const int asked = options.odometry.aux.flow_camera;
+  if (asked >= 0) {
+    if (const DepthCalibration* d = of(asked)) return *d;
+    return Status::Errorf(
+        "estimator.aux.flow_camera {}: the depth-aided velocity needs a depth stream registered to "
+        "it, and none is",
+        asked);
+  }
+  if (const DepthCalibration* d = of(options.master_camera)) return *d;
+  const DepthCalibration* best = nullptr;
+  for (const DepthCalibration& d : rig.depth) {
+    if (!best || d.camera_index < best->camera_index) best = &d;
+  }
+  return *best;
+}
+
 }  // namespace
 
 Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& options_in, const Rig& rig) {
@@ -63,17 +94,28 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
   // The preintegrations carry the intrinsics Jacobian the window's IMU factors need, none otherwise.
   options.imu.intrinsics_jacobians = options.window.calibration.imu_intrinsics;
   if (Status s = validateOptions(options); !s.ok()) return s;
-  if (options.odometry.aux.mode == AuxMode::kOn && !rig.rangefinder) {
-    return Status::Error("estimator.aux.mode is on but the rig has no rangefinder (range0/sensor.yaml)");
+  const bool has_depth = !rig.depth.empty();
+  const bool depth_velocity = auxUsesDepth(options.odometry.aux, has_depth);
+  if (options.odometry.aux.mode == AuxMode::kOn && !rig.rangefinder && !(depth_velocity && has_depth)) {
+    return Status::Error(
+        depth_velocity
+            ? "estimator.aux.mode is on but the rig has neither a rangefinder (range0/sensor.yaml) nor a "
+              "depth stream for the depth-aided velocity (depthN/, dataset.use_depth)"
+            : "estimator.aux.mode is on but the rig has no rangefinder (range0/sensor.yaml)");
   }
   if (options.master_camera >= static_cast<int>(rig.cameras.size())) {
     return Status::Errorf("estimator: master camera {} but the rig has {} cameras", options.master_camera,
                           rig.cameras.size());
   }
-  const AuxMode aux_mode = options.odometry.aux.mode;
-  const bool aux = rig.rangefinder && (aux_mode == AuxMode::kOn || aux_mode == AuxMode::kAuto);
+  const bool aux = auxRuns(options.odometry.aux, rig.rangefinder.has_value(), has_depth);
   std::optional<int> flow_camera;
-  if (aux) {
+  std::optional<DepthCalibration> aux_depth;
+  if (aux && depth_velocity) {
+    auto d = auxDepthStream(options, rig);
+    if (!d.ok()) return d.status();
+    aux_depth = *d;
+    flow_camera = d->camera_index;
+  } else if (aux) {
     auto fc = auxFlowCamera(options, rig);
     if (!fc.ok()) return fc.status();
     flow_camera = *fc;
@@ -123,7 +165,7 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
     predictor = std::move(*loaded);
   }
   auto est = std::unique_ptr<Estimator>(
-      new Estimator(options, rig, std::move(cameras), std::move(stages), aux, flow_camera));
+      new Estimator(options, rig, std::move(cameras), std::move(stages), aux, flow_camera, aux_depth));
   est->stereo_ = std::move(stereo);
   if (predictor) est->backend_.setMotionPredictor(std::move(predictor));
   return est;
@@ -131,7 +173,7 @@ Result<std::unique_ptr<Estimator>> Estimator::create(const EstimatorOptions& opt
 
 Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
                      std::vector<std::unique_ptr<FrontendStage>> stages, bool aux,
-                     std::optional<int> flow_camera)
+                     std::optional<int> flow_camera, std::optional<DepthCalibration> aux_depth)
     : options_(options),
       rig_(std::move(rig)),
       frontends_(std::move(stages)),
@@ -141,15 +183,21 @@ Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<Camer
       odom_(options.odometry, options.imu, rig_.imu.T_bi, rig_.imuIsBody()),
       backend_(options, rig_, std::move(cameras),
                frontends_[static_cast<size_t>(options.master_camera)]->calibration().fx, odom_),
+      aux_depth_(std::move(aux_depth)),
       shell_(StageShell::modeOf(options), backend_) {
   if (aux) {
     // The auxiliary estimator (4.3) in the IMU frame. The flow camera's tracks (auxFlowCamera)
     // give the flow velocity; without a downward camera the UKF has the altitude only.
+    // With a depth stream (7.5) the flow camera is the depth's camera and the velocity is 3D.
     AuxSensors sensors;
     sensors.gravity = options.imu.gravity_magnitude;
-    sensors.T_ir = rig_.imu.T_bi.inverse() * rig_.rangefinder->T_br;
-    sensors.range_max_m = rig_.rangefinder->max_range_m;
-    sensors.range_noise_m = rig_.rangefinder->noise_std_m;
+    sensors.rangefinder = rig_.rangefinder.has_value();
+    if (rig_.rangefinder) {
+      sensors.T_ir = rig_.imu.T_bi.inverse() * rig_.rangefinder->T_br;
+      sensors.range_max_m = rig_.rangefinder->max_range_m;
+      sensors.range_noise_m = rig_.rangefinder->noise_std_m;
+    }
+    sensors.depth = aux_depth_.has_value();
     if (flow_camera) {
       sensors.T_ic = rig_.T_ic(*flow_camera);
       // A master camera hands over every tracked image, not only keyframes; a secondary one does anyway.
@@ -157,7 +205,7 @@ Estimator::Estimator(const EstimatorOptions& options, Rig rig, std::vector<Camer
       backend_.setAuxFlowCamera(*flow_camera);
     }
     odom_.enableAux(options.odometry.aux, sensors);
-  } else if (restModeRuns(options.odometry.aux, rig_.rangefinder.has_value())) {
+  } else if (restModeRuns(options.odometry.aux, rig_.rangefinder.has_value(), !rig_.depth.empty())) {
     // Without a rangefinder: the held pose at rest from the IMU's stillness (docs/aux.md).
     odom_.enableRestMode(options.odometry.aux.rest, options.odometry.aux.estimator);
   }
@@ -256,7 +304,9 @@ Status Estimator::addImu(const ImuSample& s) {
   return Status::Ok();
 }
 
-Status Estimator::addImage(const ImageFrame& frame_cam) {
+Status Estimator::addImage(const ImageFrame& frame_cam) { return addImage(frame_cam, nullptr); }
+
+Status Estimator::addImage(const ImageFrame& frame_cam, const DepthFrame* depth) {
   const bool known = frame_cam.cam_id >= 0 && frame_cam.cam_id < static_cast<int>(frontends_.size());
   FrontendStage* fe = known ? frontends_[static_cast<size_t>(frame_cam.cam_id)].get() : nullptr;
   if (!fe) return Status::Ok();  // a camera without a stage (multicamera.mode off): ignored
@@ -279,6 +329,19 @@ Status Estimator::addImage(const ImageFrame& frame_cam) {
     return Status::Errorf("image at {} ns: front-end error: {}: ignored", frame.t_ns, e.what());
   }
   if (!r.accepted) return st;  // rejected before the back-end needs to know about it
+  if (aux_depth_ && r.cam_id == aux_depth_->camera_index) {
+    // The features' depths from the registered depth image (7.3), for the auxiliary velocity.
+    if (depth) {
+      ++depth_use_.images_with_depth;
+      const CameraCalibration& c = fe->calibration();
+      Status ds =
+          attachDepth(depth->depth, c.width, c.height, aux_depth_->min_range_m, aux_depth_->max_range_m,
+                      options_.odometry.aux.depth_image, r.frame, &depth_use_.lookup);
+      if (!ds.ok() && st.ok()) st = ds;
+    } else {
+      ++depth_use_.images_without_depth;
+    }
+  }
   if (stereo_) {
     try {
       matchStereo(*fe, r);

@@ -301,3 +301,80 @@ TEST(Estimator, AuxFlowCameraMustExistAndLookDown) {
 
 }  // namespace
 }  // namespace msvio
+
+namespace msvio {
+namespace {
+
+// estimator.aux.velocity_source (docs/aux.md, "Depth-aided velocity (7.5)"): depth picks the
+// camera the depth is registered to (any orientation) and needs no rangefinder with mode on; a
+// rig without a depth stream is refused for depth; auto picks depth only when there is one.
+TEST(Estimator, AuxVelocitySourceAndTheDepthCamera) {
+  CameraCalibration forward, down;
+  Eigen::Matrix3d R_fwd, R_down;
+  R_fwd << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  R_down << 0, -1, 0, -1, 0, 0, 0, 0, -1;
+  forward.T_bc = Pose(Eigen::Quaterniond(R_fwd), Eigen::Vector3d(0.1, 0, 0));
+  down.T_bc = Pose(Eigen::Quaterniond(R_down), Eigen::Vector3d(0, 0, -0.05));
+  Rig rig = Rig::fromCameras({forward, down});
+  rig.rangefinder = RangeCalibration{};
+  EstimatorOptions o;
+  o.odometry.aux.velocity_source = AuxVelocitySource::kDepth;
+  auto none = Estimator::create(o, rig);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("velocity_source is depth but the rig has no depth stream"),
+            std::string::npos)
+      << none.status().message();
+  o.odometry.aux.velocity_source = AuxVelocitySource::kAuto;  // no depth: the planar flow's camera
+  {
+    auto ok = Estimator::create(o, rig);
+    ASSERT_TRUE(ok.ok()) << ok.status().message();
+    EXPECT_EQ((*ok)->depthCamera(), -1);
+    EXPECT_TRUE((*ok)->usesCamera(1));
+  }
+  DepthCalibration d;
+  d.camera_index = 0;  // the forward master, as the thesis' RealSense
+  rig.depth.push_back(d);
+  for (const auto src : {AuxVelocitySource::kAuto, AuxVelocitySource::kDepth}) {
+    o.odometry.aux.velocity_source = src;
+    auto ok = Estimator::create(o, rig);
+    ASSERT_TRUE(ok.ok()) << ok.status().message();
+    EXPECT_EQ((*ok)->depthCamera(), 0);
+    EXPECT_FALSE((*ok)->usesCamera(1));  // the downward camera is not needed
+  }
+  o.odometry.aux.velocity_source = AuxVelocitySource::kPlanarFlow;
+  {
+    auto ok = Estimator::create(o, rig);
+    ASSERT_TRUE(ok.ok()) << ok.status().message();
+    EXPECT_EQ((*ok)->depthCamera(), -1);
+  }
+  o.odometry.aux.velocity_source = AuxVelocitySource::kDepth;
+  o.odometry.aux.flow_camera = 1;  // named, but the depth is cam0's
+  auto named = Estimator::create(o, rig);
+  ASSERT_FALSE(named.ok());
+  EXPECT_NE(named.status().message().find("flow_camera 1: the depth-aided velocity needs a depth stream"),
+            std::string::npos)
+      << named.status().message();
+  o.odometry.aux.flow_camera = -1;
+  // Without a rangefinder: auto does not run the auxiliary estimator, on does with depth.
+  rig.rangefinder.reset();
+  {
+    auto ok = Estimator::create(o, rig);
+    ASSERT_TRUE(ok.ok());
+    EXPECT_FALSE((*ok)->auxEnabled());
+  }
+  o.odometry.aux.mode = AuxMode::kOn;
+  {
+    auto ok = Estimator::create(o, rig);
+    ASSERT_TRUE(ok.ok()) << ok.status().message();
+    EXPECT_TRUE((*ok)->auxEnabled());
+    EXPECT_EQ((*ok)->depthCamera(), 0);
+  }
+  o.odometry.aux.velocity_source = AuxVelocitySource::kPlanarFlow;
+  auto planar = Estimator::create(o, rig);
+  ASSERT_FALSE(planar.ok());
+  EXPECT_NE(planar.status().message().find("has no rangefinder"), std::string::npos)
+      << planar.status().message();
+}
+
+}  // namespace
+}  // namespace msvio

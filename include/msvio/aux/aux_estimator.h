@@ -50,7 +50,15 @@ struct AuxSensors {
   double range_max_m = 8.0;   ///< [m]
   double range_noise_m = 0.01;
   /// Downward camera in the IMU frame; none: no flow velocity (the UKF then has the altitude only).
+  /// With `depth`: the camera whose features carry depths (any orientation).
   std::optional<Pose> T_ic;
+  /// The velocity from depth-aided 3D-2D correspondences of T_ic's features (7.5) instead of the
+  /// planar flow (4.3.1).
+  bool depth = false;
+  /// A rangefinder (T_ir above) feeds addRange. Without one (depth only, 7.5) the UKF starts at the
+  /// first IMU sample at the altitude where it stopped (0 at the first start: z is then the IMU's
+  /// height above where it started, integrated from the depth velocity's z).
+  bool rangefinder = true;
 };
 
 /// One auxiliary state (4.3.4).
@@ -67,6 +75,7 @@ struct AuxStats {
   int range_accepted = 0, range_no_return = 0, range_out_of_range = 0, range_jumps = 0, ground_steps = 0;
   int zero_velocity_updates = 0;
   int flow_accepted = 0, flow_too_few = 0, flow_not_planar = 0, flow_too_low = 0, flow_gated = 0;
+  int depth_accepted = 0, depth_too_few = 0, depth_too_few_inliers = 0, depth_gated = 0;
   int starts = 0;
 };
 
@@ -81,7 +90,8 @@ class AuxEstimator {
   void addImu(const ImuSample& s);
   /// A rangefinder reading (IMU clock): altitude correction (4.45), or the filter's start.
   void addRange(const RangeSample& s);
-  /// The downward camera's tracked features at IMU-clock time t_ns: velocity correction (4.47).
+  /// The downward camera's tracked features at IMU-clock time t_ns: velocity correction (4.47);
+  /// with AuxSensors::depth the features' depths give the 3D velocity correction (7.47).
   void addFeatures(const FeatureFrame& frame, Timestamp t_ns);
 
   /// The UKF is running (it starts at the first accepted altitude after a (re)start).
@@ -107,6 +117,8 @@ class AuxEstimator {
 
  private:
   void start(double z, Timestamp t_ns);
+  /// The depth-aided velocity (7.45)-(7.48) between the previous frame and `frame`.
+  void depthCorrection(const FeatureFrame& frame, Timestamp t_ns);
   /// The stillness test of the zero-velocity update: IMU window and altitude slope.
   /// imu_only: the IMU window decides alone (no altitude slope).
   bool still(bool imu_only = false) const;
@@ -141,6 +153,8 @@ class AuxEstimator {
   Eigen::Vector3d last_acc_ = Eigen::Vector3d::Zero();  // newest accelerometer sample (the flow's timing)
   bool have_gyro_ = false;
   std::deque<Eigen::Vector2d> recent_v_;  // (4.49)
+  std::deque<Eigen::Vector3d> recent_v3_;  // (4.49) of the depth velocity, three axes
+  double z_keep_ = 0.0;                    // without a rangefinder: the altitude a restart continues from
   int gated_streak_ = 0;
   std::deque<std::pair<Timestamp, Eigen::Vector3d>> recent_vn_;  // UKF velocities of the last samples
   std::deque<std::pair<Timestamp, double>> recent_z_;  // accepted altitudes of the last 0.5 s

@@ -3,6 +3,7 @@
 /// their own so that configuration code does not pull the estimator in.
 
 #include "msvio/aux/attitude_filter.h"
+#include "msvio/aux/depth_velocity.h"
 #include "msvio/aux/flow_velocity.h"
 #include "msvio/aux/range_altitude.h"
 #include "msvio/aux/ukf.h"
@@ -58,6 +59,7 @@ struct AuxOptions {
   UnscentedOptions unscented;
   RangeAltitudeOptions altitude;
   FlowVelocityOptions flow;
+  DepthVelocityOptions depth;
   AttitudeFilterOptions attitude;
 
   template <class V>
@@ -80,7 +82,8 @@ struct AuxOptions {
     v("velocity_std_detrend", velocity_std_detrend,
       "[bool] running velocity deviation (4.49) from second differences (false: about the mean, the "
       "thesis')");
-    v("velocity_gate", velocity_gate, "[-] chi-square gate of the velocity update (2 dof; <= 0 off)");
+    v("velocity_gate", velocity_gate,
+      "[-] chi-square gate of the velocity update (planar flow: 2 dof, depth: 3 dof; <= 0 off)");
     v("velocity_gate_streak", velocity_gate_streak,
       "[-] consecutive gated velocities after which the next is used ungated", Constraint::range(0, 1000));
     v("zero_velocity_sigma_m_s", zero_velocity_sigma_m_s,
@@ -104,6 +107,7 @@ struct AuxOptions {
     v.section("unscented", unscented, "unscented transform");
     v.section("altitude", altitude, "rangefinder altitude (4.3.2)");
     v.section("flow", flow, "downward-camera flow velocity (4.3.1)");
+    v.section("depth", depth, "depth-aided 3D velocity (7.3, 7.5)");
     v.section("attitude", attitude, "complementary attitude filter (4.3.4)");
   }
 };

@@ -55,6 +55,10 @@ struct OdometryFsmOptions {
   double max_velocity_diff_m_s = 0.1;  ///< primary is safe: body-frame velocity difference [m/s]
   double max_tilt_diff_rad = 0.035;    ///< primary is safe: roll and pitch differences [rad]
   double reinit_timeout_s = 3.0;       ///< initialized but unsafe this long: re-initialize [s]
+  /// Without a rangefinder (the depth-aided auxiliary velocity, 7.5; docs/aux.md) the range input
+  /// of the thresholds above is the auxiliary altitude above the first start (integrated from the
+  /// depth velocity's z) plus this: the range a downward rangefinder would read at rest [m].
+  double rangeless_ground_range_m = 0.12;
 
   template <class V>
   void visitFields(V& v) {
@@ -68,6 +72,9 @@ struct OdometryFsmOptions {
     v("rest_dwell_s", rest_dwell_s, "[s] how long the rest conditions must hold", Constraint::nonNegative());
     v("landing_range_m", landing_range_m, "[m] range below which a tracking vehicle is landing",
       Constraint::positive());
+    v("rangeless_ground_range_m", rangeless_ground_range_m,
+      "[m] without a rangefinder: the range input is the auxiliary altitude above its start plus this",
+      Constraint::nonNegative());
     v("max_velocity_diff_m_s", max_velocity_diff_m_s, "[m/s] primary is safe: velocity difference to the auxiliary",
       Constraint::positive());
     v("max_tilt_diff_rad", max_tilt_diff_rad, "[rad] primary is safe: roll and pitch differences",

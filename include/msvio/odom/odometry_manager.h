@@ -132,6 +132,10 @@ class OdometryManager {
   /// timeout), handed out once: why.
   std::optional<std::string> takePrimaryRestart();
   const SourceSwitchStats& switchStats() const { return switch_stats_; }
+  /// The auxiliary estimator's counts (none when it does not run).
+  std::optional<AuxStats> auxStats() const {
+    return aux_ ? std::optional<AuxStats>(aux_->stats()) : std::nullopt;
+  }
   /// The state machine's state (none without it).
   std::optional<OdometryState> odometryState() const;
   const AuxEstimator* auxEstimator() const { return aux_.get(); }
@@ -181,6 +185,7 @@ class OdometryManager {
   std::unique_ptr<AuxEstimator> aux_;
   std::optional<OdometryStateMachine> fsm_;
   std::optional<double> last_range_m_;       // latest valid reading
+  bool aux_rangefinder_ = true;              // AuxSensors::rangefinder (without: the altitude as range)
   bool primary_failed_ = false;              // endSegment since the last state machine step
   std::optional<std::string> primary_restart_;
   Pose T_out_[2];                            // final stream = T_out_[source] · source pose

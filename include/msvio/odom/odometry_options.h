@@ -7,6 +7,7 @@
 #include "msvio/aux/aux_options.h"
 #include "msvio/aux/stillness.h"
 #include "msvio/core/params.h"
+#include "msvio/frontend/depth_lookup.h"
 #include "msvio/odom/odometry_fsm.h"
 
 namespace msvio {
@@ -16,6 +17,18 @@ namespace msvio {
 enum class AuxMode { kAuto, kOn, kOff };
 constexpr std::array<EnumName<AuxMode>, 3> enumNames(AuxMode) {
   return {{{AuxMode::kAuto, "auto"}, {AuxMode::kOn, "on"}, {AuxMode::kOff, "off"}}};
+}
+
+/// Where the auxiliary velocity comes from (docs/aux.md, "Depth-aided velocity (7.5)"):
+/// planar_flow — the downward camera's planar-ground flow scaled by the rangefinder (4.3.1);
+/// depth — depth-aided 3D-2D correspondences of a camera with a registered depth stream (7.3,
+/// 7.5); auto — depth when the rig has a depth stream (dataset.use_depth and a depthN/ folder),
+/// else planar_flow.
+enum class AuxVelocitySource { kAuto, kPlanarFlow, kDepth };
+constexpr std::array<EnumName<AuxVelocitySource>, 3> enumNames(AuxVelocitySource) {
+  return {{{AuxVelocitySource::kAuto, "auto"},
+           {AuxVelocitySource::kPlanarFlow, "planar_flow"},
+           {AuxVelocitySource::kDepth, "depth"}}};
 }
 
 /// Rest without a rangefinder (docs/aux.md, "Rest without a rangefinder"; not in the thesis):
@@ -64,6 +77,13 @@ struct AuxiliaryOdometryOptions {
   /// that feeds only the auxiliary estimator (with multicamera.mode off the window never sees it):
   /// the thesis' rig, a forward camera for the primary and a downward one for the auxiliary.
   int flow_camera = -1;
+  /// The auxiliary velocity's source. With depth, the camera is flow_camera when it is ≥ 0 (it
+  /// must have a depth stream; any orientation), else the master when it has one, else the
+  /// lowest-index camera that has one; it needs no rangefinder (mode on runs the auxiliary
+  /// estimator without one, the altitude then integrated from the depth velocity).
+  AuxVelocitySource velocity_source = AuxVelocitySource::kAuto;
+  /// How the depth image gives each tracked feature of that camera its depth.
+  DepthLookupOptions depth_image;
   /// Keep the auxiliary UKF running while the primary is published (nominal) instead of stopping
   /// it (Table 4.1): a primary failure then switches to the auxiliary on the next IMU sample, with
   /// the UKF's own flow-corrected velocity, instead of restarting it from the primary's velocity —
@@ -77,11 +97,17 @@ struct AuxiliaryOdometryOptions {
 
   template <class V>
   void visitFields(V& v) {
-    v("mode", mode, "auxiliary estimator and odometry state machine: auto (with a rangefinder), on, off");
+    v("mode", mode,
+      "auxiliary estimator and odometry state machine: auto (with a rangefinder), on (without one: needs the "
+      "depth velocity), off");
     v("flow_camera", flow_camera,
       "[-] downward camera of the flow velocity (4.3.1); -1: the master if it looks down, else the first "
       "that does",
       Constraint::range(-1, 64));
+    v("velocity_source", velocity_source,
+      "auxiliary velocity: auto (depth when a depth stream is read, else planar_flow), planar_flow (4.3.1), "
+      "depth (7.5)");
+    v.section("depth_image", depth_image, "feature depths from the registered depth image (7.3)");
     v("standby", standby,
       "[bool] keep the auxiliary UKF running while nominal (a failure switches at once; Table 4.1 stops it)");
     v.section("fsm", fsm, "odometry state machine (4.4.1)");
@@ -90,12 +116,19 @@ struct AuxiliaryOdometryOptions {
   }
 };
 
-/// Whether the auxiliary estimator runs (Estimator::create), and whether the range-less rest mode does.
-inline bool auxRuns(const AuxiliaryOdometryOptions& o, bool has_rangefinder) {
-  return has_rangefinder && o.mode != AuxMode::kOff;
+/// Whether the velocity comes from depth, given whether the rig has a depth stream.
+inline bool auxUsesDepth(const AuxiliaryOdometryOptions& o, bool has_depth) {
+  return o.velocity_source == AuxVelocitySource::kDepth ||
+         (o.velocity_source == AuxVelocitySource::kAuto && has_depth);
 }
-inline bool restModeRuns(const AuxiliaryOdometryOptions& o, bool has_rangefinder) {
-  return o.rest.enabled && !auxRuns(o, has_rangefinder);
+/// Whether the auxiliary estimator runs (Estimator::create): with a rangefinder unless off; without
+/// one only when on and the velocity comes from depth (7.5). And whether the range-less rest mode does.
+inline bool auxRuns(const AuxiliaryOdometryOptions& o, bool has_rangefinder, bool has_depth = false) {
+  if (o.mode == AuxMode::kOff) return false;
+  return has_rangefinder || (o.mode == AuxMode::kOn && has_depth && auxUsesDepth(o, has_depth));
+}
+inline bool restModeRuns(const AuxiliaryOdometryOptions& o, bool has_rangefinder, bool has_depth = false) {
+  return o.rest.enabled && !auxRuns(o, has_rangefinder, has_depth);
 }
 
 /// Options of the odometry manager (config key `estimator.chain_segments`, kept there so that

@@ -58,6 +58,12 @@ struct DatasetRunResult {
   int imu_samples = 0;
   int range_samples = 0;          ///< rangefinder readings in the dataset
   int range_samples_ignored = 0;  ///< of them, not used (no auxiliary estimator: estimator.aux.mode)
+  int depth_frames = 0;           ///< depth frames in the dataset's stream
+  int depth_frames_used = 0;      ///< of them, given to their camera's image (the depth-aided velocity, 7.5)
+  int depth_frames_ignored = 0;   ///< the others (an `input:` event says why)
+  int depth_images_without_depth = 0;  ///< images of the depth camera that had no depth frame
+  DepthLookupStats depth_lookup;       ///< the features' depth lookups (frontend/depth_lookup.h)
+  std::optional<AuxStats> aux_stats;   ///< what the auxiliary estimator used and rejected (when it ran)
   /// The auxiliary estimator and the odometry state machine ran (docs/aux.md): imu_rate (and the
   /// IMU-rate sink) then holds the final stream.
   bool aux = false;

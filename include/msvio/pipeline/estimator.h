@@ -24,6 +24,7 @@
 
 #include "msvio/core/measurements.h"
 #include "msvio/core/status.h"
+#include "msvio/frontend/depth_lookup.h"
 #include "msvio/frontend/stereo_matcher.h"
 #include "msvio/imu/imu_options.h"
 #include "msvio/odom/odometry_manager.h"
@@ -82,6 +83,21 @@ class Estimator {
   /// waits, and is processed with the IMU sample that covers it (a second one meanwhile drops
   /// the first: event "... the IMU stream stalled").
   Status addImage(const ImageFrame& frame);
+  /// The same with the depth frame registered to this image's camera (the same stamp or the
+  /// nearest within estimator.aux.depth_image.sync_tolerance_s; null: none): when the camera is
+  /// the auxiliary estimator's depth camera (depthCamera()) each tracked feature gets its depth
+  /// (frontend/depth_lookup.h). A depth image of the wrong size or type is an error (the image
+  /// itself is still used, its features without depth).
+  Status addImage(const ImageFrame& frame, const DepthFrame* depth);
+  /// The camera whose registered depth the auxiliary estimator uses (estimator.aux.velocity_source,
+  /// docs/aux.md); −1: none (depth frames are then not needed).
+  int depthCamera() const { return aux_depth_ ? aux_depth_->camera_index : -1; }
+  /// Images of depthCamera() that came with / without a depth frame, and what the lookups found.
+  struct DepthUse {
+    int images_with_depth = 0, images_without_depth = 0;
+    DepthLookupStats lookup;
+  };
+  const DepthUse& depthUse() const { return depth_use_; }
   /// A downward rangefinder reading on the IMU clock: used by the auxiliary estimator (4.3,
   /// docs/aux.md) when it runs (auxEnabled()), otherwise ignored. Readings out of time order are
   /// rejected with an error.
@@ -94,6 +110,8 @@ class Estimator {
   bool finalStream() const { return odom_.finalStream(); }
   /// Continuity of the final stream at its source switches (after flush()).
   SourceSwitchStats switchStats() const { return odom_.switchStats(); }
+  /// The auxiliary estimator's counts, e.g. velocity corrections used and rejected (after flush()).
+  std::optional<AuxStats> auxStats() const { return odom_.auxStats(); }
 
   /// Blocks until the back-end has processed everything handed to it (real-time mode: every
   /// keyframe; pipelined offline mode: every measurement, so all callbacks have been called).
@@ -134,7 +152,8 @@ class Estimator {
 
  private:
   Estimator(const EstimatorOptions& options, Rig rig, std::vector<CameraCalibration> cameras,
-            std::vector<std::unique_ptr<FrontendStage>> stages, bool aux, std::optional<int> flow_camera);
+            std::vector<std::unique_ptr<FrontendStage>> stages, bool aux, std::optional<int> flow_camera,
+            std::optional<DepthCalibration> aux_depth);
   /// Master-camera hand-over (MultiCameraOptions::handover): after each tracked frame, which
   /// camera clocks the keyframes; decided from the front-ends' results only (caller's thread), so
   /// every mode decides the same.
@@ -155,6 +174,8 @@ class Estimator {
   OdometryManager odom_;
   BackendStage backend_;
   std::optional<Timestamp> last_range_t_;
+  std::optional<DepthCalibration> aux_depth_;  // the depth stream of the auxiliary velocity (7.5)
+  DepthUse depth_use_;
   // Stereo matching (multicamera.stereo.enabled): the matcher, and the first image of an instant
   // (its contrast-equalized copy) while the other camera's is still to come.
   std::optional<StereoMatcher> stereo_;
