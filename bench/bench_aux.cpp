@@ -2,7 +2,9 @@
 // frame for the auxiliary estimator and manager together): one IMU sample (attitude filter + UKF
 // prediction, 4.40), one range reading (altitude correction, 4.45), one downward frame of 150
 // tracks (planar flow + velocity correction, 4.29-4.34, 4.47), and the odometry manager's final
-// stream step (state machine + row) per IMU sample.
+// stream step (state machine + row) per IMU sample; the depth-aided variant (7.5): one frame's
+// depth lookups (150 features, bilinear) and one frame of 150 tracks with depth (3D-2D
+// translation solve + 3D velocity correction, 7.45-7.48).
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -10,6 +12,7 @@
 
 #include "msvio/aux/aux_estimator.h"
 #include "msvio/core/so3.h"
+#include "msvio/frontend/depth_lookup.h"
 #include "msvio/odom/odometry_manager.h"
 
 namespace msvio {
@@ -85,6 +88,49 @@ void BM_AuxDownwardFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_AuxDownwardFrame)->Arg(150);
+
+void BM_AuxDepthFrame(benchmark::State& state) {
+  AuxSensors s = sensors();
+  s.depth = true;
+  s.rangefinder = false;  // the UKF starts at the first IMU sample
+  AuxEstimator aux(AuxOptions{}, s);
+  Timestamp t = 0;
+  aux.addImu(hover(t));
+  auto [a, b] = frames(static_cast<int>(state.range(0)));
+  for (auto* f : {&a, &b}) {
+    for (auto& o : f->features) o.depth_m = 1.0 + 0.1 * o.xn.x();
+  }
+  bool odd = false;
+  for (auto _ : state) {  // one IMU sample (for the UKF's start and the gyro rotation) and one frame
+    t += 50'000'000;
+    aux.addImu(hover(t));
+    aux.addFeatures(odd ? b : a, t);
+    odd = !odd;
+  }
+  // (the frames alternate ±0.2 m/s, so the UKF gates some; the rest are used)
+  state.counters["used"] = aux.stats().depth_accepted;
+  state.counters["gated"] = aux.stats().depth_gated;
+}
+BENCHMARK(BM_AuxDepthFrame)->Arg(150);
+
+void BM_DepthLookup(benchmark::State& state) {
+  cv::Mat depth(480, 752, CV_32FC1);
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u) depth.at<float>(v, u) = static_cast<float>(1.0 + 0.001 * u);
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  FeatureFrame f;
+  for (int k = 0; k < state.range(0); ++k) {
+    FeatureObservation o;
+    o.id = k;
+    o.px = Eigen::Vector2d(750 * U(rng), 478 * U(rng));
+    f.features.push_back(o);
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(attachDepth(depth, 752, 480, 0.1, 10.0, DepthLookupOptions{}, f).ok());
+  }
+}
+BENCHMARK(BM_DepthLookup)->Arg(150);
 
 void BM_OdometryFinalStreamSample(benchmark::State& state) {
   ImuOptions imu;
