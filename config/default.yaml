@@ -510,7 +510,7 @@ estimator:
     # [bool] asynchronous: weight a pseudo-observation by its estimated interpolation error (next-order interpolant) added to the pixel noise
     interpolation_noise: false
     # [bool] asynchronous linear/quadratic: rotate each frame's observations to the keyframe's camera orientation with the gyro before interpolating (only the translational motion is interpolated)
-    derotate: false
+    derotate: true
     # [bool] another camera takes over the keyframe clock while the clock camera tracks too little (no reset)
     handover: false
     # [-] poor frames of the clock camera before it hands the clock over (in [1, 1000])

@@ -88,8 +88,9 @@ struct MultiCameraOptions {
   /// bracketing frame's observations to the camera orientation at the keyframe's time with the
   /// gyro (PseudoKeyframeAssembler::CameraRotation), so that only the translational image motion
   /// is interpolated — the rotation, the fast and non-polynomial part in a sharp stop or turn, is
-  /// then exact up to the gyro's error.
-  bool derotate = false;
+  /// then exact up to the gyro's error. On by default: measured better or equal on every
+  /// asynchronous flight (docs/multicamera.md, "Derotated trail interpolation").
+  bool derotate = true;
   /// Beyond the thesis (issue 13): when the camera that clocks the keyframes has tracked fewer
   /// than failure.min_tracked_features for handover_frames of its frames (dark, covered, a blank
   /// wall) while another camera tracks enough, that camera takes the keyframe clock over without a
