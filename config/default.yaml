@@ -439,6 +439,8 @@ estimator:
       keep_selected: true
       # [bool] information_gain: lazy greedy (same result as Alg. 1, fewer evaluations)
       lazy: true
+      # [bool] information_gain: p_l = Shi-Tomasi score / the camera's largest (6.7); false = p_l = 1 (6.3)
+      quality_weights: false
       # [-] seed of random / even_split (>= 0)
       seed: 1
       # information_gain: TUM file of the planned body poses (future poses of the selection, aligned by yaw and position at the newest keyframe); empty = constant-velocity extrapolation

@@ -78,6 +78,12 @@ void SlidingWindow::storeObservation(Keyframe& kf, const TrailKey& key, const Wi
   if (options_.calibration.estimate_time_offset && o.velocity.allFinite()) kf.velocity[key] = o.velocity;
 }
 
+void SlidingWindow::addQuality(Trail& t, const WindowObservation& o) {
+  if (!(o.quality > 0.0) || !std::isfinite(o.quality)) return;
+  t.quality_sum += o.quality;
+  ++t.quality_count;
+}
+
 bool SlidingWindow::addCrossObservation(Keyframe& kf, const WindowObservation& o) {
   const TrailKey key(o.landmark_cam, o.feature_id);
   // Only a ray of a trail the keyframe observes with the landmark camera (the anchor's or a later
@@ -203,6 +209,7 @@ Status SlidingWindow::addKeyframe(const NavState& guess, const std::vector<Windo
     t.id = o.feature_id;
     t.observers.push_back(kf.get());
     t.in_last_solve = false;  // the new observation has not been through a solve
+    addQuality(t, o);
     fillMissingVelocities(t);
   }
   for (const auto& o : obs) {
@@ -248,6 +255,7 @@ Result<int> SlidingWindow::addObservations(Timestamp t_ns, const std::vector<Win
       t.observers.push_back(kf);
     }
     storeObservation(*kf, key, o);
+    addQuality(trails_.at(key), o);
     fillMissingVelocities(trails_.at(key));
     ++added;
   }
@@ -401,6 +409,7 @@ Result<std::vector<SlidingWindow::Trail*>> SlidingWindow::selectTrails() {
       while (keyframes_[static_cast<size_t>(k)].get() != kf) ++k;
       c.observers.push_back(k);
     }
+    c.quality = t.quality_count > 0 ? t.quality_sum / t.quality_count : 0.0;
     c.p_w = observationPose(*t.observers.front(), TrailKey(t.cam_id, t.id)) * extrinsic(t.cam_id) * t.anchorPoint();
   }
   const std::vector<size_t> chosen = selector_->select(*this, candidates_, options_.max_features);

@@ -81,6 +81,10 @@ struct SlidingWindow::Trail {
   /// The trail's landmark and observations took part in the last optimization (and survived its
   /// outlier check); only such trails are marginalized into the prior (marginalizeOldest).
   bool in_last_solve = false;
+  /// Sum and count of the trail's known Shi-Tomasi scores (WindowObservation::quality > 0), over
+  /// every observation it was given: TrailCandidate::quality is their mean.
+  double quality_sum = 0.0;
+  int quality_count = 0;
   double invDepth() const { return lm[2]; }
   Eigen::Vector3d anchorPoint() const { return Eigen::Vector3d(lm[0], lm[1], 1.0) / lm[2]; }  ///< p_ci [m]
 };

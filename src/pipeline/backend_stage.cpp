@@ -526,7 +526,8 @@ std::vector<WindowObservation> BackendStage::toObservations(const FeatureFrame& 
   const double dt_s = f.observed_ns ? toSec(*f.observed_ns - f.t_ns) : 0.0;
   for (const auto& o : f.features)
     out.push_back(
-        {f.cam_id, o.id, o.xn, o.age > 1 ? o.velocity : unknown, f.landmark_cam, dt_s, o.interpolation_error_xn});
+        {f.cam_id, o.id, o.xn, o.age > 1 ? o.velocity : unknown, f.landmark_cam, dt_s, o.interpolation_error_xn,
+         o.quality});
   return out;
 }
 

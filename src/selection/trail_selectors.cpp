@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <numeric>
 
 #include "msvio/backend/sliding_window.h"
@@ -24,6 +25,23 @@ std::vector<size_t> longestFirst(const std::vector<TrailCandidate>& candidates) 
 Pose bodyPose(const NavState& x) { return Pose(x.q, x.p); }
 
 }  // namespace
+
+std::vector<double> qualityWeights(const std::vector<TrailCandidate>& candidates, bool from_score) {
+  std::vector<double> p(candidates.size(), 1.0);
+  if (!from_score) return p;
+  std::vector<double> best;  // per camera, the largest score
+  for (const TrailCandidate& c : candidates) {
+    if (c.cam_id < 0) continue;
+    if (static_cast<size_t>(c.cam_id) >= best.size()) best.resize(static_cast<size_t>(c.cam_id) + 1, 0.0);
+    if (std::isfinite(c.quality)) best[static_cast<size_t>(c.cam_id)] = std::max(best[static_cast<size_t>(c.cam_id)], c.quality);
+  }
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    const TrailCandidate& c = candidates[i];
+    if (c.cam_id < 0 || !(c.quality > 0.0) || !std::isfinite(c.quality)) continue;
+    p[i] = c.quality / best[static_cast<size_t>(c.cam_id)];
+  }
+  return p;
+}
 
 KeepingTrailSelector::KeepingTrailSelector(const SlidingWindowOptions& options,
                                            std::vector<CameraCalibration> cameras)
@@ -126,19 +144,23 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
     }
     return trailInformation(views[static_cast<size_t>(c.cam_id)], cams[static_cast<size_t>(c.cam_id)], c.p_w, io);
   };
-  // M = M_imu + Σ_H p_l Λ_l (6.2)-(6.4), p_l = 1 (6.3 assumption, see the header).
+  const std::vector<double> p = qualityWeights(candidates, options_.quality_weights);
+  // M = M_imu + Σ_H p_l Λ_l (6.2)-(6.4, 6.7).
   LogdetObjective objective(3 * static_cast<int>(poses.size()), options_.sigma_imu_m);
   std::vector<size_t> order;
   for (const size_t i : longestFirst(candidates)) {
     if (kept[i]) {
-      objective.add(info(candidates[i]), 1.0);
+      objective.add(info(candidates[i]), p[i]);
     } else {
       order.push_back(i);
     }
   }
   info_.resize(order.size());
-  for (size_t j = 0; j < order.size(); ++j) info_[j] = info(candidates[order[j]]);
-  const std::vector<double> weights(order.size(), 1.0);
+  std::vector<double> weights(order.size());
+  for (size_t j = 0; j < order.size(); ++j) {
+    info_[j] = info(candidates[order[j]]);
+    weights[j] = p[order[j]];
+  }
   const GreedyResult r = greedySelect(objective, info_, weights, count, options_.lazy);
   stats_.value = r.value;
   stats_.evaluations = r.evaluations;

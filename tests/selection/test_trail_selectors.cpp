@@ -2,6 +2,7 @@
 // inside a real window — budget, the kept set H of 6.1, per-camera counts — and the option checks.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -180,6 +181,97 @@ TEST(MotionPrediction, YawPositionAlignmentTakesOnePoseOntoAnother) {
   EXPECT_LT(((a * from).p - to.p).norm(), 1e-12);
   EXPECT_LT((a * from).q.angularDistance(to.q), 1e-12);
   EXPECT_LT(a.q.angularDistance(yawed.q), 1e-12);
+}
+
+// Records what the window offered and what the wrapped policy chose.
+class RecordingSelector final : public TrailSelector {
+ public:
+  explicit RecordingSelector(std::unique_ptr<TrailSelector> inner) : inner_(std::move(inner)) {}
+  std::vector<size_t> select(const SlidingWindow& window, const std::vector<TrailCandidate>& candidates,
+                             int max_features) override {
+    candidates_ = candidates;
+    chosen_ = inner_->select(window, candidates, max_features);
+    return chosen_;
+  }
+  std::vector<TrailCandidate> candidates_;
+  std::vector<size_t> chosen_;
+
+ private:
+  std::unique_ptr<TrailSelector> inner_;
+};
+
+// p_l of (6.7) from the Shi-Tomasi score: the score over the best of the same camera, a trail
+// without a score 1, and all 1 when off.
+TEST(TrailSelectors, QualityWeightsAreTheScoreOverTheCamerasBest) {
+  std::vector<TrailCandidate> c(5);
+  c[0].cam_id = 0, c[0].quality = 0.02;
+  c[1].cam_id = 0, c[1].quality = 0.08;
+  c[2].cam_id = 1, c[2].quality = 0.5;
+  c[3].cam_id = 1, c[3].quality = 0.25;
+  c[4].cam_id = 1, c[4].quality = 0.0;  // unknown
+  const std::vector<double> p = qualityWeights(c, true);
+  ASSERT_EQ(p.size(), 5u);
+  EXPECT_DOUBLE_EQ(p[0], 0.25);
+  EXPECT_DOUBLE_EQ(p[1], 1.0);
+  EXPECT_DOUBLE_EQ(p[2], 1.0);
+  EXPECT_DOUBLE_EQ(p[3], 0.5);
+  EXPECT_DOUBLE_EQ(p[4], 1.0);
+  EXPECT_EQ(qualityWeights(c, false), std::vector<double>(5, 1.0));
+}
+
+// The window hands each candidate the mean of its observations' scores (WindowObservation::quality
+// → TrailCandidate::quality; 0 = none known).
+TEST(TrailSelectors, TheWindowCarriesTheMeanScoreOfATrail) {
+  SyntheticFlight flight(12);
+  for (size_t k = 0; k < flight.obs.size(); ++k) {
+    for (WindowObservation& o : flight.obs[k]) {
+      o.quality = o.feature_id % 4 == 0 ? 0.0 : 0.01 * static_cast<double>(1 + (o.feature_id + static_cast<int64_t>(k)) % 3);
+    }
+  }
+  SlidingWindowOptions wo;
+  wo.max_features = 30;
+  auto w = flight.start(wo);
+  auto rec = std::make_unique<RecordingSelector>(std::make_unique<LongestTrailsFirst>());
+  RecordingSelector* r = rec.get();
+  w->setTrailSelector(std::move(rec));
+  ASSERT_TRUE(w->optimize().ok());
+  ASSERT_GT(r->candidates_.size(), 30u);
+  for (const TrailCandidate& c : r->candidates_) {
+    double sum = 0.0;
+    int n = 0;
+    for (size_t k = 0; k < flight.obs.size(); ++k) {
+      for (const WindowObservation& o : flight.obs[k]) {
+        if (o.feature_id == c.feature_id && o.quality > 0.0) sum += o.quality, ++n;
+      }
+    }
+    EXPECT_NEAR(c.quality, n > 0 ? sum / n : 0.0, 1e-15) << c.feature_id;
+  }
+}
+
+// With quality_weights the information gain prefers the high-score trails: half of the features
+// score 50x less than the others.
+TEST(TrailSelectors, QualityWeightsSteerTheInformationGainToHighScores) {
+  SyntheticFlight flight(12);
+  for (auto& frame : flight.obs) {
+    for (WindowObservation& o : frame) o.quality = o.feature_id % 2 == 1 ? 0.05 : 0.001;
+  }
+  int high[2] = {0, 0};
+  for (int on = 0; on < 2; ++on) {
+    SlidingWindowOptions wo;
+    wo.max_features = 20;
+    wo.selection.strategy = TrailSelectionStrategy::kInformationGain;
+    wo.selection.quality_weights = on == 1;
+    auto w = flight.start(wo);
+    auto rec = std::make_unique<RecordingSelector>(makeTrailSelector(wo, {flight.cam}));
+    RecordingSelector* r = rec.get();
+    w->setTrailSelector(std::move(rec));
+    ASSERT_TRUE(w->optimize().ok());
+    ASSERT_EQ(r->chosen_.size(), 20u);
+    for (const size_t i : r->chosen_) high[on] += r->candidates_[i].feature_id % 2 == 1 ? 1 : 0;
+  }
+  std::printf("high-score picks of 20: off %d, on %d\n", high[0], high[1]);
+  EXPECT_LE(high[0], 15);
+  EXPECT_GE(high[1], 18);
 }
 
 TEST(TrailSelectors, OptionsAreValidatedAndReadFromTheConfig) {

@@ -69,6 +69,9 @@ struct WindowObservation {
   /// estimated error, multicamera.interpolation_noise): the factors weight it by
   /// σ² = pixel_noise_px² + (f_x σ)². 0: the pixel noise alone.
   double sigma_xn = 0.0;
+  /// Shi-Tomasi score of the observation (FeatureObservation::quality) [-]; 0: unknown. Carried to
+  /// TrailCandidate::quality for the feature-quality weights p_l of the selection (6.7).
+  double quality = 0.0;
 };
 
 /// Per-optimization diagnostics.
@@ -207,6 +210,7 @@ class SlidingWindow {
   /// Keyframe kf's own observation o of trail `key`: its point, and its time, extra σ and
   /// velocity where it has them.
   void storeObservation(Keyframe& kf, const std::pair<int, int64_t>& key, const WindowObservation& o) const;
+  static void addQuality(Trail& t, const WindowObservation& o);
   /// Gives every observation of the trail that has no velocity one (time offset estimated only).
   void fillMissingVelocities(const Trail& trail);
   /// Sets the trail's landmark from its point p_ci in the anchor camera (has_landmark = true).

@@ -51,6 +51,12 @@ struct TrailSelectionOptions {
   /// information_gain: lazy greedy (the objective is submodular, so a stale gain bounds the fresh
   /// one) instead of Alg. 1's full rescan per pick; both choose the same trails.
   bool lazy = true;
+  /// information_gain: the feature-quality weights p_l of (6.7) from the front-end's Shi-Tomasi
+  /// score (6.6: p_l, the probability that the trail is tracked on, taken as correlated with the
+  /// corner score): p_l = q_l / max q over the same camera's candidates, q_l the trail's mean
+  /// score (TrailCandidate::quality); a trail without a score gets 1. false: p_l = 1 (the 6.3
+  /// assumption).
+  bool quality_weights = false;
   int seed = 1;  ///< random and even_split: seed of the deterministic generator [-]
   /// information_gain: a TUM file (`t x y z qx qy qz qw`, t in s) of the planned body (IMU) poses
   /// T_wb in a gravity-aligned world frame — the future poses of the selection instead of the
@@ -76,6 +82,8 @@ struct TrailSelectionOptions {
     v("keep_selected", keep_selected,
       "[bool] keep the previous optimization's trails that are still candidates (H of 6.1), choose the rest");
     v("lazy", lazy, "[bool] information_gain: lazy greedy (same result as Alg. 1, fewer evaluations)");
+    v("quality_weights", quality_weights,
+      "[bool] information_gain: p_l = Shi-Tomasi score / the camera's largest (6.7); false = p_l = 1 (6.3)");
     v("seed", seed, "[-] seed of random / even_split", Constraint::nonNegative());
     v("reference_file", reference_file,
       "information_gain: TUM file of the planned body poses (future poses of the selection, aligned by yaw "

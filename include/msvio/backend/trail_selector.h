@@ -27,6 +27,8 @@ struct TrailCandidate {
   /// is the anchor. Never fewer than SlidingWindowOptions::min_feature_keyframes.
   std::vector<int> observers;
   Eigen::Vector3d p_w = Eigen::Vector3d::Zero();  ///< landmark estimate, world frame [m]
+  /// Mean Shi-Tomasi score of the trail's observations (WindowObservation::quality) [-]; 0: unknown.
+  double quality = 0.0;
 };
 
 class TrailSelector {

@@ -10,7 +10,7 @@
 ///    motion_prediction.h), greedy or lazy greedy (logdet_greedy.h). Candidates are ranked longest
 ///    first before the greedy, so equal gains (e.g. trails predicted to leave the view, Λ = 0) go
 ///    to the longer trail. Feature quality p_l (6.7) is 1 for every trail (the thesis' 6.3
-///    assumption): the window's candidates carry no Shi-Tomasi score yet.
+///    assumption) unless TrailSelectionOptions::quality_weights (qualityWeights).
 ///  - EvenSplitSelector, RandomSelector: baselines.h.
 
 #include <memory>
@@ -34,6 +34,12 @@ struct SelectionStats {
   double value = 0.0;    ///< f(G ∪ H) (information_gain only)
   long evaluations = 0;  ///< gain evaluations (information_gain only)
 };
+
+/// The feature-quality weights p_l of (6.7), one per candidate: with from_score, the candidate's
+/// Shi-Tomasi score (TrailCandidate::quality) divided by the largest among the candidates of its
+/// camera, in (0, 1]; a candidate without a score (quality ≤ 0 or not finite), and every candidate
+/// without from_score, gets 1.
+std::vector<double> qualityWeights(const std::vector<TrailCandidate>& candidates, bool from_score);
 
 /// The shared part: H bookkeeping, the final ordered list (candidate order).
 class KeepingTrailSelector : public TrailSelector {
