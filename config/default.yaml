@@ -441,6 +441,8 @@ estimator:
       lazy: true
       # [bool] information_gain: p_l = Shi-Tomasi score / the camera's largest (6.7); false = p_l = 1 (6.3)
       quality_weights: false
+      # [bool] report each keyframe's features with whether they were optimized (msvio run --selection-features: selection.csv)
+      record_features: false
       # [-] seed of random / even_split (>= 0)
       seed: 1
       # information_gain: TUM file of the planned body poses (future poses of the selection, aligned by yaw and position at the newest keyframe); empty = constant-velocity extrapolation

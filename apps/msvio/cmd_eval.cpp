@@ -121,6 +121,9 @@ Command registerEvalCommand(CLI::App& root) {
   app->add_option("--odometry", args->inputs.odometry_path,
                   "msvio run's odometry.csv: the final stream's source and state over time, plotted with the "
                   "switch instants (default: the odometry.csv next to an --est named trajectory_imu.tum)");
+  app->add_option("--selection", args->inputs.selection_path,
+                  "msvio run's selection.csv (--selection-features): selected vs ignored features in the report "
+                  "(default: selection.csv next to the estimate, if there)");
   auto* calibration = app->add_option(
       "--calibration", args->inputs.calibration.csv_path,
       "msvio run's calibration.csv (online extrinsics and time offsets with sigma) compared with a truth "

@@ -33,6 +33,7 @@ struct RunArgs {
   bool quiet = false;
   bool realtime = false;
   bool force = false;
+  bool selection_features = false;
   double speed = 1.0;
 };
 
@@ -42,6 +43,7 @@ const char* const kCovarianceFile = "covariance_keyframes.txt";
 const char* const kStatesFile = "states.csv";
 const char* const kCalibrationFile = "calibration.csv";  // only while the calibration is estimated online
 const char* const kOdometryFile = "odometry.csv";        // with the auxiliary estimator only
+const char* const kSelectionFile = "selection.csv";      // with window.selection.record_features only
 
 /// states.csv row of a keyframe output: σ from the covariance of [δp, δθ, δv, δb_a, δb_ω]
 /// (OdometryOutput), written in the file's [p, θ, v, b_ω, b_a] order.
@@ -97,12 +99,19 @@ struct StreamedOutputs {
   std::optional<io::CalibrationWriter> calibration;  // with window.calibration estimating anything
   std::vector<std::string> camera_names;
   std::optional<OdometryCsvWriter> odometry;  // the final stream, with the auxiliary estimator
+  std::optional<SelectionCsvWriter> selection;  // selected vs ignored features, when recorded
   int imu_unflushed = 0;
 
   /// with_calibration: also calibration.csv (the online calibration per keyframe), rows named
-  /// after `cameras`; aux: also odometry.csv (the final stream).
+  /// after `cameras`; aux: also odometry.csv (the final stream); with_selection: also selection.csv.
   Status open(const OutputFolder& folder, bool with_calibration, const std::vector<CameraCalibration>& cameras,
-              bool aux) {
+              bool aux, bool with_selection) {
+    if (with_selection) {
+      auto sw = SelectionCsvWriter::open(folder.file(kSelectionFile));
+      if (!sw.ok()) return sw.status();
+      selection.emplace(std::move(*sw));
+      selection->flush();
+    }
     if (with_calibration) {
       auto cw = io::CalibrationWriter::open(folder.file(kCalibrationFile));
       if (!cw.ok()) return cw.status();
@@ -157,6 +166,10 @@ struct StreamedOutputs {
     s.timing = [this](const KeyframeTiming& t) {
       timing->write(t);
       timing->flush();
+      if (selection) {
+        selection->write(t);
+        selection->flush();
+      }
     };
     s.imu_rate = [this](const OdometryOutput& o) {
       imu->write({o.t_ns, Pose(o.state.q, o.state.p)});
@@ -178,6 +191,9 @@ struct StreamedOutputs {
     }
     if (odometry) {
       if (Status s = odometry->close(); first.ok() && !s.ok()) first = s;
+    }
+    if (selection) {
+      if (Status s = selection->close(); first.ok() && !s.ok()) first = s;
     }
     return first;
   }
@@ -400,7 +416,7 @@ void printSummary(const DatasetRunResult& run, const nlohmann::json& summary, co
 
 std::vector<std::string> runOutputFiles() {
   return {kKeyframesFile, kImuFile,     kCovarianceFile, kStatesFile,
-          kCalibrationFile, "timing.csv", "segments.csv",  "summary.json", kOdometryFile};
+          kCalibrationFile, "timing.csv", "segments.csv",  "summary.json", kOdometryFile, kSelectionFile};
 }
 
 int runDatasetCommand(const std::string& dataset, const AppConfig& config, const std::string& out_dir,
@@ -463,7 +479,8 @@ int runDatasetCommand(const std::string& dataset, const AppConfig& config, const
   const bool has_range = rig.rangefinder.has_value();
   const bool aux = auxRuns(config.estimator.odometry.aux, has_range) ||
                    restModeRuns(config.estimator.odometry.aux, has_range);
-  if (Status s = streamed.open(*folder, config.estimator.window.calibration.any(), rig.cameras, aux); !s.ok()) {
+  if (Status s = streamed.open(*folder, config.estimator.window.calibration.any(), rig.cameras, aux,
+                                 config.estimator.window.selection.record_features); !s.ok()) {
     std::fprintf(stderr, "msvio run: %s\n", s.message().c_str());
     return 1;
   }
@@ -532,6 +549,9 @@ Command registerRunCommand(CLI::App& root) {
   app->add_flag("--force", args->force,
                 "replace the outputs of a previous run in --out (only once this run is complete; a folder holding "
                 "other files is never replaced)");
+  app->add_flag("--selection-features", args->selection_features,
+                "write selection.csv: each keyframe's tracked features with whether their trail was optimized "
+                "(= estimator.window.selection.record_features: true; msvio eval draws them, Figs. 6.7-6.8)");
   app->add_flag("--quiet", args->quiet, "no progress bar or summary on the terminal (warnings and errors still)");
   app->add_flag("--realtime", args->realtime,
                 "real-time mode: play the dataset back at its recorded rate, back-end on its own thread "
@@ -553,6 +573,7 @@ Command registerRunCommand(CLI::App& root) {
             }
             if (!args->reference.empty()) config.estimator.window.selection.reference_file = args->reference;
             if (args->realtime || speed->count() > 0) config.estimator.realtime = true;
+            if (args->selection_features) config.estimator.window.selection.record_features = true;
             RunCommandOptions opt;
             opt.quiet = args->quiet;
             opt.force = args->force;

@@ -439,7 +439,11 @@ Result<WindowSolveSummary> SlidingWindow::optimize() {
   for (auto& [key, t] : trails_) t.in_last_solve = false;
   WindowSolveSummary out;
   out.features_per_camera.assign(cameras_.size(), 0);
-  for (const Trail* t : trails) ++out.features_per_camera[static_cast<size_t>(t->cam_id)];
+  for (const Trail* t : trails) {
+    ++out.features_per_camera[static_cast<size_t>(t->cam_id)];
+    out.selected.emplace_back(t->cam_id, t->id);
+  }
+  std::sort(out.selected.begin(), out.selected.end());
   has_latest_cov_ = false;
   const Status solved = options_.solver == WindowSolverType::kCeres ? solveCeres(trails, out) : solveNative(trails, out);
   if (!solved.ok()) return solved;

@@ -73,6 +73,22 @@ Result<FileEvaluation> evaluateFiles(const ReportInputs& inputs, const EvalOptio
     fe.result.odometry = std::move(tl).value();
     fe.inputs.odometry_path = odometry_path;
   }
+  // Selected vs ignored features (msvio run --selection-features): given, or next to the estimate.
+  std::string selection_path = inputs.selection_path;
+  if (selection_path.empty()) {
+    const std::filesystem::path next = std::filesystem::path(inputs.est_path).parent_path() / "selection.csv";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(next, ec)) {
+      selection_path = next.string();
+      fe.result.notes.push_back("selected and ignored features from " + selection_path + " (next to the estimate)");
+    }
+  }
+  if (!selection_path.empty()) {
+    Result<SelectionFeatures> sf = readSelectionFeatures(selection_path);
+    if (!sf.ok()) return sf.status().withContext("reading the selected features");
+    fe.result.selection = std::move(sf).value();
+    fe.inputs.selection_path = selection_path;
+  }
   if (!fe.read_warnings.empty()) {
     fe.result.notes.push_back(std::to_string(fe.read_warnings.size()) +
                               " input rows were skipped or dropped (malformed, NaN, unsorted or duplicate); first: " +

@@ -208,6 +208,70 @@ std::string odometrySection(const EvaluationResult& r) {
   return out;
 }
 
+/// Selected (red) and tracked-but-ignored (blue) features of a few keyframes, one plot per camera
+/// (thesis Figs. 6.7-6.8), from msvio run's selection.csv: kMaxKeyframes keyframes evenly spread
+/// over the run.
+std::string selectionSection(const EvaluationResult& r) {
+  constexpr size_t kMaxKeyframes = 4;
+  const SelectionFeatures& sf = *r.selection;
+  // The report's time axis (as odometrySection): seconds since the first associated ground-truth
+  // pose, or since the file's first keyframe.
+  const Timestamp offset = static_cast<Timestamp>(std::llround(r.time_offset * 1e9));
+  const Timestamp t0 = r.association.gt.empty() ? sf.keyframes.front().t_ns + offset : r.association.gt.front().t_ns;
+  std::vector<size_t> shown;
+  const size_t n = sf.keyframes.size();
+  for (size_t j = 0; j < std::min(n, kMaxKeyframes); ++j) {
+    const size_t k = n <= kMaxKeyframes ? j : (j * (n - 1)) / (kMaxKeyframes - 1);
+    if (shown.empty() || shown.back() != k) shown.push_back(k);
+  }
+  // One image frame per camera: the pixel range of all its features over the run.
+  std::vector<double> umax(static_cast<size_t>(sf.cameras), 1.0), vmax(static_cast<size_t>(sf.cameras), 1.0);
+  for (const auto& kf : sf.keyframes) {
+    for (const auto& f : kf.features) {
+      umax[static_cast<size_t>(f.camera)] = std::max(umax[static_cast<size_t>(f.camera)], f.u);
+      vmax[static_cast<size_t>(f.camera)] = std::max(vmax[static_cast<size_t>(f.camera)], f.v);
+    }
+  }
+  std::string o = fmt::format(
+      "<h2>Selected (red) vs ignored (blue) features (thesis Figs. 6.7-6.8)</h2>\n<p>{} keyframes in {}; "
+      "shown: {} of them, each camera's tracked features in the keyframe image</p>\n",
+      n, svg::escapeXml(sf.path), shown.size());
+  for (const size_t k : shown) {
+    const auto& kf = sf.keyframes[k];
+    o += "<div class=\"plots\">\n";
+    for (int c = 0; c < sf.cameras; ++c) {
+      std::vector<double> su, sv, iu, iv;
+      for (const auto& f : kf.features) {
+        if (f.camera != c) continue;
+        (f.selected ? su : iu).push_back(f.u);
+        (f.selected ? sv : iv).push_back(f.v);
+      }
+      svg::LinePlot p;
+      p.id = fmt::format("sel-{}-{}", k, c);
+      p.title = fmt::format("t = {:.2f} s, camera {}: {} selected, {} ignored", toSec(kf.t_ns + offset - t0), c, su.size(),
+                            iu.size());
+      p.xlabel = "u [px]";
+      p.ylabel = "v [px]";
+      p.y_down = true;
+      p.x_lo = 0.0;
+      p.x_hi = umax[static_cast<size_t>(c)];
+      p.y_lo = 0.0;
+      p.y_hi = vmax[static_cast<size_t>(c)];
+      p.width = 420;
+      p.height = 300;
+      svg::Series ignored = line(std::move(iu), std::move(iv), "#1f77b4", "ignored");
+      ignored.marker_radius = 2.0;
+      svg::Series selected = line(std::move(su), std::move(sv), "#d62728", "selected");
+      selected.marker_radius = 2.5;
+      p.series.push_back(std::move(ignored));
+      p.series.push_back(std::move(selected));
+      o += svg::renderLinePlot(p);
+    }
+    o += "</div>\n";
+  }
+  return o;
+}
+
 }  // namespace
 
 std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
@@ -369,6 +433,7 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
   if (r.states) o += biasSection(*r.states);
   if (r.calibration) o += calibrationSection(*r.calibration);
   if (r.odometry) o += odometrySection(r);
+  if (r.selection) o += selectionSection(r);
 
   o += "<h2>Relative pose error</h2>\n<div class=\"plots\">\n";
   {

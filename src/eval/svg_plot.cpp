@@ -151,7 +151,7 @@ Series decimate(const Series& s, std::size_t max_points) {
 
 std::string renderLinePlot(const LinePlot& plot) {
   std::vector<Series> series;
-  for (const auto& s : plot.series) series.push_back(decimate(s, kMaxPoints));
+  for (const auto& s : plot.series) series.push_back(s.marker_radius > 0.0 ? s : decimate(s, kMaxPoints));
   Range rx, ry;
   for (const auto& s : series) {
     for (double v : s.x) rx.add(v);
@@ -163,8 +163,8 @@ std::string renderLinePlot(const LinePlot& plot) {
     ry.add(v + 0.3);
   }
   if (plot.y_cap > 0.0 && ry.valid() && ry.hi > plot.y_cap) ry.hi = std::max(ry.lo, plot.y_cap);
-  rx = finish(rx);
-  ry = finish(ry);
+  rx = plot.x_hi > plot.x_lo ? Range{plot.x_lo, plot.x_hi} : finish(rx);
+  ry = plot.y_hi > plot.y_lo ? Range{plot.y_lo, plot.y_hi} : finish(ry);
   const double pw = plot.width - kMarginLeft - kMarginRight;
   const double ph = plot.height - kMarginTop - kMarginBottom;
   if (plot.equal_aspect) {
@@ -175,7 +175,9 @@ std::string renderLinePlot(const LinePlot& plot) {
     ry = Range{cy - 0.5 * scale * ph, cy + 0.5 * scale * ph};
   }
   auto X = [&](double v) { return kMarginLeft + (v - rx.lo) / rx.span() * pw; };
-  auto Y = [&](double v) { return kMarginTop + (ry.hi - v) / ry.span() * ph; };
+  auto Y = [&](double v) {
+    return plot.y_down ? kMarginTop + (v - ry.lo) / ry.span() * ph : kMarginTop + (ry.hi - v) / ry.span() * ph;
+  };
 
   std::string o = fmt::format(
       "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0:.0f}\" height=\"{1:.0f}\" viewBox=\"0 0 {0:.0f} {1:.0f}\" "
@@ -212,6 +214,18 @@ std::string renderLinePlot(const LinePlot& plot) {
                    clip, kMarginLeft, kMarginTop, pw, ph);
   for (const auto& s : series) {
     if (s.x.empty()) continue;
+    if (s.marker_radius > 0.0) {
+      fmt::memory_buffer buf;
+      fmt::format_to(std::back_inserter(buf), "<g clip-path=\"url(#{})\" fill=\"{}\">", clip, s.color);
+      for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
+        if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
+        fmt::format_to(std::back_inserter(buf), "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"{:.1f}\"/>", X(s.x[i]),
+                       Y(s.y[i]), s.marker_radius);
+      }
+      o.append(buf.data(), buf.size());
+      o += "</g>\n";
+      continue;
+    }
     o += fmt::format("<polyline clip-path=\"url(#{})\" fill=\"none\" stroke=\"{}\" stroke-width=\"{:.1f}\"{} points=\"",
                      clip, s.color, s.width, s.dashed ? " stroke-dasharray=\"5 3\"" : "");
     fmt::memory_buffer buf;

@@ -16,6 +16,8 @@ struct Series {
   double width = 1.2;
   bool dashed = false;
   bool monotone_x = true;  ///< time series: decimate by min/max buckets; else by stride
+  /// > 0: a dot of this radius [px] per point, no line and no decimation (scatter plots).
+  double marker_radius = 0.0;
 };
 
 struct LinePlot {
@@ -28,6 +30,9 @@ struct LinePlot {
   double y_cap = 0.0;         ///< > 0: clip the y range at this value (outliers leave the frame)
   /// Non-empty: categorical y axis, a tick and a label at each (value, name) instead of numbers.
   std::vector<std::pair<double, std::string>> y_categories;
+  bool y_down = false;  ///< y grows downwards (image rows)
+  /// hi > lo: fixed axis ranges instead of the data's (e.g. the image size).
+  double x_lo = 0.0, x_hi = 0.0, y_lo = 0.0, y_hi = 0.0;
   double width = 560;
   double height = 340;
   std::vector<Series> series;

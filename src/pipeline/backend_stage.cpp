@@ -408,6 +408,22 @@ void BackendStage::processKeyframe(const FeatureFrame& frame, const std::vector<
   }
   timing.features = summary->num_features;
   timing.features_per_camera = summary->features_per_camera;
+  if (options_.window.selection.record_features) {
+    auto add = [&](const FeatureFrame& f) {
+      if (f.landmark_cam >= 0) return;  // stereo matches are rays of the other camera's trails
+      for (const FeatureObservation& o : f.features) {
+        const bool sel = std::binary_search(summary->selected.begin(), summary->selected.end(),
+                                            std::make_pair(f.cam_id, o.id));
+        timing.selection.push_back({f.cam_id, o.id, o.px, sel});
+      }
+    };
+    add(frame);
+    for (const FeatureFrame& f : secondary) {
+      if (f.t_ns == frame.t_ns && f.cam_id != frame.cam_id) add(f);
+    }
+    std::stable_sort(timing.selection.begin(), timing.selection.end(),
+                     [](const SelectionFeature& a, const SelectionFeature& b) { return a.cam_id < b.cam_id; });
+  }
   timing.reprojection_rms_px = summary->reprojection_rms_px;
   keepCalibration();
   const NavState est = window_->latest();

@@ -163,6 +163,22 @@ void TimingCsvWriter::write(const KeyframeTiming& t) { writeTimingRow(out_, t); 
 
 Status TimingCsvWriter::close() { return io::closeOutputStream(out_, path_); }
 
+Result<SelectionCsvWriter> SelectionCsvWriter::open(const std::string& path) {
+  errno = 0;
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return Status::Errorf("{}: cannot open for writing{}", path, systemReason());
+  out << "#t [ns],camera,id,u [px],v [px],selected\n";
+  return SelectionCsvWriter(path, std::move(out));
+}
+
+void SelectionCsvWriter::write(const KeyframeTiming& t) {
+  for (const SelectionFeature& f : t.selection) {
+    out_ << fmt::format("{},{},{},{:.2f},{:.2f},{}\n", t.t_ns, f.cam_id, f.id, f.px.x(), f.px.y(), f.selected ? 1 : 0);
+  }
+}
+
+Status SelectionCsvWriter::close() { return io::closeOutputStream(out_, path_); }
+
 Result<OdometryCsvWriter> OdometryCsvWriter::open(const std::string& path) {
   errno = 0;
   std::ofstream out(path, std::ios::binary | std::ios::trunc);

@@ -201,6 +201,59 @@ TEST_F(ReportTest, SourceAndStatePlotOnlyWithTheFinalStream) {
   EXPECT_NE(fe.status().message().find("expected 14"), std::string::npos) << fe.status().message();
 }
 
+// Selected vs ignored features (selection.csv of msvio run --selection-features, Figs. 6.7-6.8):
+// in the report only with the data — next to the estimate, or given — at most four keyframes,
+// one plot per camera, a red dot per selected and a blue one per ignored feature; a malformed
+// file is an error naming it.
+TEST_F(ReportTest, SelectedFeaturesPlotOnlyWithTheSelectionFile) {
+  auto html = [](const FileEvaluation& fe) { return toHtml(fe.result, fe.inputs); };
+  Result<FileEvaluation> plain = evaluateFiles(in_, EvalOptions());
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  EXPECT_FALSE(plain->result.selection.has_value());
+  EXPECT_EQ(count(html(*plain), "Figs. 6.7-6.8"), 0u);
+  EXPECT_EQ(count(html(*plain), "<circle"), 0u);
+
+  const fs::path run = dir_ / "run";
+  fs::create_directories(run);
+  fs::copy_file(in_.est_path, run / "trajectory_keyframes.tum");
+  {
+    // 10 keyframes, camera 0 with 3 selected + 2 ignored, camera 1 with 1 selected + 4 ignored.
+    std::ofstream f(run / "selection.csv");
+    f << "#t [ns],camera,id,u [px],v [px],selected\n";
+    for (int k = 0; k < 10; ++k) {
+      const long long t = 1'700'000'001'000'000'000LL + k * 100'000'000LL;
+      for (int i = 0; i < 5; ++i) f << t << ",0," << i << "," << 50 * i << "," << 40 * i << "," << (i < 3) << "\n";
+      for (int i = 0; i < 5; ++i) f << t << ",1," << i << "," << 60 * i << "," << 30 * i << "," << (i < 1) << "\n";
+    }
+  }
+  ReportInputs next = in_;
+  next.est_path = (run / "trajectory_keyframes.tum").string();
+  Result<FileEvaluation> fe = evaluateFiles(next, EvalOptions());
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  ASSERT_TRUE(fe->result.selection.has_value()) << "selection.csv next to the estimate is read";
+  EXPECT_EQ(fe->result.selection->keyframes.size(), 10u);
+  EXPECT_EQ(fe->result.selection->cameras, 2);
+  const std::string h = html(*fe);
+  EXPECT_EQ(checkNesting(h), "");
+  EXPECT_EQ(count(h, "Figs. 6.7-6.8"), 1u);
+  EXPECT_EQ(count(h, "camera 0: 3 selected, 2 ignored"), 4u);  // 4 of the 10 keyframes
+  EXPECT_EQ(count(h, "camera 1: 1 selected, 4 ignored"), 4u);
+  EXPECT_EQ(count(h, "<circle"), 4u * 10u);
+  EXPECT_EQ(count(h, "fill=\"#d62728\"><circle"), 8u);  // one red group per plot
+
+  // Named explicitly; and a bad file is an error naming it.
+  ReportInputs given = in_;
+  given.selection_path = (run / "selection.csv").string();
+  fe = evaluateFiles(given, EvalOptions());
+  ASSERT_TRUE(fe.ok()) << fe.status().message();
+  EXPECT_TRUE(fe->result.selection.has_value());
+  std::ofstream(run / "selection.csv", std::ios::app) << "1700000002000000000,0,1,2,3,2\n";
+  fe = evaluateFiles(given, EvalOptions());
+  ASSERT_FALSE(fe.ok());
+  EXPECT_NE(fe.status().message().find("selection.csv:"), std::string::npos) << fe.status().message();
+  EXPECT_NE(fe.status().message().find("not 0 or 1"), std::string::npos) << fe.status().message();
+}
+
 }  // namespace
 }  // namespace msvio::eval
 

@@ -97,6 +97,8 @@ TEST(SelectionFlight, TwoCamerasEvenSplitAndInformationGainAtBudget20) {
     opt.multicamera.mode = MultiCameraMode::kSynchronized;
     opt.window.max_features = 20;
     opt.window.selection.strategy = strategy;
+    // The information gain also reports each keyframe's features, selected or not (Figs. 6.7-6.8).
+    opt.window.selection.record_features = strategy == TrailSelectionStrategy::kInformationGain;
     auto reader = openEuroc(dir + "/mav0");
     ASSERT_TRUE(reader.ok()) << reader.status().message();
     ASSERT_EQ(reader->cameras().size(), 2u);
@@ -106,12 +108,32 @@ TEST(SelectionFlight, TwoCamerasEvenSplitAndInformationGainAtBudget20) {
     eo.alignment.method = "4dof";
     auto ev = eval::evaluateTrajectory(run->keyframes, *gt, nullptr, eo);
     ASSERT_TRUE(ev.ok()) << ev.status().message();
-    int optimized = 0, mostly_down = 0, mostly_forward = 0;
+    int optimized = 0, mostly_down = 0, mostly_forward = 0, recorded = 0;
     for (const KeyframeTiming& t : run->timings) {
       if (t.features == 0) continue;
       ++optimized;
       EXPECT_LE(t.features, 20);
       ASSERT_EQ(t.features_per_camera.size(), 2u);
+      if (!opt.window.selection.record_features) {
+        EXPECT_TRUE(t.selection.empty());
+      } else if (!t.selection.empty()) {
+        // Selected features of the keyframe images: trails of the optimization seen in this keyframe,
+        // so at most the camera's count; both cameras' images are listed, in camera order.
+        int selected[2] = {0, 0}, listed[2] = {0, 0};
+        int last_cam = 0;
+        for (const SelectionFeature& f : t.selection) {
+          ASSERT_TRUE(f.cam_id == 0 || f.cam_id == 1);
+          EXPECT_GE(f.cam_id, last_cam);
+          last_cam = f.cam_id;
+          ++listed[f.cam_id];
+          selected[f.cam_id] += f.selected ? 1 : 0;
+          EXPECT_TRUE(f.px.x() >= -1.0 && f.px.x() <= 753.0 && f.px.y() >= -1.0 && f.px.y() <= 481.0);
+        }
+        for (int c = 0; c < 2; ++c) EXPECT_LE(selected[c], t.features_per_camera[static_cast<size_t>(c)]);
+        EXPECT_GT(listed[0], 0);
+        EXPECT_GT(listed[1], 0);
+        recorded += selected[0] + selected[1] > 0 && selected[0] + selected[1] < listed[0] + listed[1] ? 1 : 0;
+      }
       mostly_forward += t.features_per_camera[0] >= 14 ? 1 : 0;
       mostly_down += t.features_per_camera[1] >= 14 ? 1 : 0;
     }
@@ -125,8 +147,64 @@ TEST(SelectionFlight, TwoCamerasEvenSplitAndInformationGainAtBudget20) {
     if (strategy == TrailSelectionStrategy::kInformationGain) {
       EXPECT_GT(mostly_forward, 0);  // the allocation follows the flight
       EXPECT_GT(mostly_down, 0);
+      EXPECT_GT(recorded, 0.9 * optimized);  // keyframes with both selected and ignored features
     }
   }
+}
+
+// The second changing-camera flight (scenarios/facade_descent.yaml, seed 1, budget 10): up at the
+// facade the information gain gives the forward camera (1.5 m from the facade) nearly the whole
+// budget while even split spends half on the ground 14 m below; both track without a reset within
+// 1.5x of the ATE measured (docs/selection.md has the 5-seed sweep).
+TEST(SelectionFlight, FacadeDescentTheForwardCameraTakesTheBudgetAtTheFacade) {
+  auto scenario = sim::loadScenario("scenarios/facade_descent.yaml");
+  ASSERT_TRUE(scenario.ok()) << scenario.status().message();
+  scenario->opts.seed = 1;
+  const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_selection_facade";
+  std::filesystem::remove_all(dir);
+  auto stats = sim::writeSimDataset(*scenario, dir);
+  ASSERT_TRUE(stats.ok()) << stats.status().message();
+  auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
+  ASSERT_TRUE(gt.ok()) << gt.status().message();
+  const Timestamp t_start = gt->poses.front().t_ns;  // flight time 0
+  // Measured (seed 1, budget 10): even split 0.0114 m, information gain 0.0110 m.
+  for (const auto& [strategy, max_ate_m] : {std::pair{TrailSelectionStrategy::kEvenSplit, 1.5 * 0.0114},
+                                            std::pair{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0110}}) {
+    SCOPED_TRACE(enumName(strategy));
+    EstimatorOptions opt;  // as config/sim_rig_multicamera.yaml, synchronized
+    opt.imu.gravity_magnitude = 9.81;
+    opt.window.marginalize_only_solved_trails = false;
+    opt.multicamera.mode = MultiCameraMode::kSynchronized;
+    opt.window.max_features = 10;
+    opt.window.selection.strategy = strategy;
+    auto reader = openEuroc(dir + "/mav0");
+    ASSERT_TRUE(reader.ok()) << reader.status().message();
+    auto run = runEstimatorOnDataset(*reader, opt);
+    ASSERT_TRUE(run.ok()) << run.status().message();
+    eval::EvalOptions eo;
+    eo.alignment.method = "4dof";
+    auto ev = eval::evaluateTrajectory(run->keyframes, *gt, nullptr, eo);
+    ASSERT_TRUE(ev.ok()) << ev.status().message();
+    double forward = 0.0, total = 0.0;
+    for (const KeyframeTiming& t : run->timings) {
+      if (t.features == 0 || toSec(t.t_ns - t_start) >= 11.0) continue;
+      ASSERT_EQ(t.features_per_camera.size(), 2u);
+      forward += t.features_per_camera[0];
+      total += t.features;
+    }
+    ASSERT_GT(total, 0.0);
+    std::printf("facade, %s: keyframes %zu, resets %d, ATE %.4f m, forward share at the facade %.3f\n",
+                enumName(strategy), run->keyframes.size(), run->resets, ev->ate.translation.rmse, forward / total);
+    EXPECT_EQ(run->resets, 0);
+    EXPECT_GT(run->keyframes.size(), 200u);
+    EXPECT_LT(ev->ate.translation.rmse, max_ate_m);
+    if (strategy == TrailSelectionStrategy::kInformationGain) {
+      EXPECT_GE(forward / total, 0.9);
+    } else {
+      EXPECT_LE(forward / total, 0.6);
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -81,6 +81,8 @@ struct WindowSolveSummary {
   double final_cost = 0.0;
   int num_features = 0;          ///< trails in the problem
   std::vector<int> features_per_camera;  ///< of them, per camera (index = cam_id)
+  /// The trails in the problem, (cam_id, feature id), sorted (the selection's choice, Ch. 6).
+  std::vector<std::pair<int, int64_t>> selected;
   int num_reprojection = 0;      ///< reprojection residuals
   /// IMU factors left out of the problem for spanning more than max_imu_factor_dt_s (3.5.3); the
   /// two-way marginalization keeps this 0 in a hover by capping the merged span.

@@ -57,6 +57,10 @@ struct TrailSelectionOptions {
   /// score (TrailCandidate::quality); a trail without a score gets 1. false: p_l = 1 (the 6.3
   /// assumption).
   bool quality_weights = false;
+  /// Report, per keyframe, every tracked feature of the keyframe's images with whether its trail
+  /// was in the optimization (KeyframeTiming::selection; `msvio run --selection-features` writes
+  /// selection.csv, drawn by `msvio eval` as in Figs. 6.7-6.8). Any strategy.
+  bool record_features = false;
   int seed = 1;  ///< random and even_split: seed of the deterministic generator [-]
   /// information_gain: a TUM file (`t x y z qx qy qz qw`, t in s) of the planned body (IMU) poses
   /// T_wb in a gravity-aligned world frame — the future poses of the selection instead of the
@@ -84,6 +88,9 @@ struct TrailSelectionOptions {
     v("lazy", lazy, "[bool] information_gain: lazy greedy (same result as Alg. 1, fewer evaluations)");
     v("quality_weights", quality_weights,
       "[bool] information_gain: p_l = Shi-Tomasi score / the camera's largest (6.7); false = p_l = 1 (6.3)");
+    v("record_features", record_features,
+      "[bool] report each keyframe's features with whether they were optimized (msvio run "
+      "--selection-features: selection.csv)");
     v("seed", seed, "[-] seed of random / even_split", Constraint::nonNegative());
     v("reference_file", reference_file,
       "information_gain: TUM file of the planned body poses (future poses of the selection, aligned by yaw "

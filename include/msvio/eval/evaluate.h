@@ -18,6 +18,7 @@
 #include "msvio/eval/consistency.h"
 #include "msvio/eval/metrics.h"
 #include "msvio/eval/odometry_timeline.h"
+#include "msvio/eval/selection_features.h"
 #include "msvio/eval/states.h"
 #include "msvio/eval/time_offset.h"
 #include "msvio/io/trajectory_io.h"
@@ -70,6 +71,7 @@ struct EvaluationResult {
   std::optional<StateComparison> states;         ///< when a states.csv was given (eval_files.h)
   std::optional<CalibrationComparison> calibration;  ///< when a calibration.csv was given (eval_files.h)
   std::optional<OdometryTimeline> odometry;  ///< the final stream's source and state (odometry.csv, eval_files.h)
+  std::optional<SelectionFeatures> selection;  ///< selected vs ignored features (selection.csv, eval_files.h)
   std::vector<std::string> notes;  ///< choices made on the way (e.g. a signal switch), for the report
 };
 

@@ -20,6 +20,9 @@ struct ReportInputs {
   /// msvio run's odometry.csv (the final stream's source and state per row); empty: none, or the
   /// odometry.csv next to an estimate named trajectory_imu.tum (eval_files.h)
   std::string odometry_path;
+  /// msvio run's selection.csv (selected vs ignored features per keyframe); empty: none, or the
+  /// selection.csv next to the estimate (eval_files.h)
+  std::string selection_path;
   std::string title = "msvio trajectory evaluation";
 };
 

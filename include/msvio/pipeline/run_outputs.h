@@ -82,6 +82,22 @@ class TimingCsvWriter {
   std::ofstream out_;
 };
 
+/// selection.csv (docs/formats.md, `msvio run --selection-features`): one row per tracked feature
+/// of each keyframe's images — t [ns], camera, feature id, pixel u, v, selected (1: its trail was
+/// in the keyframe's optimization, 0: tracked but ignored; thesis Figs. 6.7-6.8).
+class SelectionCsvWriter {
+ public:
+  static Result<SelectionCsvWriter> open(const std::string& path);
+  void write(const KeyframeTiming& t);  ///< t.selection's rows
+  void flush() { out_.flush(); }
+  Status close();
+
+ private:
+  SelectionCsvWriter(std::string path, std::ofstream out) : path_(std::move(path)), out_(std::move(out)) {}
+  std::string path_;
+  std::ofstream out_;
+};
+
 /// odometry.csv (docs/formats.md): the final odometry stream with the auxiliary estimator — one
 /// row per IMU sample: time, body pose and velocity in the output world frame, the row's source
 /// and the odometry state machine's state (4.4.1).

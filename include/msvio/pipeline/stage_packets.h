@@ -13,6 +13,15 @@
 
 namespace msvio {
 
+/// One tracked feature of a keyframe image and whether its trail was in the keyframe's
+/// optimization (window.selection.record_features; thesis Figs. 6.7-6.8).
+struct SelectionFeature {
+  int cam_id = 0;
+  int64_t id = 0;
+  Eigen::Vector2d px = Eigen::Vector2d::Zero();  ///< distorted pixel position [px]
+  bool selected = false;
+};
+
 /// Per-keyframe timing, from the steady clock: reported, never used in a decision.
 struct KeyframeTiming {
   Timestamp t_ns = 0;
@@ -28,6 +37,9 @@ struct KeyframeTiming {
   /// matches; 0 when off or not matched.
   double stereo_ms = 0.0;
   int stereo_matches = 0;
+  /// With window.selection.record_features: the features of this keyframe's images (the clock
+  /// camera's and the other cameras' of the same instant), camera then id order; else empty.
+  std::vector<SelectionFeature> selection;
 };
 
 /// What a camera's front-end stage hands the back-end stage for one image it accepted.
