@@ -10,6 +10,12 @@
 namespace msvio {
 namespace {
 
+/// Roll and pitch (Z-Y-X Euler angles) of the level-to-IMU attitude R [rad].
+void rollPitchOf(const Eigen::Matrix3d& R, double* roll, double* pitch) {
+  *roll = std::atan2(R(2, 1), R(2, 2));
+  *pitch = -std::asin(std::max(-1.0, std::min(1.0, R(2, 0))));
+}
+
 constexpr int kN = 7;  // [z, v_n, b_a] (4.38)
 // IMU samples of the velocity difference that estimates the linear acceleration (0.1 s at 200 Hz:
 // the flow corrects the velocity at 20 Hz, so a shorter span sees its steps).
@@ -268,9 +274,7 @@ void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
     g.dt_s = toSec(t_ns - prev_t_ns_);
     g.T_ic = T_ic;
     g.omega_i = attitude_.rate();
-    const Eigen::Matrix3d R0 = q_prev_.toRotationMatrix();
-    g.roll = std::atan2(R0(2, 1), R0(2, 2));
-    g.pitch = -std::asin(std::max(-1.0, std::min(1.0, R0(2, 0))));
+    rollPitchOf(q_prev_.toRotationMatrix(), &g.roll, &g.pitch);
     const FlowVelocityResult r = flowVelocity(*prev_frame_, frame, g, options_.flow);
     if (!r.velocity) {
       if (r.rejected == "too few features") ++stats_.flow_too_few;
@@ -287,7 +291,6 @@ void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
       Eigen::MatrixXd R = r.velocity->cov;
       R.diagonal() += s.cwiseAbs2();
       const Eigen::VectorXd z = r.velocity->v_l;
-      const double gate = gated_streak_ >= options_.velocity_gate_streak ? 0.0 : options_.velocity_gate;
       // (4.47) with the flow's timing: two frames give the mean velocity over their interval, i.e.
       // the velocity half an interval before the newer one, v(t1) − ½Δt a (without this the
       // filter lagged by 0.04 m/s while accelerating at 1.7 m/s² at 20 Hz). a: the newest IMU
@@ -295,19 +298,13 @@ void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
       const double half_dt = 0.5 * g.dt_s;
       const Eigen::Matrix3d Rl = levelRotation(attitude_.roll(), attitude_.pitch());
       const Eigen::Vector3d acc = last_acc_;
-      const bool used = ukf_.update(
+      const bool used = gatedVelocityUpdate(
           [&](const Eigen::VectorXd& x) {
             const Eigen::Vector3d a_n = Rl * (acc - x.segment<3>(4));
             return Eigen::VectorXd(x.segment<2>(1) - half_dt * a_n.head<2>());
           },
-          z, R, gate);
-      if (used) {
-        ++stats_.flow_accepted;
-        gated_streak_ = 0;
-      } else {
-        ++stats_.flow_gated;
-        ++gated_streak_;
-      }
+          z, R);
+      ++(used ? stats_.flow_accepted : stats_.flow_gated);
     }
   }
   prev_frame_ = frame;
@@ -317,6 +314,16 @@ void AuxEstimator::addFeatures(const FeatureFrame& frame, Timestamp t_ns) {
   depth_prev_ = depth;
   depth_var_prev_ = depth_var;
   depth_prev_valid_ = depth_valid;
+}
+
+bool AuxEstimator::gatedVelocityUpdate(const UnscentedKalmanFilter::Measurement& h, const Eigen::VectorXd& z,
+                                       const Eigen::MatrixXd& R) {
+  // The innovation gate is lifted after velocity_gate_streak rejections in a row, so that the
+  // filter cannot lock itself out after a real velocity change.
+  const double gate = gated_streak_ >= options_.velocity_gate_streak ? 0.0 : options_.velocity_gate;
+  const bool used = ukf_.update(h, z, R, gate);
+  gated_streak_ = used ? 0 : gated_streak_ + 1;
+  return used;
 }
 
 void AuxEstimator::depthCorrection(const FeatureFrame& frame, Timestamp t_ns) {
@@ -329,9 +336,7 @@ void AuxEstimator::depthCorrection(const FeatureFrame& frame, Timestamp t_ns) {
     g.dt_s = toSec(t_ns - prev_t_ns_);
     g.T_ic = T_ic;
     g.omega_i = attitude_.rate();
-    const Eigen::Matrix3d R0 = q_prev_.toRotationMatrix();
-    g.roll = std::atan2(R0(2, 1), R0(2, 2));
-    g.pitch = -std::asin(std::max(-1.0, std::min(1.0, R0(2, 0))));
+    rollPitchOf(q_prev_.toRotationMatrix(), &g.roll, &g.pitch);
     const DepthVelocityResult r = depthVelocity(*prev_frame_, frame, g, options_.depth);
     if (!r.velocity) {
       if (r.rejected == "too few features") ++stats_.depth_too_few;
@@ -346,24 +351,17 @@ void AuxEstimator::depthCorrection(const FeatureFrame& frame, Timestamp t_ns) {
       Eigen::MatrixXd R = r.velocity->cov;
       R.diagonal() += sd.cwiseAbs2();
       const Eigen::VectorXd z = r.velocity->v_l;
-      const double gate = gated_streak_ >= options_.velocity_gate_streak ? 0.0 : options_.velocity_gate;
       // (7.47) with the flow's timing (the mean velocity over the interval, as in addFeatures).
       const double half_dt = 0.5 * g.dt_s;
       const Eigen::Matrix3d Rl = levelRotation(attitude_.roll(), attitude_.pitch());
       const Eigen::Vector3d acc = last_acc_;
       const double grav = sensors_.gravity;
-      const bool used = ukf_.update(
+      const bool used = gatedVelocityUpdate(
           [&](const Eigen::VectorXd& x) {
             return Eigen::VectorXd(depthVelocityPrediction(x, Rl, acc, grav, half_dt));
           },
-          z, R, gate);
-      if (used) {
-        ++stats_.depth_accepted;
-        gated_streak_ = 0;
-      } else {
-        ++stats_.depth_gated;
-        ++gated_streak_;
-      }
+          z, R);
+      ++(used ? stats_.depth_accepted : stats_.depth_gated);
     }
   }
   prev_frame_ = frame;

@@ -223,20 +223,4 @@ Eigen::Vector3d depthVelocityPrediction(const Eigen::VectorXd& x, const Eigen::M
   return x.segment<3>(1) - half_dt * a_n;
 }
 
-Eigen::Vector3d depthVelocityDeviation(const std::deque<Eigen::Vector3d>& recent, bool detrend) {
-  const size_t n = recent.size();
-  Eigen::Vector3d var = Eigen::Vector3d::Zero();
-  if (!detrend) {  // (4.49)
-    if (n < 2) return var;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const auto& v : recent) mean += v;
-    mean /= static_cast<double>(n);
-    for (const auto& v : recent) var += (v - mean).cwiseAbs2();
-    return (var / static_cast<double>(n)).cwiseSqrt();
-  }
-  if (n < 3) return var;
-  for (size_t k = 2; k < n; ++k) var += (recent[k] - 2.0 * recent[k - 1] + recent[k - 2]).cwiseAbs2();
-  return (var / (6.0 * static_cast<double>(n - 2))).cwiseSqrt();
-}
-
 }  // namespace msvio

@@ -133,20 +133,4 @@ FlowVelocityResult flowVelocity(const FeatureFrame& f0, const FeatureFrame& f1, 
   return out;
 }
 
-Eigen::Vector2d flowVelocityDeviation(const std::deque<Eigen::Vector2d>& recent, bool detrend) {
-  const size_t n = recent.size();
-  Eigen::Vector2d var = Eigen::Vector2d::Zero();
-  if (!detrend) {  // (4.49)
-    if (n < 2) return var;
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (const auto& v : recent) mean += v;
-    mean /= static_cast<double>(n);
-    for (const auto& v : recent) var += (v - mean).cwiseAbs2();
-    return (var / static_cast<double>(n)).cwiseSqrt();
-  }
-  if (n < 3) return var;
-  for (size_t k = 2; k < n; ++k) var += (recent[k] - 2.0 * recent[k - 1] + recent[k - 2]).cwiseAbs2();
-  return (var / (6.0 * static_cast<double>(n - 2))).cwiseSqrt();
-}
-
 }  // namespace msvio

@@ -119,6 +119,9 @@ class AuxEstimator {
   void start(double z, Timestamp t_ns);
   /// The depth-aided velocity (7.45)-(7.48) between the previous frame and `frame`.
   void depthCorrection(const FeatureFrame& frame, Timestamp t_ns);
+  /// One velocity correction (4.47, 7.47) through the UKF's gate; true when it was used.
+  bool gatedVelocityUpdate(const UnscentedKalmanFilter::Measurement& h, const Eigen::VectorXd& z,
+                           const Eigen::MatrixXd& R);
   /// The stillness test of the zero-velocity update: IMU window and altitude slope.
   /// imu_only: the IMU window decides alone (no altitude slope).
   bool still(bool imu_only = false) const;

@@ -124,6 +124,8 @@ Eigen::Vector3d depthVelocityPrediction(const Eigen::VectorXd& x, const Eigen::M
                                         double gravity, double half_dt);
 
 /// flowVelocityDeviation for the three axes of (7.48).
-Eigen::Vector3d depthVelocityDeviation(const std::deque<Eigen::Vector3d>& recent, bool detrend);
+inline Eigen::Vector3d depthVelocityDeviation(const std::deque<Eigen::Vector3d>& recent, bool detrend) {
+  return velocityDeviation<3>(recent, detrend);
+}
 
 }  // namespace msvio

@@ -95,7 +95,26 @@ Eigen::Vector2d levelVelocityFromFlow(const Eigen::Vector3d& u, double d, const 
 /// the motion itself as noise (10 frames during a 1.7 m/s² acceleration span 0.85 m/s). detrend
 /// true: from the second differences d_k = v_k − 2 v_{k−1} + v_{k−2}, which remove any linear
 /// trend; for white noise of σ, E[d²] = 6 σ², so σ̂² = Σ d² / (6 (N − 2)). Fewer than 2 (thesis)
-/// or 3 (detrended) velocities: zero.
-Eigen::Vector2d flowVelocityDeviation(const std::deque<Eigen::Vector2d>& recent, bool detrend);
+/// or 3 (detrended) velocities: zero. For any number of axes (the depth velocity's three, 7.48).
+template <int N>
+Eigen::Matrix<double, N, 1> velocityDeviation(const std::deque<Eigen::Matrix<double, N, 1>>& recent, bool detrend) {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  const size_t n = recent.size();
+  Vec var = Vec::Zero();
+  if (!detrend) {  // (4.49)
+    if (n < 2) return var;
+    Vec mean = Vec::Zero();
+    for (const Vec& v : recent) mean += v;
+    mean /= static_cast<double>(n);
+    for (const Vec& v : recent) var += (v - mean).cwiseAbs2();
+    return (var / static_cast<double>(n)).cwiseSqrt();
+  }
+  if (n < 3) return var;
+  for (size_t k = 2; k < n; ++k) var += (recent[k] - 2.0 * recent[k - 1] + recent[k - 2]).cwiseAbs2();
+  return (var / (6.0 * static_cast<double>(n - 2))).cwiseSqrt();
+}
+inline Eigen::Vector2d flowVelocityDeviation(const std::deque<Eigen::Vector2d>& recent, bool detrend) {
+  return velocityDeviation<2>(recent, detrend);
+}
 
 }  // namespace msvio
