@@ -8,15 +8,15 @@
 #
 #   scripts/multicamera_ate.sh [--scenario scenarios/async_rig_forward_down.yaml] [--seeds "6 7 8"]
 #       [--duration 20] [--modes "off asynchronous:linear asynchronous:quadratic"]
-#       [--strategy even_split] [--solver native] [--interpolation-noise] [--derotate] [--out multicamera_ate]
+#       [--strategy even_split] [--solver native] [--interpolation-noise] [--no-derotate] [--out multicamera_ate]
 #       [--msvio build/bin/msvio]
 #
 # --strategy replaces the preset's estimator.window.selection.strategy (longest, even_split, ...);
 # --solver sets estimator.window.solver (native or ceres; asynchronous:pose, the App. F
 # pose interpolation, needs ceres); --interpolation-noise turns estimator.multicamera.interpolation_noise
-# on (pseudo-observations weighted by their estimated interpolation error); --derotate turns
-# estimator.multicamera.derotate on (frames rotated to the keyframe's orientation with the gyro
-# before the trail interpolation).
+# on (pseudo-observations weighted by their estimated interpolation error); --no-derotate turns
+# estimator.multicamera.derotate off (the thesis' plain trail interpolation, without rotating the
+# frames to the keyframe's orientation with the gyro first).
 # A mode is off (the master camera only), synchronized, or asynchronous:linear /
 # asynchronous:quadratic / asynchronous:pose, optionally followed by @N for master_camera N (default 0): off@1 is the
 # downward camera alone, synchronized@1 both cameras with the downward one as the master. A seed's dataset is
@@ -30,7 +30,7 @@ modes="off asynchronous:linear asynchronous:quadratic"
 strategy=even_split
 solver=native
 noise=false
-derotate=false
+derotate=true
 out=multicamera_ate
 msvio=build/bin/msvio
 while [[ $# -gt 0 ]]; do
@@ -42,7 +42,7 @@ while [[ $# -gt 0 ]]; do
     --strategy) strategy="$2"; shift 2 ;;
     --solver) solver="$2"; shift 2 ;;
     --interpolation-noise) noise=true; shift ;;
-    --derotate) derotate=true; shift ;;
+    --no-derotate) derotate=false; shift ;;
     --out) out="$2"; shift 2 ;;
     --msvio) msvio="$2"; shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
@@ -71,7 +71,7 @@ for m in $modes; do
   [[ "$spec" == *:* ]] && interp=${spec#*:}
   tag="${mode}${master}_${interp}_${strategy}_${solver}"
   [[ $noise == true ]] && tag="${tag}_noise"
-  [[ $derotate == true ]] && tag="${tag}_derot"
+  [[ $derotate == false ]] && tag="${tag}_plain"
   cfg="$out/cfg_$tag.yaml"
   sed -e "s/^  master_camera: .*/  master_camera: $master/" -e "s/^    mode: .*/    mode: $mode/" -e "s/^    interpolation: .*/    interpolation: $interp\n    interpolation_noise: $noise\n    derotate: $derotate/" \
     -e "s/^      strategy: .*/      strategy: $strategy/" -e "s/^  window:$/  window:\n    solver: $solver/" \

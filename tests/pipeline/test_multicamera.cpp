@@ -33,6 +33,8 @@ constexpr double kAsyncPoseAte = 0.0116;  // App. F pose interpolation, Ceres so
 // multicamera.interpolation: imu on scenarios/async_square_stops.yaml (its seed 5, 20 s, longest).
 constexpr double kSquareImuAte = 0.0047;        // cam0 master (derotated quadratic interpolation: 0.0047)
 constexpr double kSquareImuCam1MasterAte = 0.0039;  // cam1 master (cam1 alone: 0.0047)
+// multicamera.interpolation: imu on scenarios/async_square_low.yaml, seed 4 (the design).
+constexpr double kLowSquareImuAte = 0.0041;      // the forward camera alone: 0.0111
 constexpr double kHandOverAte = 0.0131;  // scenarios/sync_rig_blind_in_turn.yaml, 24 s
 
 struct Flight {
@@ -40,13 +42,15 @@ struct Flight {
   io::GroundTruth gt;
 };
 
-/// Renders the scenario (its first `cameras` cameras; 0: all) into test_data/NAME.
-Flight render(const std::string& scenario_file, const std::string& name, size_t cameras = 0) {
+/// Renders the scenario (its first `cameras` cameras; 0: all; seed > 0 replaces its seed) into
+/// test_data/NAME.
+Flight render(const std::string& scenario_file, const std::string& name, size_t cameras = 0, int seed = 0) {
   Flight f;
   auto scenario = sim::loadScenario(scenario_file);
   EXPECT_TRUE(scenario.ok()) << scenario.status().message();
   if (!scenario.ok()) return f;
   if (cameras > 0) scenario->cameras.resize(cameras);
+  if (seed > 0) scenario->opts.seed = seed;
   f.dir = std::string(MSVIO_BINARY_DIR) + "/test_data/" + name;
   std::filesystem::remove_all(f.dir);
   auto stats = sim::writeSimDataset(*scenario, f.dir);
@@ -197,6 +201,36 @@ TEST(MultiCamera, ImuPropagationOnTheSquareWithStops) {
   const Status refused = opt.validate();
   EXPECT_FALSE(refused.ok());
   EXPECT_NE(refused.message().find("interpolation: imu"), std::string::npos) << refused.message();
+}
+
+TEST(MultiCamera, BothCamerasBeatEitherAloneOnTheLowSquare) {
+  // Thesis Table 5.2 on the design: the square flown 0.6 m over the floor past blank walls.
+  // The downward camera alone initializes only late (its tracks do not last an initialization
+  // window), the forward camera alone drifts; both, the downward frames propagated with the IMU,
+  // track from the start and beat the forward camera (seed 4: 0.0041 against 0.0111 m).
+  const Flight f = render("scenarios/async_square_low.yaml", "pipeline_multicamera_low_square", 0, 4);
+  ASSERT_FALSE(f.gt.poses.empty());
+  EstimatorOptions opt = rigOptions(MultiCameraMode::kOff, TrailInterpolation::kImu);
+  opt.window.selection.strategy = TrailSelectionStrategy::kLongest;
+  const Outcome forward = run(f, opt, "cam0 only");
+  opt.master_camera = 1;
+  auto reader = openEuroc(f.dir + "/mav0");
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  auto down = runEstimatorOnDataset(*reader, opt);
+  ASSERT_TRUE(down.ok()) << down.status().message();
+  const double first_down_s =
+      down->keyframes.empty() ? 1e9 : 1e-9 * static_cast<double>(down->keyframes.front().t_ns - f.gt.poses.front().t_ns);
+  std::printf("cam1 only: %zu keyframes, the first %.1f s after the start\n", down->keyframes.size(), first_down_s);
+  EXPECT_GT(first_down_s, 5.0) << "measured 7.9 s";
+  opt.master_camera = 0;
+  opt.multicamera.mode = MultiCameraMode::kAsynchronous;
+  const Outcome both = run(f, opt, "asynchronous, IMU propagation");
+  EXPECT_EQ(both.resets, 0);
+  ASSERT_FALSE(both.trajectory.empty());
+  ASSERT_FALSE(forward.trajectory.empty());
+  EXPECT_LE(both.trajectory.front().t_ns, forward.trajectory.front().t_ns) << "tracks from the forward camera's start";
+  EXPECT_LT(both.ate_m, 1.5 * kLowSquareImuAte);
+  EXPECT_LT(both.ate_m, forward.ate_m);
 }
 
 TEST(MultiCamera, MasterHandOverWhileEachCameraIsBlind) {
