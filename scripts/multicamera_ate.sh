@@ -102,12 +102,12 @@ print('%.2f %.1f %.1f' % (sum(float(r[2]) for r in rows) / n, sum(p[0] for p in 
 PY
 )
     row="$row $ate |"
-    sum=$(python3 -c "print($sum + float('$ate'))")
+    sum=$(python3 -c "print(float('$sum') + float('$ate'))")  # a seed that never initializes: nan, not an abort
     resets=$((resets + r))
     opt=$(python3 -c "print($opt + $o)"); c0=$(python3 -c "print($c0 + $a)"); c1=$(python3 -c "print($c1 + $b)")
   done
   n=$(echo $seeds | wc -w)
-  printf '%s %.4f | %d | %.2f | %.0f / %.0f | %.4f |\n' "$row" "$(python3 -c "print($sum / $n)")" "$resets" \
+  printf '%s %.4f | %d | %.2f | %.0f / %.0f | %.4f |\n' "$row" "$(python3 -c "print(float('$sum') / $n)")" "$resets" \
     "$(python3 -c "print($opt / $n)")" "$(python3 -c "print($c0 / $n)")" "$(python3 -c "print($c1 / $n)")" \
     "$(python3 -c "print($drift / $n)")"
 done
