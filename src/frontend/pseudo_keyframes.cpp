@@ -84,7 +84,9 @@ void PseudoKeyframeAssembler::clearKeyframes() {
 PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCameraOptions& options,
                                                                const std::deque<FeatureFrame>& frames,
                                                                Timestamp t, FeatureFrame& out,
-                                                               const CameraRotation* rotation) {
+                                                               const CameraRotation* rotation,
+                                                               bool* not_derotated) {
+  if (not_derotated) *not_derotated = false;
   out = FeatureFrame();
   out.t_ns = t;
   if (frames.empty()) return Outcome::kWait;
@@ -145,6 +147,7 @@ PseudoKeyframeAssembler::Outcome PseudoKeyframeAssembler::make(const MultiCamera
     if (!q) derotate = false;
     if (q) R[i] = q->toRotationMatrix();
   }
+  if (not_derotated && options.derotate && rotation != nullptr && *rotation && !derotate) *not_derotated = true;
   // A point of frame i on the normalized plane of the camera at t (its bearing rotated); false
   // when the rotated bearing leaves the front half-space (not interpolable there).
   auto at_t = [&](size_t i, const Eigen::Vector2d& xn, Eigen::Vector2d* x) {
@@ -192,8 +195,10 @@ void PseudoKeyframeAssembler::update() {
     for (size_t i = 0; i < cams_.size(); ++i) {
       if (w.settled[i]) continue;
       FeatureFrame f;
-      const Outcome o = make(options_, cams_[i].frames, w.t_ns, f, &rotation_);
+      bool plain = false;
+      const Outcome o = make(options_, cams_[i].frames, w.t_ns, f, &rotation_, &plain);
       if (o == Outcome::kWait) continue;
+      if (plain) ++not_derotated_;
       w.settled[i] = 1;
       if (o == Outcome::kMade) {
         f.cam_id = cams_[i].cam_id;

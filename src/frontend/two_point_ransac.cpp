@@ -9,6 +9,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "msvio/core/so3.h"
+
 namespace msvio {
 namespace {
 
@@ -229,7 +231,7 @@ Result<TwoPointRansacResult> twoPointRansac(const std::vector<Eigen::Vector2d>& 
 }
 
 Result<Eigen::Quaterniond> integrateGyro(const std::vector<ImuSample>& samples, Timestamp t0_ns, Timestamp t1_ns,
-                                         const Eigen::Vector3d& gyro_bias) {
+                                         const Eigen::Vector3d& gyro_bias, const GyroIntegration& how) {
   if (t1_ns < t0_ns) return Status::Errorf("integrateGyro: t1 {} ns is before t0 {} ns", t1_ns, t0_ns);
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   if (t1_ns == t0_ns) return q;
@@ -239,14 +241,44 @@ Result<Eigen::Quaterniond> integrateGyro(const std::vector<ImuSample>& samples, 
   // First sample strictly after t0: it closes the sub-interval that starts at t0.
   auto it = std::upper_bound(samples.begin(), samples.end(), t0_ns,
                              [](Timestamp t, const ImuSample& s) { return t < s.t_ns; });
+  // The raw rate at time t on the sample interval (prev, *it], linearly interpolated (midpoint).
+  auto rate_at = [](const ImuSample& a, const ImuSample& b, Timestamp t) -> Eigen::Vector3d {
+    if (b.t_ns <= a.t_ns) return b.gyro;
+    const double s = static_cast<double>(t - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+    return a.gyro + s * (b.gyro - a.gyro);
+  };
   Timestamp t_prev = t0_ns;
   for (; it != samples.end() && t_prev < t1_ns; ++it) {
     const Timestamp t_end = std::min(it->t_ns, t1_ns);
     const double dt = toSec(t_end - t_prev);
-    const Eigen::Vector3d half = 0.5 * dt * (it->gyro - gyro_bias);
+    Eigen::Vector3d raw = it->gyro;
+    if (how.midpoint && it != samples.begin()) {
+      const ImuSample& before = *(it - 1);
+      raw = 0.5 * (rate_at(before, *it, t_prev) + rate_at(before, *it, t_end));
+    }
+    const Eigen::Vector3d half = 0.5 * dt * (how.L_w * (raw - gyro_bias));
     q = q * Eigen::Quaterniond(1.0, half.x(), half.y(), half.z());  // eq. 3.2, one factor
     q.normalize();
     t_prev = t_end;
+  }
+  return q;
+}
+
+std::optional<Eigen::Quaterniond> integrateGyroHeld(const std::vector<ImuSample>& samples, Timestamp t0_ns,
+                                                    Timestamp t1_ns, const Eigen::Vector3d& gyro_bias,
+                                                    const GyroIntegration& how) {
+  if (t1_ns < t0_ns || samples.empty() || samples.front().t_ns > t0_ns) return std::nullopt;
+  const Timestamp newest = samples.back().t_ns;
+  if (t1_ns - newest > how.max_hold_ns) return std::nullopt;
+  const Timestamp t_end = std::clamp(newest, t0_ns, t1_ns);  // integrated up to here, held after
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  if (t_end > t0_ns) {
+    const Result<Eigen::Quaterniond> r = integrateGyro(samples, t0_ns, t_end, gyro_bias, how);
+    if (!r.ok()) return std::nullopt;
+    q = *r;
+  }
+  if (t_end < t1_ns) {
+    q = (q * expQuat(Eigen::Vector3d(how.L_w * (samples.back().gyro - gyro_bias) * toSec(t1_ns - t_end)))).normalized();
   }
   return q;
 }

@@ -13,6 +13,7 @@
 #include <limits>
 
 #include "msvio/core/so3.h"
+#include "msvio/frontend/two_point_ransac.h"
 
 namespace msvio {
 namespace {
@@ -35,10 +36,6 @@ NavState predict(const NavState& x, const Preintegrator& pre, double g) {
 }
 
 bool isKeyframeJob(const BackendJob& j) { return j.kind == BackendJob::Kind::kKeyframe; }
-
-// multicamera.derotate: a frame at most this far past the newest IMU sample is rotated at that
-// sample's rate (more: no rotation known).
-constexpr Timestamp kMaxGyroExtrapolationNs = 20'000'000;
 
 /// The options with what the window derives from other sections: multicamera.interpolation: imu
 /// has it take a secondary frame's observations at the keyframe state propagated with the IMU to
@@ -77,24 +74,17 @@ BackendStage::BackendStage(const EstimatorOptions& options, const Rig& rig,
 std::optional<Eigen::Quaterniond> BackendStage::cameraRotation(int cam, Timestamp from, Timestamp to) const {
   if (from == to) return Eigen::Quaterniond::Identity();
   std::lock_guard<std::recursive_mutex> lk(mu_);
-  // γ = R_{b(t0) b(t1)} over [t0, t1] from the gyro at the latest bias estimate; the camera's
-  // rotation is that of the body seen through its extrinsic (cameras_ hold T_ic).
-  // The newest frame is often a little ahead of the IMU stream (the sample after it is still to
-  // come): the last IMU period is then covered at the last sample's rate.
+  // γ = R_{b(t0) b(t1)} over [t0, t1] from the gyro at the latest bias estimate (midpoint rule),
+  // the newest reading held past the last sample as in the front-end's prediction
+  // (integrateGyroHeld); the
+  // camera's rotation is that of the body seen through its extrinsic (cameras_ hold T_ic).
   const Timestamp t0 = std::min(from, to), t1 = std::max(from, to);
-  if (imu_.size() < 2 || imu_.front().t_ns > t0 || imu_.back().t_ns + kMaxGyroExtrapolationNs < t1) return std::nullopt;
-  const Timestamp t_end = std::min(t1, imu_.back().t_ns);
-  Eigen::Quaterniond gamma = Eigen::Quaterniond::Identity();  // R_{b(t0) b(t1)}
-  if (t_end > t0) {
-    const Result<Preintegrator> pre =
-        Preintegrator::fromBuffer(options_.imu, imu_, t0, t_end, Eigen::Vector3d::Zero(), latest_b_w_);
-    if (!pre.ok()) return std::nullopt;
-    gamma = pre->delta().gamma;
-  }
-  if (t1 > t_end) {
-    const Eigen::Vector3d w = correctGyro(options_.imu.L_w, imu_.back().gyro, latest_b_w_);
-    gamma = gamma * Eigen::Quaterniond(expSO3(Eigen::Vector3d(w * toSec(t1 - std::max(t_end, t0)))));
-  }
+  GyroIntegration how;
+  how.L_w = options_.imu.L_w;
+  how.midpoint = true;  // second order: the bracket spans up to 67 ms of fast rotation
+  const std::optional<Eigen::Quaterniond> q = integrateGyroHeld(imu_, t0, t1, latest_b_w_, how);
+  if (!q) return std::nullopt;
+  const Eigen::Quaterniond& gamma = *q;
   const Eigen::Quaterniond R_to_from = from < to ? gamma.inverse() : gamma;
   const Eigen::Quaterniond& q_ic = cameras_[static_cast<size_t>(cam)].T_bc.q;
   return q_ic.inverse() * R_to_from * q_ic;

@@ -479,6 +479,12 @@ Result<DatasetRunResult> runEstimatorOnDataset(DatasetReader& reader, const Rig&
   out.backend_wait_s = (*est)->predictionWaitSeconds();
   out.median_image_call_ms = image_call_ms.median();
   out.dropped_keyframes = (*est)->droppedKeyframes();
+  out.pseudo_keyframes_not_derotated = (*est)->notDerotatedPseudoKeyframes();
+  if (out.pseudo_keyframes_not_derotated > 0) {
+    out.events.push_back(fmt::format("multicamera: {} pseudo-keyframes interpolated without derotation "
+                                     "(multicamera.derotate: no IMU samples across their frames)",
+                                     out.pseudo_keyframes_not_derotated));
+  }
   out.resets = (*est)->resets();
   out.calibration = (*est)->calibration();
   out.acc_scale = (*est)->accScale();

@@ -96,20 +96,12 @@ std::optional<Eigen::Matrix3d> FrontendStage::predictRotation(Timestamp t_ns,
                                                               const Eigen::Vector3d& b_w) const {
   // Gyro-predicted camera rotation since the previous tracked image (eq. 3.1-3.2). The IMU
   // sample after the image may not have arrived yet (it usually has not at 15 Hz / 200 Hz):
-  // then the last reading is held over the remaining few milliseconds.
-  constexpr Timestamp kMaxHold = 50'000'000;  // [ns] longer: no prediction
+  // then the last reading is held over the remaining few milliseconds (integrateGyroHeld).
   if (!last_tracked_t_ || imu_buffer_.empty() || imu_buffer_.back().t_ns < *last_tracked_t_)
     return std::nullopt;
-  const Timestamp t_end = std::min(t_ns, imu_buffer_.back().t_ns);
-  if (t_ns - t_end > kMaxHold) return std::nullopt;
-  auto q = integrateGyro(imu_buffer_, *last_tracked_t_, t_end, b_w);
-  if (!q.ok()) return std::nullopt;
-  Eigen::Quaterniond q_total = *q;
-  if (t_end < t_ns) {
-    q_total = (q_total * expQuat(Eigen::Vector3d((imu_buffer_.back().gyro - b_w) * toSec(t_ns - t_end))))
-                  .normalized();
-  }
-  return cameraRelativeRotation(camera_.calibration().T_bc.R(), q_total);
+  const std::optional<Eigen::Quaterniond> q = integrateGyroHeld(imu_buffer_, *last_tracked_t_, t_ns, b_w);
+  if (!q) return std::nullopt;
+  return cameraRelativeRotation(camera_.calibration().T_bc.R(), *q);
 }
 
 Status FrontendStage::checkImage(const ImageFrame& frame) const {

@@ -351,6 +351,21 @@ TEST(PseudoKeyframes, DerotationMakesARotatingCameraExact) {
     EXPECT_LT(worst_derotated, 1e-9);
     EXPECT_GT(worst_plain, 5e-3);  // several pixels at f = 460 px
   }
+  // No rotation known for frames after 0.3 s (no IMU there): those pseudo-keyframes fall back to
+  // plain interpolation, and are counted.
+  MultiCameraOptions opt;
+  opt.mode = MultiCameraMode::kAsynchronous;
+  opt.interpolation = TrailInterpolation::kLinear;
+  PseudoKeyframeAssembler as(opt, {1});
+  as.setCameraRotation([&](int cam, Timestamp from, Timestamp to) {
+    return std::max(from, to) > kT0 + 300'000'000 ? std::nullopt : rotation(cam, from, to);
+  });
+  for (int j = 0; j < 12; ++j) {
+    as.addFrame(frame(kT0 + j * period));
+    if (j >= 2) as.addKeyframe(kT0 + j * period + 23'000'000);
+  }
+  EXPECT_EQ(as.takeReady().size(), 9u);
+  EXPECT_EQ(as.notDerotated(), 7u);  // keyframes j = 4..10: frame j + 1 is past 0.3 s
 }
 
 TEST(PseudoKeyframes, GapsAndOldKeyframesGiveNothing) {

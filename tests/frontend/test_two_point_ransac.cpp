@@ -2,6 +2,7 @@
 // rotation and translation, and the gyro integration of eq. 3.2.
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -198,4 +199,75 @@ TEST(IntegrateGyro, ConstantRateMatchesExponential) {
 }
 
 }  // namespace
+TEST(IntegrateGyro, HeldPastTheNewestSampleWithIntrinsics) {
+  // integrateGyroHeld: the front-end's prediction and the trails' derotation share it.
+  std::vector<ImuSample> imu;
+  const Eigen::Vector3d w(0.4, 0.9, -0.6);  // [rad/s]
+  const Eigen::Vector3d bias(-0.02, 0.01, 0.03);
+  Eigen::Matrix3d L_w;  // App. B.3: 1-2 % scale, small misalignment
+  L_w << 1.01, 0.004, 0.0, 0.0, 0.99, -0.003, 0.002, 0.0, 1.02;
+  const Eigen::Vector3d raw = L_w.inverse() * w + bias;  // L_w (raw − b) = w
+  for (int i = 0; i <= 20; ++i) {
+    ImuSample s;
+    s.t_ns = 1'000'000'000 + i * 5'000'000;
+    s.gyro = raw;
+    imu.push_back(s);
+  }
+  const Timestamp t0 = 1'000'000'000 + 1'000'000, newest = imu.back().t_ns;
+  // Covered: the same as integrateGyro (identity intrinsics bit for bit, as the front-end had).
+  const auto covered = integrateGyroHeld(imu, t0, newest, bias);
+  const auto direct = integrateGyro(imu, t0, newest, bias);
+  ASSERT_TRUE(covered && direct.ok());
+  EXPECT_EQ(covered->coeffs(), direct->coeffs());
+  // 30 ms past the newest sample: held at its rate, so the rotation is still exp(w Δt) with the
+  // intrinsics applied (without them it would be off by their ~2 %).
+  const Timestamp t1 = newest + 30'000'000;
+  GyroIntegration how;
+  how.L_w = L_w;
+  const auto held = integrateGyroHeld(imu, t0, t1, bias, how);
+  ASSERT_TRUE(held);
+  const Eigen::Quaterniond ref = expQuat(Eigen::Vector3d(w * toSec(t1 - t0)));
+  EXPECT_LT(held->angularDistance(ref), 1e-4);
+  const auto no_intrinsics = integrateGyroHeld(imu, t0, t1, bias);
+  EXPECT_GT(no_intrinsics->angularDistance(ref), 1e-3);
+  // Both stamps past the newest sample: the whole interval held.
+  const auto both_after = integrateGyroHeld(imu, newest + 5'000'000, newest + 25'000'000, bias, how);
+  ASSERT_TRUE(both_after);
+  EXPECT_LT(both_after->angularDistance(expQuat(Eigen::Vector3d(w * 0.020))), 1e-12);
+  // Unknown: too far past the newest sample, before the first, reversed.
+  EXPECT_FALSE(integrateGyroHeld(imu, t0, newest + how.max_hold_ns + 1, bias));
+  EXPECT_TRUE(integrateGyroHeld(imu, t0, newest + how.max_hold_ns, bias));
+  EXPECT_FALSE(integrateGyroHeld(imu, imu.front().t_ns - 1, newest, bias));
+  EXPECT_FALSE(integrateGyroHeld(imu, newest, t0, bias));
+  EXPECT_FALSE(integrateGyroHeld({}, t0, t0, bias));
+  EXPECT_EQ(integrateGyroHeld(imu, t0, t0, bias)->coeffs(), Eigen::Quaterniond::Identity().coeffs());
+}
+
+TEST(IntegrateGyro, MidpointFollowsAChangingRate) {
+  // A rate growing linearly about a fixed axis, ω(t) = (w0 + w1 t) a: the rotation is
+  // exp(a (w0 τ + ½ w1 τ²)). The midpoint rule is exact for it up to the first-order quaternion
+  // step; eq. 3.2 as written (the rate at each interval's end) leads by half a sample period.
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.2, -0.5, 1.0).normalized();
+  const double w0 = 0.5, w1 = 20.0;  // [rad/s], [rad/s²]
+  std::vector<ImuSample> imu;
+  for (int i = 0; i <= 20; ++i) {
+    ImuSample s;
+    s.t_ns = i * 5'000'000;
+    s.gyro = (w0 + w1 * toSec(s.t_ns)) * axis;
+    imu.push_back(s);
+  }
+  const Timestamp t0 = 1'200'000, t1 = 68'000'000;  // off-sample ends, a 67 ms bracket
+  auto angle = [&](Timestamp t) { return w0 * toSec(t) + 0.5 * w1 * toSec(t) * toSec(t); };
+  const Eigen::Quaterniond truth = expQuat(Eigen::Vector3d(axis * (angle(t1) - angle(t0))));
+  GyroIntegration midpoint;
+  midpoint.midpoint = true;
+  const auto mid = integrateGyro(imu, t0, t1, Eigen::Vector3d::Zero(), midpoint);
+  const auto euler = integrateGyro(imu, t0, t1);
+  ASSERT_TRUE(mid.ok() && euler.ok());
+  std::printf("67 ms at 0.5-1.9 rad/s: midpoint error %.2e rad, Euler (eq. 3.2) %.2e rad\n",
+              mid->angularDistance(truth), euler->angularDistance(truth));
+  EXPECT_LT(mid->angularDistance(truth), 1e-6);
+  EXPECT_GT(euler->angularDistance(truth), 1e-4);  // ≈ w1 · 2.5 ms · 67 ms
+}
+
 }  // namespace msvio

@@ -163,9 +163,13 @@ class PseudoKeyframeAssembler {
   /// The pseudo-keyframe at t from `frames` (stamps increasing) or why not: kWait (the bracket is
   /// not complete yet) or kNone (it never will be).
   enum class Outcome { kMade, kWait, kNone };
-  /// rotation: MultiCameraOptions::derotate's source (null: none).
+  /// rotation: MultiCameraOptions::derotate's source (null: none). *not_derotated (if given) is
+  /// set when derotation was asked for but a bracketing frame's rotation was unknown (no IMU
+  /// across it): that pseudo-keyframe is interpolated plain.
   static Outcome make(const MultiCameraOptions& options, const std::deque<FeatureFrame>& frames, Timestamp t,
-                      FeatureFrame& out, const CameraRotation* rotation = nullptr);
+                      FeatureFrame& out, const CameraRotation* rotation = nullptr, bool* not_derotated = nullptr);
+  /// Pseudo-keyframes interpolated plain because their rotation was unknown (see make).
+  size_t notDerotated() const { return not_derotated_; }
 
  private:
   struct Camera {
@@ -184,6 +188,7 @@ class PseudoKeyframeAssembler {
   std::deque<Waiting> waiting_;
   std::vector<FeatureFrame> ready_;
   CameraRotation rotation_;
+  size_t not_derotated_ = 0;
 };
 
 }  // namespace msvio

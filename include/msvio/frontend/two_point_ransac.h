@@ -16,6 +16,7 @@
 /// also fixes the sign of t̂.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -63,14 +64,41 @@ Result<TwoPointRansacResult> twoPointRansac(const std::vector<Eigen::Vector2d>& 
 double twoPointSampsonError(const Eigen::Vector3d& u_k, const Eigen::Vector3d& u_k1,
                             const Eigen::Matrix3d& R_kk1, const Eigen::Vector3d& t);
 
-/// Euler integration of the gyro over [t0_ns, t1_ns], eq. 3.2: the product of
-/// [1, ½ (t_i - t_{i-1}) ω_i] over the samples, each sub-interval clipped to [t0, t1] and using
-/// the sample at its end (the first sample at or after t1 closes the last one). The quaternion is
-/// renormalized after every step. Returns q_{b(t0) b(t1)} (takes IMU-frame vectors at t1 into
-/// the IMU frame at t0). `samples` sorted by time; fails if they do not cover [t0, t1].
+/// How the gyro is integrated (integrateGyro, integrateGyroHeld).
+struct GyroIntegration {
+  /// Intrinsics: the rates are corrected as L_ω (ω̂ − b_ω) (3.12 without noise; I unless the IMU
+  /// intrinsics are estimated, App. B.3).
+  Eigen::Matrix3d L_w = Eigen::Matrix3d::Identity();
+  /// false: eq. 3.2 as written, each sub-interval at the rate of the sample that closes it (the
+  /// front-end's prediction: fast, first order). true: at the mean of the rates at its two ends
+  /// (linearly interpolated between samples; second order, like the preintegration's midpoint
+  /// rule) — the derotation of asynchronous trails, where a 2.5 ms lag of the rate at 1 rad/s²
+  /// would move a 67 ms-old observation by ~0.2 px.
+  bool midpoint = false;
+  /// [ns] integrateGyroHeld: how long past the newest sample its reading may be held (the sample
+  /// after an image has usually not arrived yet when the image is processed, at 15-20 Hz /
+  /// 200 Hz); longer gaps give no rotation.
+  Timestamp max_hold_ns = 50'000'000;
+};
+
+/// Integration of the gyro over [t0_ns, t1_ns], eq. 3.2: the product of [1, ½ (t_i - t_{i-1}) ω_i]
+/// over the samples, each sub-interval clipped to [t0, t1] (the first sample at or after t1 closes
+/// the last one); ω_i per GyroIntegration::midpoint. The quaternion is renormalized after every
+/// step. Returns q_{b(t0) b(t1)} (takes IMU-frame vectors at t1 into the IMU frame at t0).
+/// `samples` sorted by time; fails if they do not cover [t0, t1].
 Result<Eigen::Quaterniond> integrateGyro(const std::vector<ImuSample>& samples, Timestamp t0_ns,
                                          Timestamp t1_ns,
-                                         const Eigen::Vector3d& gyro_bias = Eigen::Vector3d::Zero());
+                                         const Eigen::Vector3d& gyro_bias = Eigen::Vector3d::Zero(),
+                                         const GyroIntegration& how = GyroIntegration());
+
+/// q_{b(t0) b(t1)} for t0 ≤ t1: integrateGyro over [t0, min(t1, newest sample)], then the newest
+/// (corrected) reading held over the rest, at most `how.max_hold_ns`. nullopt when the samples
+/// start after t0, end more than max_hold_ns before t1, or t1 < t0. The one gyro rotation of the
+/// pipeline: the front-end's prediction (eq. 3.1-3.2) and the derotation of asynchronous trails
+/// (docs/multicamera.md) both use it.
+std::optional<Eigen::Quaterniond> integrateGyroHeld(const std::vector<ImuSample>& samples, Timestamp t0_ns,
+                                                    Timestamp t1_ns, const Eigen::Vector3d& gyro_bias,
+                                                    const GyroIntegration& how = GyroIntegration());
 
 /// Camera relative rotation from the IMU one, eq. 3.1: R_{c_k c_{k+1}} = R_bcᵀ R_ω R_bc.
 inline Eigen::Matrix3d cameraRelativeRotation(const Eigen::Matrix3d& R_bc,

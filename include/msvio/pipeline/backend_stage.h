@@ -97,6 +97,9 @@ class BackendStage {
   int resets() const { return resets_; }
   int initializationAttempts() const { return init_attempts_; }
   int droppedKeyframes() const { return dropped_keyframes_; }
+  /// Pseudo-keyframes interpolated plain although multicamera.derotate is on (no IMU across the
+  /// bracket; PseudoKeyframeAssembler::notDerotated).
+  int notDerotatedPseudoKeyframes() const { return assembler_ ? static_cast<int>(assembler_->notDerotated()) : 0; }
 
  private:
   void imuStep(const ImuSample& s);

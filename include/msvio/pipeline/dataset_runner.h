@@ -72,6 +72,7 @@ struct DatasetRunResult {
   int resets = 0;
   EstimatorStatus final_status = EstimatorStatus::kInitializing;
   int dropped_keyframes = 0;                ///< real-time mode: keyframes the busy back-end skipped
+  int pseudo_keyframes_not_derotated = 0;   ///< multicamera.derotate on, but no IMU across the bracket
   /// Longest addImu()/addImage() call [ms] (steady clock; reported, never used in a decision).
   double max_call_ms = 0.0;
   double median_image_call_ms = 0.0;        ///< median addImage() call [ms] (to ±0.5 %, MedianHistogram)

@@ -147,6 +147,7 @@ class Estimator {
   double predictionWaitSeconds() const { return shell_.predictionWaitSeconds(); }
   /// Keyframes replaced while waiting for a busy back-end (real-time mode only).
   int droppedKeyframes() const { return backend_.droppedKeyframes(); }
+  int notDerotatedPseudoKeyframes() const { return backend_.notDerotatedPseudoKeyframes(); }
   /// Tracking segments so far; the gaps between them are the times without odometry.
   const std::vector<TrackingSegment>& segments() const { return odom_.segments(); }
 
