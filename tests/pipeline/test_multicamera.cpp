@@ -27,11 +27,11 @@ namespace {
 constexpr double kSyncMasterAte = 0.0132;
 constexpr double kSyncBothAte = 0.0122;
 constexpr double kAsyncMasterAte = 0.0132;
-constexpr double kAsyncLinearAte = 0.0092;     // derotated (multicamera.derotate); plain 0.0099
-constexpr double kAsyncQuadraticAte = 0.0117;  // derotated; plain 0.0112
+constexpr double kAsyncLinearAte = 0.0102;     // derotated (multicamera.derotate); plain 0.0099
+constexpr double kAsyncQuadraticAte = 0.0111;  // derotated; plain 0.0112
 constexpr double kAsyncPoseAte = 0.0116;  // App. F pose interpolation, Ceres solver
 // multicamera.interpolation: imu on scenarios/async_square_stops.yaml (its seed 5, 20 s, longest).
-constexpr double kSquareImuAte = 0.0047;        // cam0 master (derotated quadratic interpolation: 0.0047)
+constexpr double kSquareImuAte = 0.0047;        // cam0 master (derotated quadratic interpolation: 0.0046)
 constexpr double kSquareImuCam1MasterAte = 0.0039;  // cam1 master (cam1 alone: 0.0047)
 // multicamera.interpolation: imu on scenarios/async_square_low.yaml, seed 4 (the design).
 constexpr double kLowSquareImuAte = 0.0041;      // the forward camera alone: 0.0111
