@@ -41,6 +41,21 @@ Eigen::Matrix3d eulerZyxJacobian(const Eigen::Matrix3d& R) {
   return W;
 }
 
+Eigen::Matrix3d headingTiltBasis(const Eigen::Matrix3d& R_wb) {
+  // Row 0: u = R_wbᵀ e_z, the world vertical in the body frame — a body-frame error δθ = ψ u is a
+  // pure heading change, R_wb Exp(ψ u) = Rz(ψ) R_wb. Rows 1-2: unit vectors completing u to an
+  // orthonormal basis (the tilt NEES does not depend on which).
+  const Eigen::Vector3d u = R_wb.transpose() * Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d a = u.cross(Eigen::Vector3d::UnitX());
+  if (a.norm() < 0.5) a = u.cross(Eigen::Vector3d::UnitY());
+  a.normalize();
+  Eigen::Matrix3d B;
+  B.row(0) = u.transpose();
+  B.row(1) = a.transpose();
+  B.row(2) = u.cross(a).transpose();
+  return B;
+}
+
 Mat6 alignCovariance(const Mat6& cov, const Alignment& alignment) {
   Mat6 J = Mat6::Identity();
   J.topLeftCorner<3, 3>() = alignment.scale * alignment.R;
@@ -103,15 +118,14 @@ Result<ConsistencyResult> computeConsistency(const Association& assoc, const Tra
     if (assoc.gt_has_rotation) {
       const Eigen::Vector3d e_r = logQuat(Eigen::Quaterniond(al.q.conjugate() * gt.q));
       nr.push_back(mahalanobisSq<3>(e_r, S_rr));
-      const double e_y = wrapAngle(yawOf(gt.R()) - yawOf(al.R()));
-      const double var_y = W.row(2) * S_rr * W.row(2).transpose();
-      ny.push_back(var_y > 0.0 ? e_y * e_y / var_y : std::numeric_limits<double>::quiet_NaN());
-      // Tilt: roll and pitch (the attitude gravity makes observable), same ZYX Euler angles.
-      const Eigen::Vector3d eu_gt = eulerZyx(gt.R()), eu_al = eulerZyx(al.R());
-      const Eigen::Vector2d e_t(wrapAngle(eu_gt.x() - eu_al.x()), wrapAngle(eu_gt.y() - eu_al.y()));
-      const Eigen::Matrix<double, 2, 3> W_t = W.topRows<2>();
-      const Eigen::Matrix2d S_t = W_t * S_rr * W_t.transpose();
-      nt.push_back(mahalanobisSq<2>(e_t, S_t));
+      // Yaw and tilt split the rotation error about gravity (headingTiltBasis): the heading about
+      // the world vertical is unobservable, the tilt is what gravity makes observable — for any
+      // IMU mounting (ZYX Euler angles are near their singularity for EuRoC's x-up IMU).
+      const Eigen::Matrix3d B = headingTiltBasis(al.R());
+      const Eigen::Vector3d e_b = B * e_r;
+      const Eigen::Matrix3d S_b = B * S_rr * B.transpose();
+      ny.push_back(S_b(0, 0) > 0.0 ? e_b(0) * e_b(0) / S_b(0, 0) : std::numeric_limits<double>::quiet_NaN());
+      nt.push_back(mahalanobisSq<2>(Eigen::Vector2d(e_b.tail<2>()), Eigen::Matrix2d(S_b.bottomRightCorner<2, 2>())));
       Vec6 e6;
       e6 << e_p, e_r;
       n6.push_back(mahalanobisSq<6>(e6, S));

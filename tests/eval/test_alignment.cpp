@@ -96,6 +96,28 @@ TEST(Alignment, FourDofInitialRecoversYawAndTranslation) {
   }
 }
 
+TEST(Alignment, FourDofInitialTurnsAboutTheVerticalForAnyImuMounting) {
+  // An IMU mounted x-up and tilted 23° (EuRoC), the estimate's world frame turned by 1.2 rad and
+  // its first attitude 0.5° off in tilt: the alignment removes the heading difference about the
+  // world vertical and leaves the tilt error as it is (the ZYX yaw difference would take ~1° of
+  // the tilt into the heading).
+  const Eigen::Matrix3d R_gt = rotZ(0.7) * Eigen::AngleAxisd(-0.5 * M_PI + 0.4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector3d tilt_axis_world(0.6, 0.8, 0.0);  // horizontal
+  const Eigen::Matrix3d R_tilt = Eigen::AngleAxisd(0.5 * M_PI / 180.0, tilt_axis_world).toRotationMatrix();
+  Pose gt0(Eigen::Quaterniond(R_gt), Eigen::Vector3d(1.0, 2.0, 1.0));
+  Pose est0(Eigen::Quaterniond(rotZ(-1.2) * R_tilt * R_gt), Eigen::Vector3d(-0.3, 0.2, 1.1));
+  const Alignment a = align4DofInitial(est0, gt0);
+  EXPECT_NEAR(wrapAngle(a.yaw - 1.2), 0.0, 1e-4);
+  const Pose al = a.apply(est0);
+  const Eigen::Vector3d e = logSO3(Eigen::Matrix3d(al.R().transpose() * gt0.R()));
+  const Eigen::Vector3d up = al.R().transpose() * Eigen::Vector3d::UnitZ();
+  EXPECT_LT(std::fabs(up.dot(e)), 1e-4);                        // no heading error left
+  EXPECT_NEAR(e.norm(), 0.5 * M_PI / 180.0, 1e-5);              // the tilt error stays
+  const double zyx = wrapAngle(yawOf(gt0.R()) - yawOf(est0.R()));
+  EXPECT_GT(std::fabs(wrapAngle(zyx - 1.2)), 5e-3);  // what the ZYX difference would have taken
+  EXPECT_LT((al.p - gt0.p).norm(), 1e-12);
+}
+
 TEST(Alignment, FourDofClosedFormRecoversYawAndTranslation) {
   const Trajectory gt = roomFlightTrajectory(10.0, 50.0, 0);
   std::vector<Eigen::Vector3d> pg;

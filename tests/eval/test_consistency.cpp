@@ -81,7 +81,7 @@ TEST(Consistency, NeesOfConsistentEstimateMatchesDof) {
   EXPECT_NEAR(c.position.mean, 3.0, 4 * std::sqrt(6.0 / N));
   EXPECT_NEAR(c.rotation.mean, 3.0, 4 * std::sqrt(6.0 / N));
   EXPECT_NEAR(c.yaw.mean, 1.0, 4 * std::sqrt(2.0 / N));
-  EXPECT_NEAR(c.tilt.mean, 2.0, 4 * std::sqrt(4.0 / N));  // roll and pitch: the first-order Euler map
+  EXPECT_NEAR(c.tilt.mean, 2.0, 4 * std::sqrt(4.0 / N));
   EXPECT_NEAR(c.tilt.fraction_inside, 0.95, 0.015);
   EXPECT_NEAR(c.pose.mean, 6.0, 4 * std::sqrt(12.0 / N));
   EXPECT_NEAR(c.position.fraction_inside, 0.95, 0.015);
@@ -154,6 +154,64 @@ TEST(Consistency, UnmatchedStampsAreCountedOrAnError) {
   EXPECT_NEAR(r->consistency->position.mean, 0.0, 1e-12);  // perfect estimate
   for (auto& c : cov) c.t_ns += 1'000'000;  // 1 ms off: nothing matches
   EXPECT_FALSE(evaluateTrajectory(g.poses, g, &cov, opt).ok());
+}
+
+TEST(Consistency, HeadingAndTiltSplitAboutGravityForAnyImuMounting) {
+  // headingTiltBasis: an orthonormal basis whose first row is the world vertical in the body.
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Matrix3d R = expSO3(Eigen::Vector3d(3.0 * u(rng), 3.0 * u(rng), 3.0 * u(rng)));
+    const Eigen::Matrix3d B = headingTiltBasis(R);
+    EXPECT_LT((B * B.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+    // A pure heading change about the world vertical is all row 0: R Exp(ψ u) = Rz(ψ) R.
+    const Eigen::Vector3d e = logSO3(Eigen::Matrix3d(R.transpose() * rotZ(0.01) * R));
+    EXPECT_NEAR((B * e)(0), 0.01, 1e-12);
+    EXPECT_LT((B * e).tail<2>().norm(), 1e-12);
+  }
+  // EuRoC-like IMU mounted x-up, tilted 23° (pitch ≈ 67°: ZYX Euler yaw mixes tilt in), flying the
+  // room trajectory; errors drawn from the stated covariance: yaw 1 and tilt 2 on average.
+  std::mt19937_64 rng2(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  io::GroundTruth g;
+  g.poses = roomFlightTrajectory(40.0, 100.0, 0);
+  const Eigen::Matrix3d R_bi = Eigen::AngleAxisd(-0.5 * M_PI + 0.4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  Trajectory est;
+  io::CovarianceSeries cov;
+  for (auto& s : g.poses) {
+    s.pose.q = Eigen::Quaterniond(s.pose.R() * R_bi).normalized();
+    Mat6 S = Mat6::Zero();
+    S.topLeftCorner<3, 3>() = 1e-4 * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d sd(0.002, 0.004, 0.001);  // [rad] body axes
+    S.bottomRightCorner<3, 3>() = sd.cwiseAbs2().asDiagonal();
+    const Eigen::LLT<Mat6> llt(S);
+    Vec6 z;
+    for (int i = 0; i < 6; ++i) z(i) = n(rng2);
+    const Vec6 e = llt.matrixL() * z;
+    Pose p;
+    p.p = s.pose.p - e.head<3>();
+    p.q = (s.pose.q * expQuat(Eigen::Vector3d(-e.tail<3>()))).normalized();
+    est.push_back({s.t_ns, p});
+    cov.push_back({s.t_ns, S});
+  }
+  EvalOptions opt;
+  opt.alignment.method = "none";
+  Result<EvaluationResult> r = evaluateTrajectory(est, g, &cov, opt);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const ConsistencyResult& c = *r->consistency;
+  const double N = static_cast<double>(c.matched);
+  EXPECT_NEAR(c.yaw.mean, 1.0, 4 * std::sqrt(2.0 / N));
+  EXPECT_NEAR(c.tilt.mean, 2.0, 4 * std::sqrt(4.0 / N));
+  EXPECT_NEAR(c.rotation.mean, 3.0, 4 * std::sqrt(6.0 / N));
+  // A tilted reference frame (0.3° about world y, as a motion-capture frame may be) is tilt, not
+  // heading: it leaves the yaw NEES alone and shows in the tilt.
+  const Eigen::Matrix3d R_tilt = Eigen::AngleAxisd(0.3 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  Trajectory tilted = est;
+  for (auto& s : tilted) s.pose.q = Eigen::Quaterniond(R_tilt * s.pose.R()).normalized();
+  r = evaluateTrajectory(tilted, g, &cov, opt);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->consistency->yaw.mean, 1.0, 4 * std::sqrt(2.0 / N));
+  EXPECT_GT(r->consistency->tilt.mean, 5.0);  // 9.1: the 5.2 mrad tilt against σ 1-4 mrad
 }
 
 }  // namespace

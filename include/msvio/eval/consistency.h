@@ -8,8 +8,13 @@
 /// NEES (normalized estimation error squared) per pose: ε = e^T Σ^-1 e with
 ///   position (3 DOF): e = p_gt − p_al, Σ = Σpp,al;
 ///   rotation (3 DOF): e = Log(R_al^T R_gt), Σ = Σθθ;
-///   yaw      (1 DOF): e = wrap(ψ_gt − ψ_al), σψ² = J_ψ Σθθ J_ψ^T (ZYX Euler yaw);
-///   tilt     (2 DOF): e = wrap([φ, θ]_gt − [φ, θ]_al) (ZYX roll, pitch), Σ = W_rp Σθθ W_rp^T;
+///   yaw      (1 DOF): e = uᵀ e_θ, σψ² = uᵀ Σθθ u, u = R_alᵀ e_z the world vertical in the body
+///                     (the heading change about gravity);
+///   tilt     (2 DOF): e = T e_θ, Σ = T Σθθ Tᵀ, T the two unit rows orthogonal to u (the
+///                     attitude gravity makes observable) — headingTiltBasis; for a level body
+///                     these are the first-order ZYX yaw and roll/pitch, and unlike Euler angles
+///                     they are defined for any IMU mounting (EuRoC's x-up IMU sits near the
+///                     ZYX singularity, pitch ≈ 67°, where Euler yaw mixes tilt in);
 ///   pose     (6 DOF): e = [e_p, e_θ], Σ = Σal.
 /// For a consistent estimator E[ε] = DOF and ε ~ χ²(DOF).
 
@@ -59,7 +64,7 @@ struct ConsistencyResult {
   std::size_t unmatched = 0;      ///< associated poses without one (stamp not found)
   std::vector<std::size_t> pose_index;          ///< index into the association, per matched pose
   std::vector<Eigen::Vector3d> sigma_position;  ///< sqrt(diag Σpp,al) [m]
-  std::vector<Eigen::Vector3d> sigma_euler;     ///< sqrt(diag(W Σθθ W^T)) roll, pitch, yaw [rad]
+  std::vector<Eigen::Vector3d> sigma_euler;     ///< sqrt(diag(W Σθθ W^T)) ZYX roll, pitch, yaw [rad] (plots)
   NeesResult position, rotation, yaw, tilt, pose;  ///< all but position empty without gt rotation
 };
 
@@ -69,6 +74,10 @@ Eigen::Vector3d eulerZyx(const Eigen::Matrix3d& R);
 /// Jacobian W = ∂[φ, θ, ψ]/∂δθ of the ZYX Euler angles of R Exp(δθ) at δθ = 0 (body-rate to
 /// Euler-rate map). Singular at pitch ±90°.
 Eigen::Matrix3d eulerZyxJacobian(const Eigen::Matrix3d& R);
+
+/// Rows: u = R_wbᵀ e_z (a body-frame rotation error along u is a pure heading change about the
+/// world vertical), then two unit vectors completing u to an orthonormal basis (the tilt axes).
+Eigen::Matrix3d headingTiltBasis(const Eigen::Matrix3d& R_wb);
 
 /// Aligns a [δp, δθ] covariance: J Σ J^T with J = blockdiag(s ΔR, I) (H.15 for 4-DOF).
 Eigen::Matrix<double, 6, 6> alignCovariance(const Eigen::Matrix<double, 6, 6>& cov, const Alignment& alignment);
