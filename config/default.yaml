@@ -421,6 +421,8 @@ estimator:
       sigma_position: 0.01
       # [rad] gauge prior standard deviation of the first yaw (> 0)
       sigma_yaw: 0.0001
+      # what the yaw row pins: zyx (the body's ZYX Euler yaw, thesis 4.7), heading (the turn about the world vertical; for a body far from level, e.g. an x-up IMU) or auto (zyx when the first pose's body z axis is within 45 deg of the vertical, else heading) (one of {auto, zyx, heading})
+      yaw: "auto"
     # prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)
     bias_prior:
       # [m/s^2] prior std of the first accelerometer bias (0 = none) (>= 0)

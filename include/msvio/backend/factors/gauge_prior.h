@@ -9,6 +9,16 @@
 ///   ∂R_10/∂δθ = [0, −R_12, R_11],  ∂R_00/∂δθ = [0, −R_02, R_01],
 ///   ∂ψ/∂δθ = (R_00 ∂R_10 − R_10 ∂R_00) / (R_00² + R_10²).
 /// Quaternion columns are ambient, J_t · 4 P(q)^T (manifold.h).
+///
+/// GaugeYaw::kHeading replaces the yaw row by the heading of q relative to q_0 about the world
+/// vertical: with N = R R_0ᵀ (R = N R_0),
+///   ψ = atan2(N_10 − N_01, N_00 + N_11)   (the turn about e_z that best takes R_0 to R),
+///   ∂N/∂δθ_j = R [e_j]× R_0ᵀ,  ∂ψ/∂δθ = (n₂ ∂n₁ − n₁ ∂n₂) / (n₁² + n₂²),
+/// n₁ = N_10 − N_01, n₂ = N_00 + N_11; near q_0, ∂ψ/∂δθ = e_zᵀ R (the world-z part of the turn).
+/// For a level body this equals the ZYX difference to first order; for an x-up IMU the ZYX yaw
+/// mixes the tilt in, and pinning it ties the heading to the tilt estimate. GaugeYaw::kAuto (the
+/// default) keeps the thesis' ZYX yaw when the gauge pose's body z axis is within 45° of the
+/// vertical (R_0,22 ≥ cos 45°: a level-mounted IMU) and takes the heading otherwise.
 
 #include <Eigen/Core>
 #include <ceres/sized_cost_function.h>
@@ -24,9 +34,13 @@ class GaugePriorFactor : public ceres::SizedCostFunction<4, 7> {
   GaugePriorFactor(const Pose& pose0, const GaugePriorOptions& options);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// The yaw row in use (kAuto resolved at construction).
+  GaugeYaw yawKind() const { return yaw_kind_; }
 
  private:
   Eigen::Vector3d p0_;
+  Eigen::Matrix3d R0_;
+  GaugeYaw yaw_kind_;
   double yaw0_;
   double w_p_, w_yaw_;  // 1/σ
 };
