@@ -30,9 +30,10 @@ struct Problem {
     }
   }
   /// factor: also the low-rank U (the selector forms only the blocks F_k).
-  std::vector<TrailInformation> information(bool factor = true) const {
+  std::vector<TrailInformation> information(bool factor = true, bool pose = false) const {
     InformationOptions io;
     io.low_rank_factor = factor;
+    io.pose = pose;
     const std::vector<PredictedView> views = predictedViews(future, cam);  // once, as the selector
     std::vector<TrailInformation> out;
     out.reserve(landmarks.size());
@@ -91,6 +92,34 @@ void BM_Select60Of300(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Select60Of300)->Unit(benchmark::kMicrosecond);
+
+// The same with pose states (`information_states: pose`): Λ_l over [p_k; θ_k], d = 60.
+void BM_Select60Of300Pose(benchmark::State& state) {
+  const Problem p;
+  const std::vector<double> w(p.landmarks.size(), 1.0);
+  const LogdetObjective start = LogdetObjective::poses(10, 0.1, 0.01);
+  long evals = 0;
+  for (auto _ : state) {
+    const GreedyResult r = greedySelect(start, p.information(false, true), w, 60, true);
+    evals = r.evaluations;
+    benchmark::DoNotOptimize(r.value);
+  }
+  state.counters["evaluations"] = static_cast<double>(evals);
+}
+BENCHMARK(BM_Select60Of300Pose)->Unit(benchmark::kMicrosecond);
+
+// The window's default horizon (5 keyframes 0.1 s apart) with pose states (d = 30), 30 of 200.
+void BM_SelectWindowDefaultPose(benchmark::State& state) {
+  const Problem p(200, 5, 0.1);
+  const std::vector<double> w(p.landmarks.size(), 1.0);
+  const LogdetObjective start = LogdetObjective::poses(5, 0.1, 0.01);
+  for (auto _ : state) {
+    const GreedyResult r =
+        greedySelect(start, p.information(false, true), w, static_cast<int>(state.range(0)), true);
+    benchmark::DoNotOptimize(r.value);
+  }
+}
+BENCHMARK(BM_SelectWindowDefaultPose)->Arg(30)->Arg(150)->ArgName("picks")->Unit(benchmark::kMicrosecond);
 
 // The same with H (6.1): the first 30 candidates kept from the previous optimization (added to M
 // first, so no pick starts from the isotropic M_imu), 60 picked among the other 270.

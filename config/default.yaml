@@ -461,6 +461,10 @@ estimator:
       keyframe_spacing_s: 0.1
       # [m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3) (> 0)
       sigma_imu_m: 0.1
+      # information_gain: states scored: position (6.7) or pose (positions and attitudes) (one of {position, pose})
+      information_states: "position"
+      # [rad] information_states pose: sigma of the attitude prior I / sigma^2 of each future keyframe (> 0)
+      sigma_imu_rad: 0.01
       # [bool] weight predicted observations by 1/(sigma_theta * distance)^2; false = unweighted (6.20)
       weight_by_distance: true
       # [bool] keep the previous optimization's trails that are still candidates (H of 6.1), choose the rest

@@ -29,11 +29,19 @@ PredictedView predictedView(const Pose& T_wb, const PredictionCamera& cam) {
   PredictedView v;
   v.R_cw = (R_wb * cam.T_bc.R()).transpose();
   v.p_wc = T_wb.p + R_wb * cam.T_bc.p;
+  v.R_cb = cam.T_bc.R().transpose();
+  v.p_bc = cam.T_bc.p;
   return v;
 }
 
 bool predictObservation(const PredictedView& view, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
                         const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F) {
+  return predictObservation(view, cam, p_w, options, F, nullptr);
+}
+
+bool predictObservation(const PredictedView& view, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
+                        const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F,
+                        Eigen::Matrix<double, 2, 3>* Fr) {
   // The landmark in the predicted camera frame, (R_k R_bc)ᵀ (l − (p_k + R_k p_bc)) of (6.15).
   const Eigen::Vector3d x_c = view.R_cw * (p_w - view.p_wc);
   if (!(x_c.z() > cam.min_depth_m)) return false;
@@ -45,8 +53,23 @@ bool predictObservation(const PredictedView& view, const PredictionCamera& cam, 
   const Eigen::Vector3d u = x_c / d;  // the predicted unit bearing u_ckl (6.1.3)
   const double scale = options.weight_by_distance ? 1.0 / (cam.sigma_bearing_rad * d) : 1.0;
   // F_ckl of (6.17) (rank-2 form): ∂r/∂p_k = −B (R_k R_bc)ᵀ; ∂r/∂l = −F.
-  *F = -scale * tangentBasis(u) * view.R_cw;
+  const Eigen::Matrix<double, 2, 3> B = tangentBasis(u);
+  *F = -scale * B * view.R_cw;
+  if (Fr) {
+    // R_k ← R_k Exp(θ): x_c = R_bcᵀ (Exp(−θ) y − p_bc), y = R_kᵀ (l − p_k) = R_bc x_c + p_bc, so
+    // ∂x_c/∂θ = R_bcᵀ [y]× and ∂r/∂θ = s B R_bcᵀ [y]×.
+    const Eigen::Vector3d y = view.R_cb.transpose() * x_c + view.p_bc;
+    Eigen::Matrix3d y_x;
+    y_x << 0.0, -y.z(), y.y(), y.z(), 0.0, -y.x(), -y.y(), y.x(), 0.0;
+    *Fr = scale * B * (view.R_cb * y_x);
+  }
   return true;
+}
+
+bool predictObservation(const Pose& T_wb, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
+                        const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F,
+                        Eigen::Matrix<double, 2, 3>* Fr) {
+  return predictObservation(predictedView(T_wb, cam), cam, p_w, options, F, Fr);
 }
 
 bool predictObservation(const Pose& T_wb, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
@@ -56,6 +79,27 @@ bool predictObservation(const Pose& T_wb, const PredictionCamera& cam, const Eig
 
 Eigen::MatrixXd TrailInformation::lambda() const {
   if (U.cols() > 0 || !structured()) return U * U.transpose();
+  if (block == 6) {
+    // Pose states: with F̃_k = [F_k, Fr_k] (2×6) and K_k = F̃_kᵀ F_k, FᵀE has the blocks −K_k, so
+    // Λ_jk = δ_jk F̃_jᵀF̃_j − K_j G⁻¹ K_kᵀ (6.21).
+    const Eigen::Index dim = U.rows();
+    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(dim, dim);
+    Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+    for (const auto& Fk : F) G += Fk.transpose() * Fk;
+    const Eigen::Matrix3d G_inv = G.inverse();
+    std::vector<Eigen::Matrix<double, 2, 6>> Ft(F.size());
+    for (size_t a = 0; a < F.size(); ++a) Ft[a] << F[a], Fr[a];
+    for (size_t a = 0; a < F.size(); ++a) {
+      const Eigen::Matrix<double, 6, 3> Ka = Ft[a].transpose() * F[a];
+      for (size_t b = 0; b < F.size(); ++b) {
+        const Eigen::Matrix<double, 6, 3> Kb = Ft[b].transpose() * F[b];
+        Eigen::Matrix<double, 6, 6> blk = -Ka * G_inv * Kb.transpose();
+        if (a == b) blk += Ft[a].transpose() * Ft[a];
+        L.block<6, 6>(rows[a], rows[b]) = blk;
+      }
+    }
+    return L;
+  }
   // (6.21) from the blocks: with J_k = F_kᵀF_k and G = Σ J_k = EᵀE, FᵀE has the blocks −J_k, so
   // Λ_jk = δ_jk J_j − J_j G⁻¹ J_k.
   const Eigen::Index dim = U.rows();
@@ -88,22 +132,26 @@ TrailInformation trailInformation(const std::vector<Pose>& T_wb, const Predictio
 TrailInformation trailInformation(const std::vector<PredictedView>& views, const PredictionCamera& cam,
                                   const Eigen::Vector3d& p_w, const InformationOptions& options) {
   const int n = static_cast<int>(views.size());
+  const int s = options.pose ? 6 : 3;  // rows per keyframe: [p_k] or [p_k; θ_k]
   TrailInformation out;
+  out.block = s;
   std::vector<int> seen;
   seen.reserve(views.size());
   out.F.reserve(views.size());
   for (int k = 0; k < n; ++k) {
-    Eigen::Matrix<double, 2, 3> F;
-    if (predictObservation(views[static_cast<size_t>(k)], cam, p_w, options, &F)) {
+    Eigen::Matrix<double, 2, 3> F, Fr;
+    if (predictObservation(views[static_cast<size_t>(k)], cam, p_w, options, &F, options.pose ? &Fr : nullptr)) {
       seen.push_back(k);
       out.F.push_back(F);
+      if (options.pose) out.Fr.push_back(Fr);
     }
   }
   const int m = static_cast<int>(seen.size());
   out.visible_keyframes = m;
-  out.U.resize(3 * n, 0);
+  out.U.resize(s * n, 0);
   auto none = [&out]() {  // Λ_l = 0: no factors either
     out.F.clear();
+    out.Fr.clear();
     return out;
   };
   if (m < 2) return none();
@@ -118,15 +166,18 @@ TrailInformation trailInformation(const std::vector<PredictedView>& views, const
   if (!(r.minCoeff() > 1e-9 * r.maxCoeff())) return none();  // parallel rays: the landmark is not fixed
   out.logdet_EtE = 2.0 * (std::log(r(0)) + std::log(r(1)) + std::log(r(2)));  // EᵀE = RᵀR
   out.rows.reserve(seen.size());
-  for (const int k : seen) out.rows.push_back(TrailInformation::rowOf(k, n));
+  for (const int k : seen) out.rows.push_back(TrailInformation::rowOf(k, n, s));
   out.first_row = out.rows.back();
   if (!options.low_rank_factor) return out;
-  Eigen::MatrixXd Fc = Eigen::MatrixXd::Zero(2 * m, 3 * m);
-  for (int i = 0; i < m; ++i) Fc.block<2, 3>(2 * i, 3 * i) = out.F[static_cast<size_t>(i)];
+  Eigen::MatrixXd Fc = Eigen::MatrixXd::Zero(2 * m, s * m);
+  for (int i = 0; i < m; ++i) {
+    Fc.block<2, 3>(2 * i, s * i) = out.F[static_cast<size_t>(i)];
+    if (options.pose) Fc.block<2, 3>(2 * i, s * i + 3) = out.Fr[static_cast<size_t>(i)];
+  }
   Fc.applyOnTheLeft(qr.householderQ().adjoint());
   const int k = 2 * m - 3;
-  out.U = Eigen::MatrixXd::Zero(3 * n, k);
-  for (int i = 0; i < m; ++i) out.U.middleRows<3>(out.rows[static_cast<size_t>(i)]) = Fc.block(3, 3 * i, k, 3).transpose();
+  out.U = Eigen::MatrixXd::Zero(s * n, k);
+  for (int i = 0; i < m; ++i) out.U.middleRows(out.rows[static_cast<size_t>(i)], s) = Fc.block(3, s * i, k, s).transpose();
   return out;
 }
 

@@ -41,6 +41,16 @@ LogdetObjective::LogdetObjective(const Eigen::MatrixXd& M) : M_(M) {
   L_ = llt.matrixL();
   const Eigen::Index d = M.rows();
   if (ok_ && d > 0 && M == Eigen::MatrixXd::Identity(d, d) * M(0, 0)) isotropic_ = 1.0 / M(0, 0);
+  if (ok_ && d > 0 && M.isDiagonal(0.0)) diagonal_inv_ = M.diagonal().cwiseInverse();
+}
+
+LogdetObjective LogdetObjective::poses(int keyframes, double sigma_p_m, double sigma_r_rad) {
+  Eigen::VectorXd diag(6 * keyframes);
+  for (int k = 0; k < keyframes; ++k) {
+    diag.segment<3>(6 * k).setConstant(1.0 / (sigma_p_m * sigma_p_m));    // (6.3)
+    diag.segment<3>(6 * k + 3).setConstant(1.0 / (sigma_r_rad * sigma_r_rad));
+  }
+  return LogdetObjective(Eigen::MatrixXd(diag.asDiagonal()));
 }
 
 double LogdetObjective::value() const {
@@ -79,6 +89,7 @@ void LogdetObjective::add(const Eigen::MatrixXd& U, double p, int first_row) {
   const double s = std::sqrt(p);
   M_.triangularView<Eigen::Lower>() += p * U * U.transpose();
   isotropic_ = 0.0;
+  diagonal_inv_.resize(0);
   P_valid_ = false;
   // M + p U Uᵀ = Σ of k rank-1 updates; each keeps L lower triangular with Givens-like steps, O(d²).
   for (Eigen::Index col = 0; col < U.cols(); ++col) {
@@ -242,7 +253,26 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
   // E = −[F_1; …; F_m] (the sign cancels in Eᵀ A⁻¹ E).
   LogProduct det_A;
   Eigen::Matrix3d G;
-  if (isotropic_ > 0.0) {
+  const bool pose = t.block == 6;
+  if (pose) {
+    Ft_.resize(static_cast<size_t>(m));
+    for (int a = 0; a < m; ++a) Ft_[static_cast<size_t>(a)] << t.F[static_cast<size_t>(a)], t.Fr[static_cast<size_t>(a)];
+  }
+  if (pose && diagonal_inv_.size() > 0) {
+    // P = diag(D_k): A = blkdiag(I + p F̃_k D_k F̃_kᵀ), as in the isotropic case below.
+    G.setZero();
+    for (int a = 0; a < m; ++a) {
+      const Eigen::Matrix<double, 2, 6>& Fk = Ft_[static_cast<size_t>(a)];
+      const Eigen::Matrix<double, 6, 1> D = p * diagonal_inv_.segment<6>(t.rows[static_cast<size_t>(a)]);
+      const Eigen::Matrix2d Ak = Eigen::Matrix2d::Identity() + Fk * D.asDiagonal() * Fk.transpose();
+      const double det = Ak(0, 0) * Ak(1, 1) - Ak(0, 1) * Ak(1, 0);
+      Eigen::Matrix2d Ak_inv;
+      Ak_inv << Ak(1, 1), -Ak(0, 1), -Ak(1, 0), Ak(0, 0);
+      const Eigen::Matrix<double, 2, 3>& Fp = t.F[static_cast<size_t>(a)];
+      G.noalias() += Fp.transpose() * (Ak_inv / det) * Fp;
+      det_A *= det;
+    }
+  } else if (!pose && isotropic_ > 0.0) {
     // P = c I: the blocks F_j P_jk F_kᵀ vanish for j ≠ k, A = blkdiag(I + p c F_k F_kᵀ).
     const double pc = p * isotropic_;
     G.setZero();
@@ -266,10 +296,15 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
     auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
     for (int a = 0; a < m; ++a) {  // lower triangle of A: the blocks (a, b ≤ a)
       const Eigen::Matrix<double, 2, 3> pFa = p * t.F[static_cast<size_t>(a)];
+      const Eigen::Matrix<double, 2, 6> pFta = pose ? Eigen::Matrix<double, 2, 6>(p * Ft_[static_cast<size_t>(a)])
+                                                    : Eigen::Matrix<double, 2, 6>::Zero();
       const int ra = t.rows[static_cast<size_t>(a)];
       for (int b = 0; b <= a; ++b) {
         const Eigen::Matrix2d Sab =
-            (pFa * P_.block<3, 3>(ra, t.rows[static_cast<size_t>(b)])) * t.F[static_cast<size_t>(b)].transpose();
+            pose ? Eigen::Matrix2d((pFta * P_.block<6, 6>(ra, t.rows[static_cast<size_t>(b)])) *
+                                   Ft_[static_cast<size_t>(b)].transpose())
+                 : Eigen::Matrix2d((pFa * P_.block<3, 3>(ra, t.rows[static_cast<size_t>(b)])) *
+                                   t.F[static_cast<size_t>(b)].transpose());
         at(2 * a, 2 * b) = Sab(0, 0);
         at(2 * a + 1, 2 * b) = Sab(1, 0);
         at(2 * a + 1, 2 * b + 1) = Sab(1, 1);
@@ -317,14 +352,30 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
   const Eigen::Matrix3d G_inv = G.inverse();
   // Only the lower triangle of M is kept (the factorization reads no more): block (rows_a, rows_b)
   // lies in it for a ≤ b, the rows running latest first.
-  for (size_t a = 0; a < m; ++a) {
-    const Eigen::Matrix3d JaG = p * J[a] * G_inv;
-    for (size_t b = a; b < m; ++b) M_.block<3, 3>(t.rows[a], t.rows[b]).noalias() -= JaG * J[b];
-    M_.block<3, 3>(t.rows[a], t.rows[a]) += p * J[a];
+  if (t.block == 6) {
+    // Pose states: Λ_ab = δ_ab F̃_aᵀF̃_a − K_a G⁻¹ K_bᵀ, K_a = F̃_aᵀ F_a (TrailInformation::lambda).
+    std::vector<Eigen::Matrix<double, 2, 6>> Ft(m);
+    std::vector<Eigen::Matrix<double, 6, 3>> K(m);
+    for (size_t a = 0; a < m; ++a) {
+      Ft[a] << t.F[a], t.Fr[a];
+      K[a] = Ft[a].transpose() * t.F[a];
+    }
+    for (size_t a = 0; a < m; ++a) {
+      const Eigen::Matrix<double, 6, 3> KaG = p * K[a] * G_inv;
+      for (size_t b = a; b < m; ++b) M_.block<6, 6>(t.rows[a], t.rows[b]).noalias() -= KaG * K[b].transpose();
+      M_.block<6, 6>(t.rows[a], t.rows[a]).noalias() += p * Ft[a].transpose() * Ft[a];
+    }
+  } else {
+    for (size_t a = 0; a < m; ++a) {
+      const Eigen::Matrix3d JaG = p * J[a] * G_inv;
+      for (size_t b = a; b < m; ++b) M_.block<3, 3>(t.rows[a], t.rows[b]).noalias() -= JaG * J[b];
+      M_.block<3, 3>(t.rows[a], t.rows[a]) += p * J[a];
+    }
   }
   L_ = M_;
   ok_ = choleskyLowerInPlace(L_) && ok_;
   isotropic_ = 0.0;
+  diagonal_inv_.resize(0);
   P_valid_ = false;
 }
 

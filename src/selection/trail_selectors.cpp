@@ -136,17 +136,22 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
   InformationOptions io;
   io.weight_by_distance = options_.weight_by_distance;
   io.low_rank_factor = false;  // the structured gain needs only the blocks F_k (logdet_greedy.h)
+  io.pose = options_.information_states == InformationStates::kPose;
+  const int block = io.pose ? 6 : 3;
   auto info = [&](const TrailCandidate& c) {
     if (c.cam_id < 0 || static_cast<size_t>(c.cam_id) >= cams.size()) {
       TrailInformation none;
-      none.U.resize(3 * static_cast<Eigen::Index>(poses.size()), 0);
+      none.block = block;
+      none.U.resize(block * static_cast<Eigen::Index>(poses.size()), 0);
       return none;
     }
     return trailInformation(views[static_cast<size_t>(c.cam_id)], cams[static_cast<size_t>(c.cam_id)], c.p_w, io);
   };
   const std::vector<double> p = qualityWeights(candidates, options_.quality_weights);
-  // M = M_imu + Σ_H p_l Λ_l (6.2)-(6.4, 6.7).
-  LogdetObjective objective(3 * static_cast<int>(poses.size()), options_.sigma_imu_m);
+  // M = M_imu + Σ_H p_l Λ_l (6.2)-(6.4, 6.7); pose states: M_imu also over the attitudes.
+  LogdetObjective objective =
+      io.pose ? LogdetObjective::poses(static_cast<int>(poses.size()), options_.sigma_imu_m, options_.sigma_imu_rad)
+              : LogdetObjective(3 * static_cast<int>(poses.size()), options_.sigma_imu_m);
   std::vector<size_t> order;
   for (const size_t i : longestFirst(candidates)) {
     if (kept[i]) {

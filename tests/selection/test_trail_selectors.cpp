@@ -75,21 +75,34 @@ TEST(TrailSelectors, EveryPolicyFillsTheBudgetAndKeepsItsTrails) {
   }
 }
 
-// Greedy and lazy greedy give the same window solution.
+// Greedy and lazy greedy give the same window solution, with position and with pose states; the
+// two objectives choose differently.
 TEST(TrailSelectors, LazyAndFullGreedyGiveTheSameWindow) {
   const SyntheticFlight flight(12);
   SlidingWindowOptions wo;
   wo.max_features = 20;
   wo.selection.strategy = TrailSelectionStrategy::kInformationGain;
-  std::vector<double> bits[2];
-  for (int lazy = 0; lazy < 2; ++lazy) {
-    wo.selection.lazy = lazy == 1;
-    auto w = flight.start(wo);
-    w->setTrailSelector(makeTrailSelector(wo, {flight.cam}));
-    ASSERT_TRUE(w->optimize().ok());
-    bits[lazy] = test::windowStateBits(*w);
+  std::vector<double> by_states[2];
+  for (const InformationStates states : {InformationStates::kPosition, InformationStates::kPose}) {
+    SCOPED_TRACE(enumName(states));
+    wo.selection.information_states = states;
+    std::vector<double> bits[2];
+    for (int lazy = 0; lazy < 2; ++lazy) {
+      wo.selection.lazy = lazy == 1;
+      auto w = flight.start(wo);
+      auto sel = makeTrailSelector(wo, {flight.cam});
+      auto* keeping = dynamic_cast<KeepingTrailSelector*>(sel.get());
+      w->setTrailSelector(std::move(sel));
+      auto r = w->optimize();
+      ASSERT_TRUE(r.ok());
+      EXPECT_EQ(r->num_features, 20);
+      EXPECT_TRUE(std::isfinite(keeping->lastStats().value));
+      bits[lazy] = test::windowStateBits(*w);
+    }
+    EXPECT_EQ(bits[0], bits[1]);
+    by_states[states == InformationStates::kPose ? 1 : 0] = bits[0];
   }
-  EXPECT_EQ(bits[0], bits[1]);
+  EXPECT_NE(by_states[0], by_states[1]);
 }
 
 // A reference trajectory callback replaces the extrapolation where it answers.
@@ -283,6 +296,10 @@ TEST(TrailSelectors, OptionsAreValidatedAndReadFromTheConfig) {
   wo.selection.horizon_keyframes = 10;
   wo.selection.sigma_imu_m = 0.0;
   EXPECT_NE(validateOptions(wo).message().find("selection.sigma_imu_m"), std::string::npos);
+  wo.selection.sigma_imu_m = 0.1;
+  wo.selection.sigma_imu_rad = -1.0;
+  EXPECT_NE(validateOptions(wo).message().find("selection.sigma_imu_rad"), std::string::npos);
+  EXPECT_EQ(SlidingWindowOptions{}.selection.information_states, InformationStates::kPosition);
 }
 
 }  // namespace

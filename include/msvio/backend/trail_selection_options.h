@@ -28,6 +28,15 @@ constexpr std::array<EnumName<TrailSelectionStrategy>, 4> enumNames(TrailSelecti
            {TrailSelectionStrategy::kRandom, "random"}}};
 }
 
+/// Which states of the upcoming window the information gain scores.
+enum class InformationStates {
+  kPosition,  ///< the positions p_1..p_n only: the thesis' objective (6.7, 6.15-6.21)
+  kPose,      ///< positions and attitudes (p_k, θ_k), θ_k the body-frame rotation error q ⊗ Exp(θ)
+};
+constexpr std::array<EnumName<InformationStates>, 2> enumNames(InformationStates) {
+  return {{{InformationStates::kPosition, "position"}, {InformationStates::kPose, "pose"}}};
+}
+
 struct TrailSelectionOptions {
   TrailSelectionStrategy strategy = TrailSelectionStrategy::kLongest;
   /// Future keyframes n over which the information gain is predicted (6.1: the positions
@@ -40,6 +49,13 @@ struct TrailSelectionOptions {
   double keyframe_spacing_s = 0.1;
   /// σ_imu of the IMU information approximation M_imu = I / σ_imu² (6.3) [m].
   double sigma_imu_m = 0.1;
+  /// information_gain: the states the objective scores. position: the thesis' (6.7) over the
+  /// positions; pose: also each future keyframe's attitude, with the rotation Jacobians of the
+  /// predicted bearings and a prior I / sigma_imu_rad² on each attitude (docs/selection.md).
+  InformationStates information_states = InformationStates::kPosition;
+  /// information_gain with information_states = pose: σ of the IMU attitude prior of each future
+  /// keyframe, M_imu's rotation blocks I / σ² [rad].
+  double sigma_imu_rad = 0.01;
   /// true: each predicted observation is weighted by 1 / (σ_θ d)², σ_θ = pixel noise / focal
   /// length, d the predicted distance — the information of a bearing with pixel noise; false: the
   /// thesis' unweighted linear model (6.20), in which a far landmark counts as much as a near one.
@@ -80,6 +96,11 @@ struct TrailSelectionOptions {
       "[s] time between predicted keyframes; 0 = mean spacing of the window's keyframes",
       Constraint::range(0.0, 10.0));
     v("sigma_imu_m", sigma_imu_m, "[m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3)",
+      Constraint::positive());
+    v("information_states", information_states,
+      "information_gain: states scored: position (6.7) or pose (positions and attitudes)");
+    v("sigma_imu_rad", sigma_imu_rad,
+      "[rad] information_states pose: sigma of the attitude prior I / sigma^2 of each future keyframe",
       Constraint::positive());
     v("weight_by_distance", weight_by_distance,
       "[bool] weight predicted observations by 1/(sigma_theta * distance)^2; false = unweighted (6.20)");

@@ -16,6 +16,14 @@
 /// `weight_by_distance` each r_k is whitened by 1/(σ_θ d_k) (σ_θ = pixel σ / focal length, d_k the
 /// predicted distance), the information of a bearing measured with pixel noise; the thesis' model
 /// weights every keyframe by 1 whatever the landmark's distance.
+///
+/// Pose states (InformationOptions::pose, `information_states: pose`): the state of keyframe k is
+/// then (p_k, θ_k), R_k ← R_k Exp(θ_k) (body-frame error, as the window's q ⊗ Exp(δθ)), and
+///   ∂r_k/∂θ_k = s B_k R_bcᵀ [y_k]×,  y_k = R_kᵀ (l − p_k) (the landmark in the body frame),
+/// the same residual with the rotation free: a far landmark, whose positional information is
+/// ~1/d², still carries ~1/σ_θ² about the relative attitude of the keyframes that see it. The
+/// landmark is eliminated as before (E is unchanged: −F_k^p), so Λ_l is 6n × 6n with U of 2m − 3
+/// columns.
 
 #include <Eigen/Core>
 #include <vector>
@@ -40,6 +48,9 @@ struct InformationOptions {
   /// Also form the low-rank factor U of Λ_l (6.21). The greedy needs only the per-keyframe blocks
   /// (TrailInformation::F, the structured gain of logdet_greedy.h); U is for the rank-k form and tests.
   bool low_rank_factor = true;
+  /// Score the attitudes too: each keyframe's state is (p_k, θ_k) (see the file comment); false:
+  /// the positions only (6.15-6.21).
+  bool pose = false;
 };
 
 /// Λ_l = U Uᵀ over the 3n positions of the upcoming window (6.21), ordered latest first,
@@ -50,19 +61,24 @@ struct InformationOptions {
 /// The same Λ_l is also kept in its factors (6.18)-(6.19): the whitened 2×3 Jacobians F_k of the
 /// visible keyframes and log det EᵀE, EᵀE = Σ F_kᵀF_k. The gain of logdet_greedy.h works on these
 /// (a 2m × 2m problem, no U needed); they are empty exactly when Λ_l = 0.
+///
+/// With pose states each keyframe's block is 6 rows, [p_k; θ_k], and each visible keyframe also has
+/// its rotation block Fr_k = ∂r_k/∂θ_k; F (the position blocks) is still −∂r_k/∂l.
 struct TrailInformation {
-  Eigen::MatrixXd U;          ///< 3n × k, k = 2m − 3 (3n × 0 when not formed, see InformationOptions)
+  Eigen::MatrixXd U;          ///< s n × k, k = 2m − 3 (s n × 0 when not formed, see InformationOptions)
   int visible_keyframes = 0;  ///< m: predicted keyframes that see the landmark
   int first_row = 0;          ///< rows of U before this one are zero
-  std::vector<Eigen::Matrix<double, 2, 3>> F;  ///< F_k of each visible keyframe, in time order
-  std::vector<int> rows;      ///< row of each F_k's position block in U and Λ: rowOf(k, n)
+  std::vector<Eigen::Matrix<double, 2, 3>> F;   ///< F_k of each visible keyframe, in time order
+  std::vector<Eigen::Matrix<double, 2, 3>> Fr;  ///< pose states: ∂r_k/∂θ_k of each; else empty
+  std::vector<int> rows;      ///< row of each keyframe's block in U and Λ: rowOf(k, n, block)
   double logdet_EtE = 0.0;    ///< log det Σ F_kᵀF_k (the landmark's own information)
-  /// Λ_l (3n × 3n): U Uᵀ, or from the blocks F when U was not formed.
+  int block = 3;              ///< s: rows per keyframe, 3 (positions) or 6 (poses)
+  /// Λ_l (s n × s n): U Uᵀ, or from the blocks F (and Fr) when U was not formed.
   Eigen::MatrixXd lambda() const;
   /// True when Λ_l is given by the blocks F (trailInformation's output), false for a bare U.
   bool structured() const { return !F.empty(); }
-  /// Row block of future keyframe k (0 = the first after now) in U and Λ: 3 (n − 1 − k).
-  static int rowOf(int k, int n) { return 3 * (n - 1 - k); }
+  /// Row block of future keyframe k (0 = the first after now) in U and Λ: s (n − 1 − k).
+  static int rowOf(int k, int n, int block = 3) { return block * (n - 1 - k); }
 };
 
 /// A predicted camera pose: R_cw = (R_k R_bc)ᵀ and the camera centre p_k + R_k p_bc (6.15), formed
@@ -70,6 +86,8 @@ struct TrailInformation {
 struct PredictedView {
   Eigen::Matrix3d R_cw;
   Eigen::Vector3d p_wc;
+  Eigen::Matrix3d R_cb;  ///< R_bcᵀ (the rotation Jacobian of pose states)
+  Eigen::Vector3d p_bc;  ///< the camera's position in the body frame
 };
 PredictedView predictedView(const Pose& T_wb, const PredictionCamera& cam);
 std::vector<PredictedView> predictedViews(const std::vector<Pose>& T_wb, const PredictionCamera& cam);
@@ -80,6 +98,14 @@ bool predictObservation(const Pose& T_wb, const PredictionCamera& cam, const Eig
                         const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F);
 bool predictObservation(const PredictedView& view, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
                         const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F);
+/// The same with the rotation Jacobian Fr = ∂r_k/∂θ_k of the body-frame attitude error θ_k,
+/// R_k ← R_k Exp(θ_k) (pose states; see the file comment).
+bool predictObservation(const PredictedView& view, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
+                        const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F,
+                        Eigen::Matrix<double, 2, 3>* Fr);
+bool predictObservation(const Pose& T_wb, const PredictionCamera& cam, const Eigen::Vector3d& p_w,
+                        const InformationOptions& options, Eigen::Matrix<double, 2, 3>* F,
+                        Eigen::Matrix<double, 2, 3>* Fr);
 
 /// The residual r_k(p_k, l) of (6.15) with the bearing u (unit, camera frame) held fixed, whitened
 /// by `scale`; B is the tangent basis of u used by predictObservation. For the Jacobian tests.

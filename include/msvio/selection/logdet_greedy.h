@@ -14,6 +14,9 @@
 ///    instead of a 3n × k triangular solve, and no U. While M is still I/σ_imu² (no trail added),
 ///    A is block diagonal and the gain costs O(m). Adding such a trail forms p Λ_l from the blocks
 ///    into M and refactors M (O(d³/6)); P is recomputed once, before the next gain.
+///    Pose states (TrailInformation::block = 6): F_k becomes F̃_k = [F_k, Fr_k] (2×6) against the
+///    6×6 blocks of P, E is still −[F_1; …; F_m]; while M is the diagonal M_imu of poses(), A is
+///    block diagonal as in the isotropic case.
 /// Neither form inverts anything per candidate beyond a 3×3 or 2×2 block.
 /// Greedy (Alg. 1) rescans every candidate per pick. Lazy greedy keeps each candidate's last gain
 /// as an upper bound of its current one (f is submodular: the Λ_l are positive semi-definite) and
@@ -35,6 +38,9 @@ class LogdetObjective {
   LogdetObjective(int dim, double sigma_imu_m);
   /// Starts from a positive definite M (ok() false if it is not).
   explicit LogdetObjective(const Eigen::MatrixXd& M);
+  /// Pose states (information_gain.h): M_imu over `keyframes` blocks [p_k; θ_k], diagonal with
+  /// I / σ_p² on the positions (6.3) and I / σ_r² on the attitudes [σ_p in m, σ_r in rad].
+  static LogdetObjective poses(int keyframes, double sigma_p_m, double sigma_r_rad);
 
   bool ok() const { return ok_; }
   int dim() const { return static_cast<int>(L_.rows()); }
@@ -59,12 +65,14 @@ class LogdetObjective {
   Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8); the upper triangle is unused
   Eigen::MatrixXd M_;  ///< M itself (its lower triangle; the upper is stale after the first add)
   double isotropic_ = 0.0;  ///< c > 0 while M = I / c exactly (nothing added yet), else 0
+  Eigen::VectorXd diagonal_inv_;  ///< 1 / M_ii while M is diagonal (nothing added yet), else empty
   bool ok_ = false;
   mutable bool P_valid_ = false;
   mutable Eigen::MatrixXd P_, W_;      // M⁻¹ and L⁻ᵀ (structured gain)
   mutable Eigen::VectorXd inv_diag_;   // 1 / l_ii
   mutable Eigen::MatrixXd V_, C_;      // rank-k gain workspaces
   mutable Eigen::MatrixXd A_;          // workspace: the gain's [A, E; Eᵀ, 0], refreshCovariance's W
+  mutable std::vector<Eigen::Matrix<double, 2, 6>> Ft_;  // workspace: [F_k, Fr_k] of pose states
 };
 
 /// The result of a greedy selection.
