@@ -162,6 +162,29 @@ bool choleskyLowerInPlace(Eigen::MatrixXd& L) {
 
 }  // namespace
 
+namespace {
+
+/// The lower triangle of p F P Fᵀ into the column-major array B (leading dimension ld): the 2×2
+/// blocks (a, b ≤ a) p F_a P_ab F_bᵀ, F_a the 2×S blocks (S = 3: positions, 6: poses) at rows[a].
+template <int S>
+void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>* F, const std::vector<int>& rows,
+                    int m, double p, double* B, Eigen::Index ld) {
+  auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
+  for (int a = 0; a < m; ++a) {
+    const Eigen::Matrix<double, 2, S> pFa = p * F[a];
+    const int ra = rows[static_cast<size_t>(a)];
+    for (int b = 0; b <= a; ++b) {
+      const Eigen::Matrix2d Sab = (pFa * P.block<S, S>(ra, rows[static_cast<size_t>(b)])) * F[b].transpose();
+      at(2 * a, 2 * b) = Sab(0, 0);
+      at(2 * a + 1, 2 * b) = Sab(1, 0);
+      at(2 * a + 1, 2 * b + 1) = Sab(1, 1);
+      if (b < a) at(2 * a, 2 * b + 1) = Sab(0, 1);
+    }
+  }
+}
+
+}  // namespace
+
 void LogdetObjective::refreshCovariance() const {
   if (P_valid_) return;
   // P = M⁻¹ = L⁻ᵀ L⁻¹ (once per pick, not per candidate): the columns of W = L⁻¹ by forward
@@ -294,22 +317,12 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
     double* B = A_.data();
     const Eigen::Index ld = A_.outerStride();
     auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
-    for (int a = 0; a < m; ++a) {  // lower triangle of A: the blocks (a, b ≤ a)
-      const Eigen::Matrix<double, 2, 3> pFa = p * t.F[static_cast<size_t>(a)];
-      const Eigen::Matrix<double, 2, 6> pFta = pose ? Eigen::Matrix<double, 2, 6>(p * Ft_[static_cast<size_t>(a)])
-                                                    : Eigen::Matrix<double, 2, 6>::Zero();
-      const int ra = t.rows[static_cast<size_t>(a)];
-      for (int b = 0; b <= a; ++b) {
-        const Eigen::Matrix2d Sab =
-            pose ? Eigen::Matrix2d((pFta * P_.block<6, 6>(ra, t.rows[static_cast<size_t>(b)])) *
-                                   Ft_[static_cast<size_t>(b)].transpose())
-                 : Eigen::Matrix2d((pFa * P_.block<3, 3>(ra, t.rows[static_cast<size_t>(b)])) *
-                                   t.F[static_cast<size_t>(b)].transpose());
-        at(2 * a, 2 * b) = Sab(0, 0);
-        at(2 * a + 1, 2 * b) = Sab(1, 0);
-        at(2 * a + 1, 2 * b + 1) = Sab(1, 1);
-        if (b < a) at(2 * a, 2 * b + 1) = Sab(0, 1);
-      }
+    if (pose) {
+      fillGainBlocks<6>(P_, Ft_.data(), t.rows, m, p, B, ld);
+    } else {
+      fillGainBlocks<3>(P_, t.F.data(), t.rows, m, p, B, ld);
+    }
+    for (int a = 0; a < m; ++a) {
       at(2 * a, 2 * a) += 1.0;
       at(2 * a + 1, 2 * a + 1) += 1.0;
       for (int c = 0; c < 3; ++c) {  // the rows of Eᵀ (up to sign, which cancels)
