@@ -154,7 +154,8 @@ TEST(SelectionFlight, TwoCamerasEvenSplitAndInformationGainAtBudget20) {
 
 // The second changing-camera flight (scenarios/facade_descent.yaml, seed 1, budget 10): up at the
 // facade the information gain gives the forward camera (1.5 m from the facade) nearly the whole
-// budget while even split spends half on the ground 14 m below; both track without a reset within
+// budget while even split spends half on the ground 14 m below, and the pose objective
+// (information_states: pose) gives the ground about a third; all track without a reset within
 // 1.5x of the ATE measured (docs/selection.md has the 5-seed sweep).
 TEST(SelectionFlight, FacadeDescentTheForwardCameraTakesTheBudgetAtTheFacade) {
   auto scenario = sim::loadScenario("scenarios/facade_descent.yaml");
@@ -167,16 +168,27 @@ TEST(SelectionFlight, FacadeDescentTheForwardCameraTakesTheBudgetAtTheFacade) {
   auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
   ASSERT_TRUE(gt.ok()) << gt.status().message();
   const Timestamp t_start = gt->poses.front().t_ns;  // flight time 0
-  // Measured (seed 1, budget 10): even split 0.0114 m, information gain 0.0110 m.
-  for (const auto& [strategy, max_ate_m] : {std::pair{TrailSelectionStrategy::kEvenSplit, 1.5 * 0.0114},
-                                            std::pair{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0110}}) {
-    SCOPED_TRACE(enumName(strategy));
+  // Measured (seed 1, budget 10): even split 0.0114 m, information gain 0.0110 m, information gain
+  // with pose states 0.0097 m.
+  struct Case {
+    TrailSelectionStrategy strategy;
+    InformationStates states;
+    double max_ate_m;
+  };
+  for (const Case& c : {Case{TrailSelectionStrategy::kEvenSplit, InformationStates::kPosition, 1.5 * 0.0114},
+                        Case{TrailSelectionStrategy::kInformationGain, InformationStates::kPosition, 1.5 * 0.0110},
+                        Case{TrailSelectionStrategy::kInformationGain, InformationStates::kPose, 1.5 * 0.0097}}) {
+    const TrailSelectionStrategy strategy = c.strategy;
+    const double max_ate_m = c.max_ate_m;
+    const bool pose = c.states == InformationStates::kPose;
+    SCOPED_TRACE(std::string(enumName(strategy)) + (pose ? " pose" : ""));
     EstimatorOptions opt;  // as config/sim_rig_multicamera.yaml, synchronized
     opt.imu.gravity_magnitude = 9.81;
     opt.window.marginalize_only_solved_trails = false;
     opt.multicamera.mode = MultiCameraMode::kSynchronized;
     opt.window.max_features = 10;
     opt.window.selection.strategy = strategy;
+    opt.window.selection.information_states = c.states;
     auto reader = openEuroc(dir + "/mav0");
     ASSERT_TRUE(reader.ok()) << reader.status().message();
     auto run = runEstimatorOnDataset(*reader, opt);
@@ -193,12 +205,17 @@ TEST(SelectionFlight, FacadeDescentTheForwardCameraTakesTheBudgetAtTheFacade) {
       total += t.features;
     }
     ASSERT_GT(total, 0.0);
-    std::printf("facade, %s: keyframes %zu, resets %d, ATE %.4f m, forward share at the facade %.3f\n",
-                enumName(strategy), run->keyframes.size(), run->resets, ev->ate.translation.rmse, forward / total);
+    std::printf("facade, %s%s: keyframes %zu, resets %d, ATE %.4f m, forward share at the facade %.3f\n",
+                enumName(strategy), pose ? " (pose)" : "", run->keyframes.size(), run->resets,
+                ev->ate.translation.rmse, forward / total);
     EXPECT_EQ(run->resets, 0);
     EXPECT_GT(run->keyframes.size(), 200u);
     EXPECT_LT(ev->ate.translation.rmse, max_ate_m);
-    if (strategy == TrailSelectionStrategy::kInformationGain) {
+    if (pose) {
+      // The far ground's trails hold the attitude: the pose objective gives the downward camera
+      // part of the budget at the facade (measured downward share 0.366; bound 1.5x: ≥ 0.244).
+      EXPECT_LE(forward / total, 1.0 - 0.366 / 1.5);
+    } else if (strategy == TrailSelectionStrategy::kInformationGain) {
       EXPECT_GE(forward / total, 0.9);
     } else {
       EXPECT_LE(forward / total, 0.6);
