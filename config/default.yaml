@@ -421,6 +421,8 @@ estimator:
       sigma_position: 0.01
       # [rad] gauge prior standard deviation of the first yaw (> 0)
       sigma_yaw: 0.0001
+      # keyframe of the initial window the gauge prior holds: oldest (thesis 4.2.3) or newest (the first published state, so the published covariance is relative to it) (one of {oldest, newest})
+      keyframe: "oldest"
     # prior on the first keyframe's IMU biases (not in the thesis: bias_prior.h)
     bias_prior:
       # [m/s^2] prior std of the first accelerometer bias (0 = none) (>= 0)

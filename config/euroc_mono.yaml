@@ -16,6 +16,13 @@ estimator:
     acc_random_walk: 0.0243     # [m/s^3/sqrt(Hz)]  sensor.yaml: 0.003
     gyro_noise_density: 0.000954  # [rad/s/sqrt(Hz)]  sensor.yaml: 0.00016968
     gyro_random_walk: 0.00069   # [rad/s^2/sqrt(Hz)]  sensor.yaml: 1.9393e-05
+  # The gauge prior on the first published state, so the published covariance is relative to the
+  # pose a first-pose alignment scores it against (docs/backend.md, "The gauge is the first
+  # published state": hybrid flight NEES position/yaw/rot/tilt 1.67/1.71/5.24/5.07 ->
+  # 1.55/1.48/5.38/4.93, ATE 0.0254 -> 0.0258 m).
+  window:
+    gauge:
+      keyframe: newest
   # Online camera-IMU calibration (App. E) is off: EuRoC's Kalibr calibration is good, and on the
   # hybrid real-IMU flight (exact extrinsic) estimating the extrinsic cost 12 % ATE, the time
   # offset changed it by -1 % (docs/backend.md, "Online calibration"). For a rig you do not trust:

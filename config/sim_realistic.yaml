@@ -19,6 +19,12 @@ estimator:
     gyro_noise_density: 0.000676  # [rad/s/sqrt(Hz)]
     gyro_random_walk: 0.000284    # [rad/s^2/sqrt(Hz)]
   window:
+    # The gauge prior on the first published state (the initial window's newest keyframe), so the
+    # published covariance is relative to the pose a first-pose alignment scores it against
+    # (docs/backend.md, "The gauge is the first published state": 5 seeds, first-pose position
+    # NEES 8.85 / 0.97 / 103 / 1.69 / 31.7 -> 1.55 / 0.73 / 0.72 / 1.52 / 0.73, ATE 0.0273 -> 0.0272 m).
+    gauge:
+      keyframe: newest
     # The nominal extrinsic is 0.5 deg / 1 cm and the time offset 3 ms off the truth: estimate
     # both online (App. E.1, E.2).
     calibration:

@@ -3,9 +3,10 @@
 # scenarios/euroc_room_realistic.yaml (biases, bias walk, band-limited vibration, IMU
 # scale/misalignment, camera-IMU time offset, 0.5 deg / 1 cm nominal-vs-true extrinsics; see
 # docs/sim.md) for several seeds, runs the estimator on each dataset, evaluates the keyframe
-# trajectory with its covariance (4-DOF alignment, thesis H.3.2) and prints a Markdown table:
-# ATE position/rotation, mean NEES of position (3 dof), yaw (1), rotation (3) [and tilt (2)
-# when msvio eval reports it], and the render and run times.
+# trajectory and prints a Markdown table: ATE position/rotation (4-DOF alignment of the whole run,
+# thesis H.3.2), mean NEES of position (3 dof), yaw (1), rotation (3) [and tilt (2) when msvio eval
+# reports it] against the first-pose alignment (4dof-initial, H.4-H.6: the published covariance's
+# gauge is the first published state, docs/backend.md "Consistency"), and the render and run times.
 #
 #   scripts/eval_realistic.sh [--seeds "1 2 3 4 5"] [--duration 60] [--out eval_realistic]
 #       [--config config/sim_realistic.yaml] [--scenario scenarios/euroc_room_realistic.yaml]
@@ -79,7 +80,9 @@ for s in $seeds; do
   fi
   run_s=$(python3 -c "print(f'{$(now) - $t1:.1f}')")
   if ! "$msvio" eval -q --no-series --align 4dof --est "$d/run/trajectory_keyframes.tum" \
-      --cov "$d/run/covariance_keyframes.txt" --gt "$d/dataset" --json "$d/eval.json" 2>"$d/eval.log"; then
+      --gt "$d/dataset" --json "$d/eval.json" 2>"$d/eval.log" ||
+     ! "$msvio" eval -q --no-series --align 4dof-initial --est "$d/run/trajectory_keyframes.tum" \
+      --cov "$d/run/covariance_keyframes.txt" --gt "$d/dataset" --json "$d/eval_nees.json" 2>>"$d/eval.log"; then
     echo "seed $s: msvio eval failed (see $d/eval.log)" >&2; failed=1; continue
   fi
   echo "$render_s $run_s" >"$d/times.txt"
@@ -92,11 +95,11 @@ blocks = [("position", 3), ("yaw", 1), ("rotation", 3), ("tilt", 2)]
 rows = []
 for s in seeds:
     p = f"{out}/seed{s}/eval.json"
-    if not os.path.exists(p) or not os.path.exists(f"{out}/seed{s}/times.txt"):
+    if not all(os.path.exists(f) for f in (p, f"{out}/seed{s}/eval_nees.json", f"{out}/seed{s}/times.txt")):
         print(f"seed {s}: no result", file=sys.stderr)
         continue
     e = json.load(open(p))
-    c = e.get("consistency") or {}
+    c = json.load(open(f"{out}/seed{s}/eval_nees.json")).get("consistency") or {}
     nees = {b: (c[b]["mean"] if b in c else None) for b, _ in blocks}
     render, run = open(f"{out}/seed{s}/times.txt").read().split()
     rows.append((s, e["ate"]["position_m"]["rmse"], e["ate"]["rotation_deg"]["rmse"], nees, render, float(run)))
@@ -120,7 +123,8 @@ if rows:
           " | ".join(cell(mean([r[3][b] for r in rows]), dof) for b, dof in shown) +
           f" | | {sum(r[5] for r in rows) / n:.1f} |")
 print(f"\n{duration:.0f} s flights of {os.path.basename(scenario)}, config {os.path.basename(config)}, "
-      f"keyframe trajectory, 4-DOF alignment; NEES = mean over keyframes, "
+      f"keyframe trajectory, ATE after 4-DOF alignment, NEES (mean over keyframes) after the first-pose "
+      f"alignment (4dof-initial), "
       f"'*' = outside [0.5, 2] x dof")
 EOF
 exit $failed

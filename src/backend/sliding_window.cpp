@@ -166,6 +166,7 @@ Status SlidingWindow::initialize(const std::vector<NavState>& states,
     if (k > 0) pre = std::move(imu_between[k - 1]);
     if (Status s = addKeyframe(states[k], obs[k], std::move(pre)); !s.ok()) return s;
   }
+  gauge_kf_ = options_.gauge.keyframe == GaugeKeyframe::kNewest ? keyframes_.back().get() : keyframes_.front().get();
   for (auto& [key, trail] : trails_) {
     auto it = landmarks_w.find(key.second);
     const Keyframe* a = trail.observers.front();
@@ -654,6 +655,11 @@ Result<bool> SlidingWindow::marginalize() {
     const double merged_s = second.imu_from_prev->deltaT() + newest.imu_from_prev->deltaT();
     oldest = merged_s > options_.max_imu_factor_dt_s;
   }
+  // The gauge keyframe (the initial window's newest, GaugePriorOptions::keyframe) leaves the window
+  // only after the first marginalization has carried its gauge prior into the prior: dropping it
+  // would discard the prior, and moving the gauge to the next keyframe forgets the uncertainty
+  // between the two (measured on the hybrid flight at rest: yaw NEES 3.7 / 1 with such moves).
+  if (!oldest && priors_.empty() && gauge_kf_ == &second && options_.use_marginalization) oldest = true;
   const Status s = oldest ? marginalizeOldest() : dropSecondNewest();
   if (!s.ok()) return s;
   return oldest;
@@ -744,8 +750,14 @@ Status SlidingWindow::marginalizeOldest() {
     reanchor(it->second, k0);
     it = it->second.observers.empty() ? trails_.erase(it) : std::next(it);
   }
+  const bool gauge_leaves = gauge_kf_ == k0;
   keyframes_.pop_front();
   keyframes_.front()->imu_from_prev.reset();
+  if (!priors_.empty()) {
+    gauge_kf_ = nullptr;  // the prior holds the gauge now
+  } else if (gauge_leaves) {
+    gauge_kf_ = keyframes_.front().get();  // no marginalization: the gauge moves on (refreshed at its value)
+  }
   return Status::Ok();
 }
 
@@ -791,7 +803,12 @@ Status SlidingWindow::dropSecondNewest() {
     reanchor(it->second, drop);
     it = it->second.observers.empty() ? trails_.erase(it) : std::next(it);
   }
+  const bool gauge_leaves = gauge_kf_ == drop;
   keyframes_.erase(keyframes_.begin() + static_cast<long>(n - 2));
+  // Before the first marginalization the gauge prior is a factor of the window, not yet part of a
+  // prior: when its keyframe (the initial window's newest) is dropped, it moves to the newest
+  // keyframe, at that keyframe's current value (the same frame; refreshed at the next solve).
+  if (gauge_leaves) gauge_kf_ = newest;
   return Status::Ok();
 }
 

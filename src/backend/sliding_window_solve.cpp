@@ -250,11 +250,15 @@ Status SlidingWindow::describeTrail(Problem& p, Trail& t) {
 }
 
 void SlidingWindow::describeFirstWindowPriors(Problem& p, bool refresh_gauge) {
-  // Until the first marginalization: the gauge prior on the first pose (4.2.3), the bias prior
-  // and the calibration prior; the first marginalization carries them into its prior.
-  if (refresh_gauge) gauge_pose_ = keyframes_.front()->T_wb();  // at its value before this solve
+  // Until the first marginalization: the gauge prior (4.2.3) on one keyframe of the initial
+  // window (GaugePriorOptions::keyframe: the thesis' first, or the newest, whose state is the first
+  // one published), the bias prior and the calibration prior; the first marginalization carries
+  // them into its prior (the gauge either with the keyframe it holds, or as a carried term).
+  if (gauge_kf_ == nullptr) return;
+  const int gauge_block = 2 * static_cast<int>(indexOf(gauge_kf_));
+  if (refresh_gauge) gauge_pose_ = gauge_kf_->T_wb();  // at its value before this solve
   if (!gauge_pose_) return;
-  p.addResidual(std::make_unique<GaugePriorFactor>(*gauge_pose_, options_.gauge), nullptr, {0}, -1,
+  p.addResidual(std::make_unique<GaugePriorFactor>(*gauge_pose_, options_.gauge), nullptr, {gauge_block}, -1,
                 Problem::Term::kFirstWindowPrior);
   if (options_.bias_prior.enabled()) {
     p.addResidual(std::make_unique<BiasPriorFactor>(bias_prior_acc_, bias_prior_gyro_, options_.bias_prior), nullptr,

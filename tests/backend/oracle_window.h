@@ -99,9 +99,12 @@ inline OracleRun runOracleWindow(const OracleInput& in, const SlidingWindowOptio
   };
   const Eigen::Vector3d b_a0 = in.keyframes.front().truth.b_a + err.acc_bias * randn3();
   const Eigen::Vector3d b_w0 = in.keyframes.front().truth.b_w + err.gyro_bias * randn3();
+  // The pose that carries the gauge (GaugePriorOptions::keyframe) is exact, so the estimator's
+  // frame is the truth's.
+  const int gauge_k = wo.gauge.keyframe == GaugeKeyframe::kNewest ? n0 - 1 : 0;
   for (int k = 0; k < n0; ++k) {
     NavState x = in.keyframes[k].truth;
-    if (k > 0) {  // the first pose is exact: it carries the gauge
+    if (k != gauge_k) {
       x.p += err.position_m * randn3();
       x.v += err.velocity_mps * randn3();
       x.q = (x.q * expQuat(err.rotation_rad * randn3())).normalized();

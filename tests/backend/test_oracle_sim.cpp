@@ -46,9 +46,17 @@ TEST_P(OracleSimSeeds, RoomFlightIsAccurate) {
   const int seed = GetParam();
   SlidingWindowOptions wo;
   wo.max_features = 150;
+  // The gauge: the thesis' (default; the table of docs/backend.md "Consistency"). With it on the
+  // initial window's newest keyframe (MSVIO_TEST_GAUGE=newest) the 1 cm σ of the gauge prior is
+  // as large as this 20 s flight's errors and the position + yaw NEES drops below 2 / 4 on
+  // seeds 3-5 (with MSVIO_TEST_GAUGE_SIGMA_P=0.001: 2.9-7.4 / 4; docs/backend.md).
   if (const char* it = std::getenv("MSVIO_TEST_ITERS")) wo.max_iterations = std::atoi(it);  // experiments
   if (std::getenv("MSVIO_TEST_REUSE")) wo.reuse_marginalized_observations = true;
   if (std::getenv("MSVIO_TEST_FEJ")) wo.first_estimate_jacobians = true;
+  if (const char* g = std::getenv("MSVIO_TEST_GAUGE")) {  // comparison: oldest / newest
+    ASSERT_TRUE(parseEnum(std::string(g), wo.gauge.keyframe)) << g;
+  }
+  if (const char* g = std::getenv("MSVIO_TEST_GAUGE_SIGMA_P")) wo.gauge.sigma_position = std::atof(g);  // experiments
   if (const char* px = std::getenv("MSVIO_TEST_ASSUMED_PX")) wo.pixel_noise_px = std::atof(px);  // diagnosis only
   if (const char* m = std::getenv("MSVIO_TEST_LANDMARK_MODEL")) {  // comparison
     ASSERT_TRUE(parseEnum(std::string(m), wo.landmark_model)) << m;

@@ -293,7 +293,8 @@ namespace {
 // four (numerically) zero singular values, whose singular vectors span global translation and
 // rotation about gravity; with the prior it has none.
 // An 8-keyframe window on the analytic flight with noise-free observations of 800 landmarks.
-std::unique_ptr<SlidingWindow> makeSmallWindow(const std::string& landmark_model = "anchored_bearing") {
+std::unique_ptr<SlidingWindow> makeSmallWindow(const std::string& landmark_model = "anchored_bearing",
+                                               GaugeKeyframe gauge = GaugeKeyframe::kOldest) {
   test::AnalyticTrajectory traj;
   const CameraCalibration cam = forwardCamera();
   std::mt19937 rng(11);
@@ -305,6 +306,7 @@ std::unique_ptr<SlidingWindow> makeSmallWindow(const std::string& landmark_model
   SlidingWindowOptions wo;
   wo.max_features = 60;
   EXPECT_TRUE(parseEnum(landmark_model, wo.landmark_model));
+  wo.gauge.keyframe = gauge;
   auto window = std::make_unique<SlidingWindow>(wo, imu_opts, std::vector<CameraCalibration>{cam});
   std::vector<NavState> states;
   std::vector<std::vector<WindowObservation>> obs;
@@ -392,6 +394,36 @@ TEST(SlidingWindow, LatestCovarianceEqualsBlockOfFullInverse) {
                 std::sqrt((*full)(0, 0)));
     EXPECT_LT(rel, 1e-6);
   }
+}
+
+// The gauge prior's keyframe (GaugePriorOptions::keyframe) decides what the published covariance
+// is relative to. With `newest` the first published state (the initial window's newest) is the
+// gauge: its position and yaw σ are the prior's, so a first-pose alignment (H.4-H.6) scores the
+// covariance in its own frame; with the thesis' `oldest` they also hold the initial window's
+// motion relative to an unpublished keyframe (docs/backend.md, "The gauge is the first published
+// state").
+TEST(SlidingWindow, GaugeOnTheNewestKeyframeMakesTheFirstPublishedCovarianceThePriors) {
+  double sigma_p[2] = {0.0, 0.0}, sigma_yaw[2] = {0.0, 0.0};
+  for (int i = 0; i < 2; ++i) {
+    const auto window = makeSmallWindow("anchored_bearing", i == 0 ? GaugeKeyframe::kNewest : GaugeKeyframe::kOldest);
+    ASSERT_TRUE(window->optimize().ok());
+    auto cov = window->latestCovariance();
+    ASSERT_TRUE(cov.ok()) << cov.status().message();
+    // Yaw ψ = atan2(R_10, R_00) (A.40) to first order in the body-frame rotation error δθ, the
+    // gauge prior's yaw row (factors/gauge_prior.h).
+    const Eigen::Matrix3d R = window->latest().q.toRotationMatrix();
+    const Eigen::Vector3d dR10(0.0, -R(1, 2), R(1, 1)), dR00(0.0, -R(0, 2), R(0, 1));
+    const Eigen::Vector3d g = (R(0, 0) * dR10 - R(1, 0) * dR00) / (R(0, 0) * R(0, 0) + R(1, 0) * R(1, 0));
+    sigma_p[i] = std::sqrt(cov->topLeftCorner<3, 3>().diagonal().maxCoeff());
+    sigma_yaw[i] = std::sqrt(g.dot(cov->block<3, 3>(3, 3) * g));
+    std::printf("gauge %s: latest sigma_p %.5f m, sigma_yaw %.3e rad\n", i == 0 ? "newest" : "oldest", sigma_p[i],
+                sigma_yaw[i]);
+  }
+  const GaugePriorOptions g;
+  EXPECT_NEAR(sigma_p[0], g.sigma_position, 0.02 * g.sigma_position);
+  EXPECT_NEAR(sigma_yaw[0], g.sigma_yaw, 0.05 * g.sigma_yaw);
+  EXPECT_GT(sigma_p[1], 1.05 * sigma_p[0]);
+  EXPECT_GT(sigma_yaw[1], 2.0 * sigma_yaw[0]);
 }
 
 }  // namespace

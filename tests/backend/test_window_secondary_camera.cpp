@@ -75,8 +75,9 @@ TEST(WindowSecondaryCamera, MarginalizationDecidedByTheParallaxCamera) {
   // camera 1 only): counted, it marginalizes the oldest keyframe; with the master camera deciding
   // (5.3.5) the choice is the master-only one.
   const test::SyntheticFlight f(12);
-  auto run = [&](bool secondary, int parallax_camera) {
+  auto run = [&](bool secondary, int parallax_camera, GaugeKeyframe gauge = GaugeKeyframe::kOldest) {
     SlidingWindowOptions wo;
+    wo.gauge.keyframe = gauge;
     wo.window_size = 8;
     wo.keyframe_parallax_px = 1e3;  // the master's parallax never reaches it: drop the second newest
     SlidingWindow w(wo, f.imu_opts, {f.cam, f.cam});
@@ -106,6 +107,11 @@ TEST(WindowSecondaryCamera, MarginalizationDecidedByTheParallaxCamera) {
   EXPECT_FALSE(run(false, -1));
   EXPECT_TRUE(run(true, -1)) << "every camera counts: camera 1's parallax marginalizes the oldest";
   EXPECT_FALSE(run(true, 0)) << "the master camera decides (5.3.5)";
+  // With the gauge prior on the initial window's newest keyframe, that keyframe is the second
+  // newest at the first marginalization: it is not dropped (its gauge term would be lost), the
+  // oldest is marginalized and its prior carries the gauge (docs/backend.md, "The gauge is the
+  // first published state").
+  EXPECT_TRUE(run(false, -1, GaugeKeyframe::kNewest)) << "the gauge keyframe leaves through the prior";
 }
 
 /// Camera 1 (a copy of camera 0) imaging the scene of `late` (f's flight, delay later) at each

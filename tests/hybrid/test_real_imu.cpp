@@ -90,7 +90,7 @@ eval::EvaluationResult evaluate(const HybridRun& r, const std::string& alignment
   return ev.ok() ? std::move(*ev) : eval::EvaluationResult{};
 }
 
-// Measured at this commit: 0.0254 m / 0.74 deg (posyaw), the reference peer 0.0327 m
+// Measured at this commit: 0.0258 m / 0.78 deg (posyaw), the reference peer 0.0327 m
 // (../shared/data/README.md); bounds ~1.5x.
 TEST(HybridRealImu, MonoAccuracyPosYaw) {
   const HybridRun& r = monoRun();
@@ -110,9 +110,11 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
 // Both cameras synchronized with left->right stereo matching (config/euroc_stereo.yaml,
 // docs/multicamera.md "Stereo matching": cam0's keyframe features matched into cam1 are rays of
 // the same landmarks; initialized at rest). Measured at this commit: 0.0067 m / 0.65 deg (posyaw;
-// without the matching 0.0147 m / 0.77 deg), mono 0.0254 m; the reference peer's stereo 0.0335 m
+// without the matching 0.0147 m / 0.77 deg), mono 0.0258 m; the reference peer's stereo 0.0335 m
 // (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial):
-// position 1.02 / 3, yaw 2.83 / 1, tilt 5.15 / 2, rotation 5.52 / 3. Bounds ~1.5x.
+// position 1.02 / 3, yaw 2.83 / 1, tilt 5.15 / 2, rotation 5.52 / 3. Bounds ~1.5x. (The gauge on
+// the first published state, as in euroc_mono.yaml, measured 0.0074 m and NEES 0.72 / 3.10 /
+// 5.91 / 6.26: the preset keeps the thesis' gauge.)
 TEST(HybridRealImu, StereoAccuracyPosYaw) {
   const HybridRun& r = stereoRun();
   ASSERT_GT(r.keyframes.size(), 400u);
@@ -130,10 +132,12 @@ TEST(HybridRealImu, StereoAccuracyPosYaw) {
 }
 
 // NEES against the first pose's alignment (4dof-initial): the covariance's gauge is the first
-// keyframe (gauge prior, 4.2.3), so a whole-trajectory fit would hide the drift the covariance
-// describes. Measured: position 1.67 / 3, yaw 1.71 / 1, rotation 5.24 / 3, tilt 5.07 / 2. The
-// tilt block is out of [0.5, 2] x dof because the ground truth's world frame is itself tilted
-// 0.2-0.5 deg from gravity (docs/backend.md), which no estimator aligned in 4 DOF can remove.
+// published state (gauge prior on the initial window's newest keyframe, window.gauge.keyframe), so
+// that alignment scores the covariance in its own frame, while a whole-trajectory fit would hide
+// the drift the covariance describes. Measured: position 1.55 / 3, yaw 1.48 / 1, rotation 5.38 / 3,
+// tilt 4.93 / 2: each within 1.5x of that, and the issue's [0.5, 2] x dof except tilt, which is out
+// because the ground truth's world frame is itself tilted 0.2-0.5 deg from gravity
+// (docs/backend.md), which no estimator aligned in 4 DOF can remove (SE(3) alignment: 0.85 / 2).
 TEST(HybridRealImu, MonoConsistencyPerBlock) {
   const HybridRun& r = monoRun();
   const eval::EvaluationResult ev = evaluate(r, "4dof-initial");
@@ -142,12 +146,13 @@ TEST(HybridRealImu, MonoConsistencyPerBlock) {
   std::printf("hybrid real IMU, mono, NEES (4dof-initial): position %.2f/3, yaw %.2f/1, tilt %.2f/2, rotation %.2f/3\n",
               c.position.mean, c.yaw.mean, c.tilt.mean, c.rotation.mean);
   EXPECT_GT(c.position.mean, 0.5 * 3);
-  EXPECT_LT(c.position.mean, 2.0 * 3);
-  EXPECT_GT(c.yaw.mean, 0.5 * 1);
+  EXPECT_LT(c.position.mean, 1.5 * 1.55);
+  EXPECT_GT(c.yaw.mean, 1.48 / 1.5);
   EXPECT_LT(c.yaw.mean, 2.0 * 1);
-  EXPECT_GT(c.rotation.mean, 0.5 * 3);
+  EXPECT_GT(c.rotation.mean, 5.38 / 1.5);
   EXPECT_LT(c.rotation.mean, 2.0 * 3);
-  EXPECT_LT(c.tilt.mean, 1.5 * 5.07);
+  EXPECT_GT(c.tilt.mean, 4.93 / 1.5);
+  EXPECT_LT(c.tilt.mean, 1.5 * 4.93);
 }
 
 // states.csv: velocity and biases against the source trajectory's (its biases are the

@@ -2,8 +2,9 @@
 // commands of scripts/eval_realistic.sh: `msvio sim` renders scenarios/euroc_room_realistic.yaml
 // (biases, bias walk, band-limited vibration, IMU scale/misalignment, a 3 ms camera–IMU offset and
 // a 0.5° / 1 cm extrinsic error that sensor.yaml does not know; docs/sim.md), `msvio run --config
-// config/sim_realistic.yaml` (in-flight IMU noise, online calibration), `msvio eval --align 4dof
-// --cov`. Seeds 1 and 2 of the 5-seed table in docs/backend.md ("Online camera–IMU calibration").
+// config/sim_realistic.yaml` (in-flight IMU noise, online calibration), `msvio eval --align 4dof`
+// (ATE) and `--align 4dof-initial --cov` (NEES: the covariance's gauge is the first published
+// state, docs/backend.md "Consistency"). Seeds 1 and 2 of the 5-seed table in docs/backend.md.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -39,17 +40,24 @@ SeedResult runSeed(int seed) {
                      log + "_run");
   EXPECT_EQ(e.code, 0) << e.err;
   if (e.code != 0) return r;
-  const std::string json = (dir / "eval.json").string();
+  const std::string json = (dir / "eval.json").string(), json_nees = (dir / "eval_nees.json").string();
   e = test::runMsvio({"eval", "-q", "--no-series", "--align", "4dof", "--est", run + "/trajectory_keyframes.tum",
-                      "--cov", run + "/covariance_keyframes.txt", "--gt", dataset, "--json", json},
+                      "--gt", dataset, "--json", json},
                      log + "_eval");
+  EXPECT_EQ(e.code, 0) << e.err;
+  if (e.code != 0) return r;
+  e = test::runMsvio({"eval", "-q", "--no-series", "--align", "4dof-initial", "--est",
+                      run + "/trajectory_keyframes.tum", "--cov", run + "/covariance_keyframes.txt", "--gt", dataset,
+                      "--json", json_nees},
+                     log + "_eval_nees");
   EXPECT_EQ(e.code, 0) << e.err;
   if (e.code != 0) return r;
   try {
     const nlohmann::json j = nlohmann::json::parse(test::slurp(json));
     r.ate_m = j.at("ate").at("position_m").at("rmse").get<double>();
     r.ate_deg = j.at("ate").at("rotation_deg").at("rmse").get<double>();
-    const nlohmann::json& c = j.at("consistency");
+    const nlohmann::json jn = nlohmann::json::parse(test::slurp(json_nees));
+    const nlohmann::json& c = jn.at("consistency");
     r.nees_position = c.at("position").at("mean").get<double>();
     r.nees_yaw = c.at("yaw").at("mean").get<double>();
     r.nees_rotation = c.at("rotation").at("mean").get<double>();
@@ -61,17 +69,16 @@ SeedResult runSeed(int seed) {
   return r;
 }
 
-// Measured at this commit (docs/backend.md, "Observations without velocity"): seed 1 0.0252 m /
-// 0.277°, NEES position 1.09 / 3, yaw 0.39 / 1, rotation 2.22 / 3, tilt 1.81 / 2; seed 2 0.0206 m
-// / 0.256°, 0.32 / 0.51 / 3.12 / 2.57 (5-seed mean 0.0273 m, 0.66 / 0.75 / 3.35 / 2.61). ATE
-// bounds ~1.5x. NEES of the two seeds' mean: rotation and tilt within the issue's [0.5, 2] x dof;
-// position and yaw are conservative since the time offset is estimated without bias (their
-// errors shrank, the 1 px observation noise on images tracked at ~0.2 px did not; the ideal
-// simulator shows the same, docs/backend.md): bounded within 1.5x of the measured means so that
-// a change either way fails, and below 2 x dof.
+// Measured at this commit (docs/backend.md, "Consistency"): seed 1 0.0258 m / 0.310°, NEES
+// (first-pose alignment) position 1.55 / 3, yaw 0.37 / 1, rotation 2.21 / 3, tilt 1.82 / 2; seed 2
+// 0.0197 m / 0.257°, 0.73 / 0.42 / 3.31 / 2.80 (5-seed mean 0.0272 m; NEES 1.05 / 0.56 / 3.17 /
+// 2.57). ATE bounds ~1.5x. NEES of the two seeds' mean: rotation and tilt within the issue's
+// [0.5, 2] x dof; position and yaw are conservative (the 1 px observation noise on images tracked
+// at ~0.2 px, docs/backend.md): bounded within 1.5x of the measured means so that a change either
+// way fails, and below 2 x dof.
 TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors) {
   const std::vector<int> seeds = {1, 2};
-  const std::vector<double> measured_ate_m = {0.0252, 0.0206};
+  const std::vector<double> measured_ate_m = {0.0258, 0.0197};
   double nees_position = 0.0, nees_yaw = 0.0, nees_rotation = 0.0, nees_tilt = 0.0;  // means over the seeds
   for (size_t i = 0; i < seeds.size(); ++i) {
     const SeedResult r = runSeed(seeds[i]);
@@ -79,15 +86,21 @@ TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors)
                 seeds[i], r.ate_m, r.ate_deg, r.nees_position, r.nees_yaw, r.nees_rotation, r.nees_tilt);
     EXPECT_LT(r.ate_m, 1.5 * measured_ate_m[i]) << "seed " << seeds[i];
     EXPECT_LT(r.ate_deg, 0.42) << "seed " << seeds[i];
+    // Per seed, every block below 2 x dof: with the gauge on the initial window's oldest keyframe
+    // (never published) seed 1's first-pose position NEES was 8.85 / 3 (docs/backend.md).
+    EXPECT_LT(r.nees_position, 2.0 * 3) << "seed " << seeds[i];
+    EXPECT_LT(r.nees_yaw, 2.0 * 1) << "seed " << seeds[i];
+    EXPECT_LT(r.nees_rotation, 2.0 * 3) << "seed " << seeds[i];
+    EXPECT_LT(r.nees_tilt, 2.0 * 2) << "seed " << seeds[i];
     nees_position += r.nees_position / seeds.size();
     nees_yaw += r.nees_yaw / seeds.size();
     nees_rotation += r.nees_rotation / seeds.size();
     nees_tilt += r.nees_tilt / seeds.size();
   }
-  EXPECT_GT(nees_position, 0.705 / 1.5);
-  EXPECT_LT(nees_position, 0.705 * 1.5);
-  EXPECT_GT(nees_yaw, 0.45 / 1.5);
-  EXPECT_LT(nees_yaw, 0.45 * 1.5);
+  EXPECT_GT(nees_position, 1.14 / 1.5);
+  EXPECT_LT(nees_position, 1.14 * 1.5);
+  EXPECT_GT(nees_yaw, 0.395 / 1.5);
+  EXPECT_LT(nees_yaw, 0.395 * 1.5);
   EXPECT_GT(nees_rotation, 0.5 * 3);
   EXPECT_LT(nees_rotation, 2.0 * 3);
   EXPECT_GT(nees_tilt, 0.5 * 2);

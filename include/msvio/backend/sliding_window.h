@@ -284,8 +284,10 @@ class SlidingWindow {
   /// Marginalization priors (normally one; a prior that shares no block with what is being
   /// marginalized is carried over unchanged).
   std::vector<std::shared_ptr<const MarginalizationPrior>> priors_;
-  /// Value of the gauge prior in the last optimization that used it.
+  /// Value of the gauge prior in the last optimization that used it, and the keyframe it holds
+  /// (GaugePriorOptions::keyframe; until the first marginalization carries it into the prior).
   std::optional<Pose> gauge_pose_;
+  const Keyframe* gauge_kf_ = nullptr;
   Eigen::Vector3d bias_prior_acc_ = Eigen::Vector3d::Zero();   ///< centre of the bias prior
   Eigen::Vector3d bias_prior_gyro_ = Eigen::Vector3d::Zero();
   std::unique_ptr<TrailSelector> selector_;

@@ -1,14 +1,32 @@
 #pragma once
 /// @file Parameters of the gauge prior (factors/gauge_prior.h, thesis 4.2.3).
 
+#include <array>
+
 #include "msvio/core/params.h"
 
 namespace msvio {
+
+/// Which keyframe of the initial window the gauge prior holds (docs/backend.md, "Consistency",
+/// "The gauge is the first published state").
+enum class GaugeKeyframe {
+  kOldest,  ///< the first keyframe of the initial window (thesis 4.2.3); never published
+  kNewest,  ///< the newest keyframe of the initial window: the first state the estimator publishes
+};
+constexpr std::array<EnumName<GaugeKeyframe>, 2> enumNames(GaugeKeyframe) {
+  return {{{GaugeKeyframe::kOldest, "oldest"}, {GaugeKeyframe::kNewest, "newest"}}};
+}
 
 /// Parameters of the gauge prior.
 struct GaugePriorOptions {
   double sigma_position = 0.01;  ///< σ_x0 = σ_y0 = σ_z0 [m] (4.5)
   double sigma_yaw = 1e-4;       ///< σ_ψ0 [rad] (4.6)
+  /// The keyframe whose position and yaw the prior fixes. Every choice fixes the same 4-DOF
+  /// freedom (4.2); the published covariance is the uncertainty relative to that keyframe.
+  /// `newest` makes it relative to the first published state, the pose a first-pose alignment
+  /// (H.4-H.6) ties the ground truth to (set by config/sim_realistic.yaml and euroc_mono.yaml;
+  /// docs/backend.md "The gauge is the first published state" for why it is not the default).
+  GaugeKeyframe keyframe = GaugeKeyframe::kOldest;
 
   template <class V>
   void visitFields(V& v) {
@@ -16,6 +34,9 @@ struct GaugePriorOptions {
       Constraint::positive());
     v("sigma_yaw", sigma_yaw, "[rad] gauge prior standard deviation of the first yaw",
       Constraint::positive());
+    v("keyframe", keyframe,
+      "keyframe of the initial window the gauge prior holds: oldest (thesis 4.2.3) or newest (the first "
+      "published state, so the published covariance is relative to it)");
   }
 };
 
