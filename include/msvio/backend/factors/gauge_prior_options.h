@@ -17,6 +17,16 @@ constexpr std::array<EnumName<GaugeYaw>, 3> enumNames(GaugeYaw) {
   return {{{GaugeYaw::kAuto, "auto"}, {GaugeYaw::kZyx, "zyx"}, {GaugeYaw::kHeading, "heading"}}};
 }
 
+/// Which keyframe of the initial window the gauge prior holds (docs/backend.md, "Consistency",
+/// "The gauge is the first published state").
+enum class GaugeKeyframe {
+  kOldest,  ///< the first keyframe of the initial window (thesis 4.2.3); never published
+  kNewest,  ///< the newest keyframe of the initial window: the first state the estimator publishes
+};
+constexpr std::array<EnumName<GaugeKeyframe>, 2> enumNames(GaugeKeyframe) {
+  return {{{GaugeKeyframe::kOldest, "oldest"}, {GaugeKeyframe::kNewest, "newest"}}};
+}
+
 /// Parameters of the gauge prior.
 struct GaugePriorOptions {
   double sigma_position = 0.01;  ///< σ_x0 = σ_y0 = σ_z0 [m] (4.5)
@@ -27,6 +37,12 @@ struct GaugePriorOptions {
   /// the same to first order for a level body); auto: the thesis' zyx for a level-mounted body,
   /// heading otherwise (docs/backend.md "Gauge prior").
   GaugeYaw yaw = GaugeYaw::kAuto;
+  /// The keyframe whose position and yaw the prior fixes. Every choice fixes the same 4-DOF
+  /// freedom (4.2); the published covariance is the uncertainty relative to that keyframe.
+  /// `newest` makes it relative to the first published state, the pose a first-pose alignment
+  /// (H.4-H.6) ties the ground truth to (set by config/sim_realistic.yaml and euroc_mono.yaml;
+  /// docs/backend.md "The gauge is the first published state" for why it is not the default).
+  GaugeKeyframe keyframe = GaugeKeyframe::kOldest;
 
   template <class V>
   void visitFields(V& v) {
@@ -38,6 +54,9 @@ struct GaugePriorOptions {
       "what the yaw row pins: zyx (the body's ZYX Euler yaw, thesis 4.7), heading (the turn about the "
       "world vertical; for a body far from level, e.g. an x-up IMU) or auto (zyx when the first pose's body "
       "z axis is within 45 deg of the vertical, else heading)");
+    v("keyframe", keyframe,
+      "keyframe of the initial window the gauge prior holds: oldest (thesis 4.2.3) or newest (the first "
+      "published state, so the published covariance is relative to it)");
   }
 };
 
