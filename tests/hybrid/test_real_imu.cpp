@@ -90,7 +90,8 @@ eval::EvaluationResult evaluate(const HybridRun& r, const std::string& alignment
   return ev.ok() ? std::move(*ev) : eval::EvaluationResult{};
 }
 
-// Measured at this commit: 0.0258 m / 0.78 deg (posyaw), the reference peer 0.0327 m
+// Measured at this commit: 0.0238 m / 0.55 deg (posyaw; gauge on the first published state and
+// pinning the heading about gravity, docs/backend.md), the reference peer 0.0327 m
 // (../shared/data/README.md); bounds ~1.5x.
 TEST(HybridRealImu, MonoAccuracyPosYaw) {
   const HybridRun& r = monoRun();
@@ -99,8 +100,8 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
   std::printf("hybrid real IMU, mono, posyaw ATE %.4f m / %.3f deg over %zu keyframes (%.1f s)\n",
               ev.ate.translation.rmse, ev.ate.rotation.rmse, r.keyframes.size(),
               toSec(r.keyframes.back().t_ns - r.keyframes.front().t_ns));
-  EXPECT_LT(ev.ate.translation.rmse, 0.038);
-  EXPECT_LT(ev.ate.rotation.rmse, 1.1);
+  EXPECT_LT(ev.ate.translation.rmse, 0.036);
+  EXPECT_LT(ev.ate.rotation.rmse, 0.83);
   // The vehicle takes off ~5.4 s after the first IMU sample; tracking starts at the takeoff and
   // covers the flight without a reset (before: a reset 0.2 s after the first initialization).
   EXPECT_EQ(r.resets, 0) << r.summary.substr(0, 400);
@@ -109,12 +110,12 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
 
 // Both cameras synchronized with left->right stereo matching (config/euroc_stereo.yaml,
 // docs/multicamera.md "Stereo matching": cam0's keyframe features matched into cam1 are rays of
-// the same landmarks; initialized at rest). Measured at this commit: 0.0067 m / 0.65 deg (posyaw;
-// without the matching 0.0147 m / 0.77 deg), mono 0.0258 m; the reference peer's stereo 0.0335 m
-// (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial):
-// position 1.02 / 3, yaw 2.83 / 1, tilt 5.15 / 2, rotation 5.52 / 3. Bounds ~1.5x. (The gauge on
-// the first published state, as in euroc_mono.yaml, measured 0.0074 m and NEES 0.72 / 3.10 /
-// 5.91 / 6.26: the preset keeps the thesis' gauge.)
+// the same landmarks; initialized at rest). Measured at this commit: 0.0068 m / 0.46 deg (posyaw;
+// without the matching 0.0147 m / 0.77 deg), mono 0.0238 m; the reference peer's stereo 0.0335 m
+// (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial, heading
+// and tilt about gravity): position 0.69 / 3, yaw 0.40 / 1, tilt 5.36 / 2, rotation 5.87 / 3.
+// Bounds ~1.5x. (The gauge on the first published state, as in euroc_mono.yaml, measured
+// 0.0073 m: the preset keeps the thesis' keyframe.)
 TEST(HybridRealImu, StereoAccuracyPosYaw) {
   const HybridRun& r = stereoRun();
   ASSERT_GT(r.keyframes.size(), 400u);
@@ -123,21 +124,23 @@ TEST(HybridRealImu, StereoAccuracyPosYaw) {
               ev.ate.translation.rmse, ev.ate.rotation.rmse, r.keyframes.size());
   EXPECT_LT(ev.ate.translation.rmse, 0.010);
   EXPECT_LT(ev.ate.translation.rmse, 0.7 * 0.0335);
-  EXPECT_LT(ev.ate.rotation.rmse, 1.2);
+  EXPECT_LT(ev.ate.rotation.rmse, 0.7);
   EXPECT_EQ(r.resets, 0) << r.summary.substr(0, 400);
   const eval::EvaluationResult nees = evaluate(r, "4dof-initial");
   ASSERT_TRUE(nees.consistency.has_value());
   EXPECT_LT(nees.consistency->position.mean, 2.0 * 3);
-  EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 5.52);
+  EXPECT_LT(nees.consistency->yaw.mean, 2.0 * 1);
+  EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 5.87);
 }
 
 // NEES against the first pose's alignment (4dof-initial): the covariance's gauge is the first
 // published state (gauge prior on the initial window's newest keyframe, window.gauge.keyframe), so
 // that alignment scores the covariance in its own frame, while a whole-trajectory fit would hide
-// the drift the covariance describes. Measured: position 1.55 / 3, yaw 1.48 / 1, rotation 5.38 / 3,
-// tilt 4.93 / 2: each within 1.5x of that, and the issue's [0.5, 2] x dof except tilt, which is out
+// the drift the covariance describes. Measured (heading and tilt about gravity, docs/eval.md):
+// position 1.88 / 3, yaw 0.48 / 1, rotation 5.44 / 3, tilt 4.89 / 2: each within 1.5x of that; the
+// issue's [0.5, 2] x dof holds for position, yaw is just below it (0.48: conservative), tilt is out
 // because the ground truth's world frame is itself tilted 0.2-0.5 deg from gravity
-// (docs/backend.md), which no estimator aligned in 4 DOF can remove (SE(3) alignment: 0.85 / 2).
+// (docs/backend.md), which no estimator aligned in 4 DOF can remove (SE(3) alignment: 2.20 / 2).
 TEST(HybridRealImu, MonoConsistencyPerBlock) {
   const HybridRun& r = monoRun();
   const eval::EvaluationResult ev = evaluate(r, "4dof-initial");
@@ -146,13 +149,13 @@ TEST(HybridRealImu, MonoConsistencyPerBlock) {
   std::printf("hybrid real IMU, mono, NEES (4dof-initial): position %.2f/3, yaw %.2f/1, tilt %.2f/2, rotation %.2f/3\n",
               c.position.mean, c.yaw.mean, c.tilt.mean, c.rotation.mean);
   EXPECT_GT(c.position.mean, 0.5 * 3);
-  EXPECT_LT(c.position.mean, 1.5 * 1.55);
-  EXPECT_GT(c.yaw.mean, 1.48 / 1.5);
+  EXPECT_LT(c.position.mean, 1.5 * 1.88);
+  EXPECT_GT(c.yaw.mean, 0.48 / 1.5);
   EXPECT_LT(c.yaw.mean, 2.0 * 1);
-  EXPECT_GT(c.rotation.mean, 5.38 / 1.5);
+  EXPECT_GT(c.rotation.mean, 5.44 / 1.5);
   EXPECT_LT(c.rotation.mean, 2.0 * 3);
-  EXPECT_GT(c.tilt.mean, 4.93 / 1.5);
-  EXPECT_LT(c.tilt.mean, 1.5 * 4.93);
+  EXPECT_GT(c.tilt.mean, 4.89 / 1.5);
+  EXPECT_LT(c.tilt.mean, 1.5 * 4.89);
 }
 
 // states.csv: velocity and biases against the source trajectory's (its biases are the
