@@ -70,12 +70,13 @@ SeedResult runSeed(int seed) {
 }
 
 // Measured at this commit (docs/backend.md, "Consistency"): seed 1 0.0258 m / 0.310°, NEES
-// (first-pose alignment) position 1.55 / 3, yaw 0.37 / 1, rotation 2.21 / 3, tilt 1.82 / 2; seed 2
-// 0.0197 m / 0.257°, 0.73 / 0.42 / 3.31 / 2.80 (5-seed mean 0.0272 m; NEES 1.05 / 0.56 / 3.17 /
-// 2.57). ATE bounds ~1.5x. NEES of the two seeds' mean: rotation and tilt within the issue's
-// [0.5, 2] x dof; position and yaw are conservative (the 1 px observation noise on images tracked
-// at ~0.2 px, docs/backend.md): bounded within 1.5x of the measured means so that a change either
-// way fails, and below 2 x dof.
+// (first-pose alignment, heading turned about the vertical; heading and tilt about gravity,
+// docs/eval.md) position 1.62 / 3, yaw 0.54 / 1, rotation 2.65 / 3, tilt 1.82 / 2; seed 2
+// 0.0197 m / 0.257°, 0.79 / 0.64 / 3.78 / 2.80 (5-seed mean 0.0272 m; NEES 1.10 / 0.73 / 3.61 /
+// 2.57). ATE bounds ~1.5x. NEES of the two seeds' mean (1.21 / 0.59 / 3.22 / 2.31): yaw, rotation
+// and tilt within the issue's [0.5, 2] x dof; position is conservative (the 1 px observation noise
+// on images tracked at ~0.2 px, docs/backend.md): position and yaw bounded within 1.5x of the
+// measured means so that a change either way fails, and below 2 x dof.
 TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors) {
   const std::vector<int> seeds = {1, 2};
   const std::vector<double> measured_ate_m = {0.0258, 0.0197};
@@ -97,10 +98,10 @@ TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors)
     nees_rotation += r.nees_rotation / seeds.size();
     nees_tilt += r.nees_tilt / seeds.size();
   }
-  EXPECT_GT(nees_position, 1.14 / 1.5);
-  EXPECT_LT(nees_position, 1.14 * 1.5);
-  EXPECT_GT(nees_yaw, 0.395 / 1.5);
-  EXPECT_LT(nees_yaw, 0.395 * 1.5);
+  EXPECT_GT(nees_position, 1.21 / 1.5);
+  EXPECT_LT(nees_position, 1.21 * 1.5);
+  EXPECT_GT(nees_yaw, 0.59 / 1.5);
+  EXPECT_LT(nees_yaw, 0.59 * 1.5);
   EXPECT_GT(nees_rotation, 0.5 * 3);
   EXPECT_LT(nees_rotation, 2.0 * 3);
   EXPECT_GT(nees_tilt, 0.5 * 2);
