@@ -48,6 +48,18 @@ Mat6 randomCovariance(std::mt19937_64& rng) {
   return scale.asDiagonal() * S * scale.asDiagonal();
 }
 
+/// The truth with an error e = [p_gt − p, Log(Rᵀ R_gt)] drawn from N(0, S).
+Pose drawEstimate(const Pose& truth, const Mat6& S, std::mt19937_64& rng, std::normal_distribution<double>& n) {
+  const Eigen::LLT<Mat6> llt(S);
+  Vec6 z;
+  for (int i = 0; i < 6; ++i) z(i) = n(rng);
+  const Vec6 e = llt.matrixL() * z;
+  Pose p;
+  p.p = truth.p - e.head<3>();
+  p.q = (truth.q * expQuat(Eigen::Vector3d(-e.tail<3>()))).normalized();
+  return p;
+}
+
 /// Ground truth plus errors drawn from the stated covariance: NEES must average its DOF.
 TEST(Consistency, NeesOfConsistentEstimateMatchesDof) {
   std::mt19937_64 rng(99);
@@ -58,14 +70,7 @@ TEST(Consistency, NeesOfConsistentEstimateMatchesDof) {
   io::CovarianceSeries cov;
   for (const auto& s : g.poses) {
     const Mat6 S = randomCovariance(rng);
-    const Eigen::LLT<Mat6> llt(S);
-    Vec6 z;
-    for (int i = 0; i < 6; ++i) z(i) = n(rng);
-    const Vec6 e = llt.matrixL() * z;  // e = [p_gt − p, Log(R^T R_gt)]
-    Pose p;
-    p.p = s.pose.p - e.head<3>();
-    p.q = (s.pose.q * expQuat(Eigen::Vector3d(-e.tail<3>()))).normalized();
-    est.push_back({s.t_ns, p});
+    est.push_back({s.t_ns, drawEstimate(s.pose, S, rng, n)});
     cov.push_back({s.t_ns, S});
   }
   EvalOptions opt;
@@ -184,14 +189,7 @@ TEST(Consistency, HeadingAndTiltSplitAboutGravityForAnyImuMounting) {
     S.topLeftCorner<3, 3>() = 1e-4 * Eigen::Matrix3d::Identity();
     const Eigen::Vector3d sd(0.002, 0.004, 0.001);  // [rad] body axes
     S.bottomRightCorner<3, 3>() = sd.cwiseAbs2().asDiagonal();
-    const Eigen::LLT<Mat6> llt(S);
-    Vec6 z;
-    for (int i = 0; i < 6; ++i) z(i) = n(rng2);
-    const Vec6 e = llt.matrixL() * z;
-    Pose p;
-    p.p = s.pose.p - e.head<3>();
-    p.q = (s.pose.q * expQuat(Eigen::Vector3d(-e.tail<3>()))).normalized();
-    est.push_back({s.t_ns, p});
+    est.push_back({s.t_ns, drawEstimate(s.pose, S, rng2, n)});
     cov.push_back({s.t_ns, S});
   }
   EvalOptions opt;
