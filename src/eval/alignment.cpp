@@ -36,11 +36,10 @@ Alignment align4DofInitial(const Pose& est0, const Pose& gt0) {
   Alignment a;
   a.method = "4dof-initial";
   // (H.4) Δψ = ψ_gt − ψ_est for a level body; in general the turn about the world vertical that
-  // best takes the estimate's attitude onto the truth's, argmax_ψ tr(R_gtᵀ Rz(ψ) R_est) =
-  // atan2(M01 − M10, M00 + M11), M = R_est R_gtᵀ. ZYX yaw differences mix a tilt error into Δψ
-  // when the body is far from level (EuRoC's x-up IMU: 1.1-1.6° on the hybrid flight).
-  const Eigen::Matrix3d M = est0.R() * gt0.R().transpose();
-  a.yaw = std::atan2(M(0, 1) - M(1, 0), M(0, 0) + M(1, 1));
+  // best takes the estimate's attitude onto the truth's (headingOf). ZYX yaw differences mix a
+  // tilt error into Δψ when the body is far from level (EuRoC's x-up IMU: 1.1-1.6° on the hybrid
+  // flight).
+  a.yaw = headingOf(Eigen::Matrix3d(gt0.R() * est0.R().transpose()));
   a.R = rotZ(a.yaw);                                   // (H.5)
   a.t = gt0.p - a.R * est0.p;                          // (H.6)
   a.num_used = 1;

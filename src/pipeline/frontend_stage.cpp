@@ -97,8 +97,7 @@ std::optional<Eigen::Matrix3d> FrontendStage::predictRotation(Timestamp t_ns,
   // Gyro-predicted camera rotation since the previous tracked image (eq. 3.1-3.2). The IMU
   // sample after the image may not have arrived yet (it usually has not at 15 Hz / 200 Hz):
   // then the last reading is held over the remaining few milliseconds (integrateGyroHeld).
-  if (!last_tracked_t_ || imu_buffer_.empty() || imu_buffer_.back().t_ns < *last_tracked_t_)
-    return std::nullopt;
+  if (!last_tracked_t_) return std::nullopt;
   const std::optional<Eigen::Quaterniond> q = integrateGyroHeld(imu_buffer_, *last_tracked_t_, t_ns, b_w);
   if (!q) return std::nullopt;
   return cameraRelativeRotation(camera_.calibration().T_bc.R(), *q);

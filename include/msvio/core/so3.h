@@ -156,6 +156,16 @@ typename Derived::Scalar yawOf(const Eigen::MatrixBase<Derived>& R) {
   return atan2(R(1, 0), R(0, 0));
 }
 
+/// Heading of a world-frame rotation N about the world vertical: the ψ whose Rz(ψ) is nearest N,
+/// argmax_ψ tr(Rz(ψ)ᵀ N) = atan2(N_10 − N_01, N_00 + N_11) [rad]. For N = R R_0ᵀ (R = N R_0) it
+/// is the turn about e_z from R_0 to R for any attitude — unlike yawOf(R) − yawOf(R_0), which
+/// mixes tilt in when the body is far from level (EuRoC's x-up IMU).
+template <typename Derived>
+typename Derived::Scalar headingOf(const Eigen::MatrixBase<Derived>& N) {
+  using std::atan2;
+  return atan2(N(1, 0) - N(0, 1), N(0, 0) + N(1, 1));
+}
+
 /// Rotation about z by yaw [rad].
 template <typename T>
 Mat3<T> rotZ(const T& yaw) {

@@ -26,9 +26,9 @@ bool GaugePriorFactor::Evaluate(double const* const* parameters, double* residua
   if (yaw_kind_ == GaugeYaw::kHeading) {
     // The heading of R relative to R_0 about the world vertical (see the header).
     const Eigen::Matrix3d N = R * R0_.transpose();
-    const double n1 = N(1, 0) - N(0, 1), n2 = N(0, 0) + N(1, 1);
+    const double n1 = N(1, 0) - N(0, 1), n2 = N(0, 0) + N(1, 1);  // headingOf's arguments
     const double m2 = n1 * n1 + n2 * n2;
-    r[3] = w_yaw_ * std::atan2(n1, n2);
+    r[3] = w_yaw_ * headingOf(N);
     if (jacobians == nullptr || jacobians[0] == nullptr) return true;
     Eigen::Map<Eigen::Matrix<double, 4, 7, Eigen::RowMajor>> J(jacobians[0]);
     J.setZero();
