@@ -118,6 +118,10 @@ Command registerEvalCommand(CLI::App& root) {
   app->add_option("--states", args->inputs.states_path,
                   "msvio run's states.csv: velocity and IMU biases with sigma, compared with a ground truth that has "
                   "them (EuRoC state_groundtruth_estimate0): RMS, NEES and bias plots in the report");
+  app->add_option("--level-with-imu", args->inputs.level_imu_dataset,
+                  "EuRoC dataset whose imu0/ was recorded with the ground truth: level the ground truth's world by "
+                  "the gravity that IMU measures before aligning (a motion-capture frame is tilted a few tenths of a "
+                  "degree, which no 4-DOF alignment removes; docs/eval.md)");
   app->add_option("--odometry", args->inputs.odometry_path,
                   "msvio run's odometry.csv: the final stream's source and state over time, plotted with the "
                   "switch instants (default: the odometry.csv next to an --est named trajectory_imu.tum)");

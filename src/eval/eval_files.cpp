@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "msvio/io/euroc_reader.h"
 #include "msvio/io/trajectory_io.h"
 
 namespace msvio::eval {
@@ -14,6 +15,44 @@ Status makeParent(const std::string& path) {
   std::filesystem::create_directories(parent, ec);
   if (ec) return Status::Errorf("{}: cannot create folder: {}", parent.string(), ec.message());
   return Status::Ok();
+}
+
+/// Levels `gt` by the gravity measured with the IMU of the EuRoC dataset at `dataset`
+/// (reference_gravity.h). The ground truth must be the IMU's pose with rotation: vicon0 (the
+/// marker frame) and position-only data are refused.
+Result<ReferenceGravity> levelWithDatasetImu(const std::string& dataset, const ReferenceGravityOptions& options,
+                                             io::GroundTruth* gt, std::vector<std::string>* notes) {
+  if (!gt->has_rotation || gt->format == "euroc-vicon") {
+    return Status::Errorf(
+        "--level-with-imu needs the IMU's pose with rotation as ground truth (EuRoC state_groundtruth_estimate0 or "
+        "a TUM file of it), not {} data",
+        gt->format);
+  }
+  DatasetOptions dopt;
+  dopt.check_image_files = false;
+  dopt.use_depth = false;
+  dopt.use_range = false;
+  Result<DatasetReader> reader = openEuroc(dataset, dopt, "eval");
+  if (!reader.ok()) return reader.status().withContext("reading the IMU for --level-with-imu");
+  const std::optional<ImuCalibration>& calib = reader->imu();
+  if (!calib) return Status::Errorf("{}: no imu0/ for --level-with-imu", dataset);
+  // EuRoC's state_groundtruth_estimate0 is the IMU's pose, and its imu0 T_BS is the identity. A
+  // rotated IMU is rotated into the body; a lever arm would add ω̇ × p + ω × (ω × p), not modelled.
+  if (calib->T_bi.p.norm() > 0.01) {
+    return Status::Errorf("{}: imu0 sits {:.3f} m from the body origin; --level-with-imu models no lever arm",
+                          dataset, calib->T_bi.p.norm());
+  }
+  std::vector<ImuSample> imu = reader->imuSamples();
+  for (ImuSample& s : imu) s.acc = calib->T_bi.q * s.acc;
+  Result<ReferenceGravity> g = estimateReferenceGravity(gt->poses, imu, options);
+  if (!g.ok()) return g.status().withContext(dataset);
+  levelGroundTruth(g->R_level, gt);
+  notes->push_back(fmt::format(
+      "ground truth levelled by the gravity of {}'s IMU: its frame was tilted {:.3f}° (1σ {:.3f}°; {} windows of "
+      "{} s, |g| {:.3f} m/s², b_a [{:.3f} {:.3f} {:.3f}] m/s²)",
+      dataset, g->tilt_deg, g->tilt_sigma_deg, g->windows, 2.0 * options.window, g->gravity.norm(), g->acc_bias.x(),
+      g->acc_bias.y(), g->acc_bias.z()));
+  return g;
 }
 
 }  // namespace
@@ -35,15 +74,26 @@ Result<FileEvaluation> evaluateFiles(const ReportInputs& inputs, const EvalOptio
   for (const auto* r : {&est_report, &gt_report, &cov_report}) {
     fe.read_warnings.insert(fe.read_warnings.end(), r->warnings.begin(), r->warnings.end());
   }
+  std::optional<ReferenceGravity> reference_gravity;
+  std::vector<std::string> level_notes;
+  if (!inputs.level_imu_dataset.empty()) {
+    Result<ReferenceGravity> g =
+        levelWithDatasetImu(inputs.level_imu_dataset, options.reference_gravity, &*gt, &level_notes);
+    if (!g.ok()) return g.status();
+    reference_gravity = *g;
+  }
   Result<EvaluationResult> res = evaluateTrajectory(*est, *gt, cov ? &*cov : nullptr, options);
   if (!res.ok()) return res.status();
   fe.result = std::move(res).value();
+  fe.result.reference_gravity = reference_gravity;
+  fe.result.notes.insert(fe.result.notes.begin(), level_notes.begin(), level_notes.end());
   if (!inputs.states_path.empty()) {
     io::ReadReport states_report;
     Result<std::vector<io::StampedState>> states = io::readStates(inputs.states_path, &states_report);
     if (!states.ok()) return states.status().withContext("reading the states");
     fe.read_warnings.insert(fe.read_warnings.end(), states_report.warnings.begin(), states_report.warnings.end());
-    Result<StateComparison> cmp = compareStates(*states, *gt, fe.result.time_offset, options.association.max_gt_gap);
+    Result<StateComparison> cmp = compareStates(*states, *gt, fe.result.time_offset, options.association.max_gt_gap,
+                                                   &fe.result.alignment);
     if (!cmp.ok()) return cmp.status().withContext(inputs.states_path);
     fe.result.states = std::move(cmp).value();
   }

@@ -149,6 +149,10 @@ std::string formatTable(const EvaluationResult& r) {
   std::string o;
   o += fmt::format("time offset   : {}\n", offsetText(r));
   o += fmt::format("association   : {}\n", overlapText(r));
+  if (r.reference_gravity) {
+    o += fmt::format("reference     : levelled by the IMU's gravity (tilt {:.3f} deg, 1 sigma {:.3f} deg)\n",
+                     r.reference_gravity->tilt_deg, r.reference_gravity->tilt_sigma_deg);
+  }
   o += fmt::format("alignment     : {}\n", alignmentText(r.alignment));
   o += fmt::format("\n{:<16}{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}\n", "ATE", "rmse", "mean", "median", "std", "min",
                    "max");
@@ -188,10 +192,18 @@ std::string formatTable(const EvaluationResult& r) {
     const StateComparison& s = *r.states;
     o += fmt::format("\nStates ({} matched; NEES with the file's per-axis sigma)\n", s.t.size());
     o += fmt::format("{:<12}{:>30}{:>12}\n", "block", "rmse x y z", "NEES");
-    o += fmt::format("{:<12}{:>10.4f}{:>10.4f}{:>10.4f}{:>9.2f}/3  [m/s^2]\n", "acc bias", s.acc_bias.rmse.x(),
-                     s.acc_bias.rmse.y(), s.acc_bias.rmse.z(), s.acc_bias.nees_diagonal);
-    o += fmt::format("{:<12}{:>10.5f}{:>10.5f}{:>10.5f}{:>9.2f}/3  [rad/s]\n", "gyro bias", s.gyro_bias.rmse.x(),
-                     s.gyro_bias.rmse.y(), s.gyro_bias.rmse.z(), s.gyro_bias.nees_diagonal);
+    if (s.has_biases) {
+      o += fmt::format("{:<12}{:>10.4f}{:>10.4f}{:>10.4f}{:>9.2f}/3  [m/s^2]\n", "acc bias", s.acc_bias.rmse.x(),
+                       s.acc_bias.rmse.y(), s.acc_bias.rmse.z(), s.acc_bias.nees_diagonal);
+      o += fmt::format("{:<12}{:>10.5f}{:>10.5f}{:>10.5f}{:>9.2f}/3  [rad/s]\n", "gyro bias", s.gyro_bias.rmse.x(),
+                       s.gyro_bias.rmse.y(), s.gyro_bias.rmse.z(), s.gyro_bias.nees_diagonal);
+    } else {
+      o += "biases      not compared: every bias of the ground truth is zero\n";
+    }
+    if (!s.velocity.estimate.empty()) {
+      o += fmt::format("{:<12}{:>10.4f}{:>10.4f}{:>10.4f}{:>9.2f}/3  [m/s]  (aligned)\n", "velocity",
+                       s.velocity.rmse.x(), s.velocity.rmse.y(), s.velocity.rmse.z(), s.velocity.nees_diagonal);
+    }
     o += fmt::format("{:<12}{:>10.4f}{:>20}{:>9.2f}/1  [m/s]\n", "speed", s.speed.rmse.x(), "", s.speed.nees_diagonal);
   }
   if (r.calibration) o += calibrationTable(*r.calibration);
@@ -238,6 +250,12 @@ std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool inclu
   for (int i = 0; i < 3; ++i) R.push_back(Json::array({r.alignment.R(i, 0), r.alignment.R(i, 1), r.alignment.R(i, 2)}));
   j["alignment"] = {{"method", r.alignment.method}, {"scale", r.alignment.scale}, {"yaw_deg", r.alignment.yaw * kRadToDeg},
                     {"rotation", R}, {"translation", vec3Json(r.alignment.t)}, {"pairs_used", r.alignment.num_used}};
+  if (r.reference_gravity) {
+    const ReferenceGravity& g = *r.reference_gravity;
+    j["reference_gravity"] = {{"gravity", vec3Json(g.gravity)},       {"acc_bias", vec3Json(g.acc_bias)},
+                              {"tilt_deg", g.tilt_deg},               {"tilt_sigma_deg", g.tilt_sigma_deg},
+                              {"residual_rms_m", g.residual_rms},     {"windows", g.windows}};
+  }
   j["ate"] = {{"position_m", statsJson(r.ate.translation)}};
   if (r.ate.has_rotation) j["ate"]["rotation_deg"] = statsJson(r.ate.rotation);
   j["drift"] = {{"final_error_m", vec3Json(r.drift.final_error)}, {"final_drift_m", r.drift.final_drift},
@@ -255,8 +273,12 @@ std::string toJson(const EvaluationResult& r, const ReportInputs& in, bool inclu
       return Json{{"rmse", {b.rmse.x(), b.rmse.y(), b.rmse.z()}}, {"nees_diagonal", b.nees_diagonal},
                   {"nees_count", b.nees_count}};
     };
-    Json sj{{"matched", r.states->t.size()}, {"acc_bias", block(r.states->acc_bias)},
-            {"gyro_bias", block(r.states->gyro_bias)}, {"speed", block(r.states->speed)}};
+    Json sj{{"matched", r.states->t.size()}, {"has_biases", r.states->has_biases}, {"speed", block(r.states->speed)}};
+    if (r.states->has_biases) {
+      sj["acc_bias"] = block(r.states->acc_bias);
+      sj["gyro_bias"] = block(r.states->gyro_bias);
+    }
+    if (!r.states->velocity.estimate.empty()) sj["velocity"] = block(r.states->velocity);
     sj["speed"]["rmse"] = r.states->speed.rmse.x();
     j["states"] = sj;
   }

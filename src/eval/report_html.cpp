@@ -65,11 +65,15 @@ std::string obliqueView(const EvaluationResult& r) {
   return svg::renderLinePlot(p);
 }
 
-/// Bias estimates against the ground truth's, with the estimate's ±3σ (issue 12).
-std::string biasSection(const StateComparison& st) {
-  std::string o = "<h2>IMU biases: estimate (±3&#963;) vs ground truth</h2>\n<div class=\"plots\">\n";
-  for (int which = 0; which < 2; ++which) {
-    const StateBlock& b = which == 0 ? st.acc_bias : st.gyro_bias;
+/// Velocity (aligned) and bias estimates against the ground truth's, with the estimate's ±3σ
+/// (issue 12).
+std::string stateSection(const StateComparison& st) {
+  const bool has_velocity = !st.velocity.estimate.empty();
+  if (!has_velocity && !st.has_biases) return "";
+  std::string o = "<h2>Velocity and IMU biases: estimate (±3&#963;) vs ground truth</h2>\n";
+  if (!st.has_biases) o += "<p>The ground truth's biases are all zero: not compared.</p>\n";
+  o += "<div class=\"plots\">\n";
+  const auto draw = [&](const StateBlock& b, const char* name, const char* key, const char* unit) {
     for (int k = 0; k < 3; ++k) {
       svg::EnvelopeSeries s;
       s.t = st.t;
@@ -79,12 +83,16 @@ std::string biasSection(const StateComparison& st) {
         s.sigma.push_back(b.sigma[i](k));
       }
       svg::LinePlot p = svg::envelopePlot(s, kAxisColor[k], "estimate", "ground truth");
-      p.id = fmt::format("bias-{}{}", which == 0 ? "a" : "w", k);
-      p.title = fmt::format("{} bias {} (RMS error {:.3g})", which == 0 ? "Accelerometer" : "Gyroscope", kAxisName[k],
-                            b.rmse(k));
-      p.ylabel = which == 0 ? "[m/s²]" : "[rad/s]";
+      p.id = fmt::format("state-{}{}", key, k);
+      p.title = fmt::format("{} {} (RMS error {:.3g})", name, kAxisName[k], b.rmse(k));
+      p.ylabel = unit;
       o += svg::renderLinePlot(p);
     }
+  };
+  if (has_velocity) draw(st.velocity, "Velocity (estimate frame, aligned)", "v", "[m/s]");
+  if (st.has_biases) {
+    draw(st.acc_bias, "Accelerometer bias", "a", "[m/s²]");
+    draw(st.gyro_bias, "Gyroscope bias", "w", "[rad/s]");
   }
   return o + "</div>\n";
 }
@@ -430,7 +438,7 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
     o += "</div>\n";
   }
 
-  if (r.states) o += biasSection(*r.states);
+  if (r.states) o += stateSection(*r.states);
   if (r.calibration) o += calibrationSection(*r.calibration);
   if (r.odometry) o += odometrySection(r);
   if (r.selection) o += selectionSection(r);

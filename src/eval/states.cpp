@@ -25,7 +25,7 @@ void finish(StateBlock& b, int axes) {
 }  // namespace
 
 Result<StateComparison> compareStates(const std::vector<io::StampedState>& states, const io::GroundTruth& gt,
-                                      double time_offset_s, double max_gap_s) {
+                                      double time_offset_s, double max_gap_s, const Alignment* alignment) {
   if (gt.acc_bias.size() != gt.poses.size() || gt.gyro_bias.size() != gt.poses.size() ||
       gt.velocity.size() != gt.poses.size() || gt.poses.size() < 2) {
     return Status::Errorf("states: the ground truth ({}) has no velocities and biases (EuRoC "
@@ -33,6 +33,10 @@ Result<StateComparison> compareStates(const std::vector<io::StampedState>& state
                           gt.format);
   }
   StateComparison out;
+  const auto nonzero = [](const std::vector<Eigen::Vector3d>& x) {
+    return std::any_of(x.begin(), x.end(), [](const Eigen::Vector3d& b) { return !b.isZero(0.0); });
+  };
+  out.has_biases = nonzero(gt.acc_bias) || nonzero(gt.gyro_bias);
   const Timestamp offset = fromSec(time_offset_s), max_gap = fromSec(max_gap_s);
   std::size_t j = 0;
   Timestamp t_first = 0;
@@ -47,12 +51,20 @@ Result<StateComparison> compareStates(const std::vector<io::StampedState>& state
     const auto lerp = [&](const std::vector<Eigen::Vector3d>& x) { return ((1 - f) * x[j] + f * x[k]).eval(); };
     if (out.t.empty()) t_first = s.t_ns;
     out.t.push_back(toSec(s.t_ns - t_first));
-    out.acc_bias.estimate.push_back(s.b_a);
-    out.acc_bias.truth.push_back(lerp(gt.acc_bias));
-    out.acc_bias.sigma.push_back(s.sigma.segment<3>(12));
-    out.gyro_bias.estimate.push_back(s.b_w);
-    out.gyro_bias.truth.push_back(lerp(gt.gyro_bias));
-    out.gyro_bias.sigma.push_back(s.sigma.segment<3>(9));
+    if (out.has_biases) {
+      out.acc_bias.estimate.push_back(s.b_a);
+      out.acc_bias.truth.push_back(lerp(gt.acc_bias));
+      out.acc_bias.sigma.push_back(s.sigma.segment<3>(12));
+      out.gyro_bias.estimate.push_back(s.b_w);
+      out.gyro_bias.truth.push_back(lerp(gt.gyro_bias));
+      out.gyro_bias.sigma.push_back(s.sigma.segment<3>(9));
+    }
+    if (alignment != nullptr) {
+      // The truth into the estimate's frame, where states.csv's per-axis σ holds.
+      out.velocity.estimate.push_back(s.v);
+      out.velocity.truth.push_back(alignment->R.transpose() * lerp(gt.velocity) / alignment->scale);
+      out.velocity.sigma.push_back(s.sigma.segment<3>(6));
+    }
     const double speed = s.v.norm();
     // σ of |v| to first order: the velocity σ along the direction of v (diagonal covariance).
     const double sigma_speed =
@@ -66,6 +78,7 @@ Result<StateComparison> compareStates(const std::vector<io::StampedState>& state
   finish(out.acc_bias, 3);
   finish(out.gyro_bias, 3);
   finish(out.speed, 1);
+  finish(out.velocity, 3);
   return out;
 }
 

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <random>
 
+#include <Eigen/Geometry>
+
 #include "msvio/eval/eval_files.h"
 #include "msvio/eval/states.h"
 #include "msvio/io/trajectory_io.h"
@@ -114,8 +116,63 @@ TEST(States, EvaluateFilesReadsStatesAndReportsThem) {
   EXPECT_NEAR(fe->result.states->acc_bias.rmse.y(), 0.02, 1e-12);
   EXPECT_EQ(fe->result.states->acc_bias.nees_count, static_cast<int>(gt.poses.size()) - 1);  // first row: nan
   EXPECT_NE(formatTable(fe->result).find("acc bias"), std::string::npos);
-  EXPECT_NE(toHtml(fe->result, fe->inputs).find("bias-a1"), std::string::npos);
+  EXPECT_NE(toHtml(fe->result, fe->inputs).find("state-a1"), std::string::npos);
   EXPECT_NE(toJson(fe->result, fe->inputs, false).find("\"gyro_bias\""), std::string::npos);
+  // The velocity block through the trajectory's alignment (identity here: the estimate is the
+  // ground truth's path): exact.
+  ASSERT_EQ(fe->result.states->velocity.estimate.size(), gt.poses.size());
+  EXPECT_LT(fe->result.states->velocity.rmse.norm(), 1e-9);
+  EXPECT_NE(formatTable(fe->result).find("velocity"), std::string::npos);
+  EXPECT_NE(toHtml(fe->result, fe->inputs).find("state-v2"), std::string::npos);
+}
+
+// Velocity in the estimate's frame: a ground truth turned 30° and scaled (as an alignment finds
+// it), errors drawn from the stated σ per axis of the estimate's frame → the diagonal NEES ≈ 3.
+TEST(States, VelocityThroughTheAlignmentHasNeesDof) {
+  io::GroundTruth gt = groundTruth();
+  Alignment al;
+  al.scale = 1.02;
+  al.R = Eigen::AngleAxisd(30.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (Eigen::Vector3d& v : gt.velocity) v = al.scale * al.R * v;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Vector3d sigma(0.02, 0.01, 0.005);
+  std::vector<io::StampedState> st;
+  for (int k = 0; k < 4000; ++k) {
+    const double t = 0.005 * k;
+    io::StampedState s;
+    s.t_ns = fromSec(100.0 + t);
+    s.v = Eigen::Vector3d(std::cos(t), std::sin(t), 0.1) + sigma.cwiseProduct(Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    s.sigma.segment<3>(6) = sigma;
+    st.push_back(s);
+  }
+  auto c = compareStates(st, gt, 0.0, 0.25, &al);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  // Linear interpolation of the 10 Hz truth leaves < 1 mm/s; the drawn errors dominate.
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(c->velocity.rmse(k), sigma(k), 0.1 * sigma(k));
+  EXPECT_NEAR(c->velocity.nees_diagonal, 3.0, 0.3);
+  // Without the alignment there is no velocity block (frames differ), only the speed.
+  auto no_alignment = compareStates(st, gt, 0.0);
+  ASSERT_TRUE(no_alignment.ok());
+  EXPECT_TRUE(no_alignment->velocity.estimate.empty());
+}
+
+// A ground truth in the EuRoC layout whose biases are all zero (the hybrid renders write them so)
+// has no bias estimates: the bias blocks are left out, not scored against zero.
+TEST(States, AllZeroGroundTruthBiasesAreNotCompared) {
+  io::GroundTruth gt = groundTruth();
+  for (Eigen::Vector3d& b : gt.acc_bias) b.setZero();
+  for (Eigen::Vector3d& b : gt.gyro_bias) b.setZero();
+  std::vector<io::StampedState> st(1);
+  st[0].t_ns = fromSec(105.0);
+  st[0].b_a = Eigen::Vector3d(0.1, 0.1, 0.1);
+  st[0].sigma.setConstant(0.01);
+  auto c = compareStates(st, gt, 0.0);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_FALSE(c->has_biases);
+  EXPECT_TRUE(c->acc_bias.estimate.empty());
+  EXPECT_TRUE(c->gyro_bias.estimate.empty());
+  EXPECT_EQ(c->speed.estimate.size(), 1u);
 }
 
 }  // namespace

@@ -16,6 +16,8 @@
 
 #include "msvio/core/so3.h"
 #include "msvio/eval/evaluate.h"
+#include "msvio/eval/reference_gravity.h"
+#include "msvio/io/euroc_reader.h"
 #include "msvio/io/trajectory_io.h"
 #include "pipeline/cli_test_util.h"  // slurp
 
@@ -31,6 +33,9 @@ struct HybridRun {
   Trajectory keyframes;
   io::CovarianceSeries covariances;
   io::GroundTruth gt;
+  /// gt with its world levelled by the gravity the recorded IMU measures (eval/reference_gravity.h):
+  /// the Vicon frame is tilted 0.19° from it, which a 4-DOF alignment cannot remove.
+  io::GroundTruth gt_levelled;
   io::GroundTruth states;      ///< states.csv, read as an EuRoC ground truth (its first 17 columns)
   io::GroundTruth gt_biases;   ///< the source trajectory with its biases (hybrid_sources groundtruth.csv)
   std::string summary;         ///< summary.json
@@ -63,7 +68,23 @@ HybridRun runPreset(const std::string& name) {
       << (gb.ok() ? "" : gb.status().message());
   if (kf.ok()) r.keyframes = std::move(*kf);
   if (cov.ok()) r.covariances = std::move(*cov);
-  if (gt.ok()) r.gt = std::move(*gt);
+  if (gt.ok()) {
+    r.gt = std::move(*gt);
+    r.gt_levelled = r.gt;
+    DatasetOptions dopt;
+    dopt.check_image_files = false;
+    auto dataset = openEuroc(MSVIO_HYBRID_DIR, dopt);
+    EXPECT_TRUE(dataset.ok()) << dataset.status().message();
+    if (dataset.ok()) {
+      auto g = eval::estimateReferenceGravity(r.gt.poses, dataset->imuSamples(), {});
+      EXPECT_TRUE(g.ok()) << g.status().message();
+      if (g.ok()) {
+        // Measured: 0.187° (1σ 0.029°); the fit's bias (0.03, 0.14, 0.06) m/s² matches the source's.
+        EXPECT_NEAR(g->tilt_deg, 0.187, 0.05);
+        eval::levelGroundTruth(g->R_level, &r.gt_levelled);
+      }
+    }
+  }
   if (st.ok()) r.states = std::move(*st);
   if (gb.ok()) r.gt_biases = std::move(*gb);
   std::error_code ec;
@@ -82,10 +103,12 @@ const HybridRun& stereoRun() {
   return run;
 }
 
-eval::EvaluationResult evaluate(const HybridRun& r, const std::string& alignment) {
+/// The ATE against the ground truth as recorded (the peer's figures are), the NEES against the
+/// levelled one (`levelled`).
+eval::EvaluationResult evaluate(const HybridRun& r, const std::string& alignment, bool levelled = false) {
   eval::EvalOptions eo;
   eo.alignment.method = alignment;
-  auto ev = eval::evaluateTrajectory(r.keyframes, r.gt, &r.covariances, eo);
+  auto ev = eval::evaluateTrajectory(r.keyframes, levelled ? r.gt_levelled : r.gt, &r.covariances, eo);
   EXPECT_TRUE(ev.ok()) << ev.status().message();
   return ev.ok() ? std::move(*ev) : eval::EvaluationResult{};
 }
@@ -113,7 +136,8 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
 // the same landmarks; initialized at rest). Measured at this commit: 0.0068 m / 0.46 deg (posyaw;
 // without the matching 0.0147 m / 0.77 deg), mono 0.0238 m; the reference peer's stereo 0.0335 m
 // (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial, heading
-// and tilt about gravity): position 0.69 / 3, yaw 0.40 / 1, tilt 5.36 / 2, rotation 5.87 / 3.
+// and tilt about gravity, levelled reference as in MonoConsistencyPerBlock): position 0.63 / 3, yaw
+// 0.40 / 1, tilt 1.66 / 2, rotation 2.10 / 3 (unlevelled: tilt 5.36, rotation 5.87).
 // Bounds ~1.5x. (The gauge on the first published state, as in euroc_mono.yaml, measured
 // 0.0073 m: the preset keeps the thesis' keyframe.)
 TEST(HybridRealImu, StereoAccuracyPosYaw) {
@@ -126,36 +150,46 @@ TEST(HybridRealImu, StereoAccuracyPosYaw) {
   EXPECT_LT(ev.ate.translation.rmse, 0.7 * 0.0335);
   EXPECT_LT(ev.ate.rotation.rmse, 0.7);
   EXPECT_EQ(r.resets, 0) << r.summary.substr(0, 400);
-  const eval::EvaluationResult nees = evaluate(r, "4dof-initial");
+  const eval::EvaluationResult nees = evaluate(r, "4dof-initial", true);
   ASSERT_TRUE(nees.consistency.has_value());
+  std::printf("hybrid real IMU, stereo, NEES (4dof-initial, levelled reference): position %.2f/3, yaw %.2f/1, tilt "
+              "%.2f/2, rotation %.2f/3\n",
+              nees.consistency->position.mean, nees.consistency->yaw.mean, nees.consistency->tilt.mean,
+              nees.consistency->rotation.mean);
   EXPECT_LT(nees.consistency->position.mean, 2.0 * 3);
   EXPECT_LT(nees.consistency->yaw.mean, 2.0 * 1);
-  EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 5.87);
+  EXPECT_LT(nees.consistency->tilt.mean, 2.0 * 2);
+  EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 2.10);
 }
 
 // NEES against the first pose's alignment (4dof-initial): the covariance's gauge is the first
 // published state (gauge prior on the initial window's newest keyframe, window.gauge.keyframe), so
 // that alignment scores the covariance in its own frame, while a whole-trajectory fit would hide
-// the drift the covariance describes. Measured (heading and tilt about gravity, docs/eval.md):
-// position 1.88 / 3, yaw 0.48 / 1, rotation 5.44 / 3, tilt 4.89 / 2: each within 1.5x of that; the
-// issue's [0.5, 2] x dof holds for position, yaw is just below it (0.48: conservative), tilt is out
-// because the ground truth's world frame is itself tilted 0.2-0.5 deg from gravity
-// (docs/backend.md), which no estimator aligned in 4 DOF can remove (SE(3) alignment: 2.20 / 2).
+// the drift the covariance describes. Scored against the ground truth levelled by the gravity its
+// own IMU measures (its Vicon frame is tilted 0.19°, which no 4-DOF alignment removes; unlevelled
+// the tilt NEES is 4.89 / 2). Measured (heading and tilt about gravity, docs/eval.md): position
+// 1.81 / 3, yaw 0.485 / 1, tilt 1.69 / 2, rotation 2.22 / 3: each within 1.5x of that, and within the
+// issue's [0.5, 2] x dof except yaw, just below it (conservative).
 TEST(HybridRealImu, MonoConsistencyPerBlock) {
   const HybridRun& r = monoRun();
-  const eval::EvaluationResult ev = evaluate(r, "4dof-initial");
+  const eval::EvaluationResult ev = evaluate(r, "4dof-initial", true);
   ASSERT_TRUE(ev.consistency.has_value());
   const eval::ConsistencyResult& c = *ev.consistency;
-  std::printf("hybrid real IMU, mono, NEES (4dof-initial): position %.2f/3, yaw %.2f/1, tilt %.2f/2, rotation %.2f/3\n",
+  std::printf("hybrid real IMU, mono, NEES (4dof-initial, levelled reference): position %.2f/3, yaw %.2f/1, tilt "
+              "%.2f/2, rotation %.2f/3\n",
               c.position.mean, c.yaw.mean, c.tilt.mean, c.rotation.mean);
   EXPECT_GT(c.position.mean, 0.5 * 3);
-  EXPECT_LT(c.position.mean, 1.5 * 1.88);
-  EXPECT_GT(c.yaw.mean, 0.48 / 1.5);
+  EXPECT_LT(c.position.mean, 1.5 * 1.81);
+  EXPECT_GT(c.yaw.mean, 0.485 / 1.5);
   EXPECT_LT(c.yaw.mean, 2.0 * 1);
-  EXPECT_GT(c.rotation.mean, 5.44 / 1.5);
-  EXPECT_LT(c.rotation.mean, 2.0 * 3);
-  EXPECT_GT(c.tilt.mean, 4.89 / 1.5);
-  EXPECT_LT(c.tilt.mean, 1.5 * 4.89);
+  EXPECT_GT(c.tilt.mean, 0.5 * 2);
+  EXPECT_LT(c.tilt.mean, 1.5 * 1.69);
+  EXPECT_GT(c.rotation.mean, 0.5 * 3);
+  EXPECT_LT(c.rotation.mean, 1.5 * 2.22);
+  // Unlevelled, the reference's tilt dominates the tilt NEES (the reason for levelling).
+  const eval::EvaluationResult raw = evaluate(r, "4dof-initial");
+  ASSERT_TRUE(raw.consistency.has_value());
+  EXPECT_GT(raw.consistency->tilt.mean, 2.0 * c.tilt.mean);
 }
 
 // states.csv: velocity and biases against the source trajectory's (its biases are the

@@ -18,6 +18,7 @@
 #include "msvio/eval/consistency.h"
 #include "msvio/eval/metrics.h"
 #include "msvio/eval/odometry_timeline.h"
+#include "msvio/eval/reference_gravity.h"
 #include "msvio/eval/selection_features.h"
 #include "msvio/eval/states.h"
 #include "msvio/eval/time_offset.h"
@@ -32,6 +33,7 @@ struct EvalOptions {
   AlignmentOptions alignment;
   RpeOptions rpe;
   ConsistencyOptions consistency;
+  ReferenceGravityOptions reference_gravity;
 
   template <class V>
   void visitFields(V& v) {
@@ -40,6 +42,8 @@ struct EvalOptions {
     v.section("alignment", alignment, "frame alignment (H.3)");
     v.section("rpe", rpe, "relative pose error sub-trajectory lengths");
     v.section("consistency", consistency, "covariance alignment and NEES (H.5)");
+    v.section("reference_gravity", reference_gravity,
+              "levelling the ground truth by the gravity its own IMU measures (eval_files: --level-with-imu)");
   }
 };
 
@@ -71,6 +75,8 @@ struct EvaluationResult {
   std::optional<StateComparison> states;         ///< when a states.csv was given (eval_files.h)
   std::optional<CalibrationComparison> calibration;  ///< when a calibration.csv was given (eval_files.h)
   std::optional<OdometryTimeline> odometry;  ///< the final stream's source and state (odometry.csv, eval_files.h)
+  /// the ground truth's measured gravity, when it was levelled by it (--level-with-imu, eval_files.h)
+  std::optional<ReferenceGravity> reference_gravity;
   std::optional<SelectionFeatures> selection;  ///< selected vs ignored features (selection.csv, eval_files.h)
   std::vector<std::string> notes;  ///< choices made on the way (e.g. a signal switch), for the report
 };

@@ -23,6 +23,9 @@ struct ReportInputs {
   /// msvio run's selection.csv (selected vs ignored features per keyframe); empty: none, or the
   /// selection.csv next to the estimate (eval_files.h)
   std::string selection_path;
+  /// EuRoC dataset whose imu0/ was recorded with the ground truth: the ground truth's world frame is
+  /// levelled by the gravity that IMU measures before the alignment (reference_gravity.h); empty: not
+  std::string level_imu_dataset;
   std::string title = "msvio trajectory evaluation";
 };
 
