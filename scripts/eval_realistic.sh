@@ -4,8 +4,8 @@
 # scale/misalignment, camera-IMU time offset, 0.5 deg / 1 cm nominal-vs-true extrinsics; see
 # docs/sim.md) for several seeds, runs the estimator on each dataset, evaluates the keyframe
 # trajectory and prints a Markdown table: ATE position/rotation (4-DOF alignment of the whole run,
-# thesis H.3.2), mean NEES of position (3 dof), yaw (1), rotation (3) [and tilt (2) when msvio eval
-# reports it] against the first-pose alignment (4dof-initial, H.4-H.6: the published covariance's
+# thesis H.3.2), mean NEES of position (3 dof), yaw (1), rotation (3), tilt (2), and of states.csv's
+# velocity, accelerometer and gyroscope bias (3 each, diagonal) against the first-pose alignment (4dof-initial, H.4-H.6: the published covariance's
 # gauge is the first published state, docs/backend.md "Consistency"), and the render and run times.
 #
 #   scripts/eval_realistic.sh [--seeds "1 2 3 4 5"] [--duration 60] [--out eval_realistic]
@@ -82,7 +82,8 @@ for s in $seeds; do
   if ! "$msvio" eval -q --no-series --align 4dof --est "$d/run/trajectory_keyframes.tum" \
       --gt "$d/dataset" --json "$d/eval.json" 2>"$d/eval.log" ||
      ! "$msvio" eval -q --no-series --align 4dof-initial --est "$d/run/trajectory_keyframes.tum" \
-      --cov "$d/run/covariance_keyframes.txt" --gt "$d/dataset" --json "$d/eval_nees.json" 2>>"$d/eval.log"; then
+      --cov "$d/run/covariance_keyframes.txt" --states "$d/run/states.csv" --gt "$d/dataset" \
+      --json "$d/eval_nees.json" 2>>"$d/eval.log"; then
     echo "seed $s: msvio eval failed (see $d/eval.log)" >&2; failed=1; continue
   fi
   echo "$render_s $run_s" >"$d/times.txt"
@@ -91,7 +92,7 @@ done
 python3 - "$out" "$duration" "$config" "$scenario" $seeds <<'EOF'
 import json, math, os, sys
 out, duration, config, scenario, seeds = sys.argv[1], float(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5:]
-blocks = [("position", 3), ("yaw", 1), ("rotation", 3), ("tilt", 2)]
+blocks = [("position", 3), ("yaw", 1), ("rotation", 3), ("tilt", 2), ("velocity", 3), ("acc_bias", 3), ("gyro_bias", 3)]
 rows = []
 for s in seeds:
     p = f"{out}/seed{s}/eval.json"
@@ -99,8 +100,10 @@ for s in seeds:
         print(f"seed {s}: no result", file=sys.stderr)
         continue
     e = json.load(open(p))
-    c = json.load(open(f"{out}/seed{s}/eval_nees.json")).get("consistency") or {}
-    nees = {b: (c[b]["mean"] if b in c else None) for b, _ in blocks}
+    en = json.load(open(f"{out}/seed{s}/eval_nees.json"))
+    c = en.get("consistency") or {}
+    st = en.get("states") or {}
+    nees = {b: (c[b]["mean"] if b in c else st[b]["nees_diagonal"] if b in st else None) for b, _ in blocks}
     render, run = open(f"{out}/seed{s}/times.txt").read().split()
     rows.append((s, e["ate"]["position_m"]["rmse"], e["ate"]["rotation_deg"]["rmse"], nees, render, float(run)))
 shown = [(b, dof) for b, dof in blocks if any(r[3][b] is not None for r in rows)]
