@@ -17,6 +17,7 @@
 #include "msvio/core/so3.h"
 #include "msvio/eval/evaluate.h"
 #include "msvio/eval/reference_gravity.h"
+#include "msvio/eval/states.h"
 #include "msvio/io/euroc_reader.h"
 #include "msvio/io/trajectory_io.h"
 #include "pipeline/cli_test_util.h"  // slurp
@@ -36,7 +37,9 @@ struct HybridRun {
   /// gt with its world levelled by the gravity the recorded IMU measures (eval/reference_gravity.h):
   /// the Vicon frame is tilted 0.19° from it, which a 4-DOF alignment cannot remove.
   io::GroundTruth gt_levelled;
+  Eigen::Matrix3d R_level = Eigen::Matrix3d::Identity();  ///< the levelling rotation of gt_levelled
   io::GroundTruth states;      ///< states.csv, read as an EuRoC ground truth (its first 17 columns)
+  std::vector<io::StampedState> stamped_states;  ///< states.csv with its σ
   io::GroundTruth gt_biases;   ///< the source trajectory with its biases (hybrid_sources groundtruth.csv)
   std::string summary;         ///< summary.json
   int resets = -1;
@@ -61,6 +64,9 @@ HybridRun runPreset(const std::string& name) {
   auto cov = io::readCovariance((r.dir / "covariance_keyframes.txt").string());
   auto gt = io::readGroundTruth(std::string(MSVIO_HYBRID_DIR) + "/gt.txt");
   auto st = io::readEurocGroundTruth((r.dir / "states.csv").string());
+  auto ss = io::readStates((r.dir / "states.csv").string());
+  EXPECT_TRUE(ss.ok()) << ss.status().message();
+  if (ss.ok()) r.stamped_states = std::move(*ss);
   auto gb = io::readEurocGroundTruth("../shared/data/hybrid_sources/euroc_v101_first60s/groundtruth.csv");
   EXPECT_TRUE(kf.ok() && cov.ok() && gt.ok() && st.ok() && gb.ok())
       << (kf.ok() ? "" : kf.status().message()) << (cov.ok() ? "" : cov.status().message())
@@ -82,6 +88,7 @@ HybridRun runPreset(const std::string& name) {
         // Measured: 0.187° (1σ 0.029°); the fit's bias (0.03, 0.14, 0.06) m/s² matches the source's.
         EXPECT_NEAR(g->tilt_deg, 0.187, 0.05);
         eval::levelGroundTruth(g->R_level, &r.gt_levelled);
+        r.R_level = g->R_level;
       }
     }
   }
@@ -225,6 +232,28 @@ TEST(HybridRealImu, StatesVelocityAndBiases) {
   EXPECT_LT(ba_rms, 0.085);
   EXPECT_LT(bw_rms, 0.0022);
   EXPECT_LT(speed_rms, 0.025);
+}
+
+// Velocity and bias NEES with states.csv's σ against the source trajectory (velocity through the
+// first-pose alignment against the levelled reference, as MonoConsistencyPerBlock; `msvio eval
+// --states --level-with-imu` prints the same). Measured: velocity 1.83 / 3, b_a 1.69 / 3, b_ω
+// 2.46 / 3 (diagonal): within the issue's [0.5, 2] x dof, bounded within 1.5x of that.
+TEST(HybridRealImu, MonoVelocityAndBiasNees) {
+  const HybridRun& r = monoRun();
+  const eval::EvaluationResult ev = evaluate(r, "4dof-initial", true);
+  io::GroundTruth truth = r.gt_biases;
+  eval::levelGroundTruth(r.R_level, &truth);
+  auto c = eval::compareStates(r.stamped_states, truth, 0.0, 0.25, &ev.alignment);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  ASSERT_TRUE(c->has_biases);
+  std::printf("hybrid real IMU, mono, states.csv NEES: velocity %.2f/3, b_a %.2f/3, b_w %.2f/3\n",
+              c->velocity.nees_diagonal, c->acc_bias.nees_diagonal, c->gyro_bias.nees_diagonal);
+  EXPECT_GT(c->velocity.nees_diagonal, 1.83 / 1.5);
+  EXPECT_LT(c->velocity.nees_diagonal, 1.83 * 1.5);
+  EXPECT_GT(c->acc_bias.nees_diagonal, 1.69 / 1.5);
+  EXPECT_LT(c->acc_bias.nees_diagonal, 1.69 * 1.5);
+  EXPECT_GT(c->gyro_bias.nees_diagonal, 2.46 / 1.5);
+  EXPECT_LT(c->gyro_bias.nees_diagonal, 2.0 * 3);
 }
 
 }  // namespace

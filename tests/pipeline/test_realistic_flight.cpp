@@ -22,6 +22,7 @@ namespace fs = std::filesystem;
 struct SeedResult {
   double ate_m = 1e9, ate_deg = 1e9;
   double nees_position = -1, nees_yaw = -1, nees_rotation = -1, nees_tilt = -1;
+  double nees_velocity = -1;  ///< states.csv's velocity through the alignment (diagonal, 3 dof)
 };
 
 SeedResult runSeed(int seed) {
@@ -47,7 +48,7 @@ SeedResult runSeed(int seed) {
   EXPECT_EQ(e.code, 0) << e.err;
   if (e.code != 0) return r;
   e = test::runMsvio({"eval", "-q", "--no-series", "--align", "4dof-initial", "--est",
-                      run + "/trajectory_keyframes.tum", "--cov", run + "/covariance_keyframes.txt", "--gt", dataset,
+                      run + "/trajectory_keyframes.tum", "--cov", run + "/covariance_keyframes.txt", "--states", run + "/states.csv", "--gt", dataset,
                       "--json", json_nees},
                      log + "_eval_nees");
   EXPECT_EQ(e.code, 0) << e.err;
@@ -62,6 +63,7 @@ SeedResult runSeed(int seed) {
     r.nees_yaw = c.at("yaw").at("mean").get<double>();
     r.nees_rotation = c.at("rotation").at("mean").get<double>();
     r.nees_tilt = c.at("tilt").at("mean").get<double>();
+    r.nees_velocity = jn.at("states").at("velocity").at("nees_diagonal").get<double>();
   } catch (const std::exception& ex) {
     ADD_FAILURE() << json << ": " << ex.what();
   }
@@ -76,15 +78,20 @@ SeedResult runSeed(int seed) {
 // 2.57). ATE bounds ~1.5x. NEES of the two seeds' mean (1.21 / 0.59 / 3.22 / 2.31): yaw, rotation
 // and tilt within the issue's [0.5, 2] x dof; position is conservative (the 1 px observation noise
 // on images tracked at ~0.2 px, docs/backend.md): position and yaw bounded within 1.5x of the
-// measured means so that a change either way fails, and below 2 x dof.
+// measured means so that a change either way fails, and below 2 x dof. Velocity (states.csv
+// through the alignment, diagonal σ): 1.29 / 1.49 of 3, mean 1.39 — conservative with the position
+// (the same cause), bounded the same way.
 TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors) {
   const std::vector<int> seeds = {1, 2};
   const std::vector<double> measured_ate_m = {0.0258, 0.0197};
-  double nees_position = 0.0, nees_yaw = 0.0, nees_rotation = 0.0, nees_tilt = 0.0;  // means over the seeds
+  double nees_position = 0.0, nees_yaw = 0.0, nees_rotation = 0.0, nees_tilt = 0.0,
+         nees_velocity = 0.0;  // means over the seeds
   for (size_t i = 0; i < seeds.size(); ++i) {
     const SeedResult r = runSeed(seeds[i]);
-    std::printf("realistic seed %d: ATE %.4f m / %.3f deg, NEES position %.2f/3 yaw %.2f/1 rotation %.2f/3 tilt %.2f/2\n",
-                seeds[i], r.ate_m, r.ate_deg, r.nees_position, r.nees_yaw, r.nees_rotation, r.nees_tilt);
+    std::printf("realistic seed %d: ATE %.4f m / %.3f deg, NEES position %.2f/3 yaw %.2f/1 rotation %.2f/3 tilt "
+                "%.2f/2 velocity %.2f/3\n",
+                seeds[i], r.ate_m, r.ate_deg, r.nees_position, r.nees_yaw, r.nees_rotation, r.nees_tilt,
+                r.nees_velocity);
     EXPECT_LT(r.ate_m, 1.5 * measured_ate_m[i]) << "seed " << seeds[i];
     EXPECT_LT(r.ate_deg, 0.42) << "seed " << seeds[i];
     // Per seed, every block below 2 x dof: with the gauge on the initial window's oldest keyframe
@@ -93,10 +100,12 @@ TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors)
     EXPECT_LT(r.nees_yaw, 2.0 * 1) << "seed " << seeds[i];
     EXPECT_LT(r.nees_rotation, 2.0 * 3) << "seed " << seeds[i];
     EXPECT_LT(r.nees_tilt, 2.0 * 2) << "seed " << seeds[i];
+    EXPECT_LT(r.nees_velocity, 2.0 * 3) << "seed " << seeds[i];
     nees_position += r.nees_position / seeds.size();
     nees_yaw += r.nees_yaw / seeds.size();
     nees_rotation += r.nees_rotation / seeds.size();
     nees_tilt += r.nees_tilt / seeds.size();
+    nees_velocity += r.nees_velocity / seeds.size();
   }
   EXPECT_GT(nees_position, 1.21 / 1.5);
   EXPECT_LT(nees_position, 1.21 * 1.5);
@@ -106,6 +115,8 @@ TEST(RealisticFlight, AccurateAndConsistentWithRealisticImuAndCalibrationErrors)
   EXPECT_LT(nees_rotation, 2.0 * 3);
   EXPECT_GT(nees_tilt, 0.5 * 2);
   EXPECT_LT(nees_tilt, 2.0 * 2);
+  EXPECT_GT(nees_velocity, 1.39 / 1.5);
+  EXPECT_LT(nees_velocity, 1.39 * 1.5);
 }
 
 }  // namespace
