@@ -85,6 +85,10 @@ NeesResult summarizeNees(std::vector<double> values, int dof, double confidence)
   const double alpha = 1.0 - confidence;
   r.mean_lower = chiSquareQuantile(0.5 * alpha, dof * n) / n;
   r.mean_upper = chiSquareQuantile(1.0 - 0.5 * alpha, dof * n) / n;
+  r.effective_count = effectiveSampleSize(finite);
+  const double ne = r.effective_count;
+  r.mean_lower_effective = chiSquareQuantile(0.5 * alpha, dof * ne) / ne;
+  r.mean_upper_effective = chiSquareQuantile(1.0 - 0.5 * alpha, dof * ne) / ne;
   return r;
 }
 

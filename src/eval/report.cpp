@@ -29,7 +29,9 @@ Json neesJson(const NeesResult& n, bool include_series) {
          {"median", n.median},
          {"bound", n.bound},
          {"fraction_inside", n.fraction_inside},
-         {"mean_interval", Json::array({n.mean_lower, n.mean_upper})}};
+         {"mean_interval", Json::array({n.mean_lower, n.mean_upper})},
+         {"effective_count", n.effective_count},
+         {"mean_interval_effective", Json::array({n.mean_lower_effective, n.mean_upper_effective})}};
   if (include_series) {
     Json v = Json::array();
     for (double x : n.values) v.push_back(std::isfinite(x) ? Json(x) : Json(nullptr));
@@ -175,12 +177,13 @@ std::string formatTable(const EvaluationResult& r) {
   if (r.consistency) {
     const ConsistencyResult& c = *r.consistency;
     o += fmt::format("\nNEES ({} poses with covariance, {} without)\n", c.matched, c.unmatched);
-    o += fmt::format("{:<12}{:>5}{:>10}{:>10}{:>10}{:>10}{:>24}\n", "block", "dof", "mean", "median", "bound",
-                     "inside", "mean interval");
+    o += fmt::format("{:<12}{:>5}{:>10}{:>10}{:>10}{:>10}{:>24}{:>8}{:>22}\n", "block", "dof", "mean", "median", "bound",
+                     "inside", "mean interval", "N_eff", "interval with N_eff");
     auto nees = [&](const char* name, const NeesResult& n) {
       if (n.count == 0) return;
-      o += fmt::format("{:<12}{:>5}{:>10.3f}{:>10.3f}{:>10.3f}{:>9.1f}%{:>11.3f} .. {:<10.3f}\n", name, n.dof, n.mean,
-                       n.median, n.bound, 100.0 * n.fraction_inside, n.mean_lower, n.mean_upper);
+      o += fmt::format("{:<12}{:>5}{:>10.3f}{:>10.3f}{:>10.3f}{:>9.1f}%{:>11.3f} .. {:<10.3f}{:>8.1f}{:>10.3f} .. {:<10.3f}\n",
+                       name, n.dof, n.mean, n.median, n.bound, 100.0 * n.fraction_inside, n.mean_lower, n.mean_upper,
+                       n.effective_count, n.mean_lower_effective, n.mean_upper_effective);
     };
     nees("position", c.position);
     nees("yaw", c.yaw);

@@ -95,4 +95,28 @@ double chiSquareQuantile(double p, double dof) {
   return 0.5 * (lo + hi);
 }
 
+double effectiveSampleSize(const std::vector<double>& x) {
+  const std::size_t n = x.size();
+  if (n < 4) return static_cast<double>(n);
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(n);
+  double c0 = 0.0;
+  for (double v : x) c0 += (v - mean) * (v - mean);
+  if (!(c0 > 0.0)) return static_cast<double>(n);
+  const auto rho = [&](std::size_t k) {
+    double c = 0.0;
+    for (std::size_t i = 0; i + k < n; ++i) c += (x[i] - mean) * (x[i + k] - mean);
+    return c / c0;
+  };
+  const std::size_t stride = std::max<std::size_t>(1, n / 20000);
+  double sum = 0.0;  // Σ_{k ≥ 1} ρ_k
+  for (std::size_t k = stride; k + stride < n; k += 2 * stride) {
+    const double pair = rho(k) + rho(k + stride);
+    if (pair < 0.0) break;
+    sum += static_cast<double>(stride) * pair;
+  }
+  return std::clamp(static_cast<double>(n) / (1.0 + 2.0 * sum), 1.0, static_cast<double>(n));
+}
+
 }  // namespace msvio::eval

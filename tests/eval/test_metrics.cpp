@@ -1,6 +1,7 @@
 #include "msvio/eval/metrics.h"
 
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -122,6 +123,35 @@ TEST(Statistics, StatsAndChiSquare) {
   EXPECT_NEAR(chiSquareQuantile(0.95, 6), 12.591587243743977, 1e-9);
   EXPECT_NEAR(chiSquareQuantile(0.025, 3000), 2850.1, 0.1);  // Wilson-Hilferty: 2850.11
   EXPECT_NEAR(chiSquareCdf(3.0, 3), 0.6083748237289110, 1e-12);
+}
+
+// Independent draws keep their count; an AR(1) series x_k = φ x_{k-1} + w_k has
+// N_eff = N (1 − φ) / (1 + φ) (its autocorrelation is φ^k); the squared values of a random walk
+// (what a drifting VIO error gives its NEES) have far fewer independent samples than poses.
+TEST(Statistics, EffectiveSampleSizeOfCorrelatedSeries) {
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const std::size_t N = 20000;
+  std::vector<double> iid(N), ar(N), walk_sq(N);
+  double a = 0.0, w = 0.0;
+  for (std::size_t k = 0; k < N; ++k) {
+    iid[k] = n(rng);
+    a = 0.9 * a + n(rng);
+    ar[k] = a;
+    w += n(rng);
+    walk_sq[k] = w * w;
+  }
+  EXPECT_NEAR(effectiveSampleSize(iid) / N, 1.0, 0.1);
+  EXPECT_NEAR(effectiveSampleSize(ar) / (N * 0.1 / 1.9), 1.0, 0.2);
+  EXPECT_LT(effectiveSampleSize(walk_sq), 0.01 * N);
+  EXPECT_GE(effectiveSampleSize(walk_sq), 1.0);
+  EXPECT_EQ(effectiveSampleSize({1.0, 2.0}), 2.0);
+  EXPECT_EQ(effectiveSampleSize(std::vector<double>(10, 3.0)), 10.0);
+  // Beyond 20000 samples the lags are strided: the AR(1) figure is kept.
+  std::vector<double> ar_long(60000);
+  a = 0.0;
+  for (double& v : ar_long) v = a = 0.99 * a + n(rng);
+  EXPECT_NEAR(effectiveSampleSize(ar_long) / (60000 * 0.01 / 1.99), 1.0, 0.3);
 }
 
 }  // namespace

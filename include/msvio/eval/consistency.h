@@ -55,6 +55,11 @@ struct NeesResult {
   double fraction_inside = 0.0;   ///< share of poses with NEES <= bound (≈ confidence when consistent)
   double mean_lower = 0.0;        ///< two-sided confidence interval of the ANEES of `count`
   double mean_upper = 0.0;        ///< independent samples: chi2(N dof) quantiles / N
+  /// Effective independent poses of the NEES series (statistics.h effectiveSampleSize), and the
+  /// ANEES interval with that many: the honest interval for errors correlated in time.
+  double effective_count = 0.0;
+  double mean_lower_effective = 0.0;
+  double mean_upper_effective = 0.0;
   std::vector<double> values;     ///< per matched pose
 };
 
