@@ -20,9 +20,14 @@ estimator:
   # pose a first-pose alignment scores it against (docs/backend.md, "The gauge is the first
   # published state": hybrid flight NEES position/yaw/rot/tilt 1.67/1.71/5.24/5.07 ->
   # 1.55/1.48/5.38/4.93, ATE 0.0254 -> 0.0258 m).
+  # Its position sigma 1 mm instead of the default 1 cm: the gauge is a convention (thesis 4.2.3:
+  # "the confidence of the initial position"), and a first-pose alignment scores the covariance
+  # relative to that pose, so the default's (1 cm)^2 on every published position variance is
+  # unearned (hybrid flight: position NEES 1.81 -> 2.16 / 3, ATE unchanged; stereo 0.63 -> 1.78).
   window:
     gauge:
       keyframe: newest
+      sigma_position: 0.001
   # Online camera-IMU calibration (App. E) is off: EuRoC's Kalibr calibration is good, and on the
   # hybrid real-IMU flight (exact extrinsic) estimating the extrinsic cost 12 % ATE, the time
   # offset changed it by -1 % (docs/backend.md, "Online calibration"). For a rig you do not trust:

@@ -18,6 +18,10 @@ estimator:
     gyro_noise_density: 0.000954  # [rad/s/sqrt(Hz)]  sensor.yaml: 0.00016968
     gyro_random_walk: 0.00069   # [rad/s^2/sqrt(Hz)]  sensor.yaml: 1.9393e-05
   window:
+    # The gauge's position sigma 1 mm, as config/euroc_mono.yaml (why there): hybrid flight
+    # position NEES 0.63 -> 1.78 / 3, ATE 0.0068 -> 0.0068 m.
+    gauge:
+      sigma_position: 0.001
     selection:
       strategy: even_split
     # Only solved trails enter the prior (the default): with the stereo matching it measured

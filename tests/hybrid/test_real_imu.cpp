@@ -143,8 +143,9 @@ TEST(HybridRealImu, MonoAccuracyPosYaw) {
 // the same landmarks; initialized at rest). Measured at this commit: 0.0068 m / 0.46 deg (posyaw;
 // without the matching 0.0147 m / 0.77 deg), mono 0.0238 m; the reference peer's stereo 0.0335 m
 // (../shared/data/README.md), the goal 0.7 x that = 0.0235 m. NEES (4dof-initial, heading
-// and tilt about gravity, levelled reference as in MonoConsistencyPerBlock): position 0.63 / 3, yaw
-// 0.40 / 1, tilt 1.66 / 2, rotation 2.10 / 3 (unlevelled: tilt 5.36, rotation 5.87).
+// and tilt about gravity, levelled reference as in MonoConsistencyPerBlock; gauge sigma_p 1 mm):
+// position 1.78 / 3 (0.63 with the default 1 cm), yaw 0.40 / 1, tilt 1.66 / 2, rotation 2.10 / 3
+// (unlevelled: tilt 5.36, rotation 5.87).
 // Bounds ~1.5x. (The gauge on the first published state, as in euroc_mono.yaml, measured
 // 0.0073 m: the preset keeps the thesis' keyframe.)
 TEST(HybridRealImu, StereoAccuracyPosYaw) {
@@ -163,7 +164,8 @@ TEST(HybridRealImu, StereoAccuracyPosYaw) {
               "%.2f/2, rotation %.2f/3\n",
               nees.consistency->position.mean, nees.consistency->yaw.mean, nees.consistency->tilt.mean,
               nees.consistency->rotation.mean);
-  EXPECT_LT(nees.consistency->position.mean, 2.0 * 3);
+  EXPECT_GT(nees.consistency->position.mean, 0.5 * 3);
+  EXPECT_LT(nees.consistency->position.mean, 1.5 * 1.78);
   EXPECT_LT(nees.consistency->yaw.mean, 2.0 * 1);
   EXPECT_LT(nees.consistency->tilt.mean, 2.0 * 2);
   EXPECT_LT(nees.consistency->rotation.mean, 1.5 * 2.10);
@@ -174,9 +176,11 @@ TEST(HybridRealImu, StereoAccuracyPosYaw) {
 // that alignment scores the covariance in its own frame, while a whole-trajectory fit would hide
 // the drift the covariance describes. Scored against the ground truth levelled by the gravity its
 // own IMU measures (its Vicon frame is tilted 0.19°, which no 4-DOF alignment removes; unlevelled
-// the tilt NEES is 4.89 / 2). Measured (heading and tilt about gravity, docs/eval.md): position
-// 1.81 / 3, yaw 0.485 / 1, tilt 1.69 / 2, rotation 2.22 / 3: each within 1.5x of that, and within the
-// issue's [0.5, 2] x dof except yaw, just below it (conservative).
+// the tilt NEES is 4.89 / 2). Measured (heading and tilt about gravity, docs/eval.md; the preset's
+// gauge sigma_p 1 mm): position 2.16 / 3, yaw 0.485 / 1, tilt 1.69 / 2, rotation 2.21 / 3: each
+// within 1.5x of that, and within the issue's [0.5, 2] x dof except yaw, just below it — inside
+// the interval one consistent run gives with its N_eff = 5.3 independent poses (0.18-2.51,
+// docs/eval.md).
 TEST(HybridRealImu, MonoConsistencyPerBlock) {
   const HybridRun& r = monoRun();
   const eval::EvaluationResult ev = evaluate(r, "4dof-initial", true);
@@ -186,7 +190,7 @@ TEST(HybridRealImu, MonoConsistencyPerBlock) {
               "%.2f/2, rotation %.2f/3\n",
               c.position.mean, c.yaw.mean, c.tilt.mean, c.rotation.mean);
   EXPECT_GT(c.position.mean, 0.5 * 3);
-  EXPECT_LT(c.position.mean, 1.5 * 1.81);
+  EXPECT_LT(c.position.mean, 1.5 * 2.16);
   EXPECT_GT(c.yaw.mean, 0.485 / 1.5);
   EXPECT_LT(c.yaw.mean, 2.0 * 1);
   EXPECT_GT(c.tilt.mean, 0.5 * 2);
