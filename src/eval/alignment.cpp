@@ -39,9 +39,10 @@ Alignment align4DofInitial(const Pose& est0, const Pose& gt0) {
   // best takes the estimate's attitude onto the truth's (headingOf). ZYX yaw differences mix a
   // tilt error into Δψ when the body is far from level (EuRoC's x-up IMU: 1.1-1.6° on the hybrid
   // flight).
-  a.yaw = headingOf(Eigen::Matrix3d(gt0.R() * est0.R().transpose()));
-  a.R = rotZ(a.yaw);                                   // (H.5)
-  a.t = gt0.p - a.R * est0.p;                          // (H.6)
+  const Pose T = fourDofChange(gt0, est0);
+  a.R = T.R();                                         // (H.5)
+  a.yaw = std::atan2(a.R(1, 0), a.R(0, 0));
+  a.t = T.p;                                           // (H.6)
   a.num_used = 1;
   return a;
 }

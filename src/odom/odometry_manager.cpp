@@ -131,14 +131,11 @@ void OdometryManager::chainNewSegment(const NavState& first) {
     return;
   }
   coast_.reset();
-  const Eigen::Matrix3d R_a = rotZ(yawOf(anchor.q.toRotationMatrix()));
-  const Eigen::Matrix3d R_c = rotZ(yawOf(current.q.toRotationMatrix()));
-  const Eigen::Matrix3d R = R_a * R_c.transpose();
-  T_chain_ = Pose(Eigen::Quaterniond(R), anchor.p - R * current.p);
+  T_chain_ = fourDofChange(anchor, current);
   chained_ = true;
   if (emit_) {
     emit_(first.t_ns, fmt::format("segment {} continues the previous frame: aligned to {} (yaw {:.1f} deg)",
-                                  segments_.size() - 1, how, yawOf(R) * 180.0 / M_PI));
+                                  segments_.size() - 1, how, yawOf(T_chain_.R()) * 180.0 / M_PI));
   }
 }
 
@@ -167,6 +164,7 @@ void OdometryManager::publishKeyframe(SourceState kf, EstimatorStatus status) {
 
 namespace {
 
+
 /// x mapped by T (the 4-DOF frame change of a source): pose and velocity.
 NavState transformed(const Pose& T, const NavState& x) {
   NavState out = x;
@@ -176,10 +174,6 @@ NavState transformed(const Pose& T, const NavState& x) {
   return out;
 }
 
-/// The level part of a pose: its position and yaw (4.4.2).
-Pose level(const NavState& x) {
-  return Pose(Eigen::Quaterniond(rotZ(yawOf(x.q.toRotationMatrix()))), x.p);
-}
 
 double rollOf(const Eigen::Matrix3d& R) { return std::atan2(R(2, 1), R(2, 2)); }
 double pitchOf(const Eigen::Matrix3d& R) { return -std::asin(std::max(-1.0, std::min(1.0, R(2, 0)))); }
@@ -245,7 +239,7 @@ Pose OdometryManager::switchTransform(const NavState& x, Timestamp t_ns, bool ex
   NavState anchor = last_final_;
   anchor.p = last_final_.p + last_final_.v * dt;
   anchor.q = (last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt))).normalized();
-  return level(anchor) * level(x).inverse();
+  return fourDofChange(Pose(anchor.q, anchor.p), Pose(x.q, x.p));
 }
 
 void OdometryManager::recordSwitch(OdometrySource src, const NavState& xo, const Pose& T, Timestamp t_ns,
@@ -254,7 +248,7 @@ void OdometryManager::recordSwitch(OdometrySource src, const NavState& xo, const
   const Eigen::Vector3d p_pred = last_final_.p + last_final_.v * dt;
   const Eigen::Quaterniond q_pred = last_final_.q * expQuat(Eigen::Vector3d(last_final_w_ * dt));
   const double dp = (xo.p - p_pred).norm();
-  const double dyaw = std::abs(wrapAngle(yawOf(xo.q.toRotationMatrix()) - yawOf(q_pred.toRotationMatrix())));
+  const double dyaw = std::abs(headingOf((xo.q * q_pred.conjugate()).toRotationMatrix()));
   ++switch_stats_.switches;
   switch_stats_.max_position_step_m = std::max(switch_stats_.max_position_step_m, dp);
   switch_stats_.max_yaw_step_rad = std::max(switch_stats_.max_yaw_step_rad, dyaw);

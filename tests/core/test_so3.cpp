@@ -91,5 +91,36 @@ TEST(Pose, ComposeInverse) {
   EXPECT_LT((Pose::fromMatrix(a.matrix()).matrix() - a.matrix()).norm(), 1e-12);
 }
 
+// The 4-DOF frame change turns about the vertical only, reproduces an exact turn + shift, and for
+// an x-up body (EuRoC's IMU, pitch 67°) whose two attitudes also differ by a small tilt it still
+// finds the turn — where the ZYX yaw difference is off by the tilt times ~tan(67°).
+TEST(Pose, FourDofChangeTurnsAboutTheVerticalForAnyMounting) {
+  std::mt19937 rng(8);
+  const Eigen::Matrix3d x_up = expSO3(Eigen::Vector3d(0.0, -67.0 * M_PI / 180.0, 0.0));
+  double worst_heading = 0.0, worst_zyx = 0.0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Pose from(Eigen::Quaterniond(expSO3(Eigen::Vector3d(0.0, 0.0, 3.0 * randomVec(rng, 1.0).x())) * x_up),
+                    randomVec(rng, 3.0));
+    const double psi = randomVec(rng, 2.0).x();
+    const Eigen::Vector3d shift = randomVec(rng, 2.0);
+    // Exact: to = (Rz(ψ), shift) ∘ from.
+    const Pose T_true(Eigen::Quaterniond(rotZ(psi)), shift);
+    const Pose exact = fourDofChange(T_true * from, from);
+    EXPECT_LT((exact.matrix() - T_true.matrix()).norm(), 1e-9);
+    // The turn is about z only, so the attitude's tilt (its body z in the world... any axis's
+    // world z component) is kept.
+    EXPECT_LT(((exact * from).R().row(2) - from.R().row(2)).norm(), 1e-12);
+    // A 0.5° tilt difference on top of the turn (left-multiplied, about a horizontal axis).
+    const Eigen::Vector3d axis(std::cos(psi + trial), std::sin(psi + trial), 0.0);
+    const Pose to(Eigen::Quaterniond(expSO3(Eigen::Vector3d(0.5 * M_PI / 180.0 * axis)) * rotZ(psi) * from.R()),
+                  shift);
+    const double found = std::atan2(fourDofChange(to, from).R()(1, 0), fourDofChange(to, from).R()(0, 0));
+    worst_heading = std::max(worst_heading, std::abs(wrapAngle(found - psi)));
+    worst_zyx = std::max(worst_zyx, std::abs(wrapAngle(yawOf(to.R()) - yawOf(from.R()) - psi)));
+  }
+  EXPECT_LT(worst_heading, 0.005 * M_PI / 180.0);  // second order in the 0.5° tilt
+  EXPECT_GT(worst_zyx, 0.5 * M_PI / 180.0);         // the ZYX difference: ~tan(67°) × 0.5°
+}
+
 }  // namespace
 }  // namespace msvio

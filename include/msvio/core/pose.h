@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "msvio/core/so3.h"
 #include "msvio/core/time.h"
 
 namespace msvio {
@@ -36,6 +37,16 @@ struct Pose {
                 T.topRightCorner<3, 1>());
   }
 };
+
+/// The 4-DOF frame change T — a turn about the world vertical and a translation — that puts
+/// `from` onto `to`: Rz(ψ) with ψ = headingOf(R_to R_fromᵀ), the turn that best takes from's
+/// attitude onto to's, and t = p_to − Rz(ψ) p_from (thesis H.4-H.6, 4.4.2). For a level body ψ is
+/// the ZYX yaw difference to first order; for a body far from level (EuRoC's x-up IMU) the ZYX
+/// yaw difference mixes the two attitudes' tilt difference into the turn.
+inline Pose fourDofChange(const Pose& to, const Pose& from) {
+  const Eigen::Matrix3d R = rotZ(headingOf(Eigen::Matrix3d((to.q * from.q.conjugate()).toRotationMatrix())));
+  return Pose(Eigen::Quaterniond(R), to.p - R * from.p);
+}
 
 /// A pose with a time stamp, e.g. one row of a TUM trajectory.
 struct StampedPose {
