@@ -54,6 +54,7 @@ LogdetObjective LogdetObjective::poses(int keyframes, double sigma_p_m, double s
 }
 
 double LogdetObjective::value() const {
+  ensureFactor();
   // (6.14): log det M = 2 Σ log l_ii.
   return 2.0 * L_.diagonal().array().log().sum();
 }
@@ -61,6 +62,7 @@ double LogdetObjective::value() const {
 double LogdetObjective::gain(const Eigen::MatrixXd& U, double p, int first_row) const {
   const int k = static_cast<int>(U.cols());
   if (k == 0 || !(p > 0.0)) return 0.0;
+  ensureFactor();
   const int n = dim();
   assert(U.rows() == n && first_row >= 0 && first_row < n);
   const int d = n - first_row;  // L⁻¹U has the zero leading rows of U: solve with L's trailing block
@@ -85,6 +87,7 @@ double LogdetObjective::gain(const Eigen::MatrixXd& U, double p, int first_row) 
 
 void LogdetObjective::add(const Eigen::MatrixXd& U, double p, int first_row) {
   if (!(p > 0.0) || U.cols() == 0) return;
+  ensureFactor();
   const int d = dim();
   const double s = std::sqrt(p);
   M_.triangularView<Eigen::Lower>() += p * U * U.transpose();
@@ -166,27 +169,60 @@ namespace {
 
 /// The lower triangle of p F P Fᵀ into the column-major array B (leading dimension ld): the 2×2
 /// blocks (a, b ≤ a) p F_a P_ab F_bᵀ, F_a the 2×S blocks (S = 3: positions, 6: poses) at rows[a].
+/// Column pair b at once: R = P(lo:hi, rows[b] + 0..S) F_bᵀ over the contiguous rows lo..hi that
+/// hold every later keyframe's block (rows fall with time; long axpy-free passes), then 2×2 dots.
+/// `R` is a workspace of 2 ld_r doubles, ld_r ≥ P.rows().
 template <int S>
 void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>* F, const std::vector<int>& rows,
-                    int m, double p, double* B, Eigen::Index ld) {
-  auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
-  for (int a = 0; a < m; ++a) {
-    const Eigen::Matrix<double, 2, S> pFa = p * F[a];
-    const int ra = rows[static_cast<size_t>(a)];
-    for (int b = 0; b <= a; ++b) {
-      const Eigen::Matrix2d Sab = (pFa * P.block<S, S>(ra, rows[static_cast<size_t>(b)])) * F[b].transpose();
-      at(2 * a, 2 * b) = Sab(0, 0);
-      at(2 * a + 1, 2 * b) = Sab(1, 0);
-      at(2 * a + 1, 2 * b + 1) = Sab(1, 1);
-      if (b < a) at(2 * a, 2 * b + 1) = Sab(0, 1);
+                    int m, double p, double* B, Eigen::Index ld, double* R, Eigen::Index ld_r) {
+  const double* __restrict Pd = P.data();
+  const Eigen::Index lp = P.outerStride();
+  const int lo = rows[static_cast<size_t>(m - 1)];
+  for (int b = 0; b < m; ++b) {
+    const int rb = rows[static_cast<size_t>(b)], hi = rb + S;
+    const double* __restrict pb = Pd + rb * lp;
+    for (int e = 0; e < 2; ++e) {
+      double f[S];
+      for (int s = 0; s < S; ++s) f[s] = p * F[b](e, s);
+      double* __restrict r = R + e * ld_r;
+      for (int i = lo; i < hi; ++i) {
+        double v = 0.0;
+        for (int s = 0; s < S; ++s) v += f[s] * pb[i + s * lp];
+        r[i] = v;
+      }
+    }
+    const double* __restrict r0 = R;
+    const double* __restrict r1 = R + ld_r;
+    for (int a = b; a < m; ++a) {
+      const int ra = rows[static_cast<size_t>(a)];
+      double s00 = 0.0, s01 = 0.0, s10 = 0.0, s11 = 0.0;
+      for (int s = 0; s < S; ++s) {
+        const double f0 = F[a](0, s), f1 = F[a](1, s);
+        s00 += f0 * r0[ra + s];
+        s01 += f0 * r1[ra + s];
+        s10 += f1 * r0[ra + s];
+        s11 += f1 * r1[ra + s];
+      }
+      B[2 * a + 2 * b * ld] = s00;
+      B[2 * a + 1 + 2 * b * ld] = s10;
+      B[2 * a + 1 + (2 * b + 1) * ld] = s11;
+      if (a > b) B[2 * a + (2 * b + 1) * ld] = s01;
     }
   }
 }
 
 }  // namespace
 
+void LogdetObjective::ensureFactor() const {
+  if (L_valid_) return;
+  L_ = M_;
+  ok_ = choleskyLowerInPlace(L_) && ok_;
+  L_valid_ = true;
+}
+
 void LogdetObjective::refreshCovariance() const {
   if (P_valid_) return;
+  ensureFactor();
   // P = M⁻¹ = L⁻ᵀ L⁻¹ (once per pick, not per candidate): the columns of W = L⁻¹ by forward
   // substitution on e_j (d³/6), W transposed, then P = Wᵀ W = Σ_i w_i w_iᵀ (w_i: row i of W), the
   // lower triangle column by column (d³/6). Contiguous axpys only.
@@ -317,10 +353,11 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
     double* B = A_.data();
     const Eigen::Index ld = A_.outerStride();
     auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
+    if (R_.size() < 2 * P_.rows()) R_.resize(2 * P_.rows());
     if (pose) {
-      fillGainBlocks<6>(P_, Ft_.data(), t.rows, m, p, B, ld);
+      fillGainBlocks<6>(P_, Ft_.data(), t.rows, m, p, B, ld, R_.data(), P_.rows());
     } else {
-      fillGainBlocks<3>(P_, t.F.data(), t.rows, m, p, B, ld);
+      fillGainBlocks<3>(P_, t.F.data(), t.rows, m, p, B, ld, R_.data(), P_.rows());
     }
     for (int a = 0; a < m; ++a) {
       at(2 * a, 2 * a) += 1.0;
@@ -333,16 +370,19 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
     for (int c = 0; c < 3; ++c) {
       for (int r = c; r < 3; ++r) at(q + r, q + c) = 0.0;
     }
-    for (int j = 0; j < q; ++j) {  // right-looking LDLᵀ (no square roots): pivot j, trailing update
-      const double d = at(j, j);
-      if (!(d > 0.0)) return 0.0;  // cannot happen for A ⪰ I but for rounding garbage
-      det_A *= d;                  // det A = Π d_j
-      const double inv = 1.0 / d;
-      const double* __restrict cj = &at(0, j);
-      for (int c = j + 1; c < N; ++c) {
-        const double f = cj[c] * inv;
+    for (int j = 0; j < q; j += 2) {  // right-looking block LDLᵀ, 2 × 2 pivots D_j: trailing update
+      const double d00 = at(j, j), d10 = at(j + 1, j), d11 = at(j + 1, j + 1);
+      const double det = d00 * d11 - d10 * d10;
+      if (!(det > 0.0 && d00 > 0.0)) return 0.0;  // cannot happen for A ⪰ I but for rounding garbage
+      det_A *= det;                                // det A = Π det D_j
+      const double inv = 1.0 / det;
+      const double i00 = d11 * inv, i10 = -d10 * inv, i11 = d00 * inv;  // D_j⁻¹
+      const double* __restrict c0 = &at(0, j);
+      const double* __restrict c1 = &at(0, j + 1);
+      for (int c = j + 2; c < N; ++c) {
+        const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
         double* __restrict cc = &at(0, c);
-        for (int i = c; i < N; ++i) cc[i] -= cj[i] * f;
+        for (int i = c; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
       }
     }
     for (int a = 0; a < 3; ++a) {
@@ -385,11 +425,187 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
       M_.block<3, 3>(t.rows[a], t.rows[a]) += p * J[a];
     }
   }
-  L_ = M_;
-  ok_ = choleskyLowerInPlace(L_) && ok_;
+  // P = M⁻¹ follows by a rank-(2m − 3) downdate (downdateCovariance), O(d² m) instead of the
+  // d³/2 of a refactorization and inversion; L is refactored only when something asks for it.
+  if (!P_valid_) {
+    if (diagonal_inv_.size() > 0) {
+      P_ = diagonal_inv_.asDiagonal();
+      P_valid_ = true;
+    } else {
+      refreshCovariance();
+    }
+  }
+  if (t.block == 6) {
+    Ft_.resize(m);
+    for (size_t a = 0; a < m; ++a) Ft_[a] << t.F[a], t.Fr[a];
+    downdateCovariance<6>(t, Ft_.data(), p);
+  } else {
+    downdateCovariance<3>(t, t.F.data(), p);
+  }
+  L_valid_ = false;
   isotropic_ = 0.0;
   diagonal_inv_.resize(0);
-  P_valid_ = false;
+}
+
+template <int S>
+void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F, double p) {
+  // Adding the trail is measuring z = F̃ x + E l (noise I/p) with the landmark l free (no prior).
+  // The Kalman update with l's prior covariance → ∞ gives, with Y = P F̃ᵀ and A = I + p F̃ P F̃ᵀ
+  // (the gain's A), P' = P − p Y Q Yᵀ, Q = A⁻¹ − A⁻¹E (EᵀA⁻¹E)⁻¹ EᵀA⁻¹ (= (M + p Λ_l)⁻¹ by the
+  // Woodbury identity, Λ_l the Schur complement 6.21). With A = L_A L_Aᵀ, X = L_A⁻¹E = H [R; 0]
+  // (Householder), Q = T Tᵀ where T = L_A⁻ᵀ H[:, 3:] (2m × (2m − 3)): one downdate
+  // P ← P − Z Zᵀ, Z = √p Y T, of rank 2m − 3 (Λ_l's rank) touching the lower triangle, mirrored.
+  const int m = static_cast<int>(t.F.size()), q = 2 * m, k = q - 3, d = dim();
+  if (k <= 0) return;
+  Y_.resize(d, q);
+  T_.resize(q, q + 3 + k);  // columns: L_A (q), X (3), T (k)
+  Z_.resize(d, k);
+  double* __restrict P = P_.data();
+  const Eigen::Index lp = P_.outerStride();
+  double* __restrict Y = Y_.data();
+  const Eigen::Index ly = Y_.outerStride();
+  // Y = P F̃ᵀ: column 2a + c is Σ_s F̃_a(c, s) P(:, rows_a + s) (one pass per column).
+  for (int a = 0; a < m; ++a) {
+    const double* __restrict pa = P + t.rows[static_cast<size_t>(a)] * lp;
+    for (int c = 0; c < 2; ++c) {
+      double* __restrict y = Y + (2 * a + c) * ly;
+      Eigen::Matrix<double, S, 1> f = F[a].row(c).transpose();
+      for (int i = 0; i < d; ++i) {
+        double v = 0.0;
+        for (int s = 0; s < S; ++s) v += f(s) * pa[i + s * lp];
+        y[i] = v;
+      }
+    }
+  }
+  // A = I + p F̃ Y (lower triangle), its Cholesky factor L_A in place.
+  Eigen::MatrixXd& LA = T_;
+  for (int b = 0; b < m; ++b) {
+    for (int e = 0; e < 2; ++e) {
+      const int j = 2 * b + e;
+      const double* __restrict y = Y + j * ly;
+      for (int a = b; a < m; ++a) {
+        const int ra = t.rows[static_cast<size_t>(a)];
+        for (int c = (a == b ? e : 0); c < 2; ++c) {
+          double v = 0.0;
+          for (int s = 0; s < S; ++s) v += F[a](c, s) * y[ra + s];
+          LA(2 * a + c, j) = p * v + (2 * a + c == j ? 1.0 : 0.0);
+        }
+      }
+    }
+  }
+  double inv_l[64];
+  std::vector<double> inv_heap;
+  double* inv = inv_l;
+  if (q > 64) inv_heap.resize(static_cast<size_t>(q)), inv = inv_heap.data();
+  for (int j = 0; j < q; ++j) {
+    double dj = LA(j, j);
+    for (int r = 0; r < j; ++r) dj -= LA(j, r) * LA(j, r);
+    if (!(dj > 0.0)) return;  // cannot happen for A ⪰ I but for rounding garbage
+    const double l = std::sqrt(dj);
+    inv[j] = 1.0 / l;
+    LA(j, j) = l;
+    for (int i = j + 1; i < q; ++i) {
+      double v = LA(i, j);
+      for (int r = 0; r < j; ++r) v -= LA(i, r) * LA(j, r);
+      LA(i, j) = v * inv[j];
+    }
+  }
+  // X = L_A⁻¹ E (E = [F_1; …; F_m], the sign cancels), then its Householder QR in place.
+  auto X = T_.middleCols(q, 3);
+  for (int a = 0; a < m; ++a) X.middleRows<2>(2 * a) = t.F[static_cast<size_t>(a)];
+  for (int c = 0; c < 3; ++c) {
+    for (int i = 0; i < q; ++i) {
+      double v = X(i, c);
+      for (int r = 0; r < i; ++r) v -= LA(i, r) * X(r, c);
+      X(i, c) = v * inv[i];
+    }
+  }
+  double tau[3];
+  for (int c = 0; c < 3; ++c) {  // X(c:, c) ← v_c (v_c(0) = x_0 − α), H_c = I − τ_c v_c v_cᵀ
+    double nrm2 = 0.0;
+    for (int i = c; i < q; ++i) nrm2 += X(i, c) * X(i, c);
+    const double alpha = X(c, c) > 0.0 ? -std::sqrt(nrm2) : std::sqrt(nrm2);
+    X(c, c) -= alpha;
+    double vv = 0.0;
+    for (int i = c; i < q; ++i) vv += X(i, c) * X(i, c);
+    tau[c] = vv > 0.0 ? 2.0 / vv : 0.0;
+    for (int c2 = c + 1; c2 < 3; ++c2) {
+      double w = 0.0;
+      for (int i = c; i < q; ++i) w += X(i, c) * X(i, c2);
+      w *= tau[c];
+      for (int i = c; i < q; ++i) X(i, c2) -= w * X(i, c);
+    }
+  }
+  // T = L_A⁻ᵀ H[:, 3:] (q × k, row-major in Tr_: its rows are what the substitution combines),
+  // H[:, 3:] = H_0 H_1 H_2 [0; I]: column r of H_2 [0; I] … applied, then L_Aᵀ T = H[:, 3:] by back
+  // substitution on whole rows.
+  Tr_.resize(k, q);  // column-major k × q = row-major q × k: row i of T is Tr_.col(i)
+  for (int r = 0; r < k; ++r) {
+    double h[64 + 3];
+    std::vector<double> h_heap;
+    double* hp = h;
+    if (q > 64) h_heap.resize(static_cast<size_t>(q)), hp = h_heap.data();
+    for (int i = 0; i < q; ++i) hp[i] = i == r + 3 ? 1.0 : 0.0;
+    for (int c = 2; c >= 0; --c) {
+      double w = 0.0;
+      for (int i = c; i < q; ++i) w += X(i, c) * hp[i];
+      w *= tau[c];
+      for (int i = c; i < q; ++i) hp[i] -= w * X(i, c);
+    }
+    for (int i = 0; i < q; ++i) Tr_(r, i) = hp[i];
+  }
+  double* __restrict Tr = Tr_.data();
+  const Eigen::Index lt = Tr_.outerStride();
+  for (int i = q - 1; i >= 0; --i) {
+    double* __restrict ti = Tr + i * lt;
+    for (int j = i + 1; j < q; ++j) {
+      const double f = LA(j, i);
+      const double* __restrict tj = Tr + j * lt;
+      for (int r = 0; r < k; ++r) ti[r] -= f * tj[r];
+    }
+    for (int r = 0; r < k; ++r) ti[r] *= inv[i];
+  }
+  // Z = √p Y T, two columns of Y per pass.
+  double* __restrict Z = Z_.data();
+  const Eigen::Index lz = Z_.outerStride();
+  const double sp = std::sqrt(p);
+  for (int r = 0; r < k; ++r) {
+    double* __restrict z = Z + r * lz;
+    for (int i = 0; i < d; ++i) z[i] = 0.0;
+    int c = 0;
+    for (; c + 1 < q; c += 2) {
+      const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
+      const double* __restrict y0 = Y + c * ly;
+      const double* __restrict y1 = y0 + ly;
+      for (int i = 0; i < d; ++i) z[i] += t0 * y0[i] + t1 * y1[i];
+    }
+    for (; c < q; ++c) {
+      const double t0 = sp * Tr[r + c * lt];
+      const double* __restrict y0 = Y + c * ly;
+      for (int i = 0; i < d; ++i) z[i] += t0 * y0[i];
+    }
+  }
+  // P ← P − Z Zᵀ on the lower triangle (four columns of Z per pass), then mirrored.
+  for (int j = 0; j < d; ++j) {
+    double* __restrict pj = P + j * lp;
+    int r = 0;
+    for (; r + 3 < k; r += 4) {
+      const double* __restrict z0 = Z + r * lz;
+      const double* __restrict z1 = z0 + lz;
+      const double* __restrict z2 = z1 + lz;
+      const double* __restrict z3 = z2 + lz;
+      const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
+      for (int i = j; i < d; ++i) pj[i] -= (c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]);
+    }
+    for (; r < k; ++r) {
+      const double* __restrict z0 = Z + r * lz;
+      const double c0 = z0[j];
+      for (int i = j; i < d; ++i) pj[i] -= c0 * z0[i];
+    }
+  }
+  for (int j = 0; j < d; ++j) {
+    for (int i = j + 1; i < d; ++i) P[j + i * lp] = P[i + j * lp];
+  }
 }
 
 GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInformation>& candidates,

@@ -42,7 +42,10 @@ class LogdetObjective {
   /// I / σ_p² on the positions (6.3) and I / σ_r² on the attitudes [σ_p in m, σ_r in rad].
   static LogdetObjective poses(int keyframes, double sigma_p_m, double sigma_r_rad);
 
-  bool ok() const { return ok_; }
+  bool ok() const {
+    ensureFactor();
+    return ok_;
+  }
   int dim() const { return static_cast<int>(L_.rows()); }
   /// log det M = 2 Σ log l_ii (6.14).
   double value() const;
@@ -61,17 +64,24 @@ class LogdetObjective {
 
  private:
   void refreshCovariance() const;
+  /// L_ ← chol(M_) when a structured add() left it stale (it keeps P = M⁻¹ current instead).
+  void ensureFactor() const;
+  template <int S>
+  void downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F, double p);
 
-  Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8); the upper triangle is unused
+  mutable Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8) while L_valid_; upper triangle unused
+  mutable bool L_valid_ = true;
   Eigen::MatrixXd M_;  ///< M itself (its lower triangle; the upper is stale after the first add)
   double isotropic_ = 0.0;  ///< c > 0 while M = I / c exactly (nothing added yet), else 0
   Eigen::VectorXd diagonal_inv_;  ///< 1 / M_ii while M is diagonal (nothing added yet), else empty
-  bool ok_ = false;
+  mutable bool ok_ = false;
   mutable bool P_valid_ = false;
   mutable Eigen::MatrixXd P_, W_;      // M⁻¹ and L⁻ᵀ (structured gain)
   mutable Eigen::VectorXd inv_diag_;   // 1 / l_ii
+  mutable Eigen::VectorXd R_;          // workspace: the gain's P F_bᵀ columns
   mutable Eigen::MatrixXd V_, C_;      // rank-k gain workspaces
   mutable Eigen::MatrixXd A_;          // workspace: the gain's [A, E; Eᵀ, 0], refreshCovariance's W
+  Eigen::MatrixXd Y_, Z_, T_, Tr_;     // workspaces of downdateCovariance
   mutable std::vector<Eigen::Matrix<double, 2, 6>> Ft_;  // workspace: [F_k, Fr_k] of pose states
 };
 
