@@ -127,12 +127,18 @@ class LogProduct {
   double prod_ = 1.0, sum_ = 0.0;
 };
 
-/// log det of a symmetric positive definite 3×3 matrix; -inf when it is not.
+/// log det of a symmetric positive definite 3×3 matrix (its lower triangle); -inf when it is not.
+/// Cholesky by hand: Eigen's LLT costs more in its loops than in the arithmetic at 3 × 3.
 double logdet3(const Eigen::Matrix3d& G) {
-  const Eigen::LLT<Eigen::Matrix3d> llt(G);
-  if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
-  const Eigen::Vector3d l = llt.matrixLLT().diagonal();
-  return 2.0 * std::log(l(0) * l(1) * l(2));
+  const double l00 = G(0, 0);
+  if (!(l00 > 0.0)) return -std::numeric_limits<double>::infinity();
+  const double a10 = G(1, 0) / l00, a20 = G(2, 0) / l00;  // LDLᵀ: d0 = G00, l_i0 = G_i0 / d0
+  const double d1 = G(1, 1) - a10 * G(1, 0);
+  if (!(d1 > 0.0)) return -std::numeric_limits<double>::infinity();
+  const double g21 = G(2, 1) - a20 * G(1, 0);
+  const double d2 = G(2, 2) - a20 * G(2, 0) - g21 * g21 / d1;
+  if (!(d2 > 0.0)) return -std::numeric_limits<double>::infinity();
+  return std::log(l00 * d1 * d2);
 }
 
 }  // namespace
@@ -195,18 +201,13 @@ void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>*
     const double* __restrict r1 = R + ld_r;
     for (int a = b; a < m; ++a) {
       const int ra = rows[static_cast<size_t>(a)];
-      double s00 = 0.0, s01 = 0.0, s10 = 0.0, s11 = 0.0;
-      for (int s = 0; s < S; ++s) {
-        const double f0 = F[a](0, s), f1 = F[a](1, s);
-        s00 += f0 * r0[ra + s];
-        s01 += f0 * r1[ra + s];
-        s10 += f1 * r0[ra + s];
-        s11 += f1 * r1[ra + s];
-      }
-      B[2 * a + 2 * b * ld] = s00;
-      B[2 * a + 1 + 2 * b * ld] = s10;
-      B[2 * a + 1 + (2 * b + 1) * ld] = s11;
-      if (a > b) B[2 * a + (2 * b + 1) * ld] = s01;
+      // The 2 × 2 block F_a R(ra.., :), a column (two rows of F_a at once) per column of R.
+      const Eigen::Vector2d u = F[a] * Eigen::Map<const Eigen::Matrix<double, S, 1>>(r0 + ra);
+      const Eigen::Vector2d v = F[a] * Eigen::Map<const Eigen::Matrix<double, S, 1>>(r1 + ra);
+      B[2 * a + 2 * b * ld] = u(0);
+      B[2 * a + 1 + 2 * b * ld] = u(1);
+      B[2 * a + (2 * b + 1) * ld] = v(0);  // (a = b: the upper entry, read by no pivot but kept finite)
+      B[2 * a + 1 + (2 * b + 1) * ld] = v(1);
     }
   }
 }
@@ -368,7 +369,7 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
       }
     }
     for (int c = 0; c < 3; ++c) {
-      for (int r = c; r < 3; ++r) at(q + r, q + c) = 0.0;
+      for (int r = 0; r < 3; ++r) at(q + r, q + c) = 0.0;
     }
     for (int j = 0; j < q; j += 2) {  // right-looking block LDLᵀ, 2 × 2 pivots D_j: trailing update
       const double d00 = at(j, j), d10 = at(j + 1, j), d11 = at(j + 1, j + 1);
@@ -382,7 +383,9 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
       for (int c = j + 2; c < N; ++c) {
         const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
         double* __restrict cc = &at(0, c);
-        for (int i = c; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
+        // From the even row at or above c (an entry of the upper triangle for odd c, finite and
+        // never read): pairs of rows, no odd start.
+        for (int i = c & ~1; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
       }
     }
     for (int a = 0; a < 3; ++a) {
@@ -469,10 +472,11 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
     const double* __restrict pa = P + t.rows[static_cast<size_t>(a)] * lp;
     for (int c = 0; c < 2; ++c) {
       double* __restrict y = Y + (2 * a + c) * ly;
-      Eigen::Matrix<double, S, 1> f = F[a].row(c).transpose();
+      double f[S];
+      for (int s = 0; s < S; ++s) f[s] = F[a](c, s);
       for (int i = 0; i < d; ++i) {
         double v = 0.0;
-        for (int s = 0; s < S; ++s) v += f(s) * pa[i + s * lp];
+        for (int s = 0; s < S; ++s) v += f[s] * pa[i + s * lp];
         y[i] = v;
       }
     }
@@ -573,6 +577,15 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
     double* __restrict z = Z + r * lz;
     for (int i = 0; i < d; ++i) z[i] = 0.0;
     int c = 0;
+    for (; c + 3 < q; c += 4) {
+      const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
+      const double t2 = sp * Tr[r + (c + 2) * lt], t3 = sp * Tr[r + (c + 3) * lt];
+      const double* __restrict y0 = Y + c * ly;
+      const double* __restrict y1 = y0 + ly;
+      const double* __restrict y2 = y1 + ly;
+      const double* __restrict y3 = y2 + ly;
+      for (int i = 0; i < d; ++i) z[i] += (t0 * y0[i] + t1 * y1[i]) + (t2 * y2[i] + t3 * y3[i]);
+    }
     for (; c + 1 < q; c += 2) {
       const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
       const double* __restrict y0 = Y + c * ly;
@@ -596,6 +609,12 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double* __restrict z3 = z2 + lz;
       const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
       for (int i = j; i < d; ++i) pj[i] -= (c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]);
+    }
+    for (; r + 1 < k; r += 2) {
+      const double* __restrict z0 = Z + r * lz;
+      const double* __restrict z1 = z0 + lz;
+      const double c0 = z0[j], c1 = z1[j];
+      for (int i = j; i < d; ++i) pj[i] -= c0 * z0[i] + c1 * z1[i];
     }
     for (; r < k; ++r) {
       const double* __restrict z0 = Z + r * lz;
