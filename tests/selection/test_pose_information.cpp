@@ -241,6 +241,74 @@ TEST(PoseInformation, LazyGreedyEqualsGreedy) {
   }
 }
 
+// The bench_selection problem (300 landmarks 2-8 m ahead, 10 future poses 0.3 s apart moving
+// sideways and forward while yawing; both objectives): a structured add() keeps P = M⁻¹ by a
+// rank-(2m − 3) downdate instead of refactoring M, so over long selections (60 and 150 picks, H of
+// 30) the structured lazy greedy must still pick exactly what the rank-k form (L⁻¹U by forward
+// substitution on a Cholesky factor updated by rank-1 steps, no P at all) picks, in the same
+// order, with the same gains (1e-9 relative) and f(G) (1e-10); and after 150 structured additions
+// every candidate's gain equals the dense log-determinant difference (1e-7).
+TEST(PoseInformation, CovarianceDowndatesGiveTheRankKSelections) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Pose> future;
+  for (int k = 1; k <= 10; ++k) {
+    const double t = 0.3 * k;
+    future.emplace_back(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitY())),
+                        Eigen::Vector3d(0.7 * t, 0.1 * t, 0.7 * t));
+  }
+  std::vector<Eigen::Vector3d> landmarks;
+  while (landmarks.size() < 300) {
+    const double z = 5.0 + 3.0 * u(rng);
+    landmarks.emplace_back(z * 0.75 * u(rng), z * 0.5 * u(rng), z);
+  }
+  const PredictionCamera cam;
+  for (const bool pose : {false, true}) {
+    InformationOptions io;
+    io.pose = pose;
+    io.low_rank_factor = true;
+    std::vector<TrailInformation> c;
+    int informative = 0;
+    for (const Eigen::Vector3d& l : landmarks) {
+      c.push_back(trailInformation(future, cam, l, io));
+      informative += c.back().structured() ? 1 : 0;
+    }
+    ASSERT_GT(informative, 150);
+    std::vector<TrailInformation> rank_k = c;
+    for (TrailInformation& t : rank_k) t.F.clear(), t.Fr.clear();
+    const LogdetObjective start = pose ? LogdetObjective::poses(10, 0.1, 0.01) : LogdetObjective(30, 0.1);
+    for (const int h : {0, 30}) {
+      LogdetObjective from = start;
+      for (int i = 0; i < h; ++i) from.add(c[static_cast<size_t>(i)], 1.0);
+      std::vector<TrailInformation> rest(c.begin() + h, c.end()), rest_k(rank_k.begin() + h, rank_k.end());
+      const std::vector<double> p(rest.size(), 1.0);
+      for (const int picks : {60, 150}) {
+        const GreedyResult a = greedySelect(from, rest, p, picks, true);
+        const GreedyResult b = greedySelect(from, rest_k, p, picks, true);
+        ASSERT_EQ(a.chosen, b.chosen) << pose << " " << h << " " << picks;
+        for (size_t i = 0; i < a.gains.size(); ++i) EXPECT_NEAR(a.gains[i], b.gains[i], 1e-9 * std::max(1.0, b.gains[i]));
+        EXPECT_NEAR(a.value, b.value, 1e-10 * std::abs(b.value));
+      }
+    }
+    // 150 structured additions in greedy order, then every candidate's gain against dense.
+    const GreedyResult g = greedySelect(start, c, std::vector<double>(c.size(), 1.0), 150, true);
+    LogdetObjective f = start;
+    Eigen::MatrixXd M = f.matrix();
+    for (const size_t i : g.chosen) {
+      f.add(c[i], 1.0);
+      M += c[i].U * c[i].U.transpose();
+    }
+    const double base = denseLogdet(M);
+    EXPECT_NEAR(f.value(), base, 1e-10 * std::abs(base));
+    double worst = 0.0;
+    for (size_t i = 0; i < c.size(); i += 3) {
+      const double dense = denseLogdet(M + c[i].U * c[i].U.transpose()) - base;
+      worst = std::max(worst, std::abs(f.gain(c[i], 1.0) - dense) / std::max(1.0, dense));
+    }
+    EXPECT_LT(worst, 1e-7) << pose;
+  }
+}
+
 // The facade case in small: a body strafing sideways at 1 m/s (5 keyframes 0.1 s apart, a slow
 // yaw), 20 landmarks 1.5 m ahead and 20 on a backdrop 40 m ahead. Per observation the far ones
 // carry ~700× less about a position (distance²) but as much about the attitude, and they fix the
