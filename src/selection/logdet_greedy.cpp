@@ -179,8 +179,9 @@ namespace {
 /// hold every later keyframe's block (rows fall with time; long axpy-free passes), then 2×2 dots.
 /// `R` is a workspace of 2 ld_r doubles, ld_r ≥ P.rows().
 template <int S>
-void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>* F, const std::vector<int>& rows,
-                    int m, double p, double* B, Eigen::Index ld, double* R, Eigen::Index ld_r) {
+void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>* F,
+                    const std::vector<int>& rows, int m, double p, double* B, Eigen::Index ld, double* R,
+                    Eigen::Index ld_r) {
   const double* __restrict Pd = P.data();
   const Eigen::Index lp = P.outerStride();
   const int lo = rows[static_cast<size_t>(m - 1)];
@@ -428,6 +429,17 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
       M_.block<3, 3>(t.rows[a], t.rows[a]) += p * J[a];
     }
   }
+  isotropic_ = 0.0;
+  if (dim() < kMinDowndateDim) {
+    // Small state (the 5-keyframe position window, d = 15): refactoring M (d³/6) and forming P
+    // again before the next gain (d³/3) costs less than the downdate's fixed overhead.
+    diagonal_inv_.resize(0);
+    L_ = M_;
+    ok_ = choleskyLowerInPlace(L_) && ok_;
+    L_valid_ = true;
+    P_valid_ = false;
+    return;
+  }
   // P = M⁻¹ follows by a rank-(2m − 3) downdate (downdateCovariance), O(d² m) instead of the
   // d³/2 of a refactorization and inversion; L is refactored only when something asks for it.
   if (!P_valid_) {
@@ -438,6 +450,7 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
       refreshCovariance();
     }
   }
+  diagonal_inv_.resize(0);
   if (t.block == 6) {
     Ft_.resize(m);
     for (size_t a = 0; a < m; ++a) Ft_[a] << t.F[a], t.Fr[a];
@@ -446,12 +459,11 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
     downdateCovariance<3>(t, t.F.data(), p);
   }
   L_valid_ = false;
-  isotropic_ = 0.0;
-  diagonal_inv_.resize(0);
 }
 
 template <int S>
-void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F, double p) {
+void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F,
+                                         double p) {
   // Adding the trail is measuring z = F̃ x + E l (noise I/p) with the landmark l free (no prior).
   // The Kalman update with l's prior covariance → ∞ gives, with Y = P F̃ᵀ and A = I + p F̃ P F̃ᵀ
   // (the gain's A), P' = P − p Y Q Yᵀ, Q = A⁻¹ − A⁻¹E (EᵀA⁻¹E)⁻¹ EᵀA⁻¹ (= (M + p Λ_l)⁻¹ by the

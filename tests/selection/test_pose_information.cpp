@@ -249,63 +249,66 @@ TEST(PoseInformation, LazyGreedyEqualsGreedy) {
 // order, with the same gains (1e-9 relative) and f(G) (1e-10); and after 150 structured additions
 // every candidate's gain equals the dense log-determinant difference (1e-7).
 TEST(PoseInformation, CovarianceDowndatesGiveTheRankKSelections) {
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<Pose> future;
-  for (int k = 1; k <= 10; ++k) {
-    const double t = 0.3 * k;
-    future.emplace_back(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitY())),
-                        Eigen::Vector3d(0.7 * t, 0.1 * t, 0.7 * t));
-  }
-  std::vector<Eigen::Vector3d> landmarks;
-  while (landmarks.size() < 300) {
-    const double z = 5.0 + 3.0 * u(rng);
-    landmarks.emplace_back(z * 0.75 * u(rng), z * 0.5 * u(rng), z);
-  }
-  const PredictionCamera cam;
-  for (const bool pose : {false, true}) {
-    InformationOptions io;
-    io.pose = pose;
-    io.low_rank_factor = true;
-    std::vector<TrailInformation> c;
-    int informative = 0;
-    for (const Eigen::Vector3d& l : landmarks) {
-      c.push_back(trailInformation(future, cam, l, io));
-      informative += c.back().structured() ? 1 : 0;
+  for (const int n : {10, 5}) {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<Pose> future;
+    for (int k = 1; k <= n; ++k) {
+      const double t = 0.3 * k;
+      future.emplace_back(Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitY())),
+                          Eigen::Vector3d(0.7 * t, 0.1 * t, 0.7 * t));
     }
-    ASSERT_GT(informative, 150);
-    std::vector<TrailInformation> rank_k = c;
-    for (TrailInformation& t : rank_k) t.F.clear(), t.Fr.clear();
-    const LogdetObjective start = pose ? LogdetObjective::poses(10, 0.1, 0.01) : LogdetObjective(30, 0.1);
-    for (const int h : {0, 30}) {
-      LogdetObjective from = start;
-      for (int i = 0; i < h; ++i) from.add(c[static_cast<size_t>(i)], 1.0);
-      std::vector<TrailInformation> rest(c.begin() + h, c.end()), rest_k(rank_k.begin() + h, rank_k.end());
-      const std::vector<double> p(rest.size(), 1.0);
-      for (const int picks : {60, 150}) {
-        const GreedyResult a = greedySelect(from, rest, p, picks, true);
-        const GreedyResult b = greedySelect(from, rest_k, p, picks, true);
-        ASSERT_EQ(a.chosen, b.chosen) << pose << " " << h << " " << picks;
-        for (size_t i = 0; i < a.gains.size(); ++i) EXPECT_NEAR(a.gains[i], b.gains[i], 1e-9 * std::max(1.0, b.gains[i]));
-        EXPECT_NEAR(a.value, b.value, 1e-10 * std::abs(b.value));
+    std::vector<Eigen::Vector3d> landmarks;
+    while (landmarks.size() < 300) {
+      const double z = 5.0 + 3.0 * u(rng);
+      landmarks.emplace_back(z * 0.75 * u(rng), z * 0.5 * u(rng), z);
+    }
+    const PredictionCamera cam;
+    for (const bool pose : {false, true}) {
+      InformationOptions io;
+      io.pose = pose;
+      io.low_rank_factor = true;
+      std::vector<TrailInformation> c;
+      int informative = 0;
+      for (const Eigen::Vector3d& l : landmarks) {
+        c.push_back(trailInformation(future, cam, l, io));
+        informative += c.back().structured() ? 1 : 0;
       }
+      ASSERT_GT(informative, 150) << n;
+      std::vector<TrailInformation> rank_k = c;
+      for (TrailInformation& t : rank_k) t.F.clear(), t.Fr.clear();
+      const LogdetObjective start = pose ? LogdetObjective::poses(n, 0.1, 0.01) : LogdetObjective(3 * n, 0.1);
+      for (const int h : {0, 30}) {
+        LogdetObjective from = start;
+        for (int i = 0; i < h; ++i) from.add(c[static_cast<size_t>(i)], 1.0);
+        std::vector<TrailInformation> rest(c.begin() + h, c.end()), rest_k(rank_k.begin() + h, rank_k.end());
+        const std::vector<double> p(rest.size(), 1.0);
+        for (const int picks : {60, 150}) {
+          const GreedyResult a = greedySelect(from, rest, p, picks, true);
+          const GreedyResult b = greedySelect(from, rest_k, p, picks, true);
+          ASSERT_EQ(a.chosen, b.chosen) << n << " " << pose << " " << h << " " << picks;
+          for (size_t i = 0; i < a.gains.size(); ++i)
+            EXPECT_NEAR(a.gains[i], b.gains[i], 1e-9 * std::max(1.0, b.gains[i]));
+          EXPECT_NEAR(a.value, b.value, 1e-10 * std::abs(b.value));
+        }
+      }
+      // 150 structured additions in greedy order, then every candidate's gain against dense.
+      const GreedyResult g = greedySelect(start, c, std::vector<double>(c.size(), 1.0), 150, true);
+      LogdetObjective f = start;
+      Eigen::MatrixXd M = f.matrix();
+      for (const size_t i : g.chosen) {
+        f.add(c[i], 1.0);
+        M += c[i].U * c[i].U.transpose();
+      }
+      const double base = denseLogdet(M);
+      EXPECT_NEAR(f.value(), base, 1e-10 * std::abs(base));
+      double worst = 0.0;
+      for (size_t i = 0; i < c.size(); i += 3) {
+        const double dense = denseLogdet(M + c[i].U * c[i].U.transpose()) - base;
+        worst = std::max(worst, std::abs(f.gain(c[i], 1.0) - dense) / std::max(1.0, dense));
+      }
+      EXPECT_LT(worst, 1e-7) << n << " " << pose;
     }
-    // 150 structured additions in greedy order, then every candidate's gain against dense.
-    const GreedyResult g = greedySelect(start, c, std::vector<double>(c.size(), 1.0), 150, true);
-    LogdetObjective f = start;
-    Eigen::MatrixXd M = f.matrix();
-    for (const size_t i : g.chosen) {
-      f.add(c[i], 1.0);
-      M += c[i].U * c[i].U.transpose();
-    }
-    const double base = denseLogdet(M);
-    EXPECT_NEAR(f.value(), base, 1e-10 * std::abs(base));
-    double worst = 0.0;
-    for (size_t i = 0; i < c.size(); i += 3) {
-      const double dense = denseLogdet(M + c[i].U * c[i].U.transpose()) - base;
-      worst = std::max(worst, std::abs(f.gain(c[i], 1.0) - dense) / std::max(1.0, dense));
-    }
-    EXPECT_LT(worst, 1e-7) << pose;
   }
 }
 

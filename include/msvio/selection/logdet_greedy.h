@@ -64,6 +64,9 @@ class LogdetObjective {
 
  private:
   void refreshCovariance() const;
+  /// Below this state size a structured add() refactors M instead of downdating P (measured with
+  /// bench_selection: at d = 15 the refactorization is faster, at d = 30 and 60 the downdate).
+  static constexpr int kMinDowndateDim = 24;
   /// L_ ← chol(M_) when a structured add() left it stale (it keeps P = M⁻¹ current instead).
   void ensureFactor() const;
   template <int S>
