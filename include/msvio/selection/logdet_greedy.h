@@ -13,7 +13,11 @@
 ///    [N Q₁] orthogonal, Q₁ spanning E (Jacobi's complementary minor). That is a 2m × 2m Cholesky
 ///    instead of a 3n × k triangular solve, and no U. While M is still I/σ_imu² (no trail added),
 ///    A is block diagonal and the gain costs O(m). Adding such a trail forms p Λ_l from the blocks
-///    into M and refactors M (O(d³/6)); P is recomputed once, before the next gain.
+///    into M and keeps P = (M + p Λ_l)⁻¹ by the Woodbury identity: with Y = P F̃ᵀ (d × 2m) and the
+///    gain's A, P ← P − p Y Q Yᵀ, Q = A⁻¹ − A⁻¹E (EᵀA⁻¹E)⁻¹ EᵀA⁻¹ = T Tᵀ of rank 2m − 3, one
+///    downdate P ← P − Z Zᵀ (O(d² m), not the d³/2 of refactoring and inverting M); the factor L
+///    of M is formed again only when asked for (value(), the rank-k form). Below d = 24 M is
+///    refactored instead (cheaper there) and P recomputed before the next gain.
 ///    Pose states (TrailInformation::block = 6): F_k becomes F̃_k = [F_k, Fr_k] (2×6) against the
 ///    6×6 blocks of P, E is still −[F_1; …; F_m]; while M is the diagonal M_imu of poses(), A is
 ///    block diagonal as in the isotropic case.
