@@ -451,18 +451,20 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
     }
   }
   diagonal_inv_.resize(0);
+  bool downdated;
   if (t.block == 6) {
     Ft_.resize(m);
     for (size_t a = 0; a < m; ++a) Ft_[a] << t.F[a], t.Fr[a];
-    downdateCovariance<6>(t, Ft_.data(), p);
+    downdated = downdateCovariance<6>(t, Ft_.data(), p);
   } else {
-    downdateCovariance<3>(t, t.F.data(), p);
+    downdated = downdateCovariance<3>(t, t.F.data(), p);
   }
   L_valid_ = false;
+  if (!downdated) P_valid_ = false;  // (rounding garbage) P again from a fresh factor of M
 }
 
 template <int S>
-void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F,
+bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F,
                                          double p) {
   // Adding the trail is measuring z = F̃ x + E l (noise I/p) with the landmark l free (no prior).
   // The Kalman update with l's prior covariance → ∞ gives, with Y = P F̃ᵀ and A = I + p F̃ P F̃ᵀ
@@ -471,7 +473,7 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   // (Householder), Q = T Tᵀ where T = L_A⁻ᵀ H[:, 3:] (2m × (2m − 3)): one downdate
   // P ← P − Z Zᵀ, Z = √p Y T, of rank 2m − 3 (Λ_l's rank) touching the lower triangle, mirrored.
   const int m = static_cast<int>(t.F.size()), q = 2 * m, k = q - 3, d = dim();
-  if (k <= 0) return;
+  if (k <= 0) return true;  // m < 2: Λ_l = 0
   Y_.resize(d, q);
   T_.resize(q, q + 3 + k);  // columns: L_A (q), X (3), T (k)
   Z_.resize(d, k);
@@ -509,14 +511,13 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       }
     }
   }
-  double inv_l[64];
-  std::vector<double> inv_heap;
-  double* inv = inv_l;
-  if (q > 64) inv_heap.resize(static_cast<size_t>(q)), inv = inv_heap.data();
+  scratch_.resize(2 * static_cast<size_t>(q));
+  double* inv = scratch_.data();  // 1 / L_A(j, j)
+  double* hp = inv + q;           // a column of H[:, 3:]
   for (int j = 0; j < q; ++j) {
     double dj = LA(j, j);
     for (int r = 0; r < j; ++r) dj -= LA(j, r) * LA(j, r);
-    if (!(dj > 0.0)) return;  // cannot happen for A ⪰ I but for rounding garbage
+    if (!(dj > 0.0)) return false;  // cannot happen for A ⪰ I but for rounding garbage
     const double l = std::sqrt(dj);
     inv[j] = 1.0 / l;
     LA(j, j) = l;
@@ -557,10 +558,6 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   // substitution on whole rows.
   Tr_.resize(k, q);  // column-major k × q = row-major q × k: row i of T is Tr_.col(i)
   for (int r = 0; r < k; ++r) {
-    double h[64 + 3];
-    std::vector<double> h_heap;
-    double* hp = h;
-    if (q > 64) h_heap.resize(static_cast<size_t>(q)), hp = h_heap.data();
     for (int i = 0; i < q; ++i) hp[i] = i == r + 3 ? 1.0 : 0.0;
     for (int c = 2; c >= 0; --c) {
       double w = 0.0;
@@ -581,7 +578,7 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
     }
     for (int r = 0; r < k; ++r) ti[r] *= inv[i];
   }
-  // Z = √p Y T, two columns of Y per pass.
+  // Z = √p Y T, four columns of Y per pass.
   double* __restrict Z = Z_.data();
   const Eigen::Index lz = Z_.outerStride();
   const double sp = std::sqrt(p);
@@ -637,6 +634,7 @@ void LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   for (int j = 0; j < d; ++j) {
     for (int i = j + 1; i < d; ++i) P[j + i * lp] = P[i + j * lp];
   }
+  return true;
 }
 
 GreedyResult greedySelect(LogdetObjective objective, const std::vector<TrailInformation>& candidates,

@@ -73,8 +73,10 @@ class LogdetObjective {
   static constexpr int kMinDowndateDim = 24;
   /// L_ ← chol(M_) when a structured add() left it stale (it keeps P = M⁻¹ current instead).
   void ensureFactor() const;
+  /// P ← (M + p Λ_t)⁻¹ from P = M⁻¹ (F: t's 2 × S blocks [F_k, Fr_k]); false (P untouched) when
+  /// A = I + p F P Fᵀ is not numerically positive definite.
   template <int S>
-  void downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F, double p);
+  bool downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F, double p);
 
   mutable Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8) while L_valid_; upper triangle unused
   mutable bool L_valid_ = true;
@@ -89,6 +91,7 @@ class LogdetObjective {
   mutable Eigen::MatrixXd V_, C_;      // rank-k gain workspaces
   mutable Eigen::MatrixXd A_;          // workspace: the gain's [A, E; Eᵀ, 0], refreshCovariance's W
   Eigen::MatrixXd Y_, Z_, T_, Tr_;     // workspaces of downdateCovariance
+  std::vector<double> scratch_;        // workspace of downdateCovariance
   mutable std::vector<Eigen::Matrix<double, 2, 6>> Ft_;  // workspace: [F_k, Fr_k] of pose states
 };
 
