@@ -13,7 +13,11 @@
 ///    [N Q₁] orthogonal, Q₁ spanning E (Jacobi's complementary minor). That is a 2m × 2m Cholesky
 ///    instead of a 3n × k triangular solve, and no U. While M is still I/σ_imu² (no trail added),
 ///    A is block diagonal and the gain costs O(m). Adding such a trail forms p Λ_l from the blocks
-///    into M and refactors M (O(d³/6)); P is recomputed once, before the next gain.
+///    into M and keeps P = (M + p Λ_l)⁻¹ by the Woodbury identity: with Y = P F̃ᵀ (d × 2m) and the
+///    gain's A, P ← P − p Y Q Yᵀ, Q = A⁻¹ − A⁻¹E (EᵀA⁻¹E)⁻¹ EᵀA⁻¹ = T Tᵀ of rank 2m − 3, one
+///    downdate P ← P − Z Zᵀ (O(d² m), not the d³/2 of refactoring and inverting M); the factor L
+///    of M is formed again only when asked for (value(), the rank-k form). Below d = 24 M is
+///    refactored instead (cheaper there) and P recomputed before the next gain.
 ///    Pose states (TrailInformation::block = 6): F_k becomes F̃_k = [F_k, Fr_k] (2×6) against the
 ///    6×6 blocks of P, E is still −[F_1; …; F_m]; while M is the diagonal M_imu of poses(), A is
 ///    block diagonal as in the isotropic case.
@@ -42,7 +46,10 @@ class LogdetObjective {
   /// I / σ_p² on the positions (6.3) and I / σ_r² on the attitudes [σ_p in m, σ_r in rad].
   static LogdetObjective poses(int keyframes, double sigma_p_m, double sigma_r_rad);
 
-  bool ok() const { return ok_; }
+  bool ok() const {
+    ensureFactor();
+    return ok_;
+  }
   int dim() const { return static_cast<int>(L_.rows()); }
   /// log det M = 2 Σ log l_ii (6.14).
   double value() const;
@@ -61,17 +68,30 @@ class LogdetObjective {
 
  private:
   void refreshCovariance() const;
+  /// Below this state size a structured add() refactors M instead of downdating P (measured with
+  /// bench_selection: at d = 15 the refactorization is faster, at d = 30 and 60 the downdate).
+  static constexpr int kMinDowndateDim = 24;
+  /// L_ ← chol(M_) when a structured add() left it stale (it keeps P = M⁻¹ current instead).
+  void ensureFactor() const;
+  /// P ← (M + p Λ_t)⁻¹ from P = M⁻¹ (F: t's 2 × S blocks [F_k, Fr_k]); false (P untouched) when
+  /// A = I + p F P Fᵀ is not numerically positive definite.
+  template <int S>
+  bool downdateCovariance(const TrailInformation& t, const Eigen::Matrix<double, 2, S>* F, double p);
 
-  Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8); the upper triangle is unused
+  mutable Eigen::MatrixXd L_;  ///< lower Cholesky factor of M (6.8) while L_valid_; upper triangle unused
+  mutable bool L_valid_ = true;
   Eigen::MatrixXd M_;  ///< M itself (its lower triangle; the upper is stale after the first add)
   double isotropic_ = 0.0;  ///< c > 0 while M = I / c exactly (nothing added yet), else 0
   Eigen::VectorXd diagonal_inv_;  ///< 1 / M_ii while M is diagonal (nothing added yet), else empty
-  bool ok_ = false;
+  mutable bool ok_ = false;
   mutable bool P_valid_ = false;
   mutable Eigen::MatrixXd P_, W_;      // M⁻¹ and L⁻ᵀ (structured gain)
   mutable Eigen::VectorXd inv_diag_;   // 1 / l_ii
+  mutable Eigen::VectorXd R_;          // workspace: the gain's P F_bᵀ columns
   mutable Eigen::MatrixXd V_, C_;      // rank-k gain workspaces
   mutable Eigen::MatrixXd A_;          // workspace: the gain's [A, E; Eᵀ, 0], refreshCovariance's W
+  Eigen::MatrixXd Y_, Z_, T_, Tr_;     // workspaces of downdateCovariance
+  std::vector<double> scratch_;        // workspace of downdateCovariance
   mutable std::vector<Eigen::Matrix<double, 2, 6>> Ft_;  // workspace: [F_k, Fr_k] of pose states
 };
 
