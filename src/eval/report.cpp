@@ -58,7 +58,8 @@ std::string overlapText(const EvaluationResult& r) {
   const Association& a = r.association;
   return fmt::format("{} of {} estimate poses used, over {:.3f} s (dropped: {} before, {} after the ground truth, {} "
                      "in gaps)",
-                     a.est.size(), r.est_poses, toSec(a.gt.back().t_ns - a.gt.front().t_ns), a.dropped_before,
+                     a.est.size(), r.est_poses, a.gt.empty() ? 0.0 : toSec(a.gt.back().t_ns - a.gt.front().t_ns),
+                     a.dropped_before,
                      a.dropped_after, a.dropped_gap);
 }
 

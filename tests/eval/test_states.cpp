@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "msvio/eval/eval_files.h"
+#include "msvio/eval/report.h"
 #include "msvio/eval/states.h"
 #include "msvio/io/trajectory_io.h"
 
@@ -173,6 +174,10 @@ TEST(States, AllZeroGroundTruthBiasesAreNotCompared) {
   EXPECT_TRUE(c->acc_bias.estimate.empty());
   EXPECT_TRUE(c->gyro_bias.estimate.empty());
   EXPECT_EQ(c->speed.estimate.size(), 1u);
+  // The table says so (and a result without an association formats without reading past it).
+  EvaluationResult r;
+  r.states = *c;
+  EXPECT_NE(formatTable(r).find("not compared"), std::string::npos);
 }
 
 }  // namespace
