@@ -1,11 +1,17 @@
 #include "msvio/eval/reference_gravity.h"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "msvio/core/so3.h"
+#include "msvio/eval/eval_files.h"
+#include "msvio/eval/report.h"
+#include "msvio/io/euroc_writer.h"
+#include "msvio/io/trajectory_io.h"
 
 namespace msvio::eval {
 namespace {
@@ -127,6 +133,71 @@ TEST(ReferenceGravity, RefusesWhatItCannotMeasure) {
   ReferenceGravityOptions bad;
   bad.window = -1.0;
   EXPECT_FALSE(estimateReferenceGravity(r.gt, r.imu, bad).ok());
+}
+
+// Through the files, as `msvio eval --level-with-imu DATASET` does: an EuRoC folder with imu0/ and
+// state_groundtruth_estimate0/ in a frame tilted 0.3°, and an estimate that is the level flight.
+// Levelled, the estimate's attitude error is only its turn (removed by the 4-DOF alignment);
+// unlevelled it keeps the 0.3° tilt. A missing dataset and a vicon0 ground truth are refused.
+TEST(ReferenceGravity, EvaluateFilesLevelsTheGroundTruthWithTheDatasetsImu) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(MSVIO_BINARY_DIR) / "test_tmp" / "eval_reference_gravity";
+  fs::remove_all(dir);
+  const Eigen::Matrix3d R_ref_level = expSO3(Eigen::Vector3d(0.3 * kDeg, 0.0, 0.0));
+  const Recording r = record(R_ref_level, Eigen::Vector3d(0.05, -0.1, 0.08), 0.02, 40.0, 11);
+  {
+    auto w = EurocWriter::create((dir / "dataset").string());
+    ASSERT_TRUE(w.ok()) << w.status().message();
+    ASSERT_TRUE(w->setImu(ImuCalibration{}).ok());
+    for (const ImuSample& m : r.imu) ASSERT_TRUE(w->writeImu(m).ok());
+    for (const StampedPose& p : r.gt) {
+      GroundTruthState g;
+      g.t_ns = p.t_ns;
+      g.T_wb = p.pose;
+      ASSERT_TRUE(w->writeGroundTruth(g).ok());
+    }
+    ASSERT_TRUE(w->close().ok());
+  }
+  Trajectory est;  // the level flight, 10 Hz
+  for (std::size_t k = 0; k < r.gt.size(); k += 10) {
+    const double t = r.gt[k].t_ns * 1e-9;
+    est.push_back({r.gt[k].t_ns, Pose(Eigen::Quaterniond(Flight::attitude(t)).normalized(), Flight::position(t))});
+  }
+  ASSERT_TRUE(io::writeTumTrajectory((dir / "est.tum").string(), est).ok());
+  ReportInputs in;
+  in.est_path = (dir / "est.tum").string();
+  in.gt_path = (dir / "dataset").string();
+  Result<FileEvaluation> raw = evaluateFiles(in, EvalOptions{});
+  ASSERT_TRUE(raw.ok()) << raw.status().message();
+  in.level_imu_dataset = (dir / "dataset").string();
+  Result<FileEvaluation> levelled = evaluateFiles(in, EvalOptions{});
+  ASSERT_TRUE(levelled.ok()) << levelled.status().message();
+  ASSERT_TRUE(levelled->result.reference_gravity.has_value());
+  EXPECT_NEAR(levelled->result.reference_gravity->tilt_deg, 0.3, 0.02);
+  EXPECT_NEAR(raw->result.ate.rotation.rmse, 0.3, 0.02);
+  EXPECT_LT(levelled->result.ate.rotation.rmse, 0.02);
+  EXPECT_NE(formatTable(levelled->result).find("levelled by the IMU's gravity"), std::string::npos);
+  EXPECT_NE(toJson(levelled->result, levelled->inputs, false).find("\"reference_gravity\""), std::string::npos);
+  // Bad inputs: a dataset that is not there, and a ground truth of another frame (vicon0).
+  in.level_imu_dataset = (dir / "missing").string();
+  Result<FileEvaluation> missing = evaluateFiles(in, EvalOptions{});
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("missing"), std::string::npos) << missing.status().message();
+  fs::create_directories(dir / "vicon0");
+  {
+    std::ofstream v(dir / "vicon0" / "data.csv");
+    v << "#timestamp [ns],p_x,p_y,p_z,q_w,q_x,q_y,q_z\n";
+    for (const StampedPose& p : r.gt) {
+      v << p.t_ns << "," << p.pose.p.x() << "," << p.pose.p.y() << "," << p.pose.p.z() << "," << p.pose.q.w() << ","
+        << p.pose.q.x() << "," << p.pose.q.y() << "," << p.pose.q.z() << "\n";
+    }
+  }
+  in.gt_path = (dir / "vicon0" / "data.csv").string();
+  in.level_imu_dataset = (dir / "dataset").string();
+  Result<FileEvaluation> vicon = evaluateFiles(in, EvalOptions{});
+  ASSERT_FALSE(vicon.ok());
+  EXPECT_NE(vicon.status().message().find("IMU's pose"), std::string::npos) << vicon.status().message();
+  fs::remove_all(dir);
 }
 
 }  // namespace
