@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
+
+#include <unsupported/Eigen/FFT>
 
 namespace msvio::eval {
 
@@ -101,20 +104,25 @@ double effectiveSampleSize(const std::vector<double>& x) {
   double mean = 0.0;
   for (double v : x) mean += v;
   mean /= static_cast<double>(n);
-  double c0 = 0.0;
-  for (double v : x) c0 += (v - mean) * (v - mean);
-  if (!(c0 > 0.0)) return static_cast<double>(n);
-  const auto rho = [&](std::size_t k) {
-    double c = 0.0;
-    for (std::size_t i = 0; i + k < n; ++i) c += (x[i] - mean) * (x[i + k] - mean);
-    return c / c0;
-  };
-  const std::size_t stride = std::max<std::size_t>(1, n / 20000);
-  double sum = 0.0;  // Σ_{k ≥ 1} ρ_k
-  for (std::size_t k = stride; k + stride < n; k += 2 * stride) {
-    const double pair = rho(k) + rho(k + stride);
+  // Autocovariance sums c_k = Σ_i (x_i − m)(x_{i+k} − m) of every lag at once: the inverse FFT of
+  // the power spectrum of the series zero-padded to ≥ 2n (no circular wrap), O(n log n).
+  std::size_t m = 1;
+  while (m < 2 * n) m <<= 1;
+  std::vector<double> padded(m, 0.0);
+  for (std::size_t i = 0; i < n; ++i) padded[i] = x[i] - mean;
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> spectrum;
+  fft.fwd(spectrum, padded);
+  for (std::complex<double>& z : spectrum) z = std::norm(z);
+  std::vector<double> c;
+  fft.inv(c, spectrum);
+  const double c0 = c[0];
+  if (!(c0 > 1e-12 * static_cast<double>(n) * (1.0 + mean * mean))) return static_cast<double>(n);
+  double sum = 0.0;  // Σ_{k ≥ 1} ρ_k, adjacent pairs while their sum is positive
+  for (std::size_t k = 1; k + 1 < n; k += 2) {
+    const double pair = (c[k] + c[k + 1]) / c0;
     if (pair < 0.0) break;
-    sum += static_cast<double>(stride) * pair;
+    sum += pair;
   }
   return std::clamp(static_cast<double>(n) / (1.0 + 2.0 * sum), 1.0, static_cast<double>(n));
 }

@@ -147,11 +147,11 @@ TEST(Statistics, EffectiveSampleSizeOfCorrelatedSeries) {
   EXPECT_GE(effectiveSampleSize(walk_sq), 1.0);
   EXPECT_EQ(effectiveSampleSize({1.0, 2.0}), 2.0);
   EXPECT_EQ(effectiveSampleSize(std::vector<double>(10, 3.0)), 10.0);
-  // Beyond 20000 samples the lags are strided: the AR(1) figure is kept.
-  std::vector<double> ar_long(60000);
+  // A long, strongly correlated series (an hour of 200 Hz poses would be 720000).
+  std::vector<double> ar_long(200000);
   a = 0.0;
   for (double& v : ar_long) v = a = 0.99 * a + n(rng);
-  EXPECT_NEAR(effectiveSampleSize(ar_long) / (60000 * 0.01 / 1.99), 1.0, 0.3);
+  EXPECT_NEAR(effectiveSampleSize(ar_long) / (200000 * 0.01 / 1.99), 1.0, 0.2);
 }
 
 }  // namespace

@@ -34,9 +34,8 @@ double chiSquareQuantile(double p, double dof);
 /// Effective number of independent samples of a time-ordered series, N / (1 + 2 Σ_k ρ_k), with
 /// the autocorrelations ρ_k summed in adjacent pairs until a pair's sum turns negative (Geyer's
 /// initial positive sequence). A VIO error is a random walk in time, so its per-pose NEES values
-/// are far from independent. Beyond 20000 samples ρ is evaluated at every (N / 20000)-th lag and
-/// the sum scaled by that stride. Clamped to [1, N]; N for fewer than 4 samples or a constant
-/// series.
+/// are far from independent. Every lag's autocorrelation from one FFT (O(N log N)). Clamped to
+/// [1, N]; N for fewer than 4 samples or a constant series.
 double effectiveSampleSize(const std::vector<double>& series);
 
 }  // namespace msvio::eval
