@@ -5,8 +5,9 @@
 # docs/sim.md) for several seeds, runs the estimator on each dataset, evaluates the keyframe
 # trajectory and prints a Markdown table: ATE position/rotation (4-DOF alignment of the whole run,
 # thesis H.3.2), mean NEES of position (3 dof), yaw (1), rotation (3), tilt (2), and of states.csv's
-# velocity, accelerometer and gyroscope bias (3 each, diagonal) against the first-pose alignment (4dof-initial, H.4-H.6: the published covariance's
-# gauge is the first published state, docs/backend.md "Consistency"), and the render and run times.
+# velocity, accelerometer and gyroscope bias (3 each, diagonal) against the first-pose alignment
+# (4dof-initial, H.4-H.6: the published covariance's gauge is the first published state,
+# docs/backend.md "Consistency"), and the render and run times.
 #
 #   scripts/eval_realistic.sh [--seeds "1 2 3 4 5"] [--duration 60] [--out eval_realistic]
 #       [--config config/sim_realistic.yaml] [--scenario scenarios/euroc_room_realistic.yaml]
@@ -34,7 +35,7 @@ while [[ $# -gt 0 ]]; do
     --config) config="$2"; shift 2 ;;
     --scenario) scenario="$2"; shift 2 ;;
     --reuse) reuse=1; shift ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "eval_realistic.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
