@@ -316,16 +316,23 @@ std::string toHtml(const EvaluationResult& r, const ReportInputs& in) {
   o += htmlRow("final drift (H.4.2)", fmt::format("{:.4f} m over {:.3f} m = {:.3f} %", r.drift.final_drift,
                                                   r.drift.gt_path_length, r.drift.drift_percent));
   if (r.consistency) {
-    o += htmlRow("NEES position (3 DOF)", fmt::format("mean {:.3f}, {:.1f} % inside the {:.0f} % bound",
+    // The mean's interval with the block's effective number of independent poses (statistics.h).
+    const auto effective = [](const NeesResult& n) {
+      return fmt::format("; one consistent run of N_eff = {:.1f} independent poses: {:.2f} .. {:.2f}", n.effective_count,
+                         n.mean_lower_effective, n.mean_upper_effective);
+    };
+    o += htmlRow("NEES position (3 DOF)", fmt::format("mean {:.3f}, {:.1f} % inside the {:.0f} % bound{}",
                                                       r.consistency->position.mean,
                                                       100 * r.consistency->position.fraction_inside,
-                                                      100 * r.options.consistency.confidence));
+                                                      100 * r.options.consistency.confidence,
+                                                      effective(r.consistency->position)));
     if (r.consistency->yaw.count > 0) {
-      o += htmlRow("NEES yaw (1 DOF)", fmt::format("mean {:.3f}, {:.1f} % inside the bound", r.consistency->yaw.mean,
-                                                   100 * r.consistency->yaw.fraction_inside));
+      o += htmlRow("NEES yaw (1 DOF)", fmt::format("mean {:.3f}, {:.1f} % inside the bound{}", r.consistency->yaw.mean,
+                                                   100 * r.consistency->yaw.fraction_inside,
+                                                   effective(r.consistency->yaw)));
       o += htmlRow("NEES tilt (roll, pitch; 2 DOF)",
-                   fmt::format("mean {:.3f}, {:.1f} % inside the bound", r.consistency->tilt.mean,
-                               100 * r.consistency->tilt.fraction_inside));
+                   fmt::format("mean {:.3f}, {:.1f} % inside the bound{}", r.consistency->tilt.mean,
+                               100 * r.consistency->tilt.fraction_inside, effective(r.consistency->tilt)));
     }
   }
   o += "</table>\n";

@@ -98,6 +98,8 @@ TEST_F(ReportTest, FilesJsonAndHtml) {
   EXPECT_DOUBLE_EQ(j["consistency"]["yaw"]["mean"].get<double>(), r.consistency->yaw.mean);
   EXPECT_EQ(j["series"]["t_s"].size(), r.association.est.size());
   EXPECT_EQ(j["consistency"]["position"]["values"].size(), r.consistency->matched);
+  EXPECT_GE(j["consistency"]["position"]["effective_count"].get<double>(), 1.0);
+  EXPECT_EQ(j["consistency"]["position"]["mean_interval_effective"].size(), 2u);
   EXPECT_EQ(j["inputs"]["ground_truth_format"], "tum");
 
   // HTML: self-contained (no scripts, no external resources), well formed, all plots present.
@@ -113,6 +115,7 @@ TEST_F(ReportTest, FilesJsonAndHtml) {
   EXPECT_EQ(count(html, "<svg "), 17u);
   EXPECT_EQ(count(html, "</svg>"), 17u);
   EXPECT_NE(html.find("3σ"), std::string::npos);
+  EXPECT_NE(html.find("N_eff"), std::string::npos);  // the honest interval of one run's mean NEES
   EXPECT_LT(html.size(), 2'000'000u);  // decimated plots
 
   // Aligned estimate round trip, and the table mentions every block.
@@ -120,7 +123,8 @@ TEST_F(ReportTest, FilesJsonAndHtml) {
   ASSERT_TRUE(al.ok());
   EXPECT_EQ(al->size(), r.aligned.size());
   const std::string table = formatTable(r);
-  for (const char* key : {"time offset", "alignment", "position [m]", "rotation [deg]", "final drift", "NEES", "yaw"}) {
+  for (const char* key :
+       {"time offset", "alignment", "position [m]", "rotation [deg]", "final drift", "NEES", "yaw", "N_eff"}) {
     EXPECT_NE(table.find(key), std::string::npos) << key;
   }
 }
