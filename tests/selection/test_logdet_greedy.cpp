@@ -9,6 +9,7 @@
 
 #include "msvio/selection/baselines.h"
 #include "msvio/selection/logdet_greedy.h"
+#include "selection/greedy_checks.h"
 #include "selection/scene.h"
 
 namespace msvio::selection {
@@ -62,25 +63,9 @@ TEST(LogdetObjective, IncrementalUpdatesMatchTheDenseLogdet) {
   EXPECT_FALSE(LogdetObjective(Eigen::MatrixXd(-Eigen::MatrixXd::Identity(3, 3))).ok());
 }
 
-/// Candidates of the thesis' 6.3 hallway seen now by the forward or downward camera, over a
-/// 10-keyframe future 0.2 m apart at height z (the structured blocks and U both formed).
+/// The 6.3 hallway's candidates with position states (the structured blocks and U both formed).
 std::vector<TrailInformation> hallwayCandidates(double z, int per_camera) {
-  std::mt19937 rng(9);
-  const std::vector<Eigen::Vector3d> landmarks = test::hallwayFeatures(rng, 12.0, 3.0);
-  const std::vector<PredictionCamera> cams = test::forwardAndDownCameras();
-  const std::vector<Pose> future = test::hallwayPoses(10, 0.0, 0.2, z);
-  const Pose now(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, z));
-  std::vector<TrailInformation> out;
-  for (int c = 0; c < 2; ++c) {
-    int taken = 0;
-    for (const Eigen::Vector3d& l : landmarks) {
-      Eigen::Matrix<double, 2, 3> F;
-      if (taken == per_camera || !predictObservation(now, cams[static_cast<size_t>(c)], l, {}, &F)) continue;
-      out.push_back(trailInformation(future, cams[static_cast<size_t>(c)], l, InformationOptions{}));
-      ++taken;
-    }
-  }
-  return out;
+  return test::hallwayTrailCandidates(z, per_camera, InformationOptions{}, false);
 }
 
 // The structured gain (2m × 2m, from the blocks F_k) equals the rank-k form (U) and the dense
@@ -168,26 +153,8 @@ TEST(Greedy, LazyGreedyEqualsGreedy) {
 // without H, with exact duplicates; and it picks what the rank-k form picks.
 TEST(Greedy, LazyGreedyEqualsGreedyOnTrailBlocks) {
   for (const double z : {0.5, 1.6}) {
-    std::vector<TrailInformation> c = hallwayCandidates(z, 60);
-    for (size_t i = 0; i < 10; ++i) c.push_back(c[3 * i]);  // exact ties
-    const std::vector<double> p(c.size(), 1.0);
-    std::vector<TrailInformation> rank_k = c;
-    for (TrailInformation& t : rank_k) t.F.clear();  // the rank-k form of the same Λ
-    for (const bool with_h : {false, true}) {
-      LogdetObjective start(30, 0.1);
-      if (with_h) {
-        for (size_t i = 1; i < c.size(); i += 9) start.add(c[i], 1.0);
-      }
-      const GreedyResult a = greedySelect(start, c, p, 40, false);
-      const GreedyResult b = greedySelect(start, c, p, 40, true);
-      ASSERT_EQ(a.chosen, b.chosen) << z << " " << with_h;
-      ASSERT_EQ(a.gains, b.gains);
-      EXPECT_EQ(a.value, b.value);
-      EXPECT_LT(b.evaluations, a.evaluations / 3);
-      const GreedyResult r = greedySelect(start, rank_k, p, 40, true);
-      EXPECT_EQ(r.chosen, b.chosen) << z << " " << with_h;
-      EXPECT_NEAR(r.value, b.value, 1e-9 * std::abs(b.value));
-    }
+    test::expectLazyGreedyEqualsGreedy(hallwayCandidates(z, 60), LogdetObjective(30, 0.1), 40, 3,
+                                       "z " + std::to_string(z));
   }
 }
 

@@ -11,6 +11,7 @@
 #include "msvio/core/so3.h"
 #include "msvio/selection/information_gain.h"
 #include "msvio/selection/logdet_greedy.h"
+#include "selection/greedy_checks.h"
 #include "selection/scene.h"
 
 namespace msvio::selection {
@@ -141,29 +142,11 @@ TEST(PoseInformation, TrailInformationIsTheSchurComplementOverPoses) {
   EXPECT_GT(checked, 25);
 }
 
-/// Candidates of the 6.3 hallway seen now by the forward or the downward camera over a
-/// 10-keyframe future 0.2 m apart at height z, with pose states (blocks and U formed).
+/// The 6.3 hallway's candidates with pose states over a slowly turning future (blocks and U formed).
 std::vector<TrailInformation> hallwayPoseCandidates(double z, int per_camera) {
-  std::mt19937 rng(9);
-  const std::vector<Eigen::Vector3d> landmarks = test::hallwayFeatures(rng, 12.0, 3.0);
-  const std::vector<PredictionCamera> cams = test::forwardAndDownCameras();
-  std::vector<Pose> future = test::hallwayPoses(10, 0.0, 0.2, z);
-  for (size_t k = 0; k < future.size(); ++k)  // a slow yaw, so the attitudes differ
-    future[k].q = expQuat(Eigen::Vector3d(0.0, 0.02 * static_cast<double>(k), 0.05 * static_cast<double>(k)));
-  const Pose now(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, z));
   InformationOptions io;
   io.pose = true;
-  std::vector<TrailInformation> out;
-  for (int c = 0; c < 2; ++c) {
-    int taken = 0;
-    for (const Eigen::Vector3d& l : landmarks) {
-      Eigen::Matrix<double, 2, 3> F;
-      if (taken == per_camera || !predictObservation(now, cams[static_cast<size_t>(c)], l, {}, &F)) continue;
-      out.push_back(trailInformation(future, cams[static_cast<size_t>(c)], l, io));
-      ++taken;
-    }
-  }
-  return out;
+  return test::hallwayTrailCandidates(z, per_camera, io, true);
 }
 
 // The structured gain over poses (the diagonal M_imu of LogdetObjective::poses first, then a
@@ -218,26 +201,8 @@ TEST(PoseInformation, LogdetUpdatesMatchTheDenseLogdet) {
 // and picks what the rank-k form of the same Λ_l picks.
 TEST(PoseInformation, LazyGreedyEqualsGreedy) {
   for (const double z : {0.5, 1.6}) {
-    std::vector<TrailInformation> c = hallwayPoseCandidates(z, 60);
-    for (size_t i = 0; i < 10; ++i) c.push_back(c[3 * i]);  // exact ties
-    const std::vector<double> p(c.size(), 1.0);
-    std::vector<TrailInformation> rank_k = c;
-    for (TrailInformation& t : rank_k) t.F.clear(), t.Fr.clear();
-    for (const bool with_h : {false, true}) {
-      LogdetObjective start = LogdetObjective::poses(10, 0.1, 0.01);
-      if (with_h) {
-        for (size_t i = 1; i < c.size(); i += 9) start.add(c[i], 1.0);
-      }
-      const GreedyResult a = greedySelect(start, c, p, 40, false);
-      const GreedyResult b = greedySelect(start, c, p, 40, true);
-      ASSERT_EQ(a.chosen, b.chosen) << z << " " << with_h;
-      ASSERT_EQ(a.gains, b.gains);
-      EXPECT_EQ(a.value, b.value);
-      EXPECT_LT(b.evaluations, a.evaluations / 2);
-      const GreedyResult r = greedySelect(start, rank_k, p, 40, true);
-      EXPECT_EQ(r.chosen, b.chosen) << z << " " << with_h;
-      EXPECT_NEAR(r.value, b.value, 1e-9 * std::abs(b.value));
-    }
+    test::expectLazyGreedyEqualsGreedy(hallwayPoseCandidates(z, 60), LogdetObjective::poses(10, 0.1, 0.01), 40, 2,
+                                       "z " + std::to_string(z));
   }
 }
 
