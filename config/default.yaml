@@ -463,6 +463,8 @@ estimator:
       horizon_keyframes: 5
       # [s] time between predicted keyframes; 0 = mean spacing of the window's keyframes (in [0, 10])
       keyframe_spacing_s: 0.1
+      # [-] information_gain: newest keyframes of the current window scored with the trails' actual observations, besides the predicted ones; 0 = the coming window only (6.1) (in [0, 100])
+      window_keyframes: 10
       # [m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3) (> 0)
       sigma_imu_m: 0.1
       # information_gain: states scored: position (6.7) or pose (positions and attitudes) (one of {position, pose})

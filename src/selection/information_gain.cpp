@@ -130,7 +130,8 @@ TrailInformation trailInformation(const std::vector<Pose>& T_wb, const Predictio
 }
 
 TrailInformation trailInformation(const std::vector<PredictedView>& views, const PredictionCamera& cam,
-                                  const Eigen::Vector3d& p_w, const InformationOptions& options) {
+                                  const Eigen::Vector3d& p_w, const InformationOptions& options,
+                                  const std::vector<char>* observed) {
   const int n = static_cast<int>(views.size());
   const int s = options.pose ? 6 : 3;  // rows per keyframe: [p_k] or [p_k; θ_k]
   TrailInformation out;
@@ -138,7 +139,9 @@ TrailInformation trailInformation(const std::vector<PredictedView>& views, const
   std::vector<int> seen;
   seen.reserve(views.size());
   out.F.reserve(views.size());
+  const int num_observed = observed ? static_cast<int>(observed->size()) : 0;
   for (int k = 0; k < n; ++k) {
+    if (k < num_observed && !(*observed)[static_cast<size_t>(k)]) continue;  // a known keyframe that did not see it
     Eigen::Matrix<double, 2, 3> F, Fr;
     if (predictObservation(views[static_cast<size_t>(k)], cam, p_w, options, &F, options.pose ? &Fr : nullptr)) {
       seen.push_back(k);

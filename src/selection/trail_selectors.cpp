@@ -126,7 +126,17 @@ std::vector<Timestamp> InformationGainSelector::horizonTimes(const SlidingWindow
 std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
                                                     const std::vector<TrailCandidate>& candidates,
                                                     const std::vector<char>& kept, int count) {
-  const std::vector<Pose> poses = predictor_->predict(window, horizonTimes(window));
+  // The scored keyframes, oldest first: the newest window_keyframes of the current window at their
+  // estimates (actual observations), then the predicted ones (6.1.3).
+  const int window_size = static_cast<int>(window.size());
+  const int num_known = std::min(options_.window_keyframes, window_size);
+  std::vector<Pose> poses;
+  for (int i = window_size - num_known; i < window_size; ++i) poses.push_back(bodyPose(window.state(i)));
+  {
+    const std::vector<Pose> future = predictor_->predict(window, horizonTimes(window));
+    poses.insert(poses.end(), future.begin(), future.end());
+  }
+  std::vector<char> observed(static_cast<size_t>(num_known));
   std::vector<PredictionCamera> cams;
   std::vector<std::vector<PredictedView>> views;  // per camera, per future keyframe
   for (size_t c = 0; c < cameras_.size(); ++c) {
@@ -145,7 +155,15 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
       none.U.resize(block * static_cast<Eigen::Index>(poses.size()), 0);
       return none;
     }
-    return trailInformation(views[static_cast<size_t>(c.cam_id)], cams[static_cast<size_t>(c.cam_id)], c.p_w, io);
+    if (num_known == 0)
+      return trailInformation(views[static_cast<size_t>(c.cam_id)], cams[static_cast<size_t>(c.cam_id)], c.p_w, io);
+    std::fill(observed.begin(), observed.end(), 0);
+    for (const int w : c.observers) {
+      const int k = w - (window_size - num_known);
+      if (k >= 0 && k < num_known) observed[static_cast<size_t>(k)] = 1;
+    }
+    return trailInformation(views[static_cast<size_t>(c.cam_id)], cams[static_cast<size_t>(c.cam_id)], c.p_w, io,
+                            &observed);
   };
   const std::vector<double> p = qualityWeights(candidates, options_.quality_weights);
   // M = M_imu + Σ_H p_l Λ_l (6.2)-(6.4, 6.7); pose states: M_imu also over the attitudes.

@@ -34,11 +34,12 @@ TEST(SelectionFlight, PoliciesAtBudget30OnTheRoomFlight) {
     TrailSelectionStrategy strategy;
     double max_ate_m;  // 1.5x the ATE measured for this flight
   };
-  // Measured (seed 1, 20 s, budget 30): longest 0.0126 m, information_gain 0.0175 m, random 0.0153 m
+  // Measured (seed 1, 20 s, budget 30): longest 0.0126 m, information_gain 0.0128 m (0.0175 m before
+  // it scored the window's own observations, selection.window_keyframes: 0), random 0.0153 m
   // (the same as scripts/selection_ate.sh gives through the CLI; main before issue 15's speed-up
   // gives the same).
   for (const Case& c : {Case{TrailSelectionStrategy::kLongest, 1.5 * 0.0126},
-                        Case{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0175},
+                        Case{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0128},
                         Case{TrailSelectionStrategy::kRandom, 1.5 * 0.0153}}) {
     SCOPED_TRACE(enumName(c.strategy));
     EstimatorOptions opt;
@@ -86,10 +87,11 @@ TEST(SelectionFlight, TwoCamerasEvenSplitAndInformationGainAtBudget20) {
   ASSERT_TRUE(stats.ok()) << stats.status().message();
   auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
   ASSERT_TRUE(gt.ok()) << gt.status().message();
-  // Measured (seed 1, budget 20): even split 0.0076 m, information gain 0.0062 m
+  // Measured (seed 1, budget 20): even split 0.0076 m, information gain 0.0078 m (0.0062 m with
+  // selection.window_keyframes: 0; 5 seeds in docs/selection.md)
   // (scripts/selection_multicamera_ate.sh).
   for (const auto& [strategy, max_ate_m] : {std::pair{TrailSelectionStrategy::kEvenSplit, 1.5 * 0.0076},
-                                            std::pair{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0062}}) {
+                                            std::pair{TrailSelectionStrategy::kInformationGain, 1.5 * 0.0078}}) {
     SCOPED_TRACE(enumName(strategy));
     EstimatorOptions opt;  // as config/sim_rig_multicamera.yaml, synchronized
     opt.imu.gravity_magnitude = 9.81;
@@ -168,15 +170,15 @@ TEST(SelectionFlight, FacadeDescentTheForwardCameraTakesTheBudgetAtTheFacade) {
   auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
   ASSERT_TRUE(gt.ok()) << gt.status().message();
   const Timestamp t_start = gt->poses.front().t_ns;  // flight time 0
-  // Measured (seed 1, budget 10): even split 0.0114 m, information gain 0.0110 m, information gain
-  // with pose states 0.0097 m.
+  // Measured (seed 1, budget 10): even split 0.0114 m, information gain 0.0103 m (0.0110 m with
+  // selection.window_keyframes: 0), information gain with pose states 0.0097 m.
   struct Case {
     TrailSelectionStrategy strategy;
     InformationStates states;
     double max_ate_m;
   };
   for (const Case& c : {Case{TrailSelectionStrategy::kEvenSplit, InformationStates::kPosition, 1.5 * 0.0114},
-                        Case{TrailSelectionStrategy::kInformationGain, InformationStates::kPosition, 1.5 * 0.0110},
+                        Case{TrailSelectionStrategy::kInformationGain, InformationStates::kPosition, 1.5 * 0.0103},
                         Case{TrailSelectionStrategy::kInformationGain, InformationStates::kPose, 1.5 * 0.0097}}) {
     const TrailSelectionStrategy strategy = c.strategy;
     const double max_ate_m = c.max_ate_m;
@@ -213,7 +215,8 @@ TEST(SelectionFlight, FacadeDescentTheForwardCameraTakesTheBudgetAtTheFacade) {
     EXPECT_LT(ev->ate.translation.rmse, max_ate_m);
     if (pose) {
       // The far ground's trails hold the attitude: the pose objective gives the downward camera
-      // part of the budget at the facade (measured downward share 0.366; bound 1.5x: ≥ 0.244).
+      // part of the budget at the facade (measured downward share 0.431, 0.366 with
+      // selection.window_keyframes: 0; bound 1.5x of the latter: ≥ 0.244).
       EXPECT_LE(forward / total, 1.0 - 0.366 / 1.5);
     } else if (strategy == TrailSelectionStrategy::kInformationGain) {
       EXPECT_GE(forward / total, 0.9);

@@ -162,6 +162,52 @@ TEST(InformationGain, UnseenOrSingleViewLandmarksCarryNoInformation) {
   EXPECT_EQ(one.U.cols(), 0);
 }
 
+// Known keyframes (the current window's, TrailSelectionOptions::window_keyframes): a trail is
+// scored only where it was seen, the keyframes after them where the landmark projects. Masking
+// keyframe 1 of five gives the information of the other four, embedded with keyframe 1's rows and
+// columns zero; an all-ones mask changes nothing; an all-zero mask over the known keyframes leaves
+// the predicted ones only.
+TEST(InformationGain, KnownKeyframesAreScoredWhereTheTrailWasSeen) {
+  PredictionCamera cam;  // optical axis = body z
+  const std::vector<Pose> T_wb = test::hallwayPoses(5, 0.0, 0.1, 1.0);
+  const Eigen::Vector3d l(0.2, -0.1, 3.0);
+  const std::vector<PredictedView> views = predictedViews(T_wb, cam);
+  InformationOptions io;
+  const TrailInformation all = trailInformation(views, cam, l, io);
+  ASSERT_EQ(all.visible_keyframes, 5);
+  const std::vector<char> ones = {1, 1, 1};
+  const TrailInformation same = trailInformation(views, cam, l, io, &ones);
+  EXPECT_EQ(same.visible_keyframes, 5);
+  EXPECT_LT((same.lambda() - all.lambda()).norm(), 1e-12 * all.lambda().norm());
+
+  const std::vector<char> skip1 = {1, 0, 1};
+  const TrailInformation masked = trailInformation(views, cam, l, io, &skip1);
+  EXPECT_EQ(masked.visible_keyframes, 4);
+  const std::vector<Pose> four = {T_wb[0], T_wb[2], T_wb[3], T_wb[4]};
+  const Eigen::MatrixXd sub = trailInformation(four, cam, l, io).lambda();  // 12 x 12
+  const Eigen::MatrixXd L = masked.lambda();                               // 15 x 15
+  ASSERT_EQ(L.rows(), 15);
+  const int n = 5;
+  const std::vector<int> orig = {0, 2, 3, 4};  // keyframe of each of the four, in time order
+  for (int a = 0; a < 4; ++a) {
+    for (int b = 0; b < 4; ++b) {
+      const Eigen::Matrix3d want = sub.block<3, 3>(TrailInformation::rowOf(a, 4), TrailInformation::rowOf(b, 4));
+      const Eigen::Matrix3d got =
+          L.block<3, 3>(TrailInformation::rowOf(orig[a], n), TrailInformation::rowOf(orig[b], n));
+      EXPECT_LT((got - want).norm(), 1e-9 * sub.norm()) << a << " " << b;
+    }
+  }
+  EXPECT_EQ(L.row(TrailInformation::rowOf(1, n)).norm(), 0.0);
+  EXPECT_EQ(L.col(TrailInformation::rowOf(1, n) + 2).norm(), 0.0);
+
+  const std::vector<char> none = {0, 0, 0};
+  const TrailInformation future = trailInformation(views, cam, l, io, &none);
+  EXPECT_EQ(future.visible_keyframes, 2);  // keyframes 3 and 4
+  EXPECT_EQ(future.rows, (std::vector<int>{TrailInformation::rowOf(3, n), TrailInformation::rowOf(4, n)}));
+  const std::vector<char> one_known = {0, 0, 1};  // seen once before now: with the two predicted, fixed
+  EXPECT_EQ(trailInformation(views, cam, l, io, &one_known).visible_keyframes, 3);
+}
+
 // Constant velocity and body rate (motion_prediction.h): the rate between two states, continued,
 // lands on the newer state's orientation, and positions advance by v τ.
 TEST(MotionPrediction, ConstantVelocityAndRateExtrapolation) {

@@ -105,6 +105,44 @@ TEST(TrailSelectors, LazyAndFullGreedyGiveTheSameWindow) {
   EXPECT_NE(by_states[0], by_states[1]);
 }
 
+// Scoring the window's own observations (window_keyframes): the information gain then prefers
+// the trails with more observations in the window, which is what they give this optimization;
+// the thesis' objective (0) scores only the predicted ones. Both fill the budget, and the value of
+// the chosen set includes the window's keyframes.
+TEST(TrailSelectors, ScoringTheWindowPrefersTrailsWithMoreObservations) {
+  struct Recording final : TrailSelector {
+    std::unique_ptr<TrailSelector> inner;
+    double mean_observers = 0.0;
+    std::vector<size_t> select(const SlidingWindow& window, const std::vector<TrailCandidate>& candidates,
+                               int max_features) override {
+      std::vector<size_t> out = inner->select(window, candidates, max_features);
+      mean_observers = 0.0;
+      for (const size_t i : out) mean_observers += static_cast<double>(candidates[i].observers.size()) / out.size();
+      return out;
+    }
+  };
+  const SyntheticFlight flight(12);
+  double mean_observers[2] = {0.0, 0.0};
+  for (const int window_keyframes : {0, 10}) {
+    SlidingWindowOptions wo;
+    wo.max_features = 10;
+    wo.selection.strategy = TrailSelectionStrategy::kInformationGain;
+    wo.selection.window_keyframes = window_keyframes;
+    auto w = flight.start(wo);
+    auto rec = std::make_unique<Recording>();
+    rec->inner = makeTrailSelector(wo, {flight.cam});
+    Recording* r = rec.get();
+    w->setTrailSelector(std::move(rec));
+    auto result = w->optimize();
+    ASSERT_TRUE(result.ok()) << result.status().message();
+    EXPECT_EQ(result->num_features, 10);
+    mean_observers[window_keyframes == 0 ? 0 : 1] = r->mean_observers;
+  }
+  std::printf("mean observers of the 10 chosen trails: coming window only %.2f, with the window %.2f\n",
+              mean_observers[0], mean_observers[1]);
+  EXPECT_GT(mean_observers[1], mean_observers[0]);
+}
+
 // A reference trajectory callback replaces the extrapolation where it answers.
 TEST(TrailSelectors, AReferenceTrajectoryIsUsedWhereItAnswers) {
   const SyntheticFlight flight(10);

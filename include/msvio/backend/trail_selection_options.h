@@ -47,6 +47,12 @@ struct TrailSelectionOptions {
   /// at constant velocity, a 0.5 s horizon (5 × 0.1 s) measured best on the room flights (3 s:
   /// +33 % ATE at budget 20; docs/selection.md).
   double keyframe_spacing_s = 0.1;
+  /// information_gain: the newest N keyframes of the current window are scored too, each with the
+  /// trail's actual observations at the window's estimated poses, before the predicted ones. The
+  /// selection decides which trails enter this optimization, whose information about the window
+  /// comes from the observations the trails already have; the thesis' 6.1 objective scores only
+  /// the coming window (it chooses what to track next). 0: the thesis' objective [-].
+  int window_keyframes = 10;
   /// σ_imu of the IMU information approximation M_imu = I / σ_imu² (6.3) [m].
   double sigma_imu_m = 0.1;
   /// information_gain: the states the objective scores. position: the thesis' (6.7) over the
@@ -95,6 +101,10 @@ struct TrailSelectionOptions {
     v("keyframe_spacing_s", keyframe_spacing_s,
       "[s] time between predicted keyframes; 0 = mean spacing of the window's keyframes",
       Constraint::range(0.0, 10.0));
+    v("window_keyframes", window_keyframes,
+      "[-] information_gain: newest keyframes of the current window scored with the trails' actual "
+      "observations, besides the predicted ones; 0 = the coming window only (6.1)",
+      Constraint::range(0, 100));
     v("sigma_imu_m", sigma_imu_m, "[m] sigma_imu of the IMU information M_imu = I / sigma_imu^2 (6.3)",
       Constraint::positive());
     v("information_states", information_states,

@@ -120,7 +120,11 @@ Eigen::Matrix<double, 2, 3> tangentBasis(const Eigen::Vector3d& u);
 TrailInformation trailInformation(const std::vector<Pose>& T_wb, const PredictionCamera& cam,
                                   const Eigen::Vector3d& p_w, const InformationOptions& options);
 /// The same from the views of predictedViews(T_wb, cam) (the selector forms them once per camera).
+/// `observed`, when given, restricts the first observed->size() views to those it marks: keyframes
+/// whose actual observations are known (the current window's), where the trail is scored only
+/// where it was seen; the views after them are predictions, scored where the landmark projects.
 TrailInformation trailInformation(const std::vector<PredictedView>& views, const PredictionCamera& cam,
-                                  const Eigen::Vector3d& p_w, const InformationOptions& options);
+                                  const Eigen::Vector3d& p_w, const InformationOptions& options,
+                                  const std::vector<char>* observed = nullptr);
 
 }  // namespace msvio::selection
