@@ -150,5 +150,21 @@ void BM_SelectWindowDefault(benchmark::State& state) {
 }
 BENCHMARK(BM_SelectWindowDefault)->Arg(30)->Arg(150)->ArgName("picks")->Unit(benchmark::kMicrosecond);
 
+// The selector's default since session 16 (selection.window_keyframes: 10): the window's 10
+// keyframes scored with the trails' observations, then 5 predicted, 0.1 s apart (d = 45). In the
+// window a trail counts only in the keyframes that observed it; here every keyframe that sees the
+// landmark counts, so this is the costlier bound of it. ~200 candidates, budget 30 / 150.
+void BM_SelectWindowScored(benchmark::State& state) {
+  const Problem p(200, 15, 0.1);
+  const std::vector<double> w(p.landmarks.size(), 1.0);
+  const LogdetObjective start(45, 0.1);
+  for (auto _ : state) {
+    const GreedyResult r =
+        greedySelect(start, p.information(false), w, static_cast<int>(state.range(0)), true);
+    benchmark::DoNotOptimize(r.value);
+  }
+}
+BENCHMARK(BM_SelectWindowScored)->Arg(30)->Arg(150)->ArgName("picks")->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace msvio::selection
