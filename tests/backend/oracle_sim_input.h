@@ -18,6 +18,7 @@
 #include "msvio/io/euroc_reader.h"
 #include "msvio/sensors/camera.h"
 #include "msvio/sim/dataset.h"
+#include "scoped_test_data.h"
 
 namespace msvio::test {
 
@@ -69,6 +70,7 @@ inline OracleInput simulateOracleInput(const std::string& scenario_file, int see
   if (std::getenv("MSVIO_TEST_IMU_CLEAN")) scenario->opts.imu.noise = false;  // experiments
   const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/" + name;
   std::filesystem::remove_all(dir);
+  const ScopedTestData cleanup(dir);  // everything below is read into `in`
   auto stats = sim::writeSimDataset(*scenario, dir);
   EXPECT_TRUE(stats.ok()) << stats.status().message();
   if (!stats.ok()) return in;

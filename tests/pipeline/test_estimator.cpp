@@ -59,6 +59,7 @@ TEST(Estimator, StaticEurocWaitsForMotion) {
 #include "msvio/io/trajectory_io.h"
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
+#include "scoped_test_data.h"
 
 namespace msvio {
 namespace {
@@ -83,6 +84,7 @@ std::string renderRoomFlight(double duration_s, const std::string& name) {
 
 TEST(Estimator, SimulatedRoomFlight) {
   const std::string dir = renderRoomFlight(25.0, "pipeline_room");
+  const test::ScopedTestData cleanup(dir);
   ASSERT_FALSE(dir.empty());
   auto reader = openEuroc(dir + "/mav0");
   ASSERT_TRUE(reader.ok()) << reader.status().message();
@@ -130,6 +132,7 @@ TEST(Estimator, SimulatedRoomFlight) {
 // published; with the default, the same flight initializes on the first attempt.
 TEST(Estimator, InitializationRejectsAWindowRmsFarAboveTheSfmRms) {
   const std::string dir = renderRoomFlight(3.5, "pipeline_init_rms");
+  const test::ScopedTestData cleanup(dir);
   ASSERT_FALSE(dir.empty());
   auto runWith = [&](double ratio, double floor_px) {
     auto reader = openEuroc(dir + "/mav0");

@@ -19,6 +19,7 @@
 #include "msvio/io/trajectory_io.h"
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
+#include "scoped_test_data.h"
 
 namespace msvio {
 namespace {
@@ -121,6 +122,7 @@ Outcome run(const Flight& f, const EstimatorOptions& opt, const char* label) {
 
 TEST(MultiCamera, SynchronizedForwardDownRig) {
   const Flight f = render("scenarios/sync_rig_forward_down.yaml", "pipeline_multicamera_sync");
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   const Outcome master =
       run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
@@ -136,6 +138,7 @@ TEST(MultiCamera, SynchronizedForwardDownRig) {
 
 TEST(MultiCamera, AsynchronousForwardDownRig) {
   const Flight f = render("scenarios/async_rig_forward_down.yaml", "pipeline_multicamera_async");
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   const Outcome master =
       run(f, rigOptions(MultiCameraMode::kOff, TrailInterpolation::kLinear), "master only");
@@ -166,6 +169,7 @@ TEST(MultiCamera, PoseInterpolationOnTheAsynchronousRig) {
   // (Ceres solver). It tracks without a reset, uses the downward camera in the optimizations and
   // stays within 1.5x of the documented ATE (docs/multicamera.md, "Pose interpolation").
   const Flight f = render("scenarios/async_rig_forward_down.yaml", "pipeline_multicamera_async_pose");
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   EstimatorOptions opt = rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kPose);
   opt.window.solver = WindowSolverType::kCeres;
@@ -181,6 +185,7 @@ TEST(MultiCamera, ImuPropagationOnTheSquareWithStops) {
   // the image-plane interpolation errs most. With the downward camera as the master (the forward
   // view's observations propagated) both cameras beat the downward one alone.
   const Flight f = render("scenarios/async_square_stops.yaml", "pipeline_multicamera_square_imu");
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   EstimatorOptions opt = rigOptions(MultiCameraMode::kAsynchronous, TrailInterpolation::kImu);
   opt.window.selection.strategy = TrailSelectionStrategy::kLongest;
@@ -209,6 +214,7 @@ TEST(MultiCamera, BothCamerasBeatEitherAloneOnTheLowSquare) {
   // window), the forward camera alone drifts; both, the downward frames propagated with the IMU,
   // track from the start and beat the forward camera (seed 4: 0.0041 against 0.0111 m).
   const Flight f = render("scenarios/async_square_low.yaml", "pipeline_multicamera_low_square", 0, 4);
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   EstimatorOptions opt = rigOptions(MultiCameraMode::kOff, TrailInterpolation::kImu);
   opt.window.selection.strategy = TrailSelectionStrategy::kLongest;
@@ -239,6 +245,7 @@ TEST(MultiCamera, MasterHandOverWhileEachCameraIsBlind) {
   // stops the keyframes and the visual outage resets the estimator; with it the downward camera
   // takes the keyframe clock over and hands it back, without a reset.
   const Flight f = render("scenarios/sync_rig_blind_in_turn.yaml", "pipeline_multicamera_blind");
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   EstimatorOptions opt = rigOptions(MultiCameraMode::kSynchronized, TrailInterpolation::kLinear);
   opt.window.selection.strategy = TrailSelectionStrategy::kLongest;
@@ -289,6 +296,7 @@ TEST(MultiCamera, OneCameraIsTheMasterOnlyRunBitForBit) {
   // The synchronized flight with its forward camera only: the multi-camera modes have no secondary
   // camera, and change nothing.
   const Flight f = render("scenarios/sync_rig_forward_down.yaml", "pipeline_multicamera_one", 1);
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   Trajectory ref;
   for (const MultiCameraMode mode :

@@ -18,6 +18,7 @@
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
 #include "msvio/sim/scenario.h"
+#include "scoped_test_data.h"
 
 namespace msvio {
 namespace {
@@ -243,12 +244,14 @@ TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
   EstimatorOptions given;
   given.window.calibration.estimate_time_offset = false;
   const std::string base_dir = renderFlight("rig_base", [](sim::Scenario&) {});
+  const test::ScopedTestData cleanup_base_dir(base_dir);
   ASSERT_FALSE(base_dir.empty());
   const FlightResult base = runFlight(base_dir, given);
   print("zero-delay, aligned IMU", base);
   EXPECT_EQ(base.resets, 0);
 
   const std::string dir = renderFlight("rig_delay", [](sim::Scenario& s) { s.cameras[0].time_offset_s = 0.010; });
+  const test::ScopedTestData cleanup(dir);
   ASSERT_FALSE(dir.empty());
   const std::string yaml = dir + "/mav0/cam0/sensor.yaml";
   auto calib = readCameraSensorYaml(yaml);
@@ -278,6 +281,7 @@ TEST(RigFlight, CameraTimeOffsetAndImuFrameAreApplied) {
     s.opts.imu.initial_gyro_bias = R_ib * s.opts.imu.initial_gyro_bias;
     s.opts.imu.initial_acc_bias = R_ib * s.opts.imu.initial_acc_bias;
   });
+  const test::ScopedTestData cleanup_imu_dir(imu_dir);
   ASSERT_FALSE(imu_dir.empty());
   auto reader = openEuroc(imu_dir + "/mav0");
   ASSERT_TRUE(reader.ok());
@@ -305,6 +309,7 @@ TEST(RigFlight, OnlineCalibrationRecoversAMiscalibratedCamera) {
     e.translation_dir = Eigen::Vector3d(1.0, -1.0, 0.5);
     e.time_offset_s = 0.015;
   });
+  const test::ScopedTestData cleanup(dir);
   ASSERT_FALSE(dir.empty());
   auto truth = readCameraSensorYaml(dir + "/mav0/cam0/sensor_truth.yaml");
   ASSERT_TRUE(truth.ok()) << truth.status().message();
@@ -353,6 +358,7 @@ TEST(RigFlight, OnlineImuIntrinsicsRecoverAMiscalibratedImu) {
     s.opts.imu.L_a = L_a;
     s.opts.imu.L_w = L_w;
   });
+  const test::ScopedTestData cleanup(dir);
   ASSERT_FALSE(dir.empty());
   EstimatorOptions nominal, estimating;
   nominal.window.calibration.estimate_time_offset = false;  // the offset is exact here

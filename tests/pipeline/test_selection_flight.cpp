@@ -13,6 +13,7 @@
 #include "msvio/io/trajectory_io.h"
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
+#include "scoped_test_data.h"
 
 namespace msvio {
 namespace {
@@ -25,6 +26,7 @@ TEST(SelectionFlight, PoliciesAtBudget30OnTheRoomFlight) {
   scenario->depth.clear();
   const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_selection_room";
   std::filesystem::remove_all(dir);
+  const test::ScopedTestData cleanup(dir);
   auto stats = sim::writeSimDataset(*scenario, dir);
   ASSERT_TRUE(stats.ok()) << stats.status().message();
   auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");
@@ -83,6 +85,7 @@ TEST(SelectionFlight, TwoCamerasEvenSplitAndInformationGainAtBudget20) {
   scenario->opts.seed = 1;
   const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_selection_two_cameras";
   std::filesystem::remove_all(dir);
+  const test::ScopedTestData cleanup(dir);
   auto stats = sim::writeSimDataset(*scenario, dir);
   ASSERT_TRUE(stats.ok()) << stats.status().message();
   auto gt = io::readEurocGroundTruth(dir + "/mav0/state_groundtruth_estimate0/data.csv");

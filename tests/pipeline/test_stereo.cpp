@@ -22,6 +22,7 @@
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
 #include "pipeline/cli_test_util.h"
+#include "scoped_test_data.h"
 
 namespace msvio {
 namespace {
@@ -189,6 +190,7 @@ Outcome run(const Flight& f, const EstimatorOptions& opt, const char* label) {
 
 TEST(Stereo, SimulatedRoomFlightWithHover) {
   const Flight f = renderHoverFlight();
+  const test::ScopedTestData cleanup(f.dir);
   ASSERT_FALSE(f.gt.poses.empty());
   const Outcome mono = run(f, roomOptions(MultiCameraMode::kOff, false), "mono (cam0)");
   const Outcome two = run(f, roomOptions(MultiCameraMode::kSynchronized, false), "two cameras, no matching");
