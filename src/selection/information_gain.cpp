@@ -129,55 +129,77 @@ TrailInformation trailInformation(const std::vector<Pose>& T_wb, const Predictio
   return trailInformation(predictedViews(T_wb, cam), cam, p_w, options);
 }
 
+namespace {
+
+/// The landmark's part of trailInformation once E = −[F_1; …; F_m] (2m × 3) is formed in E (a
+/// dynamic or a fixed-capacity matrix: the same arithmetic either way, no heap allocation with the
+/// latter): log det EᵀE and, when asked for, U. False when the rays do not fix the landmark.
+template <typename EMatrix>
+bool eliminateLandmark(EMatrix& E, int n, int s, const InformationOptions& options, TrailInformation* out) {
+  const int m = static_cast<int>(out->F.size());
+  for (int i = 0; i < m; ++i) E.template middleRows<2>(2 * i) = -out->F[static_cast<size_t>(i)];
+  // Schur complement (6.21): Λ = Fᵀ(I − E(EᵀE)⁻¹Eᵀ)F = Fᵀ N Nᵀ F with E = Q [R; 0], N = Q's last
+  // 2m − 3 columns (no inverse formed).
+  const Eigen::HouseholderQR<Eigen::Ref<EMatrix>> qr(E);  // in place
+  const Eigen::Vector3d r = qr.matrixQR().template topLeftCorner<3, 3>().diagonal().cwiseAbs();
+  if (!(r.minCoeff() > 1e-9 * r.maxCoeff())) return false;  // parallel rays: the landmark is not fixed
+  out->logdet_EtE = 2.0 * (std::log(r(0)) + std::log(r(1)) + std::log(r(2)));  // EᵀE = RᵀR
+  out->first_row = out->rows.back();
+  if (!options.low_rank_factor) return true;
+  Eigen::MatrixXd Fc = Eigen::MatrixXd::Zero(2 * m, s * m);
+  for (int i = 0; i < m; ++i) {
+    Fc.block<2, 3>(2 * i, s * i) = out->F[static_cast<size_t>(i)];
+    if (options.pose) Fc.block<2, 3>(2 * i, s * i + 3) = out->Fr[static_cast<size_t>(i)];
+  }
+  Fc.applyOnTheLeft(qr.householderQ().adjoint());
+  const int k = 2 * m - 3;
+  out->U = Eigen::MatrixXd::Zero(s * n, k);
+  for (int i = 0; i < m; ++i) out->U.middleRows(out->rows[static_cast<size_t>(i)], s) = Fc.block(3, s * i, k, s).transpose();
+  return true;
+}
+
+}  // namespace
+
 TrailInformation trailInformation(const std::vector<PredictedView>& views, const PredictionCamera& cam,
                                   const Eigen::Vector3d& p_w, const InformationOptions& options) {
   const int n = static_cast<int>(views.size());
   const int s = options.pose ? 6 : 3;  // rows per keyframe: [p_k] or [p_k; θ_k]
   TrailInformation out;
   out.block = s;
-  std::vector<int> seen;
-  seen.reserve(views.size());
   out.F.reserve(views.size());
+  out.rows.reserve(views.size());
+  if (options.pose) out.Fr.reserve(views.size());
   for (int k = 0; k < n; ++k) {
     Eigen::Matrix<double, 2, 3> F, Fr;
     if (predictObservation(views[static_cast<size_t>(k)], cam, p_w, options, &F, options.pose ? &Fr : nullptr)) {
-      seen.push_back(k);
+      out.rows.push_back(TrailInformation::rowOf(k, n, s));
       out.F.push_back(F);
       if (options.pose) out.Fr.push_back(Fr);
     }
   }
-  const int m = static_cast<int>(seen.size());
+  const int m = static_cast<int>(out.F.size());
   out.visible_keyframes = m;
   out.U.resize(s * n, 0);
   auto none = [&out]() {  // Λ_l = 0: no factors either
     out.F.clear();
     out.Fr.clear();
+    out.rows.clear();
     return out;
   };
   if (m < 2) return none();
   // (6.18)-(6.19): z = F p_{1:n} + E l over the m visible keyframes; F is block diagonal in the
-  // visible positions (Fc, 2m × 3m), E = −[F_1; …; F_m] (2m × 3).
-  Eigen::Matrix<double, Eigen::Dynamic, 3> E(2 * m, 3);
-  for (int i = 0; i < m; ++i) E.middleRows<2>(2 * i) = -out.F[static_cast<size_t>(i)];
-  // Schur complement (6.21): Λ = Fᵀ(I − E(EᵀE)⁻¹Eᵀ)F = Fᵀ N Nᵀ F with E = Q [R; 0], N = Q's last
-  // 2m − 3 columns (no inverse formed).
-  const Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, 3>> qr(E);
-  const Eigen::Vector3d r = qr.matrixQR().topLeftCorner<3, 3>().diagonal().cwiseAbs();
-  if (!(r.minCoeff() > 1e-9 * r.maxCoeff())) return none();  // parallel rays: the landmark is not fixed
-  out.logdet_EtE = 2.0 * (std::log(r(0)) + std::log(r(1)) + std::log(r(2)));  // EᵀE = RᵀR
-  out.rows.reserve(seen.size());
-  for (const int k : seen) out.rows.push_back(TrailInformation::rowOf(k, n, s));
-  out.first_row = out.rows.back();
-  if (!options.low_rank_factor) return out;
-  Eigen::MatrixXd Fc = Eigen::MatrixXd::Zero(2 * m, s * m);
-  for (int i = 0; i < m; ++i) {
-    Fc.block<2, 3>(2 * i, s * i) = out.F[static_cast<size_t>(i)];
-    if (options.pose) Fc.block<2, 3>(2 * i, s * i + 3) = out.Fr[static_cast<size_t>(i)];
+  // visible positions (Fc, 2m × 3m), E = −[F_1; …; F_m] (2m × 3). Up to kMaxVisible keyframes E
+  // lives on the stack.
+  constexpr int kMaxVisible = 16;
+  bool fixed;
+  if (m <= kMaxVisible) {
+    Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::ColMajor, 2 * kMaxVisible, 3> E(2 * m, 3);
+    fixed = eliminateLandmark(E, n, s, options, &out);
+  } else {
+    Eigen::Matrix<double, Eigen::Dynamic, 3> E(2 * m, 3);
+    fixed = eliminateLandmark(E, n, s, options, &out);
   }
-  Fc.applyOnTheLeft(qr.householderQ().adjoint());
-  const int k = 2 * m - 3;
-  out.U = Eigen::MatrixXd::Zero(s * n, k);
-  for (int i = 0; i < m; ++i) out.U.middleRows(out.rows[static_cast<size_t>(i)], s) = Fc.block(3, s * i, k, s).transpose();
+  if (!fixed) return none();
   return out;
 }
 

@@ -215,6 +215,86 @@ void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>*
 
 }  // namespace
 
+namespace {
+
+/// The general-P branch of LogdetObjective::gain (F: the 2 × S blocks [F_k, Fr_k] or F_k of t's
+/// visible keyframes): the 2m × 2m blocks of p F P Fᵀ and the in-place LDLᵀ of [A, E; Eᵀ, 0] in B
+/// (leading dimension ld, ≥ 2m + 3 rows), R a workspace of 2 ld_r doubles; det A multiplied into
+/// det_A and Eᵀ A⁻¹ E into G. False when a pivot is not positive (rounding garbage).
+template <int S>
+bool generalGainKernel(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>* F, const TrailInformation& t,
+                       double p, double* B, Eigen::Index ld, double* R, Eigen::Index ld_r, LogProduct* det_A,
+                       Eigen::Matrix3d* G) {
+  const int m = static_cast<int>(t.F.size());
+  const int q = 2 * m, N = q + 3;
+  auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
+  fillGainBlocks<S>(P, F, t.rows, m, p, B, ld, R, ld_r);
+  for (int a = 0; a < m; ++a) {
+    at(2 * a, 2 * a) += 1.0;
+    at(2 * a + 1, 2 * a + 1) += 1.0;
+    for (int c = 0; c < 3; ++c) {  // the rows of Eᵀ (up to sign, which cancels)
+      at(q + c, 2 * a) = t.F[static_cast<size_t>(a)](0, c);
+      at(q + c, 2 * a + 1) = t.F[static_cast<size_t>(a)](1, c);
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) at(q + r, q + c) = 0.0;
+  }
+  // Right-looking block LDLᵀ with 2 × 2 pivots D_j (det A = Π det D_j), two pivots per pass over
+  // the trailing columns: pivot j updates columns j + 2, j + 3 first (they hold pivot j + 2), then
+  // each later column takes both updates in one loop, cc ← (cc − pivot j's) − pivot j + 2's — the
+  // same operations in the same order as one pass per pivot, with half the loads and stores.
+  int j = 0;
+  for (; j < q; j += 4) {
+    const double d00 = at(j, j), d10 = at(j + 1, j), d11 = at(j + 1, j + 1);
+    const double det = d00 * d11 - d10 * d10;
+    if (!(det > 0.0 && d00 > 0.0)) return false;  // cannot happen for A ⪰ I but for rounding garbage
+    *det_A *= det;
+    const double inv = 1.0 / det;
+    const double i00 = d11 * inv, i10 = -d10 * inv, i11 = d00 * inv;  // D_j⁻¹
+    const double* __restrict c0 = &at(0, j);
+    const double* __restrict c1 = &at(0, j + 1);
+    if (j + 2 >= q) {  // the last pivot alone: its update of E's trailing block
+      for (int c = j + 2; c < N; ++c) {
+        const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
+        double* __restrict cc = &at(0, c);
+        // From the even row at or above c (an entry of the upper triangle for odd c, finite and
+        // never read): pairs of rows, no odd start.
+        for (int i = c & ~1; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
+      }
+      break;
+    }
+    for (int c = j + 2; c < j + 4; ++c) {  // pivot j's update of pivot j + 2's columns
+      const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
+      double* __restrict cc = &at(0, c);
+      for (int i = j + 2; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
+    }
+    const double e00 = at(j + 2, j + 2), e10 = at(j + 3, j + 2), e11 = at(j + 3, j + 3);
+    const double det2 = e00 * e11 - e10 * e10;
+    if (!(det2 > 0.0 && e00 > 0.0)) return false;
+    *det_A *= det2;
+    const double inv2 = 1.0 / det2;
+    const double k00 = e11 * inv2, k10 = -e10 * inv2, k11 = e00 * inv2;  // D_{j+2}⁻¹
+    const double* __restrict c2 = &at(0, j + 2);
+    const double* __restrict c3 = &at(0, j + 3);
+    for (int c = j + 4; c < N; ++c) {
+      const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
+      double* __restrict cc = &at(0, c);
+      const int i0 = c & ~1;
+      // Row c of pivot j + 2's columns after pivot j's update (c2[c] is updated in the loop below
+      // only for c2 = cc, which never happens: c > j + 3).
+      const double g0 = k00 * c2[c] + k10 * c3[c], g1 = k10 * c2[c] + k11 * c3[c];
+      for (int i = i0; i < N; ++i) cc[i] = (cc[i] - (c0[i] * f0 + c1[i] * f1)) - (c2[i] * g0 + c3[i] * g1);
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b <= a; ++b) (*G)(a, b) = (*G)(b, a) = -at(q + a, q + b);
+  }
+  return true;
+}
+
+}  // namespace
+
 void LogdetObjective::ensureFactor() const {
   if (L_valid_) return;
   L_ = M_;
@@ -352,46 +432,14 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
     // dispatch and packing than in arithmetic.
     const int q = 2 * m, N = q + 3;
     if (A_.rows() < N) A_.resize(N, N);
-    double* B = A_.data();
-    const Eigen::Index ld = A_.outerStride();
-    auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
     if (R_.size() < 2 * P_.rows()) R_.resize(2 * P_.rows());
+    bool ok;
     if (pose) {
-      fillGainBlocks<6>(P_, Ft_.data(), t.rows, m, p, B, ld, R_.data(), P_.rows());
+      ok = generalGainKernel<6>(P_, Ft_.data(), t, p, A_.data(), A_.outerStride(), R_.data(), P_.rows(), &det_A, &G);
     } else {
-      fillGainBlocks<3>(P_, t.F.data(), t.rows, m, p, B, ld, R_.data(), P_.rows());
+      ok = generalGainKernel<3>(P_, t.F.data(), t, p, A_.data(), A_.outerStride(), R_.data(), P_.rows(), &det_A, &G);
     }
-    for (int a = 0; a < m; ++a) {
-      at(2 * a, 2 * a) += 1.0;
-      at(2 * a + 1, 2 * a + 1) += 1.0;
-      for (int c = 0; c < 3; ++c) {  // the rows of Eᵀ (up to sign, which cancels)
-        at(q + c, 2 * a) = t.F[static_cast<size_t>(a)](0, c);
-        at(q + c, 2 * a + 1) = t.F[static_cast<size_t>(a)](1, c);
-      }
-    }
-    for (int c = 0; c < 3; ++c) {
-      for (int r = 0; r < 3; ++r) at(q + r, q + c) = 0.0;
-    }
-    for (int j = 0; j < q; j += 2) {  // right-looking block LDLᵀ, 2 × 2 pivots D_j: trailing update
-      const double d00 = at(j, j), d10 = at(j + 1, j), d11 = at(j + 1, j + 1);
-      const double det = d00 * d11 - d10 * d10;
-      if (!(det > 0.0 && d00 > 0.0)) return 0.0;  // cannot happen for A ⪰ I but for rounding garbage
-      det_A *= det;                                // det A = Π det D_j
-      const double inv = 1.0 / det;
-      const double i00 = d11 * inv, i10 = -d10 * inv, i11 = d00 * inv;  // D_j⁻¹
-      const double* __restrict c0 = &at(0, j);
-      const double* __restrict c1 = &at(0, j + 1);
-      for (int c = j + 2; c < N; ++c) {
-        const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
-        double* __restrict cc = &at(0, c);
-        // From the even row at or above c (an entry of the upper triangle for odd c, finite and
-        // never read): pairs of rows, no odd start.
-        for (int i = c & ~1; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
-      }
-    }
-    for (int a = 0; a < 3; ++a) {
-      for (int b = 0; b <= a; ++b) G(a, b) = G(b, a) = -at(q + a, q + b);
-    }
+    if (!ok) return 0.0;
   }
   const double g = det_A.log() + logdet3(G) - t.logdet_EtE;
   return g > 0.0 ? g : 0.0;
@@ -403,7 +451,8 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
   // M ← M + p Λ_l with Λ_jk = δ_jk J_j − J_j G⁻¹ J_k (J_k = F_kᵀF_k, G = Σ J_k; TrailInformation),
   // then a fresh Cholesky factor (6.8).
   const size_t m = t.F.size();
-  std::vector<Eigen::Matrix3d> J(m);
+  std::vector<Eigen::Matrix3d>& J = J_;  // member workspaces: no allocation per pick
+  J.resize(m);
   Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
   for (size_t a = 0; a < m; ++a) G += (J[a] = t.F[a].transpose() * t.F[a]);
   const Eigen::Matrix3d G_inv = G.inverse();
@@ -411,8 +460,10 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
   // lies in it for a ≤ b, the rows running latest first.
   if (t.block == 6) {
     // Pose states: Λ_ab = δ_ab F̃_aᵀF̃_a − K_a G⁻¹ K_bᵀ, K_a = F̃_aᵀ F_a (TrailInformation::lambda).
-    std::vector<Eigen::Matrix<double, 2, 6>> Ft(m);
-    std::vector<Eigen::Matrix<double, 6, 3>> K(m);
+    std::vector<Eigen::Matrix<double, 2, 6>>& Ft = Ft_;  // also the downdate's F̃ below
+    std::vector<Eigen::Matrix<double, 6, 3>>& K = K_;
+    Ft.resize(m);
+    K.resize(m);
     for (size_t a = 0; a < m; ++a) {
       Ft[a] << t.F[a], t.Fr[a];
       K[a] = Ft[a].transpose() * t.F[a];
@@ -453,9 +504,7 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
   diagonal_inv_.resize(0);
   bool downdated;
   if (t.block == 6) {
-    Ft_.resize(m);
-    for (size_t a = 0; a < m; ++a) Ft_[a] << t.F[a], t.Fr[a];
-    downdated = downdateCovariance<6>(t, Ft_.data(), p);
+    downdated = downdateCovariance<6>(t, Ft_.data(), p);  // Ft_: [F_k, Fr_k], formed above
   } else {
     downdated = downdateCovariance<3>(t, t.F.data(), p);
   }
@@ -513,7 +562,7 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   }
   scratch_.resize(2 * static_cast<size_t>(q));
   double* inv = scratch_.data();  // 1 / L_A(j, j)
-  double* hp = inv + q;           // a column of H[:, 3:]
+  double* hp = inv + q;           // a reflector's w over the k columns of T
   for (int j = 0; j < q; ++j) {
     double dj = LA(j, j);
     for (int r = 0; r < j; ++r) dj -= LA(j, r) * LA(j, r);
@@ -556,19 +605,28 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   // T = L_A⁻ᵀ H[:, 3:] (q × k, row-major in Tr_: its rows are what the substitution combines),
   // H[:, 3:] = H_0 H_1 H_2 [0; I]: column r of H_2 [0; I] … applied, then L_Aᵀ T = H[:, 3:] by back
   // substitution on whole rows.
+  // All k columns at once, each reflector a pass over the rows i of T with the k columns of row i
+  // contiguous: w_r = τ_c Σ_i v_c(i) T(i, r) (the same sum over i in the same order per column),
+  // then T(i, r) −= w_r v_c(i).
   Tr_.resize(k, q);  // column-major k × q = row-major q × k: row i of T is Tr_.col(i)
-  for (int r = 0; r < k; ++r) {
-    for (int i = 0; i < q; ++i) hp[i] = i == r + 3 ? 1.0 : 0.0;
-    for (int c = 2; c >= 0; --c) {
-      double w = 0.0;
-      for (int i = c; i < q; ++i) w += X(i, c) * hp[i];
-      w *= tau[c];
-      for (int i = c; i < q; ++i) hp[i] -= w * X(i, c);
-    }
-    for (int i = 0; i < q; ++i) Tr_(r, i) = hp[i];
-  }
+  Tr_.setZero();
+  for (int r = 0; r < k; ++r) Tr_(r, r + 3) = 1.0;
   double* __restrict Tr = Tr_.data();
   const Eigen::Index lt = Tr_.outerStride();
+  for (int c = 2; c >= 0; --c) {
+    for (int r = 0; r < k; ++r) hp[r] = 0.0;  // w
+    for (int i = c; i < q; ++i) {
+      const double v = X(i, c);
+      const double* __restrict ti = Tr + i * lt;
+      for (int r = 0; r < k; ++r) hp[r] += v * ti[r];
+    }
+    for (int r = 0; r < k; ++r) hp[r] *= tau[c];
+    for (int i = c; i < q; ++i) {
+      const double v = X(i, c);
+      double* __restrict ti = Tr + i * lt;
+      for (int r = 0; r < k; ++r) ti[r] -= hp[r] * v;
+    }
+  }
   for (int i = q - 1; i >= 0; --i) {
     double* __restrict ti = Tr + i * lt;
     for (int j = i + 1; j < q; ++j) {

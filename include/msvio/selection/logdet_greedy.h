@@ -93,6 +93,8 @@ class LogdetObjective {
   Eigen::MatrixXd Y_, Z_, T_, Tr_;     // workspaces of downdateCovariance
   std::vector<double> scratch_;        // workspace of downdateCovariance
   mutable std::vector<Eigen::Matrix<double, 2, 6>> Ft_;  // workspace: [F_k, Fr_k] of pose states
+  std::vector<Eigen::Matrix3d> J_;                      // workspaces of add(): F_kᵀF_k,
+  std::vector<Eigen::Matrix<double, 6, 3>> K_;          // and F̃_kᵀF_k of pose states
 };
 
 /// The result of a greedy selection.
