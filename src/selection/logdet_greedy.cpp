@@ -636,11 +636,43 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
     }
     for (int r = 0; r < k; ++r) ti[r] *= inv[i];
   }
-  // Z = √p Y T, four columns of Y per pass.
+  // Z = √p Y T, four columns of Y and two columns of Z per pass (each z(i) takes the same sums in
+  // the same order as one column at a time).
   double* __restrict Z = Z_.data();
   const Eigen::Index lz = Z_.outerStride();
   const double sp = std::sqrt(p);
-  for (int r = 0; r < k; ++r) {
+  int r = 0;
+  for (; r + 1 < k; r += 2) {
+    double* __restrict z = Z + r * lz;
+    double* __restrict w = z + lz;
+    for (int i = 0; i < d; ++i) z[i] = w[i] = 0.0;
+    int c = 0;
+    for (; c + 3 < q; c += 4) {
+      const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
+      const double t2 = sp * Tr[r + (c + 2) * lt], t3 = sp * Tr[r + (c + 3) * lt];
+      const double u0 = sp * Tr[r + 1 + c * lt], u1 = sp * Tr[r + 1 + (c + 1) * lt];
+      const double u2 = sp * Tr[r + 1 + (c + 2) * lt], u3 = sp * Tr[r + 1 + (c + 3) * lt];
+      const double* __restrict y0 = Y + c * ly;
+      const double* __restrict y1 = y0 + ly;
+      const double* __restrict y2 = y1 + ly;
+      const double* __restrict y3 = y2 + ly;
+      for (int i = 0; i < d; ++i) {
+        z[i] += (t0 * y0[i] + t1 * y1[i]) + (t2 * y2[i] + t3 * y3[i]);
+        w[i] += (u0 * y0[i] + u1 * y1[i]) + (u2 * y2[i] + u3 * y3[i]);
+      }
+    }
+    for (; c + 1 < q; c += 2) {  // q = 2m is even: no single column of Y is left
+      const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
+      const double u0 = sp * Tr[r + 1 + c * lt], u1 = sp * Tr[r + 1 + (c + 1) * lt];
+      const double* __restrict y0 = Y + c * ly;
+      const double* __restrict y1 = y0 + ly;
+      for (int i = 0; i < d; ++i) {
+        z[i] += t0 * y0[i] + t1 * y1[i];
+        w[i] += u0 * y0[i] + u1 * y1[i];
+      }
+    }
+  }
+  for (; r < k; ++r) {  // k = 2m − 3 is odd: the last column of Z alone
     double* __restrict z = Z + r * lz;
     for (int i = 0; i < d; ++i) z[i] = 0.0;
     int c = 0;
@@ -659,34 +691,48 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double* __restrict y1 = y0 + ly;
       for (int i = 0; i < d; ++i) z[i] += t0 * y0[i] + t1 * y1[i];
     }
-    for (; c < q; ++c) {
-      const double t0 = sp * Tr[r + c * lt];
-      const double* __restrict y0 = Y + c * ly;
-      for (int i = 0; i < d; ++i) z[i] += t0 * y0[i];
-    }
   }
-  // P ← P − Z Zᵀ on the lower triangle (four columns of Z per pass), then mirrored.
+  // P ← P − Z Zᵀ on the lower triangle, four columns of Z per pass, then mirrored. k is odd: the
+  // last pass takes the last four columns, then the remaining pair (k mod 4 = 3) and single column
+  // in order, each entry rounded after each group as in one pass per group.
+  const int full = k / 4 - 1;  // four-column passes before the last (−1 when k < 4)
+  const bool pair = k % 4 == 3;
   for (int j = 0; j < d; ++j) {
     double* __restrict pj = P + j * lp;
-    int r = 0;
-    for (; r + 3 < k; r += 4) {
-      const double* __restrict z0 = Z + r * lz;
+    int g = 0;
+    for (; g < full; ++g) {
+      const double* __restrict z0 = Z + 4 * g * lz;
       const double* __restrict z1 = z0 + lz;
       const double* __restrict z2 = z1 + lz;
       const double* __restrict z3 = z2 + lz;
       const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
       for (int i = j; i < d; ++i) pj[i] -= (c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]);
     }
-    for (; r + 1 < k; r += 2) {
-      const double* __restrict z0 = Z + r * lz;
+    const double* __restrict v0 = Z + (k - 1) * lz;  // the single last column
+    const double e0 = v0[j];
+    const double* __restrict w0 = Z + (k - 3) * lz;  // the pair before it (when k mod 4 = 3)
+    const double* __restrict w1 = w0 + lz;
+    if (full >= 0) {
+      const double* __restrict z0 = Z + 4 * full * lz;
       const double* __restrict z1 = z0 + lz;
-      const double c0 = z0[j], c1 = z1[j];
-      for (int i = j; i < d; ++i) pj[i] -= c0 * z0[i] + c1 * z1[i];
-    }
-    for (; r < k; ++r) {
-      const double* __restrict z0 = Z + r * lz;
-      const double c0 = z0[j];
-      for (int i = j; i < d; ++i) pj[i] -= c0 * z0[i];
+      const double* __restrict z2 = z1 + lz;
+      const double* __restrict z3 = z2 + lz;
+      const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
+      if (pair) {
+        const double d0 = w0[j], d1 = w1[j];
+        for (int i = j; i < d; ++i) {
+          double x = pj[i] - ((c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]));
+          x -= d0 * w0[i] + d1 * w1[i];
+          pj[i] = x - e0 * v0[i];
+        }
+      } else {
+        for (int i = j; i < d; ++i) pj[i] = (pj[i] - ((c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]))) - e0 * v0[i];
+      }
+    } else if (pair) {  // k = 3
+      const double d0 = w0[j], d1 = w1[j];
+      for (int i = j; i < d; ++i) pj[i] = (pj[i] - (d0 * w0[i] + d1 * w1[i])) - e0 * v0[i];
+    } else {  // k = 1
+      for (int i = j; i < d; ++i) pj[i] -= e0 * v0[i];
     }
   }
   for (int j = 0; j < d; ++j) {
