@@ -10,6 +10,18 @@ namespace msvio::selection {
 
 namespace {
 
+/// The kernels' arrays never overlap (distinct matrices, or distinct columns of one), but GCC does
+/// not take block-scope __restrict as that promise: without this, it guards every short loop
+/// below with a run-time overlap check and a scalar copy (instructions per loop entry). The same
+/// operations either way.
+#if defined(__clang__)
+#define MSVIO_IVDEP _Pragma("clang loop vectorize(assume_safety)")
+#elif defined(__GNUC__)
+#define MSVIO_IVDEP _Pragma("GCC ivdep")
+#else
+#define MSVIO_IVDEP
+#endif
+
 /// log det of the symmetric positive definite top-left k×k block of A, by an in-place Cholesky
 /// (6.8)-(6.14) on the lower triangle; -inf when it is not positive definite.
 double logdetInPlace(Eigen::MatrixXd& A, int k) {
@@ -163,6 +175,7 @@ bool choleskyLowerInPlace(Eigen::MatrixXd& L) {
     for (int c = j + 1; c < d; ++c) {
       const double f = cj[c];
       double* cc = B + c * ld;
+      MSVIO_IVDEP
       for (int i = c; i < d; ++i) cc[i] -= cj[i] * f;
     }
   }
@@ -192,6 +205,7 @@ void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>*
       double f[S];
       for (int s = 0; s < S; ++s) f[s] = p * F[b](e, s);
       double* __restrict r = R + e * ld_r;
+      MSVIO_IVDEP
       for (int i = lo; i < hi; ++i) {
         double v = 0.0;
         for (int s = 0; s < S; ++s) v += f[s] * pb[i + s * lp];
@@ -260,6 +274,7 @@ bool generalGainKernel(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, 
         double* __restrict cc = &at(0, c);
         // From the even row at or above c (an entry of the upper triangle for odd c, finite and
         // never read): pairs of rows, no odd start.
+        MSVIO_IVDEP
         for (int i = c & ~1; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
       }
       break;
@@ -267,6 +282,7 @@ bool generalGainKernel(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, 
     for (int c = j + 2; c < j + 4; ++c) {  // pivot j's update of pivot j + 2's columns
       const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
       double* __restrict cc = &at(0, c);
+      MSVIO_IVDEP
       for (int i = j + 2; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
     }
     const double e00 = at(j + 2, j + 2), e10 = at(j + 3, j + 2), e11 = at(j + 3, j + 3);
@@ -284,6 +300,7 @@ bool generalGainKernel(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, 
       // Row c of pivot j + 2's columns after pivot j's update (c2[c] is updated in the loop below
       // only for c2 = cc, which never happens: c > j + 3).
       const double g0 = k00 * c2[c] + k10 * c3[c], g1 = k10 * c2[c] + k11 * c3[c];
+      MSVIO_IVDEP
       for (int i = i0; i < N; ++i) cc[i] = (cc[i] - (c0[i] * f0 + c1[i] * f1)) - (c2[i] * g0 + c3[i] * g1);
     }
   }
@@ -327,6 +344,7 @@ void LogdetObjective::refreshCovariance() const {
     {
       const double* __restrict lk = L + j * ll;
       const double xk = x[j];
+      MSVIO_IVDEP
       for (int i = j + 1; i < d; ++i) x[i] -= xk * lk[i];
     }
     y[j + 1] = 1.0;
@@ -334,6 +352,7 @@ void LogdetObjective::refreshCovariance() const {
       const double xk = (x[k] *= inv[k]);
       const double yk = (y[k] *= inv[k]);
       const double* __restrict lk = L + k * ll;
+      MSVIO_IVDEP
       for (int i = k + 1; i < d; ++i) {
         x[i] -= xk * lk[i];
         y[i] -= yk * lk[i];
@@ -346,6 +365,7 @@ void LogdetObjective::refreshCovariance() const {
     for (int k = j; k < d; ++k) {
       const double xk = (x[k] *= inv[k]);
       const double* __restrict lk = L + k * ll;
+      MSVIO_IVDEP
       for (int i = k + 1; i < d; ++i) x[i] -= xk * lk[i];
     }
   }
@@ -366,6 +386,7 @@ void LogdetObjective::refreshCovariance() const {
       const double* __restrict w = Wt + i * lw;  // row i of W: W(i, 0..i)
       const double f0 = w[b], f1 = w[b + 1];
       p0[b] += f0 * w[b];
+      MSVIO_IVDEP
       for (int a = b + 1; a <= i; ++a) {
         p0[a] += f0 * w[a];
         p1[a] += f1 * w[a];
@@ -379,6 +400,7 @@ void LogdetObjective::refreshCovariance() const {
     for (int i = b; i < d; ++i) {
       const double* __restrict w = Wt + i * lw;
       const double f = w[b];
+      MSVIO_IVDEP
       for (int a = b; a <= i; ++a) pb[a] += f * w[a];
     }
     for (int a = b + 1; a < d; ++a) P[b + a * lp] = pb[a];
@@ -537,6 +559,7 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       double* __restrict y = Y + (2 * a + c) * ly;
       double f[S];
       for (int s = 0; s < S; ++s) f[s] = F[a](c, s);
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) {
         double v = 0.0;
         for (int s = 0; s < S; ++s) v += f[s] * pa[i + s * lp];
@@ -602,12 +625,11 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       for (int i = c; i < q; ++i) X(i, c2) -= w * X(i, c);
     }
   }
-  // T = L_A⁻ᵀ H[:, 3:] (q × k, row-major in Tr_: its rows are what the substitution combines),
-  // H[:, 3:] = H_0 H_1 H_2 [0; I]: column r of H_2 [0; I] … applied, then L_Aᵀ T = H[:, 3:] by back
-  // substitution on whole rows.
-  // All k columns at once, each reflector a pass over the rows i of T with the k columns of row i
-  // contiguous: w_r = τ_c Σ_i v_c(i) T(i, r) (the same sum over i in the same order per column),
-  // then T(i, r) −= w_r v_c(i).
+  // T = L_A⁻ᵀ H[:, 3:] (q × k, row-major in Tr_: its rows are what the substitution combines):
+  // H[:, 3:] = H_0 H_1 H_2 [0; I], each reflector applied to all k columns in one pass over the rows
+  // i of T (the k entries of row i contiguous): w_r = τ_c Σ_i v_c(i) T(i, r) (per column the same
+  // sum in the same order as one column at a time), T(i, r) −= w_r v_c(i); then L_Aᵀ T = H[:, 3:]
+  // by back substitution on whole rows.
   Tr_.resize(k, q);  // column-major k × q = row-major q × k: row i of T is Tr_.col(i)
   Tr_.setZero();
   for (int r = 0; r < k; ++r) Tr_(r, r + 3) = 1.0;
@@ -618,12 +640,14 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
     for (int i = c; i < q; ++i) {
       const double v = X(i, c);
       const double* __restrict ti = Tr + i * lt;
+      MSVIO_IVDEP
       for (int r = 0; r < k; ++r) hp[r] += v * ti[r];
     }
     for (int r = 0; r < k; ++r) hp[r] *= tau[c];
     for (int i = c; i < q; ++i) {
       const double v = X(i, c);
       double* __restrict ti = Tr + i * lt;
+      MSVIO_IVDEP
       for (int r = 0; r < k; ++r) ti[r] -= hp[r] * v;
     }
   }
@@ -632,8 +656,10 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
     for (int j = i + 1; j < q; ++j) {
       const double f = LA(j, i);
       const double* __restrict tj = Tr + j * lt;
+      MSVIO_IVDEP
       for (int r = 0; r < k; ++r) ti[r] -= f * tj[r];
     }
+    MSVIO_IVDEP
     for (int r = 0; r < k; ++r) ti[r] *= inv[i];
   }
   // Z = √p Y T, four columns of Y and two columns of Z per pass (each z(i) takes the same sums in
@@ -656,6 +682,7 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double* __restrict y1 = y0 + ly;
       const double* __restrict y2 = y1 + ly;
       const double* __restrict y3 = y2 + ly;
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) {
         z[i] += (t0 * y0[i] + t1 * y1[i]) + (t2 * y2[i] + t3 * y3[i]);
         w[i] += (u0 * y0[i] + u1 * y1[i]) + (u2 * y2[i] + u3 * y3[i]);
@@ -666,6 +693,7 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double u0 = sp * Tr[r + 1 + c * lt], u1 = sp * Tr[r + 1 + (c + 1) * lt];
       const double* __restrict y0 = Y + c * ly;
       const double* __restrict y1 = y0 + ly;
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) {
         z[i] += t0 * y0[i] + t1 * y1[i];
         w[i] += u0 * y0[i] + u1 * y1[i];
@@ -683,12 +711,14 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double* __restrict y1 = y0 + ly;
       const double* __restrict y2 = y1 + ly;
       const double* __restrict y3 = y2 + ly;
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) z[i] += (t0 * y0[i] + t1 * y1[i]) + (t2 * y2[i] + t3 * y3[i]);
     }
     for (; c + 1 < q; c += 2) {
       const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
       const double* __restrict y0 = Y + c * ly;
       const double* __restrict y1 = y0 + ly;
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) z[i] += t0 * y0[i] + t1 * y1[i];
     }
   }
@@ -706,6 +736,7 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double* __restrict z2 = z1 + lz;
       const double* __restrict z3 = z2 + lz;
       const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
+      MSVIO_IVDEP
       for (int i = j; i < d; ++i) pj[i] -= (c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]);
     }
     const double* __restrict v0 = Z + (k - 1) * lz;  // the single last column
@@ -720,18 +751,22 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
       if (pair) {
         const double d0 = w0[j], d1 = w1[j];
+        MSVIO_IVDEP
         for (int i = j; i < d; ++i) {
           double x = pj[i] - ((c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]));
           x -= d0 * w0[i] + d1 * w1[i];
           pj[i] = x - e0 * v0[i];
         }
       } else {
+        MSVIO_IVDEP
         for (int i = j; i < d; ++i) pj[i] = (pj[i] - ((c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]))) - e0 * v0[i];
       }
     } else if (pair) {  // k = 3
       const double d0 = w0[j], d1 = w1[j];
+      MSVIO_IVDEP
       for (int i = j; i < d; ++i) pj[i] = (pj[i] - (d0 * w0[i] + d1 * w1[i])) - e0 * v0[i];
     } else {  // k = 1
+      MSVIO_IVDEP
       for (int i = j; i < d; ++i) pj[i] -= e0 * v0[i];
     }
   }
