@@ -545,9 +545,11 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   // P ← P − Z Zᵀ, Z = √p Y T, of rank 2m − 3 (Λ_l's rank) touching the lower triangle, mirrored.
   const int m = static_cast<int>(t.F.size()), q = 2 * m, k = q - 3, d = dim();
   if (k <= 0) return true;  // m < 2: Λ_l = 0
-  Y_.resize(d, q);
-  T_.resize(q, q + 3 + k);  // columns: L_A (q), X (3), T (k)
-  Z_.resize(d, k);
+  // Workspaces only grow (no allocation per pick once the largest trail was added); the kernels
+  // index them with their leading dimensions.
+  if (Y_.rows() != d || Y_.cols() < q) Y_.resize(d, q);
+  if (T_.rows() < q || T_.cols() < q + 3) T_.resize(q, q + 3);  // columns: L_A (q), X (3)
+  if (Z_.rows() != d || Z_.cols() < k) Z_.resize(d, k);
   double* __restrict P = P_.data();
   const Eigen::Index lp = P_.outerStride();
   double* __restrict Y = Y_.data();
@@ -630,11 +632,13 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   // i of T (the k entries of row i contiguous): w_r = τ_c Σ_i v_c(i) T(i, r) (per column the same
   // sum in the same order as one column at a time), T(i, r) −= w_r v_c(i); then L_Aᵀ T = H[:, 3:]
   // by back substitution on whole rows.
-  Tr_.resize(k, q);  // column-major k × q = row-major q × k: row i of T is Tr_.col(i)
-  Tr_.setZero();
-  for (int r = 0; r < k; ++r) Tr_(r, r + 3) = 1.0;
+  // Column-major k × q = row-major q × k: row i of T is the first k entries of Tr_.col(i).
+  if (Tr_.rows() < k || Tr_.cols() < q) Tr_.resize(k, q);
   double* __restrict Tr = Tr_.data();
   const Eigen::Index lt = Tr_.outerStride();
+  for (int i = 0; i < q; ++i) {
+    for (int r = 0; r < k; ++r) Tr[r + i * lt] = r + 3 == i ? 1.0 : 0.0;
+  }
   for (int c = 2; c >= 0; --c) {
     for (int r = 0; r < k; ++r) hp[r] = 0.0;  // w
     for (int i = c; i < q; ++i) {
