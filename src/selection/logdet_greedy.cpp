@@ -10,6 +10,18 @@ namespace msvio::selection {
 
 namespace {
 
+/// The kernels' arrays never overlap (distinct matrices, or distinct columns of one), but GCC does
+/// not take block-scope __restrict as that promise: without this, it guards every short loop
+/// below with a run-time overlap check and a scalar copy (instructions per loop entry). The same
+/// operations either way.
+#if defined(__clang__)
+#define MSVIO_IVDEP _Pragma("clang loop vectorize(assume_safety)")
+#elif defined(__GNUC__)
+#define MSVIO_IVDEP _Pragma("GCC ivdep")
+#else
+#define MSVIO_IVDEP
+#endif
+
 /// log det of the symmetric positive definite top-left k×k block of A, by an in-place Cholesky
 /// (6.8)-(6.14) on the lower triangle; -inf when it is not positive definite.
 double logdetInPlace(Eigen::MatrixXd& A, int k) {
@@ -163,6 +175,7 @@ bool choleskyLowerInPlace(Eigen::MatrixXd& L) {
     for (int c = j + 1; c < d; ++c) {
       const double f = cj[c];
       double* cc = B + c * ld;
+      MSVIO_IVDEP
       for (int i = c; i < d; ++i) cc[i] -= cj[i] * f;
     }
   }
@@ -192,6 +205,7 @@ void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>*
       double f[S];
       for (int s = 0; s < S; ++s) f[s] = p * F[b](e, s);
       double* __restrict r = R + e * ld_r;
+      MSVIO_IVDEP
       for (int i = lo; i < hi; ++i) {
         double v = 0.0;
         for (int s = 0; s < S; ++s) v += f[s] * pb[i + s * lp];
@@ -211,6 +225,89 @@ void fillGainBlocks(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>*
       B[2 * a + 1 + (2 * b + 1) * ld] = v(1);
     }
   }
+}
+
+}  // namespace
+
+namespace {
+
+/// The general-P branch of LogdetObjective::gain (F: the 2 × S blocks [F_k, Fr_k] or F_k of t's
+/// visible keyframes): the 2m × 2m blocks of p F P Fᵀ and the in-place LDLᵀ of [A, E; Eᵀ, 0] in B
+/// (leading dimension ld, ≥ 2m + 3 rows), R a workspace of 2 ld_r doubles; det A multiplied into
+/// det_A and Eᵀ A⁻¹ E into G. False when a pivot is not positive (rounding garbage).
+template <int S>
+bool generalGainKernel(const Eigen::MatrixXd& P, const Eigen::Matrix<double, 2, S>* F, const TrailInformation& t,
+                       double p, double* B, Eigen::Index ld, double* R, Eigen::Index ld_r, LogProduct* det_A,
+                       Eigen::Matrix3d* G) {
+  const int m = static_cast<int>(t.F.size());
+  const int q = 2 * m, N = q + 3;
+  auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
+  fillGainBlocks<S>(P, F, t.rows, m, p, B, ld, R, ld_r);
+  for (int a = 0; a < m; ++a) {
+    at(2 * a, 2 * a) += 1.0;
+    at(2 * a + 1, 2 * a + 1) += 1.0;
+    for (int c = 0; c < 3; ++c) {  // the rows of Eᵀ (up to sign, which cancels)
+      at(q + c, 2 * a) = t.F[static_cast<size_t>(a)](0, c);
+      at(q + c, 2 * a + 1) = t.F[static_cast<size_t>(a)](1, c);
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) at(q + r, q + c) = 0.0;
+  }
+  // Right-looking block LDLᵀ with 2 × 2 pivots D_j (det A = Π det D_j), two pivots per pass over
+  // the trailing columns: pivot j updates columns j + 2, j + 3 first (they hold pivot j + 2), then
+  // each later column takes both updates in one loop, cc ← (cc − pivot j's) − pivot j + 2's — the
+  // same operations in the same order as one pass per pivot, with half the loads and stores.
+  int j = 0;
+  for (; j < q; j += 4) {
+    const double d00 = at(j, j), d10 = at(j + 1, j), d11 = at(j + 1, j + 1);
+    const double det = d00 * d11 - d10 * d10;
+    if (!(det > 0.0 && d00 > 0.0)) return false;  // cannot happen for A ⪰ I but for rounding garbage
+    *det_A *= det;
+    const double inv = 1.0 / det;
+    const double i00 = d11 * inv, i10 = -d10 * inv, i11 = d00 * inv;  // D_j⁻¹
+    const double* __restrict c0 = &at(0, j);
+    const double* __restrict c1 = &at(0, j + 1);
+    if (j + 2 >= q) {  // the last pivot alone: its update of E's trailing block
+      for (int c = j + 2; c < N; ++c) {
+        const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
+        double* __restrict cc = &at(0, c);
+        // From the even row at or above c (an entry of the upper triangle for odd c, finite and
+        // never read): pairs of rows, no odd start.
+        MSVIO_IVDEP
+        for (int i = c & ~1; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
+      }
+      break;
+    }
+    for (int c = j + 2; c < j + 4; ++c) {  // pivot j's update of pivot j + 2's columns
+      const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
+      double* __restrict cc = &at(0, c);
+      MSVIO_IVDEP
+      for (int i = j + 2; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
+    }
+    const double e00 = at(j + 2, j + 2), e10 = at(j + 3, j + 2), e11 = at(j + 3, j + 3);
+    const double det2 = e00 * e11 - e10 * e10;
+    if (!(det2 > 0.0 && e00 > 0.0)) return false;
+    *det_A *= det2;
+    const double inv2 = 1.0 / det2;
+    const double k00 = e11 * inv2, k10 = -e10 * inv2, k11 = e00 * inv2;  // D_{j+2}⁻¹
+    const double* __restrict c2 = &at(0, j + 2);
+    const double* __restrict c3 = &at(0, j + 3);
+    for (int c = j + 4; c < N; ++c) {
+      const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
+      double* __restrict cc = &at(0, c);
+      const int i0 = c & ~1;
+      // Row c of pivot j + 2's columns after pivot j's update (c2[c] is updated in the loop below
+      // only for c2 = cc, which never happens: c > j + 3).
+      const double g0 = k00 * c2[c] + k10 * c3[c], g1 = k10 * c2[c] + k11 * c3[c];
+      MSVIO_IVDEP
+      for (int i = i0; i < N; ++i) cc[i] = (cc[i] - (c0[i] * f0 + c1[i] * f1)) - (c2[i] * g0 + c3[i] * g1);
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b <= a; ++b) (*G)(a, b) = (*G)(b, a) = -at(q + a, q + b);
+  }
+  return true;
 }
 
 }  // namespace
@@ -247,6 +344,7 @@ void LogdetObjective::refreshCovariance() const {
     {
       const double* __restrict lk = L + j * ll;
       const double xk = x[j];
+      MSVIO_IVDEP
       for (int i = j + 1; i < d; ++i) x[i] -= xk * lk[i];
     }
     y[j + 1] = 1.0;
@@ -254,6 +352,7 @@ void LogdetObjective::refreshCovariance() const {
       const double xk = (x[k] *= inv[k]);
       const double yk = (y[k] *= inv[k]);
       const double* __restrict lk = L + k * ll;
+      MSVIO_IVDEP
       for (int i = k + 1; i < d; ++i) {
         x[i] -= xk * lk[i];
         y[i] -= yk * lk[i];
@@ -266,6 +365,7 @@ void LogdetObjective::refreshCovariance() const {
     for (int k = j; k < d; ++k) {
       const double xk = (x[k] *= inv[k]);
       const double* __restrict lk = L + k * ll;
+      MSVIO_IVDEP
       for (int i = k + 1; i < d; ++i) x[i] -= xk * lk[i];
     }
   }
@@ -286,6 +386,7 @@ void LogdetObjective::refreshCovariance() const {
       const double* __restrict w = Wt + i * lw;  // row i of W: W(i, 0..i)
       const double f0 = w[b], f1 = w[b + 1];
       p0[b] += f0 * w[b];
+      MSVIO_IVDEP
       for (int a = b + 1; a <= i; ++a) {
         p0[a] += f0 * w[a];
         p1[a] += f1 * w[a];
@@ -299,6 +400,7 @@ void LogdetObjective::refreshCovariance() const {
     for (int i = b; i < d; ++i) {
       const double* __restrict w = Wt + i * lw;
       const double f = w[b];
+      MSVIO_IVDEP
       for (int a = b; a <= i; ++a) pb[a] += f * w[a];
     }
     for (int a = b + 1; a < d; ++a) P[b + a * lp] = pb[a];
@@ -352,46 +454,14 @@ double LogdetObjective::gain(const TrailInformation& t, double p) const {
     // dispatch and packing than in arithmetic.
     const int q = 2 * m, N = q + 3;
     if (A_.rows() < N) A_.resize(N, N);
-    double* B = A_.data();
-    const Eigen::Index ld = A_.outerStride();
-    auto at = [B, ld](int i, int j) -> double& { return B[i + j * ld]; };
     if (R_.size() < 2 * P_.rows()) R_.resize(2 * P_.rows());
+    bool ok;
     if (pose) {
-      fillGainBlocks<6>(P_, Ft_.data(), t.rows, m, p, B, ld, R_.data(), P_.rows());
+      ok = generalGainKernel<6>(P_, Ft_.data(), t, p, A_.data(), A_.outerStride(), R_.data(), P_.rows(), &det_A, &G);
     } else {
-      fillGainBlocks<3>(P_, t.F.data(), t.rows, m, p, B, ld, R_.data(), P_.rows());
+      ok = generalGainKernel<3>(P_, t.F.data(), t, p, A_.data(), A_.outerStride(), R_.data(), P_.rows(), &det_A, &G);
     }
-    for (int a = 0; a < m; ++a) {
-      at(2 * a, 2 * a) += 1.0;
-      at(2 * a + 1, 2 * a + 1) += 1.0;
-      for (int c = 0; c < 3; ++c) {  // the rows of Eᵀ (up to sign, which cancels)
-        at(q + c, 2 * a) = t.F[static_cast<size_t>(a)](0, c);
-        at(q + c, 2 * a + 1) = t.F[static_cast<size_t>(a)](1, c);
-      }
-    }
-    for (int c = 0; c < 3; ++c) {
-      for (int r = 0; r < 3; ++r) at(q + r, q + c) = 0.0;
-    }
-    for (int j = 0; j < q; j += 2) {  // right-looking block LDLᵀ, 2 × 2 pivots D_j: trailing update
-      const double d00 = at(j, j), d10 = at(j + 1, j), d11 = at(j + 1, j + 1);
-      const double det = d00 * d11 - d10 * d10;
-      if (!(det > 0.0 && d00 > 0.0)) return 0.0;  // cannot happen for A ⪰ I but for rounding garbage
-      det_A *= det;                                // det A = Π det D_j
-      const double inv = 1.0 / det;
-      const double i00 = d11 * inv, i10 = -d10 * inv, i11 = d00 * inv;  // D_j⁻¹
-      const double* __restrict c0 = &at(0, j);
-      const double* __restrict c1 = &at(0, j + 1);
-      for (int c = j + 2; c < N; ++c) {
-        const double f0 = i00 * c0[c] + i10 * c1[c], f1 = i10 * c0[c] + i11 * c1[c];
-        double* __restrict cc = &at(0, c);
-        // From the even row at or above c (an entry of the upper triangle for odd c, finite and
-        // never read): pairs of rows, no odd start.
-        for (int i = c & ~1; i < N; ++i) cc[i] -= c0[i] * f0 + c1[i] * f1;
-      }
-    }
-    for (int a = 0; a < 3; ++a) {
-      for (int b = 0; b <= a; ++b) G(a, b) = G(b, a) = -at(q + a, q + b);
-    }
+    if (!ok) return 0.0;
   }
   const double g = det_A.log() + logdet3(G) - t.logdet_EtE;
   return g > 0.0 ? g : 0.0;
@@ -403,7 +473,8 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
   // M ← M + p Λ_l with Λ_jk = δ_jk J_j − J_j G⁻¹ J_k (J_k = F_kᵀF_k, G = Σ J_k; TrailInformation),
   // then a fresh Cholesky factor (6.8).
   const size_t m = t.F.size();
-  std::vector<Eigen::Matrix3d> J(m);
+  std::vector<Eigen::Matrix3d>& J = J_;  // member workspaces: no allocation per pick
+  J.resize(m);
   Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
   for (size_t a = 0; a < m; ++a) G += (J[a] = t.F[a].transpose() * t.F[a]);
   const Eigen::Matrix3d G_inv = G.inverse();
@@ -411,8 +482,10 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
   // lies in it for a ≤ b, the rows running latest first.
   if (t.block == 6) {
     // Pose states: Λ_ab = δ_ab F̃_aᵀF̃_a − K_a G⁻¹ K_bᵀ, K_a = F̃_aᵀ F_a (TrailInformation::lambda).
-    std::vector<Eigen::Matrix<double, 2, 6>> Ft(m);
-    std::vector<Eigen::Matrix<double, 6, 3>> K(m);
+    std::vector<Eigen::Matrix<double, 2, 6>>& Ft = Ft_;  // also the downdate's F̃ below
+    std::vector<Eigen::Matrix<double, 6, 3>>& K = K_;
+    Ft.resize(m);
+    K.resize(m);
     for (size_t a = 0; a < m; ++a) {
       Ft[a] << t.F[a], t.Fr[a];
       K[a] = Ft[a].transpose() * t.F[a];
@@ -453,9 +526,7 @@ void LogdetObjective::add(const TrailInformation& t, double p) {
   diagonal_inv_.resize(0);
   bool downdated;
   if (t.block == 6) {
-    Ft_.resize(m);
-    for (size_t a = 0; a < m; ++a) Ft_[a] << t.F[a], t.Fr[a];
-    downdated = downdateCovariance<6>(t, Ft_.data(), p);
+    downdated = downdateCovariance<6>(t, Ft_.data(), p);  // Ft_: [F_k, Fr_k], formed above
   } else {
     downdated = downdateCovariance<3>(t, t.F.data(), p);
   }
@@ -474,9 +545,11 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   // P ← P − Z Zᵀ, Z = √p Y T, of rank 2m − 3 (Λ_l's rank) touching the lower triangle, mirrored.
   const int m = static_cast<int>(t.F.size()), q = 2 * m, k = q - 3, d = dim();
   if (k <= 0) return true;  // m < 2: Λ_l = 0
-  Y_.resize(d, q);
-  T_.resize(q, q + 3 + k);  // columns: L_A (q), X (3), T (k)
-  Z_.resize(d, k);
+  // Workspaces only grow (no allocation per pick once the largest trail was added); the kernels
+  // index them with their leading dimensions.
+  if (Y_.rows() != d || Y_.cols() < q) Y_.resize(d, q);
+  if (T_.rows() < q || T_.cols() < q + 3) T_.resize(q, q + 3);  // columns: L_A (q), X (3)
+  if (Z_.rows() != d || Z_.cols() < k) Z_.resize(d, k);
   double* __restrict P = P_.data();
   const Eigen::Index lp = P_.outerStride();
   double* __restrict Y = Y_.data();
@@ -488,6 +561,7 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       double* __restrict y = Y + (2 * a + c) * ly;
       double f[S];
       for (int s = 0; s < S; ++s) f[s] = F[a](c, s);
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) {
         double v = 0.0;
         for (int s = 0; s < S; ++s) v += f[s] * pa[i + s * lp];
@@ -513,7 +587,7 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
   }
   scratch_.resize(2 * static_cast<size_t>(q));
   double* inv = scratch_.data();  // 1 / L_A(j, j)
-  double* hp = inv + q;           // a column of H[:, 3:]
+  double* hp = inv + q;           // a reflector's w over the k columns of T
   for (int j = 0; j < q; ++j) {
     double dj = LA(j, j);
     for (int r = 0; r < j; ++r) dj -= LA(j, r) * LA(j, r);
@@ -553,36 +627,84 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       for (int i = c; i < q; ++i) X(i, c2) -= w * X(i, c);
     }
   }
-  // T = L_A⁻ᵀ H[:, 3:] (q × k, row-major in Tr_: its rows are what the substitution combines),
-  // H[:, 3:] = H_0 H_1 H_2 [0; I]: column r of H_2 [0; I] … applied, then L_Aᵀ T = H[:, 3:] by back
-  // substitution on whole rows.
-  Tr_.resize(k, q);  // column-major k × q = row-major q × k: row i of T is Tr_.col(i)
-  for (int r = 0; r < k; ++r) {
-    for (int i = 0; i < q; ++i) hp[i] = i == r + 3 ? 1.0 : 0.0;
-    for (int c = 2; c >= 0; --c) {
-      double w = 0.0;
-      for (int i = c; i < q; ++i) w += X(i, c) * hp[i];
-      w *= tau[c];
-      for (int i = c; i < q; ++i) hp[i] -= w * X(i, c);
-    }
-    for (int i = 0; i < q; ++i) Tr_(r, i) = hp[i];
-  }
+  // T = L_A⁻ᵀ H[:, 3:] (q × k, row-major in Tr_: its rows are what the substitution combines):
+  // H[:, 3:] = H_0 H_1 H_2 [0; I], each reflector applied to all k columns in one pass over the rows
+  // i of T (the k entries of row i contiguous): w_r = τ_c Σ_i v_c(i) T(i, r) (per column the same
+  // sum in the same order as one column at a time), T(i, r) −= w_r v_c(i); then L_Aᵀ T = H[:, 3:]
+  // by back substitution on whole rows.
+  // Column-major k × q = row-major q × k: row i of T is the first k entries of Tr_.col(i).
+  if (Tr_.rows() < k || Tr_.cols() < q) Tr_.resize(k, q);
   double* __restrict Tr = Tr_.data();
   const Eigen::Index lt = Tr_.outerStride();
+  for (int i = 0; i < q; ++i) {
+    for (int r = 0; r < k; ++r) Tr[r + i * lt] = r + 3 == i ? 1.0 : 0.0;
+  }
+  for (int c = 2; c >= 0; --c) {
+    for (int r = 0; r < k; ++r) hp[r] = 0.0;  // w
+    for (int i = c; i < q; ++i) {
+      const double v = X(i, c);
+      const double* __restrict ti = Tr + i * lt;
+      MSVIO_IVDEP
+      for (int r = 0; r < k; ++r) hp[r] += v * ti[r];
+    }
+    for (int r = 0; r < k; ++r) hp[r] *= tau[c];
+    for (int i = c; i < q; ++i) {
+      const double v = X(i, c);
+      double* __restrict ti = Tr + i * lt;
+      MSVIO_IVDEP
+      for (int r = 0; r < k; ++r) ti[r] -= hp[r] * v;
+    }
+  }
   for (int i = q - 1; i >= 0; --i) {
     double* __restrict ti = Tr + i * lt;
     for (int j = i + 1; j < q; ++j) {
       const double f = LA(j, i);
       const double* __restrict tj = Tr + j * lt;
+      MSVIO_IVDEP
       for (int r = 0; r < k; ++r) ti[r] -= f * tj[r];
     }
+    MSVIO_IVDEP
     for (int r = 0; r < k; ++r) ti[r] *= inv[i];
   }
-  // Z = √p Y T, four columns of Y per pass.
+  // Z = √p Y T, four columns of Y and two columns of Z per pass (each z(i) takes the same sums in
+  // the same order as one column at a time).
   double* __restrict Z = Z_.data();
   const Eigen::Index lz = Z_.outerStride();
   const double sp = std::sqrt(p);
-  for (int r = 0; r < k; ++r) {
+  int r = 0;
+  for (; r + 1 < k; r += 2) {
+    double* __restrict z = Z + r * lz;
+    double* __restrict w = z + lz;
+    for (int i = 0; i < d; ++i) z[i] = w[i] = 0.0;
+    int c = 0;
+    for (; c + 3 < q; c += 4) {
+      const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
+      const double t2 = sp * Tr[r + (c + 2) * lt], t3 = sp * Tr[r + (c + 3) * lt];
+      const double u0 = sp * Tr[r + 1 + c * lt], u1 = sp * Tr[r + 1 + (c + 1) * lt];
+      const double u2 = sp * Tr[r + 1 + (c + 2) * lt], u3 = sp * Tr[r + 1 + (c + 3) * lt];
+      const double* __restrict y0 = Y + c * ly;
+      const double* __restrict y1 = y0 + ly;
+      const double* __restrict y2 = y1 + ly;
+      const double* __restrict y3 = y2 + ly;
+      MSVIO_IVDEP
+      for (int i = 0; i < d; ++i) {
+        z[i] += (t0 * y0[i] + t1 * y1[i]) + (t2 * y2[i] + t3 * y3[i]);
+        w[i] += (u0 * y0[i] + u1 * y1[i]) + (u2 * y2[i] + u3 * y3[i]);
+      }
+    }
+    for (; c + 1 < q; c += 2) {  // q = 2m is even: no single column of Y is left
+      const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
+      const double u0 = sp * Tr[r + 1 + c * lt], u1 = sp * Tr[r + 1 + (c + 1) * lt];
+      const double* __restrict y0 = Y + c * ly;
+      const double* __restrict y1 = y0 + ly;
+      MSVIO_IVDEP
+      for (int i = 0; i < d; ++i) {
+        z[i] += t0 * y0[i] + t1 * y1[i];
+        w[i] += u0 * y0[i] + u1 * y1[i];
+      }
+    }
+  }
+  for (; r < k; ++r) {  // k = 2m − 3 is odd: the last column of Z alone
     double* __restrict z = Z + r * lz;
     for (int i = 0; i < d; ++i) z[i] = 0.0;
     int c = 0;
@@ -593,42 +715,63 @@ bool LogdetObjective::downdateCovariance(const TrailInformation& t, const Eigen:
       const double* __restrict y1 = y0 + ly;
       const double* __restrict y2 = y1 + ly;
       const double* __restrict y3 = y2 + ly;
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) z[i] += (t0 * y0[i] + t1 * y1[i]) + (t2 * y2[i] + t3 * y3[i]);
     }
     for (; c + 1 < q; c += 2) {
       const double t0 = sp * Tr[r + c * lt], t1 = sp * Tr[r + (c + 1) * lt];
       const double* __restrict y0 = Y + c * ly;
       const double* __restrict y1 = y0 + ly;
+      MSVIO_IVDEP
       for (int i = 0; i < d; ++i) z[i] += t0 * y0[i] + t1 * y1[i];
     }
-    for (; c < q; ++c) {
-      const double t0 = sp * Tr[r + c * lt];
-      const double* __restrict y0 = Y + c * ly;
-      for (int i = 0; i < d; ++i) z[i] += t0 * y0[i];
-    }
   }
-  // P ← P − Z Zᵀ on the lower triangle (four columns of Z per pass), then mirrored.
+  // P ← P − Z Zᵀ on the lower triangle, four columns of Z per pass, then mirrored. k is odd: the
+  // last pass takes the last four columns, then the remaining pair (k mod 4 = 3) and single column
+  // in order, each entry rounded after each group as in one pass per group.
+  const int full = k / 4 - 1;  // four-column passes before the last (−1 when k < 4)
+  const bool pair = k % 4 == 3;
   for (int j = 0; j < d; ++j) {
     double* __restrict pj = P + j * lp;
-    int r = 0;
-    for (; r + 3 < k; r += 4) {
-      const double* __restrict z0 = Z + r * lz;
+    int g = 0;
+    for (; g < full; ++g) {
+      const double* __restrict z0 = Z + 4 * g * lz;
       const double* __restrict z1 = z0 + lz;
       const double* __restrict z2 = z1 + lz;
       const double* __restrict z3 = z2 + lz;
       const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
+      MSVIO_IVDEP
       for (int i = j; i < d; ++i) pj[i] -= (c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]);
     }
-    for (; r + 1 < k; r += 2) {
-      const double* __restrict z0 = Z + r * lz;
+    const double* __restrict v0 = Z + (k - 1) * lz;  // the single last column
+    const double e0 = v0[j];
+    const double* __restrict w0 = Z + (k - 3) * lz;  // the pair before it (when k mod 4 = 3)
+    const double* __restrict w1 = w0 + lz;
+    if (full >= 0) {
+      const double* __restrict z0 = Z + 4 * full * lz;
       const double* __restrict z1 = z0 + lz;
-      const double c0 = z0[j], c1 = z1[j];
-      for (int i = j; i < d; ++i) pj[i] -= c0 * z0[i] + c1 * z1[i];
-    }
-    for (; r < k; ++r) {
-      const double* __restrict z0 = Z + r * lz;
-      const double c0 = z0[j];
-      for (int i = j; i < d; ++i) pj[i] -= c0 * z0[i];
+      const double* __restrict z2 = z1 + lz;
+      const double* __restrict z3 = z2 + lz;
+      const double c0 = z0[j], c1 = z1[j], c2 = z2[j], c3 = z3[j];
+      if (pair) {
+        const double d0 = w0[j], d1 = w1[j];
+        MSVIO_IVDEP
+        for (int i = j; i < d; ++i) {
+          double x = pj[i] - ((c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]));
+          x -= d0 * w0[i] + d1 * w1[i];
+          pj[i] = x - e0 * v0[i];
+        }
+      } else {
+        MSVIO_IVDEP
+        for (int i = j; i < d; ++i) pj[i] = (pj[i] - ((c0 * z0[i] + c1 * z1[i]) + (c2 * z2[i] + c3 * z3[i]))) - e0 * v0[i];
+      }
+    } else if (pair) {  // k = 3
+      const double d0 = w0[j], d1 = w1[j];
+      MSVIO_IVDEP
+      for (int i = j; i < d; ++i) pj[i] = (pj[i] - (d0 * w0[i] + d1 * w1[i])) - e0 * v0[i];
+    } else {  // k = 1
+      MSVIO_IVDEP
+      for (int i = j; i < d; ++i) pj[i] -= e0 * v0[i];
     }
   }
   for (int j = 0; j < d; ++j) {
