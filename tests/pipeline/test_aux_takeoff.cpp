@@ -21,6 +21,7 @@
 #include "msvio/pipeline/app_config.h"
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
+#include "scoped_test_data.h"
 
 namespace msvio {
 namespace {
@@ -48,6 +49,7 @@ const Flight& flight() {
     const std::string dir = std::string(MSVIO_BINARY_DIR) + "/test_data/pipeline_aux_takeoff_" +
                             ::testing::UnitTest::GetInstance()->current_test_info()->name();
     std::filesystem::remove_all(dir);
+    const test::ScopedTestData cleanup(dir);  // the run and the ground truth are kept in `out`
     auto stats = sim::writeSimDataset(*scenario, dir);
     EXPECT_TRUE(stats.ok()) << stats.status().message();
     auto reader = openDataset(dir, cfg.dataset);

@@ -24,6 +24,7 @@
 #include "msvio/io/tum_rgbd_reader.h"
 #include "msvio/pipeline/dataset_runner.h"
 #include "msvio/sim/dataset.h"
+#include "scoped_test_data.h"
 
 namespace msvio {
 namespace {
@@ -137,6 +138,7 @@ void expectSame(const std::vector<std::string>& a, const std::vector<std::string
 
 TEST(Pipelined, SameOutputsEventsAndErrorsAsSequential) {
   const std::string dir = renderFlight("direct");
+  const test::ScopedTestData cleanup(dir);
   const Record seq = feedDirectly(dir, false), piped = feedDirectly(dir, true);
   std::printf("sequential: %zu keyframe states, %zu IMU-rate poses, %zu events, %zu errors, %zu segments, %d resets\n",
               seq.keyframes.size(), seq.imu.size(), seq.events.size(), seq.errors.size(), seq.segments.size(),
@@ -159,6 +161,7 @@ TEST(Pipelined, SameOutputsEventsAndErrorsAsSequential) {
 // event list): a damaged image file gives the same event order in both modes.
 TEST(Pipelined, DatasetRunnerSameAsSequentialWithADamagedImage) {
   const std::string dir = renderFlight("runner");
+  const test::ScopedTestData cleanup(dir);
   // Truncate one frame's PNG (a copy of the dataset is not needed: both runs read the same files).
   std::vector<std::filesystem::path> pngs;
   for (const auto& e : std::filesystem::directory_iterator(dir + "/mav0/cam0/data")) pngs.push_back(e.path());
