@@ -137,33 +137,28 @@ void BM_Select60Of270AfterH30(benchmark::State& state) {
 }
 BENCHMARK(BM_Select60Of270AfterH30)->Unit(benchmark::kMicrosecond);
 
-// The window's default case: ~200 candidates, 5 keyframes 0.1 s apart (d = 15), budget 30.
-void BM_SelectWindowDefault(benchmark::State& state) {
-  const Problem p(200, 5, 0.1);
+/// state.range(0) picks of ~200 candidates over `keyframes` keyframes 0.1 s apart (positions,
+/// d = 3 × keyframes), the blocks formed in every iteration as the selector does.
+void selectInWindow(benchmark::State& state, int keyframes) {
+  const Problem p(200, keyframes, 0.1);
   const std::vector<double> w(p.landmarks.size(), 1.0);
-  const LogdetObjective start(15, 0.1);
+  const LogdetObjective start(3 * keyframes, 0.1);
   for (auto _ : state) {
     const GreedyResult r =
         greedySelect(start, p.information(false), w, static_cast<int>(state.range(0)), true);
     benchmark::DoNotOptimize(r.value);
   }
 }
+
+// The thesis' objective in the window: 5 predicted keyframes (d = 15), budget 30 / 150.
+void BM_SelectWindowDefault(benchmark::State& state) { selectInWindow(state, 5); }
 BENCHMARK(BM_SelectWindowDefault)->Arg(30)->Arg(150)->ArgName("picks")->Unit(benchmark::kMicrosecond);
 
 // The selector's default since session 16 (selection.window_keyframes: 10): the window's 10
-// keyframes scored with the trails' observations, then 5 predicted, 0.1 s apart (d = 45). In the
-// window a trail counts only in the keyframes that observed it; here every keyframe that sees the
-// landmark counts, so this is the costlier bound of it. ~200 candidates, budget 30 / 150.
-void BM_SelectWindowScored(benchmark::State& state) {
-  const Problem p(200, 15, 0.1);
-  const std::vector<double> w(p.landmarks.size(), 1.0);
-  const LogdetObjective start(45, 0.1);
-  for (auto _ : state) {
-    const GreedyResult r =
-        greedySelect(start, p.information(false), w, static_cast<int>(state.range(0)), true);
-    benchmark::DoNotOptimize(r.value);
-  }
-}
+// keyframes scored with the trails' observations, then 5 predicted (d = 45). In the window a trail
+// counts only in the keyframes that observed it; here every keyframe that sees the landmark
+// counts, so this is the costlier bound of it.
+void BM_SelectWindowScored(benchmark::State& state) { selectInWindow(state, 15); }
 BENCHMARK(BM_SelectWindowScored)->Arg(30)->Arg(150)->ArgName("picks")->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -138,7 +138,7 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
   }
   std::vector<char> observed(static_cast<size_t>(num_known));
   std::vector<PredictionCamera> cams;
-  std::vector<std::vector<PredictedView>> views;  // per camera, per future keyframe
+  std::vector<std::vector<PredictedView>> views;  // per camera, per scored keyframe
   for (size_t c = 0; c < cameras_.size(); ++c) {
     cams.push_back(predictionCamera(window, static_cast<int>(c)));
     views.push_back(predictedViews(poses, cams.back()));
@@ -155,9 +155,7 @@ std::vector<size_t> InformationGainSelector::choose(const SlidingWindow& window,
       none.U.resize(block * static_cast<Eigen::Index>(poses.size()), 0);
       return none;
     }
-    if (num_known == 0)
-      return trailInformation(views[static_cast<size_t>(c.cam_id)], cams[static_cast<size_t>(c.cam_id)], c.p_w, io);
-    std::fill(observed.begin(), observed.end(), 0);
+    std::fill(observed.begin(), observed.end(), 0);  // empty without known keyframes: all predicted
     for (const int w : c.observers) {
       const int k = w - (window_size - num_known);
       if (k >= 0 && k < num_known) observed[static_cast<size_t>(k)] = 1;

@@ -53,7 +53,8 @@ struct InformationOptions {
   bool pose = false;
 };
 
-/// Λ_l = U Uᵀ over the 3n positions of the upcoming window (6.21), ordered latest first,
+/// Λ_l = U Uᵀ over the 3n positions of the scored keyframes (6.21: the upcoming window, optionally
+/// preceded by the current window's, see trailInformation), ordered latest first,
 /// [p_n; …; p_1]: a trail seen now that leaves the view after keyframe j has its first 3(n − j)
 /// rows zero, which the log-determinant updates skip (logdet_greedy.h). U has no columns when
 /// fewer than two keyframes see the landmark or their rays do not fix it (Λ_l = 0).
@@ -77,7 +78,8 @@ struct TrailInformation {
   Eigen::MatrixXd lambda() const;
   /// True when Λ_l is given by the blocks F (trailInformation's output), false for a bare U.
   bool structured() const { return !F.empty(); }
-  /// Row block of future keyframe k (0 = the first after now) in U and Λ: s (n − 1 − k).
+  /// Row block of scored keyframe k (0 = the oldest: the first after now, or with known keyframes
+  /// (trailInformation's `observed`) the oldest of them) in U and Λ: s (n − 1 − k).
   static int rowOf(int k, int n, int block = 3) { return block * (n - 1 - k); }
 };
 
